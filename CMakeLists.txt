@@ -1,0 +1,80 @@
+cmake_minimum_required(VERSION 3.16)
+project(simucal CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+# No -march=native: Debian's prebuilt Ceres and Eigen must agree on alignment
+# (ceres-solver#552).
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+option(SIMUCAL_BUILD_TESTS "Build the tests" ON)
+option(SIMUCAL_BUILD_BENCH "Build the benchmarks" OFF)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Ceres 2.1 REQUIRED)
+find_package(gflags REQUIRED)
+find_package(glog REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(Threads REQUIRED)
+
+# src/: the model, frames, I/O, closed-form methods, simulator. No Ceres here.
+add_library(simucal_core STATIC
+  src/params.cc
+  src/frames.cc
+  src/earth.cc
+  src/plan.cc
+  src/campaign.cc
+  src/simulator.cc
+  src/measurements.cc
+  src/closed_form.cc
+  src/report.cc
+  src/io/campaign_yaml.cc
+  src/io/imu_csv.cc
+  src/io/segments_csv.cc
+  src/io/truth_json.cc
+  src/io/campaign_dir.cc
+  src/io/file_util.cc
+)
+target_include_directories(simucal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(simucal_core PUBLIC Eigen3::Eigen glog::glog
+  PRIVATE yaml-cpp nlohmann_json::nlohmann_json ZLIB::ZLIB)
+
+# tools/: the command line; the only place that reads flags.
+add_executable(simucal
+  tools/simucal_main.cc
+  tools/simulate_cmd.cc
+  tools/calibrate_cmd.cc
+  tools/flags_help.cc
+  tools/common_flags.cc
+)
+target_link_libraries(simucal PRIVATE simucal_core gflags glog::glog)
+
+if(SIMUCAL_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  # Every test binary built is registered: one helper for all of them.
+  function(simucal_test name)
+    add_executable(${name} ${ARGN})
+    target_link_libraries(${name} PRIVATE simucal_core GTest::gtest GTest::gmock GTest::gtest_main
+      Ceres::ceres nlohmann_json::nlohmann_json)
+    target_compile_definitions(${name} PRIVATE
+      SIMUCAL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+      SIMUCAL_BINARY="$<TARGET_FILE:simucal>")
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endfunction()
+
+  simucal_test(model_test tests/model_test.cc)
+  simucal_test(plan_test tests/plan_test.cc)
+  simucal_test(simulator_test tests/simulator_test.cc)
+  simucal_test(io_test tests/io_test.cc)
+  simucal_test(closed_form_test tests/closed_form_test.cc)
+  simucal_test(cli_test tests/cli_test.cc)
+  add_dependencies(cli_test simucal)
+endif()

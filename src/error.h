@@ -1,0 +1,25 @@
+// One error policy (docs/design.md): anything the data can cause is an
+// InputError whose message names the file, the line (when there is one)
+// and the problem; tools/ print it on one line and exit non-zero.
+// Programmer errors are glog CHECKs.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+namespace simucal {
+
+class InputError : public std::runtime_error {
+ public:
+  explicit InputError(const std::string& message) : std::runtime_error(message) {}
+  // "FILE:LINE: message" (line 0: "FILE: message").
+  InputError(const std::string& file, int line, const std::string& message)
+      : std::runtime_error(Format(file, line, message)) {}
+
+  static std::string Format(const std::string& file, int line, const std::string& message) {
+    if (line > 0) return file + ":" + std::to_string(line) + ": " + message;
+    return file + ": " + message;
+  }
+};
+
+}  // namespace simucal

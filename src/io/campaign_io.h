@@ -1,0 +1,63 @@
+// Readers and writers of the campaign files (contract.md). Every reader
+// throws InputError naming the file, the line and the problem; no reader
+// modifies its input. Writers write to a temporary name and rename, so a
+// failure never leaves a partial file.
+#pragma once
+
+#include <string>
+
+#include "src/campaign.h"
+
+namespace simucal {
+
+// campaign.yaml. gyro_unit and acc_unit are kept in their rate spelling
+// (rad/s, deg/s, deg/h, counts; m/s^2, g, counts); for output: increment
+// the file may also spell them times seconds (rad, deg, counts*s; m/s,
+// g*s, counts*s).
+CampaignConfig ReadCampaignYaml(const std::string& path);
+void WriteCampaignYaml(const CampaignConfig& config, const std::string& path);
+
+// plan.yaml (validated with ValidatePlan after reading)
+Plan ReadPlanYaml(const std::string& path);
+void WritePlanYaml(const Plan& plan, const std::string& path);
+
+// imu.csv or imu.csv.gz (by the name's ending): header on the first
+// non-comment line, columns by name, extra columns ignored.
+ImuLog ReadImuCsv(const std::string& path, OutputKind kind);
+void WriteImuCsv(const ImuLog& log, const std::string& path);  // gzip if path ends in .gz
+
+// segments.csv; CheckSegments against the plan: a row whose step the plan
+// lacks, a plan step missing, t_end <= t_start.
+Segments ReadSegmentsCsv(const std::string& path);
+void WriteSegmentsCsv(const Segments& segments, const std::string& path);
+void CheckSegments(const Segments& segments, const Plan& plan, const std::string& path);
+
+// truth.json
+Truth ReadTruthJson(const std::string& path);
+void WriteTruthJson(const Truth& truth, const std::string& path);
+
+}  // namespace simucal
+
+namespace simucal {
+
+// A whole campaign folder: campaign.yaml, plan.yaml (absent: a handheld
+// session), each run's imu.csv[.gz] and segments.csv, truth.json if present.
+struct RunData {
+  std::string name;
+  std::string imu_path;
+  ImuLog log;
+  std::optional<Segments> segments;  // absent when the run has no segments.csv
+};
+
+struct Campaign {
+  std::string dir;
+  CampaignConfig config;
+  std::optional<Plan> plan;
+  std::vector<RunData> runs;
+  std::optional<Truth> truth;
+  Site site;  // config.MakeSite()
+};
+
+Campaign LoadCampaign(const std::string& dir);
+
+}  // namespace simucal

@@ -1,0 +1,141 @@
+#include "src/measurements.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "src/error.h"
+
+namespace simucal {
+
+namespace {
+
+// Samples i of a step: t_start < t[i] <= t_end, i >= 1.
+std::pair<size_t, size_t> StepRange(const ImuLog& log, double t_start, double t_end) {
+  const auto begin = std::upper_bound(log.t.begin(), log.t.end(), t_start);
+  const auto end = std::upper_bound(log.t.begin(), log.t.end(), t_end);
+  size_t b = static_cast<size_t>(begin - log.t.begin());
+  const size_t e = static_cast<size_t>(end - log.t.begin());
+  if (b == 0) b = 1;
+  return {b, std::max(b, e)};
+}
+
+std::string Seconds(double t) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.6f", t);
+  return buf;
+}
+
+// First usable sample of [b, e): skips a first sample that follows a gap.
+// Throws for a gap further inside.
+size_t CheckGaps(const ImuLog& log, size_t b, size_t e, double median_dt, const std::string& id,
+                 const std::string& imu_path) {
+  const double limit = 1.5 * median_dt;
+  if (b < e && log.t[b] - log.t[b - 1] > limit) ++b;
+  for (size_t i = b + 1; i < e; ++i) {
+    const double dt = log.t[i] - log.t[i - 1];
+    if (dt > limit) {
+      throw InputError(imu_path, log.line.empty() ? 0 : log.line[i],
+                       "time gap of " + Seconds(dt) + " s (median dt " + Seconds(median_dt) +
+                           " s) inside step '" + id + "' between t = " + Seconds(log.t[i - 1]) +
+                           " and " + Seconds(log.t[i]));
+    }
+  }
+  return b;
+}
+
+}  // namespace
+
+int RunMeasurements::StaticOfStep(int step) const {
+  for (size_t i = 0; i < statics.size(); ++i) {
+    if (statics[i].step == step) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+double MedianDt(const ImuLog& log) {
+  if (log.t.size() < 2) return 0.0;
+  std::vector<double> dt(log.t.size() - 1);
+  for (size_t i = 1; i < log.t.size(); ++i) dt[i - 1] = log.t[i] - log.t[i - 1];
+  std::nth_element(dt.begin(), dt.begin() + dt.size() / 2, dt.end());
+  return dt[dt.size() / 2];
+}
+
+StaticMeasurement MeasureStatic(const ImuLog& log, double t_start, double t_end, double median_dt_s,
+                                const std::string& id, const std::string& imu_path) {
+  auto [b, e] = StepRange(log, t_start, t_end);
+  b = CheckGaps(log, b, e, median_dt_s, id, imu_path);
+  StaticMeasurement m;
+  m.id = id;
+  m.t_start = t_start;
+  m.t_end = t_end;
+  if (e - b < 2) {
+    throw InputError(imu_path, 0,
+                     "static '" + id + "' (" + Seconds(t_start) + " to " + Seconds(t_end) +
+                         " s) holds fewer than two usable samples");
+  }
+  Vec3<double> sum_g = Vec3<double>::Zero(), sum_a = Vec3<double>::Zero();
+  for (size_t i = b; i < e; ++i) {
+    Vec3<double> dth, dv;
+    log.Increment(i, &dth, &dv);
+    sum_g += dth;
+    sum_a += dv;
+    m.duration_s += log.t[i] - log.t[i - 1];
+  }
+  m.samples = static_cast<int>(e - b);
+  m.gyro_radps = sum_g / m.duration_s;
+  m.acc_mps2 = sum_a / m.duration_s;
+  m.mean_dt_s = m.duration_s / m.samples;
+  // Scatter of single-sample rates (increment / dt) about the mean.
+  Vec3<double> ss_g = Vec3<double>::Zero(), ss_a = Vec3<double>::Zero();
+  for (size_t i = b; i < e; ++i) {
+    Vec3<double> dth, dv;
+    log.Increment(i, &dth, &dv);
+    const double dt = log.t[i] - log.t[i - 1];
+    ss_g += (dth / dt - m.gyro_radps).cwiseAbs2();
+    ss_a += (dv / dt - m.acc_mps2).cwiseAbs2();
+  }
+  m.gyro_sample_sigma_radps = (ss_g / (m.samples - 1)).cwiseSqrt();
+  m.acc_sample_sigma_mps2 = (ss_a / (m.samples - 1)).cwiseSqrt();
+  return m;
+}
+
+RunMeasurements ExtractMeasurements(const ImuLog& log, const Segments& segments, const Plan& plan,
+                                    const std::string& imu_path) {
+  RunMeasurements out;
+  out.median_dt_s = MedianDt(log);
+  for (size_t s = 0; s < plan.steps.size(); ++s) {
+    const Step& st = plan.steps[s];
+    const Segment* seg = segments.Find(st.id);
+    if (seg == nullptr) throw InputError(imu_path, 0, "no segment for plan step '" + st.id + "'");
+    if (st.is_static()) {
+      StaticMeasurement m = MeasureStatic(log, seg->t_start, seg->t_end, out.median_dt_s, st.id, imu_path);
+      m.step = static_cast<int>(s);
+      out.statics.push_back(std::move(m));
+      continue;
+    }
+    auto [b, e] = StepRange(log, seg->t_start, seg->t_end);
+    b = CheckGaps(log, b, e, out.median_dt_s, st.id, imu_path);
+    if (e - b < 2) {
+      throw InputError(imu_path, 0, "rotation '" + st.id + "' holds fewer than two usable samples");
+    }
+    TurnMeasurement t;
+    t.id = st.id;
+    t.step = static_cast<int>(s);
+    t.static_before = static_cast<int>(out.statics.size()) - 1;  // plan order: static, turn, static
+    t.static_after = t.static_before + 1;
+    t.dtheta.reserve(e - b);
+    for (size_t i = b; i < e; ++i) {
+      Vec3<double> dth, dv;
+      log.Increment(i, &dth, &dv);
+      t.dtheta.push_back(dth);
+      t.dv.push_back(dv);
+      t.dt_s.push_back(log.t[i] - log.t[i - 1]);
+      t.duration_s += t.dt_s.back();
+    }
+    out.turns.push_back(std::move(t));
+  }
+  return out;
+}
+
+}  // namespace simucal

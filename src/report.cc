@@ -1,0 +1,183 @@
+#include "src/report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include <nlohmann/json.hpp>
+
+#include "src/error.h"
+#include "src/io/file_util.h"
+#include "src/sensor_model.h"
+#include "src/units.h"
+
+namespace simucal {
+
+namespace {
+
+using OrderedJson = nlohmann::ordered_json;
+
+OrderedJson ValuesJson(const Params& p) {
+  OrderedJson j = OrderedJson::object();
+  for (int i = 0; i < kNumParams; ++i) j[ParamTable()[i].name] = {{"value", ParamValue(p, i)}};
+  return j;
+}
+
+double NumberAt(const nlohmann::json& j, const std::string& key, const std::string& path,
+                const std::string& where) {
+  if (!j.contains(key) || !j[key].is_number()) {
+    throw InputError(path, 0, where + ": '" + key + "' must be a number");
+  }
+  return j[key].get<double>();
+}
+
+Params ReadValues(const nlohmann::json& j, const std::string& path, const std::string& where) {
+  if (!j.is_object()) throw InputError(path, 0, where + " must be an object");
+  Params p;
+  for (int i = 0; i < kNumParams; ++i) {
+    const char* name = ParamTable()[i].name;
+    if (!j.contains(name)) throw InputError(path, 0, where + ": missing parameter '" + name + "'");
+    ParamRef(p, i) = NumberAt(j[name], "value", path, where + "." + name);
+  }
+  return p;
+}
+
+}  // namespace
+
+Params RunReport::Values() const {
+  Params p;
+  for (int i = 0; i < kNumParams; ++i) ParamRef(p, i) = parameters[i].value;
+  return p;
+}
+
+void RunReport::SetValues(const Params& p) {
+  for (int i = 0; i < kNumParams; ++i) parameters[i].value = ParamValue(p, i);
+}
+
+const RunReport* Report::FindRun(const std::string& name) const {
+  for (const RunReport& r : runs) {
+    if (r.name == name) return &r;
+  }
+  return nullptr;
+}
+
+void WriteReportJson(const Report& report, const std::string& path) {
+  OrderedJson root;
+  root["method"] = report.method;
+  if (!report.campaign.empty()) root["campaign"] = report.campaign;
+  root["runs"] = OrderedJson::array();
+  for (const RunReport& run : report.runs) {
+    OrderedJson r;
+    r["name"] = run.name;
+    OrderedJson params = OrderedJson::object();
+    for (int i = 0; i < kNumParams; ++i) {
+      const ParamEstimate& e = run.parameters[i];
+      OrderedJson p = {{"value", e.value}};
+      if (e.has_sigma) p["sigma"] = e.sigma ? OrderedJson(*e.sigma) : OrderedJson(nullptr);
+      if (!e.observable) {
+        p["observable"] = false;
+        p["reason"] = e.reason;
+      }
+      params[ParamTable()[i].name] = p;
+    }
+    r["parameters"] = params;
+    if (!run.iterations.empty()) {
+      r["iterations"] = OrderedJson::array();
+      for (const Params& it : run.iterations) r["iterations"].push_back({{"parameters", ValuesJson(it)}});
+    }
+    root["runs"].push_back(r);
+  }
+  WriteFileAtomic(path, root.dump(2) + "\n");
+}
+
+Report ReadReportJson(const std::string& path) {
+  const FileContents contents(path);
+  const std::string text(contents.view());
+  nlohmann::json root;
+  try {
+    root = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError(path, 0, std::string("not valid JSON: ") + e.what());
+  }
+  Report report;
+  if (!root.is_object() || !root.contains("runs") || !root["runs"].is_array()) {
+    throw InputError(path, 0, "a report needs a 'runs' list");
+  }
+  report.method = root.value("method", "");
+  report.campaign = root.value("campaign", "");
+  for (const auto& r : root["runs"]) {
+    RunReport run;
+    run.name = r.value("name", "");
+    if (run.name.empty()) throw InputError(path, 0, "a run without a name");
+    const std::string where = "run '" + run.name + "'";
+    if (!r.contains("parameters")) throw InputError(path, 0, where + " has no parameters");
+    run.SetValues(ReadValues(r["parameters"], path, where + " parameters"));
+    for (int i = 0; i < kNumParams; ++i) {
+      const auto& p = r["parameters"][ParamTable()[i].name];
+      ParamEstimate& e = run.parameters[i];
+      if (p.contains("sigma")) {
+        e.has_sigma = true;
+        if (p["sigma"].is_number()) e.sigma = p["sigma"].get<double>();
+      }
+      if (p.contains("observable")) e.observable = p["observable"].get<bool>();
+      if (p.contains("reason")) e.reason = p["reason"].get<std::string>();
+    }
+    if (r.contains("iterations")) {
+      for (const auto& it : r["iterations"]) {
+        if (!it.contains("parameters")) throw InputError(path, 0, where + ": an iteration without parameters");
+        run.iterations.push_back(ReadValues(it["parameters"], path, where + " iteration"));
+      }
+    }
+    report.runs.push_back(std::move(run));
+  }
+  return report;
+}
+
+std::string FormatRunTable(const RunReport& run, const Params* truth) {
+  std::string out;
+  char buf[256];
+  std::snprintf(buf, sizeof(buf), "%-18s %-7s", "parameter", "unit");
+  out += buf;
+  for (size_t k = 0; k < run.iterations.size(); ++k) {
+    std::snprintf(buf, sizeof(buf), " %12s", ("iter " + std::to_string(k + 1)).c_str());
+    out += buf;
+  }
+  std::snprintf(buf, sizeof(buf), " %12s", "estimate");
+  out += buf;
+  const bool sigma = std::any_of(run.parameters.begin(), run.parameters.end(),
+                                 [](const ParamEstimate& e) { return e.has_sigma; });
+  if (sigma) out += "     +- sigma";
+  if (truth != nullptr) out += "        truth        error";
+  out += "\n";
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    const NaturalUnit u = NaturalUnitOf(info);
+    std::snprintf(buf, sizeof(buf), "%-18s %-7s", info.name, u.name);
+    out += buf;
+    for (const Params& it : run.iterations) {
+      std::snprintf(buf, sizeof(buf), " %12.4f", ParamValue(it, i) * u.per_si);
+      out += buf;
+    }
+    const ParamEstimate& e = run.parameters[i];
+    std::snprintf(buf, sizeof(buf), " %12.4f", e.value * u.per_si);
+    out += buf;
+    if (sigma) {
+      if (e.sigma) {
+        std::snprintf(buf, sizeof(buf), " +- %9.4f", *e.sigma * u.per_si);
+      } else {
+        std::snprintf(buf, sizeof(buf), " +- %9s", e.has_sigma ? "null" : "");
+      }
+      out += buf;
+    }
+    if (truth != nullptr) {
+      const double t = ParamValue(*truth, i);
+      std::snprintf(buf, sizeof(buf), " %12.4f %12.4f", t * u.per_si, (e.value - t) * u.per_si);
+      out += buf;
+    }
+    if (!e.observable) out += "  not observable: " + e.reason;
+    out += "\n";
+  }
+  return out;
+}
+
+}  // namespace simucal

@@ -1,0 +1,27 @@
+// The subcommands of the simucal command line. Each lives in its own file
+// with its flags at the top; tools/ is the only layer that reads flags.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace simucal::tools {
+
+struct Command {
+  const char* name;
+  const char* summary;
+  const char* source_file;  // the file whose flags belong to the command
+  std::vector<std::string> shared_flags;  // flags of common_flags.cc it uses
+  int (*run)();             // after flags are parsed; throws InputError
+};
+
+const std::vector<Command>& Commands();
+
+int RunSimulate();
+int RunCalibrate();
+
+// Prints the usage of a command: its flags with type, default and meaning.
+void PrintCommandHelp(const Command& command);
+void PrintTopHelp();
+
+}  // namespace simucal::tools

@@ -1,0 +1,52 @@
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <gflags/gflags.h>
+
+#include "tools/commands.h"
+
+namespace simucal::tools {
+
+namespace {
+
+bool EndsWith(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+}  // namespace
+
+const std::vector<Command>& Commands() {
+  static const std::vector<Command> commands = {
+      {"simulate", "write a simulated calibration campaign (samples, segments, truth)",
+       "simulate_cmd.cc", {"out"}, &RunSimulate},
+      {"calibrate", "calibrate every run of a campaign; REPORT.json and a table",
+       "calibrate_cmd.cc", {"campaign", "out"}, &RunCalibrate},
+  };
+  return commands;
+}
+
+void PrintTopHelp() {
+  std::printf(
+      "simucal: calibration of strapdown IMUs on a rough turntable\n\n"
+      "usage: simucal COMMAND [--flag=value ...]\n\ncommands:\n");
+  for (const Command& c : Commands()) std::printf("  %-10s %s\n", c.name, c.summary);
+  std::printf("\n'simucal COMMAND --help' lists the flags of a command with their units.\n");
+}
+
+void PrintCommandHelp(const Command& command) {
+  std::printf("usage: simucal %s [--flag=value ...]\n%s\n\nflags:\n", command.name, command.summary);
+  std::vector<gflags::CommandLineFlagInfo> flags;
+  gflags::GetAllFlags(&flags);
+  for (const auto& f : flags) {
+    const bool shared = EndsWith(f.filename, "common_flags.cc") &&
+                        std::find(command.shared_flags.begin(), command.shared_flags.end(), f.name) !=
+                            command.shared_flags.end();
+    if (!shared && !EndsWith(f.filename, command.source_file)) continue;
+    std::printf("  --%s (%s, default %s)\n      %s\n", f.name.c_str(), f.type.c_str(),
+                f.default_value.empty() ? "\"\"" : f.default_value.c_str(), f.description.c_str());
+  }
+}
+
+}  // namespace simucal::tools

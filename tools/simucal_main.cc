@@ -1,0 +1,61 @@
+// simucal: thin main. Picks the subcommand, parses its flags, runs it, and
+// turns an InputError into one line on stderr and exit code 2.
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
+#include "src/error.h"
+#include "tools/commands.h"
+
+int main(int argc, char** argv) {
+  using simucal::tools::Command;
+  using simucal::tools::Commands;
+  if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0 ||
+      std::strcmp(argv[1], "help") == 0) {
+    simucal::tools::PrintTopHelp();
+    return argc < 2 ? 2 : 0;
+  }
+  const Command* command = nullptr;
+  for (const Command& c : Commands()) {
+    if (std::strcmp(argv[1], c.name) == 0) command = &c;
+  }
+  if (command == nullptr) {
+    std::fprintf(stderr, "simucal: unknown command '%s' (simucal --help lists them)\n", argv[1]);
+    return 2;
+  }
+  // argv without the command name, for gflags.
+  std::vector<char*> args = {argv[0]};
+  for (int i = 2; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0 ||
+        std::strcmp(argv[i], "-help") == 0) {
+      simucal::tools::PrintCommandHelp(*command);
+      return 0;
+    }
+    args.push_back(argv[i]);
+  }
+  int n = static_cast<int>(args.size());
+  char** a = args.data();
+  gflags::SetUsageMessage(std::string("simucal ") + command->name + " --help");
+  gflags::ParseCommandLineFlags(&n, &a, /*remove_flags=*/true);
+  if (n > 1) {
+    std::fprintf(stderr, "simucal %s: unexpected argument '%s' (flags are --name=value)\n",
+                 command->name, a[1]);
+    return 2;
+  }
+  FLAGS_logtostderr = true;
+  google::InitGoogleLogging(argv[0]);
+  try {
+    return command->run();
+  } catch (const simucal::InputError& e) {
+    std::fprintf(stderr, "simucal %s: error: %s\n", command->name, e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "simucal %s: error: %s\n", command->name, e.what());
+    return 1;
+  }
+}

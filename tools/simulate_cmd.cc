@@ -1,0 +1,102 @@
+// simucal simulate: writes a complete simulated campaign with truth.json.
+#include <chrono>
+#include <cstdio>
+#include <string>
+
+#include <gflags/gflags.h>
+
+#include "src/earth.h"
+#include "src/error.h"
+#include "src/io/campaign_io.h"
+#include "src/simulator.h"
+#include "tools/commands.h"
+
+DEFINE_int32(runs, 1, "number of runs (power-ups) of the unit, each its own folder runNN");
+DEFINE_uint64(seed, 1, "random seed: the same seed gives byte-identical files");
+DEFINE_string(preset, "nav", "unit grade: nav (FOG, navigation grade) or mems");
+DEFINE_string(plan, "", "plan.yaml to simulate (default: the paper's nine attitudes and three series)");
+DEFINE_double(roughness_deg, 1.5, "table roughness: per-axis 1-sigma of each set-up attitude, deg");
+DEFINE_double(turn_axis_roughness_deg, -1.0,
+              "per-axis 1-sigma of each turn axis, deg (negative: a third of --roughness_deg)");
+DEFINE_double(turn_angle_rel, 0.002, "1-sigma relative error of each turn angle (0.002 = 0.2 %)");
+DEFINE_double(rate_hz, 100.0, "sample rate, Hz");
+DEFINE_string(output, "increment", "sample kind: increment (rad, m/s) or rate (rad/s, m/s^2)");
+DEFINE_double(static_s, 60.0, "duration of each static, s");
+DEFINE_double(turn_s, 20.0, "duration of each turn, s");
+DEFINE_double(move_s, 10.0, "duration of each move between set-ups, s");
+DEFINE_double(pad_s, 0.5, "rest between a static and the motion next to it, s");
+DEFINE_double(arw_deg_sqrt_h, -1.0, "gyro angle random walk, deg/sqrt(h) (negative: the preset's)");
+DEFINE_double(vrw_mps_sqrt_h, -1.0,
+              "accelerometer velocity random walk, m/s/sqrt(h) (negative: the preset's)");
+DEFINE_bool(noise_free, false, "no sensor noise at all (overrides --arw/--vrw)");
+DEFINE_double(spread_bias, 0.3, "run-to-run 1-sigma of the biases, fraction of their magnitude");
+DEFINE_double(spread_other, 0.05,
+              "run-to-run 1-sigma of scale factors and angles, fraction of their magnitude");
+DEFINE_double(bias_instability_acc_ug, 0.0,
+              "accelerometer bias instability (Gauss-Markov 1-sigma), micro-g (0: off)");
+DEFINE_double(bias_instability_gyro_deg_h, 0.0,
+              "gyro bias instability (Gauss-Markov 1-sigma), deg/h (0: off)");
+DEFINE_double(bias_tau_s, 300.0, "correlation time of the bias instability, s");
+DEFINE_double(latitude_deg, 56.84, "site latitude, deg");
+DEFINE_double(height_m, 270.0, "site height, m");
+DEFINE_double(gravity_mps2, 0.0, "local g, m/s^2 (0: WGS-84 normal gravity at the site)");
+DEFINE_bool(gzip, false, "write imu.csv.gz instead of imu.csv");
+
+DECLARE_string(out);
+
+namespace simucal::tools {
+
+int RunSimulate() {
+  if (FLAGS_out.empty()) throw InputError("--out is required (the campaign folder to write)");
+  SimulatorOptions o;
+  o.preset = FLAGS_preset;
+  o.runs = FLAGS_runs;
+  o.seed = FLAGS_seed;
+  o.rate_hz = FLAGS_rate_hz;
+  if (FLAGS_output == "increment") {
+    o.output = OutputKind::kIncrement;
+  } else if (FLAGS_output == "rate") {
+    o.output = OutputKind::kRate;
+  } else {
+    throw InputError("--output must be increment or rate, not '" + FLAGS_output + "'");
+  }
+  o.static_s = FLAGS_static_s;
+  o.turn_s = FLAGS_turn_s;
+  o.move_s = FLAGS_move_s;
+  o.pad_s = FLAGS_pad_s;
+  o.roughness_deg = FLAGS_roughness_deg;
+  if (FLAGS_turn_axis_roughness_deg >= 0.0) o.turn_axis_roughness_deg = FLAGS_turn_axis_roughness_deg;
+  o.turn_angle_rel = FLAGS_turn_angle_rel;
+  NoiseSpec noise = Preset(FLAGS_preset).noise;
+  if (FLAGS_arw_deg_sqrt_h >= 0.0) noise.arw_deg_sqrt_h = FLAGS_arw_deg_sqrt_h;
+  if (FLAGS_vrw_mps_sqrt_h >= 0.0) noise.vrw_mps_sqrt_h = FLAGS_vrw_mps_sqrt_h;
+  if (FLAGS_noise_free) noise = NoiseSpec{};
+  o.noise = noise;
+  o.spread_bias = FLAGS_spread_bias;
+  o.spread_other = FLAGS_spread_other;
+  o.bias_instability_acc_mps2 = FLAGS_bias_instability_acc_ug * 1e-6 * kStandardGravityMps2;
+  o.bias_instability_gyro_radps = FLAGS_bias_instability_gyro_deg_h * kDegToRad / 3600.0;
+  o.bias_tau_s = FLAGS_bias_tau_s;
+  o.latitude_deg = FLAGS_latitude_deg;
+  o.height_m = FLAGS_height_m;
+  if (FLAGS_gravity_mps2 > 0.0) o.gravity_mps2 = FLAGS_gravity_mps2;
+  if (!FLAGS_plan.empty()) o.plan = ReadPlanYaml(FLAGS_plan);
+
+  const auto start = std::chrono::steady_clock::now();
+  std::fprintf(stderr, "simulating %d run(s) of the %s unit at %.6g Hz, table roughness %.6g deg...\n",
+               o.runs, o.preset.c_str(), o.rate_hz, o.roughness_deg);
+  const SimulatedCampaign campaign = Simulate(o);
+  std::fprintf(stderr, "writing %s ...\n", FLAGS_out.c_str());
+  WriteSimulatedCampaign(campaign, FLAGS_out, FLAGS_gzip);
+  const double elapsed_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  for (const SimulatedRun& r : campaign.runs) {
+    std::printf("%s/%s: %zu samples, %.1f s of log, %zu steps\n", FLAGS_out.c_str(), r.name.c_str(),
+                r.log.size(), r.log.t.back() - r.log.t.front(), r.segments.rows.size());
+  }
+  std::printf("wrote %s (g = %.10g m/s^2, truth.json inside) in %.1f s\n", FLAGS_out.c_str(),
+              campaign.site.gravity_mps2, elapsed_s);
+  return 0;
+}
+
+}  // namespace simucal::tools
