@@ -45,8 +45,11 @@ class YamlReader {
     return root;
   }
 
+  // Prefix of every message from now on (e.g. "step 'S1R1': ").
+  void set_context(const std::string& context) { context_ = context; }
+
   [[noreturn]] void Fail(const YAML::Node& at, const std::string& msg) const {
-    throw InputError(path_, LineOf(at), msg);
+    throw InputError(path_, LineOf(at), context_ + msg);
   }
 
   // map[key], undefined when absent; map must be a map.
@@ -119,6 +122,7 @@ class YamlReader {
   }
 
   const std::string& path_;
+  std::string context_;
 };
 
 struct UnitName {
@@ -275,8 +279,8 @@ void ReadSimulation(const YamlReader& r, const YAML::Node& root, CampaignConfig*
   }
 }
 
-// Shortest degrees that give back exactly angle_rad on reading (d * kDegToRad);
-// the plain quotient when no neighbour does.
+// Degrees that give back exactly angle_rad on reading (d * kDegToRad): the
+// quotient or one of its nearest neighbours; the quotient when none does.
 double DegreesFor(double angle_rad) {
   const double q = angle_rad / kDegToRad;
   double lo = q, hi = q;
@@ -389,29 +393,29 @@ void WriteCampaignYaml(const CampaignConfig& c, const std::string& path) {
 }
 
 Plan ReadPlanYaml(const std::string& path) {
-  const YamlReader r(path);
+  YamlReader r(path);
   const YAML::Node root = r.Load(FileContents(path).view(), "steps");
   const YAML::Node steps = r.Require(root, "steps", "steps");
   if (!steps.IsSequence()) r.Fail(steps, "steps: expected a list of steps");
   Plan plan;
   for (size_t i = 0; i < steps.size(); ++i) {
     const YAML::Node node = steps[i];
-    if (!node.IsMap()) r.Fail(node, "steps[" + std::to_string(i) + "]: expected a map");
+    r.set_context("step " + std::to_string(i + 1) + ": ");
+    if (!node.IsMap()) r.Fail(node, "expected a map");
     Step step;
     step.line = LineOf(node);
     step.id = r.String(r.Require(node, "id", "id"), "id");
-    const std::string where = "step '" + step.id + "' ";
-    const YAML::Node kind = r.Require(node, "kind", where + "kind");
-    const std::string kind_text = r.String(kind, where + "kind");
+    r.set_context("step '" + step.id + "': ");
+    const YAML::Node kind = r.Require(node, "kind", "kind");
+    const std::string kind_text = r.String(kind, "kind");
     if (kind_text == "static") {
       step.kind = StepKind::kStatic;
-      step.up_b = Normalised(r.Vector3(r.Require(node, "up", where + "up"), where + "up"));
-      step.north_b =
-          Normalised(r.Vector3(r.Require(node, "north", where + "north"), where + "north"));
+      step.up_b = Normalised(r.Vector3(r.Require(node, "up", "up"), "up"));
+      step.north_b = Normalised(r.Vector3(r.Require(node, "north", "north"), "north"));
     } else if (kind_text == "rotation") {
       step.kind = StepKind::kRotation;
-      const YAML::Node axis = r.Require(node, "axis", where + "axis");
-      const std::string axis_text = r.String(axis, where + "axis");
+      const YAML::Node axis = r.Require(node, "axis", "axis");
+      const std::string axis_text = r.String(axis, "axis");
       bool known = false;
       for (GeoAxis a : {GeoAxis::kNorth, GeoAxis::kUp, GeoAxis::kEast}) {
         if (axis_text == GeoAxisName(a)) {
@@ -419,15 +423,10 @@ Plan ReadPlanYaml(const std::string& path) {
           known = true;
         }
       }
-      if (!known) {
-        r.Fail(axis, where + "axis: unknown axis '" + axis_text + "' (allowed: north, up, east)");
-      }
-      step.angle_rad =
-          r.Number(r.Require(node, "angle_deg", where + "angle_deg"), where + "angle_deg") *
-          kDegToRad;
+      if (!known) r.Fail(axis, "axis: unknown axis '" + axis_text + "' (allowed: north, up, east)");
+      step.angle_rad = r.Number(r.Require(node, "angle_deg", "angle_deg"), "angle_deg") * kDegToRad;
     } else {
-      r.Fail(kind, where + "kind: unknown step kind '" + kind_text +
-                       "' (allowed: static, rotation)");
+      r.Fail(kind, "kind: unknown step kind '" + kind_text + "' (allowed: static, rotation)");
     }
     plan.steps.push_back(step);
   }
