@@ -34,6 +34,7 @@ add_library(simucal_core STATIC
   src/measurements.cc
   src/closed_form.cc
   src/report.cc
+  src/turn_preintegration.cc
   src/io/campaign_yaml.cc
   src/io/imu_csv.cc
   src/io/segments_csv.cc
@@ -42,8 +43,16 @@ add_library(simucal_core STATIC
   src/io/file_util.cc
 )
 target_include_directories(simucal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(simucal_core PUBLIC Eigen3::Eigen glog::glog
+target_link_libraries(simucal_core PUBLIC Eigen3::Eigen glog::glog Ceres::ceres
   PRIVATE yaml-cpp nlohmann_json::nlohmann_json ZLIB::ZLIB)
+
+# cost_functions/ (header-only functors) and problems/: the joint estimator.
+# One translation unit per heavy autodiff instantiation keeps builds parallel.
+add_library(simucal_problems STATIC
+  problems/joint_problem.cc
+  problems/joint_calibration.cc
+)
+target_link_libraries(simucal_problems PUBLIC simucal_core Ceres::ceres)
 
 # tools/: the command line; the only place that reads flags.
 add_executable(simucal
@@ -53,7 +62,7 @@ add_executable(simucal
   tools/flags_help.cc
   tools/common_flags.cc
 )
-target_link_libraries(simucal PRIVATE simucal_core gflags glog::glog)
+target_link_libraries(simucal PRIVATE simucal_problems simucal_core gflags glog::glog)
 
 if(SIMUCAL_BUILD_TESTS)
   enable_testing()
@@ -62,7 +71,7 @@ if(SIMUCAL_BUILD_TESTS)
   # Every test binary built is registered: one helper for all of them.
   function(simucal_test name)
     add_executable(${name} ${ARGN})
-    target_link_libraries(${name} PRIVATE simucal_core GTest::gtest GTest::gmock GTest::gtest_main
+    target_link_libraries(${name} PRIVATE simucal_problems simucal_core GTest::gtest GTest::gmock GTest::gtest_main
       Ceres::ceres nlohmann_json::nlohmann_json)
     target_compile_definitions(${name} PRIVATE
       SIMUCAL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
@@ -75,6 +84,7 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(simulator_test tests/simulator_test.cc)
   simucal_test(io_test tests/io_test.cc)
   simucal_test(closed_form_test tests/closed_form_test.cc)
+  simucal_test(joint_test tests/joint_test.cc)
   simucal_test(cli_test tests/cli_test.cc)
   add_dependencies(cli_test simucal)
 endif()

@@ -81,6 +81,12 @@ void WriteReportJson(const Report& report, const std::string& path) {
       params[ParamTable()[i].name] = p;
     }
     r["parameters"] = params;
+    if (run.fit) {
+      r["fit"] = {{"chi_square", run.fit->chi_square},
+                  {"degrees_of_freedom", run.fit->degrees_of_freedom},
+                  {"residuals", run.fit->residuals},
+                  {"noise", run.fit->noise}};
+    }
     if (!run.iterations.empty()) {
       r["iterations"] = OrderedJson::array();
       for (const Params& it : run.iterations) r["iterations"].push_back({{"parameters", ValuesJson(it)}});
@@ -121,6 +127,14 @@ Report ReadReportJson(const std::string& path) {
       }
       if (p.contains("observable")) e.observable = p["observable"].get<bool>();
       if (p.contains("reason")) e.reason = p["reason"].get<std::string>();
+    }
+    if (r.contains("fit") && r["fit"].is_object()) {
+      FitStats f;
+      f.chi_square = r["fit"].value("chi_square", 0.0);
+      f.degrees_of_freedom = r["fit"].value("degrees_of_freedom", 0);
+      f.residuals = r["fit"].value("residuals", 0);
+      f.noise = r["fit"].value("noise", "");
+      run.fit = f;
     }
     if (r.contains("iterations")) {
       for (const auto& it : r["iterations"]) {
@@ -175,6 +189,36 @@ std::string FormatRunTable(const RunReport& run, const Params* truth) {
       out += buf;
     }
     if (!e.observable) out += "  not observable: " + e.reason;
+    out += "\n";
+  }
+  return out;
+}
+
+std::string FormatCrossCheck(const RunReport& joint, const Params* sequential, const Params* scalar) {
+  std::string out;
+  char buf[320];
+  std::snprintf(buf, sizeof(buf), "%-18s %-7s %12s %10s | %12s %8s %8s | %12s %8s %8s\n", "parameter", "unit",
+                "joint", "+- sigma", "sequential", "d/sigma", "d %", "scalar", "d/sigma", "d %");
+  out += buf;
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    const NaturalUnit u = NaturalUnitOf(info);
+    const ParamEstimate& e = joint.parameters[i];
+    const double sigma = e.sigma.value_or(std::nan(""));
+    std::snprintf(buf, sizeof(buf), "%-18s %-7s %12.4f %10.4f", info.name, u.name, e.value * u.per_si,
+                  sigma * u.per_si);
+    out += buf;
+    for (const Params* other : {sequential, scalar}) {
+      if (other == nullptr) {
+        std::snprintf(buf, sizeof(buf), " | %12s %8s %8s", "n/a", "", "");
+      } else {
+        const double v = ParamValue(*other, i);
+        const double d = v - e.value;
+        std::snprintf(buf, sizeof(buf), " | %12.4f %8.2f %8.2f", v * u.per_si, d / sigma,
+                      100.0 * d / std::abs(e.value));
+      }
+      out += buf;
+    }
     out += "\n";
   }
   return out;

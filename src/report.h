@@ -20,8 +20,17 @@ struct ParamEstimate {
   std::string reason;               // why not observable
 };
 
+// Goodness of fit of a least-squares method (extension of the contract).
+struct FitStats {
+  double chi_square = 0.0;  // twice the final cost of the whitened problem
+  int degrees_of_freedom = 0;
+  int residuals = 0;
+  std::string noise;  // where the whitening noise came from
+};
+
 struct RunReport {
   std::string name;
+  std::optional<FitStats> fit;
   std::array<ParamEstimate, kNumParams> parameters;
   std::vector<Params> iterations;  // iterative methods only
 
@@ -44,5 +53,10 @@ Report ReadReportJson(const std::string& path);
 // The readable table of one run on stdout-ready text: natural units, the
 // iterations side by side, and the truth with the error when given.
 std::string FormatRunTable(const RunReport& run, const Params* truth);
+
+// The cross-check of methods (the paper's Table 1 layout): the joint value
+// with its sigma beside each closed-form value (null: not available) and
+// its difference from the joint one in sigma units and in %.
+std::string FormatCrossCheck(const RunReport& joint, const Params* sequential, const Params* scalar);
 
 }  // namespace simucal

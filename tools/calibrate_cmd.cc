@@ -1,10 +1,12 @@
 // simucal calibrate: one calibration per run of a campaign, REPORT.json and
 // a readable table on stdout.
 #include <cstdio>
+#include <optional>
 #include <string>
 
 #include <gflags/gflags.h>
 
+#include "problems/joint_calibration.h"
 #include "src/closed_form.h"
 #include "src/error.h"
 #include "src/io/campaign_io.h"
@@ -13,8 +15,8 @@
 #include "src/report.h"
 #include "tools/commands.h"
 
-DEFINE_string(method, "sequential", "sequential | scalar (closed-form methods of the paper)");
-DEFINE_int32(iterations, 2, "closed-form iterations (the paper uses 2)");
+DEFINE_string(method, "joint", "joint (the Ceres batch estimator, with sigmas) | sequential | scalar (the paper's closed-form methods)");
+DEFINE_int32(iterations, 2, "closed-form iterations (the paper uses 2); for joint, those of the cross-check");
 DEFINE_string(run, "", "calibrate only this run (default: every run of campaign.yaml)");
 DEFINE_bool(scalar_all_statics, false, "scalar method: use every static, not only the nine set-up attitudes");
 DEFINE_bool(scalar_programmed, false,
@@ -23,25 +25,46 @@ DEFINE_bool(programmed_azimuth, false,
             "gyro stages: north from the plan instead of the gyros' Earth-rate reading (MEMS units)");
 DEFINE_bool(series_in_direct, false, "the statics of the rotation series join stages 1 and 3");
 DEFINE_bool(quiet, false, "no table on stdout");
+DEFINE_double(robust_loss, 0.0,
+              "joint: Huber loss scale in sigmas on every residual, for outliers (0: plain least squares)");
 
 DECLARE_string(campaign);
 DECLARE_string(out);
 
 namespace simucal::tools {
 
+namespace {
+
+const Params* TruthOf(const Campaign& campaign, const std::string& run) {
+  if (!campaign.truth) return nullptr;
+  auto it = campaign.truth->runs.find(run);
+  return it == campaign.truth->runs.end() ? nullptr : &it->second.params;
+}
+
+// A closed-form calibration for the cross-check, or nothing when the plan
+// does not support the method.
+std::optional<ClosedFormResult> TryClosedForm(ClosedFormMethod method, const RunMeasurements& m,
+                                              const Plan& plan, const Site& site,
+                                              const ClosedFormOptions& options, std::string* why) {
+  try {
+    return CalibrateClosedForm(method, m, plan, site, options);
+  } catch (const InputError& e) {
+    *why = e.what();
+    return std::nullopt;
+  }
+}
+
+}  // namespace
+
 int RunCalibrate() {
   if (FLAGS_campaign.empty()) throw InputError("--campaign is required (the campaign folder)");
   if (FLAGS_out.empty()) throw InputError("--out is required (the REPORT.json to write)");
-  ClosedFormMethod method;
-  if (FLAGS_method == "sequential") {
-    method = ClosedFormMethod::kSequential;
-  } else if (FLAGS_method == "scalar") {
+  const bool joint = FLAGS_method == "joint";
+  ClosedFormMethod method = ClosedFormMethod::kSequential;
+  if (FLAGS_method == "scalar") {
     method = ClosedFormMethod::kScalar;
-  } else if (FLAGS_method == "joint") {
-    throw InputError("--method joint: the joint estimator is not available in this version; "
-                     "use sequential or scalar");
-  } else {
-    throw InputError("--method must be sequential or scalar, not '" + FLAGS_method + "'");
+  } else if (!joint && FLAGS_method != "sequential") {
+    throw InputError("--method must be joint, sequential or scalar, not '" + FLAGS_method + "'");
   }
   ClosedFormOptions options;
   options.iterations = FLAGS_iterations;
@@ -52,48 +75,79 @@ int RunCalibrate() {
   if (options.iterations < 1 || options.iterations > 20) {
     throw InputError("--iterations must be between 1 and 20");
   }
+  if (FLAGS_robust_loss < 0.0) throw InputError("--robust_loss must not be negative");
+  JointOptions joint_options;
+  joint_options.robust_loss_scale = FLAGS_robust_loss;
 
   std::fprintf(stderr, "reading %s ...\n", FLAGS_campaign.c_str());
   const Campaign campaign = LoadCampaign(FLAGS_campaign);
   if (!campaign.plan) {
     throw InputError(FLAGS_campaign, 0,
-                     "no plan.yaml: a handheld session needs the joint method, not available in this version");
+                     "no plan.yaml: handheld sessions (no turntable) are not supported in this version");
   }
+  const Plan& plan = *campaign.plan;
   Report report;
   report.method = FLAGS_method;
   report.campaign = FLAGS_campaign;
+  std::string text;  // printed only once every run succeeded
+  char buf[512];
+  std::snprintf(buf, sizeof(buf), "campaign %s, method %s, g = %.8f m/s^2, latitude %.4f deg\n",
+                FLAGS_campaign.c_str(), FLAGS_method.c_str(), campaign.site.gravity_mps2,
+                campaign.site.latitude_rad / kDegToRad);
+  text += buf;
   for (const RunData& run : campaign.runs) {
     if (!FLAGS_run.empty() && run.name != FLAGS_run) continue;
     if (!run.segments) {
       throw InputError(JoinPath(JoinPath(FLAGS_campaign, run.name), "segments.csv"), 0,
                        "missing: this version needs the segments of every run");
     }
-    const RunMeasurements m = ExtractMeasurements(run.log, *run.segments, *campaign.plan, run.imu_path);
-    std::fprintf(stderr, "%s: %zu statics, %zu turns, %s method, %d iterations\n", run.name.c_str(),
-                 m.statics.size(), m.turns.size(), FLAGS_method.c_str(), options.iterations);
-    const ClosedFormResult r = CalibrateClosedForm(method, m, *campaign.plan, campaign.site, options);
-    RunReport rr;
-    rr.name = run.name;
-    rr.SetValues(r.parameters);
-    rr.iterations = r.iterations;
+    const RunMeasurements m = ExtractMeasurements(run.log, *run.segments, plan, run.imu_path);
+    std::fprintf(stderr, "%s: %zu statics, %zu turns, %s method ...\n", run.name.c_str(), m.statics.size(),
+                 m.turns.size(), FLAGS_method.c_str());
+    const Params* truth = TruthOf(campaign, run.name);
+    if (!joint) {
+      const ClosedFormResult r = CalibrateClosedForm(method, m, plan, campaign.site, options);
+      RunReport rr;
+      rr.name = run.name;
+      rr.SetValues(r.parameters);
+      rr.iterations = r.iterations;
+      report.runs.push_back(rr);
+      text += "\nrun " + run.name + (truth ? " (truth.json present: truth and error shown)" : "") +
+              "\niter k: the residual model found by iteration k; estimate: their composition\n" +
+              FormatRunTable(rr, truth);
+      continue;
+    }
+    const JointRun jr = CalibrateJoint(m, &plan, campaign.config, campaign.site, joint_options);
+    RunReport rr = MakeJointRunReport(run.name, jr.result);
+    FitStats fit;
+    fit.chi_square = 2.0 * jr.result.final_cost;
+    fit.degrees_of_freedom = jr.result.degrees_of_freedom;
+    fit.residuals = jr.result.residuals;
+    fit.noise = jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise";
+    rr.fit = fit;
     report.runs.push_back(rr);
+    std::string why_seq, why_sca;
+    const auto seq = TryClosedForm(ClosedFormMethod::kSequential, m, plan, campaign.site, options, &why_seq);
+    const auto sca = TryClosedForm(ClosedFormMethod::kScalar, m, plan, campaign.site, options, &why_sca);
+    text += "\nrun " + run.name + (truth ? " (truth.json present: truth and error shown)" : "") + "\n" +
+            FormatRunTable(rr, truth);
+    std::snprintf(buf, sizeof(buf),
+                  "fit: chi-square %.1f for %d degrees of freedom (%.2f per dof; 1 expected), noise %s "
+                  "(ARW %.4g deg/sqrt(h), VRW %.4g m/s/sqrt(h)); start: %s; %d solver iterations, "
+                  "%d re-integrations of the turns\n",
+                  fit.chi_square, fit.degrees_of_freedom, fit.chi_square / fit.degrees_of_freedom,
+                  fit.noise.c_str(), jr.noise.arw_rad_sqrt_s * 60.0 / kDegToRad, jr.noise.vrw_mps_sqrt_s * 60.0,
+                  jr.start_method.c_str(), jr.result.solver_iterations, jr.result.relinearizations);
+    text += buf;
+    text += "\ncross-check (" + std::to_string(options.iterations) +
+            " closed-form iterations; d = closed-form minus joint):\n" +
+            FormatCrossCheck(rr, seq ? &seq->parameters : nullptr, sca ? &sca->parameters : nullptr);
+    if (!seq) text += "sequential: " + why_seq + "\n";
+    if (!sca) text += "scalar: " + why_sca + "\n";
   }
   if (report.runs.empty()) throw InputError("--run '" + FLAGS_run + "' is not a run of " + FLAGS_campaign);
   WriteReportJson(report, FLAGS_out);
-  if (!FLAGS_quiet) {
-    std::printf("campaign %s, method %s, g = %.8f m/s^2, latitude %.4f deg\n", FLAGS_campaign.c_str(),
-                FLAGS_method.c_str(), campaign.site.gravity_mps2, campaign.site.latitude_rad / kDegToRad);
-    std::printf("iter k: the residual model found by iteration k; estimate: their composition\n");
-    for (const RunReport& rr : report.runs) {
-      const Params* truth = nullptr;
-      if (campaign.truth) {
-        auto it = campaign.truth->runs.find(rr.name);
-        if (it != campaign.truth->runs.end()) truth = &it->second.params;
-      }
-      std::printf("\nrun %s%s\n%s", rr.name.c_str(), truth ? " (truth.json present: truth and error shown)" : "",
-                  FormatRunTable(rr, truth).c_str());
-    }
-  }
+  if (!FLAGS_quiet) std::fputs(text.c_str(), stdout);
   std::printf("\nwrote %s\n", FLAGS_out.c_str());
   return 0;
 }

@@ -1,0 +1,60 @@
+#include "problems/joint_calibration.h"
+
+#include <cmath>
+
+#include "src/closed_form.h"
+#include "src/error.h"
+
+namespace simucal {
+
+JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
+                        const Site& site, const JointOptions& options) {
+  JointRun run;
+  run.start_method = "zero";
+  if (plan != nullptr) {
+    for (ClosedFormMethod method : {ClosedFormMethod::kScalar, ClosedFormMethod::kSequential}) {
+      try {
+        run.start = CalibrateClosedForm(method, m, *plan, site, ClosedFormOptions{}).parameters;
+        run.start_method = ClosedFormMethodName(method);
+        break;
+      } catch (const InputError&) {
+        // The plan lacks what this method needs: try the next start.
+      }
+    }
+  }
+  run.noise = ResolveNoise(config.noise, m);
+  JointInput in;
+  in.measurements = &m;
+  in.plan = plan;
+  in.site = site;
+  in.noise = run.noise;
+  in.turntable_accuracy_deg = config.turntable_accuracy_deg;
+  in.expected = config.expected;
+  in.initial = run.start;
+  // North from the gyros when the mean of a static resolves Earth rate well.
+  const double min_duration = [&] {
+    double d = 1e300;
+    for (const StaticMeasurement& s : m.statics) d = std::min(d, s.duration_s);
+    return d;
+  }();
+  const bool gyro_north = run.noise.arw_rad_sqrt_s / std::sqrt(min_duration) < 0.1 * site.EarthRate().norm();
+  in.initial_attitudes = InitialAttitudes(m, plan, run.start, gyro_north);
+  run.result = SolveJoint(in, options);
+  return run;
+}
+
+RunReport MakeJointRunReport(const std::string& name, const JointResult& r) {
+  RunReport rr;
+  rr.name = name;
+  rr.SetValues(r.params);
+  for (int i = 0; i < kNumParams; ++i) {
+    ParamEstimate& e = rr.parameters[i];
+    e.has_sigma = true;
+    if (std::isfinite(r.sigma[i])) e.sigma = r.sigma[i];
+    e.observable = r.observable[i];
+    e.reason = r.reason[i];
+  }
+  return rr;
+}
+
+}  // namespace simucal

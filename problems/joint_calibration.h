@@ -1,0 +1,30 @@
+// The joint calibration of one run, end to end: closed-form start, joint
+// solve, observability, and the report entry.
+#pragma once
+
+#include <string>
+
+#include "problems/joint_problem.h"
+#include "src/campaign.h"
+#include "src/measurements.h"
+#include "src/report.h"
+
+namespace simucal {
+
+struct JointRun {
+  JointResult result;
+  Params start;             // the closed-form solution the solve started from
+  std::string start_method; // which one ("scalar", "sequential" or "zero")
+  NoiseLevels noise;
+};
+
+// plan null: a handheld session. The start is the scalar method (two
+// iterations), else the sequential one, else zero when the plan supports
+// neither (e.g. no turns).
+JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
+                        const Site& site, const JointOptions& options);
+
+// The report entry of a joint result (value, sigma, observability).
+RunReport MakeJointRunReport(const std::string& name, const JointResult& r);
+
+}  // namespace simucal

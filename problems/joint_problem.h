@@ -1,0 +1,95 @@
+// The joint batch estimator (method.md 6): one Ceres problem per run with
+// every static (accelerometer and gyro means), every turn (preintegrated
+// strapdown link between the attitudes around it) and a prior on every
+// set-up attitude; parameter blocks for the 9 accelerometer and 12 gyro
+// parameters and one attitude per static on the quaternion manifold.
+// Every residual is whitened, so twice the final cost is a chi-square with
+// (residuals - free parameters) degrees of freedom, and the covariance of
+// the 21 parameters is the inverse of the information.
+//
+// Gauge: the instrument frame is defined by the accelerometers (their xy,
+// xz, yz angles are zero by construction and are not parameters), and
+// gravity plus Earth rate fix every attitude, so the problem has no free
+// gauge; the attitude priors carry the table's stated accuracy only.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "src/campaign.h"
+#include "src/measurements.h"
+#include "src/params.h"
+#include "src/plan.h"
+
+namespace simucal {
+
+// White-noise levels used for whitening, SI.
+struct NoiseLevels {
+  double arw_rad_sqrt_s = 0.0;
+  double vrw_mps_sqrt_s = 0.0;
+  bool measured = false;  // from the statics' scatter, not campaign.yaml
+};
+
+// campaign.yaml's noise when given, otherwise the median over statics and
+// axes of the single-sample scatter times sqrt(dt).
+NoiseLevels ResolveNoise(const std::optional<NoiseSpec>& given, const RunMeasurements& m);
+
+struct JointOptions {
+  // Huber loss on every residual, scale in whitened units (0: none).
+  double robust_loss_scale = 0.0;
+  int max_iterations = 200;
+  // Re-integrate the turns at the current parameters when the first-order
+  // correction of some turn exceeds this angle: its second-order error is
+  // then below 1e-11 rad (issue 4: re-integrate only when far).
+  double relinearize_angle_rad = 1e-5;
+  int max_relinearizations = 5;
+  bool attitude_covariance = false;
+  // Floors of the whitening sigmas, so that noise-free data still solve:
+  // static means (m/s^2, rad/s), turns and priors (rad).
+  double floor_acc_mps2 = 1e-9;
+  double floor_gyro_radps = 1e-13;
+  double floor_turn_rad = 1e-10;
+  double floor_prior_rad = 1e-6;
+};
+
+struct JointInput {
+  const RunMeasurements* measurements = nullptr;
+  const Plan* plan = nullptr;  // null: a handheld session (no turns, no priors)
+  Site site;
+  NoiseLevels noise;
+  double turntable_accuracy_deg = 2.0;
+  std::optional<ExpectedMagnitudes> expected;
+  Params initial;                           // e.g. the closed-form solution
+  std::vector<Mat3<double>> initial_attitudes;  // one per static
+};
+
+struct JointResult {
+  Params params;
+  std::array<double, kNumParams> sigma;     // NaN where rank-deficient
+  std::array<bool, kNumParams> observable;
+  std::array<std::string, kNumParams> reason;
+  Eigen::Matrix<double, kNumParams, kNumParams> covariance;
+  std::vector<Mat3<double>> attitudes;      // one per static
+  std::vector<Vec3<double>> attitude_sigma_rad;  // when requested (tangent space, n)
+  double final_cost = 0.0;                  // Ceres cost: half the chi-square
+  int residuals = 0;
+  int degrees_of_freedom = 0;
+  int solver_iterations = 0;
+  int relinearizations = 0;
+  std::string solver_report;
+};
+
+// The attitudes the closed-form calibration implies: TRIAD on the corrected
+// means, north from the gyros' Earth-rate reading or (gyro_north false)
+// from the plan.
+std::vector<Mat3<double>> InitialAttitudes(const RunMeasurements& m, const Plan* plan, const Params& calib,
+                                           bool gyro_north);
+
+// Builds and solves the problem; throws InputError when Ceres fails.
+JointResult SolveJoint(const JointInput& input, const JointOptions& options);
+
+}  // namespace simucal

@@ -1,0 +1,163 @@
+// The joint estimator: functor Jacobians, preintegration, recovery of the
+// truth, chi-square cost, observability.
+#include <cmath>
+#include <cstdio>
+
+#include <ceres/gradient_checker.h>
+#include <ceres/manifold.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "cost_functions/attitude_prior_cost.h"
+#include "cost_functions/static_cost.h"
+#include "cost_functions/turn_cost.h"
+#include "problems/joint_calibration.h"
+#include "src/closed_form.h"
+#include "src/random.h"
+#include "src/sensor_model.h"
+#include "src/simulator.h"
+#include "src/strapdown.h"
+#include "src/turn_preintegration.h"
+
+namespace simucal {
+namespace {
+
+SimulatorOptions Short(uint64_t seed) {
+  SimulatorOptions o;
+  o.seed = seed;
+  o.rate_hz = 50.0;
+  o.static_s = 20.0;
+  o.turn_s = 10.0;
+  o.move_s = 2.0;
+  return o;
+}
+
+struct Case {
+  SimulatedCampaign campaign;
+  RunMeasurements m;
+  const Params& truth() const { return campaign.runs[0].truth.params; }
+};
+
+Case Make(const SimulatorOptions& o) {
+  Case c{Simulate(o), {}};
+  c.m = ExtractMeasurements(c.campaign.runs[0].log, c.campaign.runs[0].segments, c.campaign.plan, "sim");
+  return c;
+}
+
+JointRun SolveCase(const Case& c, const JointOptions& opt = {}) {
+  return CalibrateJoint(c.m, &c.campaign.plan, c.campaign.config, c.campaign.site, opt);
+}
+
+// Checks a cost function's Jacobians against numeric differentiation, with
+// the quaternion manifold on the attitude blocks.
+void ExpectJacobiansMatch(ceres::CostFunction* cost, const std::vector<double*>& params,
+                          const std::vector<bool>& is_quaternion) {
+  ceres::QuaternionManifold quaternion;
+  std::vector<const ceres::Manifold*> manifolds;
+  for (bool q : is_quaternion) manifolds.push_back(q ? &quaternion : nullptr);
+  ceres::NumericDiffOptions nd;
+  nd.relative_step_size = 1e-7;
+  ceres::GradientChecker checker(cost, &manifolds, nd);
+  ceres::GradientChecker::ProbeResults results;
+  checker.Probe(params.data(), 1e-6, &results);
+  ASSERT_TRUE(results.return_value);
+  // Entry-wise relative errors are meaningless for entries 1e-17 of the
+  // block's scale: compare each block's error to its largest entry. Central
+  // differences with a 1e-7 relative step are good to about 1e-7 of it.
+  for (size_t b = 0; b < params.size(); ++b) {
+    const Eigen::MatrixXd& ana = results.local_jacobians[b];
+    const Eigen::MatrixXd& num = results.local_numeric_jacobians[b];
+    const double scale = std::max(ana.cwiseAbs().maxCoeff(), 1e-300);
+    EXPECT_LT((ana - num).cwiseAbs().maxCoeff() / scale, 1e-6) << "block " << b << "\n"
+                                                                << ana << "\nnumeric\n" << num;
+  }
+  delete cost;
+}
+
+TEST(JointFunctorTest, JacobiansAgreeWithNumericDifferentiation) {
+  NormalStream rng(77);
+  for (double angle_scale : {0.0, 1e-8, 0.3}) {
+    double acc[kAccBlockSize], gyro[kGyroBlockSize];
+    for (double& a : acc) a = 1e-3 * rng.Normal();
+    for (double& g : gyro) g = 1e-4 * rng.Normal();
+    const Mat3<double> l1 =
+        ExpSO3<double>(Vec3<double>(rng.Normal(), rng.Normal(), rng.Normal()) * angle_scale);
+    const Mat3<double> l2 = RotationAbout<double>(Vec3<double>(1, 0, 0), 3.0) * l1;
+    double q1[4], q2[4];
+    AttitudeToQuaternion(l1, q1);
+    AttitudeToQuaternion(l2, q2);
+    const Vec3<double> sigma(1e-5, 2e-5, 3e-5);
+    ExpectJacobiansMatch(StaticAccCost::Create(Vec3<double>(0.1, 9.8, 0.2), sigma, Vec3<double>(0, 9.81, 0)),
+                         {acc, q1}, {false, true});
+    ExpectJacobiansMatch(StaticGyroCost::Create(Vec3<double>(4e-5, 6e-5, 1e-6), Vec3<double>::Constant(1e-7),
+                                                Vec3<double>(4e-5, 6e-5, 0)),
+                         {gyro, q1}, {false, true});
+    ExpectJacobiansMatch(AttitudePriorCost::Create(l1 * ExpSO3<double>(Vec3<double>(0.01, 0.02, -0.01)), 0.02),
+                         {q1}, {true});
+    // A turn preintegrated at a point other than gyro.
+    TurnMeasurement turn;
+    for (int k = 0; k < 100; ++k) {
+      turn.dtheta.push_back(Vec3<double>(0.03, 0.001, -0.002));
+      turn.dt_s.push_back(0.01);
+      turn.dv.push_back(Vec3<double>::Zero());
+    }
+    const PreintegratedTurn pre = Preintegrate(turn, Triad{});
+    ExpectJacobiansMatch(TurnCost::Create(pre, Vec3<double>(4e-5, 6e-5, 0), 1e-5), {gyro, q1, q2},
+                         {false, true, true});
+  }
+}
+
+TEST(PreintegrationTest, FirstOrderCorrectionMatchesReintegration) {
+  const Case c = Make(Short(5));
+  const TurnMeasurement& turn = c.m.turns[0];
+  const Triad& truth = c.truth().gyro;
+  const PreintegratedTurn at_zero = Preintegrate(turn, Triad{});
+  const PreintegratedTurn at_truth = Preintegrate(turn, truth);
+  double block[kGyroBlockSize];
+  GyroToBlock(truth, block);
+  const Eigen::Map<const Eigen::Matrix<double, kGyroBlockSize, 1>> p(block);
+  const Mat3<double> predicted = at_zero.body * ExpSO3<double>(at_zero.jacobian * (p - at_zero.p0));
+  const double step = CorrectionAngle(at_zero, block);
+  const double err = AngleBetween(predicted, at_truth.body);
+  // The correction (~1e-4 rad for nav-grade parameters over a 180-degree
+  // turn) is right to second order: the error is below step^2.
+  EXPECT_GT(step, 1e-5);
+  EXPECT_LT(err, step * step);
+}
+
+TEST(JointTest, NoiseFreeRoughTableGivesTheTruthFarBelowTheNoise) {
+  SimulatorOptions o = Short(11);
+  o.roughness_deg = 3.0;
+  o.noise = NoiseSpec{};
+  const Case c = Make(o);
+  const JointRun r = SolveCase(c);
+  // The navigation-grade sigmas of the same plan (the joint covariance with
+  // the nav preset's noise): the noise-free error must be 100 times smaller.
+  SimulatorOptions noisy = Short(11);
+  noisy.roughness_deg = 3.0;
+  const Case cn = Make(noisy);
+  const JointRun rn = SolveCase(cn);
+  for (int i = 0; i < kNumParams; ++i) {
+    const double err = ParamValue(r.result.params, i) - ParamValue(c.truth(), i);
+    EXPECT_LT(std::abs(err), rn.result.sigma[i] / 100.0) << ParamTable()[i].name;
+  }
+}
+
+TEST(JointTest, NoisyCampaignChiSquareAndErrorsWithinSigma) {
+  const Case c = Make(Short(12));
+  const JointRun r = SolveCase(c);
+  const double chi2 = 2.0 * r.result.final_cost;
+  const int dof = r.result.degrees_of_freedom;
+  std::printf("chi2 %.1f dof %d relinearizations %d iterations %d\n", chi2, dof, r.result.relinearizations,
+              r.result.solver_iterations);
+  // chi-square with dof degrees of freedom: mean dof, sigma sqrt(2 dof).
+  EXPECT_NEAR(chi2, dof, 4.0 * std::sqrt(2.0 * dof));
+  for (int i = 0; i < kNumParams; ++i) {
+    const double z = (ParamValue(r.result.params, i) - ParamValue(c.truth(), i)) / r.result.sigma[i];
+    std::printf("%-18s z %+.2f sigma %.3e\n", ParamTable()[i].name, z, r.result.sigma[i]);
+    EXPECT_LT(std::abs(z), 4.5) << ParamTable()[i].name;
+  }
+}
+
+}  // namespace
+}  // namespace simucal
