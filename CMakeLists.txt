@@ -51,14 +51,16 @@ target_link_libraries(simucal_core PUBLIC Eigen3::Eigen glog::glog Ceres::ceres
 add_library(simucal_problems STATIC
   problems/joint_problem.cc
   problems/joint_calibration.cc
+  problems/joint_study.cc
 )
-target_link_libraries(simucal_problems PUBLIC simucal_core Ceres::ceres)
+target_link_libraries(simucal_problems PUBLIC simucal_core Ceres::ceres Threads::Threads)
 
 # tools/: the command line; the only place that reads flags.
 add_executable(simucal
   tools/simucal_main.cc
   tools/simulate_cmd.cc
   tools/calibrate_cmd.cc
+  tools/consistency_cmd.cc
   tools/flags_help.cc
   tools/common_flags.cc
 )

@@ -161,3 +161,36 @@ TEST(JointTest, NoisyCampaignChiSquareAndErrorsWithinSigma) {
 
 }  // namespace
 }  // namespace simucal
+
+namespace simucal {
+namespace {
+
+TEST(JointTest, WithoutTurnsGyroScalesAndAnglesAreMarkedNotObservable) {
+  SimulatorOptions o = Short(13);
+  Plan statics_only;
+  for (const Step& s : o.plan.steps) {
+    if (s.is_static()) statics_only.steps.push_back(s);
+  }
+  o.plan = statics_only;
+  const Case c = Make(o);
+  ASSERT_TRUE(c.campaign.config.expected.has_value());
+  const JointRun r = SolveCase(c);
+  EXPECT_EQ(r.start_method, "zero");  // stage 4 has no turns: no closed-form start
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    const bool gyro_turn_param = info.sensor == Sensor::kGyro && info.field != Field::kBias;
+    EXPECT_EQ(r.result.observable[i], !gyro_turn_param) << info.name << " sigma " << r.result.sigma[i];
+    if (gyro_turn_param) {
+      // Earth rate alone gives a numeric sigma, far above the expected magnitude.
+      EXPECT_TRUE(std::isfinite(r.result.sigma[i])) << info.name;
+      EXPECT_GT(r.result.sigma[i], c.campaign.config.expected->ForParam(i)) << info.name;
+      EXPECT_THAT(r.result.reason[i], ::testing::HasSubstr("needs turns of the rotation series"));
+    } else {
+      const double z = (ParamValue(r.result.params, i) - ParamValue(c.truth(), i)) / r.result.sigma[i];
+      EXPECT_LT(std::abs(z), 4.5) << info.name;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace simucal

@@ -5,19 +5,25 @@
 #include <string>
 #include <vector>
 
+#include "src/simulator.h"
+
 namespace simucal::tools {
 
 struct Command {
   const char* name;
   const char* summary;
   const char* source_file;  // the file whose flags belong to the command
-  std::vector<std::string> shared_flags;  // flags of common_flags.cc it uses
+  std::vector<std::string> shared_flags;  // flags of other files it uses
   int (*run)();             // after flags are parsed; throws InputError
 };
 
 const std::vector<Command>& Commands();
 
 int RunSimulate();
+int RunConsistency();
+
+// The simulator options the simulate flags describe (shared by the studies).
+SimulatorOptions SimulatorOptionsFromFlags();
 int RunCalibrate();
 
 // Prints the usage of a command: its flags with type, default and meaning.

@@ -23,6 +23,14 @@ const std::vector<Command>& Commands() {
        "simulate_cmd.cc", {"out"}, &RunSimulate},
       {"calibrate", "calibrate every run of a campaign; REPORT.json and a table",
        "calibrate_cmd.cc", {"campaign", "out"}, &RunCalibrate},
+      {"consistency",
+       "Monte Carlo of simulated campaigns: joint sigmas against the spread of its errors (NEES), "
+       "joint against closed-form RMS errors, convergence of the closed-form iterations",
+       "consistency_cmd.cc",
+       {"seed", "preset", "plan", "roughness_deg", "turn_axis_roughness_deg", "turn_angle_rel", "rate_hz",
+        "output", "static_s", "turn_s", "move_s", "pad_s", "arw_deg_sqrt_h", "vrw_mps_sqrt_h", "noise_free",
+        "latitude_deg", "height_m", "gravity_mps2"},
+       &RunConsistency},
   };
   return commands;
 }
@@ -40,9 +48,8 @@ void PrintCommandHelp(const Command& command) {
   std::vector<gflags::CommandLineFlagInfo> flags;
   gflags::GetAllFlags(&flags);
   for (const auto& f : flags) {
-    const bool shared = EndsWith(f.filename, "common_flags.cc") &&
-                        std::find(command.shared_flags.begin(), command.shared_flags.end(), f.name) !=
-                            command.shared_flags.end();
+    const bool shared = std::find(command.shared_flags.begin(), command.shared_flags.end(), f.name) !=
+                        command.shared_flags.end();
     if (!shared && !EndsWith(f.filename, command.source_file)) continue;
     std::printf("  --%s (%s, default %s)\n      %s\n", f.name.c_str(), f.type.c_str(),
                 f.default_value.empty() ? "\"\"" : f.default_value.c_str(), f.description.c_str());

@@ -46,8 +46,7 @@ DECLARE_string(out);
 
 namespace simucal::tools {
 
-int RunSimulate() {
-  if (FLAGS_out.empty()) throw InputError("--out is required (the campaign folder to write)");
+SimulatorOptions SimulatorOptionsFromFlags() {
   SimulatorOptions o;
   o.preset = FLAGS_preset;
   o.runs = FLAGS_runs;
@@ -81,6 +80,12 @@ int RunSimulate() {
   o.height_m = FLAGS_height_m;
   if (FLAGS_gravity_mps2 > 0.0) o.gravity_mps2 = FLAGS_gravity_mps2;
   if (!FLAGS_plan.empty()) o.plan = ReadPlanYaml(FLAGS_plan);
+  return o;
+}
+
+int RunSimulate() {
+  if (FLAGS_out.empty()) throw InputError("--out is required (the campaign folder to write)");
+  const SimulatorOptions o = SimulatorOptionsFromFlags();
 
   const auto start = std::chrono::steady_clock::now();
   std::fprintf(stderr, "simulating %d run(s) of the %s unit at %.6g Hz, table roughness %.6g deg...\n",

@@ -1,0 +1,87 @@
+#include "problems/joint_study.h"
+
+#include <atomic>
+#include <mutex>
+#include <thread>
+
+#include <Eigen/Cholesky>
+
+#include "problems/joint_calibration.h"
+#include "src/closed_form.h"
+#include "src/random.h"
+#include "src/sensor_model.h"
+
+namespace simucal {
+
+namespace {
+
+std::vector<Params> ComposedIterations(ClosedFormMethod method, const RunMeasurements& m, const Plan& plan,
+                                       const Site& site, int iterations) {
+  ClosedFormOptions o;
+  o.iterations = iterations;
+  const ClosedFormResult r = CalibrateClosedForm(method, m, plan, site, o);
+  std::vector<Params> out;
+  Params running;
+  for (size_t k = 0; k < r.iterations.size(); ++k) {
+    running = k == 0 ? r.iterations[0] : Compose(running, r.iterations[k]);
+    out.push_back(running);
+  }
+  return out;
+}
+
+JointTrial RunTrial(const JointStudyOptions& options, int trial) {
+  SimulatorOptions so = options.simulator;
+  so.runs = 1;
+  so.seed = MixSeed(options.seed, static_cast<uint64_t>(trial), 7);
+  const SimulatedCampaign c = Simulate(so);
+  const SimulatedRun& run = c.runs[0];
+  const RunMeasurements m = ExtractMeasurements(run.log, run.segments, c.plan, "simulated");
+  JointTrial t;
+  t.truth = run.truth.params;
+  const JointRun jr = CalibrateJoint(m, &c.plan, c.config, c.site, options.joint);
+  t.joint = jr.result.params;
+  t.sigma = jr.result.sigma;
+  t.covariance = jr.result.covariance;
+  t.chi_square = 2.0 * jr.result.final_cost;
+  t.degrees_of_freedom = jr.result.degrees_of_freedom;
+  Eigen::Matrix<double, kNumParams, 1> e;
+  for (int i = 0; i < kNumParams; ++i) e[i] = ParamValue(t.joint, i) - ParamValue(t.truth, i);
+  t.nees = e.dot(t.covariance.ldlt().solve(e));
+  t.sequential = ComposedIterations(ClosedFormMethod::kSequential, m, c.plan, c.site,
+                                    options.closed_form_iterations);
+  t.scalar = ComposedIterations(ClosedFormMethod::kScalar, m, c.plan, c.site, options.closed_form_iterations);
+  return t;
+}
+
+}  // namespace
+
+std::vector<JointTrial> RunJointStudy(const JointStudyOptions& options,
+                                      const std::function<void(int, int)>& progress) {
+  std::vector<JointTrial> out(options.trials);
+  std::atomic<int> next{0};
+  std::atomic<int> done{0};
+  std::mutex report;
+  std::exception_ptr failure;
+  auto worker = [&]() {
+    for (int i = next++; i < options.trials; i = next++) {
+      try {
+        out[i] = RunTrial(options, i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(report);
+        if (!failure) failure = std::current_exception();
+        next = options.trials;
+        return;
+      }
+      const int d = ++done;
+      std::lock_guard<std::mutex> lock(report);
+      if (progress) progress(d, options.trials);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int k = 0; k < std::max(1, options.threads); ++k) pool.emplace_back(worker);
+  for (std::thread& th : pool) th.join();
+  if (failure) std::rethrow_exception(failure);
+  return out;
+}
+
+}  // namespace simucal

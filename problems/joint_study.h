@@ -1,0 +1,44 @@
+// Monte Carlo studies of the joint estimator (issue 4): consistency of its
+// sigmas, its errors against the closed-form methods', and how the
+// closed-form iterations converge toward the joint solution. Trials run in
+// parallel threads; every trial is seeded from (seed, trial) and results
+// are kept in trial order, so they are bit-identical for any thread count.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "problems/joint_problem.h"
+#include "src/simulator.h"
+
+namespace simucal {
+
+struct JointStudyOptions {
+  SimulatorOptions simulator;  // runs = 1; seed replaced per trial
+  int trials = 500;
+  int threads = 2;
+  int closed_form_iterations = 4;  // for the convergence part
+  JointOptions joint;
+  uint64_t seed = 1;
+};
+
+struct JointTrial {
+  Params truth;
+  Params joint;
+  std::array<double, kNumParams> sigma{};
+  Eigen::Matrix<double, kNumParams, kNumParams> covariance;
+  double nees = 0.0;        // e^T C^-1 e over the 21 parameters
+  double chi_square = 0.0;  // twice the final cost
+  int degrees_of_freedom = 0;
+  // Closed-form estimates after 1..N iterations (composed), per method.
+  std::vector<Params> sequential, scalar;
+};
+
+// progress(done, total) is called from worker threads, serialised.
+std::vector<JointTrial> RunJointStudy(const JointStudyOptions& options,
+                                      const std::function<void(int, int)>& progress);
+
+}  // namespace simucal
