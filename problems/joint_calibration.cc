@@ -14,7 +14,12 @@ JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const Campai
   if (plan != nullptr) {
     for (ClosedFormMethod method : {ClosedFormMethod::kScalar, ClosedFormMethod::kSequential}) {
       try {
-        run.start = CalibrateClosedForm(method, m, *plan, site, ClosedFormOptions{}).parameters;
+        // One iteration is start enough: its errors (~1 % of the parameters)
+        // are far inside the joint problem's basin, and it halves the passes
+        // over the turn samples.
+        ClosedFormOptions start_options;
+        start_options.iterations = 1;
+        run.start = CalibrateClosedForm(method, m, *plan, site, start_options).parameters;
         run.start_method = ClosedFormMethodName(method);
         break;
       } catch (const InputError&) {

@@ -18,8 +18,8 @@ struct JointRun {
   NoiseLevels noise;
 };
 
-// plan null: a handheld session. The start is the scalar method (two
-// iterations), else the sequential one, else zero when the plan supports
+// plan null: a handheld session. The start is the scalar method (one
+// iteration), else the sequential one, else zero when the plan supports
 // neither (e.g. no turns).
 JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
                         const Site& site, const JointOptions& options);

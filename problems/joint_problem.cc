@@ -1,6 +1,7 @@
 #include "problems/joint_problem.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -20,6 +21,10 @@
 namespace simucal {
 
 namespace {
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
 
 double Median(std::vector<double> v) {
   if (v.empty()) return 0.0;
@@ -129,8 +134,11 @@ JointResult SolveJoint(const JointInput& in, const JointOptions& opt) {
   std::unique_ptr<ceres::Problem> problem;
   std::vector<PreintegratedTurn> turns(m.turns.size());
   for (int pass = 0;; ++pass) {
-    Triad gyro_now = GyroFromBlock(gyro);
+    const auto pre_start = std::chrono::steady_clock::now();
+    const Triad gyro_now = GyroFromBlock(gyro);
     for (size_t t = 0; t < m.turns.size(); ++t) turns[t] = Preintegrate(m.turns[t], gyro_now);
+    result.preintegration_s += SecondsSince(pre_start);
+    const auto solve_start = std::chrono::steady_clock::now();
 
     ceres::Problem::Options po;
     po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -177,6 +185,7 @@ JointResult SolveJoint(const JointInput& in, const JointOptions& opt) {
     so.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;
     ceres::Solve(so, problem.get(), &summary);
+    result.solve_s += SecondsSince(solve_start);
     if (!summary.IsSolutionUsable()) {
       throw InputError("joint solve failed: " + summary.message);
     }
@@ -190,6 +199,7 @@ JointResult SolveJoint(const JointInput& in, const JointOptions& opt) {
   }
 
   // Covariance of the 21 parameters (and attitudes on request).
+  const auto cov_start = std::chrono::steady_clock::now();
   std::vector<double*> blocks = {acc, gyro};
   for (auto& q : quat) blocks.push_back(q.data());
   const std::array<bool, kNumParams> deficient = RankDeficient(*problem, blocks);
@@ -242,6 +252,7 @@ JointResult SolveJoint(const JointInput& in, const JointOptions& opt) {
       result.attitude_sigma_rad.push_back(c.diagonal().cwiseMax(0.0).cwiseSqrt());
     }
   }
+  result.covariance_s = SecondsSince(cov_start);
   const int free_params = kAccBlockSize + kGyroBlockSize + 3 * static_cast<int>(quat.size());
   result.degrees_of_freedom = result.residuals - free_params;
   return result;

@@ -81,6 +81,11 @@ struct JointResult {
   int solver_iterations = 0;
   int relinearizations = 0;
   std::string solver_report;
+  // Where the time went (s): passes over the turn samples, Ceres solves,
+  // covariance and rank analysis.
+  double preintegration_s = 0.0;
+  double solve_s = 0.0;
+  double covariance_s = 0.0;
 };
 
 // The attitudes the closed-form calibration implies: TRIAD on the corrected

@@ -212,24 +212,17 @@ void Stage4GyroIndirect(const RunMeasurements& data, const Plan& plan, const Sit
     // Integrate, and accumulate the sensitivity of the attitude error phi(T)
     // (written in n) to the nine gyro parameters:
     //   phi(T) = -sum_k Exp(-Omega_n (T - t_k)) L_k D(dtheta_k) theta,
-    // from d(phi)/dt = -L domega_b - Omega_n x phi (method.md 5.5).
+    // from d(phi)/dt = -L domega_b - Omega_n x phi (method.md 5.5). With
+    // L_k = Exp(-Omega_n t_k) L0 B_k (src/strapdown.h) the Earth-rate factors
+    // combine into Exp(-Omega_n T): phi(T) = -Exp(-Omega_n T) L0 sum_k B_k D_k,
+    // B_k the body factor at the middle of sample k.
     StrapdownIntegrator<double> integ;
-    std::vector<Mat3<double>> l_mid(turn.dtheta.size());
-    std::vector<double> t_mid(turn.dtheta.size());
-    std::vector<Vec3<double>> dth(turn.dtheta.size());
+    Eigen::Matrix<double, 3, 9> body_sum = Eigen::Matrix<double, 3, 9>::Zero();
+    Eigen::Matrix<double, 3, 9> d = Eigen::Matrix<double, 3, 9>::Zero();
     for (size_t k = 0; k < turn.dtheta.size(); ++k) {
-      dth[k] = turn.dtheta[k] - gyro->bias * turn.dt_s[k];
-      const Mat3<double> l_before = integ.Attitude(l0, omega_n);
-      t_mid[k] = integ.elapsed_s() + 0.5 * turn.dt_s[k];
-      integ.Add(dth[k], turn.dt_s[k]);
-      const Mat3<double> l_after = integ.Attitude(l0, omega_n);
-      l_mid[k] = Orthonormalize(0.5 * (l_before + l_after));
-    }
-    const double total = integ.elapsed_s();
-    Eigen::Matrix<double, 3, 9> sens = Eigen::Matrix<double, 3, 9>::Zero();
-    for (size_t k = 0; k < dth.size(); ++k) {
-      const Vec3<double>& v = dth[k];
-      Eigen::Matrix<double, 3, 9> d = Eigen::Matrix<double, 3, 9>::Zero();
+      const Vec3<double> v = turn.dtheta[k] - gyro->bias * turn.dt_s[k];
+      const Mat3<double> mid = integ.body() * ExpSO3<double>(0.5 * v);
+      integ.Add(v, turn.dt_s[k]);
       d(0, 0) = v[0];
       d(1, 1) = v[1];
       d(2, 2) = v[2];
@@ -239,8 +232,10 @@ void Stage4GyroIndirect(const RunMeasurements& data, const Plan& plan, const Sit
       d(1, 6) = v[2];  // gam_yz
       d(2, 7) = v[0];  // gam_zx
       d(2, 8) = v[1];  // gam_zy
-      sens -= ExpSO3<double>(-omega_n * (total - t_mid[k])) * l_mid[k] * d;
+      body_sum += mid * d;
     }
+    const Eigen::Matrix<double, 3, 9> sens =
+        -(ExpSO3<double>(-omega_n * integ.elapsed_s()) * l0) * body_sum;
     const Vec3<double> f_n = integ.Attitude(l0, omega_n) * Correct(acc, after.acc_mps2);
     // dF_N = g phi_E, dF_E = -g phi_N.
     h.row(2 * t) = g * sens.row(2);

@@ -2,13 +2,17 @@
 #include <sys/wait.h>
 
 #include <cstdio>
+#include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "src/io/campaign_io.h"
+#include "src/report.h"
+#include "src/sensor_model.h"
 
 namespace simucal {
 namespace {
@@ -100,6 +104,85 @@ TEST(CliTest, BadArgumentsGiveAOneLineReasonAndNoOutput) {
   EXPECT_NE(r.code, 0);
   EXPECT_THAT(r.out, HasSubstr("unknown command 'frobnicate'"));
   EXPECT_FALSE(fs::exists(dir));
+}
+
+// A small simulated campaign shared by the calibrate tests.
+const fs::path& SmallCampaign() {
+  static const fs::path dir = [] {
+    const fs::path d = TempDir("small");
+    const Result r = RunSimucal("simulate --out " + d.string() +
+                                " --runs 2 --seed 4242 --static_s 10 --turn_s 5 --move_s 2 --rate_hz 50");
+    EXPECT_EQ(r.code, 0) << r.out;
+    return d;
+  }();
+  return dir;
+}
+
+TEST(CliTest, CalibrateJointWritesSigmasFitAndTheCrossCheck) {
+  const fs::path report = TempDir("joint.json");
+  const Result r = RunSimucal("calibrate --campaign " + SmallCampaign().string() + " --out " + report.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("+- sigma"));
+  EXPECT_THAT(r.out, HasSubstr("cross-check"));
+  EXPECT_THAT(r.out, HasSubstr("degrees of freedom"));
+  const Report rep = ReadReportJson(report.string());
+  EXPECT_EQ(rep.method, "joint");
+  ASSERT_EQ(rep.runs.size(), 2u);
+  for (const RunReport& run : rep.runs) {
+    EXPECT_TRUE(run.iterations.empty());  // the joint method has no iterations list
+    ASSERT_TRUE(run.fit.has_value());
+    for (const ParamEstimate& e : run.parameters) {
+      EXPECT_TRUE(e.has_sigma);
+      ASSERT_TRUE(e.sigma.has_value());
+      EXPECT_GT(*e.sigma, 0.0);
+      EXPECT_TRUE(e.observable);
+    }
+  }
+}
+
+TEST(CliTest, CalibrateSequentialIterationsComposeToTheParameters) {
+  const fs::path report = TempDir("seq.json");
+  const Result r = RunSimucal("calibrate --campaign " + SmallCampaign().string() +
+                              " --method sequential --iterations 3 --out " + report.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const Report rep = ReadReportJson(report.string());
+  for (const RunReport& run : rep.runs) {
+    ASSERT_EQ(run.iterations.size(), 3u);
+    // contract.md: composing the iterations in order gives parameters.
+    const Params composed = Compose(Compose(run.iterations[0], run.iterations[1]), run.iterations[2]);
+    const Params values = run.Values();
+    for (int i = 0; i < kNumParams; ++i) {
+      EXPECT_NEAR(ParamValue(composed, i), ParamValue(values, i), 1e-15 + 1e-12 * std::abs(ParamValue(values, i)))
+          << ParamTable()[i].name;
+    }
+    for (const ParamEstimate& e : run.parameters) EXPECT_FALSE(e.has_sigma);
+  }
+}
+
+TEST(CliTest, CalibrateBadInputNamesTheProblemAndWritesNoReport) {
+  const fs::path report = TempDir("bad.json");
+  Result r = RunSimucal("calibrate --out " + report.string());
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.out, HasSubstr("--campaign is required"));
+  r = RunSimucal("calibrate --campaign /nonexistent/campaign --out " + report.string());
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.out, HasSubstr("/nonexistent/campaign"));
+  r = RunSimucal("calibrate --campaign " + SmallCampaign().string() + " --method magic --out " + report.string());
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.out, HasSubstr("--method must be joint, sequential or scalar"));
+  // A campaign whose second run is broken: no partial report for the first.
+  const fs::path broken = TempDir("broken");
+  fs::copy(SmallCampaign(), broken, fs::copy_options::recursive);
+  fs::remove(broken / "run02" / "segments.csv");
+  {
+    std::ofstream seg(broken / "run02" / "segments.csv");
+    seg << "step,t_start,t_end\nA1,0.5,10.5\nNOPE,11,12\n";
+  }
+  r = RunSimucal("calibrate --campaign " + broken.string() + " --out " + report.string());
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.out, HasSubstr("segments.csv:3"));
+  EXPECT_THAT(r.out, HasSubstr("NOPE"));
+  EXPECT_FALSE(fs::exists(report));
 }
 
 }  // namespace
