@@ -19,14 +19,7 @@ std::vector<Params> ComposedIterations(ClosedFormMethod method, const RunMeasure
                                        const Site& site, int iterations) {
   ClosedFormOptions o;
   o.iterations = iterations;
-  const ClosedFormResult r = CalibrateClosedForm(method, m, plan, site, o);
-  std::vector<Params> out;
-  Params running;
-  for (size_t k = 0; k < r.iterations.size(); ++k) {
-    running = k == 0 ? r.iterations[0] : Compose(running, r.iterations[k]);
-    out.push_back(running);
-  }
-  return out;
+  return ComposeIterations(CalibrateClosedForm(method, m, plan, site, o).iterations);
 }
 
 JointTrial RunTrial(const JointStudyOptions& options, int trial) {

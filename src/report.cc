@@ -224,4 +224,40 @@ std::string FormatCrossCheck(const RunReport& joint, const Params* sequential, c
   return out;
 }
 
+std::string FormatConvergence(const RunReport& joint, const std::vector<IterationTrack>& tracks,
+                              std::string* csv) {
+  std::string out;
+  char buf[128];
+  std::snprintf(buf, sizeof(buf), "%-18s", "parameter");
+  out += buf;
+  for (const IterationTrack& t : tracks) {
+    for (size_t k = 0; k < t.composed.size(); ++k) {
+      std::snprintf(buf, sizeof(buf), " %12s", (t.method.substr(0, 3) + " it" + std::to_string(k + 1)).c_str());
+      out += buf;
+    }
+  }
+  out += "\n";
+  for (int i = 0; i < kNumParams; ++i) {
+    std::snprintf(buf, sizeof(buf), "%-18s", ParamTable()[i].name);
+    out += buf;
+    const ParamEstimate& e = joint.parameters[i];
+    const double sigma = e.sigma.value_or(std::nan(""));
+    for (const IterationTrack& t : tracks) {
+      for (size_t k = 0; k < t.composed.size(); ++k) {
+        const double d = (ParamValue(t.composed[k], i) - e.value) / sigma;
+        std::snprintf(buf, sizeof(buf), " %12.4f", d);
+        out += buf;
+        if (csv != nullptr) {
+          char row[256];
+          std::snprintf(row, sizeof(row), "%s,%s,%zu,%s,%.9g\n", joint.name.c_str(), t.method.c_str(), k + 1,
+                        ParamTable()[i].name, d);
+          *csv += row;
+        }
+      }
+    }
+    out += "\n";
+  }
+  return out;
+}
+
 }  // namespace simucal

@@ -59,4 +59,15 @@ std::string FormatRunTable(const RunReport& run, const Params* truth);
 // its difference from the joint one in sigma units and in %.
 std::string FormatCrossCheck(const RunReport& joint, const Params* sequential, const Params* scalar);
 
+// The closed-form estimates after each iteration (composed), per method.
+struct IterationTrack {
+  std::string method;
+  std::vector<Params> composed;  // after 1, 2, ... iterations
+};
+// How the closed-form iterations approach the joint solution: per
+// parameter and iteration, (closed-form - joint) / joint sigma. Text table,
+// and CSV rows "run,method,iteration,parameter,distance_sigma" appended to csv.
+std::string FormatConvergence(const RunReport& joint, const std::vector<IterationTrack>& tracks,
+                              std::string* csv);
+
 }  // namespace simucal

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cmath>
+#include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/LU>
@@ -107,6 +108,16 @@ ImuParams<T> Compose(const ImuParams<T>& first, const ImuParams<T>& second) {
   ImuParams<T> out;
   out.acc = Compose(first.acc, second.acc);
   out.gyro = Compose(first.gyro, second.gyro);
+  return out;
+}
+
+// An iterative method's list of residual models (contract.md
+// "iterations") composed into the estimates after 1, 2, ... iterations.
+inline std::vector<Params> ComposeIterations(const std::vector<Params>& iterations) {
+  std::vector<Params> out;
+  for (size_t k = 0; k < iterations.size(); ++k) {
+    out.push_back(k == 0 ? iterations[0] : Compose(out.back(), iterations[k]));
+  }
   return out;
 }
 

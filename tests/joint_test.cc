@@ -137,10 +137,16 @@ TEST(JointTest, NoiseFreeRoughTableGivesTheTruthFarBelowTheNoise) {
   noisy.roughness_deg = 3.0;
   const Case cn = Make(noisy);
   const JointRun rn = SolveCase(cn);
+  double worst = 0.0;
   for (int i = 0; i < kNumParams; ++i) {
     const double err = ParamValue(r.result.params, i) - ParamValue(c.truth(), i);
     EXPECT_LT(std::abs(err), rn.result.sigma[i] / 100.0) << ParamTable()[i].name;
+    worst = std::max(worst, std::abs(err) / rn.result.sigma[i]);
   }
+  // The table's roughness is estimated, not suffered. What remains is the
+  // turn integration (two-sample coning at 50 Hz) and the neglected second
+  // order of the preintegration (below 1e-11 rad after re-integration).
+  std::printf("worst noise-free error: %.2e of the nav-grade sigma\n", worst);
 }
 
 TEST(JointTest, NoisyCampaignChiSquareAndErrorsWithinSigma) {
@@ -190,6 +196,41 @@ TEST(JointTest, WithoutTurnsGyroScalesAndAnglesAreMarkedNotObservable) {
       EXPECT_LT(std::abs(z), 4.5) << info.name;
     }
   }
+}
+
+}  // namespace
+}  // namespace simucal
+
+#include "problems/joint_study.h"
+
+namespace simucal {
+namespace {
+
+TEST(JointStudyTest, ResultsAreBitIdenticalForOneAndTwoThreads) {
+  JointStudyOptions o;
+  o.simulator = Short(0);
+  o.simulator.static_s = 5.0;
+  o.simulator.turn_s = 5.0;
+  o.trials = 6;
+  o.closed_form_iterations = 2;
+  o.seed = 321;
+  o.threads = 1;
+  const std::vector<JointTrial> one = RunJointStudy(o, nullptr);
+  o.threads = 2;
+  const std::vector<JointTrial> two = RunJointStudy(o, nullptr);
+  ASSERT_EQ(one.size(), two.size());
+  for (size_t t = 0; t < one.size(); ++t) {
+    for (int i = 0; i < kNumParams; ++i) {
+      // Exact equality on purpose: each trial's arithmetic is independent of
+      // the thread that runs it.
+      EXPECT_EQ(ParamValue(one[t].joint, i), ParamValue(two[t].joint, i)) << t << " " << i;
+      EXPECT_EQ(one[t].sigma[i], two[t].sigma[i]);
+      EXPECT_EQ(ParamValue(one[t].scalar[1], i), ParamValue(two[t].scalar[1], i));
+    }
+    EXPECT_EQ(one[t].nees, two[t].nees);
+  }
+  // Different trials are different campaigns.
+  EXPECT_NE(ParamValue(one[0].truth, 0), ParamValue(one[1].truth, 0));
 }
 
 }  // namespace

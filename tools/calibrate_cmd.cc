@@ -13,6 +13,7 @@
 #include "src/io/file_util.h"
 #include "src/measurements.h"
 #include "src/report.h"
+#include "src/sensor_model.h"
 #include "tools/commands.h"
 
 DEFINE_string(method, "joint", "joint (the Ceres batch estimator, with sigmas) | sequential | scalar (the paper's closed-form methods)");
@@ -25,6 +26,8 @@ DEFINE_bool(programmed_azimuth, false,
             "gyro stages: north from the plan instead of the gyros' Earth-rate reading (MEMS units)");
 DEFINE_bool(series_in_direct, false, "the statics of the rotation series join stages 1 and 3");
 DEFINE_bool(quiet, false, "no table on stdout");
+DEFINE_string(convergence_csv, "",
+              "joint: also write how the closed-form iterations approach the joint solution, as CSV");
 DEFINE_double(robust_loss, 0.0,
               "joint: Huber loss scale in sigmas on every residual, for outliers (0: plain least squares)");
 
@@ -90,6 +93,7 @@ int RunCalibrate() {
   report.method = FLAGS_method;
   report.campaign = FLAGS_campaign;
   std::string text;  // printed only once every run succeeded
+  std::string convergence_csv = "run,method,iteration,parameter,distance_sigma\n";
   char buf[512];
   std::snprintf(buf, sizeof(buf), "campaign %s, method %s, g = %.8f m/s^2, latitude %.4f deg\n",
                 FLAGS_campaign.c_str(), FLAGS_method.c_str(), campaign.site.gravity_mps2,
@@ -144,9 +148,17 @@ int RunCalibrate() {
             FormatCrossCheck(rr, seq ? &seq->parameters : nullptr, sca ? &sca->parameters : nullptr);
     if (!seq) text += "sequential: " + why_seq + "\n";
     if (!sca) text += "scalar: " + why_sca + "\n";
+    std::vector<IterationTrack> tracks;
+    if (seq) tracks.push_back({"sequential", ComposeIterations(seq->iterations)});
+    if (sca) tracks.push_back({"scalar", ComposeIterations(sca->iterations)});
+    if (!tracks.empty()) {
+      text += "\nclosed-form iterations against the joint solution, (closed-form - joint) / joint sigma:\n" +
+              FormatConvergence(rr, tracks, &convergence_csv);
+    }
   }
   if (report.runs.empty()) throw InputError("--run '" + FLAGS_run + "' is not a run of " + FLAGS_campaign);
   WriteReportJson(report, FLAGS_out);
+  if (joint && !FLAGS_convergence_csv.empty()) WriteFileAtomic(FLAGS_convergence_csv, convergence_csv);
   if (!FLAGS_quiet) std::fputs(text.c_str(), stdout);
   std::printf("\nwrote %s\n", FLAGS_out.c_str());
   return 0;
