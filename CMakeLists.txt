@@ -32,8 +32,10 @@ add_library(simucal_core STATIC
   src/campaign.cc
   src/simulator.cc
   src/measurements.cc
+  src/sensor_units.cc
   src/closed_form.cc
   src/report.cc
+  src/run_stats.cc
   src/turn_preintegration.cc
   src/io/campaign_yaml.cc
   src/io/imu_csv.cc
@@ -88,6 +90,7 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(closed_form_test tests/closed_form_test.cc)
   simucal_test(joint_test tests/joint_test.cc)
   simucal_test(dataset_test tests/dataset_test.cc)
+  simucal_test(units_test tests/units_test.cc)
   simucal_test(cli_test tests/cli_test.cc)
   add_dependencies(cli_test simucal)
 endif()

@@ -93,6 +93,22 @@ void WriteReportJson(const Report& report, const std::string& path) {
     }
     root["runs"].push_back(r);
   }
+  if (report.run_to_run) {
+    OrderedJson stats = OrderedJson::object();
+    for (int i = 0; i < kNumParams; ++i) {
+      const ParamRunStats& p = (*report.run_to_run)[i];
+      OrderedJson e = {{"mean", p.mean}, {"std", p.std_dev}, {"min", p.min}, {"max", p.max}};
+      if (p.has_sigma && p.degrees_of_freedom > 0) {
+        e["weighted_mean"] = p.weighted_mean;
+        e["chi_square"] = p.chi_square;
+        e["degrees_of_freedom"] = p.degrees_of_freedom;
+        e["p_value"] = p.p_value;
+        e["differs_beyond_error_bars"] = p.differs;
+      }
+      stats[ParamTable()[i].name] = e;
+    }
+    root["run_to_run"] = stats;
+  }
   WriteFileAtomic(path, root.dump(2) + "\n");
 }
 

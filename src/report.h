@@ -38,10 +38,27 @@ struct RunReport {
   void SetValues(const Params& p);
 };
 
+// Run-to-run statistics of one parameter over a campaign's runs.
+struct ParamRunStats {
+  double mean = 0.0, std_dev = 0.0, min = 0.0, max = 0.0;
+  // With sigmas: the inverse-variance weighted mean and the chi-square of
+  // the runs about it, (n - 1) degrees of freedom; `differs` when its
+  // upper-tail probability is below 0.1 %: the runs differ beyond their
+  // error bars.
+  bool has_sigma = false;
+  double weighted_mean = 0.0;
+  double chi_square = 0.0;
+  int degrees_of_freedom = 0;
+  double p_value = 1.0;
+  bool differs = false;
+};
+
 struct Report {
   std::string method;
   std::string campaign;  // extension: the campaign folder
   std::vector<RunReport> runs;
+  // Extension: with two runs or more, the spread of the estimates.
+  std::optional<std::array<ParamRunStats, kNumParams>> run_to_run;
 
   const RunReport* FindRun(const std::string& name) const;
 };

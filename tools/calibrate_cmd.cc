@@ -1,6 +1,10 @@
 // simucal calibrate: one calibration per run of a campaign, REPORT.json and
 // a readable table on stdout.
+#include <algorithm>
+#include <atomic>
 #include <cstdio>
+#include <exception>
+#include <thread>
 #include <optional>
 #include <string>
 
@@ -13,6 +17,8 @@
 #include "src/io/file_util.h"
 #include "src/measurements.h"
 #include "src/report.h"
+#include "src/run_stats.h"
+#include "src/sensor_units.h"
 #include "src/sensor_model.h"
 #include "tools/commands.h"
 
@@ -33,6 +39,8 @@ DEFINE_double(robust_loss, 0.0,
 
 DECLARE_string(campaign);
 DECLARE_string(out);
+
+DECLARE_int32(threads);
 
 namespace simucal::tools {
 
@@ -99,13 +107,27 @@ int RunCalibrate() {
                 FLAGS_campaign.c_str(), FLAGS_method.c_str(), campaign.site.gravity_mps2,
                 campaign.site.latitude_rad / kDegToRad);
   text += buf;
+  // Every run on its own, in parallel; results are kept in run order and
+  // the first failure (in run order) stops the command before any output.
+  std::vector<const RunData*> selected;
   for (const RunData& run : campaign.runs) {
-    if (!FLAGS_run.empty() && run.name != FLAGS_run) continue;
+    if (FLAGS_run.empty() || run.name == FLAGS_run) selected.push_back(&run);
+  }
+  if (selected.empty()) throw InputError("--run '" + FLAGS_run + "' is not a run of " + FLAGS_campaign);
+  struct RunOutcome {
+    RunReport report;
+    std::string text, csv;
+    std::exception_ptr error;
+  };
+  std::vector<RunOutcome> outcomes(selected.size());
+  auto calibrate_one = [&](const RunData& run) -> RunOutcome {
+    RunOutcome out;
     if (!run.segments) {
       throw InputError(JoinPath(JoinPath(FLAGS_campaign, run.name), "segments.csv"), 0,
                        "missing: this version needs the segments of every run");
     }
     const RunMeasurements m = ExtractMeasurements(run.log, *run.segments, plan, run.imu_path);
+    CheckPlausibleUnits(m, &plan, campaign.site, run.imu_path);
     std::fprintf(stderr, "%s: %zu statics, %zu turns, %s method ...\n", run.name.c_str(), m.statics.size(),
                  m.turns.size(), FLAGS_method.c_str());
     const Params* truth = TruthOf(campaign, run.name);
@@ -115,11 +137,11 @@ int RunCalibrate() {
       rr.name = run.name;
       rr.SetValues(r.parameters);
       rr.iterations = r.iterations;
-      report.runs.push_back(rr);
-      text += "\nrun " + run.name + (truth ? " (truth.json present: truth and error shown)" : "") +
+      out.report = rr;
+      out.text += "\nrun " + run.name + (truth ? " (truth.json present: truth and error shown)" : "") +
               "\niter k: the residual model found by iteration k; estimate: their composition\n" +
               FormatRunTable(rr, truth);
-      continue;
+      return out;
     }
     const JointRun jr = CalibrateJoint(m, &plan, campaign.config, campaign.site, joint_options);
     RunReport rr = MakeJointRunReport(run.name, jr.result);
@@ -129,12 +151,13 @@ int RunCalibrate() {
     fit.residuals = jr.result.residuals;
     fit.noise = jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise";
     rr.fit = fit;
-    report.runs.push_back(rr);
+    out.report = rr;
     std::string why_seq, why_sca;
     const auto seq = TryClosedForm(ClosedFormMethod::kSequential, m, plan, campaign.site, options, &why_seq);
     const auto sca = TryClosedForm(ClosedFormMethod::kScalar, m, plan, campaign.site, options, &why_sca);
-    text += "\nrun " + run.name + (truth ? " (truth.json present: truth and error shown)" : "") + "\n" +
+    out.text += "\nrun " + run.name + (truth ? " (truth.json present: truth and error shown)" : "") + "\n" +
             FormatRunTable(rr, truth);
+    char buf[512];
     std::snprintf(buf, sizeof(buf),
                   "fit: chi-square %.1f for %d degrees of freedom (%.2f per dof; 1 expected), noise %s "
                   "(ARW %.4g deg/sqrt(h), VRW %.4g m/s/sqrt(h)); start: %s; %d solver iterations, "
@@ -142,8 +165,8 @@ int RunCalibrate() {
                   fit.chi_square, fit.degrees_of_freedom, fit.chi_square / fit.degrees_of_freedom,
                   fit.noise.c_str(), jr.noise.arw_rad_sqrt_s * 60.0 / kDegToRad, jr.noise.vrw_mps_sqrt_s * 60.0,
                   jr.start_method.c_str(), jr.result.solver_iterations, jr.result.relinearizations);
-    text += buf;
-    text += "\ncross-check (" + std::to_string(options.iterations) +
+    out.text += buf;
+    out.text += "\ncross-check (" + std::to_string(options.iterations) +
             " closed-form iterations; d = closed-form minus joint):\n" +
             FormatCrossCheck(rr, seq ? &seq->parameters : nullptr, sca ? &sca->parameters : nullptr);
     if (!seq) text += "sequential: " + why_seq + "\n";
@@ -152,11 +175,35 @@ int RunCalibrate() {
     if (seq) tracks.push_back({"sequential", ComposeIterations(seq->iterations)});
     if (sca) tracks.push_back({"scalar", ComposeIterations(sca->iterations)});
     if (!tracks.empty()) {
-      text += "\nclosed-form iterations against the joint solution, (closed-form - joint) / joint sigma:\n" +
-              FormatConvergence(rr, tracks, &convergence_csv);
+      out.text += "\nclosed-form iterations against the joint solution, (closed-form - joint) / joint sigma:\n" +
+              FormatConvergence(rr, tracks, &out.csv);
     }
+    return out;
+  };
+  std::atomic<size_t> next{0};
+  auto worker = [&]() {
+    for (size_t i = next++; i < selected.size(); i = next++) {
+      try {
+        outcomes[i] = calibrate_one(*selected[i]);
+      } catch (...) {
+        outcomes[i].error = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  const int threads = std::max(1, std::min<int>(FLAGS_threads, static_cast<int>(selected.size())));
+  for (int k = 0; k < threads; ++k) pool.emplace_back(worker);
+  for (std::thread& th : pool) th.join();
+  for (RunOutcome& o : outcomes) {
+    if (o.error) std::rethrow_exception(o.error);
+    report.runs.push_back(o.report);
+    text += o.text;
+    convergence_csv += o.csv;
   }
-  if (report.runs.empty()) throw InputError("--run '" + FLAGS_run + "' is not a run of " + FLAGS_campaign);
+  if (report.runs.size() >= 2) {
+    report.run_to_run = RunToRunStats(report.runs);
+    text += "\n" + FormatRunToRun(*report.run_to_run, static_cast<int>(report.runs.size()));
+  }
   WriteReportJson(report, FLAGS_out);
   if (joint && !FLAGS_convergence_csv.empty()) WriteFileAtomic(FLAGS_convergence_csv, convergence_csv);
   if (!FLAGS_quiet) std::fputs(text.c_str(), stdout);

@@ -15,10 +15,11 @@
 #include "tools/commands.h"
 
 DEFINE_int32(trials, 500, "number of simulated campaigns (one run each)");
-DEFINE_int32(threads, 2, "worker threads (results do not depend on it)");
 DEFINE_int32(cf_iterations, 4, "closed-form iterations for the convergence table");
 DEFINE_string(csv, "", "also write the tables as CSV to this file");
 DECLARE_uint64(seed);
+
+DECLARE_int32(threads);
 
 namespace simucal::tools {
 

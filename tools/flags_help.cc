@@ -22,14 +22,14 @@ const std::vector<Command>& Commands() {
       {"simulate", "write a simulated calibration campaign (samples, segments, truth)",
        "simulate_cmd.cc", {"out"}, &RunSimulate},
       {"calibrate", "calibrate every run of a campaign; REPORT.json and a table",
-       "calibrate_cmd.cc", {"campaign", "out"}, &RunCalibrate},
+       "calibrate_cmd.cc", {"campaign", "out", "threads"}, &RunCalibrate},
       {"consistency",
        "Monte Carlo of simulated campaigns: joint sigmas against the spread of its errors (NEES), "
        "joint against closed-form RMS errors, convergence of the closed-form iterations",
        "consistency_cmd.cc",
        {"seed", "preset", "plan", "roughness_deg", "turn_axis_roughness_deg", "turn_angle_rel", "rate_hz",
         "output", "static_s", "turn_s", "move_s", "pad_s", "arw_deg_sqrt_h", "vrw_mps_sqrt_h", "noise_free",
-        "latitude_deg", "height_m", "gravity_mps2"},
+        "latitude_deg", "height_m", "gravity_mps2", "threads"},
        &RunConsistency},
   };
   return commands;

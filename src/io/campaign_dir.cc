@@ -3,6 +3,7 @@
 
 #include "src/error.h"
 #include "src/io/campaign_io.h"
+#include "src/sensor_units.h"
 #include "src/io/file_util.h"
 
 namespace simucal {
@@ -39,6 +40,7 @@ Campaign LoadCampaign(const std::string& dir) {
     run.name = name;
     run.imu_path = has_csv ? csv : csv + ".gz";
     run.log = ReadImuCsv(run.imu_path, config.output);
+    ConvertLogToSi(config, &run.log);  // the campaign's units and nominal conversions
     const std::string segments_path = JoinPath(run_dir, "segments.csv");
     if (PathExists(segments_path)) {
       run.segments = ReadSegmentsCsv(segments_path);
