@@ -1,5 +1,6 @@
 #include "problems/joint_calibration.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "src/closed_form.h"
@@ -7,10 +8,12 @@
 
 namespace simucal {
 
-JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
-                        const Site& site, const JointOptions& options) {
-  JointRun run;
-  run.start_method = "zero";
+namespace {
+
+// The closed-form start and the joint problem's input for one run.
+JointInput PrepareJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
+                        const Site& site, JointRun* run) {
+  run->start_method = "zero";
   if (plan != nullptr) {
     for (ClosedFormMethod method : {ClosedFormMethod::kScalar, ClosedFormMethod::kSequential}) {
       try {
@@ -19,33 +22,48 @@ JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const Campai
         // over the turn samples.
         ClosedFormOptions start_options;
         start_options.iterations = 1;
-        run.start = CalibrateClosedForm(method, m, *plan, site, start_options).parameters;
-        run.start_method = ClosedFormMethodName(method);
+        run->start = CalibrateClosedForm(method, m, *plan, site, start_options).parameters;
+        run->start_method = ClosedFormMethodName(method);
         break;
       } catch (const InputError&) {
         // The plan lacks what this method needs: try the next start.
       }
     }
   }
-  run.noise = ResolveNoise(config.noise, m);
+  run->noise = ResolveNoise(config.noise, m);
   JointInput in;
   in.measurements = &m;
   in.plan = plan;
   in.site = site;
-  in.noise = run.noise;
+  in.noise = run->noise;
   in.turntable_accuracy_deg = config.turntable_accuracy_deg;
   in.expected = config.expected;
-  in.initial = run.start;
+  in.initial = run->start;
   // North from the gyros when the mean of a static resolves Earth rate well.
-  const double min_duration = [&] {
-    double d = 1e300;
-    for (const StaticMeasurement& s : m.statics) d = std::min(d, s.duration_s);
-    return d;
-  }();
-  const bool gyro_north = run.noise.arw_rad_sqrt_s / std::sqrt(min_duration) < 0.1 * site.EarthRate().norm();
-  in.initial_attitudes = InitialAttitudes(m, plan, run.start, gyro_north);
+  double min_duration = 1e300;
+  for (const StaticMeasurement& s : m.statics) min_duration = std::min(min_duration, s.duration_s);
+  const bool gyro_north = run->noise.arw_rad_sqrt_s / std::sqrt(min_duration) < 0.1 * site.EarthRate().norm();
+  in.initial_attitudes = InitialAttitudes(m, plan, run->start, gyro_north);
+  return in;
+}
+
+}  // namespace
+
+JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
+                        const Site& site, const JointOptions& options) {
+  JointRun run;
+  const JointInput in = PrepareJoint(m, plan, config, site, &run);
   run.result = SolveJoint(in, options);
   return run;
+}
+
+std::vector<JointResult> CalibratePooled(const std::vector<const RunMeasurements*>& runs, const Plan* plan,
+                                         const CampaignConfig& config, const Site& site,
+                                         const JointOptions& options) {
+  PooledInput pin;
+  std::vector<JointRun> starts(runs.size());
+  for (size_t r = 0; r < runs.size(); ++r) pin.runs.push_back(PrepareJoint(*runs[r], plan, config, site, &starts[r]));
+  return SolveJointPooled(pin, options);
 }
 
 RunReport MakeJointRunReport(const std::string& name, const JointResult& r) {

@@ -24,6 +24,13 @@ struct JointRun {
 JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
                         const Site& site, const JointOptions& options);
 
+// The pooled refit of several runs of one unit: scale factors and axis
+// angles shared by all runs, biases and attitudes per run. Each entry of
+// `runs` is one run's measurements; starts as for CalibrateJoint.
+std::vector<JointResult> CalibratePooled(const std::vector<const RunMeasurements*>& runs, const Plan* plan,
+                                         const CampaignConfig& config, const Site& site,
+                                         const JointOptions& options);
+
 // The report entry of a joint result (value, sigma, observability).
 RunReport MakeJointRunReport(const std::string& name, const JointResult& r);
 

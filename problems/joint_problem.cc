@@ -45,11 +45,10 @@ std::string MissingMeasurement(const ParamInfo& info) {
   return "needs statics with this accelerometer up and down";
 }
 
-// Rank analysis of the whitened Jacobian in the tangent space: a parameter
-// is not observable when the null space of the column-scaled Jacobian
-// has a component on it.
-std::array<bool, kNumParams> RankDeficient(ceres::Problem& problem,
-                                           const std::vector<double*>& blocks) {
+// Rank analysis of the whitened Jacobian in the tangent space: a column
+// (parameter) is not observable when the null space of the column-scaled
+// Jacobian has a component on it.
+std::vector<bool> RankDeficientColumns(ceres::Problem& problem, const std::vector<double*>& blocks) {
   ceres::Problem::EvaluateOptions eo;
   eo.parameter_blocks = blocks;
   ceres::CRSMatrix crs;
@@ -65,9 +64,8 @@ std::array<bool, kNumParams> RankDeficient(ceres::Problem& problem,
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(j, Eigen::ComputeFullV);
   const Eigen::VectorXd& s = svd.singularValues();
   const double limit = 1e-9 * (s.size() ? s[0] : 0.0);
-  std::array<bool, kNumParams> out{};
+  std::vector<bool> out(j.cols(), false);
   for (int c = 0; c < j.cols(); ++c) {
-    if (c >= kNumParams) break;
     double weight = scale[c] > 0.0 ? 0.0 : 1.0;
     for (int k = 0; k < j.cols(); ++k) {
       const double sk = k < s.size() ? s[k] : 0.0;
@@ -115,68 +113,137 @@ std::vector<Mat3<double>> InitialAttitudes(const RunMeasurements& m, const Plan*
   return out;
 }
 
-JointResult SolveJoint(const JointInput& in, const JointOptions& opt) {
-  CHECK(in.measurements != nullptr);
-  const RunMeasurements& m = *in.measurements;
-  CHECK_EQ(in.initial_attitudes.size(), m.statics.size());
-  const Vec3<double> f_n = in.site.SpecificForce();
-  const Vec3<double> omega_n = in.site.EarthRate();
+namespace {
 
-  // Stable storage for every parameter block (Ceres BALProblem style).
-  double acc[kAccBlockSize], gyro[kGyroBlockSize];
-  AccToBlock(in.initial.acc, acc);
-  GyroToBlock(in.initial.gyro, gyro);
-  std::vector<std::array<double, 4>> quat(m.statics.size());
-  for (size_t s = 0; s < m.statics.size(); ++s) AttitudeToQuaternion(in.initial_attitudes[s], quat[s].data());
+// One run's parameter blocks: pointers into one arena allocated once for
+// the whole problem (Ceres BALProblem style). One arena in a fixed layout
+// also fixes the blocks' relative addresses, which ceres::Covariance uses
+// to order them: the covariance is then bit-identical from run to run.
+struct RunBlocks {
+  double* acc_bias = nullptr;
+  double* gyro_bias = nullptr;
+  double* acc_rest = nullptr;
+  double* gyro_rest = nullptr;
+  std::vector<double*> quat;
+  std::vector<PreintegratedTurn> turns;
 
-  JointResult result;
-  const double prior_sigma = std::max(in.turntable_accuracy_deg * kDegToRad, opt.floor_prior_rad);
+  Triad Gyro() const { return TriadFromBlocks<double, kGyroRestSize>(gyro_bias, gyro_rest); }
+  Triad Acc() const { return TriadFromBlocks<double, kAccRestSize>(acc_bias, acc_rest); }
+};
+
+void SplitBlocks(const Triad& t, int rest_size, double* bias, double* rest) {
+  double full[kGyroBlockSize];
+  if (rest_size == kAccRestSize) {
+    AccToBlock(t, full);
+  } else {
+    GyroToBlock(t, full);
+  }
+  for (int i = 0; i < kBiasBlockSize; ++i) bias[i] = full[i];
+  for (int i = 0; i < rest_size; ++i) rest[i] = full[kBiasBlockSize + i];
+}
+
+}  // namespace
+
+std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOptions& opt) {
+  const size_t n_runs = pin.runs.size();
+  CHECK_GT(n_runs, 0u);
+  const JointInput& first = pin.runs[0];
+  const Vec3<double> f_n = first.site.SpecificForce();
+  const Vec3<double> omega_n = first.site.EarthRate();
+  const bool shared = pin.share_scale_and_angles && n_runs > 1;
+
+  const int rest_size = kAccRestSize + kGyroRestSize;
+  size_t arena_size = shared ? rest_size : 0;
+  for (const JointInput& in : pin.runs) {
+    CHECK(in.measurements != nullptr);
+    CHECK_EQ(in.initial_attitudes.size(), in.measurements->statics.size());
+    arena_size += 2 * kBiasBlockSize + (shared ? 0 : rest_size) + 4 * in.measurements->statics.size();
+  }
+  std::vector<double> arena(arena_size, 0.0);
+  double* next = arena.data();
+  auto take = [&](int n) {
+    double* p = next;
+    next += n;
+    return p;
+  };
+  double* const shared_acc_rest = shared ? take(kAccRestSize) : nullptr;
+  double* const shared_gyro_rest = shared ? take(kGyroRestSize) : nullptr;
+  std::vector<RunBlocks> blocks(n_runs);
+  double scratch[kGyroRestSize];
+  for (size_t r = 0; r < n_runs; ++r) {
+    const JointInput& in = pin.runs[r];
+    RunBlocks& b = blocks[r];
+    b.acc_bias = take(kBiasBlockSize);
+    b.gyro_bias = take(kBiasBlockSize);
+    b.acc_rest = shared ? shared_acc_rest : take(kAccRestSize);
+    b.gyro_rest = shared ? shared_gyro_rest : take(kGyroRestSize);
+    // Shared blocks start from the first run's closed-form values.
+    SplitBlocks(in.initial.acc, kAccRestSize, b.acc_bias, shared && r > 0 ? scratch : b.acc_rest);
+    SplitBlocks(in.initial.gyro, kGyroRestSize, b.gyro_bias, shared && r > 0 ? scratch : b.gyro_rest);
+    for (size_t s = 0; s < in.measurements->statics.size(); ++s) {
+      b.quat.push_back(take(4));
+      AttitudeToQuaternion(in.initial_attitudes[s], b.quat.back());
+    }
+    b.turns.resize(in.measurements->turns.size());
+  }
+  CHECK_EQ(next, arena.data() + arena.size());
+
+  JointResult stats;  // fit statistics of the whole problem
   std::unique_ptr<ceres::Problem> problem;
-  std::vector<PreintegratedTurn> turns(m.turns.size());
+  static ceres::QuaternionManifold* const kQuaternion = new ceres::QuaternionManifold;
   for (int pass = 0;; ++pass) {
     const auto pre_start = std::chrono::steady_clock::now();
-    const Triad gyro_now = GyroFromBlock(gyro);
-    for (size_t t = 0; t < m.turns.size(); ++t) turns[t] = Preintegrate(m.turns[t], gyro_now);
-    result.preintegration_s += SecondsSince(pre_start);
+    for (size_t r = 0; r < n_runs; ++r) {
+      const Triad gyro_now = blocks[r].Gyro();
+      const std::vector<TurnMeasurement>& turns = pin.runs[r].measurements->turns;
+      for (size_t t = 0; t < turns.size(); ++t) blocks[r].turns[t] = Preintegrate(turns[t], gyro_now);
+    }
+    stats.preintegration_s += SecondsSince(pre_start);
     const auto solve_start = std::chrono::steady_clock::now();
 
     ceres::Problem::Options po;
     po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     problem = std::make_unique<ceres::Problem>(po);
-    static ceres::QuaternionManifold* const kQuaternion = new ceres::QuaternionManifold;
     auto make_loss = [&]() -> ceres::LossFunction* {
       return opt.robust_loss_scale > 0.0 ? new ceres::HuberLoss(opt.robust_loss_scale) : nullptr;
     };
-    result.residuals = 0;
-    for (size_t s = 0; s < m.statics.size(); ++s) {
-      const StaticMeasurement& st = m.statics[s];
-      const double t = st.duration_s;
-      const Vec3<double> sigma_acc =
-          Vec3<double>::Constant(std::max(in.noise.vrw_mps_sqrt_s / std::sqrt(t), opt.floor_acc_mps2));
-      const Vec3<double> sigma_gyro =
-          Vec3<double>::Constant(std::max(in.noise.arw_rad_sqrt_s / std::sqrt(t), opt.floor_gyro_radps));
-      problem->AddResidualBlock(StaticAccCost::Create(st.acc_mps2, sigma_acc, f_n), make_loss(), acc,
-                                quat[s].data());
-      problem->AddResidualBlock(StaticGyroCost::Create(st.gyro_radps, sigma_gyro, omega_n), make_loss(),
-                                gyro, quat[s].data());
-      result.residuals += 6;
-      problem->SetManifold(quat[s].data(), kQuaternion);
-      if (in.plan != nullptr && st.step >= 0 && in.plan->IsSetUp(st.step)) {
-        problem->AddResidualBlock(AttitudePriorCost::Create(in.plan->steps[st.step].Attitude(), prior_sigma),
-                                  nullptr, quat[s].data());
-        result.residuals += 3;
+    stats.residuals = 0;
+    for (size_t r = 0; r < n_runs; ++r) {
+      const JointInput& in = pin.runs[r];
+      const RunMeasurements& m = *in.measurements;
+      RunBlocks& b = blocks[r];
+      const double prior_sigma = std::max(in.turntable_accuracy_deg * kDegToRad, opt.floor_prior_rad);
+      for (size_t s = 0; s < m.statics.size(); ++s) {
+        const StaticMeasurement& st = m.statics[s];
+        const double t = st.duration_s;
+        const Vec3<double> sigma_acc =
+            Vec3<double>::Constant(std::max(in.noise.vrw_mps_sqrt_s / std::sqrt(t), opt.floor_acc_mps2));
+        const Vec3<double> sigma_gyro =
+            Vec3<double>::Constant(std::max(in.noise.arw_rad_sqrt_s / std::sqrt(t), opt.floor_gyro_radps));
+        problem->AddResidualBlock(StaticAccCost::Create(st.acc_mps2, sigma_acc, f_n), make_loss(), b.acc_bias,
+                                  b.acc_rest, b.quat[s]);
+        problem->AddResidualBlock(StaticGyroCost::Create(st.gyro_radps, sigma_gyro, omega_n), make_loss(),
+                                  b.gyro_bias, b.gyro_rest, b.quat[s]);
+        stats.residuals += 6;
+        problem->SetManifold(b.quat[s], kQuaternion);
+        if (in.plan != nullptr && st.step >= 0 && in.plan->IsSetUp(st.step)) {
+          problem->AddResidualBlock(
+              AttitudePriorCost::Create(in.plan->steps[st.step].Attitude(), prior_sigma), nullptr, b.quat[s]);
+          stats.residuals += 3;
+        }
       }
-    }
-    for (size_t t = 0; t < m.turns.size(); ++t) {
-      const TurnMeasurement& tm = m.turns[t];
-      const double sigma = std::max(in.noise.arw_rad_sqrt_s * std::sqrt(turns[t].duration_s), opt.floor_turn_rad);
-      problem->AddResidualBlock(TurnCost::Create(turns[t], omega_n, sigma), make_loss(), gyro,
-                                quat[tm.static_before].data(), quat[tm.static_after].data());
-      result.residuals += 3;
+      for (size_t t = 0; t < m.turns.size(); ++t) {
+        const TurnMeasurement& tm = m.turns[t];
+        const double sigma =
+            std::max(in.noise.arw_rad_sqrt_s * std::sqrt(b.turns[t].duration_s), opt.floor_turn_rad);
+        problem->AddResidualBlock(TurnCost::Create(b.turns[t], omega_n, sigma), make_loss(), b.gyro_bias,
+                                  b.gyro_rest, b.quat[tm.static_before], b.quat[tm.static_after]);
+        stats.residuals += 3;
+      }
     }
 
     ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_QR;
+    so.linear_solver_type = n_runs > 1 ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
     so.max_num_iterations = opt.max_iterations;
     so.function_tolerance = 1e-16;
     so.gradient_tolerance = 1e-16;
@@ -185,77 +252,134 @@ JointResult SolveJoint(const JointInput& in, const JointOptions& opt) {
     so.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;
     ceres::Solve(so, problem.get(), &summary);
-    result.solve_s += SecondsSince(solve_start);
-    if (!summary.IsSolutionUsable()) {
-      throw InputError("joint solve failed: " + summary.message);
-    }
-    result.solver_iterations += static_cast<int>(summary.iterations.size());
-    result.final_cost = summary.final_cost;
-    result.solver_report = summary.BriefReport();
+    stats.solve_s += SecondsSince(solve_start);
+    if (!summary.IsSolutionUsable()) throw InputError("joint solve failed: " + summary.message);
+    stats.solver_iterations += static_cast<int>(summary.iterations.size());
+    stats.final_cost = summary.final_cost;
+    stats.solver_report = summary.BriefReport();
     double worst = 0.0;
-    for (const PreintegratedTurn& t : turns) worst = std::max(worst, CorrectionAngle(t, gyro));
+    for (const RunBlocks& b : blocks) {
+      double gyro_full[kGyroBlockSize];
+      GyroToBlock(b.Gyro(), gyro_full);
+      for (const PreintegratedTurn& t : b.turns) worst = std::max(worst, CorrectionAngle(t, gyro_full));
+    }
     if (worst <= opt.relinearize_angle_rad || pass >= opt.max_relinearizations) break;
-    ++result.relinearizations;
+    ++stats.relinearizations;
   }
 
-  // Covariance of the 21 parameters (and attitudes on request).
+  // Covariance of each run's 21 parameters (and attitudes on request), in
+  // the block order [acc bias, acc rest, gyro bias, gyro rest] that is
+  // ParamTable() order (src/params.h).
   const auto cov_start = std::chrono::steady_clock::now();
-  std::vector<double*> blocks = {acc, gyro};
-  for (auto& q : quat) blocks.push_back(q.data());
-  const std::array<bool, kNumParams> deficient = RankDeficient(*problem, blocks);
+  std::vector<double*> all_blocks;
+  std::vector<int> first_column(n_runs);  // column of each run's acc bias in the Jacobian
+  if (shared) {
+    all_blocks.push_back(shared_acc_rest);
+    all_blocks.push_back(shared_gyro_rest);
+  }
+  int column = shared ? kAccRestSize + kGyroRestSize : 0;
+  for (size_t r = 0; r < n_runs; ++r) {
+    RunBlocks& b = blocks[r];
+    first_column[r] = column;
+    all_blocks.push_back(b.acc_bias);
+    all_blocks.push_back(b.gyro_bias);
+    column += 2 * kBiasBlockSize;
+    if (!shared) {
+      all_blocks.push_back(b.acc_rest);
+      all_blocks.push_back(b.gyro_rest);
+      column += kAccRestSize + kGyroRestSize;
+    }
+  }
+  for (RunBlocks& b : blocks) {
+    for (double* q : b.quat) all_blocks.push_back(q);
+  }
+  const std::vector<bool> deficient_column = RankDeficientColumns(*problem, all_blocks);
   ceres::Covariance::Options co;
   co.algorithm_type = ceres::DENSE_SVD;
   co.null_space_rank = -1;
   co.min_reciprocal_condition_number = 1e-20;
   ceres::Covariance cov(co);
-  std::vector<std::pair<const double*, const double*>> pairs = {{acc, acc}, {acc, gyro}, {gyro, gyro}};
-  if (opt.attitude_covariance) {
-    for (auto& q : quat) pairs.emplace_back(q.data(), q.data());
+  std::vector<std::pair<const double*, const double*>> pairs;
+  for (RunBlocks& b : blocks) {
+    const double* order[4] = {b.acc_bias, b.acc_rest, b.gyro_bias, b.gyro_rest};
+    for (int i = 0; i < 4; ++i) {
+      for (int k = i; k < 4; ++k) {
+        if (shared && &b != &blocks[0] && (i == 1 || i == 3) && (k == 1 || k == 3)) continue;  // already asked
+        pairs.emplace_back(order[i], order[k]);
+      }
+    }
+    if (opt.attitude_covariance) {
+      for (double* q : b.quat) pairs.emplace_back(q, q);
+    }
   }
   if (!cov.Compute(pairs, problem.get())) throw InputError("joint covariance could not be computed");
-  Eigen::Matrix<double, 21, 21, Eigen::RowMajor> full;
-  Eigen::Matrix<double, 9, 9, Eigen::RowMajor> caa;
-  Eigen::Matrix<double, 9, 12, Eigen::RowMajor> cag;
-  Eigen::Matrix<double, 12, 12, Eigen::RowMajor> cgg;
-  cov.GetCovarianceBlock(acc, acc, caa.data());
-  cov.GetCovarianceBlock(acc, gyro, cag.data());
-  cov.GetCovarianceBlock(gyro, gyro, cgg.data());
-  full.topLeftCorner<9, 9>() = caa;
-  full.topRightCorner<9, 12>() = cag;
-  full.bottomLeftCorner<12, 9>() = cag.transpose();
-  full.bottomRightCorner<12, 12>() = cgg;
-  // The [acc block, gyro block] layout is ParamTable() order (src/params.h).
-  result.covariance = full;
-  result.params.acc = AccFromBlock(acc);
-  result.params.gyro = GyroFromBlock(gyro);
-  for (int i = 0; i < kNumParams; ++i) {
-    const ParamInfo& info = ParamTable()[i];
-    result.observable[i] = true;
-    result.sigma[i] = std::sqrt(std::max(result.covariance(i, i), 0.0));
-    if (deficient[i]) {
-      result.sigma[i] = std::numeric_limits<double>::quiet_NaN();
-      result.observable[i] = false;
-      result.reason[i] = "rank-deficient: the campaign does not determine it; " + MissingMeasurement(info);
-    } else if (in.expected && result.sigma[i] > in.expected->ForParam(i)) {
-      char buf[160];
-      std::snprintf(buf, sizeof(buf), "sigma %.3g exceeds the expected magnitude %.3g (SI); ", result.sigma[i],
-                    in.expected->ForParam(i));
-      result.observable[i] = false;
-      result.reason[i] = buf + MissingMeasurement(info);
+  const int sizes[4] = {kBiasBlockSize, kAccRestSize, kBiasBlockSize, kGyroRestSize};
+  const int offsets[4] = {0, kBiasBlockSize, kAccBlockSize, kAccBlockSize + kBiasBlockSize};
+  std::vector<JointResult> results(n_runs, stats);
+  int free_params = column;  // every bias and rest column
+  for (const RunBlocks& b : blocks) free_params += 3 * static_cast<int>(b.quat.size());
+  for (size_t r = 0; r < n_runs; ++r) {
+    RunBlocks& b = blocks[r];
+    JointResult& res = results[r];
+    const JointInput& in = pin.runs[r];
+    const double* order[4] = {b.acc_bias, b.acc_rest, b.gyro_bias, b.gyro_rest};
+    for (int i = 0; i < 4; ++i) {
+      for (int k = i; k < 4; ++k) {
+        Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> c(sizes[i], sizes[k]);
+        cov.GetCovarianceBlock(order[i], order[k], c.data());
+        res.covariance.block(offsets[i], offsets[k], sizes[i], sizes[k]) = c;
+        res.covariance.block(offsets[k], offsets[i], sizes[k], sizes[i]) = c.transpose();
+      }
     }
-  }
-  for (size_t s = 0; s < quat.size(); ++s) {
-    result.attitudes.push_back(QuaternionToAttitude(quat[s].data()));
-    if (opt.attitude_covariance) {
-      Eigen::Matrix<double, 3, 3, Eigen::RowMajor> c;
-      cov.GetCovarianceBlockInTangentSpace(quat[s].data(), quat[s].data(), c.data());
-      result.attitude_sigma_rad.push_back(c.diagonal().cwiseMax(0.0).cwiseSqrt());
+    res.params.acc = b.Acc();
+    res.params.gyro = b.Gyro();
+    // Jacobian column of each of the 21 parameters of this run.
+    auto column_of = [&](int i) {
+      const int own = first_column[r];
+      if (i < kBiasBlockSize) return own + i;                                    // acc bias
+      if (i < kAccBlockSize) {                                                   // acc rest
+        return shared ? i - kBiasBlockSize : own + 2 * kBiasBlockSize + (i - kBiasBlockSize);
+      }
+      if (i < kAccBlockSize + kBiasBlockSize) return own + kBiasBlockSize + (i - kAccBlockSize);  // gyro bias
+      const int g = i - kAccBlockSize - kBiasBlockSize;                          // gyro rest
+      return shared ? kAccRestSize + g : own + 2 * kBiasBlockSize + kAccRestSize + g;
+    };
+    for (int i = 0; i < kNumParams; ++i) {
+      const ParamInfo& info = ParamTable()[i];
+      res.observable[i] = true;
+      res.sigma[i] = std::sqrt(std::max(res.covariance(i, i), 0.0));
+      if (deficient_column[column_of(i)]) {
+        res.sigma[i] = std::numeric_limits<double>::quiet_NaN();
+        res.observable[i] = false;
+        res.reason[i] = "rank-deficient: the campaign does not determine it; " + MissingMeasurement(info);
+      } else if (in.expected && res.sigma[i] > in.expected->ForParam(i)) {
+        char buf[160];
+        std::snprintf(buf, sizeof(buf), "sigma %.3g exceeds the expected magnitude %.3g (SI); ", res.sigma[i],
+                      in.expected->ForParam(i));
+        res.observable[i] = false;
+        res.reason[i] = buf + MissingMeasurement(info);
+      }
     }
+    for (double* q : b.quat) {
+      res.attitudes.push_back(QuaternionToAttitude(q));
+      if (opt.attitude_covariance) {
+        Eigen::Matrix<double, 3, 3, Eigen::RowMajor> c;
+        cov.GetCovarianceBlockInTangentSpace(q, q, c.data());
+        res.attitude_sigma_rad.push_back(c.diagonal().cwiseMax(0.0).cwiseSqrt());
+      }
+    }
+    res.degrees_of_freedom = stats.residuals - free_params;
   }
-  result.covariance_s = SecondsSince(cov_start);
-  const int free_params = kAccBlockSize + kGyroBlockSize + 3 * static_cast<int>(quat.size());
-  result.degrees_of_freedom = result.residuals - free_params;
-  return result;
+  const double cov_s = SecondsSince(cov_start);
+  for (JointResult& res : results) res.covariance_s = cov_s;
+  return results;
+}
+
+JointResult SolveJoint(const JointInput& in, const JointOptions& opt) {
+  PooledInput pin;
+  pin.runs = {in};
+  pin.share_scale_and_angles = false;
+  return SolveJointPooled(pin, opt)[0];
 }
 
 }  // namespace simucal

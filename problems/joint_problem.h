@@ -67,6 +67,14 @@ struct JointInput {
   std::vector<Mat3<double>> initial_attitudes;  // one per static
 };
 
+// Several runs in one problem: the pooled refit of a campaign. Each run
+// keeps its own biases and attitudes; with share_scale_and_angles the
+// scale factors and axis angles are one set for all runs.
+struct PooledInput {
+  std::vector<JointInput> runs;  // plan, site, prior, expected as for one run
+  bool share_scale_and_angles = true;
+};
+
 struct JointResult {
   Params params;
   std::array<double, kNumParams> sigma;     // NaN where rank-deficient
@@ -96,5 +104,11 @@ std::vector<Mat3<double>> InitialAttitudes(const RunMeasurements& m, const Plan*
 
 // Builds and solves the problem; throws InputError when Ceres fails.
 JointResult SolveJoint(const JointInput& input, const JointOptions& options);
+
+// The pooled problem: one JointResult per run (its 21 parameters and their
+// covariance, the shared ones identical across runs); the fit statistics
+// (cost, residuals, degrees of freedom, iterations) are those of the whole
+// problem, repeated in every entry.
+std::vector<JointResult> SolveJointPooled(const PooledInput& input, const JointOptions& options);
 
 }  // namespace simucal

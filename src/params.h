@@ -107,4 +107,20 @@ TriadParams<T> GyroFromBlock(const T* p) {
 void AccToBlock(const Triad& t, double* p);
 void GyroToBlock(const Triad& t, double* p);
 
+// The same layouts split into a bias block (3) and the rest: scale
+// factors and angles, accelerometers (6) [scale(3), yx, zx, zy], gyros (9)
+// [scale(3), misalign(6)]. The pooled refit of several runs shares the rest
+// blocks while each run keeps its biases.
+constexpr int kBiasBlockSize = 3;
+constexpr int kAccRestSize = kAccBlockSize - kBiasBlockSize;
+constexpr int kGyroRestSize = kGyroBlockSize - kBiasBlockSize;
+
+template <typename T, int kRest>
+TriadParams<T> TriadFromBlocks(const T* bias, const T* rest) {
+  T p[kBiasBlockSize + kRest];
+  for (int i = 0; i < kBiasBlockSize; ++i) p[i] = bias[i];
+  for (int i = 0; i < kRest; ++i) p[kBiasBlockSize + i] = rest[i];
+  return kRest == kAccRestSize ? AccFromBlock(p) : GyroFromBlock(p);
+}
+
 }  // namespace simucal

@@ -61,12 +61,7 @@ const RunReport* Report::FindRun(const std::string& name) const {
   return nullptr;
 }
 
-void WriteReportJson(const Report& report, const std::string& path) {
-  OrderedJson root;
-  root["method"] = report.method;
-  if (!report.campaign.empty()) root["campaign"] = report.campaign;
-  root["runs"] = OrderedJson::array();
-  for (const RunReport& run : report.runs) {
+static OrderedJson RunJson(const RunReport& run) {
     OrderedJson r;
     r["name"] = run.name;
     OrderedJson params = OrderedJson::object();
@@ -91,7 +86,21 @@ void WriteReportJson(const Report& report, const std::string& path) {
       r["iterations"] = OrderedJson::array();
       for (const Params& it : run.iterations) r["iterations"].push_back({{"parameters", ValuesJson(it)}});
     }
-    root["runs"].push_back(r);
+    return r;
+}
+
+void WriteReportJson(const Report& report, const std::string& path) {
+  OrderedJson root;
+  root["method"] = report.method;
+  if (!report.campaign.empty()) root["campaign"] = report.campaign;
+  root["runs"] = OrderedJson::array();
+  for (const RunReport& run : report.runs) root["runs"].push_back(RunJson(run));
+  if (!report.pooled.empty()) {
+    OrderedJson pooled;
+    pooled["shared"] = "scale factors and axis angles (one set for all runs); biases per run";
+    pooled["runs"] = OrderedJson::array();
+    for (const RunReport& run : report.pooled) pooled["runs"].push_back(RunJson(run));
+    root["pooled"] = pooled;
   }
   if (report.run_to_run) {
     OrderedJson stats = OrderedJson::object();

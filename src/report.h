@@ -59,6 +59,9 @@ struct Report {
   std::vector<RunReport> runs;
   // Extension: with two runs or more, the spread of the estimates.
   std::optional<std::array<ParamRunStats, kNumParams>> run_to_run;
+  // Extension: the pooled refit (scale factors and angles shared by all
+  // runs, biases per run), one entry per run.
+  std::vector<RunReport> pooled;
 
   const RunReport* FindRun(const std::string& name) const;
 };

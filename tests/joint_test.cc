@@ -88,10 +88,10 @@ TEST(JointFunctorTest, JacobiansAgreeWithNumericDifferentiation) {
     AttitudeToQuaternion(l2, q2);
     const Vec3<double> sigma(1e-5, 2e-5, 3e-5);
     ExpectJacobiansMatch(StaticAccCost::Create(Vec3<double>(0.1, 9.8, 0.2), sigma, Vec3<double>(0, 9.81, 0)),
-                         {acc, q1}, {false, true});
+                         {acc, acc + kBiasBlockSize, q1}, {false, false, true});
     ExpectJacobiansMatch(StaticGyroCost::Create(Vec3<double>(4e-5, 6e-5, 1e-6), Vec3<double>::Constant(1e-7),
                                                 Vec3<double>(4e-5, 6e-5, 0)),
-                         {gyro, q1}, {false, true});
+                         {gyro, gyro + kBiasBlockSize, q1}, {false, false, true});
     ExpectJacobiansMatch(AttitudePriorCost::Create(l1 * ExpSO3<double>(Vec3<double>(0.01, 0.02, -0.01)), 0.02),
                          {q1}, {true});
     // A turn preintegrated at a point other than gyro.
@@ -102,8 +102,8 @@ TEST(JointFunctorTest, JacobiansAgreeWithNumericDifferentiation) {
       turn.dv.push_back(Vec3<double>::Zero());
     }
     const PreintegratedTurn pre = Preintegrate(turn, Triad{});
-    ExpectJacobiansMatch(TurnCost::Create(pre, Vec3<double>(4e-5, 6e-5, 0), 1e-5), {gyro, q1, q2},
-                         {false, true, true});
+    ExpectJacobiansMatch(TurnCost::Create(pre, Vec3<double>(4e-5, 6e-5, 0), 1e-5),
+                         {gyro, gyro + kBiasBlockSize, q1, q2}, {false, false, true, true});
   }
 }
 
@@ -231,6 +231,48 @@ TEST(JointStudyTest, ResultsAreBitIdenticalForOneAndTwoThreads) {
   }
   // Different trials are different campaigns.
   EXPECT_NE(ParamValue(one[0].truth, 0), ParamValue(one[1].truth, 0));
+}
+
+}  // namespace
+}  // namespace simucal
+
+namespace simucal {
+namespace {
+
+TEST(PooledTest, SharedScaleFactorsAndAnglesBeatEverySingleRun) {
+  // Seven runs (the paper's campaign) of one unit whose scale factors and
+  // angles do not change from run to run; biases vary 30 %.
+  SimulatorOptions o = Short(21);
+  o.runs = 7;
+  o.spread_other = 0.0;
+  const SimulatedCampaign c = Simulate(o);
+  std::vector<RunMeasurements> m;
+  for (const SimulatedRun& run : c.runs) m.push_back(ExtractMeasurements(run.log, run.segments, c.plan, "sim"));
+  std::vector<const RunMeasurements*> ptrs;
+  for (const RunMeasurements& x : m) ptrs.push_back(&x);
+  const std::vector<JointResult> pooled = CalibratePooled(ptrs, &c.plan, c.config, c.site, JointOptions{});
+  ASSERT_EQ(pooled.size(), 7u);
+  std::vector<JointRun> single;
+  for (const RunMeasurements& x : m) single.push_back(CalibrateJoint(x, &c.plan, c.config, c.site, JointOptions{}));
+  // One problem: six fewer sets of 15 scale factors and angles to fit.
+  EXPECT_EQ(pooled[0].degrees_of_freedom, 7 * single[0].result.degrees_of_freedom + 6 * 15);
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    const bool shared = info.field != Field::kBias;
+    for (size_t r = 0; r < 7; ++r) {
+      const double truth = ParamValue(c.runs[r].truth.params, i);
+      const double z = (ParamValue(pooled[r].params, i) - truth) / pooled[r].sigma[i];
+      EXPECT_LT(std::abs(z), 4.5) << info.name << " run " << r;
+      if (shared) {
+        EXPECT_EQ(ParamValue(pooled[r].params, i), ParamValue(pooled[0].params, i));
+        // About sqrt(7) smaller than any single run's sigma (allow 1.5).
+        EXPECT_LT(pooled[r].sigma[i] * 1.5, single[r].result.sigma[i]) << info.name << " run " << r;
+      }
+    }
+  }
+  const double chi2 = 2.0 * pooled[0].final_cost;
+  const double dof = pooled[0].degrees_of_freedom;
+  EXPECT_NEAR(chi2, dof, 4.0 * std::sqrt(2.0 * dof));
 }
 
 }  // namespace

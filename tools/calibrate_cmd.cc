@@ -19,6 +19,7 @@
 #include "src/report.h"
 #include "src/run_stats.h"
 #include "src/sensor_units.h"
+#include "src/units.h"
 #include "src/sensor_model.h"
 #include "tools/commands.h"
 
@@ -34,6 +35,9 @@ DEFINE_bool(series_in_direct, false, "the statics of the rotation series join st
 DEFINE_bool(quiet, false, "no table on stdout");
 DEFINE_string(convergence_csv, "",
               "joint: also write how the closed-form iterations approach the joint solution, as CSV");
+DEFINE_bool(pooled, false,
+            "joint, two runs or more: also the pooled refit, scale factors and angles shared by all runs, "
+            "biases per run");
 DEFINE_double(robust_loss, 0.0,
               "joint: Huber loss scale in sigmas on every residual, for outliers (0: plain least squares)");
 
@@ -203,6 +207,40 @@ int RunCalibrate() {
   if (report.runs.size() >= 2) {
     report.run_to_run = RunToRunStats(report.runs);
     text += "\n" + FormatRunToRun(*report.run_to_run, static_cast<int>(report.runs.size()));
+  }
+  if (FLAGS_pooled) {
+    if (!joint || report.runs.size() < 2) throw InputError("--pooled needs --method joint and two runs or more");
+    std::fprintf(stderr, "pooled refit of %zu runs ...\n", report.runs.size());
+    std::vector<RunMeasurements> measurements;
+    for (const RunData* run : selected) {
+      measurements.push_back(ExtractMeasurements(run->log, *run->segments, plan, run->imu_path));
+    }
+    std::vector<const RunMeasurements*> ptrs;
+    for (const RunMeasurements& m : measurements) ptrs.push_back(&m);
+    const std::vector<JointResult> pooled = CalibratePooled(ptrs, &plan, campaign.config, campaign.site, joint_options);
+    for (size_t r = 0; r < pooled.size(); ++r) report.pooled.push_back(MakeJointRunReport(selected[r]->name, pooled[r]));
+    text += "\npooled refit: scale factors and angles shared by all runs, biases per run\n";
+    const double chi2 = 2.0 * pooled[0].final_cost;
+    const double p_value = ChiSquareUpperTail(chi2, pooled[0].degrees_of_freedom);
+    std::snprintf(buf, sizeof(buf), "fit: chi-square %.1f for %d degrees of freedom (p = %.2g)%s\n", chi2,
+                  pooled[0].degrees_of_freedom, p_value,
+                  p_value < 1e-3 ? ": the runs are NOT consistent with shared scale factors and angles; their "
+                                   "run-to-run change is real (see the run-to-run table), use the per-run values"
+                                 : "");
+    text += buf;
+    std::snprintf(buf, sizeof(buf), "%-18s %-7s %12s %12s %18s\n", "parameter", "unit", "pooled", "+- sigma",
+                  "best single sigma");
+    text += buf;
+    for (int i = 0; i < kNumParams; ++i) {
+      const ParamInfo& info = ParamTable()[i];
+      if (info.field == Field::kBias) continue;
+      const NaturalUnit u = NaturalUnitOf(info);
+      double best = 1e300;
+      for (const RunReport& rr : report.runs) best = std::min(best, rr.parameters[i].sigma.value_or(1e300));
+      std::snprintf(buf, sizeof(buf), "%-18s %-7s %12.4f %12.4f %18.4f\n", info.name, u.name,
+                    ParamValue(pooled[0].params, i) * u.per_si, pooled[0].sigma[i] * u.per_si, best * u.per_si);
+      text += buf;
+    }
   }
   WriteReportJson(report, FLAGS_out);
   if (joint && !FLAGS_convergence_csv.empty()) WriteFileAtomic(FLAGS_convergence_csv, convergence_csv);
