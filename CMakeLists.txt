@@ -34,6 +34,8 @@ add_library(simucal_core STATIC
   src/measurements.cc
   src/sensor_units.cc
   src/closed_form.cc
+  src/analytic_errors.cc
+  src/study.cc
   src/report.cc
   src/run_stats.cc
   src/turn_preintegration.cc
@@ -63,6 +65,7 @@ add_executable(simucal
   tools/simulate_cmd.cc
   tools/calibrate_cmd.cc
   tools/consistency_cmd.cc
+  tools/study_cmd.cc
   tools/flags_help.cc
   tools/common_flags.cc
 )
@@ -88,6 +91,8 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(simulator_test tests/simulator_test.cc)
   simucal_test(io_test tests/io_test.cc)
   simucal_test(closed_form_test tests/closed_form_test.cc)
+  simucal_test(analytic_errors_test tests/analytic_errors_test.cc)
+  simucal_test(study_test tests/study_test.cc)
   simucal_test(joint_test tests/joint_test.cc)
   simucal_test(dataset_test tests/dataset_test.cc)
   simucal_test(units_test tests/units_test.cc)

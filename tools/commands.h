@@ -21,6 +21,7 @@ const std::vector<Command>& Commands();
 
 int RunSimulate();
 int RunConsistency();
+int RunStudy();
 
 // The simulator options the simulate flags describe (shared by the studies).
 SimulatorOptions SimulatorOptionsFromFlags();

@@ -31,6 +31,10 @@ const std::vector<Command>& Commands() {
         "output", "static_s", "turn_s", "move_s", "pad_s", "arw_deg_sqrt_h", "vrw_mps_sqrt_h", "noise_free",
         "latitude_deg", "height_m", "gravity_mps2", "threads"},
        &RunConsistency},
+      {"study",
+       "the paper's accuracy claims by simulation: relative errors of the closed-form methods after "
+       "iterations 1 and 2 against the table's roughness, with the analytic prediction beside them",
+       "study_cmd.cc", {"trials", "threads", "csv", "seed", "preset"}, &RunStudy},
   };
   return commands;
 }
