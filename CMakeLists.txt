@@ -32,6 +32,7 @@ add_library(simucal_core STATIC
   src/campaign.cc
   src/simulator.cc
   src/measurements.cc
+  src/segmentation.cc
   src/sensor_units.cc
   src/closed_form.cc
   src/analytic_errors.cc
@@ -64,6 +65,7 @@ add_executable(simucal
   tools/simucal_main.cc
   tools/simulate_cmd.cc
   tools/calibrate_cmd.cc
+  tools/segment_cmd.cc
   tools/consistency_cmd.cc
   tools/study_cmd.cc
   tools/flags_help.cc
@@ -91,6 +93,7 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(simulator_test tests/simulator_test.cc)
   simucal_test(io_test tests/io_test.cc)
   simucal_test(closed_form_test tests/closed_form_test.cc)
+  simucal_test(segmentation_test tests/segmentation_test.cc)
   simucal_test(analytic_errors_test tests/analytic_errors_test.cc)
   simucal_test(study_test tests/study_test.cc)
   simucal_test(joint_test tests/joint_test.cc)

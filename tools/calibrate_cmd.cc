@@ -18,6 +18,7 @@
 #include "src/measurements.h"
 #include "src/report.h"
 #include "src/run_stats.h"
+#include "src/segmentation.h"
 #include "src/sensor_units.h"
 #include "src/units.h"
 #include "src/sensor_model.h"
@@ -25,7 +26,6 @@
 
 DEFINE_string(method, "joint", "joint (the Ceres batch estimator, with sigmas) | sequential | scalar (the paper's closed-form methods)");
 DEFINE_int32(iterations, 2, "closed-form iterations (the paper uses 2); for joint, those of the cross-check");
-DEFINE_string(run, "", "calibrate only this run (default: every run of campaign.yaml)");
 DEFINE_bool(scalar_all_statics, false, "scalar method: use every static, not only the nine set-up attitudes");
 DEFINE_bool(scalar_programmed, false,
             "scalar method: coefficients from the programmed attitudes instead of the measured direction");
@@ -45,6 +45,8 @@ DECLARE_string(campaign);
 DECLARE_string(out);
 
 DECLARE_int32(threads);
+
+DECLARE_string(run);
 
 namespace simucal::tools {
 
@@ -124,13 +126,21 @@ int RunCalibrate() {
     std::exception_ptr error;
   };
   std::vector<RunOutcome> outcomes(selected.size());
+  const SegmentationOptions segmentation = SegmentationOptionsFromFlags();
   auto calibrate_one = [&](const RunData& run) -> RunOutcome {
     RunOutcome out;
-    if (!run.segments) {
-      throw InputError(JoinPath(JoinPath(FLAGS_campaign, run.name), "segments.csv"), 0,
-                       "missing: this version needs the segments of every run");
+    // segments.csv when given (checked: motion inside a static is an error),
+    // otherwise found in the samples.
+    const std::string segments_path = JoinPath(JoinPath(FLAGS_campaign, run.name), "segments.csv");
+    Segments segments;
+    if (run.segments) {
+      CheckGivenSegments(run.log, *run.segments, plan, segmentation, segments_path);
+      segments = *run.segments;
+    } else {
+      segments = FindSegments(run.log, &plan, segmentation, run.imu_path);
+      out.text += "\n" + run.name + ": no segments.csv, segments found in the samples (simucal segment writes them)";
     }
-    const RunMeasurements m = ExtractMeasurements(run.log, *run.segments, plan, run.imu_path);
+    const RunMeasurements m = ExtractMeasurements(run.log, segments, plan, run.imu_path);
     CheckPlausibleUnits(m, &plan, campaign.site, run.imu_path);
     std::fprintf(stderr, "%s: %zu statics, %zu turns, %s method ...\n", run.name.c_str(), m.statics.size(),
                  m.turns.size(), FLAGS_method.c_str());
@@ -213,7 +223,8 @@ int RunCalibrate() {
     std::fprintf(stderr, "pooled refit of %zu runs ...\n", report.runs.size());
     std::vector<RunMeasurements> measurements;
     for (const RunData* run : selected) {
-      measurements.push_back(ExtractMeasurements(run->log, *run->segments, plan, run->imu_path));
+      const Segments segments = run->segments ? *run->segments : FindSegments(run->log, &plan, segmentation, run->imu_path);
+      measurements.push_back(ExtractMeasurements(run->log, segments, plan, run->imu_path));
     }
     std::vector<const RunMeasurements*> ptrs;
     for (const RunMeasurements& m : measurements) ptrs.push_back(&m);

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "src/segmentation.h"
 #include "src/simulator.h"
 
 namespace simucal::tools {
@@ -26,6 +27,10 @@ int RunStudy();
 // The simulator options the simulate flags describe (shared by the studies).
 SimulatorOptions SimulatorOptionsFromFlags();
 int RunCalibrate();
+int RunSegment();
+
+// The segmentation options the seg_* flags describe (tools/segment_cmd.cc).
+SegmentationOptions SegmentationOptionsFromFlags();
 
 // Prints the usage of a command: its flags with type, default and meaning.
 void PrintCommandHelp(const Command& command);

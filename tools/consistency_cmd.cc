@@ -14,12 +14,13 @@
 #include "src/units.h"
 #include "tools/commands.h"
 
-DEFINE_int32(trials, 500, "number of simulated campaigns (one run each)");
 DEFINE_int32(cf_iterations, 4, "closed-form iterations for the convergence table");
-DEFINE_string(csv, "", "also write the tables as CSV to this file");
 DECLARE_uint64(seed);
 
 DECLARE_int32(threads);
+
+DECLARE_int32(trials);
+DECLARE_string(csv);
 
 namespace simucal::tools {
 

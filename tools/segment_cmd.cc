@@ -1,0 +1,124 @@
+// simucal segment: finds the statics and turns of each run in its samples
+// (src/segmentation.h) and writes them as a segments.csv.
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <gflags/gflags.h>
+
+#include "src/error.h"
+#include "src/io/campaign_io.h"
+#include "src/io/file_util.h"
+#include "src/segmentation.h"
+#include "tools/commands.h"
+
+DEFINE_double(seg_window_s, simucal::SegmentationOptions{}.window_s,
+              "segmentation: length of a statistics window, s");
+DEFINE_double(seg_quiet_percentile, simucal::SegmentationOptions{}.quiet_percentile,
+              "segmentation: fraction of windows that defines the quietest stretch (its noise levels)");
+DEFINE_double(seg_scatter_factor, simucal::SegmentationOptions{}.scatter_factor,
+              "segmentation: rest when a window's sample scatter is below this times the quiet level");
+DEFINE_double(seg_mean_factor, simucal::SegmentationOptions{}.mean_factor,
+              "segmentation: rest when a window's mean changes by less than this times the quiet level");
+DEFINE_double(seg_rest_rate_allowance, simucal::SegmentationOptions{}.rest_rate_allowance,
+              "segmentation: floor of the gyro thresholds, rad/s (covers Earth-rate changes between attitudes)");
+DEFINE_double(seg_acc_floor_rel, simucal::SegmentationOptions{}.acc_floor_rel,
+              "segmentation: floor of the accelerometer thresholds, relative to |f| at rest");
+DEFINE_double(seg_min_static_s, simucal::SegmentationOptions{}.min_static_s,
+              "segmentation: shortest static kept after trimming, s");
+DEFINE_double(seg_settle_trim_s, simucal::SegmentationOptions{}.settle_trim_s,
+              "segmentation: settling cut from each edge of a rest stretch, s");
+DEFINE_double(seg_up_tolerance_deg, simucal::SegmentationOptions{}.up_tolerance_deg,
+              "segmentation: measured up against the programmed up, deg");
+DEFINE_double(seg_turn_tolerance_deg, simucal::SegmentationOptions{}.turn_tolerance_deg,
+              "segmentation: integrated turn against the programmed turn, deg");
+
+DECLARE_string(campaign);
+DECLARE_string(out);
+DECLARE_string(run);
+
+namespace simucal::tools {
+
+SegmentationOptions SegmentationOptionsFromFlags() {
+  SegmentationOptions o;
+  o.window_s = FLAGS_seg_window_s;
+  o.quiet_percentile = FLAGS_seg_quiet_percentile;
+  o.scatter_factor = FLAGS_seg_scatter_factor;
+  o.mean_factor = FLAGS_seg_mean_factor;
+  o.rest_rate_allowance = FLAGS_seg_rest_rate_allowance;
+  o.acc_floor_rel = FLAGS_seg_acc_floor_rel;
+  o.min_static_s = FLAGS_seg_min_static_s;
+  o.settle_trim_s = FLAGS_seg_settle_trim_s;
+  o.up_tolerance_deg = FLAGS_seg_up_tolerance_deg;
+  o.turn_tolerance_deg = FLAGS_seg_turn_tolerance_deg;
+  return o;
+}
+
+namespace {
+
+struct RunResult {
+  const RunData* run = nullptr;
+  std::string out_path;
+  Segments segments;
+  SegmentationSummary summary;
+  std::string given_check;  // what checking the run's own segments.csv found ("" when none)
+};
+
+}  // namespace
+
+int RunSegment() {
+  if (FLAGS_campaign.empty()) throw InputError("--campaign is required (the campaign folder)");
+  const Campaign campaign = LoadCampaign(FLAGS_campaign);
+  const SegmentationOptions options = SegmentationOptionsFromFlags();
+  const Plan* plan = campaign.plan ? &*campaign.plan : nullptr;
+
+  std::vector<const RunData*> runs;
+  for (const RunData& run : campaign.runs) {
+    if (FLAGS_run.empty() || run.name == FLAGS_run) runs.push_back(&run);
+  }
+  if (runs.empty()) throw InputError("--run: campaign.yaml lists no run '" + FLAGS_run + "'");
+  if (!FLAGS_out.empty() && runs.size() != 1) {
+    throw InputError("--out is only valid with one run (choose it with --run)");
+  }
+
+  // Everything is found before anything is written: no partial output.
+  std::vector<RunResult> results;
+  for (const RunData* run : runs) {
+    RunResult r;
+    r.run = run;
+    const std::string run_dir = JoinPath(FLAGS_campaign, run->name);
+    r.out_path = FLAGS_out.empty() ? JoinPath(run_dir, "segments.found.csv") : FLAGS_out;
+    const std::string name = r.out_path.substr(r.out_path.find_last_of('/') + 1);
+    if (name == "segments.csv" && PathExists(r.out_path)) {
+      throw InputError(r.out_path, 0, "exists: simucal segment does not overwrite a segments.csv (choose another --out)");
+    }
+    r.segments = FindSegments(run->log, plan, options, run->imu_path, &r.summary);
+    if (run->segments && plan != nullptr) {
+      const std::string given_path = JoinPath(run_dir, "segments.csv");
+      try {
+        CheckGivenSegments(run->log, *run->segments, *plan, options, given_path);
+        r.given_check = "given segments.csv: no motion inside its statics";
+      } catch (const InputError& e) {
+        r.given_check = std::string("given ") + e.what();
+      }
+    }
+    results.push_back(std::move(r));
+  }
+
+  for (const RunResult& r : results) {
+    WriteSegmentsCsv(r.segments, r.out_path);
+    const SegmentationSummary& s = r.summary;
+    std::printf("%s: %d statics found (%.1f s kept, %.1f s of settling trimmed), %d turns matched%s\n",
+                r.run->name.c_str(), s.statics, s.static_s, s.trimmed_s, s.turns,
+                plan == nullptr ? " (no plan: handheld statics H01..)" : "");
+    std::printf("  quietest %.0f %% of %d windows of %.3g s: sample scatter gyro %.3g rad/s, acc %.3g m/s^2; "
+                "window-mean change gyro %.3g rad/s, acc %.3g m/s^2\n",
+                100.0 * options.quiet_percentile, s.windows, s.window_s, s.quiet.gyro_scatter,
+                s.quiet.acc_scatter, s.quiet.gyro_change, s.quiet.acc_change);
+    if (!r.given_check.empty()) std::printf("  %s\n", r.given_check.c_str());
+    std::printf("  wrote %s\n", r.out_path.c_str());
+  }
+  return 0;
+}
+
+}  // namespace simucal::tools
