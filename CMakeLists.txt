@@ -45,6 +45,7 @@ add_library(simucal_core STATIC
   src/io/segments_csv.cc
   src/io/truth_json.cc
   src/io/campaign_dir.cc
+  src/io/imutk_import.cc
   src/io/file_util.cc
 )
 target_include_directories(simucal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -66,6 +67,7 @@ add_executable(simucal
   tools/simulate_cmd.cc
   tools/calibrate_cmd.cc
   tools/segment_cmd.cc
+  tools/import_cmd.cc
   tools/consistency_cmd.cc
   tools/study_cmd.cc
   tools/flags_help.cc
@@ -99,6 +101,7 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(joint_test tests/joint_test.cc)
   simucal_test(dataset_test tests/dataset_test.cc)
   simucal_test(units_test tests/units_test.cc)
+  simucal_test(handheld_test tests/handheld_test.cc)
   simucal_test(cli_test tests/cli_test.cc)
   add_dependencies(cli_test simucal)
 endif()

@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "src/closed_form.h"
 #include "src/error.h"
+#include "src/sensor_model.h"
+#include "src/strapdown.h"
 
 namespace simucal {
 
@@ -66,10 +69,69 @@ std::vector<JointResult> CalibratePooled(const std::vector<const RunMeasurements
   return SolveJointPooled(pin, options);
 }
 
+JointRun CalibrateHandheld(const RunMeasurements& m, const CampaignConfig& config, const Site& site,
+                           const JointOptions& options) {
+  if (m.statics.size() < 9) {
+    throw InputError("handheld session: " + std::to_string(m.statics.size()) +
+                     " statics found; at least 9 different attitudes are needed (12 or more recommended)");
+  }
+  JointRun run;
+  run.start_method = "nominal, gyro biases of the longest static";
+  run.noise = ResolveNoise(config.noise, m);
+  std::vector<double> durations;
+  size_t longest = 0;
+  for (size_t s = 0; s < m.statics.size(); ++s) {
+    durations.push_back(m.statics[s].duration_s);
+    if (m.statics[s].duration_s > m.statics[longest].duration_s) longest = s;
+  }
+  std::nth_element(durations.begin(), durations.begin() + durations.size() / 2, durations.end());
+  const double sigma_mean_rate = run.noise.arw_rad_sqrt_s / std::sqrt(durations[durations.size() / 2]);
+  JointInput in;
+  in.measurements = &m;
+  in.site = site;
+  in.noise = run.noise;
+  in.expected = config.expected;
+  in.model_earth_rate = sigma_mean_rate <= site.EarthRate().norm();
+  char buf[256];
+  std::snprintf(buf, sizeof(buf),
+                "Earth rate %s the gyro model: the sigma of a static's mean rate (%.3g deg/h, median static "
+                "%.1f s) is %s Earth rate (%.3g deg/h)",
+                in.model_earth_rate ? "kept in" : "left out of", sigma_mean_rate * 3600.0 / kDegToRad,
+                durations[durations.size() / 2], in.model_earth_rate ? "below" : "above",
+                site.EarthRate().norm() * 3600.0 / kDegToRad);
+  run.notes.push_back(buf);
+  // The start: nominal conversion, gyro biases from the longest static.
+  run.start.gyro.bias = m.statics[longest].gyro_radps;
+  if (in.model_earth_rate) run.start.gyro.bias.setZero();
+  in.initial = run.start;
+  // Attitudes: the first levelled with an arbitrary azimuth, each next one
+  // the previous carried through the motion by the gyros, then levelled.
+  for (size_t s = 0; s < m.statics.size(); ++s) {
+    const Vec3<double> up = m.statics[s].acc_mps2;
+    Vec3<double> north = up.unitOrthogonal();
+    if (s > 0) {
+      Mat3<double> l = in.initial_attitudes.back();
+      for (const TurnMeasurement& t : m.turns) {
+        if (t.static_after != static_cast<int>(s)) continue;
+        StrapdownIntegrator<double> integ;
+        for (size_t k = 0; k < t.dtheta.size(); ++k) {
+          integ.Add(CorrectIncrement(run.start.gyro, t.dtheta[k], t.dt_s[k]), t.dt_s[k]);
+        }
+        l = l * integ.body();
+      }
+      north = l.row(0).transpose();
+    }
+    in.initial_attitudes.push_back(AttitudeFromUpNorth(up, north));
+  }
+  run.result = SolveJoint(in, options);
+  return run;
+}
+
 RunReport MakeJointRunReport(const std::string& name, const JointResult& r) {
   RunReport rr;
   rr.name = name;
   rr.SetValues(r.params);
+  for (const std::string& o : r.outliers) rr.notes.push_back("outlier: " + o);
   for (int i = 0; i < kNumParams; ++i) {
     ParamEstimate& e = rr.parameters[i];
     e.has_sigma = true;

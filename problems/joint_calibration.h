@@ -13,6 +13,7 @@ namespace simucal {
 
 struct JointRun {
   JointResult result;
+  std::vector<std::string> notes;  // what the user should know (e.g. Earth rate left out)
   Params start;             // the closed-form solution the solve started from
   std::string start_method; // which one ("scalar", "sequential" or "zero")
   NoiseLevels noise;
@@ -30,6 +31,14 @@ JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const Campai
 std::vector<JointResult> CalibratePooled(const std::vector<const RunMeasurements*>& runs, const Plan* plan,
                                          const CampaignConfig& config, const Site& site,
                                          const JointOptions& options);
+
+// A handheld session (no plan, contract.md): statics found in the samples,
+// free attitudes, the motions between statics as links; Earth rate left
+// out of the gyro model when the sigma of a static's mean rate exceeds it.
+// Starts from the nominal conversion with the gyro biases of the longest
+// static, attitudes chained through the motions.
+JointRun CalibrateHandheld(const RunMeasurements& m, const CampaignConfig& config, const Site& site,
+                           const JointOptions& options);
 
 // The report entry of a joint result (value, sigma, observability).
 RunReport MakeJointRunReport(const std::string& name, const JointResult& r);

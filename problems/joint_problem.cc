@@ -13,6 +13,7 @@
 #include "cost_functions/rotation.h"
 #include "cost_functions/static_cost.h"
 #include "cost_functions/turn_cost.h"
+#include "cost_functions/yaw_gauge_cost.h"
 #include "src/error.h"
 #include "src/frames.h"
 #include "src/sensor_model.h"
@@ -147,9 +148,7 @@ void SplitBlocks(const Triad& t, int rest_size, double* bias, double* rest) {
 std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOptions& opt) {
   const size_t n_runs = pin.runs.size();
   CHECK_GT(n_runs, 0u);
-  const JointInput& first = pin.runs[0];
-  const Vec3<double> f_n = first.site.SpecificForce();
-  const Vec3<double> omega_n = first.site.EarthRate();
+  const Vec3<double> f_n = pin.runs[0].site.SpecificForce();
   const bool shared = pin.share_scale_and_angles && n_runs > 1;
 
   const int rest_size = kAccRestSize + kGyroRestSize;
@@ -208,11 +207,19 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
       return opt.robust_loss_scale > 0.0 ? new ceres::HuberLoss(opt.robust_loss_scale) : nullptr;
     };
     stats.residuals = 0;
+    // Residual blocks by type, for the residual statistics, and what each is.
+    std::vector<ceres::ResidualBlockId> ids[4];
+    std::vector<std::pair<ceres::ResidualBlockId, std::string>> labels;
     for (size_t r = 0; r < n_runs; ++r) {
       const JointInput& in = pin.runs[r];
       const RunMeasurements& m = *in.measurements;
       RunBlocks& b = blocks[r];
       const double prior_sigma = std::max(in.turntable_accuracy_deg * kDegToRad, opt.floor_prior_rad);
+      const Vec3<double> omega_n = in.model_earth_rate ? in.site.EarthRate() : Vec3<double>::Zero();
+      if (!in.model_earth_rate && !m.statics.empty()) {
+        problem->AddResidualBlock(YawGaugeCost::Create(in.initial_attitudes[0], 1e-3), nullptr, b.quat[0]);
+        stats.residuals += 1;
+      }
       for (size_t s = 0; s < m.statics.size(); ++s) {
         const StaticMeasurement& st = m.statics[s];
         const double t = st.duration_s;
@@ -220,15 +227,17 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
             Vec3<double>::Constant(std::max(in.noise.vrw_mps_sqrt_s / std::sqrt(t), opt.floor_acc_mps2));
         const Vec3<double> sigma_gyro =
             Vec3<double>::Constant(std::max(in.noise.arw_rad_sqrt_s / std::sqrt(t), opt.floor_gyro_radps));
-        problem->AddResidualBlock(StaticAccCost::Create(st.acc_mps2, sigma_acc, f_n), make_loss(), b.acc_bias,
-                                  b.acc_rest, b.quat[s]);
-        problem->AddResidualBlock(StaticGyroCost::Create(st.gyro_radps, sigma_gyro, omega_n), make_loss(),
-                                  b.gyro_bias, b.gyro_rest, b.quat[s]);
+        ids[0].push_back(problem->AddResidualBlock(StaticAccCost::Create(st.acc_mps2, sigma_acc, f_n), make_loss(),
+                                                   b.acc_bias, b.acc_rest, b.quat[s]));
+        labels.emplace_back(ids[0].back(), "run " + std::to_string(r + 1) + " static '" + st.id + "' accelerometers");
+        ids[1].push_back(problem->AddResidualBlock(StaticGyroCost::Create(st.gyro_radps, sigma_gyro, omega_n),
+                                                   make_loss(), b.gyro_bias, b.gyro_rest, b.quat[s]));
+        labels.emplace_back(ids[1].back(), "run " + std::to_string(r + 1) + " static '" + st.id + "' gyros");
         stats.residuals += 6;
         problem->SetManifold(b.quat[s], kQuaternion);
         if (in.plan != nullptr && st.step >= 0 && in.plan->IsSetUp(st.step)) {
-          problem->AddResidualBlock(
-              AttitudePriorCost::Create(in.plan->steps[st.step].Attitude(), prior_sigma), nullptr, b.quat[s]);
+          ids[3].push_back(problem->AddResidualBlock(
+              AttitudePriorCost::Create(in.plan->steps[st.step].Attitude(), prior_sigma), nullptr, b.quat[s]));
           stats.residuals += 3;
         }
       }
@@ -236,8 +245,10 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
         const TurnMeasurement& tm = m.turns[t];
         const double sigma =
             std::max(in.noise.arw_rad_sqrt_s * std::sqrt(b.turns[t].duration_s), opt.floor_turn_rad);
-        problem->AddResidualBlock(TurnCost::Create(b.turns[t], omega_n, sigma), make_loss(), b.gyro_bias,
-                                  b.gyro_rest, b.quat[tm.static_before], b.quat[tm.static_after]);
+        ids[2].push_back(problem->AddResidualBlock(TurnCost::Create(b.turns[t], omega_n, sigma), make_loss(),
+                                                   b.gyro_bias, b.gyro_rest, b.quat[tm.static_before],
+                                                   b.quat[tm.static_after]));
+        labels.emplace_back(ids[2].back(), "run " + std::to_string(r + 1) + " turn '" + tm.id + "'");
         stats.residuals += 3;
       }
     }
@@ -257,6 +268,29 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
     stats.solver_iterations += static_cast<int>(summary.iterations.size());
     stats.final_cost = summary.final_cost;
     stats.solver_report = summary.BriefReport();
+    const char* const type_names[4] = {"static accelerometer means", "static gyro means", "turns",
+                                       "attitude priors"};
+    stats.by_type.clear();
+    for (int k = 0; k < 4; ++k) {
+      if (ids[k].empty()) continue;
+      ceres::Problem::EvaluateOptions eo;
+      eo.residual_blocks = ids[k];
+      double cost = 0.0;
+      problem->Evaluate(eo, &cost, nullptr, nullptr, nullptr);
+      stats.by_type.push_back({type_names[k], 2.0 * cost, 3 * static_cast<int>(ids[k].size())});
+    }
+    stats.outliers.clear();
+    for (const auto& [id, label] : labels) {
+      double res[3];
+      double cost = 0.0;
+      problem->EvaluateResidualBlock(id, /*apply_loss_function=*/false, &cost, res, nullptr);
+      const double rms = std::sqrt((res[0] * res[0] + res[1] * res[1] + res[2] * res[2]) / 3.0);
+      if (rms > 4.0) {
+        char buf[64];
+        std::snprintf(buf, sizeof(buf), ": residual %.1f sigma (RMS per component)", rms);
+        stats.outliers.push_back(label + buf);
+      }
+    }
     double worst = 0.0;
     for (const RunBlocks& b : blocks) {
       double gyro_full[kGyroBlockSize];

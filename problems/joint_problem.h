@@ -65,6 +65,11 @@ struct JointInput {
   std::optional<ExpectedMagnitudes> expected;
   Params initial;                           // e.g. the closed-form solution
   std::vector<Mat3<double>> initial_attitudes;  // one per static
+  // Earth rate in the statics and the turn compensation. A turntable
+  // campaign always models it; a handheld session whose static means cannot
+  // resolve it leaves it out, and a yaw gauge on the first static then fixes
+  // the one free rotation about the vertical.
+  bool model_earth_rate = true;
 };
 
 // Several runs in one problem: the pooled refit of a campaign. Each run
@@ -89,6 +94,19 @@ struct JointResult {
   int solver_iterations = 0;
   int relinearizations = 0;
   std::string solver_report;
+  // Residual statistics by measurement type: chi-square (twice the cost)
+  // and number of residuals: static accelerometer means, static gyro means,
+  // turns (or handheld motions), attitude priors.
+  struct TypeFit {
+    std::string type;
+    double chi_square = 0.0;
+    int residuals = 0;
+  };
+  std::vector<TypeFit> by_type;
+  // Measurements whose whitened residual is beyond 4 sigma (per component,
+  // RMS): with a robust loss they were down-weighted; without one they
+  // pull the solution (a knock on the bench during a static, say).
+  std::vector<std::string> outliers;
   // Where the time went (s): passes over the turn samples, Ceres solves,
   // covariance and rank analysis.
   double preintegration_s = 0.0;

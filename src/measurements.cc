@@ -138,4 +138,36 @@ RunMeasurements ExtractMeasurements(const ImuLog& log, const Segments& segments,
   return out;
 }
 
+RunMeasurements ExtractHandheld(const ImuLog& log, const Segments& segments, const std::string& imu_path) {
+  RunMeasurements out;
+  out.median_dt_s = MedianDt(log);
+  std::vector<Segment> rows = segments.rows;
+  std::sort(rows.begin(), rows.end(), [](const Segment& a, const Segment& b) { return a.t_start < b.t_start; });
+  for (const Segment& row : rows) {
+    out.statics.push_back(MeasureStatic(log, row.t_start, row.t_end, out.median_dt_s, row.step, imu_path));
+  }
+  const double limit = 1.5 * out.median_dt_s;
+  for (size_t k = 0; k + 1 < out.statics.size(); ++k) {
+    // The motion between two statics: samples over (t_end_k, t_start_k+1].
+    auto [b, e] = StepRange(log, out.statics[k].t_end, out.statics[k + 1].t_start);
+    bool gap = false;
+    for (size_t i = b; i < e; ++i) gap = gap || log.t[i] - log.t[i - 1] > limit;
+    if (gap || e <= b) continue;
+    TurnMeasurement t;
+    t.id = out.statics[k].id + "-" + out.statics[k + 1].id;
+    t.static_before = static_cast<int>(k);
+    t.static_after = static_cast<int>(k + 1);
+    for (size_t i = b; i < e; ++i) {
+      Vec3<double> dth, dv;
+      log.Increment(i, &dth, &dv);
+      t.dtheta.push_back(dth);
+      t.dv.push_back(dv);
+      t.dt_s.push_back(log.t[i] - log.t[i - 1]);
+      t.duration_s += t.dt_s.back();
+    }
+    out.turns.push_back(std::move(t));
+  }
+  return out;
+}
+
 }  // namespace simucal

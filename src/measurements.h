@@ -55,6 +55,11 @@ double MedianDt(const ImuLog& log);
 RunMeasurements ExtractMeasurements(const ImuLog& log, const Segments& segments, const Plan& plan,
                                     const std::string& imu_path);
 
+// A handheld session (no plan): the statics of `segments` in time order,
+// and between each pair of consecutive statics the motion that links them
+// as a "turn" (skipped, with its statics kept, when a gap interrupts it).
+RunMeasurements ExtractHandheld(const ImuLog& log, const Segments& segments, const std::string& imu_path);
+
 // One static over (t_start, t_end].
 StaticMeasurement MeasureStatic(const ImuLog& log, double t_start, double t_end, double median_dt_s,
                                 const std::string& id, const std::string& imu_path);

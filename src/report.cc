@@ -82,6 +82,7 @@ static OrderedJson RunJson(const RunReport& run) {
                   {"residuals", run.fit->residuals},
                   {"noise", run.fit->noise}};
     }
+    if (!run.notes.empty()) r["notes"] = run.notes;
     if (!run.iterations.empty()) {
       r["iterations"] = OrderedJson::array();
       for (const Params& it : run.iterations) r["iterations"].push_back({{"parameters", ValuesJson(it)}});

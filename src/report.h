@@ -31,6 +31,7 @@ struct FitStats {
 struct RunReport {
   std::string name;
   std::optional<FitStats> fit;
+  std::vector<std::string> notes;  // extension: what the method decided and why
   std::array<ParamEstimate, kNumParams> parameters;
   std::vector<Params> iterations;  // iterative methods only
 

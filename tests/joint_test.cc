@@ -277,3 +277,43 @@ TEST(PooledTest, SharedScaleFactorsAndAnglesBeatEverySingleRun) {
 
 }  // namespace
 }  // namespace simucal
+
+namespace simucal {
+namespace {
+
+TEST(RobustTest, AKnockDuringAStaticIsReportedAndDownWeighted) {
+  SimulatorOptions o = Short(31);
+  SimulatedCampaign c = Simulate(o);
+  SimulatedRun& run = c.runs[0];
+  // A knock: 0.3 m/s^2 on the y accelerometer for 0.4 s inside static A3.
+  const Segment* a3 = run.segments.Find("A3");
+  int hit = 0;
+  for (size_t i = 1; i < run.log.size() && hit < 20; ++i) {
+    if (run.log.t[i] > a3->t_start + 5.0) {
+      run.log.v[i][4] += 0.3 * (run.log.t[i] - run.log.t[i - 1]);  // increments: m/s
+      ++hit;
+    }
+  }
+  const RunMeasurements m = ExtractMeasurements(run.log, run.segments, c.plan, "sim");
+  const JointRun plain = CalibrateJoint(m, &c.plan, c.config, c.site, JointOptions{});
+  ASSERT_FALSE(plain.result.outliers.empty());
+  EXPECT_THAT(plain.result.outliers[0], ::testing::HasSubstr("static 'A3' accelerometers"));
+  JointOptions robust;
+  robust.robust_loss_scale = 3.0;
+  const JointRun r = CalibrateJoint(m, &c.plan, c.config, c.site, robust);
+  ASSERT_FALSE(r.result.outliers.empty());
+  EXPECT_THAT(r.result.outliers[0], ::testing::HasSubstr("static 'A3' accelerometers"));
+  double worst_plain = 0.0, worst_robust = 0.0;
+  for (int i = 0; i < kNumParams; ++i) {
+    const double t = ParamValue(run.truth.params, i);
+    worst_plain = std::max(worst_plain, std::abs(ParamValue(plain.result.params, i) - t) / plain.result.sigma[i]);
+    worst_robust = std::max(worst_robust, std::abs(ParamValue(r.result.params, i) - t) / r.result.sigma[i]);
+  }
+  // The knock (6e-3 m/s^2 on a 20 s mean whose sigma is 4e-5) drags the
+  // plain solution far out; the Huber loss brings it back within 4.5 sigma.
+  EXPECT_GT(worst_plain, 10.0);
+  EXPECT_LT(worst_robust, 4.5);
+}
+
+}  // namespace
+}  // namespace simucal

@@ -16,6 +16,7 @@
 #include "src/io/campaign_io.h"
 #include "src/io/file_util.h"
 #include "src/measurements.h"
+#include <cmath>
 #include "src/report.h"
 #include "src/run_stats.h"
 #include "src/segmentation.h"
@@ -71,6 +72,41 @@ std::optional<ClosedFormResult> TryClosedForm(ClosedFormMethod method, const Run
   }
 }
 
+// The fit of a joint solve: chi-square against its degrees of freedom, by
+// measurement type, the noise used, the start and the solver's effort.
+std::string FormatFit(const JointRun& jr) {
+  const JointResult& r = jr.result;
+  const double chi2 = 2.0 * r.final_cost;
+  char buf[640];
+  std::snprintf(buf, sizeof(buf),
+                "fit: chi-square %.1f for %d degrees of freedom (%.2f per dof; 1 expected), noise %s "
+                "(ARW %.4g deg/sqrt(h), VRW %.4g m/s/sqrt(h)); start: %s; %d solver iterations, "
+                "%d re-integration(s) of the turns\n",
+                chi2, r.degrees_of_freedom, chi2 / r.degrees_of_freedom,
+                jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise",
+                jr.noise.arw_rad_sqrt_s * 60.0 / kDegToRad, jr.noise.vrw_mps_sqrt_s * 60.0, jr.start_method.c_str(),
+                r.solver_iterations, r.relinearizations);
+  std::string out = buf;
+  if (ChiSquareUpperTail(chi2, r.degrees_of_freedom) < 1e-3) {
+    std::snprintf(buf, sizeof(buf),
+                  "note: the residuals are %.2f times the white noise (RMS): errors the model lacks (bias drift, "
+                  "temperature, timing) dominate; the sigmas above assume white noise, multiply them by %.2f for "
+                  "an uncertainty that covers the misfit\n",
+                  std::sqrt(chi2 / r.degrees_of_freedom), std::sqrt(chi2 / r.degrees_of_freedom));
+    out += buf;
+  }
+  for (const std::string& o : r.outliers) {
+    out += "outlier: " + o + (FLAGS_robust_loss > 0.0 ? " (down-weighted by the robust loss)\n"
+                                                       : " (consider --robust_loss=3)\n");
+  }
+  for (const JointResult::TypeFit& t : r.by_type) {
+    std::snprintf(buf, sizeof(buf), "  %-28s %4d residuals, chi-square %9.1f, RMS whitened residual %.3f\n",
+                  t.type.c_str(), t.residuals, t.chi_square, std::sqrt(t.chi_square / t.residuals));
+    out += buf;
+  }
+  return out;
+}
+
 }  // namespace
 
 int RunCalibrate() {
@@ -98,11 +134,16 @@ int RunCalibrate() {
 
   std::fprintf(stderr, "reading %s ...\n", FLAGS_campaign.c_str());
   const Campaign campaign = LoadCampaign(FLAGS_campaign);
-  if (!campaign.plan) {
+  // No plan.yaml: a handheld session (contract.md), joint method only.
+  const bool handheld = !campaign.plan;
+  if (handheld && !joint) {
     throw InputError(FLAGS_campaign, 0,
-                     "no plan.yaml: handheld sessions (no turntable) are not supported in this version");
+                     "no plan.yaml: a handheld session has no programmed attitudes for the closed-form "
+                     "methods; use --method joint");
   }
-  const Plan& plan = *campaign.plan;
+  if (handheld && FLAGS_pooled) throw InputError("--pooled needs a turntable campaign (plan.yaml)");
+  const Plan empty_plan;
+  const Plan& plan = handheld ? empty_plan : *campaign.plan;
   Report report;
   report.method = FLAGS_method;
   report.campaign = FLAGS_campaign;
@@ -129,6 +170,31 @@ int RunCalibrate() {
   const SegmentationOptions segmentation = SegmentationOptionsFromFlags();
   auto calibrate_one = [&](const RunData& run) -> RunOutcome {
     RunOutcome out;
+    if (handheld) {
+      const Segments segments = run.segments ? *run.segments : FindSegments(run.log, nullptr, segmentation, run.imu_path);
+      const RunMeasurements m = ExtractHandheld(run.log, segments, run.imu_path);
+      CheckPlausibleUnits(m, nullptr, campaign.site, run.imu_path);
+      std::fprintf(stderr, "%s: handheld session, %zu statics, %zu motions between them, joint method ...\n",
+                   run.name.c_str(), m.statics.size(), m.turns.size());
+      const JointRun jr = CalibrateHandheld(m, campaign.config, campaign.site, joint_options);
+      out.report = MakeJointRunReport(run.name, jr.result);
+      out.report.notes = jr.notes;
+      out.report.notes.insert(out.report.notes.begin(),
+                              std::to_string(m.statics.size()) + " statics " +
+                                  (run.segments ? "from segments.csv" : "found in the samples") + ", " +
+                                  std::to_string(m.turns.size()) + " motions between them; attitudes free");
+      FitStats fit;
+      fit.chi_square = 2.0 * jr.result.final_cost;
+      fit.degrees_of_freedom = jr.result.degrees_of_freedom;
+      fit.residuals = jr.result.residuals;
+      fit.noise = jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise";
+      out.report.fit = fit;
+      out.text += "\nrun " + run.name + " (handheld session)\n";
+      for (const std::string& note : out.report.notes) out.text += "note: " + note + "\n";
+      out.text += FormatRunTable(out.report, TruthOf(campaign, run.name));
+      out.text += FormatFit(jr);
+      return out;
+    }
     // segments.csv when given (checked: motion inside a static is an error),
     // otherwise found in the samples.
     const std::string segments_path = JoinPath(JoinPath(FLAGS_campaign, run.name), "segments.csv");
@@ -171,15 +237,7 @@ int RunCalibrate() {
     const auto sca = TryClosedForm(ClosedFormMethod::kScalar, m, plan, campaign.site, options, &why_sca);
     out.text += "\nrun " + run.name + (truth ? " (truth.json present: truth and error shown)" : "") + "\n" +
             FormatRunTable(rr, truth);
-    char buf[512];
-    std::snprintf(buf, sizeof(buf),
-                  "fit: chi-square %.1f for %d degrees of freedom (%.2f per dof; 1 expected), noise %s "
-                  "(ARW %.4g deg/sqrt(h), VRW %.4g m/s/sqrt(h)); start: %s; %d solver iterations, "
-                  "%d re-integrations of the turns\n",
-                  fit.chi_square, fit.degrees_of_freedom, fit.chi_square / fit.degrees_of_freedom,
-                  fit.noise.c_str(), jr.noise.arw_rad_sqrt_s * 60.0 / kDegToRad, jr.noise.vrw_mps_sqrt_s * 60.0,
-                  jr.start_method.c_str(), jr.result.solver_iterations, jr.result.relinearizations);
-    out.text += buf;
+    out.text += FormatFit(jr);
     out.text += "\ncross-check (" + std::to_string(options.iterations) +
             " closed-form iterations; d = closed-form minus joint):\n" +
             FormatCrossCheck(rr, seq ? &seq->parameters : nullptr, sca ? &sca->parameters : nullptr);

@@ -28,6 +28,7 @@ int RunStudy();
 SimulatorOptions SimulatorOptionsFromFlags();
 int RunCalibrate();
 int RunSegment();
+int RunImportImuTk();
 
 // The segmentation options the seg_* flags describe (tools/segment_cmd.cc).
 SegmentationOptions SegmentationOptionsFromFlags();

@@ -30,6 +30,8 @@ const std::vector<Command>& Commands() {
       {"segment",
        "find the statics and turns of each run in its samples; writes RUN/segments.found.csv (or --out)",
        "segment_cmd.cc", {"campaign", "out", "run"}, &RunSegment},
+      {"import-imutk", "write a campaign (handheld session) from imu_tk's accelerometer and gyro files",
+       "import_cmd.cc", {"out", "latitude_deg", "gravity_mps2"}, &RunImportImuTk},
       {"consistency",
        "Monte Carlo of simulated campaigns: joint sigmas against the spread of its errors (NEES), "
        "joint against closed-form RMS errors, convergence of the closed-form iterations",
