@@ -44,6 +44,54 @@ size_t CheckGaps(const ImuLog& log, size_t b, size_t e, double median_dt, const 
   return b;
 }
 
+// Saturated samples: a channel flat at its extreme value over the whole
+// log for at least five samples of a step while another channel still
+// changes (a noise-free log, flat in every channel at rest, is not
+// saturated). Throws naming the step, the channel and the time.
+void CheckSaturation(const ImuLog& log, size_t b, size_t e, const std::array<double, 6>& lo,
+                     const std::array<double, 6>& hi, const std::string& id, const std::string& imu_path) {
+  static const char* const kChannel[6] = {"gyro x", "gyro y", "gyro z", "accelerometer x", "accelerometer y",
+                                          "accelerometer z"};
+  constexpr size_t kMinRun = 5;
+  for (int c = 0; c < 6; ++c) {
+    if (lo[c] == hi[c]) continue;
+    size_t run = 0;
+    bool others_move = false;
+    for (size_t i = b; i < e; ++i) {
+      const double v = log.v[i][c];
+      const bool flat_at_limit = (v == hi[c] || v == lo[c]) && i > b && v == log.v[i - 1][c];
+      if (!flat_at_limit) {
+        run = 0;
+        others_move = false;
+        continue;
+      }
+      ++run;
+      for (int o = 0; o < 6; ++o) others_move = others_move || (o != c && log.v[i][o] != log.v[i - 1][o]);
+      if (run + 1 >= kMinRun && others_move) {
+        char buf[96];
+        std::snprintf(buf, sizeof(buf), "%.6f", log.t[i]);
+        throw InputError(imu_path, log.line.empty() ? 0 : log.line[i],
+                         std::string("saturated samples in step '") + id + "': " + kChannel[c] + " flat at " +
+                             std::to_string(v) + " (its limit in this log) up to t = " + buf + " s");
+      }
+    }
+  }
+}
+
+// Per channel the smallest and largest value of the log.
+void ChannelExtremes(const ImuLog& log, std::array<double, 6>* lo, std::array<double, 6>* hi) {
+  lo->fill(0.0);
+  hi->fill(0.0);
+  if (log.v.size() < 2) return;
+  *lo = *hi = log.v[1];
+  for (size_t i = 1; i < log.v.size(); ++i) {
+    for (int c = 0; c < 6; ++c) {
+      (*lo)[c] = std::min((*lo)[c], log.v[i][c]);
+      (*hi)[c] = std::max((*hi)[c], log.v[i][c]);
+    }
+  }
+}
+
 }  // namespace
 
 int RunMeasurements::StaticOfStep(int step) const {
@@ -104,10 +152,16 @@ RunMeasurements ExtractMeasurements(const ImuLog& log, const Segments& segments,
                                     const std::string& imu_path) {
   RunMeasurements out;
   out.median_dt_s = MedianDt(log);
+  std::array<double, 6> lo, hi;
+  ChannelExtremes(log, &lo, &hi);
   for (size_t s = 0; s < plan.steps.size(); ++s) {
     const Step& st = plan.steps[s];
     const Segment* seg = segments.Find(st.id);
     if (seg == nullptr) throw InputError(imu_path, 0, "no segment for plan step '" + st.id + "'");
+    {
+      const auto [b, e] = StepRange(log, seg->t_start, seg->t_end);
+      CheckSaturation(log, b, e, lo, hi, st.id, imu_path);
+    }
     if (st.is_static()) {
       StaticMeasurement m = MeasureStatic(log, seg->t_start, seg->t_end, out.median_dt_s, st.id, imu_path);
       m.step = static_cast<int>(s);
@@ -143,7 +197,11 @@ RunMeasurements ExtractHandheld(const ImuLog& log, const Segments& segments, con
   out.median_dt_s = MedianDt(log);
   std::vector<Segment> rows = segments.rows;
   std::sort(rows.begin(), rows.end(), [](const Segment& a, const Segment& b) { return a.t_start < b.t_start; });
+  std::array<double, 6> lo, hi;
+  ChannelExtremes(log, &lo, &hi);
   for (const Segment& row : rows) {
+    const auto [b, e] = StepRange(log, row.t_start, row.t_end);
+    CheckSaturation(log, b, e, lo, hi, row.step, imu_path);
     out.statics.push_back(MeasureStatic(log, row.t_start, row.t_end, out.median_dt_s, row.step, imu_path));
   }
   const double limit = 1.5 * out.median_dt_s;

@@ -252,3 +252,55 @@ TEST(SimulatorTest, WrittenCampaignReadsBackWithTheSameSamplesAndTruth) {
 
 }  // namespace
 }  // namespace simucal
+
+namespace simucal {
+namespace {
+
+TEST(MeasurementsTest, SaturatedSamplesAndGapsInsideAStepAreErrors) {
+  SimulatorOptions o = ShortOptions();
+  o.static_s = 5.0;
+  o.turn_s = 5.0;
+  o.move_s = 2.0;
+  SimulatedCampaign c = Simulate(o);
+  SimulatedRun& run = c.runs[0];
+  // Noise-free logs are flat at rest in every channel: not saturation.
+  SimulatorOptions quiet = o;
+  quiet.noise = NoiseSpec{};
+  const SimulatedCampaign q = Simulate(quiet);
+  EXPECT_NO_THROW(ExtractMeasurements(q.runs[0].log, q.runs[0].segments, q.plan, "imu.csv"));
+  // Clip the x gyro inside A5 at a new extreme for eight samples.
+  ImuLog clipped = run.log;
+  const Segment* a5 = run.segments.Find("A5");
+  double top = 0.0;
+  for (const auto& v : clipped.v) top = std::max(top, v[0]);
+  int n = 0;
+  for (size_t i = 1; i < clipped.size() && n < 8; ++i) {
+    if (clipped.t[i] > a5->t_start + 1.0) clipped.v[i][0] = top + 1.0, ++n;
+  }
+  try {
+    ExtractMeasurements(clipped, run.segments, c.plan, "imu.csv");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("saturated samples in step 'A5': gyro x flat at"), std::string::npos)
+        << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind("imu.csv:", 0), 0u);
+  }
+  // A gap inside a static (drop 10 samples): named with its time.
+  ImuLog gap = run.log;
+  const Segment* a2 = run.segments.Find("A2");
+  size_t k = 1;
+  while (gap.t[k] <= a2->t_start + 2.0) ++k;
+  gap.t.erase(gap.t.begin() + k, gap.t.begin() + k + 10);
+  gap.v.erase(gap.v.begin() + k, gap.v.begin() + k + 10);
+  gap.line.erase(gap.line.begin() + k, gap.line.begin() + k + 10);
+  try {
+    ExtractMeasurements(gap, run.segments, c.plan, "imu.csv");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("time gap of 0.110000 s"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("inside step 'A2'"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace simucal
