@@ -1,14 +1,16 @@
 // The simucal command line as a user runs it.
-#include <sys/wait.h>
-
-#include <cstdio>
-#include <cmath>
-#include <filesystem>
-#include <fstream>
-#include <string>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iterator>
+#include <string>
+#include <vector>
 
 #include "src/io/campaign_io.h"
 #include "src/report.h"
@@ -63,7 +65,7 @@ TEST(CliTest, HelpListsCommandsAndEveryFlagWithUnits) {
 TEST(CliTest, SimulateWritesACompleteCampaignWithTruth) {
   const fs::path dir = TempDir("campaign");
   const Result r = RunSimucal("simulate --out " + dir.string() +
-                       " --runs 2 --seed 4242 --static_s 4 --turn_s 4 --move_s 2 --rate_hz 50");
+                              " --runs 2 --seed 4242 --static_s 4 --turn_s 4 --move_s 2 --rate_hz 50");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_THAT(r.out, HasSubstr("truth.json"));
   const Campaign c = LoadCampaign(dir.string());
@@ -120,7 +122,8 @@ const fs::path& SmallCampaign() {
 
 TEST(CliTest, CalibrateJointWritesSigmasFitAndTheCrossCheck) {
   const fs::path report = TempDir("joint.json");
-  const Result r = RunSimucal("calibrate --campaign " + SmallCampaign().string() + " --out " + report.string());
+  const Result r =
+      RunSimucal("calibrate --campaign " + SmallCampaign().string() + " --out " + report.string());
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_THAT(r.out, HasSubstr("+- sigma"));
   EXPECT_THAT(r.out, HasSubstr("cross-check"));
@@ -152,7 +155,8 @@ TEST(CliTest, CalibrateSequentialIterationsComposeToTheParameters) {
     const Params composed = Compose(Compose(run.iterations[0], run.iterations[1]), run.iterations[2]);
     const Params values = run.Values();
     for (int i = 0; i < kNumParams; ++i) {
-      EXPECT_NEAR(ParamValue(composed, i), ParamValue(values, i), 1e-15 + 1e-12 * std::abs(ParamValue(values, i)))
+      EXPECT_NEAR(ParamValue(composed, i), ParamValue(values, i),
+                  1e-15 + 1e-12 * std::abs(ParamValue(values, i)))
           << ParamTable()[i].name;
     }
     for (const ParamEstimate& e : run.parameters) EXPECT_FALSE(e.has_sigma);
@@ -167,7 +171,8 @@ TEST(CliTest, CalibrateBadInputNamesTheProblemAndWritesNoReport) {
   r = RunSimucal("calibrate --campaign /nonexistent/campaign --out " + report.string());
   EXPECT_NE(r.code, 0);
   EXPECT_THAT(r.out, HasSubstr("/nonexistent/campaign"));
-  r = RunSimucal("calibrate --campaign " + SmallCampaign().string() + " --method magic --out " + report.string());
+  r = RunSimucal("calibrate --campaign " + SmallCampaign().string() + " --method magic --out " +
+                 report.string());
   EXPECT_NE(r.code, 0);
   EXPECT_THAT(r.out, HasSubstr("--method must be joint, sequential or scalar"));
   // A campaign whose second run is broken: no partial report for the first.
@@ -183,6 +188,111 @@ TEST(CliTest, CalibrateBadInputNamesTheProblemAndWritesNoReport) {
   EXPECT_THAT(r.out, HasSubstr("segments.csv:3"));
   EXPECT_THAT(r.out, HasSubstr("NOPE"));
   EXPECT_FALSE(fs::exists(report));
+}
+
+// Replaces line `line` (1-based) of a text file; line 0 appends.
+void EditLine(const fs::path& file, int line, const std::string& text) {
+  std::ifstream in(file);
+  std::vector<std::string> lines;
+  std::string l;
+  while (std::getline(in, l)) lines.push_back(l);
+  in.close();
+  if (line == 0) {
+    lines.push_back(text);
+  } else {
+    lines[line - 1] = text;
+  }
+  std::ofstream out(file);
+  for (const std::string& x : lines) out << x << "\n";
+}
+
+TEST(CliTest, EveryBadInputNamesFileLineAndProblemAndWritesNoReport) {
+  // A plain-CSV copy of a small campaign per case, broken one way.
+  const fs::path base = TempDir("badbase");
+  ASSERT_EQ(RunSimucal("simulate --out " + base.string() +
+                       " --runs 2 --seed 5 --static_s 4 --turn_s 4 --move_s 2 --rate_hz 20")
+                .code,
+            0);
+  struct Case {
+    const char* name;
+    std::function<void(const fs::path&)> broken;
+    std::vector<std::string> expected;  // substrings of the one-line reason
+  };
+  const std::vector<Case> cases = {
+      {"empty file",
+       [](const fs::path& d) { std::ofstream(d / "run01" / "imu.csv"); },
+       {"run01/imu.csv", "empty"}},
+      {"truncated line",
+       [](const fs::path& d) { EditLine(d / "run01" / "imu.csv", 50, "2.450000,1e-6,2e-6"); },
+       {"run01/imu.csv:50"}},
+      {"misspelt column",
+       [](const fs::path& d) { EditLine(d / "run01" / "imu.csv", 1, "t,dthx,dthy,dthz,dvx,dvy,dvzz"); },
+       {"run01/imu.csv:1", "dvz"}},
+      {"not a number",
+       [](const fs::path& d) { EditLine(d / "run01" / "imu.csv", 60, "2.950000,abc,0,0,0,0,0"); },
+       {"run01/imu.csv:60", "'abc' is not a number"}},
+      {"NaN",
+       [](const fs::path& d) { EditLine(d / "run01" / "imu.csv", 61, "3.000000,nan,0,0,0,0,0"); },
+       {"run01/imu.csv:61"}},
+      {"infinity",
+       [](const fs::path& d) { EditLine(d / "run01" / "imu.csv", 61, "3.000000,inf,0,0,0,0,0"); },
+       {"run01/imu.csv:61"}},
+      {"duplicate time",
+       [](const fs::path& d) { EditLine(d / "run01" / "imu.csv", 71, "3.400000,0,0,0,0,0,0"); },
+       {"run01/imu.csv:71"}},  // line 70 holds t = 3.40 (line n: sample n - 2 at 20 Hz)
+      {"backward time",
+       [](const fs::path& d) { EditLine(d / "run01" / "imu.csv", 71, "1.000000,0,0,0,0,0,0"); },
+       {"run01/imu.csv:71"}},
+      {"missing run folder", [](const fs::path& d) { fs::remove_all(d / "run02"); }, {"run02"}},
+      {"segment of a step the plan lacks",
+       [](const fs::path& d) { EditLine(d / "run02" / "segments.csv", 0, "XX9,900,901"); },
+       {"run02/segments.csv", "XX9"}},
+      {"unknown output kind",
+       [](const fs::path& d) {
+         std::ifstream in(d / "campaign.yaml");
+         std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+         in.close();
+         text.replace(text.find("output: increment"), 17, "output: velocity");
+         std::ofstream(d / "campaign.yaml") << text;
+       },
+       {"campaign.yaml", "velocity"}},
+  };
+  for (const Case& c : cases) {
+    const fs::path dir = TempDir(std::string("bad_") + std::to_string(&c - cases.data()));
+    fs::copy(base, dir, fs::copy_options::recursive);
+    c.broken(dir);
+    const fs::path report = dir / "report.json";
+    const Result r = RunSimucal("calibrate --campaign " + dir.string() + " --out " + report.string());
+    EXPECT_NE(r.code, 0) << c.name;
+    for (const std::string& e : c.expected) EXPECT_THAT(r.out, HasSubstr(e)) << c.name << ": " << r.out;
+    EXPECT_FALSE(fs::exists(report)) << c.name;
+  }
+}
+
+TEST(CliTest, ACampaignWithoutSegmentsCalibratesAsWellAsWithThem) {
+  const fs::path dir = TempDir("noseg");
+  ASSERT_EQ(RunSimucal("simulate --out " + dir.string() +
+                       " --runs 1 --seed 9 --static_s 20 --turn_s 10 --rate_hz 50")
+                .code,
+            0);
+  const fs::path with = dir / "with.json", without = dir / "without.json";
+  ASSERT_EQ(RunSimucal("calibrate --campaign " + dir.string() + " --out " + with.string()).code, 0);
+  fs::remove(dir / "run01" / "segments.csv");
+  const Result r = RunSimucal("calibrate --campaign " + dir.string() + " --out " + without.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("segments found in the samples"));
+  const Report a = ReadReportJson(with.string()), b = ReadReportJson(without.string());
+  const Campaign c = LoadCampaign(dir.string());
+  const Params& truth = c.truth->runs.at("run01").params;
+  for (int i = 0; i < kNumParams; ++i) {
+    // Both within 4.5 sigma of the truth; the found statics are trimmed by
+    // their settling, so their sigma is at most a little larger.
+    const ParamEstimate& ea = a.runs[0].parameters[i];
+    const ParamEstimate& eb = b.runs[0].parameters[i];
+    EXPECT_LT(std::abs(ea.value - ParamValue(truth, i)) / *ea.sigma, 4.5) << ParamTable()[i].name;
+    EXPECT_LT(std::abs(eb.value - ParamValue(truth, i)) / *eb.sigma, 4.5) << ParamTable()[i].name;
+    EXPECT_LT(*eb.sigma, 1.3 * *ea.sigma) << ParamTable()[i].name;
+  }
 }
 
 }  // namespace
