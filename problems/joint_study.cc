@@ -1,13 +1,11 @@
 #include "problems/joint_study.h"
 
-#include <atomic>
-#include <mutex>
-#include <thread>
 
 #include <Eigen/Cholesky>
 
 #include "problems/joint_calibration.h"
 #include "src/closed_form.h"
+#include "src/parallel.h"
 #include "src/random.h"
 #include "src/sensor_model.h"
 
@@ -51,29 +49,11 @@ JointTrial RunTrial(const JointStudyOptions& options, int trial) {
 std::vector<JointTrial> RunJointStudy(const JointStudyOptions& options,
                                       const std::function<void(int, int)>& progress) {
   std::vector<JointTrial> out(options.trials);
-  std::atomic<int> next{0};
-  std::atomic<int> done{0};
-  std::mutex report;
-  std::exception_ptr failure;
-  auto worker = [&]() {
-    for (int i = next++; i < options.trials; i = next++) {
-      try {
-        out[i] = RunTrial(options, i);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(report);
-        if (!failure) failure = std::current_exception();
-        next = options.trials;
-        return;
-      }
-      const int d = ++done;
-      std::lock_guard<std::mutex> lock(report);
-      if (progress) progress(d, options.trials);
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int k = 0; k < std::max(1, options.threads); ++k) pool.emplace_back(worker);
-  for (std::thread& th : pool) th.join();
-  if (failure) std::rethrow_exception(failure);
+  ParallelFor(
+      options.trials, options.threads, [&](int i) { out[i] = RunTrial(options, i); },
+      [&](int done) {
+        if (progress) progress(done, options.trials);
+      });
   return out;
 }
 

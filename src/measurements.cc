@@ -78,6 +78,24 @@ void CheckSaturation(const ImuLog& log, size_t b, size_t e, const std::array<dou
   }
 }
 
+// The raw increments of samples [b, e) as a turn.
+TurnMeasurement CollectMotion(const ImuLog& log, size_t b, size_t e, const std::string& id) {
+  TurnMeasurement t;
+  t.id = id;
+  t.dtheta.reserve(e - b);
+  t.dv.reserve(e - b);
+  t.dt_s.reserve(e - b);
+  for (size_t i = b; i < e; ++i) {
+    Vec3<double> dth, dv;
+    log.Increment(i, &dth, &dv);
+    t.dtheta.push_back(dth);
+    t.dv.push_back(dv);
+    t.dt_s.push_back(log.t[i] - log.t[i - 1]);
+    t.duration_s += t.dt_s.back();
+  }
+  return t;
+}
+
 // Per channel the smallest and largest value of the log.
 void ChannelExtremes(const ImuLog& log, std::array<double, 6>* lo, std::array<double, 6>* hi) {
   lo->fill(0.0);
@@ -173,20 +191,10 @@ RunMeasurements ExtractMeasurements(const ImuLog& log, const Segments& segments,
     if (e - b < 2) {
       throw InputError(imu_path, 0, "rotation '" + st.id + "' holds fewer than two usable samples");
     }
-    TurnMeasurement t;
-    t.id = st.id;
+    TurnMeasurement t = CollectMotion(log, b, e, st.id);
     t.step = static_cast<int>(s);
     t.static_before = static_cast<int>(out.statics.size()) - 1;  // plan order: static, turn, static
     t.static_after = t.static_before + 1;
-    t.dtheta.reserve(e - b);
-    for (size_t i = b; i < e; ++i) {
-      Vec3<double> dth, dv;
-      log.Increment(i, &dth, &dv);
-      t.dtheta.push_back(dth);
-      t.dv.push_back(dv);
-      t.dt_s.push_back(log.t[i] - log.t[i - 1]);
-      t.duration_s += t.dt_s.back();
-    }
     out.turns.push_back(std::move(t));
   }
   return out;
@@ -211,18 +219,9 @@ RunMeasurements ExtractHandheld(const ImuLog& log, const Segments& segments, con
     bool gap = false;
     for (size_t i = b; i < e; ++i) gap = gap || log.t[i] - log.t[i - 1] > limit;
     if (gap || e <= b) continue;
-    TurnMeasurement t;
-    t.id = out.statics[k].id + "-" + out.statics[k + 1].id;
+    TurnMeasurement t = CollectMotion(log, b, e, out.statics[k].id + "-" + out.statics[k + 1].id);
     t.static_before = static_cast<int>(k);
     t.static_after = static_cast<int>(k + 1);
-    for (size_t i = b; i < e; ++i) {
-      Vec3<double> dth, dv;
-      log.Increment(i, &dth, &dv);
-      t.dtheta.push_back(dth);
-      t.dv.push_back(dv);
-      t.dt_s.push_back(log.t[i] - log.t[i - 1]);
-      t.duration_s += t.dt_s.back();
-    }
     out.turns.push_back(std::move(t));
   }
   return out;

@@ -1,11 +1,10 @@
 #include "src/study.h"
 
-#include <atomic>
+#include "src/parallel.h"
+
 #include <cmath>
 #include <cstdio>
 #include <exception>
-#include <mutex>
-#include <thread>
 
 #include "src/error.h"
 #include "src/random.h"
@@ -81,28 +80,11 @@ TrialOutcome RunTrial(const AccuracyStudyOptions& options, double roughness_deg,
 std::vector<TrialOutcome> RunTrials(const AccuracyStudyOptions& options, double roughness_deg,
                                     const std::function<void(double, int, int)>& progress) {
   std::vector<TrialOutcome> out(options.trials);
-  std::atomic<int> next{0}, done{0};
-  std::mutex report;
-  std::exception_ptr failure;
-  auto worker = [&]() {
-    for (int i = next++; i < options.trials; i = next++) {
-      try {
-        out[i] = RunTrial(options, roughness_deg, i);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(report);
-        if (!failure) failure = std::current_exception();
-        next = options.trials;
-        return;
-      }
-      const int d = ++done;
-      std::lock_guard<std::mutex> lock(report);
-      if (progress) progress(roughness_deg, d, options.trials);
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int k = 0; k < options.threads; ++k) pool.emplace_back(worker);
-  for (std::thread& th : pool) th.join();
-  if (failure) std::rethrow_exception(failure);
+  ParallelFor(
+      options.trials, options.threads, [&](int i) { out[i] = RunTrial(options, roughness_deg, i); },
+      [&](int done) {
+        if (progress) progress(roughness_deg, done, options.trials);
+      });
   return out;
 }
 

@@ -1,10 +1,8 @@
 // simucal calibrate: one calibration per run of a campaign, REPORT.json and
 // a readable table on stdout.
 #include <algorithm>
-#include <atomic>
 #include <cstdio>
 #include <exception>
-#include <thread>
 #include <optional>
 #include <string>
 
@@ -17,6 +15,7 @@
 #include "src/io/file_util.h"
 #include "src/measurements.h"
 #include <cmath>
+#include "src/parallel.h"
 #include "src/report.h"
 #include "src/run_stats.h"
 #include "src/segmentation.h"
@@ -252,20 +251,13 @@ int RunCalibrate() {
     }
     return out;
   };
-  std::atomic<size_t> next{0};
-  auto worker = [&]() {
-    for (size_t i = next++; i < selected.size(); i = next++) {
-      try {
-        outcomes[i] = calibrate_one(*selected[i]);
-      } catch (...) {
-        outcomes[i].error = std::current_exception();
-      }
+  ParallelFor(static_cast<int>(selected.size()), FLAGS_threads, [&](int i) {
+    try {
+      outcomes[i] = calibrate_one(*selected[i]);
+    } catch (...) {
+      outcomes[i].error = std::current_exception();  // reported in run order below
     }
-  };
-  std::vector<std::thread> pool;
-  const int threads = std::max(1, std::min<int>(FLAGS_threads, static_cast<int>(selected.size())));
-  for (int k = 0; k < threads; ++k) pool.emplace_back(worker);
-  for (std::thread& th : pool) th.join();
+  });
   for (RunOutcome& o : outcomes) {
     if (o.error) std::rethrow_exception(o.error);
     report.runs.push_back(o.report);

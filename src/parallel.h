@@ -1,0 +1,47 @@
+// Independent work items on a few threads (runs of a campaign, Monte Carlo
+// trials). Items are handed out in index order and each writes only its own
+// result slot, so what the caller collects does not depend on the thread
+// count. The first failure stops further items and is rethrown.
+#pragma once
+
+#include <algorithm>
+#include <atomic>
+#include <exception>
+#include <functional>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace simucal {
+
+// Calls item(i) for i in [0, n) on `threads` threads, then done(count) under
+// a lock after each (for progress; may be empty).
+inline void ParallelFor(int n, int threads, const std::function<void(int)>& item,
+                        const std::function<void(int)>& done = {}) {
+  std::atomic<int> next{0}, finished{0};
+  std::mutex lock;
+  std::exception_ptr failure;
+  auto worker = [&]() {
+    for (int i = next++; i < n; i = next++) {
+      try {
+        item(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> guard(lock);
+        if (!failure) failure = std::current_exception();
+        next = n;
+        return;
+      }
+      const int count = ++finished;
+      if (done) {
+        std::lock_guard<std::mutex> guard(lock);
+        done(count);
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int k = 0; k < std::max(1, std::min(threads, n)); ++k) pool.emplace_back(worker);
+  for (std::thread& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+}
+
+}  // namespace simucal
