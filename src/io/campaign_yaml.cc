@@ -424,7 +424,10 @@ Plan ReadPlanYaml(const std::string& path) {
         }
       }
       if (!known) r.Fail(axis, "axis: unknown axis '" + axis_text + "' (allowed: north, up, east)");
-      step.angle_rad = r.Number(r.Require(node, "angle_deg", "angle_deg"), "angle_deg") * kDegToRad;
+      const YAML::Node angle = r.Require(node, "angle_deg", "angle_deg");
+      step.angle_rad = r.Number(angle, "angle_deg") * kDegToRad;
+      // Past about 1e155 degrees the turn is NaN, which ValidatePlan lets pass.
+      if (!step.Turn().allFinite()) r.Fail(angle, "angle_deg: too large for a turn");
     } else {
       r.Fail(kind, "kind: unknown step kind '" + kind_text + "' (allowed: static, rotation)");
     }

@@ -86,7 +86,12 @@ ImuLog ReadImuCsv(const std::string& path, OutputKind kind) {
 
   ImuLog log;
   log.kind = kind;
-  const size_t estimate = static_cast<size_t>(std::count(text.begin(), text.end(), '\n')) + 1;
+  // One sample a line at most, and a sample line takes at least 2 bytes a
+  // field: a text of blank lines (a small .gz) reserves no more than real
+  // samples of its size would need.
+  const size_t estimate =
+      std::min(static_cast<size_t>(std::count(text.begin(), text.end(), '\n')),
+               text.size() / (2 * num_fields)) + 1;
   log.t.reserve(estimate);
   log.v.reserve(estimate);
   log.line.reserve(estimate);

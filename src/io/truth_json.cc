@@ -57,6 +57,9 @@ Truth ReadTruthJson(const std::string& path) {
     const size_t end = std::min(e.byte, text.size());
     const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + end, '\n'));
     throw InputError(path, line, "JSON " + StripPrefix(e.what()));
+  } catch (const Json::out_of_range& e) {
+    // A number beyond the range of a double: nlohmann gives no position.
+    throw InputError(path, 0, "JSON " + StripPrefix(e.what()));
   }
   ExpectObject(root, path, "the top level");
   const auto runs = root.find("runs");
