@@ -34,10 +34,6 @@ Step MakeStatic(const std::string& id, const Vec3<double>& up, const Vec3<double
   return s;
 }
 
-Step MakeStaticFrom(const std::string& id, const Mat3<double>& l) {
-  return MakeStatic(id, UpOf(l), NorthOf(l));
-}
-
 Step MakeRotation(const std::string& id, GeoAxis axis, double angle_rad) {
   Step s;
   s.id = id;
@@ -139,7 +135,7 @@ void ValidatePlan(const Plan& plan, const std::string& file) {
       if (!(nu > 1e-9) || !(nn > 1e-9)) fail("up and north must be non-zero vectors");
       const double c = st.up_b.dot(st.north_b) / (nu * nn);
       const double off_deg = std::abs(std::asin(std::clamp(c, -1.0, 1.0))) / kDegToRad;
-      if (off_deg > 1.0) {
+      if (!(off_deg <= 1.0)) {  // NaN-safe
         fail("up and north are not orthogonal within 1 degree (" + std::to_string(off_deg) +
              " degrees off)");
       }
@@ -153,7 +149,7 @@ void ValidatePlan(const Plan& plan, const std::string& file) {
     const Step& after = plan.steps[i + 1];
     const Mat3<double> expected = st.Turn() * before.Attitude();
     const double err = AngleBetween(expected, after.Attitude());
-    if (err > kPlanToleranceRad) {
+    if (!(err <= kPlanToleranceRad)) {  // NaN-safe: a non-finite turn fails too
       throw InputError(file, after.line,
                        "static '" + after.id + "' after rotation '" + st.id +
                            "' is not the programmed turn of static '" + before.id + "' (" +
