@@ -243,6 +243,29 @@ TEST(CliTest, EveryBadInputNamesFileLineAndProblemAndWritesNoReport) {
       {"backward time",
        [](const fs::path& d) { EditLine(d / "run01" / "imu.csv", 71, "1.000000,0,0,0,0,0,0"); },
        {"run01/imu.csv:71"}},
+      {"time gap inside a static",
+       [](const fs::path& d) {
+         for (int k = 0; k < 6; ++k) EditLine(d / "run01" / "imu.csv", 40 + k, "# removed");
+       },
+       {"run01/imu.csv", "time gap", "inside step 'A1'"}},
+      {"saturated samples",
+       [](const fs::path& d) {
+         // Lines 40..47 are samples inside A1 (20 Hz, A1 from 0.5 to 4.5 s):
+         // gyro x pinned at a value no other sample reaches.
+         std::ifstream in(d / "run01" / "imu.csv");
+         std::vector<std::string> lines;
+         std::string l;
+         while (std::getline(in, l)) lines.push_back(l);
+         in.close();
+         for (int n = 40; n < 48; ++n) {
+           std::string& x = lines[n - 1];
+           const size_t a = x.find(','), b = x.find(',', a + 1);
+           x = x.substr(0, a + 1) + "0.5" + x.substr(b);
+         }
+         std::ofstream out(d / "run01" / "imu.csv");
+         for (const std::string& x : lines) out << x << "\n";
+       },
+       {"run01/imu.csv", "saturated samples in step 'A1': gyro x"}},
       {"missing run folder", [](const fs::path& d) { fs::remove_all(d / "run02"); }, {"run02"}},
       {"segment of a step the plan lacks",
        [](const fs::path& d) { EditLine(d / "run02" / "segments.csv", 0, "XX9,900,901"); },

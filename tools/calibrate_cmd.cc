@@ -199,13 +199,15 @@ int RunCalibrate() {
     const std::string segments_path = JoinPath(JoinPath(FLAGS_campaign, run.name), "segments.csv");
     Segments segments;
     if (run.segments) {
-      CheckGivenSegments(run.log, *run.segments, plan, segmentation, segments_path);
       segments = *run.segments;
     } else {
       segments = FindSegments(run.log, &plan, segmentation, run.imu_path);
       out.text += "\n" + run.name + ": no segments.csv, segments found in the samples (simucal segment writes them)";
     }
+    // Gaps and saturation first (their messages are the specific ones), then
+    // motion inside the given statics; both stop before anything is used.
     const RunMeasurements m = ExtractMeasurements(run.log, segments, plan, run.imu_path);
+    if (run.segments) CheckGivenSegments(run.log, *run.segments, plan, segmentation, segments_path);
     CheckPlausibleUnits(m, &plan, campaign.site, run.imu_path);
     std::fprintf(stderr, "%s: %zu statics, %zu turns, %s method ...\n", run.name.c_str(), m.statics.size(),
                  m.turns.size(), FLAGS_method.c_str());
