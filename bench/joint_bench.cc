@@ -6,7 +6,12 @@
 #include <benchmark/benchmark.h>
 
 #include "problems/joint_calibration.h"
+#include <filesystem>
+#include <unistd.h>
+
 #include "src/closed_form.h"
+#include "src/io/campaign_io.h"
+#include "src/segmentation.h"
 #include "src/simulator.h"
 
 namespace simucal {
@@ -101,6 +106,56 @@ void BM_Simulate(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_Simulate)->Arg(100)->Unit(benchmark::kMillisecond);
+
+// Reading imu.csv (plain or gzip) of one 1 kHz run (1.57 M samples, about
+// 200 MB as text), written once to a temporary folder; bytes/s is of the
+// text as parsed.
+std::string LogFile(OutputKind kind, bool gzip) {
+  static std::map<std::pair<int, bool>, std::string> files;
+  auto key = std::make_pair(static_cast<int>(kind), gzip);
+  auto it = files.find(key);
+  if (it == files.end()) {
+    ImuLog log = Campaign(1000.0).runs[0].log;
+    if (kind == OutputKind::kRate) {
+      for (size_t i = 1; i < log.size(); ++i) {
+        const double dt = log.t[i] - log.t[i - 1];
+        for (double& v : log.v[i]) v /= dt;
+      }
+    }
+    log.kind = kind;
+    const std::string path = (std::filesystem::temp_directory_path() /
+                              ("simucal_bench_" + std::to_string(getpid()) + "_" +
+                               OutputKindName(kind) + (gzip ? ".csv.gz" : ".csv"))).string();
+    WriteImuCsv(log, path);
+    it = files.emplace(key, path).first;
+  }
+  return it->second;
+}
+
+void BM_ReadImuCsv(benchmark::State& state) {
+  const OutputKind kind = state.range(0) == 0 ? OutputKind::kIncrement : OutputKind::kRate;
+  const bool gzip = state.range(1) != 0;
+  const std::string path = LogFile(kind, gzip);
+  const std::string plain = LogFile(kind, false);
+  const auto text_bytes = std::filesystem::file_size(plain);
+  for (auto _ : state) {
+    const ImuLog log = ReadImuCsv(path, kind);
+    benchmark::DoNotOptimize(log.t.back());
+  }
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) * static_cast<int64_t>(text_bytes));
+  state.SetLabel(std::string(OutputKindName(kind)) + (gzip ? " .gz" : " plain"));
+}
+BENCHMARK(BM_ReadImuCsv)->Args({0, 0})->Args({1, 0})->Args({0, 1})->Unit(benchmark::kMillisecond);
+
+// Automatic segmentation of one run against the plan.
+void BM_FindSegments(benchmark::State& state) {
+  const SimulatedCampaign& c = Campaign(static_cast<double>(state.range(0)));
+  for (auto _ : state) {
+    const Segments s = FindSegments(c.runs[0].log, &c.plan, SegmentationOptions{}, "bench");
+    benchmark::DoNotOptimize(s.rows.size());
+  }
+}
+BENCHMARK(BM_FindSegments)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace simucal
