@@ -68,6 +68,7 @@ add_executable(simucal
   tools/calibrate_cmd.cc
   tools/segment_cmd.cc
   tools/import_cmd.cc
+  tools/apply_cmd.cc
   tools/consistency_cmd.cc
   tools/study_cmd.cc
   tools/flags_help.cc

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "src/io/campaign_io.h"
+#include "src/measurements.h"
 #include "src/report.h"
 #include "src/sensor_model.h"
 
@@ -316,6 +317,38 @@ TEST(CliTest, ACampaignWithoutSegmentsCalibratesAsWellAsWithThem) {
     EXPECT_LT(std::abs(eb.value - ParamValue(truth, i)) / *eb.sigma, 4.5) << ParamTable()[i].name;
     EXPECT_LT(*eb.sigma, 1.3 * *ea.sigma) << ParamTable()[i].name;
   }
+}
+
+TEST(CliTest, ApplyRoundTripCorrectedStaticsMeasureGravityAndEarthRate) {
+  const fs::path dir = TempDir("apply");
+  ASSERT_EQ(RunSimucal("simulate --out " + dir.string() + " --seed 17 --static_s 20 --turn_s 10 --rate_hz 50").code, 0);
+  const fs::path report = dir / "report.json", corrected = dir / "corrected.csv";
+  ASSERT_EQ(RunSimucal("calibrate --campaign " + dir.string() + " --out " + report.string()).code, 0);
+  const Result r = RunSimucal("apply --calibration " + report.string() + " --in " + (dir / "run01" / "imu.csv").string() +
+                              " --out " + corrected.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const Campaign c = LoadCampaign(dir.string());
+  const ImuLog fixed = ReadImuCsv(corrected.string(), OutputKind::kIncrement);
+  const RunMeasurements m = ExtractMeasurements(fixed, *c.runs[0].segments, *c.plan, corrected.string());
+  const double vrw = c.config.noise->vrw_mps_sqrt_s(), arw = c.config.noise->arw_rad_sqrt_s();
+  for (const StaticMeasurement& s : m.statics) {
+    const Mat3<double>& l = c.truth->runs.at("run01").attitudes.at(s.id);
+    const Vec3<double> f = l.transpose() * c.site.SpecificForce();
+    const Vec3<double> w = l.transpose() * c.site.EarthRate();
+    // The corrected mean is the true vector within the noise of the mean and
+    // the calibration's own error, which is of the same order (its biases
+    // come from means like this one, averaged over several statics): the
+    // two together stay within 5 sigma of one mean.
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_NEAR(s.acc_mps2[j], f[j], 5.0 * vrw / std::sqrt(s.duration_s)) << s.id;
+      EXPECT_NEAR(s.gyro_radps[j], w[j], 5.0 * arw / std::sqrt(s.duration_s)) << s.id;
+    }
+  }
+  // Never over the input.
+  const Result same = RunSimucal("apply --calibration " + report.string() + " --in " + corrected.string() +
+                                 " --out " + corrected.string());
+  EXPECT_NE(same.code, 0);
+  EXPECT_THAT(same.out, HasSubstr("inputs are never modified"));
 }
 
 }  // namespace

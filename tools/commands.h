@@ -29,6 +29,7 @@ SimulatorOptions SimulatorOptionsFromFlags();
 int RunCalibrate();
 int RunSegment();
 int RunImportImuTk();
+int RunApply();
 
 // The segmentation options the seg_* flags describe (tools/segment_cmd.cc).
 SegmentationOptions SegmentationOptionsFromFlags();

@@ -30,6 +30,8 @@ const std::vector<Command>& Commands() {
       {"segment",
        "find the statics and turns of each run in its samples; writes RUN/segments.found.csv (or --out)",
        "segment_cmd.cc", {"campaign", "out", "run"}, &RunSegment},
+      {"apply", "correct raw samples with a calibration: x = A^-1 (y - b), A = diag(1 + k) M; writes a new imu.csv",
+       "apply_cmd.cc", {"out", "run"}, &RunApply},
       {"import-imutk", "write a campaign (handheld session) from imu_tk's accelerometer and gyro files",
        "import_cmd.cc", {"out", "latitude_deg", "gravity_mps2"}, &RunImportImuTk},
       {"consistency",

@@ -1,0 +1,62 @@
+// simucal apply: the reference way to correct raw samples with a
+// calibration. For each triad the model is y = A x + b with
+// A = diag(1 + k) M (rows of M the unit axes of method.md (P1)), so
+//   rate:       x = A^-1 (y - b)
+//   increment:  integral(x dt) = A^-1 (dy - b dt),  dt = t - t_previous
+// (the first sample, which has no interval, uses the next sample's dt).
+#include <cstdio>
+#include <string>
+
+#include <gflags/gflags.h>
+
+#include "src/error.h"
+#include "src/io/campaign_io.h"
+#include "src/io/file_util.h"
+#include "src/report.h"
+#include "src/sensor_model.h"
+#include "tools/commands.h"
+
+DEFINE_string(calibration, "", "REPORT.json whose parameters correct the samples (required)");
+DEFINE_string(in, "", "imu.csv (or .gz) to correct, in SI units, rate or increment (required)");
+DECLARE_string(out);
+DECLARE_string(run);
+
+namespace simucal::tools {
+
+int RunApply() {
+  if (FLAGS_calibration.empty() || FLAGS_in.empty() || FLAGS_out.empty()) {
+    throw InputError("--calibration, --in and --out are required");
+  }
+  if (FLAGS_out == FLAGS_in) throw InputError("--out must not be --in: inputs are never modified");
+  const Report report = ReadReportJson(FLAGS_calibration);
+  const RunReport* run = nullptr;
+  if (FLAGS_run.empty()) {
+    if (report.runs.size() != 1) {
+      throw InputError(FLAGS_calibration, 0,
+                       "holds " + std::to_string(report.runs.size()) + " runs: choose one with --run");
+    }
+    run = &report.runs[0];
+  } else {
+    run = report.FindRun(FLAGS_run);
+    if (run == nullptr) throw InputError(FLAGS_calibration, 0, "has no run '" + FLAGS_run + "'");
+  }
+  // The output kind from the header: increment logs have dthx.
+  const FileContents contents(FLAGS_in);
+  const bool increment = std::string(contents.view().substr(0, 4096)).find("dthx") != std::string::npos;
+  const OutputKind kind = increment ? OutputKind::kIncrement : OutputKind::kRate;
+  ImuLog log = ReadImuCsv(FLAGS_in, kind);
+  const Params p = run->Values();
+  for (size_t i = 0; i < log.size(); ++i) {
+    const double dt = i > 0 ? log.t[i] - log.t[i - 1] : log.t[1] - log.t[0];
+    Vec3<double> g(log.v[i][0], log.v[i][1], log.v[i][2]), a(log.v[i][3], log.v[i][4], log.v[i][5]);
+    g = increment ? CorrectIncrement(p.gyro, g, dt) : Correct(p.gyro, g);
+    a = increment ? CorrectIncrement(p.acc, a, dt) : Correct(p.acc, a);
+    log.v[i] = {g[0], g[1], g[2], a[0], a[1], a[2]};
+  }
+  WriteImuCsv(log, FLAGS_out);
+  std::printf("wrote %s: %zu %s samples corrected with run '%s' of %s (x = A^-1 (y - b))\n", FLAGS_out.c_str(),
+              log.size(), OutputKindName(kind), run->name.c_str(), FLAGS_calibration.c_str());
+  return 0;
+}
+
+}  // namespace simucal::tools
