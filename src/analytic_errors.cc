@@ -172,19 +172,6 @@ Stage2Terms PredictStage2(const Triad& model, const RunMeasurements& m, const St
 //   dX = -(H^T H)^-1 H^T dH X,  dH = H - H_true,                        (P14)
 // exact in the coefficients' error and neglecting H^+ q (second order: for
 // navigation-grade parameters ~1e-4 of X against the table's ~1e-2).
-Eigen::Matrix<double, 9, 1> ScalarVector(const Triad& a) {
-  Eigen::Matrix<double, 9, 1> x;
-  x << a.scale[0], a.scale[1], a.scale[2], a.misalign[kYX], a.misalign[kZX], a.misalign[kZY], a.bias[0],
-      a.bias[1], a.bias[2];
-  return x;
-}
-
-Eigen::Matrix<double, 1, 9> ScalarRow(const Vec3<double>& u, double g) {
-  Eigen::Matrix<double, 1, 9> h;
-  h << u[0] * u[0], u[1] * u[1], u[2] * u[2], u[0] * u[1], u[0] * u[2], u[1] * u[2], u[0] / g, u[1] / g, u[2] / g;
-  return h;
-}
-
 Eigen::MatrixXd PseudoInverse(const Eigen::MatrixXd& h) {
   Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(h);
   Require(qr.rank() == h.cols(), "the scalar method's statics do not determine the nine parameters");
@@ -203,15 +190,7 @@ void PredictScalarProgrammed(const Triad& model, const RunMeasurements& m, const
     dh.row(k) = h.row(k) - ScalarRow(UpOf(s.attitude[step]), g);
   }
   const Eigen::Matrix<double, 9, 1> x = ScalarVector(model);
-  const Eigen::VectorXd xe = x - PseudoInverse(h) * (dh * x);
-  est->misalign.setZero();
-  for (int j = 0; j < 3; ++j) {
-    est->scale[j] = xe[j];
-    est->bias[j] = xe[6 + j];
-  }
-  est->misalign[kYX] = xe[3];
-  est->misalign[kZX] = xe[4];
-  est->misalign[kZY] = xe[5];
+  *est = TriadFromScalar(x - PseudoInverse(h) * (dh * x));
 }
 
 // Scalar method with the measured direction u'_k = w_k/|w_k|: dH X is now

@@ -137,6 +137,31 @@ void Stage2AccAngles(const RunMeasurements& data, const StaticSelection& sel, co
   acc->misalign[kZY] = std::asin(std::clamp(s, -1.0, 1.0));
 }
 
+Eigen::Matrix<double, 1, 9> ScalarRow(const Vec3<double>& u, double g) {
+  Eigen::Matrix<double, 1, 9> h;
+  h << u[0] * u[0], u[1] * u[1], u[2] * u[2], u[0] * u[1], u[0] * u[2], u[1] * u[2], u[0] / g, u[1] / g, u[2] / g;
+  return h;
+}
+
+Eigen::Matrix<double, 9, 1> ScalarVector(const Triad& a) {
+  Eigen::Matrix<double, 9, 1> x;
+  x << a.scale[0], a.scale[1], a.scale[2], a.misalign[kYX], a.misalign[kZX], a.misalign[kZY], a.bias[0],
+      a.bias[1], a.bias[2];
+  return x;
+}
+
+Triad TriadFromScalar(const Eigen::Matrix<double, 9, 1>& x) {
+  Triad t;
+  for (int j = 0; j < 3; ++j) {
+    t.scale[j] = x[j];
+    t.bias[j] = x[6 + j];
+  }
+  t.misalign[kYX] = x[3];
+  t.misalign[kZX] = x[4];
+  t.misalign[kZY] = x[5];
+  return t;
+}
+
 void ScalarAcc(const RunMeasurements& data, const StaticSelection& sel, const Plan& plan,
                const Site& site, bool programmed, Triad* acc) {
   const double g = site.gravity_mps2;
@@ -153,8 +178,7 @@ void ScalarAcc(const RunMeasurements& data, const StaticSelection& sel, const Pl
     const StaticMeasurement& s = data.statics[sel.scalar[row]];
     const Vec3<double> u = programmed ? plan.steps[s.step].up_b.normalized()
                                       : Vec3<double>(s.acc_mps2.normalized());
-    h.row(row) << u[0] * u[0], u[1] * u[1], u[2] * u[2], u[0] * u[1], u[0] * u[2], u[1] * u[2],
-        u[0] / g, u[1] / g, u[2] / g;
+    h.row(row) = ScalarRow(u, g);
     dz[row] = (s.acc_mps2.squaredNorm() - g * g) / (2.0 * g * g);
   }
   Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(h);
@@ -162,15 +186,7 @@ void ScalarAcc(const RunMeasurements& data, const StaticSelection& sel, const Pl
     throw InputError("plan: the scalar method's statics do not determine all nine accelerometer "
                      "parameters (rank " + std::to_string(qr.rank()) + " of 9)");
   }
-  const Eigen::VectorXd x = qr.solve(dz);
-  acc->misalign.setZero();
-  for (int j = 0; j < 3; ++j) {
-    acc->scale[j] = x[j];
-    acc->bias[j] = x[6 + j];
-  }
-  acc->misalign[kYX] = x[3];
-  acc->misalign[kZX] = x[4];
-  acc->misalign[kZY] = x[5];
+  *acc = TriadFromScalar(qr.solve(dz));
 }
 
 void Stage3GyroBias(const RunMeasurements& data, const StaticSelection& sel, const Plan& plan,

@@ -18,6 +18,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "src/earth.h"
 #include "src/measurements.h"
 #include "src/plan.h"
@@ -83,6 +85,14 @@ void Stage1AccBiasScale(const RunMeasurements& data, const StaticSelection& sel,
 // Stage 2: accelerometer angles by (P10) from stage-1-corrected readings.
 void Stage2AccAngles(const RunMeasurements& data, const StaticSelection& sel, const Site& site,
                      Triad* acc);
+// The scalar method's unknowns X = (kA_x, kA_y, kA_z, a_yx, a_zx, a_zy,
+// dw_x, dw_y, dw_z) and its row (P12) for an up direction u:
+//   h(u) = (u1^2, u2^2, u3^2, u1 u2, u1 u3, u2 u3, u1/g, u2/g, u3/g),
+// dz = (|w|^2 - g^2) / (2 g^2) = h(u) X to first order.
+Eigen::Matrix<double, 1, 9> ScalarRow(const Vec3<double>& u, double g);
+Eigen::Matrix<double, 9, 1> ScalarVector(const Triad& acc);
+Triad TriadFromScalar(const Eigen::Matrix<double, 9, 1>& x);
+
 // Scalar method (P12)-(P13): all nine accelerometer parameters.
 void ScalarAcc(const RunMeasurements& data, const StaticSelection& sel, const Plan& plan,
                const Site& site, bool programmed, Triad* acc);
