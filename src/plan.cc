@@ -25,7 +25,9 @@ Vec3<double> Clean(const Vec3<double>& v) {
   return out;
 }
 
-Step MakeStatic(const std::string& id, const Vec3<double>& up, const Vec3<double>& north) {
+}  // namespace
+
+Step StaticStep(const std::string& id, const Vec3<double>& up, const Vec3<double>& north) {
   Step s;
   s.id = id;
   s.kind = StepKind::kStatic;
@@ -34,7 +36,11 @@ Step MakeStatic(const std::string& id, const Vec3<double>& up, const Vec3<double
   return s;
 }
 
-Step MakeRotation(const std::string& id, GeoAxis axis, double angle_rad) {
+Step StaticStep(const std::string& id, const Mat3<double>& attitude) {
+  return StaticStep(id, UpOf(attitude), NorthOf(attitude));
+}
+
+Step RotationStep(const std::string& id, GeoAxis axis, double angle_rad) {
   Step s;
   s.id = id;
   s.kind = StepKind::kRotation;
@@ -43,7 +49,6 @@ Step MakeRotation(const std::string& id, GeoAxis axis, double angle_rad) {
   return s;
 }
 
-}  // namespace
 
 const char* GeoAxisName(GeoAxis axis) {
   switch (axis) {
@@ -89,15 +94,15 @@ Plan DefaultPlan() {
   const Vec3<double> x(1, 0, 0), y(0, 1, 0), z(0, 0, 1);
   Plan plan;
   // Nine attitudes (method.md section 4 table).
-  plan.steps.push_back(MakeStatic("A1", x, y));
-  plan.steps.push_back(MakeStatic("A2", -x, y));
-  plan.steps.push_back(MakeStatic("A3", y, z));
-  plan.steps.push_back(MakeStatic("A4", -y, z));
-  plan.steps.push_back(MakeStatic("A5", z, x));
-  plan.steps.push_back(MakeStatic("A6", -z, x));
-  plan.steps.push_back(MakeStatic("A7", Vec3<double>(s, -s, 0), z));
-  plan.steps.push_back(MakeStatic("A8", Vec3<double>(s, 0, -s), y));
-  plan.steps.push_back(MakeStatic("A9", Vec3<double>(0, s, -s), x));
+  plan.steps.push_back(StaticStep("A1", x, y));
+  plan.steps.push_back(StaticStep("A2", -x, y));
+  plan.steps.push_back(StaticStep("A3", y, z));
+  plan.steps.push_back(StaticStep("A4", -y, z));
+  plan.steps.push_back(StaticStep("A5", z, x));
+  plan.steps.push_back(StaticStep("A6", -z, x));
+  plan.steps.push_back(StaticStep("A7", Vec3<double>(s, -s, 0), z));
+  plan.steps.push_back(StaticStep("A8", Vec3<double>(s, 0, -s), y));
+  plan.steps.push_back(StaticStep("A9", Vec3<double>(0, s, -s), x));
   // Three series: 180 deg about north, then up, then north.
   struct Series {
     const char* name;
@@ -108,13 +113,13 @@ Plan DefaultPlan() {
   for (const Series& ser : series) {
     const std::string name = ser.name;
     Mat3<double> l = AttitudeFromUpNorth(ser.up, ser.north);
-    plan.steps.push_back(MakeStatic(name + "P0", ser.up, ser.north));
+    plan.steps.push_back(StaticStep(name + "P0", ser.up, ser.north));
     for (int k = 0; k < 3; ++k) {
-      Step r = MakeRotation(name + "R" + std::to_string(k + 1), turns[k], kPi);
+      Step r = RotationStep(name + "R" + std::to_string(k + 1), turns[k], kPi);
       l = r.Turn() * l;
       plan.steps.push_back(r);
       plan.steps.push_back(
-          MakeStatic(name + "P" + std::to_string(k + 1), UpOf(l), NorthOf(l)));
+          StaticStep(name + "P" + std::to_string(k + 1), UpOf(l), NorthOf(l)));
     }
   }
   return plan;

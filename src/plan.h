@@ -43,6 +43,13 @@ struct Plan {
   std::vector<int> RotationIndices() const;
 };
 
+// Steps made in code (line 0). A static keeps up and north as given, with
+// a residue within 1e-12 of 0 or +-1 rounded to it; StaticStep from an
+// attitude takes its up and north rows.
+Step StaticStep(const std::string& id, const Vec3<double>& up_b, const Vec3<double>& north_b);
+Step StaticStep(const std::string& id, const Mat3<double>& attitude);
+Step RotationStep(const std::string& id, GeoAxis axis, double angle_rad);
+
 // The paper's program: nine attitudes A1..A9 and three rotation series
 // S1..S3 of three 180-degree turns each (method.md section 4).
 Plan DefaultPlan();

@@ -79,24 +79,6 @@ std::pair<double, double> TimesAfter(const std::string& message, const std::stri
   return {std::stod(m[1]), std::stod(m[2])};
 }
 
-Step Static(const std::string& id, const Vec3<double>& up, const Vec3<double>& north) {
-  Step s;
-  s.id = id;
-  s.up_b = up.normalized();
-  s.north_b = north.normalized();
-  return s;
-}
-
-Step StaticFrom(const std::string& id, const Mat3<double>& l) { return Static(id, UpOf(l), NorthOf(l)); }
-
-Step Rotation(const std::string& id, GeoAxis axis, double angle_rad) {
-  Step s;
-  s.id = id;
-  s.kind = StepKind::kRotation;
-  s.axis = axis;
-  s.angle_rad = angle_rad;
-  return s;
-}
 
 class FoundSegmentsTest : public ::testing::TestWithParam<Case> {};
 
@@ -197,9 +179,9 @@ TEST(SegmentationTest, ATurnFromATiltedSetUpMatchesItsPlan) {
   const Mat3<double> tilted = RotationAbout<double>(GeoUnit(GeoAxis::kNorth), 12.0 * kDegToRad) * programmed;
   auto half_turn_from = [](const Mat3<double>& l0) {
     Plan plan;
-    plan.steps.push_back(StaticFrom("P0", l0));
-    plan.steps.push_back(Rotation("R1", GeoAxis::kUp, kPi));
-    plan.steps.push_back(StaticFrom("P1", RotationAbout<double>(GeoUnit(GeoAxis::kUp), kPi) * l0));
+    plan.steps.push_back(StaticStep("P0", l0));
+    plan.steps.push_back(RotationStep("R1", GeoAxis::kUp, kPi));
+    plan.steps.push_back(StaticStep("P1", RotationAbout<double>(GeoUnit(GeoAxis::kUp), kPi) * l0));
     return plan;
   };
   SimulatorOptions o = Short(half_turn_from(tilted));
@@ -246,7 +228,7 @@ TEST(SegmentationTest, AnAttitudeTheLogLacksIsNamed) {
 TEST(SegmentationTest, AnExtraMoveInTheLogIsNamed) {
   Plan with_extra = DefaultPlan();
   with_extra.steps.insert(with_extra.steps.begin() + with_extra.Find("A2"),
-                          Static("X1", Vec3<double>(0, 0, 1), Vec3<double>(1, 0, 0)));
+                          StaticStep("X1", Vec3<double>(0, 0, 1), Vec3<double>(1, 0, 0)));
   const SimulatedCampaign c = Simulate(Short(with_extra));
   const SimulatedRun& run = c.runs[0];
   const Plan plan = DefaultPlan();
@@ -271,9 +253,9 @@ TEST(SegmentationTest, ATurnTheWrongWayIsNamed) {
   const Mat3<double> l0 = AttitudeFromUpNorth(up, north);
   auto quarter = [&](double angle_rad) {
     Plan plan;
-    plan.steps.push_back(Static("P0", up, north));
-    plan.steps.push_back(Rotation("R1", GeoAxis::kUp, angle_rad));
-    plan.steps.push_back(StaticFrom("P1", RotationAbout<double>(GeoUnit(GeoAxis::kUp), angle_rad) * l0));
+    plan.steps.push_back(StaticStep("P0", up, north));
+    plan.steps.push_back(RotationStep("R1", GeoAxis::kUp, angle_rad));
+    plan.steps.push_back(StaticStep("P1", RotationAbout<double>(GeoUnit(GeoAxis::kUp), angle_rad) * l0));
     return plan;
   };
   const Plan positive = quarter(0.5 * kPi), negative = quarter(-0.5 * kPi);
