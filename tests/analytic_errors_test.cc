@@ -14,24 +14,13 @@
 #include "src/closed_form.h"
 #include "src/sensor_model.h"
 #include "src/simulator.h"
+#include "tests/test_campaigns.h"
 
 namespace simucal {
 namespace {
 
 constexpr int kCampaigns = 40;
 
-// Noise-free campaigns: statics need no length, turns only a smooth profile.
-SimulatorOptions NoiseFree(double roughness_deg, uint64_t seed) {
-  SimulatorOptions o;
-  o.seed = seed;
-  o.rate_hz = 50.0;
-  o.static_s = 1.0;
-  o.turn_s = 5.0;
-  o.move_s = 1.0;
-  o.noise = NoiseSpec{};
-  o.roughness_deg = roughness_deg;
-  return o;
-}
 
 struct Campaign {
   SimulatedCampaign sim;
@@ -46,7 +35,7 @@ const std::vector<Campaign>& Campaigns(double roughness_deg) {
   std::vector<Campaign>& out = cache[roughness_deg];
   if (out.empty()) {
     for (int i = 0; i < kCampaigns; ++i) {
-      const SimulatorOptions o = NoiseFree(roughness_deg, 5000 + i);
+      const SimulatorOptions o = NoiseFreeShort(roughness_deg, 5000 + i);
       Campaign c;
       c.sim = Simulate(o);
       const SimulatedRun& run = c.sim.runs[0];

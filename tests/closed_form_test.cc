@@ -9,20 +9,14 @@
 #include "src/error.h"
 #include "src/sensor_model.h"
 #include "src/simulator.h"
+#include "tests/test_campaigns.h"
 
 namespace simucal {
 namespace {
 
-// Noise-free campaigns: statics need no length, turns only a smooth profile.
+// An exact table (roughness 0) also has exact turn angles.
 SimulatorOptions NoiseFree(double roughness_deg, uint64_t seed) {
-  SimulatorOptions o;
-  o.seed = seed;
-  o.rate_hz = 50.0;
-  o.static_s = 1.0;
-  o.turn_s = 5.0;
-  o.move_s = 1.0;
-  o.noise = NoiseSpec{};
-  o.roughness_deg = roughness_deg;
+  SimulatorOptions o = NoiseFreeShort(roughness_deg, seed);
   if (roughness_deg == 0.0) o.turn_angle_rel = 0.0;
   return o;
 }
