@@ -71,6 +71,16 @@ std::optional<ClosedFormResult> TryClosedForm(ClosedFormMethod method, const Run
   }
 }
 
+// The fit statistics of a joint solve for REPORT.json.
+FitStats FitOf(const JointRun& jr) {
+  FitStats fit;
+  fit.chi_square = 2.0 * jr.result.final_cost;
+  fit.degrees_of_freedom = jr.result.degrees_of_freedom;
+  fit.residuals = jr.result.residuals;
+  fit.noise = jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise";
+  return fit;
+}
+
 // The fit of a joint solve: chi-square against its degrees of freedom, by
 // measurement type, the noise used, the start and the solver's effort.
 std::string FormatFit(const JointRun& jr) {
@@ -162,6 +172,7 @@ int RunCalibrate() {
   if (selected.empty()) throw InputError("--run '" + FLAGS_run + "' is not a run of " + FLAGS_campaign);
   struct RunOutcome {
     RunReport report;
+    RunMeasurements measurements;  // kept for the pooled refit
     std::string text, csv;
     std::exception_ptr error;
   };
@@ -182,12 +193,7 @@ int RunCalibrate() {
                               std::to_string(m.statics.size()) + " statics " +
                                   (run.segments ? "from segments.csv" : "found in the samples") + ", " +
                                   std::to_string(m.turns.size()) + " motions between them; attitudes free");
-      FitStats fit;
-      fit.chi_square = 2.0 * jr.result.final_cost;
-      fit.degrees_of_freedom = jr.result.degrees_of_freedom;
-      fit.residuals = jr.result.residuals;
-      fit.noise = jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise";
-      out.report.fit = fit;
+      out.report.fit = FitOf(jr);
       out.text += "\nrun " + run.name + " (handheld session)\n";
       for (const std::string& note : out.report.notes) out.text += "note: " + note + "\n";
       out.text += FormatRunTable(out.report, TruthOf(campaign, run.name));
@@ -206,7 +212,8 @@ int RunCalibrate() {
     }
     // Gaps and saturation first (their messages are the specific ones), then
     // motion inside the given statics; both stop before anything is used.
-    const RunMeasurements m = ExtractMeasurements(run.log, segments, plan, run.imu_path);
+    out.measurements = ExtractMeasurements(run.log, segments, plan, run.imu_path);
+    const RunMeasurements& m = out.measurements;
     if (run.segments) CheckGivenSegments(run.log, *run.segments, plan, segmentation, segments_path);
     CheckPlausibleUnits(m, &plan, campaign.site, run.imu_path);
     std::fprintf(stderr, "%s: %zu statics, %zu turns, %s method ...\n", run.name.c_str(), m.statics.size(),
@@ -226,12 +233,7 @@ int RunCalibrate() {
     }
     const JointRun jr = CalibrateJoint(m, &plan, campaign.config, campaign.site, joint_options);
     RunReport rr = MakeJointRunReport(run.name, jr.result);
-    FitStats fit;
-    fit.chi_square = 2.0 * jr.result.final_cost;
-    fit.degrees_of_freedom = jr.result.degrees_of_freedom;
-    fit.residuals = jr.result.residuals;
-    fit.noise = jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise";
-    rr.fit = fit;
+    rr.fit = FitOf(jr);
     out.report = rr;
     std::string why_seq, why_sca;
     const auto seq = TryClosedForm(ClosedFormMethod::kSequential, m, plan, campaign.site, options, &why_seq);
@@ -273,13 +275,8 @@ int RunCalibrate() {
   if (FLAGS_pooled) {
     if (!joint || report.runs.size() < 2) throw InputError("--pooled needs --method joint and two runs or more");
     std::fprintf(stderr, "pooled refit of %zu runs ...\n", report.runs.size());
-    std::vector<RunMeasurements> measurements;
-    for (const RunData* run : selected) {
-      const Segments segments = run->segments ? *run->segments : FindSegments(run->log, &plan, segmentation, run->imu_path);
-      measurements.push_back(ExtractMeasurements(run->log, segments, plan, run->imu_path));
-    }
     std::vector<const RunMeasurements*> ptrs;
-    for (const RunMeasurements& m : measurements) ptrs.push_back(&m);
+    for (const RunOutcome& o : outcomes) ptrs.push_back(&o.measurements);
     const std::vector<JointResult> pooled = CalibratePooled(ptrs, &plan, campaign.config, campaign.site, joint_options);
     for (size_t r = 0; r < pooled.size(); ++r) report.pooled.push_back(MakeJointRunReport(selected[r]->name, pooled[r]));
     text += "\npooled refit: scale factors and angles shared by all runs, biases per run\n";
