@@ -550,6 +550,60 @@ TEST_F(IoTest, ImuCsvGzip) {
   ExpectSameSamples(log, ReadImuCsv(Path("imu.csv.gz"), log.kind));
 }
 
+// imu.csv is streamed through a 4 MiB buffer: a log of several buffers,
+// with CRLF ends and comment lines everywhere (some straddle a buffer
+// boundary), reads the same samples plain and gzipped, and an error far into
+// the file names its true line.
+TEST_F(IoTest, ImuCsvStreamedAcrossBuffers) {
+  const ImuLog log = MakeLog(OutputKind::kRate, 120000, 5);
+  std::string text = "# a long log\r\nt,gx,gy,gz,ax,ay,az\r\n";
+  std::vector<int> line_of(log.size());
+  int line = 2;
+  for (size_t i = 0; i < log.size(); ++i) {
+    if (i % 7 == 3) {
+      text += "# comment " + std::string(i % 50, '.') + "\r\n\r\n";
+      line += 2;
+    }
+    AppendFixed(&text, log.t[i], 6);
+    for (double x : log.v[i]) {
+      text += ',';
+      AppendGeneral(&text, x, 17);
+    }
+    text += "\r\n";
+    line_of[i] = ++line;
+  }
+  ASSERT_GT(text.size(), 3u * (size_t{4} << 20)) << "the test must span several buffers";
+  Write("imu.csv", text);
+  WriteFileAtomic(Path("imu.csv.gz"), text);
+  for (const std::string name : {"imu.csv", "imu.csv.gz"}) {
+    const ImuLog read = ReadImuCsv(Path(name), OutputKind::kRate);
+    ExpectSameSamples(log, read);
+    ASSERT_EQ(read.line.size(), line_of.size());
+    EXPECT_EQ(read.line.front(), line_of.front());
+    EXPECT_EQ(read.line.back(), line_of.back());
+    EXPECT_EQ(read.line[77777], line_of[77777]);
+  }
+  // A bad number in the last buffer, and no line end at the end of the file.
+  const size_t bad = log.size() - 10;
+  std::string broken = text.substr(0, text.size() - 2);
+  size_t pos = 0;
+  for (int l = 1; l < line_of[bad]; ++l) pos = broken.find('\n', pos) + 1;
+  broken.insert(broken.find(',', pos) + 1, "x");
+  Write("bad.csv", broken);
+  EXPECT_THAT(ErrorOf([&] { ReadImuCsv(Path("bad.csv"), OutputKind::kRate); }),
+              HasSubstr(Path("bad.csv") + ":" + std::to_string(line_of[bad]) + ": column 'gx': '"));
+}
+
+TEST_F(IoTest, ImuCsvKindFromHeader) {
+  WriteImuCsv(MakeLog(OutputKind::kIncrement, 10, 1), Path("inc.csv.gz"));
+  WriteImuCsv(MakeLog(OutputKind::kRate, 10, 1), Path("rate.csv"));
+  EXPECT_EQ(ImuCsvKind(Path("inc.csv.gz")), OutputKind::kIncrement);
+  EXPECT_EQ(ImuCsvKind(Path("rate.csv")), OutputKind::kRate);
+  Write("other.csv", "# comment\ntime,wx,wy,wz\n1,2,3,4\n");
+  EXPECT_THAT(ErrorOf([&] { ImuCsvKind(Path("other.csv")); }),
+              HasSubstr(Path("other.csv") + ":2: the header names neither an increment log"));
+}
+
 TEST_F(IoTest, ImuCsvFlexibleLayout) {
   const std::string text =
       "\xEF\xBB\xBF# exported by a converter\r\n"

@@ -11,7 +11,6 @@
 
 #include "src/error.h"
 #include "src/io/campaign_io.h"
-#include "src/io/file_util.h"
 #include "src/report.h"
 #include "src/sensor_model.h"
 #include "tools/commands.h"
@@ -40,10 +39,8 @@ int RunApply() {
     run = report.FindRun(FLAGS_run);
     if (run == nullptr) throw InputError(FLAGS_calibration, 0, "has no run '" + FLAGS_run + "'");
   }
-  // The output kind from the header: increment logs have dthx.
-  const FileContents contents(FLAGS_in);
-  const bool increment = std::string(contents.view().substr(0, 4096)).find("dthx") != std::string::npos;
-  const OutputKind kind = increment ? OutputKind::kIncrement : OutputKind::kRate;
+  const OutputKind kind = ImuCsvKind(FLAGS_in);  // from the header
+  const bool increment = kind == OutputKind::kIncrement;
   ImuLog log = ReadImuCsv(FLAGS_in, kind);
   const Params p = run->Values();
   for (size_t i = 0; i < log.size(); ++i) {

@@ -23,6 +23,9 @@ void WritePlanYaml(const Plan& plan, const std::string& path);
 
 // imu.csv or imu.csv.gz (by the name's ending): header on the first
 // non-comment line, columns by name, extra columns ignored.
+// The output kind an imu.csv[.gz] holds, from its header (dthx: increment,
+// gx: rate); throws InputError when it names neither.
+OutputKind ImuCsvKind(const std::string& path);
 ImuLog ReadImuCsv(const std::string& path, OutputKind kind);
 void WriteImuCsv(const ImuLog& log, const std::string& path);  // gzip if path ends in .gz
 

@@ -23,6 +23,7 @@ namespace simucal {
 namespace {
 
 constexpr size_t kChunkBytes = size_t{1} << 20;
+constexpr size_t kStreamBytes = size_t{4} << 20;  // StreamedLines' buffer
 
 std::string ErrnoText() { return std::strerror(errno); }
 
@@ -226,8 +227,93 @@ void SplitCsvLine(std::string_view line, std::vector<std::string_view>* fields) 
   }
 }
 
-CsvLines::CsvLines(std::string_view text) : text_(text) {
-  if (text_.substr(0, 3) == "\xEF\xBB\xBF") pos_ = 3;
+CsvLines::CsvLines(std::string_view text, bool skip_bom) : text_(text) {
+  if (skip_bom && text_.substr(0, 3) == "\xEF\xBB\xBF") pos_ = 3;
+}
+
+StreamedLines::StreamedLines(const std::string& path) : path_(path), buffer_(kStreamBytes) {
+  struct stat st;
+  fd_ = OpenRegular(path, &st);
+  const size_t file_bytes = static_cast<size_t>(st.st_size);
+  if (EndsWith(path, ".gz")) {
+    size_hint_ = GzipSizeHint(fd_, file_bytes);
+    gzFile gz = gzdopen(fd_, "rb");
+    if (gz == nullptr) {
+      ::close(fd_);
+      throw InputError(path, 0, "cannot read: out of memory");
+    }
+    fd_ = -1;  // owned by gz now
+    gzbuffer(gz, 1 << 18);
+    gz_ = gz;
+  } else {
+    size_hint_ = file_bytes;
+    ::posix_fadvise(fd_, 0, 0, POSIX_FADV_SEQUENTIAL);
+  }
+}
+
+StreamedLines::~StreamedLines() {
+  if (gz_ != nullptr) gzclose_r(static_cast<gzFile>(gz_));
+  if (fd_ >= 0) ::close(fd_);
+}
+
+bool StreamedLines::Refill() {
+  if (at_end_) return false;
+  // Keep the partial line after the last line end; grow the buffer when a
+  // single line fills it.
+  const size_t consumed = filled_ - kept_;
+  std::memmove(buffer_.data(), buffer_.data() + consumed, kept_);
+  filled_ = kept_;
+  if (filled_ == buffer_.size()) buffer_.resize(2 * buffer_.size());
+  while (filled_ < buffer_.size()) {
+    const size_t room = buffer_.size() - filled_;
+    long n;
+    if (gz_ != nullptr) {
+      n = gzread(static_cast<gzFile>(gz_), buffer_.data() + filled_, static_cast<unsigned>(room));
+      if (n < 0) {
+        int err = Z_OK;
+        const std::string why = gzerror(static_cast<gzFile>(gz_), &err);
+        throw InputError(path_, 0, "corrupt gzip file: " + why);
+      }
+    } else {
+      n = ::read(fd_, buffer_.data() + filled_, room);
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        throw InputError(path_, 0, "cannot read: " + ErrnoText());
+      }
+    }
+    if (n == 0) {
+      at_end_ = true;
+      break;
+    }
+    filled_ += static_cast<size_t>(n);
+  }
+  if (gz_ != nullptr && at_end_) {
+    int err = Z_OK;
+    const std::string why = gzerror(static_cast<gzFile>(gz_), &err);
+    if (err != Z_OK && err != Z_STREAM_END) throw InputError(path_, 0, "corrupt gzip file: " + why);
+  }
+  // Hand over the complete lines; at the end of the file, everything.
+  size_t complete = filled_;
+  if (!at_end_) {
+    const void* nl = ::memrchr(buffer_.data(), '\n', filled_);
+    complete = nl == nullptr ? 0 : static_cast<size_t>(static_cast<const char*>(nl) - buffer_.data()) + 1;
+  }
+  kept_ = filled_ - complete;
+  base_line_ += lines_.line_number();
+  lines_ = CsvLines(std::string_view(buffer_.data(), complete), first_);
+  if (first_ && filled_ > 0) {
+    first_lines_per_byte_ =
+        static_cast<double>(std::count(buffer_.data(), buffer_.data() + filled_, '\n')) / filled_;
+  }
+  first_ = false;
+  return true;
+}
+
+bool StreamedLines::Next(std::string_view* line) {
+  while (!lines_.Next(line)) {
+    if (!Refill()) return false;
+  }
+  return true;
 }
 
 bool CsvLines::Next(std::string_view* line) {

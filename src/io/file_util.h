@@ -61,7 +61,9 @@ void SplitCsvLine(std::string_view line, std::vector<std::string_view>* fields);
 // skipped.
 class CsvLines {
  public:
-  explicit CsvLines(std::string_view text);
+  // skip_bom: the text is the start of a file (a chunk of StreamedLines
+  // after the first is not).
+  explicit CsvLines(std::string_view text, bool skip_bom = true);
   // The next non-comment line; false at the end of the text.
   bool Next(std::string_view* line);
   // 1-based line number of the line last returned.
@@ -71,6 +73,43 @@ class CsvLines {
   std::string_view text_;
   size_t pos_ = 0;
   int line_number_ = 0;
+};
+
+// The lines of a text file (plain, or gzip when the name ends in ".gz"), by
+// the rules of CsvLines, streamed through a buffer of a few MiB: the file is
+// never whole in memory, so a reader's peak memory is that of what it
+// keeps. Throws InputError when the file cannot be read or the gzip stream
+// is corrupt.
+class StreamedLines {
+ public:
+  explicit StreamedLines(const std::string& path);
+  ~StreamedLines();
+  StreamedLines(const StreamedLines&) = delete;
+  StreamedLines& operator=(const StreamedLines&) = delete;
+
+  bool Next(std::string_view* line);
+  int line_number() const { return base_line_ + lines_.line_number(); }
+  // The text's size in bytes (for a .gz, from its trailer: a hint only).
+  size_t size_hint() const { return size_hint_; }
+  // Line ends per byte in the first buffer of text (for sizing a reader's
+  // storage before it has seen the whole file).
+  double first_lines_per_byte() const { return first_lines_per_byte_; }
+
+ private:
+  bool Refill();  // false at the end of the file
+
+  std::string path_;
+  int fd_ = -1;
+  void* gz_ = nullptr;  // gzFile when the name ends in ".gz"
+  size_t size_hint_ = 0;
+  double first_lines_per_byte_ = 0.0;
+  std::vector<char> buffer_;
+  size_t kept_ = 0;      // bytes of a partial line kept at the front of buffer_
+  size_t filled_ = 0;    // bytes of buffer_ holding text
+  bool at_end_ = false;  // the file is read to its end
+  bool first_ = true;
+  int base_line_ = 0;
+  CsvLines lines_{std::string_view()};
 };
 
 // Appends v in fixed notation with the given number of decimals.

@@ -1,5 +1,6 @@
-// RUN/imu.csv[.gz] (contract.md): parsed from memory with std::from_chars,
-// one reused vector of field views, no per-field allocation.
+// RUN/imu.csv[.gz] (contract.md): streamed through a fixed buffer and parsed
+// with std::from_chars, one reused vector of field views, no per-field
+// allocation; peak memory is the parsed samples (60 bytes each).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -67,10 +68,8 @@ std::array<size_t, kNumColumns> FindColumns(const std::vector<std::string_view>&
 }  // namespace
 
 ImuLog ReadImuCsv(const std::string& path, OutputKind kind) {
-  const FileContents file(path);
-  const std::string_view text = file.view();
+  StreamedLines lines(path);
   const ColumnNames& names = ColumnsOf(kind);
-  CsvLines lines(text);
   std::string_view line;
   if (!lines.Next(&line)) {
     throw InputError(path, 0, "empty file: no header line (expected " + JoinNames(names) + ")");
@@ -86,12 +85,15 @@ ImuLog ReadImuCsv(const std::string& path, OutputKind kind) {
 
   ImuLog log;
   log.kind = kind;
-  // One sample a line at most, and a sample line takes at least 2 bytes a
-  // field: a text of blank lines (a small .gz) reserves no more than real
-  // samples of its size would need.
+  // The samples are streamed, never the whole text in memory: storage is
+  // sized from the line density of the first buffer (+10 % for longer
+  // numbers later; more grows the vectors), and a sample line takes at least
+  // 2 bytes a field, so a text of blank lines (a small .gz) reserves no more
+  // than real samples of its size would need.
+  const double size = static_cast<double>(lines.size_hint());
   const size_t estimate =
-      std::min(static_cast<size_t>(std::count(text.begin(), text.end(), '\n')),
-               text.size() / (2 * num_fields)) + 1;
+      static_cast<size_t>(std::min(1.1 * size * lines.first_lines_per_byte(),
+                                   size / (2.0 * static_cast<double>(num_fields)))) + 2;
   log.t.reserve(estimate);
   log.v.reserve(estimate);
   log.line.reserve(estimate);
@@ -139,6 +141,20 @@ ImuLog ReadImuCsv(const std::string& path, OutputKind kind) {
                          " sample(s) after the header; at least 2 are needed");
   }
   return log;
+}
+
+OutputKind ImuCsvKind(const std::string& path) {
+  StreamedLines lines(path);
+  std::string_view line;
+  if (!lines.Next(&line)) throw InputError(path, 0, "empty file: no header line");
+  std::vector<std::string_view> fields;
+  SplitCsvLine(line, &fields);
+  for (OutputKind kind : {OutputKind::kIncrement, OutputKind::kRate}) {
+    if (std::find(fields.begin(), fields.end(), ColumnsOf(kind)[1]) != fields.end()) return kind;
+  }
+  throw InputError(path, lines.line_number(),
+                   "the header names neither an increment log (" + JoinNames(kIncrementColumns) +
+                       ") nor a rate log (" + JoinNames(kRateColumns) + ")");
 }
 
 void WriteImuCsv(const ImuLog& log, const std::string& path) {
