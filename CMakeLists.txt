@@ -42,6 +42,7 @@ add_library(simucal_core STATIC
   src/turn_preintegration.cc
   src/io/campaign_yaml.cc
   src/io/imu_csv.cc
+  src/io/imu_cache.cc
   src/io/segments_csv.cc
   src/io/truth_json.cc
   src/io/campaign_dir.cc

@@ -319,6 +319,42 @@ TEST(CliTest, ACampaignWithoutSegmentsCalibratesAsWellAsWithThem) {
   }
 }
 
+// segment finds every step of the plan within the given segments (it trims
+// settling, so each found static lies inside its given one), and a refit
+// through the binary cache gives the very same numbers as from the text.
+TEST(CliTest, SegmentFindsThePlanAndTheCacheChangesNoNumber) {
+  const fs::path dir = TempDir("segment"), cache = TempDir("segment_cache");
+  ASSERT_EQ(RunSimucal("simulate --out " + dir.string() + " --runs 1 --seed 9 --static_s 20 --turn_s 10 --rate_hz 50")
+                .code,
+            0);
+  const Result seg = RunSimucal("segment --campaign " + dir.string() + " --cache_dir " + cache.string());
+  ASSERT_EQ(seg.code, 0) << seg.out;
+  EXPECT_THAT(seg.out, HasSubstr("21 statics found"));
+  EXPECT_THAT(seg.out, HasSubstr("9 turns matched"));
+  const Segments given = ReadSegmentsCsv((dir / "run01" / "segments.csv").string());
+  const Segments found = ReadSegmentsCsv((dir / "run01" / "segments.found.csv").string());
+  ASSERT_EQ(found.rows.size(), given.rows.size());
+  for (size_t i = 0; i < found.rows.size(); ++i) {
+    EXPECT_EQ(found.rows[i].step, given.rows[i].step);
+    if (found.rows[i].step[0] == 'A') {
+      EXPECT_GE(found.rows[i].t_start, given.rows[i].t_start) << found.rows[i].step;
+      EXPECT_LE(found.rows[i].t_end, given.rows[i].t_end) << found.rows[i].step;
+    }
+  }
+  ASSERT_EQ(std::distance(fs::directory_iterator(cache), fs::directory_iterator()), 1);
+
+  const fs::path plain = dir / "plain.json", cached = dir / "cached.json";
+  ASSERT_EQ(RunSimucal("calibrate --campaign " + dir.string() + " --out " + plain.string()).code, 0);
+  const Result r =
+      RunSimucal("calibrate --campaign " + dir.string() + " --cache_dir " + cache.string() + " --out " + cached.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const Report a = ReadReportJson(plain.string()), b = ReadReportJson(cached.string());
+  for (int i = 0; i < kNumParams; ++i) {
+    EXPECT_EQ(a.runs[0].parameters[i].value, b.runs[0].parameters[i].value) << ParamTable()[i].name;
+    EXPECT_EQ(*a.runs[0].parameters[i].sigma, *b.runs[0].parameters[i].sigma) << ParamTable()[i].name;
+  }
+}
+
 TEST(CliTest, ApplyRoundTripCorrectedStaticsMeasureGravityAndEarthRate) {
   const fs::path dir = TempDir("apply");
   ASSERT_EQ(RunSimucal("simulate --out " + dir.string() + " --seed 17 --static_s 20 --turn_s 10 --rate_hz 50").code, 0);

@@ -604,6 +604,63 @@ TEST_F(IoTest, ImuCsvKindFromHeader) {
               HasSubstr(Path("other.csv") + ":2: the header names neither an increment log"));
 }
 
+// The binary cache of a parsed log: the same samples as the text, written
+// outside the campaign, read while the source is unchanged, rebuilt when the
+// source changes or the cache is damaged, and only a warning when it cannot
+// be written.
+TEST_F(IoTest, ImuCsvBinaryCache) {
+  const ImuLog log = MakeLog(OutputKind::kIncrement, 3000, 8);
+  fs::create_directories(Path("run"));
+  WriteImuCsv(log, Path("run/imu.csv.gz"));
+  const std::string source = Path("run/imu.csv.gz"), cache_dir = Path("cache");
+  std::string warning = "x";
+  const ImuLog first = ReadImuCsvCached(source, log.kind, cache_dir, &warning);
+  EXPECT_EQ(warning, "");
+  const std::string cache = ImuCachePath(cache_dir, source);
+  ASSERT_TRUE(fs::exists(cache));
+  EXPECT_EQ(fs::file_size(cache), 64 + 3000 * (7 * 8 + 4));
+  EXPECT_EQ(std::distance(fs::directory_iterator(Path("run")), fs::directory_iterator()), 1)
+      << "nothing is written beside the input";
+  const ImuLog parsed = ReadImuCsv(source, log.kind);
+  auto expect_identical = [](const ImuLog& a, const ImuLog& b) {
+    EXPECT_EQ(a.kind, b.kind);
+    EXPECT_EQ(a.t, b.t);
+    EXPECT_EQ(a.v, b.v);
+    EXPECT_EQ(a.line, b.line);
+  };
+  expect_identical(first, parsed);
+  expect_identical(ReadImuCsvCached(source, log.kind, cache_dir, &warning), parsed);
+
+  // The second read comes from the cache: a value changed in the cache shows.
+  {
+    std::fstream f(cache, std::ios::in | std::ios::out | std::ios::binary);
+    const double marker = 12345.0;
+    f.seekp(64);
+    f.write(reinterpret_cast<const char*>(&marker), sizeof(marker));
+  }
+  EXPECT_EQ(ReadImuCsvCached(source, log.kind, cache_dir, &warning).t[0], 12345.0);
+  // Another kind asked of the same file is not served from the cache.
+  EXPECT_THAT(ErrorOf([&] { ReadImuCsvCached(source, OutputKind::kRate, cache_dir, &warning); }),
+              HasSubstr("no column 'gx'"));
+
+  // A changed source is parsed again.
+  const ImuLog other = MakeLog(OutputKind::kIncrement, 2000, 9);
+  WriteImuCsv(other, source);
+  expect_identical(ReadImuCsvCached(source, log.kind, cache_dir, &warning), ReadImuCsv(source, log.kind));
+  EXPECT_EQ(fs::file_size(cache), 64 + 2000 * (7 * 8 + 4));
+
+  // A truncated cache is rebuilt.
+  fs::resize_file(cache, 1000);
+  expect_identical(ReadImuCsvCached(source, log.kind, cache_dir, &warning), ReadImuCsv(source, log.kind));
+  EXPECT_EQ(fs::file_size(cache), 64 + 2000 * (7 * 8 + 4));
+
+  // A cache folder that cannot be made: the samples all the same, and a warning.
+  Write("blocked", "a file, not a folder");
+  const ImuLog unblocked = ReadImuCsvCached(source, log.kind, Path("blocked/cache"), &warning);
+  expect_identical(unblocked, ReadImuCsv(source, log.kind));
+  EXPECT_THAT(warning, HasSubstr("cannot write the cache " + Path("blocked/cache")));
+}
+
 TEST_F(IoTest, ImuCsvFlexibleLayout) {
   const std::string text =
       "\xEF\xBB\xBF# exported by a converter\r\n"

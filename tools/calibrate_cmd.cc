@@ -142,7 +142,7 @@ int RunCalibrate() {
   joint_options.robust_loss_scale = FLAGS_robust_loss;
 
   std::fprintf(stderr, "reading %s ...\n", FLAGS_campaign.c_str());
-  const Campaign campaign = LoadCampaign(FLAGS_campaign);
+  const Campaign campaign = LoadCampaignFromFlags();
   // No plan.yaml: a handheld session (contract.md), joint method only.
   const bool handheld = !campaign.plan;
   if (handheld && !joint) {

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "src/io/campaign_io.h"
 #include "src/segmentation.h"
 #include "src/simulator.h"
 
@@ -33,6 +34,10 @@ int RunApply();
 
 // The segmentation options the seg_* flags describe (tools/segment_cmd.cc).
 SegmentationOptions SegmentationOptionsFromFlags();
+
+// LoadCampaign(--campaign) with the --cache_dir cache; prints the loader's
+// warnings (tools/common_flags.cc).
+Campaign LoadCampaignFromFlags();
 
 // Prints the usage of a command: its flags with type, default and meaning.
 void PrintCommandHelp(const Command& command);

@@ -1,5 +1,12 @@
 // Flags that several subcommands share (gflags names are global).
+#include <cstdio>
+#include <string>
+#include <vector>
+
 #include <gflags/gflags.h>
+
+#include "src/io/campaign_io.h"
+#include "tools/commands.h"
 
 DEFINE_string(out, "",
               "what to write: the campaign folder (simulate, required), REPORT.json (calibrate, required), segments.csv (segment, one run)");
@@ -8,3 +15,20 @@ DEFINE_int32(threads, 2, "worker threads: runs (calibrate) or trials (studies) i
 DEFINE_string(run, "", "only this run of the campaign (default: every run of campaign.yaml)");
 DEFINE_int32(trials, 500, "Monte Carlo studies: number of simulated campaigns");
 DEFINE_string(csv, "", "studies: also write the tables as CSV to this file");
+DEFINE_string(cache_dir, "",
+              "keep a binary copy of each parsed imu.csv here (about half the text's size), read instead of "
+              "the text while the log is unchanged (same size, mtime, inode): a refit of a large log skips "
+              "the parsing; empty: no cache");
+
+namespace simucal::tools {
+
+Campaign LoadCampaignFromFlags() {
+  LoadOptions options;
+  options.cache_dir = FLAGS_cache_dir;
+  std::vector<std::string> warnings;
+  Campaign campaign = LoadCampaign(FLAGS_campaign, options, &warnings);
+  for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  return campaign;
+}
+
+}  // namespace simucal::tools

@@ -68,7 +68,7 @@ struct RunResult {
 
 int RunSegment() {
   if (FLAGS_campaign.empty()) throw InputError("--campaign is required (the campaign folder)");
-  const Campaign campaign = LoadCampaign(FLAGS_campaign);
+  const Campaign campaign = LoadCampaignFromFlags();
   const SegmentationOptions options = SegmentationOptionsFromFlags();
   const Plan* plan = campaign.plan ? &*campaign.plan : nullptr;
 

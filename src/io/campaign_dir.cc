@@ -8,7 +8,8 @@
 
 namespace simucal {
 
-Campaign LoadCampaign(const std::string& dir) {
+Campaign LoadCampaign(const std::string& dir, const LoadOptions& options,
+                      std::vector<std::string>* warnings) {
   Campaign campaign;
   campaign.dir = dir;
   const std::string config_path = JoinPath(dir, "campaign.yaml");
@@ -39,7 +40,9 @@ Campaign LoadCampaign(const std::string& dir) {
     RunData run;
     run.name = name;
     run.imu_path = has_csv ? csv : csv + ".gz";
-    run.log = ReadImuCsv(run.imu_path, config.output);
+    std::string warning;
+    run.log = ReadImuCsvCached(run.imu_path, config.output, options.cache_dir, &warning);
+    if (!warning.empty() && warnings != nullptr) warnings->push_back(warning);
     ConvertLogToSi(config, &run.log);  // the campaign's units and nominal conversions
     const std::string segments_path = JoinPath(run_dir, "segments.csv");
     if (PathExists(segments_path)) {

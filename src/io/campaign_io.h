@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "src/campaign.h"
 
@@ -28,6 +29,16 @@ void WritePlanYaml(const Plan& plan, const std::string& path);
 OutputKind ImuCsvKind(const std::string& path);
 ImuLog ReadImuCsv(const std::string& path, OutputKind kind);
 void WriteImuCsv(const ImuLog& log, const std::string& path);  // gzip if path ends in .gz
+
+// ReadImuCsv through a binary cache in cache_dir (src/io/imu_cache.cc):
+// a cache made from the same file (same size, mtime and inode) is read
+// instead of the text, else the text is parsed and the cache written. An
+// empty cache_dir reads the text. A cache that cannot be written sets
+// *warning and the samples are returned all the same.
+ImuLog ReadImuCsvCached(const std::string& path, OutputKind kind, const std::string& cache_dir,
+                        std::string* warning);
+// The cache file of source in cache_dir.
+std::string ImuCachePath(const std::string& cache_dir, const std::string& source);
 
 // segments.csv; CheckSegments against the plan: a row whose step the plan
 // lacks, a plan step missing, t_end <= t_start.
@@ -61,6 +72,12 @@ struct Campaign {
   Site site;  // config.MakeSite()
 };
 
-Campaign LoadCampaign(const std::string& dir);
+struct LoadOptions {
+  std::string cache_dir;  // the binary cache of the parsed logs; empty: none
+};
+// warnings: what the loader could not do that the result does not need
+// (e.g. a cache it could not write); may be null.
+Campaign LoadCampaign(const std::string& dir, const LoadOptions& options = {},
+                      std::vector<std::string>* warnings = nullptr);
 
 }  // namespace simucal
