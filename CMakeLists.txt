@@ -38,6 +38,7 @@ add_library(simucal_core STATIC
   src/analytic_errors.cc
   src/study.cc
   src/report.cc
+  src/report_summary.cc
   src/run_stats.cc
   src/turn_preintegration.cc
   src/io/campaign_yaml.cc
@@ -70,6 +71,7 @@ add_executable(simucal
   tools/segment_cmd.cc
   tools/import_cmd.cc
   tools/apply_cmd.cc
+  tools/summarize_cmd.cc
   tools/consistency_cmd.cc
   tools/study_cmd.cc
   tools/flags_help.cc

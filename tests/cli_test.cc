@@ -16,6 +16,7 @@
 #include "src/measurements.h"
 #include "src/report.h"
 #include "src/sensor_model.h"
+#include "src/units.h"
 
 namespace simucal {
 namespace {
@@ -28,10 +29,10 @@ struct Result {
   std::string out;  // stdout and stderr
 };
 
-Result RunSimucal(const std::string& args) {
+// A shell command's exit code and its stdout and stderr together.
+Result RunShell(const std::string& cmd) {
   Result r;
-  const std::string cmd = std::string(SIMUCAL_BINARY) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
   char buf[4096];
   size_t n;
   while ((n = fread(buf, 1, sizeof(buf), p)) > 0) r.out.append(buf, n);
@@ -39,6 +40,8 @@ Result RunSimucal(const std::string& args) {
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
 }
+
+Result RunSimucal(const std::string& args) { return RunShell(std::string(SIMUCAL_BINARY) + " " + args); }
 
 fs::path TempDir(const std::string& name) {
   const fs::path p = fs::temp_directory_path() / ("simucal_cli_test_" + std::to_string(getpid())) / name;
@@ -353,6 +356,87 @@ TEST(CliTest, SegmentFindsThePlanAndTheCacheChangesNoNumber) {
     EXPECT_EQ(a.runs[0].parameters[i].value, b.runs[0].parameters[i].value) << ParamTable()[i].name;
     EXPECT_EQ(*a.runs[0].parameters[i].sigma, *b.runs[0].parameters[i].sigma) << ParamTable()[i].name;
   }
+}
+
+std::vector<std::string> SplitComma(const std::string& line) {
+  std::vector<std::string> f;
+  size_t start = 0;
+  for (size_t k = 0; k <= line.size(); ++k) {
+    if (k == line.size() || line[k] == ',') {
+      f.push_back(line.substr(start, k - start));
+      start = k + 1;
+    }
+  }
+  return f;
+}
+
+// scripts/batch: every campaign its own process under GNU parallel, a
+// failed campaign named with its reason and the exit status 1, the others
+// calibrated, and summary.csv holding each run's values and sigmas in
+// natural units as in its REPORT.json. The Slurm array step, run as Slurm
+// runs it (SLURM_ARRAY_TASK_ID), writes the same report as the batch.
+TEST(CliTest, BatchOverCampaignsAndTheSlurmArrayStep) {
+  const fs::path base = TempDir("batch");
+  for (const char* unit : {"unit1", "unit2"}) {
+    ASSERT_EQ(RunSimucal("simulate --out " + (base / "2026-01" / unit).string() +
+                         " --runs 2 --seed 5 --static_s 10 --turn_s 8 --rate_hz 50")
+                  .code,
+              0);
+  }
+  fs::create_directories(base / "2026-01" / "broken");
+  std::ofstream(base / "2026-01" / "broken" / "campaign.yaml") << "site: [\n";
+  const std::string batch = std::string(SIMUCAL_SOURCE_DIR) + "/scripts/batch";
+  const std::string env = "SIMUCAL=" + std::string(SIMUCAL_BINARY) + " ";
+  const fs::path out = base / "out";
+  const Result r = RunShell("cd " + base.string() + " && " + env + batch +
+                            " --jobs 2 out 2026-01/unit1 2026-01/unit2 2026-01/broken");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("FAILED 2026-01/broken: simucal calibrate: error: 2026-01/broken/campaign.yaml:2:"));
+  EXPECT_THAT(r.out, HasSubstr("2 of 3 campaigns calibrated"));
+  EXPECT_FALSE(fs::exists(out / "2026-01_broken" / "REPORT.json"));
+  EXPECT_TRUE(fs::exists(out / "joblog.tsv"));
+
+  std::ifstream in(out / "summary.csv");
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  const std::vector<std::string> header = SplitComma(line);
+  ASSERT_EQ(header.size(), 6u + 2u * kNumParams);
+  EXPECT_EQ(header[6], "acc_bias_x_ug");
+  EXPECT_EQ(header[7], "acc_bias_x_sigma_ug");
+  int rows = 0;
+  while (std::getline(in, line)) {
+    const std::vector<std::string> f = SplitComma(line);
+    ASSERT_EQ(f.size(), header.size()) << line;
+    const Report rep = ReadReportJson(f[0].front() == '/' ? f[0] : (base / f[0]).string());
+    const RunReport* run = rep.FindRun(f[3]);
+    ASSERT_NE(run, nullptr) << line;
+    EXPECT_NEAR(std::stod(f[4]), run->fit->chi_square, 1e-6 * run->fit->chi_square);
+    for (int i = 0; i < kNumParams; ++i) {
+      const double per_si = NaturalUnitOf(ParamTable()[i]).per_si;
+      const ParamEstimate& e = run->parameters[i];
+      // Printed with 10 and 6 significant digits.
+      EXPECT_NEAR(std::stod(f[6 + 2 * i]), e.value * per_si, 1e-9 * std::abs(e.value * per_si) + 1e-12);
+      EXPECT_NEAR(std::stod(f[7 + 2 * i]), *e.sigma * per_si, 1e-5 * *e.sigma * per_si);
+    }
+    ++rows;
+  }
+  EXPECT_EQ(rows, 4);  // 2 campaigns of 2 runs
+
+  // The Slurm array step: task 2 of the list is unit2.
+  std::ofstream(base / "campaigns.txt") << "2026-01/unit1\n2026-01/unit2\n";
+  const Result slurm = RunShell("cd " + base.string() + " && " + env + "SLURM_ARRAY_TASK_ID=2 SLURM_SUBMIT_DIR=" +
+                                SIMUCAL_SOURCE_DIR + " " + SIMUCAL_SOURCE_DIR +
+                                "/scripts/slurm-calibrate.sbatch campaigns.txt slurm_out");
+  ASSERT_EQ(slurm.code, 0) << slurm.out;
+  const Report a = ReadReportJson((out / "2026-01_unit2" / "REPORT.json").string());
+  const Report b = ReadReportJson((base / "slurm_out" / "2026-01_unit2" / "REPORT.json").string());
+  ASSERT_EQ(a.runs.size(), b.runs.size());
+  for (size_t k = 0; k < a.runs.size(); ++k) {
+    for (int i = 0; i < kNumParams; ++i) EXPECT_EQ(a.runs[k].parameters[i].value, b.runs[k].parameters[i].value);
+  }
+  const Result no_task = RunShell(std::string(SIMUCAL_SOURCE_DIR) + "/scripts/slurm-calibrate.sbatch campaigns.txt x");
+  EXPECT_EQ(no_task.code, 2);
+  EXPECT_THAT(no_task.out, HasSubstr("usage: sbatch --array=1-N"));
 }
 
 TEST(CliTest, ApplyRoundTripCorrectedStaticsMeasureGravityAndEarthRate) {

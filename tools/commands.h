@@ -31,6 +31,7 @@ int RunCalibrate();
 int RunSegment();
 int RunImportImuTk();
 int RunApply();
+int RunSummarize();
 
 // The segmentation options the seg_* flags describe (tools/segment_cmd.cc).
 SegmentationOptions SegmentationOptionsFromFlags();

@@ -32,6 +32,8 @@ const std::vector<Command>& Commands() {
        "segment_cmd.cc", {"campaign", "out", "run", "cache_dir"}, &RunSegment},
       {"apply", "correct raw samples with a calibration: x = A^-1 (y - b), A = diag(1 + k) M; writes a new imu.csv",
        "apply_cmd.cc", {"out", "run"}, &RunApply},
+      {"summarize", "one CSV of every REPORT.json under a folder (a batch of campaigns), a row per run",
+       "summarize_cmd.cc", {"out"}, &RunSummarize},
       {"import-imutk", "write a campaign (handheld session) from imu_tk's accelerometer and gyro files",
        "import_cmd.cc", {"out", "latitude_deg", "gravity_mps2"}, &RunImportImuTk},
       {"consistency",
