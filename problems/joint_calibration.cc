@@ -139,6 +139,17 @@ RunReport MakeJointRunReport(const std::string& name, const JointResult& r) {
     e.observable = r.observable[i];
     e.reason = r.reason[i];
   }
+  // Correlation from the covariance; NaN where a sigma is null or zero.
+  rr.correlation.assign(kNumParams * kNumParams, std::nan(""));
+  for (int i = 0; i < kNumParams; ++i) {
+    for (int k = 0; k < kNumParams; ++k) {
+      const double s = r.sigma[i] * r.sigma[k];
+      if (std::isfinite(s) && s > 0.0) rr.correlation[i * kNumParams + k] = r.covariance(i, k) / s;
+    }
+  }
+  for (const JointResult::MeasurementResidual& m : r.residual_list) {
+    rr.residuals.push_back({m.id, m.type, {m.whitened[0], m.whitened[1], m.whitened[2]}});
+  }
   return rr;
 }
 

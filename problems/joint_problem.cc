@@ -189,6 +189,14 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
 
   JointResult stats;  // fit statistics of the whole problem
   std::unique_ptr<ceres::Problem> problem;
+  // The static and turn residual blocks of the last pass, what each is.
+  struct Labelled {
+    ceres::ResidualBlockId id;
+    std::string label;  // for the outlier note
+    size_t run;
+    JointResult::MeasurementResidual what;
+  };
+  std::vector<Labelled> labels;
   static ceres::QuaternionManifold* const kQuaternion = new ceres::QuaternionManifold;
   for (int pass = 0;; ++pass) {
     const auto pre_start = std::chrono::steady_clock::now();
@@ -209,7 +217,7 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
     stats.residuals = 0;
     // Residual blocks by type, for the residual statistics, and what each is.
     std::vector<ceres::ResidualBlockId> ids[4];
-    std::vector<std::pair<ceres::ResidualBlockId, std::string>> labels;
+    labels.clear();
     for (size_t r = 0; r < n_runs; ++r) {
       const JointInput& in = pin.runs[r];
       const RunMeasurements& m = *in.measurements;
@@ -229,10 +237,12 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
             Vec3<double>::Constant(std::max(in.noise.arw_rad_sqrt_s / std::sqrt(t), opt.floor_gyro_radps));
         ids[0].push_back(problem->AddResidualBlock(StaticAccCost::Create(st.acc_mps2, sigma_acc, f_n), make_loss(),
                                                    b.acc_bias, b.acc_rest, b.quat[s]));
-        labels.emplace_back(ids[0].back(), "run " + std::to_string(r + 1) + " static '" + st.id + "' accelerometers");
+        labels.push_back({ids[0].back(), "run " + std::to_string(r + 1) + " static '" + st.id + "' accelerometers", r,
+                          {st.id, "static accelerometers"}});
         ids[1].push_back(problem->AddResidualBlock(StaticGyroCost::Create(st.gyro_radps, sigma_gyro, omega_n),
                                                    make_loss(), b.gyro_bias, b.gyro_rest, b.quat[s]));
-        labels.emplace_back(ids[1].back(), "run " + std::to_string(r + 1) + " static '" + st.id + "' gyros");
+        labels.push_back({ids[1].back(), "run " + std::to_string(r + 1) + " static '" + st.id + "' gyros", r,
+                          {st.id, "static gyros"}});
         stats.residuals += 6;
         problem->SetManifold(b.quat[s], kQuaternion);
         if (in.plan != nullptr && st.step >= 0 && in.plan->IsSetUp(st.step)) {
@@ -248,7 +258,7 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
         ids[2].push_back(problem->AddResidualBlock(TurnCost::Create(b.turns[t], omega_n, sigma), make_loss(),
                                                    b.gyro_bias, b.gyro_rest, b.quat[tm.static_before],
                                                    b.quat[tm.static_after]));
-        labels.emplace_back(ids[2].back(), "run " + std::to_string(r + 1) + " turn '" + tm.id + "'");
+        labels.push_back({ids[2].back(), "run " + std::to_string(r + 1) + " turn '" + tm.id + "'", r, {tm.id, "turn"}});
         stats.residuals += 3;
       }
     }
@@ -280,8 +290,8 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
       stats.by_type.push_back({type_names[k], 2.0 * cost, 3 * static_cast<int>(ids[k].size())});
     }
     stats.outliers.clear();
-    for (const auto& [id, label] : labels) {
-      double res[3];
+    for (auto& [id, label, run, what] : labels) {
+      double* res = what.whitened;
       double cost = 0.0;
       problem->EvaluateResidualBlock(id, /*apply_loss_function=*/false, &cost, res, nullptr);
       const double rms = std::sqrt((res[0] * res[0] + res[1] * res[1] + res[2] * res[2]) / 3.0);
@@ -350,6 +360,8 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
   const int sizes[4] = {kBiasBlockSize, kAccRestSize, kBiasBlockSize, kGyroRestSize};
   const int offsets[4] = {0, kBiasBlockSize, kAccBlockSize, kAccBlockSize + kBiasBlockSize};
   std::vector<JointResult> results(n_runs, stats);
+  for (JointResult& res : results) res.residual_list.clear();
+  for (const Labelled& l : labels) results[l.run].residual_list.push_back(l.what);
   int free_params = column;  // every bias and rest column
   for (const RunBlocks& b : blocks) free_params += 3 * static_cast<int>(b.quat.size());
   for (size_t r = 0; r < n_runs; ++r) {

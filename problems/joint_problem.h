@@ -107,6 +107,15 @@ struct JointResult {
   // RMS): with a robust loss they were down-weighted; without one they
   // pull the solution (a knock on the bench during a static, say).
   std::vector<std::string> outliers;
+  // Every static mean and turn with its whitened residual (residual over
+  // its noise sigma, per component, before any robust loss), in the order
+  // of the measurements: the report's residual figure.
+  struct MeasurementResidual {
+    std::string id;    // the plan step (or handheld static/motion)
+    std::string type;  // "static accelerometers", "static gyros", "turn"
+    double whitened[3] = {0.0, 0.0, 0.0};
+  };
+  std::vector<MeasurementResidual> residual_list;
   // Where the time went (s): passes over the turn samples, Ceres solves,
   // covariance and rank analysis.
   double preintegration_s = 0.0;

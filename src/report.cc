@@ -61,6 +61,18 @@ const RunReport* Report::FindRun(const std::string& name) const {
   return nullptr;
 }
 
+const RunReport& SelectRun(const Report& report, const std::string& path, const std::string& name) {
+  if (name.empty()) {
+    if (report.runs.size() != 1) {
+      throw InputError(path, 0, "holds " + std::to_string(report.runs.size()) + " runs: choose one with --run");
+    }
+    return report.runs[0];
+  }
+  const RunReport* run = report.FindRun(name);
+  if (run == nullptr) throw InputError(path, 0, "has no run '" + name + "'");
+  return *run;
+}
+
 static OrderedJson RunJson(const RunReport& run) {
     OrderedJson r;
     r["name"] = run.name;
@@ -81,11 +93,41 @@ static OrderedJson RunJson(const RunReport& run) {
                   {"degrees_of_freedom", run.fit->degrees_of_freedom},
                   {"residuals", run.fit->residuals},
                   {"noise", run.fit->noise}};
+      if (run.fit->arw_rad_sqrt_s > 0.0) r["fit"]["arw_rad_sqrt_s"] = run.fit->arw_rad_sqrt_s;
+      if (run.fit->vrw_mps_sqrt_s > 0.0) r["fit"]["vrw_mps_sqrt_s"] = run.fit->vrw_mps_sqrt_s;
     }
     if (!run.notes.empty()) r["notes"] = run.notes;
     if (!run.iterations.empty()) {
       r["iterations"] = OrderedJson::array();
       for (const Params& it : run.iterations) r["iterations"].push_back({{"parameters", ValuesJson(it)}});
+    }
+    if (run.sample_rate_hz > 0.0) r["sample_rate_hz"] = run.sample_rate_hz;
+    if (!run.correlation.empty()) {
+      OrderedJson names = OrderedJson::array(), matrix = OrderedJson::array();
+      for (int i = 0; i < kNumParams; ++i) {
+        names.push_back(ParamTable()[i].name);
+        OrderedJson row = OrderedJson::array();
+        for (int k = 0; k < kNumParams; ++k) {
+          const double c = run.correlation[i * kNumParams + k];
+          row.push_back(std::isfinite(c) ? OrderedJson(c) : OrderedJson(nullptr));
+        }
+        matrix.push_back(row);
+      }
+      r["correlation"] = {{"parameters", names}, {"matrix", matrix}};
+    }
+    if (!run.residuals.empty()) {
+      r["residuals"] = OrderedJson::array();
+      for (const MeasurementFit& m : run.residuals) {
+        r["residuals"].push_back({{"id", m.id}, {"type", m.type}, {"whitened", m.whitened}});
+      }
+    }
+    if (!run.closed_form.empty()) {
+      r["closed_form"] = OrderedJson::array();
+      for (const IterationTrack& t : run.closed_form) {
+        OrderedJson composed = OrderedJson::array();
+        for (const Params& p : t.composed) composed.push_back({{"parameters", ValuesJson(p)}});
+        r["closed_form"].push_back({{"method", t.method}, {"composed", composed}});
+      }
     }
     return r;
 }
@@ -160,12 +202,52 @@ Report ReadReportJson(const std::string& path) {
       f.degrees_of_freedom = r["fit"].value("degrees_of_freedom", 0);
       f.residuals = r["fit"].value("residuals", 0);
       f.noise = r["fit"].value("noise", "");
+      f.arw_rad_sqrt_s = r["fit"].value("arw_rad_sqrt_s", 0.0);
+      f.vrw_mps_sqrt_s = r["fit"].value("vrw_mps_sqrt_s", 0.0);
       run.fit = f;
     }
     if (r.contains("iterations")) {
       for (const auto& it : r["iterations"]) {
         if (!it.contains("parameters")) throw InputError(path, 0, where + ": an iteration without parameters");
         run.iterations.push_back(ReadValues(it["parameters"], path, where + " iteration"));
+      }
+    }
+    run.sample_rate_hz = r.value("sample_rate_hz", 0.0);
+    if (r.contains("correlation") && r["correlation"].is_object() && r["correlation"].contains("matrix")) {
+      const auto& matrix = r["correlation"]["matrix"];
+      if (!matrix.is_array() || matrix.size() != kNumParams) {
+        throw InputError(path, 0, where + ": correlation.matrix must be 21 rows");
+      }
+      for (const auto& row : matrix) {
+        if (!row.is_array() || row.size() != kNumParams) {
+          throw InputError(path, 0, where + ": correlation.matrix rows must hold 21 numbers");
+        }
+        for (const auto& c : row) run.correlation.push_back(c.is_number() ? c.get<double>() : std::nan(""));
+      }
+    }
+    if (r.contains("residuals") && r["residuals"].is_array()) {
+      for (const auto& m : r["residuals"]) {
+        MeasurementFit f;
+        f.id = m.value("id", "");
+        f.type = m.value("type", "");
+        if (!m.contains("whitened") || !m["whitened"].is_array() || m["whitened"].size() != 3) {
+          throw InputError(path, 0, where + ": a residual needs 3 whitened components");
+        }
+        for (int k = 0; k < 3; ++k) f.whitened[k] = m["whitened"][k].get<double>();
+        run.residuals.push_back(f);
+      }
+    }
+    if (r.contains("closed_form") && r["closed_form"].is_array()) {
+      for (const auto& t : r["closed_form"]) {
+        IterationTrack track;
+        track.method = t.value("method", "");
+        if (t.contains("composed")) {
+          for (const auto& c : t["composed"]) {
+            if (!c.contains("parameters")) throw InputError(path, 0, where + ": closed_form entry without parameters");
+            track.composed.push_back(ReadValues(c["parameters"], path, where + " closed_form"));
+          }
+        }
+        run.closed_form.push_back(std::move(track));
       }
     }
     report.runs.push_back(std::move(run));

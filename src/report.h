@@ -26,6 +26,23 @@ struct FitStats {
   int degrees_of_freedom = 0;
   int residuals = 0;
   std::string noise;  // where the whitening noise came from
+  // The white-noise levels used for whitening, SI (0: not known).
+  double arw_rad_sqrt_s = 0.0;
+  double vrw_mps_sqrt_s = 0.0;
+};
+
+// One static mean or turn of a joint fit and its residual over its noise
+// sigma, per component (extension: the report's residual figure).
+struct MeasurementFit {
+  std::string id;    // the plan step
+  std::string type;  // "static accelerometers", "static gyros", "turn"
+  std::array<double, 3> whitened{};
+};
+
+// The closed-form estimates after each iteration (composed), per method.
+struct IterationTrack {
+  std::string method;
+  std::vector<Params> composed;  // after 1, 2, ... iterations
 };
 
 struct RunReport {
@@ -34,6 +51,14 @@ struct RunReport {
   std::vector<std::string> notes;  // extension: what the method decided and why
   std::array<ParamEstimate, kNumParams> parameters;
   std::vector<Params> iterations;  // iterative methods only
+  // Extensions, written when present (the joint method fills them):
+  double sample_rate_hz = 0.0;  // of the log (0: not recorded)
+  // Correlation of the 21 parameters from the joint covariance, row-major
+  // in ParamTable() order; NaN where a sigma is null. Empty: none.
+  std::vector<double> correlation;
+  std::vector<MeasurementFit> residuals;
+  // The cross-check: each closed-form method after 1, 2, ... iterations.
+  std::vector<IterationTrack> closed_form;
 
   Params Values() const;
   void SetValues(const Params& p);
@@ -67,6 +92,10 @@ struct Report {
   const RunReport* FindRun(const std::string& name) const;
 };
 
+// The run called `name` of a report read from `path`; with name empty the
+// only run (InputError when there are several, or no such run).
+const RunReport& SelectRun(const Report& report, const std::string& path, const std::string& name);
+
 // Atomic write: no partial file on failure.
 void WriteReportJson(const Report& report, const std::string& path);
 Report ReadReportJson(const std::string& path);
@@ -80,11 +109,6 @@ std::string FormatRunTable(const RunReport& run, const Params* truth);
 // its difference from the joint one in sigma units and in %.
 std::string FormatCrossCheck(const RunReport& joint, const Params* sequential, const Params* scalar);
 
-// The closed-form estimates after each iteration (composed), per method.
-struct IterationTrack {
-  std::string method;
-  std::vector<Params> composed;  // after 1, 2, ... iterations
-};
 // How the closed-form iterations approach the joint solution: per
 // parameter and iteration, (closed-form - joint) / joint sigma. Text table,
 // and CSV rows "run,method,iteration,parameter,distance_sigma" appended to csv.

@@ -78,7 +78,14 @@ FitStats FitOf(const JointRun& jr) {
   fit.degrees_of_freedom = jr.result.degrees_of_freedom;
   fit.residuals = jr.result.residuals;
   fit.noise = jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise";
+  fit.arw_rad_sqrt_s = jr.noise.arw_rad_sqrt_s;
+  fit.vrw_mps_sqrt_s = jr.noise.vrw_mps_sqrt_s;
   return fit;
+}
+
+// Samples per second of a log: its intervals over its span.
+double SampleRateHz(const ImuLog& log) {
+  return log.size() < 2 ? 0.0 : static_cast<double>(log.size() - 1) / (log.t.back() - log.t.front());
 }
 
 // The fit of a joint solve: chi-square against its degrees of freedom, by
@@ -118,15 +125,14 @@ std::string FormatFit(const JointRun& jr) {
 
 }  // namespace
 
-int RunCalibrate() {
+CampaignCalibration CalibrateCampaign(const std::string& method_name) {
   if (FLAGS_campaign.empty()) throw InputError("--campaign is required (the campaign folder)");
-  if (FLAGS_out.empty()) throw InputError("--out is required (the REPORT.json to write)");
-  const bool joint = FLAGS_method == "joint";
+  const bool joint = method_name == "joint";
   ClosedFormMethod method = ClosedFormMethod::kSequential;
-  if (FLAGS_method == "scalar") {
+  if (method_name == "scalar") {
     method = ClosedFormMethod::kScalar;
-  } else if (!joint && FLAGS_method != "sequential") {
-    throw InputError("--method must be joint, sequential or scalar, not '" + FLAGS_method + "'");
+  } else if (!joint && method_name != "sequential") {
+    throw InputError("--method must be joint, sequential or scalar, not '" + method_name + "'");
   }
   ClosedFormOptions options;
   options.iterations = FLAGS_iterations;
@@ -153,14 +159,16 @@ int RunCalibrate() {
   if (handheld && FLAGS_pooled) throw InputError("--pooled needs a turntable campaign (plan.yaml)");
   const Plan empty_plan;
   const Plan& plan = handheld ? empty_plan : *campaign.plan;
-  Report report;
-  report.method = FLAGS_method;
+  CampaignCalibration result;
+  Report& report = result.report;
+  report.method = method_name;
   report.campaign = FLAGS_campaign;
-  std::string text;  // printed only once every run succeeded
-  std::string convergence_csv = "run,method,iteration,parameter,distance_sigma\n";
+  std::string& text = result.text;  // printed only once every run succeeded
+  std::string& convergence_csv = result.convergence_csv;
+  convergence_csv = "run,method,iteration,parameter,distance_sigma\n";
   char buf[512];
   std::snprintf(buf, sizeof(buf), "campaign %s, method %s, g = %.8f m/s^2, latitude %.4f deg\n",
-                FLAGS_campaign.c_str(), FLAGS_method.c_str(), campaign.site.gravity_mps2,
+                FLAGS_campaign.c_str(), method_name.c_str(), campaign.site.gravity_mps2,
                 campaign.site.latitude_rad / kDegToRad);
   text += buf;
   // Every run on its own, in parallel; results are kept in run order and
@@ -194,6 +202,7 @@ int RunCalibrate() {
                                   (run.segments ? "from segments.csv" : "found in the samples") + ", " +
                                   std::to_string(m.turns.size()) + " motions between them; attitudes free");
       out.report.fit = FitOf(jr);
+      out.report.sample_rate_hz = SampleRateHz(run.log);
       out.text += "\nrun " + run.name + " (handheld session)\n";
       for (const std::string& note : out.report.notes) out.text += "note: " + note + "\n";
       out.text += FormatRunTable(out.report, TruthOf(campaign, run.name));
@@ -217,7 +226,7 @@ int RunCalibrate() {
     if (run.segments) CheckGivenSegments(run.log, *run.segments, plan, segmentation, segments_path);
     CheckPlausibleUnits(m, &plan, campaign.site, run.imu_path);
     std::fprintf(stderr, "%s: %zu statics, %zu turns, %s method ...\n", run.name.c_str(), m.statics.size(),
-                 m.turns.size(), FLAGS_method.c_str());
+                 m.turns.size(), method_name.c_str());
     const Params* truth = TruthOf(campaign, run.name);
     if (!joint) {
       const ClosedFormResult r = CalibrateClosedForm(method, m, plan, campaign.site, options);
@@ -225,6 +234,7 @@ int RunCalibrate() {
       rr.name = run.name;
       rr.SetValues(r.parameters);
       rr.iterations = r.iterations;
+      rr.sample_rate_hz = SampleRateHz(run.log);
       out.report = rr;
       out.text += "\nrun " + run.name + (truth ? " (truth.json present: truth and error shown)" : "") +
               "\niter k: the residual model found by iteration k; estimate: their composition\n" +
@@ -234,7 +244,7 @@ int RunCalibrate() {
     const JointRun jr = CalibrateJoint(m, &plan, campaign.config, campaign.site, joint_options);
     RunReport rr = MakeJointRunReport(run.name, jr.result);
     rr.fit = FitOf(jr);
-    out.report = rr;
+    rr.sample_rate_hz = SampleRateHz(run.log);
     std::string why_seq, why_sca;
     const auto seq = TryClosedForm(ClosedFormMethod::kSequential, m, plan, campaign.site, options, &why_seq);
     const auto sca = TryClosedForm(ClosedFormMethod::kScalar, m, plan, campaign.site, options, &why_sca);
@@ -249,6 +259,8 @@ int RunCalibrate() {
     std::vector<IterationTrack> tracks;
     if (seq) tracks.push_back({"sequential", ComposeIterations(seq->iterations)});
     if (sca) tracks.push_back({"scalar", ComposeIterations(sca->iterations)});
+    rr.closed_form = tracks;
+    out.report = rr;
     if (!tracks.empty()) {
       out.text += "\nclosed-form iterations against the joint solution, (closed-form - joint) / joint sigma:\n" +
               FormatConvergence(rr, tracks, &out.csv);
@@ -302,9 +314,18 @@ int RunCalibrate() {
       text += buf;
     }
   }
-  WriteReportJson(report, FLAGS_out);
-  if (joint && !FLAGS_convergence_csv.empty()) WriteFileAtomic(FLAGS_convergence_csv, convergence_csv);
-  if (!FLAGS_quiet) std::fputs(text.c_str(), stdout);
+  return result;
+}
+
+int RunCalibrate() {
+  if (FLAGS_campaign.empty()) throw InputError("--campaign is required (the campaign folder)");
+  if (FLAGS_out.empty()) throw InputError("--out is required (the REPORT.json to write)");
+  const CampaignCalibration c = CalibrateCampaign(FLAGS_method);
+  WriteReportJson(c.report, FLAGS_out);
+  if (FLAGS_method == "joint" && !FLAGS_convergence_csv.empty()) {
+    WriteFileAtomic(FLAGS_convergence_csv, c.convergence_csv);
+  }
+  if (!FLAGS_quiet) std::fputs(c.text.c_str(), stdout);
   std::printf("\nwrote %s\n", FLAGS_out.c_str());
   return 0;
 }

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "src/report.h"
 #include "src/segmentation.h"
 #include "src/simulator.h"
 
@@ -27,6 +28,16 @@ int RunStudy();
 // The simulator options the simulate flags describe (shared by the studies).
 SimulatorOptions SimulatorOptionsFromFlags();
 int RunCalibrate();
+
+// A whole campaign calibrated as `simucal calibrate` does it (its flags:
+// --campaign, --run, --iterations, --robust_loss, --pooled, ...), with the
+// method given: the report, the text it prints and the convergence CSV.
+struct CampaignCalibration {
+  Report report;
+  std::string text;
+  std::string convergence_csv;
+};
+CampaignCalibration CalibrateCampaign(const std::string& method);
 int RunSegment();
 int RunImportImuTk();
 int RunApply();
