@@ -102,6 +102,15 @@ int RunConsistency() {
   std::printf("mean chi-square of the fit %.2f for %.0f degrees of freedom\n", chi, dof);
   std::printf("%d of 21 parameters outside the 3/sqrt(2N) band\n", outside);
   csv_row("nees", "all", "1", "mean", nees);
+  // Every trial's normalised error, (joint - truth) / joint sigma: the
+  // histograms of `simucal report --consistency_csv`.
+  for (size_t k = 0; k < trials.size(); ++k) {
+    for (int i = 0; i < kNumParams; ++i) {
+      const JointTrial& t = trials[k];
+      csv_row("normalized_error", ParamTable()[i].name, "1", "trial" + std::to_string(k + 1),
+              (ParamValue(t.joint, i) - ParamValue(t.truth, i)) / t.sigma[i]);
+    }
+  }
   csv_row("fit", "all", "1", "mean_chi_square", chi);
   csv_row("fit", "all", "1", "degrees_of_freedom", dof);
 
