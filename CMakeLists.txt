@@ -38,6 +38,7 @@ add_library(simucal_core STATIC
   src/analytic_errors.cc
   src/study.cc
   src/report.cc
+  src/export.cc
   src/run_stats.cc
   src/turn_preintegration.cc
   src/io/campaign_yaml.cc
@@ -69,6 +70,7 @@ add_executable(simucal
   tools/segment_cmd.cc
   tools/import_cmd.cc
   tools/apply_cmd.cc
+  tools/export_cmd.cc
   tools/consistency_cmd.cc
   tools/study_cmd.cc
   tools/flags_help.cc
@@ -105,6 +107,9 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(handheld_test tests/handheld_test.cc)
   simucal_test(cli_test tests/cli_test.cc)
   add_dependencies(cli_test simucal)
+  simucal_test(export_test tests/export_test.cc)
+  add_dependencies(export_test simucal)
+  target_link_libraries(export_test PRIVATE yaml-cpp)
 endif()
 
 if(SIMUCAL_BUILD_BENCH)

@@ -16,36 +16,17 @@
 #include "src/measurements.h"
 #include "src/report.h"
 #include "src/sensor_model.h"
+#include "tests/cli_helpers.h"
 
 namespace simucal {
 namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using testing_cli::Result;
+using testing_cli::RunSimucal;
 
-struct Result {
-  int code = -1;
-  std::string out;  // stdout and stderr
-};
-
-Result RunSimucal(const std::string& args) {
-  Result r;
-  const std::string cmd = std::string(SIMUCAL_BINARY) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof(buf), p)) > 0) r.out.append(buf, n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-fs::path TempDir(const std::string& name) {
-  const fs::path p = fs::temp_directory_path() / ("simucal_cli_test_" + std::to_string(getpid())) / name;
-  fs::remove_all(p);
-  fs::create_directories(p.parent_path());
-  return p;
-}
+fs::path TempDir(const std::string& name) { return testing_cli::TempPath("simucal_cli_test", name); }
 
 TEST(CliTest, HelpListsCommandsAndEveryFlagWithUnits) {
   const Result top = RunSimucal("--help");

@@ -16,8 +16,8 @@
 #include "src/sensor_model.h"
 #include "tools/commands.h"
 
-DEFINE_string(calibration, "", "REPORT.json whose parameters correct the samples (required)");
 DEFINE_string(in, "", "imu.csv (or .gz) to correct, in SI units, rate or increment (required)");
+DECLARE_string(calibration);
 DECLARE_string(out);
 DECLARE_string(run);
 
@@ -29,17 +29,7 @@ int RunApply() {
   }
   if (FLAGS_out == FLAGS_in) throw InputError("--out must not be --in: inputs are never modified");
   const Report report = ReadReportJson(FLAGS_calibration);
-  const RunReport* run = nullptr;
-  if (FLAGS_run.empty()) {
-    if (report.runs.size() != 1) {
-      throw InputError(FLAGS_calibration, 0,
-                       "holds " + std::to_string(report.runs.size()) + " runs: choose one with --run");
-    }
-    run = &report.runs[0];
-  } else {
-    run = report.FindRun(FLAGS_run);
-    if (run == nullptr) throw InputError(FLAGS_calibration, 0, "has no run '" + FLAGS_run + "'");
-  }
+  const RunReport* run = &SelectRun(report, FLAGS_calibration, FLAGS_run);
   // The output kind from the header: increment logs have dthx.
   const FileContents contents(FLAGS_in);
   const bool increment = std::string(contents.view().substr(0, 4096)).find("dthx") != std::string::npos;
