@@ -14,6 +14,7 @@ namespace {
 
 std::string Number(double v) {
   if (std::isnan(v)) return ".nan";
+  if (v == 0.0) v = 0.0;  // no "-0" (A^-1 of a triangular A)
   char buf[40];
   std::snprintf(buf, sizeof(buf), "%.17g", v);
   return buf;
