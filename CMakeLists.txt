@@ -70,6 +70,7 @@ add_executable(simucal
   tools/segment_cmd.cc
   tools/import_cmd.cc
   tools/apply_cmd.cc
+  tools/report_cmd.cc
   tools/export_cmd.cc
   tools/consistency_cmd.cc
   tools/study_cmd.cc
@@ -77,6 +78,9 @@ add_executable(simucal
   tools/common_flags.cc
 )
 target_link_libraries(simucal PRIVATE simucal_problems simucal_core gflags glog::glog)
+# simucal report runs this script (matplotlib) on the folder it writes.
+target_compile_definitions(simucal PRIVATE
+  SIMUCAL_REPORT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/tools/report/simucal_report.py")
 
 if(SIMUCAL_BUILD_TESTS)
   enable_testing()
@@ -107,6 +111,8 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(handheld_test tests/handheld_test.cc)
   simucal_test(cli_test tests/cli_test.cc)
   add_dependencies(cli_test simucal)
+  simucal_test(report_test tests/report_test.cc)
+  add_dependencies(report_test simucal)
   simucal_test(export_test tests/export_test.cc)
   add_dependencies(export_test simucal)
   target_link_libraries(export_test PRIVATE yaml-cpp)

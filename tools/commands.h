@@ -28,6 +28,7 @@ int RunStudy();
 // The simulator options the simulate flags describe (shared by the studies).
 SimulatorOptions SimulatorOptionsFromFlags();
 int RunCalibrate();
+int RunReportCommand();
 int RunExport();
 
 // A whole campaign calibrated as `simucal calibrate` does it (its flags:
