@@ -51,7 +51,7 @@ GROUPS = [
 TYPE_TITLES = {
     "static accelerometers": "static means, accelerometers",
     "static gyros": "static means, gyros",
-    "turn": "turns (preintegrated link)",
+    "turn": "turns (links between two statics)",
 }
 DPI = 110
 
@@ -273,19 +273,22 @@ def figure_study(folder, units):
             for it, style in (("1", "--"), ("2", "-")):
                 pts = {}
                 pred = {}
+                relations = set()
                 for r in rows:
                     if r["method"] == m and r["iteration"] == it and r["parameter"] in names:
                         x = float(r["roughness_deg"])
                         pts.setdefault(x, []).append(float(r["simulated"]))
                         if r["predicted"]:
                             pred.setdefault(x, []).append(float(r["predicted"]))
+                            relations.add(r["relation"])
                 xs = sorted(pts)
                 ys = [max(pts[x]) * 100.0 for x in xs]
                 ax.plot(xs, ys, style, marker="o", ms=4, color=cmap(mi), label="%s, iteration %s" % (m, it))
                 if pred:
                     px = sorted(pred)
                     ax.plot(px, [max(pred[x]) * 100.0 for x in px], ":", marker="x", ms=8, color=cmap(mi), lw=1,
-                            label="%s, iteration %s, analytic prediction" % (m, it))
+                            label="%s, iteration %s, analytic %s" % (
+                                m, it, "bound" if relations == {"bound"} else "prediction"))
         log_axis_plain(ax)
         ax.set_xlabel("table roughness, deg (1 sigma per axis)")
         ax.set_ylabel("relative error, % (worst axis of the group)")
@@ -411,6 +414,10 @@ def table_fit(report):
         fit = run.get("fit") or {}
         dof = fit.get("degrees_of_freedom", 0)
         notes = list(run.get("notes", []))
+        if dof and fit["chi_square"] / dof > 1.0 + 3.0 * math.sqrt(2.0 / dof):
+            notes.append("the residuals are %.2f times the white noise (RMS): errors the model lacks dominate; "
+                         "the sigmas assume white noise, multiply them by %.2f to cover the misfit"
+                         % ((fit["chi_square"] / dof) ** 0.5, (fit["chi_square"] / dof) ** 0.5))
         for k, p in run["parameters"].items():
             if p.get("observable") is False:
                 notes.append("not observable: %s: %s" % (k, p.get("reason", "")))
@@ -550,7 +557,11 @@ def main():
                      [len(t["composed"]) for r in report["runs"] for t in r.get("closed_form", [])] or [0]))
     parts.append("<div class='side'>")
     for run in report["runs"]:
-        parts.append("<div><h3>run %s</h3>%s</div>" % (html.escape(run["name"]), table_cross_check(run, units)))
+        if run.get("closed_form"):
+            parts.append("<div><h3>run %s</h3>%s</div>" % (html.escape(run["name"]), table_cross_check(run, units)))
+        else:
+            parts.append("<p>run %s: no closed-form estimate to compare with (the closed-form methods need the "
+                         "turntable plan's attitudes and turns).</p>" % html.escape(run["name"]))
     parts.append("</div>")
     section = None
     for sec, path, caption in figures:
