@@ -39,6 +39,7 @@ add_library(simucal_core STATIC
   src/study.cc
   src/report.cc
   src/report_summary.cc
+  src/export.cc
   src/run_stats.cc
   src/turn_preintegration.cc
   src/io/campaign_yaml.cc
@@ -72,12 +73,17 @@ add_executable(simucal
   tools/import_cmd.cc
   tools/apply_cmd.cc
   tools/summarize_cmd.cc
+  tools/report_cmd.cc
+  tools/export_cmd.cc
   tools/consistency_cmd.cc
   tools/study_cmd.cc
   tools/flags_help.cc
   tools/common_flags.cc
 )
 target_link_libraries(simucal PRIVATE simucal_problems simucal_core gflags glog::glog)
+# simucal report runs this script (matplotlib) on the folder it writes.
+target_compile_definitions(simucal PRIVATE
+  SIMUCAL_REPORT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/tools/report/simucal_report.py")
 
 if(SIMUCAL_BUILD_TESTS)
   enable_testing()
@@ -108,6 +114,11 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(handheld_test tests/handheld_test.cc)
   simucal_test(cli_test tests/cli_test.cc)
   add_dependencies(cli_test simucal)
+  simucal_test(report_test tests/report_test.cc)
+  add_dependencies(report_test simucal)
+  simucal_test(export_test tests/export_test.cc)
+  add_dependencies(export_test simucal)
+  target_link_libraries(export_test PRIVATE yaml-cpp)
 endif()
 
 if(SIMUCAL_BUILD_BENCH)

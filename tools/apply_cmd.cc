@@ -15,8 +15,8 @@
 #include "src/sensor_model.h"
 #include "tools/commands.h"
 
-DEFINE_string(calibration, "", "REPORT.json whose parameters correct the samples (required)");
 DEFINE_string(in, "", "imu.csv (or .gz) to correct, in SI units, rate or increment (required)");
+DECLARE_string(calibration);
 DECLARE_string(out);
 DECLARE_string(run);
 
@@ -28,17 +28,7 @@ int RunApply() {
   }
   if (FLAGS_out == FLAGS_in) throw InputError("--out must not be --in: inputs are never modified");
   const Report report = ReadReportJson(FLAGS_calibration);
-  const RunReport* run = nullptr;
-  if (FLAGS_run.empty()) {
-    if (report.runs.size() != 1) {
-      throw InputError(FLAGS_calibration, 0,
-                       "holds " + std::to_string(report.runs.size()) + " runs: choose one with --run");
-    }
-    run = &report.runs[0];
-  } else {
-    run = report.FindRun(FLAGS_run);
-    if (run == nullptr) throw InputError(FLAGS_calibration, 0, "has no run '" + FLAGS_run + "'");
-  }
+  const RunReport* run = &SelectRun(report, FLAGS_calibration, FLAGS_run);
   const OutputKind kind = ImuCsvKind(FLAGS_in);  // from the header
   const bool increment = kind == OutputKind::kIncrement;
   ImuLog log = ReadImuCsv(FLAGS_in, kind);

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "src/io/campaign_io.h"
+#include "src/report.h"
 #include "src/segmentation.h"
 #include "src/simulator.h"
 
@@ -28,6 +29,18 @@ int RunStudy();
 // The simulator options the simulate flags describe (shared by the studies).
 SimulatorOptions SimulatorOptionsFromFlags();
 int RunCalibrate();
+int RunReportCommand();
+int RunExport();
+
+// A whole campaign calibrated as `simucal calibrate` does it (its flags:
+// --campaign, --run, --iterations, --robust_loss, --pooled, ...), with the
+// method given: the report, the text it prints and the convergence CSV.
+struct CampaignCalibration {
+  Report report;
+  std::string text;
+  std::string convergence_csv;
+};
+CampaignCalibration CalibrateCampaign(const std::string& method);
 int RunSegment();
 int RunImportImuTk();
 int RunApply();
