@@ -47,6 +47,9 @@ add_library(simucal_core STATIC
   src/io/campaign_dir.cc
   src/io/imutk_import.cc
   src/io/file_util.cc
+  src/plan_make.cc
+  src/unit_spec.cc
+  src/io/unit_yaml.cc
 )
 target_include_directories(simucal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(simucal_core PUBLIC Eigen3::Eigen glog::glog Ceres::ceres
@@ -58,6 +61,8 @@ add_library(simucal_problems STATIC
   problems/joint_problem.cc
   problems/joint_calibration.cc
   problems/joint_study.cc
+  problems/plan_evaluate.cc
+  problems/plan_require.cc
 )
 target_link_libraries(simucal_problems PUBLIC simucal_core Ceres::ceres Threads::Threads)
 
@@ -73,6 +78,7 @@ add_executable(simucal
   tools/study_cmd.cc
   tools/flags_help.cc
   tools/common_flags.cc
+  tools/plan_cmd.cc
 )
 target_link_libraries(simucal PRIVATE simucal_problems simucal_core gflags glog::glog)
 
@@ -105,6 +111,8 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(handheld_test tests/handheld_test.cc)
   simucal_test(cli_test tests/cli_test.cc)
   add_dependencies(cli_test simucal)
+  simucal_test(plan_design_test tests/plan_design_test.cc)
+  add_dependencies(plan_design_test simucal)
 endif()
 
 if(SIMUCAL_BUILD_BENCH)

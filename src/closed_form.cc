@@ -1,5 +1,7 @@
 #include "src/closed_form.h"
 
+#include <functional>
+
 #include <algorithm>
 #include <cmath>
 
@@ -284,21 +286,70 @@ RunMeasurements ApplyCalibration(const RunMeasurements& raw, const Params& c) {
   return out;
 }
 
-Params ClosedFormIteration(ClosedFormMethod method, const RunMeasurements& data, const Plan& plan,
-                           const Site& site, const ClosedFormOptions& options, int iteration) {
+namespace {
+
+// The stages of one iteration. A stage that throws InputError for missing
+// input leaves its parameters at zero and its message in gaps[stage] when
+// `skip` is set (0: stage 1 or the scalar method, 1: stage 2, 2: stage 3,
+// 3: stage 4); otherwise the error propagates.
+Params RunStages(ClosedFormMethod method, const RunMeasurements& data, const Plan& plan, const Site& site,
+                 const ClosedFormOptions& options, int iteration, bool skip, std::array<std::string, 4>* gaps) {
   const StaticSelection sel = SelectStatics(data, plan, options);
   Params r;
+  auto stage = [&](int index, const std::function<void()>& run) {
+    if (!skip) return run();
+    try {
+      run();
+    } catch (const InputError& e) {
+      (*gaps)[index] = e.what();
+    }
+  };
   if (method == ClosedFormMethod::kSequential) {
-    Stage1AccBiasScale(data, sel, site, &r.acc);
-    Stage2AccAngles(data, sel, site, &r.acc);
+    stage(0, [&] { Stage1AccBiasScale(data, sel, site, &r.acc); });
+    stage(1, [&] {
+      Triad acc = r.acc;
+      Stage2AccAngles(data, sel, site, &acc);
+      r.acc = acc;
+    });
   } else {
-    ScalarAcc(data, sel, plan, site, options.scalar_programmed, &r.acc);
+    stage(0, [&] { ScalarAcc(data, sel, plan, site, options.scalar_programmed, &r.acc); });
   }
   const bool gyro_north = !options.programmed_azimuth;
   // Stage 3 gyrocompasses only once the data's gyro biases are corrected.
-  Stage3GyroBias(data, sel, plan, site, r.acc, gyro_north && iteration > 1, &r.gyro);
-  Stage4GyroIndirect(data, plan, site, r.acc, gyro_north, &r.gyro);
+  stage(2, [&] { Stage3GyroBias(data, sel, plan, site, r.acc, gyro_north && iteration > 1, &r.gyro); });
+  stage(3, [&] {
+    Triad gyro = r.gyro;
+    Stage4GyroIndirect(data, plan, site, r.acc, gyro_north, &gyro);
+    r.gyro = gyro;
+  });
   return r;
+}
+
+}  // namespace
+
+Params ClosedFormIteration(ClosedFormMethod method, const RunMeasurements& data, const Plan& plan,
+                           const Site& site, const ClosedFormOptions& options, int iteration) {
+  std::array<std::string, 4> gaps;
+  return RunStages(method, data, plan, site, options, iteration, options.skip_stages_without_input, &gaps);
+}
+
+std::array<std::string, kNumParams> ClosedFormGaps(ClosedFormMethod method, const RunMeasurements& data,
+                                                   const Plan& plan, const Site& site,
+                                                   const ClosedFormOptions& options) {
+  std::array<std::string, 4> gaps;
+  RunStages(method, data, plan, site, options, 1, true, &gaps);
+  std::array<std::string, kNumParams> out;
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& p = ParamTable()[i];
+    int stage = 0;
+    if (p.sensor == Sensor::kAcc) {
+      stage = (method == ClosedFormMethod::kSequential && p.field == Field::kMisalign) ? 1 : 0;
+    } else {
+      stage = p.field == Field::kBias ? 2 : 3;
+    }
+    out[i] = gaps[stage];
+  }
+  return out;
 }
 
 ClosedFormResult CalibrateClosedForm(ClosedFormMethod method, const RunMeasurements& raw,

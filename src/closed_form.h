@@ -15,6 +15,7 @@
 // direct stages only with `series_in_direct`.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,10 @@ struct ClosedFormOptions {
   bool programmed_azimuth = false;
   // The statics of the rotation series join stages 1 and 3 (and scalar).
   bool series_in_direct = false;
+  // A stage whose input the plan lacks (stage 2 without the symmetric
+  // pairs, stage 4 without turns or with too few) leaves its parameters at
+  // zero instead of throwing; ClosedFormGaps names them (plan evaluation).
+  bool skip_stages_without_input = false;
 };
 
 struct ClosedFormResult {
@@ -53,6 +58,14 @@ struct ClosedFormResult {
 ClosedFormResult CalibrateClosedForm(ClosedFormMethod method, const RunMeasurements& raw,
                                      const Plan& plan, const Site& site,
                                      const ClosedFormOptions& options);
+
+// Per parameter, why the method cannot estimate it on this data and plan
+// (the stage's own message: the missing statics or turns), empty where it
+// can. Stages that fail leave later stages running, as with
+// skip_stages_without_input.
+std::array<std::string, kNumParams> ClosedFormGaps(ClosedFormMethod method, const RunMeasurements& data,
+                                                   const Plan& plan, const Site& site,
+                                                   const ClosedFormOptions& options);
 
 // The data corrected by a calibration: static means x = A^-1 (y - b),
 // turn increments A^-1 (dy - b dt).

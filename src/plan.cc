@@ -1,4 +1,5 @@
 #include "src/plan.h"
+#include "src/plan_make.h"
 
 #include <algorithm>
 #include <cmath>
@@ -89,41 +90,7 @@ std::vector<int> Plan::RotationIndices() const {
   return out;
 }
 
-Plan DefaultPlan() {
-  const double s = 1.0 / std::sqrt(2.0);
-  const Vec3<double> x(1, 0, 0), y(0, 1, 0), z(0, 0, 1);
-  Plan plan;
-  // Nine attitudes (method.md section 4 table).
-  plan.steps.push_back(StaticStep("A1", x, y));
-  plan.steps.push_back(StaticStep("A2", -x, y));
-  plan.steps.push_back(StaticStep("A3", y, z));
-  plan.steps.push_back(StaticStep("A4", -y, z));
-  plan.steps.push_back(StaticStep("A5", z, x));
-  plan.steps.push_back(StaticStep("A6", -z, x));
-  plan.steps.push_back(StaticStep("A7", Vec3<double>(s, -s, 0), z));
-  plan.steps.push_back(StaticStep("A8", Vec3<double>(s, 0, -s), y));
-  plan.steps.push_back(StaticStep("A9", Vec3<double>(0, s, -s), x));
-  // Three series: 180 deg about north, then up, then north.
-  struct Series {
-    const char* name;
-    Vec3<double> north, up;
-  };
-  const Series series[3] = {{"S1", x, y}, {"S2", y, z}, {"S3", z, x}};
-  const GeoAxis turns[3] = {GeoAxis::kNorth, GeoAxis::kUp, GeoAxis::kNorth};
-  for (const Series& ser : series) {
-    const std::string name = ser.name;
-    Mat3<double> l = AttitudeFromUpNorth(ser.up, ser.north);
-    plan.steps.push_back(StaticStep(name + "P0", ser.up, ser.north));
-    for (int k = 0; k < 3; ++k) {
-      Step r = RotationStep(name + "R" + std::to_string(k + 1), turns[k], kPi);
-      l = r.Turn() * l;
-      plan.steps.push_back(r);
-      plan.steps.push_back(
-          StaticStep(name + "P" + std::to_string(k + 1), UpOf(l), NorthOf(l)));
-    }
-  }
-  return plan;
-}
+Plan DefaultPlan() { return StandardPlan(StandardPlanOptions{}); }
 
 void ValidatePlan(const Plan& plan, const std::string& file) {
   if (plan.steps.empty()) throw InputError(file, 0, "the plan has no steps");

@@ -57,8 +57,17 @@ TrialOutcome RunTrial(const AccuracyStudyOptions& options, double roughness_deg,
     ClosedFormOptions co;
     co.iterations = 2;
     co.scalar_programmed = method.scalar_programmed;
+    co.skip_stages_without_input = options.skip_stages_without_input;
     const ClosedFormResult r = CalibrateClosedForm(method.method, m, c.plan, c.site, co);
-    const AnalyticPrediction p = PredictClosedForm(method.method, out.truth, scene, co);
+    AnalyticPrediction p;
+    try {
+      p = PredictClosedForm(method.method, out.truth, scene, co);
+    } catch (const InputError&) {
+      // A stage without input has no relation: no prediction at all.
+      if (!options.skip_stages_without_input) throw;
+      p.iterations.resize(2);
+      p.composed.assign(2, out.truth);
+    }
     TrialOutcome::PerMethod pm;
     const Params composed[2] = {r.iterations[0], Compose(r.iterations[0], r.iterations[1])};
     for (int k = 0; k < 2; ++k) {
@@ -188,6 +197,10 @@ SimulatorOptions StudySimulatorOptions(const AccuracyStudyOptions& options, doub
   so.runs = 1;
   so.seed = MixSeed(options.seed, static_cast<uint64_t>(trial), kStudyStream);
   so.roughness_deg = roughness_deg;
+  so.turn_s = options.turn_s;
+  if (options.plan) so.plan = *options.plan;
+  if (options.magnitudes) so.magnitudes = *options.magnitudes;
+  if (options.latitude_deg) so.latitude_deg = *options.latitude_deg;
   if (!options.noise) {
     so.noise = NoiseSpec{};
     so.rate_hz = 50.0;

@@ -14,6 +14,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,14 @@ struct AccuracyStudyOptions {
   bool noise = false;
   uint64_t seed = 1;
   int threads = 2;
+  // Plan evaluation (problems/plan_evaluate.h): another plan, unit
+  // magnitudes and site than the paper's; the turn duration; stages
+  // without input skipped (their parameters have no prediction).
+  std::optional<Plan> plan;
+  std::optional<ExpectedMagnitudes> magnitudes;
+  std::optional<double> latitude_deg;
+  double turn_s = 20.0;
+  bool skip_stages_without_input = false;
 };
 
 // Throws InputError for options out of range.

@@ -30,6 +30,9 @@ int RunCalibrate();
 int RunSegment();
 int RunImportImuTk();
 int RunApply();
+int RunPlanEvaluate();
+int RunPlanRequire();
+int RunPlanMake();
 
 // The segmentation options the seg_* flags describe (tools/segment_cmd.cc).
 SegmentationOptions SegmentationOptionsFromFlags();

@@ -46,6 +46,15 @@ const std::vector<Command>& Commands() {
        "the paper's accuracy claims by simulation: relative errors of the closed-form methods after "
        "iterations 1 and 2 against the table's roughness, with the analytic prediction beside them",
        "study_cmd.cc", {"trials", "threads", "csv", "seed", "preset"}, &RunStudy},
+      {"plan evaluate",
+       "predicted 1-sigma of every parameter per method (joint CRB, sequential/scalar it1/it2) for a plan, "
+       "a unit (--unit) and a table (--roughness_deg, --static_s, --turn_s); --monte_carlo N checks it",
+       "plan_cmd.cc", {"plan", "roughness_deg", "static_s", "turn_s", "out", "threads", "seed"}, &RunPlanEvaluate},
+      {"plan require",
+       "the inverse problem: largest table roughness, shortest statics, longest turns that meet --target, "
+       "per method, with the binding constraint",
+       "plan_cmd.cc", {"plan", "turn_s", "out", "threads", "seed"}, &RunPlanRequire},
+      {"plan make", "write a standard plan.yaml (--variant)", "plan_cmd.cc", {"out"}, &RunPlanMake},
   };
   return commands;
 }
@@ -54,7 +63,7 @@ void PrintTopHelp() {
   std::printf(
       "simucal: calibration of strapdown IMUs on a rough turntable\n\n"
       "usage: simucal COMMAND [--flag=value ...]\n\ncommands:\n");
-  for (const Command& c : Commands()) std::printf("  %-10s %s\n", c.name, c.summary);
+  for (const Command& c : Commands()) std::printf("  %-13s %s\n", c.name, c.summary);
   std::printf("\n'simucal COMMAND --help' lists the flags of a command with their units.\n");
 }
 

@@ -21,8 +21,16 @@ int main(int argc, char** argv) {
     return argc < 2 ? 2 : 0;
   }
   const Command* command = nullptr;
+  int first_flag = 2;
   for (const Command& c : Commands()) {
     if (std::strcmp(argv[1], c.name) == 0) command = &c;
+  }
+  // A command of two words ("plan evaluate").
+  if (command == nullptr && argc >= 3) {
+    const std::string two = std::string(argv[1]) + " " + argv[2];
+    for (const Command& c : Commands()) {
+      if (two == c.name) command = &c, first_flag = 3;
+    }
   }
   if (command == nullptr) {
     std::fprintf(stderr, "simucal: unknown command '%s' (simucal --help lists them)\n", argv[1]);
@@ -30,7 +38,7 @@ int main(int argc, char** argv) {
   }
   // argv without the command name, for gflags.
   std::vector<char*> args = {argv[0]};
-  for (int i = 2; i < argc; ++i) {
+  for (int i = first_flag; i < argc; ++i) {
     if (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0 ||
         std::strcmp(argv[i], "-help") == 0) {
       simucal::tools::PrintCommandHelp(*command);

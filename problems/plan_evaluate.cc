@@ -1,0 +1,374 @@
+#include "problems/plan_evaluate.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include <nlohmann/json.hpp>
+
+#include "problems/joint_problem.h"
+#include "src/error.h"
+#include "src/measurements.h"
+#include "src/parallel.h"
+#include "src/sensor_model.h"
+#include "src/simulator.h"
+#include "src/study.h"
+#include "src/units.h"
+
+namespace simucal {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// A noise-free campaign of the bench with the unit's magnitudes; g_true is
+// the g the simulated unit senses.
+SimulatedCampaign NoiseFreeCampaign(const BenchSettings& bench, const UnitSpec& unit,
+                                    const EvaluateOptions& options, double static_s, double g_true) {
+  SimulatorOptions so;
+  so.seed = options.seed;
+  so.plan = bench.plan;
+  so.noise = NoiseSpec{};
+  so.rate_hz = options.model_rate_hz;
+  so.static_s = static_s;
+  so.turn_s = bench.turn_s;
+  so.move_s = 1.0;
+  so.roughness_deg = bench.roughness_deg;
+  so.magnitudes = unit.expected;
+  so.latitude_deg = unit.latitude_deg;
+  so.height_m = unit.height_m;
+  so.gravity_mps2 = g_true;
+  return Simulate(so);
+}
+
+// The CRB of the joint problem at the truth of a noise-free campaign.
+JointResult JointAtTruth(const SimulatedCampaign& c, const Site& site, const UnitSpec& unit,
+                         const BenchSettings& bench, double arw_rad_sqrt_s, double vrw_mps_sqrt_s) {
+  const SimulatedRun& run = c.runs[0];
+  const RunMeasurements m = ExtractMeasurements(run.log, run.segments, c.plan, "simulated");
+  JointInput in;
+  in.measurements = &m;
+  in.plan = &c.plan;
+  in.site = site;
+  in.noise.arw_rad_sqrt_s = arw_rad_sqrt_s;
+  in.noise.vrw_mps_sqrt_s = vrw_mps_sqrt_s;
+  in.turntable_accuracy_deg = bench.roughness_deg;
+  in.expected = unit.expected;
+  in.initial = run.truth.params;
+  for (const StaticMeasurement& s : m.statics) in.initial_attitudes.push_back(run.truth.attitudes.at(s.id));
+  return SolveJoint(in, JointOptions{});
+}
+
+std::string NeedsReason(const std::string& message) {
+  std::string s = message;
+  const std::string prefix = "plan: ";
+  if (s.rfind(prefix, 0) == 0) s = s.substr(prefix.size());
+  return s;
+}
+
+double Hypot4(double a, double b, double c, double d) { return std::sqrt(a * a + b * b + c * c + d * d); }
+
+void FlagAboveExpected(const UnitSpec& unit, std::array<ParamPrediction, kNumParams>* params) {
+  for (int i = 0; i < kNumParams; ++i) {
+    ParamPrediction& p = (*params)[i];
+    if (!p.observable) continue;
+    const double expected = unit.expected.ForParam(i);
+    if (expected > 0.0 && p.sigma > expected) {
+      p.observable = false;
+      p.reason = "sigma above the expected magnitude";
+    }
+  }
+}
+
+}  // namespace
+
+std::string MethodPrediction::label() const {
+  return iteration == 0 ? method : method + " it" + std::to_string(iteration);
+}
+
+const MethodPrediction* PlanEvaluation::Find(const std::string& method, int iteration) const {
+  for (const MethodPrediction& m : methods) {
+    if (m.method == method && m.iteration == iteration) return &m;
+  }
+  return nullptr;
+}
+
+MethodPrediction PredictJoint(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options) {
+  const Site site = unit.MakeSite();
+  const double arw = unit.noise.arw_rad_sqrt_s(), vrw = unit.noise.vrw_mps_sqrt_s();
+  const SimulatedCampaign c = NoiseFreeCampaign(bench, unit, options, bench.static_s, site.gravity_mps2);
+  const JointResult white = JointAtTruth(c, site, unit, bench, arw, vrw);
+  JointResult with_instability = white;
+  if (unit.bias_instability_acc_mps2 > 0.0 || unit.bias_instability_gyro_radps > 0.0) {
+    with_instability = JointAtTruth(
+        c, site, unit, bench, EffectiveDensity(arw, unit.bias_instability_gyro_radps, unit.bias_tau_s, bench.static_s),
+        EffectiveDensity(vrw, unit.bias_instability_acc_mps2, unit.bias_tau_s, bench.static_s));
+  }
+  Params gravity_shift;
+  if (unit.gravity_sigma_mps2 > 0.0) {
+    const SimulatedCampaign shifted =
+        NoiseFreeCampaign(bench, unit, options, bench.static_s, site.gravity_mps2 + unit.gravity_sigma_mps2);
+    const JointResult r = JointAtTruth(shifted, site, unit, bench, arw, vrw);
+    for (int i = 0; i < kNumParams; ++i) ParamRef(gravity_shift, i) = ParamValue(r.params, i) - ParamValue(white.params, i);
+  }
+  MethodPrediction out;
+  out.method = "joint";
+  for (int i = 0; i < kNumParams; ++i) {
+    ParamPrediction& p = out.params[i];
+    p.noise = white.sigma[i];
+    p.instability = std::sqrt(std::max(0.0, std::pow(with_instability.sigma[i], 2) - std::pow(white.sigma[i], 2)));
+    p.gravity = std::abs(ParamValue(gravity_shift, i));
+    p.sigma = std::isfinite(white.sigma[i]) ? Hypot4(p.noise, p.instability, 0.0, p.gravity) : kNaN;
+    p.observable = white.observable[i] && std::isfinite(p.sigma);
+    p.reason = white.reason[i];
+  }
+  FlagAboveExpected(unit, &out.params);
+  return out;
+}
+
+ClosedFormModel BuildClosedFormModel(ClosedFormMethod method, const BenchSettings& bench, const UnitSpec& unit,
+                                     const EvaluateOptions& options) {
+  const Site site = unit.MakeSite();
+  // Noise-free data: the static means do not depend on the static length.
+  const SimulatedCampaign c = NoiseFreeCampaign(bench, unit, options, 1.0, site.gravity_mps2);
+  const SimulatedRun& run = c.runs[0];
+  const RunMeasurements m0 = ExtractMeasurements(run.log, run.segments, c.plan, "simulated");
+  ClosedFormOptions co;
+  co.iterations = 2;
+  co.skip_stages_without_input = true;
+  auto solve = [&](const RunMeasurements& m) {
+    return ComposeIterations(CalibrateClosedForm(method, m, c.plan, site, co).iterations);
+  };
+  ClosedFormModel model;
+  model.method = method;
+  model.gaps = ClosedFormGaps(method, m0, c.plan, site, co);
+  model.statics = static_cast<int>(m0.statics.size());
+  const int pieces = options.turn_pieces;
+  model.pieces = pieces;
+  model.turn_inputs = static_cast<int>(m0.turns.size()) * pieces * 3;
+  const int columns = 6 * model.statics + model.turn_inputs;
+  // Steps of the central differences: small against the inputs, far above
+  // rounding (the closed-form solution is smooth in them).
+  const double h_acc = 1e-5, h_gyro = 1e-9, h_turn = 1e-6;
+  auto perturb = [&](int col, double sign, RunMeasurements* m) -> double {
+    if (col < 6 * model.statics) {
+      StaticMeasurement& s = m->statics[col / 6];
+      const int axis = col % 6;
+      if (axis < 3) {
+        s.acc_mps2[axis] += sign * h_acc;
+        return h_acc;
+      }
+      s.gyro_radps[axis - 3] += sign * h_gyro;
+      return h_gyro;
+    }
+    const int k = col - 6 * model.statics;
+    TurnMeasurement& t = m->turns[k / (3 * pieces)];
+    const int piece = (k / 3) % pieces, axis = k % 3;
+    const size_t n = t.dtheta.size();
+    const size_t begin = piece * n / pieces, end = (piece + 1) * n / pieces;
+    for (size_t j = begin; j < end; ++j) t.dtheta[j][axis] += sign * h_turn / static_cast<double>(end - begin);
+    return h_turn;
+  };
+  for (int k = 0; k < 2; ++k) model.jacobian[k] = Eigen::MatrixXd::Zero(kNumParams, columns);
+  ParallelFor(columns, options.threads, [&](int col) {
+    RunMeasurements plus = m0, minus = m0;
+    const double h = perturb(col, 1.0, &plus);
+    perturb(col, -1.0, &minus);
+    const std::vector<Params> a = solve(plus), b = solve(minus);
+    for (int k = 0; k < 2; ++k) {
+      for (int i = 0; i < kNumParams; ++i) {
+        model.jacobian[k](i, col) = (ParamValue(a[k], i) - ParamValue(b[k], i)) / (2.0 * h);
+      }
+    }
+  });
+  if (unit.gravity_sigma_mps2 > 0.0) {
+    const SimulatedCampaign shifted =
+        NoiseFreeCampaign(bench, unit, options, 1.0, site.gravity_mps2 + unit.gravity_sigma_mps2);
+    const RunMeasurements ms = ExtractMeasurements(shifted.runs[0].log, shifted.runs[0].segments, c.plan, "simulated");
+    const std::vector<Params> a = solve(ms), b = solve(m0);
+    for (int k = 0; k < 2; ++k) {
+      for (int i = 0; i < kNumParams; ++i) ParamRef(model.gravity_shift[k], i) = ParamValue(a[k], i) - ParamValue(b[k], i);
+    }
+  }
+  return model;
+}
+
+std::vector<RoughnessPart> ClosedFormRoughness(const BenchSettings& bench, const UnitSpec& unit,
+                                               const std::vector<double>& roughness_deg,
+                                               const EvaluateOptions& options) {
+  AccuracyStudyOptions so;
+  so.roughness_deg = roughness_deg;
+  so.methods = {StudyMethodByName("sequential"), StudyMethodByName("scalar")};
+  so.trials = options.cf_trials;
+  so.seed = options.seed;
+  so.threads = options.threads;
+  so.plan = bench.plan;
+  so.magnitudes = unit.expected;
+  so.latitude_deg = unit.latitude_deg;
+  so.turn_s = bench.turn_s;
+  so.skip_stages_without_input = true;
+  const AccuracyStudy study = RunAccuracyStudy(so, {});
+  std::vector<RoughnessPart> out;
+  for (const StudyRoughness& row : study.rows) {
+    RoughnessPart part;
+    part.roughness_deg = row.roughness_deg;
+    for (int j = 0; j < 2; ++j) {
+      const StudyMethodSums& s = row.methods[j];
+      for (int k = 0; k < 2; ++k) {
+        for (int i = 0; i < kNumParams; ++i) {
+          const Relation rel = s.relation[k][i];
+          const double sum = rel == Relation::kNone ? s.simulated2[k][i] : s.predicted2[k][i];
+          part.rms[j][k][i] = std::sqrt(sum / so.trials);
+          part.source[j][k][i] = rel == Relation::kNone ? "simulated" : rel == Relation::kBound ? "bound" : "analytic";
+        }
+      }
+    }
+    out.push_back(part);
+  }
+  return out;
+}
+
+MethodPrediction CombineClosedForm(const ClosedFormModel& model, const RoughnessPart& roughness, int iteration,
+                                   const BenchSettings& bench, const UnitSpec& unit) {
+  const int k = iteration - 1;
+  const int j = model.method == ClosedFormMethod::kSequential ? 0 : 1;
+  const double t = bench.static_s, tau = unit.bias_tau_s;
+  const double arw = unit.noise.arw_rad_sqrt_s(), vrw = unit.noise.vrw_mps_sqrt_s();
+  const double acc_eff = EffectiveDensity(vrw, unit.bias_instability_acc_mps2, tau, t);
+  const double gyro_eff = EffectiveDensity(arw, unit.bias_instability_gyro_radps, tau, t);
+  // Input variances: static means rw^2 / T; a turn piece ARW^2 T_turn / pieces.
+  const int columns = static_cast<int>(model.jacobian[k].cols());
+  Eigen::VectorXd var_white(columns), var_all(columns);
+  for (int col = 0; col < columns; ++col) {
+    if (col < 6 * model.statics) {
+      const bool acc = col % 6 < 3;
+      var_white[col] = std::pow(acc ? vrw : arw, 2) / t;
+      var_all[col] = std::pow(acc ? acc_eff : gyro_eff, 2) / t;
+    } else {
+      var_white[col] = var_all[col] = arw * arw * bench.turn_s / model.pieces;
+    }
+  }
+  MethodPrediction out;
+  out.method = ClosedFormMethodName(model.method);
+  out.iteration = iteration;
+  for (int i = 0; i < kNumParams; ++i) {
+    ParamPrediction& p = out.params[i];
+    const Eigen::ArrayXd row2 = model.jacobian[k].row(i).array().square().transpose();
+    const double white = (row2 * var_white.array()).sum(), all = (row2 * var_all.array()).sum();
+    p.noise = std::sqrt(white);
+    p.instability = std::sqrt(std::max(0.0, all - white));
+    p.roughness = roughness.rms[j][k][i];
+    p.roughness_source = roughness.source[j][k][i];
+    p.gravity = std::abs(ParamValue(model.gravity_shift[k], i));
+    p.sigma = Hypot4(p.noise, p.instability, p.roughness, p.gravity);
+    if (!model.gaps[i].empty()) {
+      p.sigma = kNaN;
+      p.observable = false;
+      p.reason = NeedsReason(model.gaps[i]);
+    }
+  }
+  FlagAboveExpected(unit, &out.params);
+  return out;
+}
+
+PlanEvaluation EvaluatePlan(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options,
+                            const Progress& progress) {
+  auto say = [&](const std::string& s) {
+    if (progress) progress(s);
+  };
+  PlanEvaluation ev;
+  ev.bench = bench;
+  if (options.joint) {
+    say("joint: Cramer-Rao bound of the joint problem");
+    ev.methods.push_back(PredictJoint(bench, unit, options));
+  }
+  if (options.closed_form) {
+    say("closed form: roughness part by the analytic relations (" + std::to_string(options.cf_trials) + " campaigns)");
+    const RoughnessPart rough = ClosedFormRoughness(bench, unit, {bench.roughness_deg}, options)[0];
+    for (ClosedFormMethod method : {ClosedFormMethod::kSequential, ClosedFormMethod::kScalar}) {
+      say(std::string("closed form: noise propagation through the ") + ClosedFormMethodName(method) + " method");
+      const ClosedFormModel model = BuildClosedFormModel(method, bench, unit, options);
+      for (int it = 1; it <= 2; ++it) ev.methods.push_back(CombineClosedForm(model, rough, it, bench, unit));
+    }
+  }
+  return ev;
+}
+
+std::string FormatPlanEvaluation(const PlanEvaluation& ev, const UnitSpec& unit) {
+  std::string out;
+  char buf[512];
+  std::snprintf(buf, sizeof(buf),
+                "Predicted 1-sigma per parameter (%zu statics, %zu turns; table %.3g deg per axis; statics %.4g s, "
+                "turns %.4g s)\nARW %.4g deg/sqrt(h), VRW %.4g m/s/sqrt(h); each cell: sigma and its main source "
+                "(n noise, i bias instability, r table roughness, g knowledge of g)\n\n",
+                ev.bench.plan.StaticIndices().size(), ev.bench.plan.RotationIndices().size(), ev.bench.roughness_deg,
+                ev.bench.static_s, ev.bench.turn_s, unit.noise.arw_deg_sqrt_h, unit.noise.vrw_mps_sqrt_h);
+  out += buf;
+  std::snprintf(buf, sizeof(buf), "%-18s %-7s", "parameter", "unit");
+  out += buf;
+  for (const MethodPrediction& m : ev.methods) {
+    std::snprintf(buf, sizeof(buf), " %15s", m.label().c_str());
+    out += buf;
+  }
+  out += "\n";
+  std::vector<std::string> notes;
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    const NaturalUnit u = NaturalUnitOf(info);
+    std::snprintf(buf, sizeof(buf), "%-18s %-7s", info.name, u.name);
+    out += buf;
+    for (const MethodPrediction& m : ev.methods) {
+      const ParamPrediction& p = m.params[i];
+      std::string cell;
+      if (!std::isfinite(p.sigma)) {
+        cell = "-";
+      } else {
+        const double parts[4] = {p.noise, p.instability, p.roughness, p.gravity};
+        const char* names = "nirg";
+        const int main = static_cast<int>(std::max_element(parts, parts + 4) - parts);
+        std::snprintf(buf, sizeof(buf), "%.4g %c%s", p.sigma * u.per_si, names[main], p.observable ? " " : "*");
+        cell = buf;
+      }
+      std::snprintf(buf, sizeof(buf), " %15s", cell.c_str());
+      out += buf;
+      if (!p.observable) notes.push_back(m.label() + ": " + info.name + " not observable: " + p.reason);
+    }
+    out += "\n";
+  }
+  if (!notes.empty()) {
+    out += "\n* not observable (\"-\": the method cannot estimate it):\n";
+    for (const std::string& n : notes) out += "  " + n + "\n";
+  }
+  return out;
+}
+
+std::string PlanEvaluationJson(const PlanEvaluation& ev) {
+  nlohmann::json j;
+  j["bench"] = {{"statics", ev.bench.plan.StaticIndices().size()},
+                {"turns", ev.bench.plan.RotationIndices().size()},
+                {"roughness_deg", ev.bench.roughness_deg},
+                {"static_s", ev.bench.static_s},
+                {"turn_s", ev.bench.turn_s}};
+  j["methods"] = nlohmann::json::array();
+  for (const MethodPrediction& m : ev.methods) {
+    nlohmann::json params;
+    for (int i = 0; i < kNumParams; ++i) {
+      const ParamPrediction& p = m.params[i];
+      nlohmann::json e;
+      e["sigma"] = std::isfinite(p.sigma) ? nlohmann::json(p.sigma) : nlohmann::json(nullptr);
+      e["noise"] = p.noise;
+      e["instability"] = p.instability;
+      e["roughness"] = p.roughness;
+      e["gravity"] = p.gravity;
+      if (!p.roughness_source.empty()) e["roughness_source"] = p.roughness_source;
+      e["observable"] = p.observable;
+      if (!p.observable) e["reason"] = p.reason;
+      params[ParamTable()[i].name] = e;
+    }
+    j["methods"].push_back({{"method", m.method}, {"iteration", m.iteration}, {"parameters", params}});
+  }
+  return j.dump(2) + "\n";
+}
+
+}  // namespace simucal

@@ -1,0 +1,125 @@
+// Predicted accuracy of a calibration plan (issue: designing a campaign,
+// item 1): for a plan, a unit specification (src/unit_spec.h) and a
+// table, the 1-sigma of every parameter for each method, split into its
+// sources, without a Monte Carlo:
+//
+// * joint: the covariance of the joint problem (SolveJoint) at the truth of
+//   a noise-free simulated campaign, whitened with the unit's noise: the
+//   Cramer-Rao bound. Its table prior is the roughness; the attitudes are
+//   estimated, so the table enters only through that prior.
+// * sequential and scalar, iterations 1 and 2: the table's roughness by the
+//   closed-form study (src/study.h) at that roughness, RMS over seeded
+//   noise-free campaigns of the analytic relations (PredictClosedForm), or
+//   of the simulated error where no relation exists; the noise by linear
+//   propagation through the closed-form code itself: central differences
+//   of CalibrateClosedForm with respect to every static mean and to the
+//   gyro angle of each of `turn_pieces` pieces of every turn, times the
+//   noise variance of those inputs.
+// * every method: the knowledge of local g, the difference of the
+//   estimates on a campaign simulated with g + sigma_g and calibrated
+//   with g.
+// The components are independent and combined in quadrature.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "src/closed_form.h"
+#include "src/plan.h"
+#include "src/unit_spec.h"
+
+namespace simucal {
+
+// The bench: plan, table roughness (per-axis 1-sigma of the set-ups),
+// static and turn durations.
+struct BenchSettings {
+  Plan plan = DefaultPlan();
+  double roughness_deg = 1.5;
+  double static_s = 60.0;
+  double turn_s = 20.0;
+};
+
+struct EvaluateOptions {
+  int cf_trials = 20;       // noise-free campaigns for the closed-form roughness part
+  int threads = 2;
+  uint64_t seed = 1;
+  double model_rate_hz = 20.0;  // sample rate of the noise-free campaigns (results do not depend on it)
+  int turn_pieces = 6;      // pieces of a turn for the noise propagation
+  bool joint = true;
+  bool closed_form = true;
+};
+
+struct ParamPrediction {
+  double sigma = 0.0;  // total 1-sigma, SI; NaN where the method cannot estimate it
+  // Components (1-sigma, SI): white noise, bias instability, table
+  // roughness, knowledge of g.
+  double noise = 0.0, instability = 0.0, roughness = 0.0, gravity = 0.0;
+  std::string roughness_source;  // analytic, bound, simulated (closed form), or empty
+  bool observable = true;
+  std::string reason;  // "needs ..." where not observable
+};
+
+struct MethodPrediction {
+  std::string method;  // joint, sequential, scalar
+  int iteration = 0;   // 0 for joint, else 1 or 2
+  std::array<ParamPrediction, kNumParams> params;
+  std::string label() const;  // "joint", "sequential it1" ...
+};
+
+struct PlanEvaluation {
+  BenchSettings bench;
+  std::vector<MethodPrediction> methods;
+  const MethodPrediction* Find(const std::string& method, int iteration) const;
+};
+
+// progress(what) for long steps (serialised, from the calling thread).
+using Progress = std::function<void(const std::string&)>;
+
+PlanEvaluation EvaluatePlan(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options,
+                            const Progress& progress = {});
+
+// The parts, for the inverse problem (problems/plan_require.h).
+// The joint CRB at one bench setting.
+MethodPrediction PredictJoint(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options);
+
+// The closed-form noise model: Jacobians of the composed calibration after
+// iterations 1 and 2 with respect to the static means and turn pieces, and
+// the g sensitivity, at one plan and turn duration. The durations of the
+// statics and turns enter only through the input variances (Sigmas).
+struct ClosedFormModel {
+  ClosedFormMethod method = ClosedFormMethod::kSequential;
+  std::array<std::string, kNumParams> gaps;  // why a parameter cannot be estimated
+  // [iteration 0, 1]: d(parameters) / d(inputs); columns: per static acc x y
+  // z, gyro x y z, then per turn piece gyro angle x y z.
+  std::array<Eigen::MatrixXd, 2> jacobian;
+  int statics = 0, turn_inputs = 0, pieces = 1;
+  std::array<Params, 2> gravity_shift;  // estimate change for g + sigma_g
+};
+ClosedFormModel BuildClosedFormModel(ClosedFormMethod method, const BenchSettings& bench, const UnitSpec& unit,
+                                     const EvaluateOptions& options);
+
+// Per method (sequential, scalar) per iteration (0, 1) per parameter: the
+// RMS roughness error and its source, at each roughness of `roughness_deg`.
+struct RoughnessPart {
+  double roughness_deg = 0.0;
+  std::array<std::array<std::array<double, kNumParams>, 2>, 2> rms{};
+  std::array<std::array<std::array<std::string, kNumParams>, 2>, 2> source;
+};
+std::vector<RoughnessPart> ClosedFormRoughness(const BenchSettings& bench, const UnitSpec& unit,
+                                               const std::vector<double>& roughness_deg,
+                                               const EvaluateOptions& options);
+
+// Combines the parts into one method's prediction at the bench's durations.
+MethodPrediction CombineClosedForm(const ClosedFormModel& model, const RoughnessPart& roughness, int iteration,
+                                   const BenchSettings& bench, const UnitSpec& unit);
+
+// The readable table in natural units, and JSON for scripts.
+std::string FormatPlanEvaluation(const PlanEvaluation& evaluation, const UnitSpec& unit);
+std::string PlanEvaluationJson(const PlanEvaluation& evaluation);
+
+}  // namespace simucal

@@ -1,0 +1,58 @@
+// What a campaign designer knows before the bench (issue: designing a
+// campaign): the unit's specification (unit.yaml) and the accuracy the
+// calibration must reach (target.yaml). Formats in docs/formats.md.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "src/campaign.h"
+#include "src/params.h"
+
+namespace simucal {
+
+struct UnitSpec {
+  NoiseSpec noise;  // white noise: ARW, VRW
+  // First-order Gauss-Markov bias instability, stationary 1-sigma (0: none).
+  double bias_instability_acc_mps2 = 0.0;
+  double bias_instability_gyro_radps = 0.0;
+  double bias_tau_s = 300.0;
+  ExpectedMagnitudes expected;  // typical 1-sigma of the parameters
+  // 1-sigma knowledge of local g (0: exact), m/s^2.
+  double gravity_sigma_mps2 = 0.0;
+  double rate_hz = 100.0;
+  double latitude_deg = 56.84;
+  double height_m = 0.0;
+  std::optional<double> gravity_mps2;  // default: WGS-84 normal gravity
+
+  Site MakeSite() const;
+};
+
+// The white-noise density whose mean over a static of duration_s has the
+// variance of white noise (density rw) plus the Gauss-Markov bias
+// instability (1-sigma, correlation time tau_s) averaged over it:
+//   var_mean = rw^2 / T + 2 s^2 (tau / T) (1 - (tau / T)(1 - exp(-T / tau))),
+//   rw_eff = sqrt(T var_mean).
+// The instability is thus treated as white between statics (statics longer
+// than tau, or a run much longer than tau); an approximation stated in
+// docs/design.md.
+double EffectiveDensity(double rw, double instability, double tau_s, double duration_s);
+
+// Natural unit suffix of a parameter's key in target.yaml: ug, ppm,
+// arcsec, deg_h.
+std::string TargetUnitSuffix(int param);
+
+struct TargetSpec {
+  // 1-sigma target per parameter, SI; absent where none is given.
+  std::array<std::optional<double>, kNumParams> sigma;
+  std::vector<std::string> methods = {"joint", "sequential", "scalar"};
+  int iteration = 2;  // the closed-form iteration that must meet the targets
+};
+
+// unit.yaml and target.yaml; InputError "FILE:LINE: message".
+UnitSpec ReadUnitYaml(const std::string& path);
+TargetSpec ReadTargetYaml(const std::string& path);
+
+}  // namespace simucal
