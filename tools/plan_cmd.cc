@@ -90,7 +90,7 @@ void MonteCarlo(const PlanEvaluation& ev, const BenchSettings& bench, const Unit
   std::fprintf(stderr, "\n");
   const double band = 3.0 / std::sqrt(2.0 * n);
   std::printf("\nMonte Carlo of %d noisy campaigns: predicted sigma against the RMS error\n", n);
-  std::printf("(joint: ratio RMS / predicted expected 1 +- %.3f, 3/sqrt(2N); closed form: knowledge of g not simulated)\n", band);
+  std::printf("(joint: ratio RMS / predicted expected 1 +- %.3f, 3/sqrt(2N); predicted without the knowledge-of-g part, which the simulation does not have)\n", band);
   const char* const labels[5] = {"joint", "sequential it1", "sequential it2", "scalar it1", "scalar it2"};
   std::printf("%-18s %-7s", "parameter", "unit");
   for (const char* l : labels) std::printf(" %27s", (std::string(l) + " pred/MC/ratio").c_str());
@@ -107,7 +107,9 @@ void MonteCarlo(const PlanEvaluation& ev, const BenchSettings& bench, const Unit
         const Params& p = c == 0 ? t.joint : c < 3 ? t.sequential[(c - 1) % 2] : t.scalar[(c - 1) % 2];
         e.push_back(ParamValue(p, i) - ParamValue(t.truth, i));
       }
-      const double rms = Rms(e), pred = m ? m->params[i].sigma : NAN;
+      // The simulated campaigns know g exactly: compare without the g part.
+      const double pred = m ? std::sqrt(std::pow(m->params[i].sigma, 2) - std::pow(m->params[i].gravity, 2)) : NAN;
+      const double rms = Rms(e);
       const double ratio = rms / pred;
       if (c == 0 && std::abs(ratio - 1.0) > band) ++outside;
       char cell[64];
