@@ -45,6 +45,9 @@ int RunSegment();
 int RunImportImuTk();
 int RunApply();
 int RunSummarize();
+int RunPlanEvaluate();
+int RunPlanRequire();
+int RunPlanMake();
 
 // The segmentation options the seg_* flags describe (tools/segment_cmd.cc).
 SegmentationOptions SegmentationOptionsFromFlags();
