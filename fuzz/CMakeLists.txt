@@ -57,6 +57,7 @@ add_library(simucal_readers STATIC
   ${SIMUCAL_ROOT}/src/frames.cc
   ${SIMUCAL_ROOT}/src/params.cc
   ${SIMUCAL_ROOT}/src/plan.cc
+  ${SIMUCAL_ROOT}/src/plan_make.cc
 )
 target_compile_options(simucal_readers PRIVATE -fsanitize=fuzzer-no-link)
 target_include_directories(simucal_readers PUBLIC ${SIMUCAL_ROOT})
