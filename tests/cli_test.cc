@@ -127,6 +127,24 @@ TEST(CliTest, CalibrateJointWritesSigmasFitAndTheCrossCheck) {
   }
 }
 
+// The runs of a campaign are calibrated in parallel threads; the report
+// does not depend on how many (issue 6): byte-identical for 1 and 2.
+TEST(CliTest, CalibrateIsByteIdenticalForOneAndTwoThreads) {
+  const fs::path one = TempDir("threads1.json"), two = TempDir("threads2.json");
+  for (const auto& [threads, path] : {std::make_pair(1, one), std::make_pair(2, two)}) {
+    const Result r = RunSimucal("calibrate --campaign " + SmallCampaign().string() + " --threads=" +
+                                std::to_string(threads) + " --pooled --out " + path.string());
+    ASSERT_EQ(r.code, 0) << r.out;
+  }
+  auto bytes = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  const std::string a = bytes(one);
+  EXPECT_GT(a.size(), 1000u);
+  EXPECT_EQ(a, bytes(two));
+}
+
 TEST(CliTest, CalibrateSequentialIterationsComposeToTheParameters) {
   const fs::path report = TempDir("seq.json");
   const Result r = RunSimucal("calibrate --campaign " + SmallCampaign().string() +
