@@ -145,10 +145,13 @@ void BM_PooledRefit(benchmark::State& state) {
   for (const SimulatedRun& run : c.runs) m.push_back(ExtractMeasurements(run.log, run.segments, c.plan, "bench"));
   std::vector<const RunMeasurements*> ptrs;
   for (const RunMeasurements& x : m) ptrs.push_back(&x);
+  std::vector<JointResult> r;
   for (auto _ : state) {
-    const std::vector<JointResult> r = CalibratePooled(ptrs, &c.plan, c.config, c.site, JointOptions{});
+    r = CalibratePooled(ptrs, &c.plan, c.config, c.site, JointOptions{});
     benchmark::DoNotOptimize(r[0].params.acc.bias[0]);
   }
+  state.counters["solve_ms"] = 1e3 * r[0].solve_s;
+  state.counters["cov_ms"] = 1e3 * r[0].covariance_s;
 }
 BENCHMARK(BM_PooledRefit)->Arg(1)->Arg(3)->Arg(7)->Unit(benchmark::kMillisecond);
 
