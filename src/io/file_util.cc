@@ -12,6 +12,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdint>
 #include <cstring>
 
 #include <glog/logging.h>
@@ -173,6 +174,13 @@ void WriteFileAtomic(const std::string& path, std::string_view content) {
     std::remove(tmp.c_str());
     throw InputError(path, 0, "cannot write: " + why);
   }
+}
+
+void AdviseHugePages(const void* p, size_t bytes) {
+  constexpr uintptr_t kHuge = uintptr_t{2} << 20;
+  const uintptr_t begin = (reinterpret_cast<uintptr_t>(p) + kHuge - 1) & ~(kHuge - 1);
+  const uintptr_t end = (reinterpret_cast<uintptr_t>(p) + bytes) & ~(kHuge - 1);
+  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
 }
 
 NumberStatus ParseNumber(std::string_view text, double* value) {

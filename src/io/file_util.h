@@ -112,6 +112,20 @@ class StreamedLines {
   CsvLines lines_{std::string_view()};
 };
 
+// Asks the kernel to back the untouched memory [p, p + bytes) with huge
+// pages (madvise MADV_HUGEPAGE on its 2 MiB-aligned interior): for the
+// storage of a large log, reserved and then filled, this saves a page
+// fault per 4 KiB, which dominated reading a log on virtual machines
+// (1.6 s per 400 MB). A hint only: nothing changes where it is refused.
+void AdviseHugePages(const void* p, size_t bytes);
+
+// reserve(n) on v with huge pages advised for what it will hold.
+template <class Vector>
+void ReserveLarge(Vector* v, size_t n) {
+  v->reserve(n);
+  AdviseHugePages(v->data(), v->capacity() * sizeof(*v->data()));
+}
+
 // Appends v in fixed notation with the given number of decimals.
 void AppendFixed(std::string* out, double v, int decimals);
 // Appends v in general notation (like %.Ng) with N significant digits.

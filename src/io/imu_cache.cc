@@ -75,6 +75,9 @@ bool TryRead(const std::string& cache, const CacheHeader& want, ImuLog* log) {
        static_cast<uint64_t>(st.st_size) == sizeof(h) + n * (7 * sizeof(double) + sizeof(int32_t));
   if (ok) {
     log->kind = static_cast<OutputKind>(h.kind);
+    ReserveLarge(&log->t, n);
+    ReserveLarge(&log->v, n);
+    ReserveLarge(&log->line, n);
     log->t.resize(n);
     log->v.resize(n);
     log->line.resize(n);

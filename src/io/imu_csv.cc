@@ -94,9 +94,9 @@ ImuLog ReadImuCsv(const std::string& path, OutputKind kind) {
   const size_t estimate =
       static_cast<size_t>(std::min(1.1 * size * lines.first_lines_per_byte(),
                                    size / (2.0 * static_cast<double>(num_fields)))) + 2;
-  log.t.reserve(estimate);
-  log.v.reserve(estimate);
-  log.line.reserve(estimate);
+  ReserveLarge(&log.t, estimate);
+  ReserveLarge(&log.v, estimate);
+  ReserveLarge(&log.line, estimate);
   while (lines.Next(&line)) {
     const int n = lines.line_number();
     SplitCsvLine(line, &fields);
