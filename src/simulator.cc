@@ -11,6 +11,7 @@
 #include "src/error.h"
 #include "src/frames.h"
 #include "src/io/campaign_io.h"
+#include "src/io/file_util.h"
 #include "src/random.h"
 #include "src/sensor_model.h"
 
@@ -250,6 +251,9 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
 
   ImuLog& log = out.log;
   log.kind = o.output;
+  ReserveLarge(&log.t, n_samples);  // huge pages: see AdviseHugePages
+  ReserveLarge(&log.v, n_samples);
+  ReserveLarge(&log.line, n_samples);
   log.t.resize(n_samples);
   log.v.resize(n_samples);
   log.line.resize(n_samples);
