@@ -33,7 +33,7 @@ SimulatedCampaign NoiseFreeCampaign(const BenchSettings& bench, const UnitSpec& 
   so.rate_hz = options.model_rate_hz;
   so.static_s = static_s;
   so.turn_s = bench.turn_s;
-  so.move_s = 1.0;
+  so.move_s = bench.move_s;
   so.roughness_deg = bench.roughness_deg;
   so.magnitudes = unit.expected;
   so.latitude_deg = unit.latitude_deg;
@@ -42,22 +42,98 @@ SimulatedCampaign NoiseFreeCampaign(const BenchSettings& bench, const UnitSpec& 
   return Simulate(so);
 }
 
-// The CRB of the joint problem at the truth of a noise-free campaign.
-JointResult JointAtTruth(const SimulatedCampaign& c, const Site& site, const UnitSpec& unit,
-                         const BenchSettings& bench, double arw_rad_sqrt_s, double vrw_mps_sqrt_s) {
+// The joint solution of measurements m of the noise-free campaign c, from
+// its truth; at the unperturbed measurements its covariance is the CRB.
+JointResult JointAtTruth(const SimulatedCampaign& c, const RunMeasurements& m, const Site& site,
+                         const UnitSpec& unit, const BenchSettings& bench) {
   const SimulatedRun& run = c.runs[0];
-  const RunMeasurements m = ExtractMeasurements(run.log, run.segments, c.plan, "simulated");
   JointInput in;
   in.measurements = &m;
   in.plan = &c.plan;
   in.site = site;
-  in.noise.arw_rad_sqrt_s = arw_rad_sqrt_s;
-  in.noise.vrw_mps_sqrt_s = vrw_mps_sqrt_s;
+  in.noise.arw_rad_sqrt_s = unit.noise.arw_rad_sqrt_s();
+  in.noise.vrw_mps_sqrt_s = unit.noise.vrw_mps_sqrt_s();
   in.turntable_accuracy_deg = bench.roughness_deg;
   in.expected = unit.expected;
   in.initial = run.truth.params;
   for (const StaticMeasurement& s : m.statics) in.initial_attitudes.push_back(run.truth.attitudes.at(s.id));
   return SolveJoint(in, JointOptions{});
+}
+
+RunMeasurements MeasurementsOf(const SimulatedCampaign& c) {
+  return ExtractMeasurements(c.runs[0].log, c.runs[0].segments, c.plan, "simulated");
+}
+
+// The bias instability's part of the joint error variance. The joint
+// problem weights with white noise only, so under a Gauss-Markov bias its
+// error is H d: H = d(estimate) / d(measurement summaries), the linear
+// response of SolveJoint itself at the truth of the noise-free campaign
+// (one-sided differences: a static mean's accelerometer or gyro component,
+// or a constant gyro rate over a turn's samples, which is its mean bias to
+// first order), and d the summaries' bias errors: the bias mean over each
+// static or turn minus its mean over the run, which the truth holds. d's
+// covariance follows from the process (GaussMarkovMeanCovariance); axes
+// and sensors are independent. Returns diag(H cov(d) H^T).
+std::array<double, kNumParams> JointInstabilityVariance(const SimulatedCampaign& c, const RunMeasurements& m0,
+                                                        const JointResult& base, const Site& site,
+                                                        const UnitSpec& unit, const BenchSettings& bench,
+                                                        int threads) {
+  const double sigma[2] = {unit.bias_instability_acc_mps2, unit.bias_instability_gyro_radps};
+  struct Summary {
+    int sensor, axis;  // sensor 0 accelerometers, 1 gyros
+    int static_index, turn_index;
+    double t0, t1;
+  };
+  std::vector<Summary> inputs;
+  for (int sensor = 0; sensor < 2; ++sensor) {
+    if (sigma[sensor] <= 0.0) continue;
+    for (int axis = 0; axis < 3; ++axis) {
+      for (size_t s = 0; s < m0.statics.size(); ++s) {
+        inputs.push_back({sensor, axis, static_cast<int>(s), -1, m0.statics[s].t_start, m0.statics[s].t_end});
+      }
+      // The joint problem uses only the gyros of a turn.
+      for (size_t t = 0; sensor == 1 && t < m0.turns.size(); ++t) {
+        const Segment* seg = c.runs[0].segments.Find(m0.turns[t].id);
+        if (seg == nullptr) throw InputError("plan evaluate: no segment for turn '" + m0.turns[t].id + "'");
+        inputs.push_back({sensor, axis, -1, static_cast<int>(t), seg->t_start, seg->t_end});
+      }
+    }
+  }
+  const int n = static_cast<int>(inputs.size());
+  Eigen::MatrixXd h(kNumParams, n);
+  ParallelFor(n, threads, [&](int col) {
+    const Summary& in = inputs[col];
+    const double step = sigma[in.sensor];  // the process's own scale: deep in the linear regime
+    RunMeasurements m = m0;
+    if (in.static_index >= 0) {
+      StaticMeasurement& s = m.statics[in.static_index];
+      (in.sensor == 0 ? s.acc_mps2 : s.gyro_radps)[in.axis] += step;
+    } else {
+      TurnMeasurement& t = m.turns[in.turn_index];
+      for (size_t j = 0; j < t.dtheta.size(); ++j) t.dtheta[j][in.axis] += step * t.dt_s[j];
+    }
+    const JointResult r = JointAtTruth(c, m, site, unit, bench);
+    for (int i = 0; i < kNumParams; ++i) h(i, col) = (ParamValue(r.params, i) - ParamValue(base.params, i)) / step;
+  });
+  const ImuLog& log = c.runs[0].log;
+  const double run0 = log.t.front(), run1 = log.t.back(), tau = unit.bias_tau_s;
+  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(n, n);
+  for (int a = 0; a < n; ++a) {
+    const Summary& p = inputs[a];
+    for (int b = 0; b < n; ++b) {
+      const Summary& q = inputs[b];
+      if (p.sensor != q.sensor || p.axis != q.axis) continue;
+      const double s = sigma[p.sensor];
+      cov(a, b) = GaussMarkovMeanCovariance(s, tau, p.t0, p.t1, q.t0, q.t1) -
+                  GaussMarkovMeanCovariance(s, tau, p.t0, p.t1, run0, run1) -
+                  GaussMarkovMeanCovariance(s, tau, run0, run1, q.t0, q.t1) +
+                  GaussMarkovMeanCovariance(s, tau, run0, run1, run0, run1);
+    }
+  }
+  const Eigen::MatrixXd hch = h * cov * h.transpose();
+  std::array<double, kNumParams> out;
+  for (int i = 0; i < kNumParams; ++i) out[i] = std::max(0.0, hch(i, i));
+  return out;
 }
 
 std::string NeedsReason(const std::string& message) {
@@ -96,20 +172,18 @@ const MethodPrediction* PlanEvaluation::Find(const std::string& method, int iter
 
 MethodPrediction PredictJoint(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options) {
   const Site site = unit.MakeSite();
-  const double arw = unit.noise.arw_rad_sqrt_s(), vrw = unit.noise.vrw_mps_sqrt_s();
   const SimulatedCampaign c = NoiseFreeCampaign(bench, unit, options, bench.static_s, site.gravity_mps2);
-  const JointResult white = JointAtTruth(c, site, unit, bench, arw, vrw);
-  JointResult with_instability = white;
+  const RunMeasurements m = MeasurementsOf(c);
+  const JointResult white = JointAtTruth(c, m, site, unit, bench);
+  std::array<double, kNumParams> instability2{};
   if (unit.bias_instability_acc_mps2 > 0.0 || unit.bias_instability_gyro_radps > 0.0) {
-    with_instability = JointAtTruth(
-        c, site, unit, bench, EffectiveDensity(arw, unit.bias_instability_gyro_radps, unit.bias_tau_s, bench.static_s),
-        EffectiveDensity(vrw, unit.bias_instability_acc_mps2, unit.bias_tau_s, bench.static_s));
+    instability2 = JointInstabilityVariance(c, m, white, site, unit, bench, options.threads);
   }
   Params gravity_shift;
   if (unit.gravity_sigma_mps2 > 0.0) {
     const SimulatedCampaign shifted =
         NoiseFreeCampaign(bench, unit, options, bench.static_s, site.gravity_mps2 + unit.gravity_sigma_mps2);
-    const JointResult r = JointAtTruth(shifted, site, unit, bench, arw, vrw);
+    const JointResult r = JointAtTruth(shifted, MeasurementsOf(shifted), site, unit, bench);
     for (int i = 0; i < kNumParams; ++i) ParamRef(gravity_shift, i) = ParamValue(r.params, i) - ParamValue(white.params, i);
   }
   MethodPrediction out;
@@ -117,7 +191,7 @@ MethodPrediction PredictJoint(const BenchSettings& bench, const UnitSpec& unit, 
   for (int i = 0; i < kNumParams; ++i) {
     ParamPrediction& p = out.params[i];
     p.noise = white.sigma[i];
-    p.instability = std::sqrt(std::max(0.0, std::pow(with_instability.sigma[i], 2) - std::pow(white.sigma[i], 2)));
+    p.instability = std::sqrt(instability2[i]);
     p.gravity = std::abs(ParamValue(gravity_shift, i));
     p.sigma = std::isfinite(white.sigma[i]) ? Hypot4(p.noise, p.instability, 0.0, p.gravity) : kNaN;
     p.observable = white.observable[i] && std::isfinite(p.sigma);

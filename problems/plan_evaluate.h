@@ -6,7 +6,11 @@
 // * joint: the covariance of the joint problem (SolveJoint) at the truth of
 //   a noise-free simulated campaign, whitened with the unit's noise: the
 //   Cramer-Rao bound. Its table prior is the roughness; the attitudes are
-//   estimated, so the table enters only through that prior.
+//   estimated, so the table enters only through that prior. The bias
+//   instability, which the joint problem does not model, by the sandwich
+//   H cov H^T: H the linear response of SolveJoint to the static means and
+//   the turns' mean gyro bias, cov that of the Gauss-Markov bias errors of
+//   those summaries over the campaign's timeline.
 // * sequential and scalar, iterations 1 and 2: the table's roughness by the
 //   closed-form study (src/study.h) at that roughness, RMS over seeded
 //   noise-free campaigns of the analytic relations (PredictClosedForm), or
@@ -42,6 +46,9 @@ struct BenchSettings {
   double roughness_deg = 1.5;
   double static_s = 60.0;
   double turn_s = 20.0;
+  // Each move between set-ups: with the statics and turns the timeline over
+  // which the bias instability is correlated.
+  double move_s = 10.0;
 };
 
 struct EvaluateOptions {

@@ -16,9 +16,17 @@ Site UnitSpec::MakeSite() const {
 
 double EffectiveDensity(double rw, double instability, double tau_s, double duration_s) {
   if (instability <= 0.0) return rw;
-  const double r = tau_s / duration_s;
-  const double var_gm = 2.0 * instability * instability * r * (1.0 - r * (1.0 - std::exp(-1.0 / r)));
+  const double var_gm = GaussMarkovMeanCovariance(instability, tau_s, 0.0, duration_s, 0.0, duration_s);
   return std::sqrt(rw * rw + duration_s * var_gm);
+}
+
+double GaussMarkovMeanCovariance(double sigma, double tau_s, double a1, double b1, double a2, double b2) {
+  auto psi = [tau_s](double x) {
+    const double u = std::abs(x);
+    return tau_s * u + tau_s * tau_s * std::expm1(-u / tau_s);
+  };
+  const double integral = psi(b1 - a2) - psi(a1 - a2) - psi(b1 - b2) + psi(a1 - b2);
+  return sigma * sigma * integral / ((b1 - a1) * (b2 - a2));
 }
 
 std::string TargetUnitSuffix(int param) {

@@ -40,6 +40,15 @@ struct UnitSpec {
 // docs/design.md.
 double EffectiveDensity(double rw, double instability, double tau_s, double duration_s);
 
+// Covariance of the means over (a1, b1] and (a2, b2] (s) of a stationary
+// first-order Gauss-Markov process of 1-sigma `sigma` and correlation time
+// tau_s:
+//   sigma^2 / (T1 T2) int_a1^b1 int_a2^b2 exp(-|t - s| / tau) ds dt
+//   = sigma^2 / (T1 T2) (psi(b1 - a2) - psi(a1 - a2) - psi(b1 - b2) + psi(a1 - b2)),
+//   psi(x) = tau |x| - tau^2 (1 - exp(-|x| / tau))   (psi'' = exp(-|x| / tau)).
+// With both intervals (0, T] it is the variance EffectiveDensity adds.
+double GaussMarkovMeanCovariance(double sigma, double tau_s, double a1, double b1, double a2, double b2);
+
 // Natural unit suffix of a parameter's key in target.yaml: ug, ppm,
 // arcsec, deg_h.
 std::string TargetUnitSuffix(int param);

@@ -58,7 +58,8 @@ const std::vector<Command>& Commands() {
       {"plan evaluate",
        "predicted 1-sigma of every parameter per method (joint CRB, sequential/scalar it1/it2) for a plan, "
        "a unit (--unit) and a table (--roughness_deg, --static_s, --turn_s); --monte_carlo N checks it",
-       "plan_cmd.cc", {"plan", "roughness_deg", "static_s", "turn_s", "out", "threads", "seed"}, &RunPlanEvaluate},
+       "plan_cmd.cc", {"plan", "roughness_deg", "static_s", "turn_s", "move_s", "out", "threads", "seed"},
+       &RunPlanEvaluate},
       {"plan require",
        "the inverse problem: largest table roughness, shortest statics, longest turns that meet --target, "
        "per method, with the binding constraint",

@@ -30,6 +30,7 @@ DECLARE_string(plan);
 DECLARE_double(roughness_deg);
 DECLARE_double(static_s);
 DECLARE_double(turn_s);
+DECLARE_double(move_s);
 DECLARE_string(out);
 DECLARE_int32(threads);
 DECLARE_uint64(seed);
@@ -75,6 +76,7 @@ void MonteCarlo(const PlanEvaluation& ev, const BenchSettings& bench, const Unit
   so.roughness_deg = bench.roughness_deg;
   so.static_s = bench.static_s;
   so.turn_s = bench.turn_s;
+  so.move_s = bench.move_s;
   so.rate_hz = unit.rate_hz;
   so.noise = unit.noise;
   so.magnitudes = unit.expected;
@@ -131,6 +133,7 @@ int RunPlanEvaluate() {
   bench.roughness_deg = FLAGS_roughness_deg;
   bench.static_s = FLAGS_static_s;
   bench.turn_s = FLAGS_turn_s;
+  bench.move_s = FLAGS_move_s;
   if (!(bench.roughness_deg > 0.0 && bench.roughness_deg <= 10.0)) throw InputError("--roughness_deg must be in (0, 10]");
   if (!(bench.static_s > 0.0) || !(bench.turn_s > 0.0)) throw InputError("--static_s and --turn_s must be positive");
   if (FLAGS_monte_carlo < 0 || FLAGS_monte_carlo == 1) throw InputError("--monte_carlo must be 0 or at least 2");
