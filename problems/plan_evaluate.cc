@@ -291,10 +291,15 @@ std::vector<RoughnessPart> ClosedFormRoughness(const BenchSettings& bench, const
       const StudyMethodSums& s = row.methods[j];
       for (int k = 0; k < 2; ++k) {
         for (int i = 0; i < kNumParams; ++i) {
-          const Relation rel = s.relation[k][i];
-          const double sum = rel == Relation::kNone ? s.simulated2[k][i] : s.predicted2[k][i];
+          // A bound on |error| is not its RMS (the scalar method's first
+          // iteration: on the nav unit at 1.5 deg its bound on acc_bias_x
+          // is 1.4 ug, the simulated error 0.025 ug): there, as where no
+          // relation exists, the simulated noise-free error of the same
+          // campaigns.
+          const bool analytic = s.relation[k][i] == Relation::kFirstOrder;
+          const double sum = analytic ? s.predicted2[k][i] : s.simulated2[k][i];
           part.rms[j][k][i] = std::sqrt(sum / so.trials);
-          part.source[j][k][i] = rel == Relation::kNone ? "simulated" : rel == Relation::kBound ? "bound" : "analytic";
+          part.source[j][k][i] = analytic ? "analytic" : "simulated";
         }
       }
     }

@@ -14,7 +14,8 @@
 // * sequential and scalar, iterations 1 and 2: the table's roughness by the
 //   closed-form study (src/study.h) at that roughness, RMS over seeded
 //   noise-free campaigns of the analytic relations (PredictClosedForm), or
-//   of the simulated error where no relation exists; the noise by linear
+//   of the simulated error where no first-order relation exists (none, or
+//   only a bound on |error|, which is not an RMS); the noise by linear
 //   propagation through the closed-form code itself: central differences
 //   of CalibrateClosedForm with respect to every static mean and to the
 //   gyro angle of each of `turn_pieces` pieces of every turn, times the
@@ -66,7 +67,7 @@ struct ParamPrediction {
   // Components (1-sigma, SI): white noise, bias instability, table
   // roughness, knowledge of g.
   double noise = 0.0, instability = 0.0, roughness = 0.0, gravity = 0.0;
-  std::string roughness_source;  // analytic, bound, simulated (closed form), or empty
+  std::string roughness_source;  // analytic or simulated (closed form), or empty
   bool observable = true;
   std::string reason;  // "needs ..." where not observable
 };
