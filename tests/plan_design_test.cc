@@ -104,6 +104,67 @@ TEST(PlanEvaluate, WithoutPairsSequentialCannotEstimateAccAnglesJointKeepsThem) 
   }
 }
 
+TEST(GaussMarkov, MeanCovarianceMatchesTheDoubleIntegral) {
+  const double sigma = 2.0, tau = 30.0;
+  // Overlapping, nested, touching and distant intervals against a midpoint
+  // double sum of sigma^2 exp(-|t - s| / tau) over both, divided by T1 T2.
+  const double cases[][4] = {{0, 10, 0, 10}, {0, 10, 5, 40}, {0, 60, 20, 30}, {0, 10, 10, 20}, {0, 20, 200, 260}};
+  for (const auto& c : cases) {
+    const int n = 2000;
+    const double d1 = (c[1] - c[0]) / n, d2 = (c[3] - c[2]) / n;
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) sum += std::exp(-std::abs(c[0] + (i + 0.5) * d1 - c[2] - (j + 0.5) * d2) / tau);
+    }
+    const double numeric = sigma * sigma * sum / (n * n);
+    EXPECT_NEAR(GaussMarkovMeanCovariance(sigma, tau, c[0], c[1], c[2], c[3]), numeric, 1e-4 * numeric)
+        << c[0] << " " << c[1] << " " << c[2] << " " << c[3];
+  }
+  // The variance of one mean is what EffectiveDensity adds.
+  const double t = 60.0;
+  EXPECT_NEAR(std::pow(EffectiveDensity(0.0, sigma, tau, t), 2) / t,
+              GaussMarkovMeanCovariance(sigma, tau, 0.0, t, 0.0, t), 1e-12);
+}
+
+// The joint instability part is the sandwich H cov H^T over the campaign's
+// timeline; two limits check it without a Monte Carlo.
+// * A bias nearly constant over the run (tau = 1e9 s): the truth holds the
+//   in-run mean, so the error is only the bias's wander over the ~1000 s run,
+//   sigma sqrt(2 L / tau) ~ 1.4e-3 sigma (an independent-per-static model
+//   would give ~sigma / sqrt(21), hundreds of times more).
+// * A bias far shorter than every static (tau = 0.01 s) is white noise of
+//   density sigma sqrt(2 tau); chosen equal to the unit's white noise, the
+//   sandwich is the measurements' part of the CRB. The accelerometer scale
+//   factors come from the statics alone: equal within 1 %. Elsewhere it can
+//   only be smaller: the attitude priors' information is not in it, the
+//   truth's run mean absorbs part of the bias error, and a turn sees only its
+//   mean bias (exact for tau >> turn, not for white noise).
+TEST(PlanEvaluate, JointInstabilityLimitsConstantBiasAndWhiteNoise) {
+  UnitSpec unit = NavUnit();
+  BenchSettings bench;
+  bench.static_s = 20.0;
+  bench.turn_s = 10.0;
+  EvaluateOptions o = Fast();
+  o.model_rate_hz = 10.0;
+  unit.bias_instability_acc_mps2 = 1e-5;
+  unit.bias_instability_gyro_radps = 1e-8;
+  unit.bias_tau_s = 1e9;
+  const MethodPrediction constant = PredictJoint(bench, unit, o);
+  for (int i = 0; i < kNumParams; ++i) {
+    EXPECT_LT(constant.params[i].instability, 1e-2 * constant.params[i].noise) << ParamTable()[i].name;
+  }
+  unit.bias_tau_s = 0.01;
+  unit.bias_instability_acc_mps2 = unit.noise.vrw_mps_sqrt_s() / std::sqrt(2.0 * unit.bias_tau_s);
+  unit.bias_instability_gyro_radps = unit.noise.arw_rad_sqrt_s() / std::sqrt(2.0 * unit.bias_tau_s);
+  const MethodPrediction white = PredictJoint(bench, unit, o);
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamPrediction& p = white.params[i];
+    const std::string name = ParamTable()[i].name;
+    EXPECT_LE(p.instability, p.noise * 1.01) << name;
+    if (name.rfind("acc_scale", 0) == 0) EXPECT_NEAR(p.instability / p.noise, 1.0, 0.01) << name;
+  }
+}
+
 TEST(PlanEvaluate, WithoutSeries1GyroScaleXAndMisalignXyGrowTenfoldAndAreNamed) {
   const UnitSpec unit = NavUnit();
   BenchSettings paper, no_s1;
