@@ -362,10 +362,10 @@ PlanEvaluation EvaluatePlan(const BenchSettings& bench, const UnitSpec& unit, co
     say("joint: Cramer-Rao bound of the joint problem");
     ev.methods.push_back(PredictJoint(bench, unit, options));
   }
-  if (options.closed_form) {
+  if (!options.closed_form.empty()) {
     say("closed form: roughness part by the analytic relations (" + std::to_string(options.cf_trials) + " campaigns)");
     const RoughnessPart rough = ClosedFormRoughness(bench, unit, {bench.roughness_deg}, options)[0];
-    for (ClosedFormMethod method : {ClosedFormMethod::kSequential, ClosedFormMethod::kScalar}) {
+    for (ClosedFormMethod method : options.closed_form) {
       say(std::string("closed form: noise propagation through the ") + ClosedFormMethodName(method) + " method");
       const ClosedFormModel model = BuildClosedFormModel(method, bench, unit, options);
       for (int it = 1; it <= 2; ++it) ev.methods.push_back(CombineClosedForm(model, rough, it, bench, unit));

@@ -59,7 +59,8 @@ struct EvaluateOptions {
   double model_rate_hz = 20.0;  // sample rate of the noise-free campaigns (results do not depend on it)
   int turn_pieces = 6;      // pieces of a turn for the noise propagation
   bool joint = true;
-  bool closed_form = true;
+  // The closed-form methods to predict (empty: none).
+  std::vector<ClosedFormMethod> closed_form = {ClosedFormMethod::kSequential, ClosedFormMethod::kScalar};
 };
 
 struct ParamPrediction {

@@ -85,10 +85,10 @@ std::vector<MethodRequirement> RequireBench(const Plan& plan, const UnitSpec& un
     // predict(bench): the method's forward prediction.
     std::function<MethodPrediction(const BenchSettings&)> predict;
     std::vector<RoughnessPart> rough;
+    const ClosedFormMethod cf = method == "sequential" ? ClosedFormMethod::kSequential : ClosedFormMethod::kScalar;
     if (method == "joint") {
       predict = [&](const BenchSettings& b) { return PredictJoint(b, unit, options.evaluate); };
     } else {
-      const ClosedFormMethod cf = method == "sequential" ? ClosedFormMethod::kSequential : ClosedFormMethod::kScalar;
       bench.roughness_deg = 1.0;  // linearisation point of the noise propagation
       auto model = std::make_shared<ClosedFormModel>(BuildClosedFormModel(cf, bench, unit, options.evaluate));
       say("require: " + method + ": roughness part on " + std::to_string(grid.size()) + " roughnesses");
@@ -170,6 +170,7 @@ std::vector<MethodRequirement> RequireBench(const Plan& plan, const UnitSpec& un
     } else {
       EvaluateOptions eo = options.evaluate;
       eo.joint = false;
+      eo.closed_form = {cf};  // the other closed-form method is not checked
       const PlanEvaluation ev = EvaluatePlan(answer, unit, eo);
       check = *ev.Find(method, req.iteration);
     }

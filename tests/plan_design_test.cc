@@ -134,11 +134,10 @@ TEST(GaussMarkov, MeanCovarianceMatchesTheDoubleIntegral) {
 //   would give ~sigma / sqrt(21), hundreds of times more).
 // * A bias far shorter than every static (tau = 0.01 s) is white noise of
 //   density sigma sqrt(2 tau); chosen equal to the unit's white noise, the
-//   sandwich is the measurements' part of the CRB. The accelerometer scale
-//   factors come from the statics alone: equal within 1 %. Elsewhere it can
-//   only be smaller: the attitude priors' information is not in it, the
-//   truth's run mean absorbs part of the bias error, and a turn sees only its
-//   mean bias (exact for tau >> turn, not for white noise).
+//   sandwich is the accelerometers' part of the CRB. The accelerometer scale
+//   factors come from the statics' accelerometers alone: equal within 1 %.
+//   Elsewhere it can only be smaller (the gyros', the attitude priors' part
+//   is not in it; the truth's run mean absorbs part of the bias error).
 TEST(PlanEvaluate, JointInstabilityLimitsConstantBiasAndWhiteNoise) {
   UnitSpec unit = NavUnit();
   BenchSettings bench;
@@ -155,7 +154,7 @@ TEST(PlanEvaluate, JointInstabilityLimitsConstantBiasAndWhiteNoise) {
   }
   unit.bias_tau_s = 0.01;
   unit.bias_instability_acc_mps2 = unit.noise.vrw_mps_sqrt_s() / std::sqrt(2.0 * unit.bias_tau_s);
-  unit.bias_instability_gyro_radps = unit.noise.arw_rad_sqrt_s() / std::sqrt(2.0 * unit.bias_tau_s);
+  unit.bias_instability_gyro_radps = 0.0;  // the scale factors' check needs only the accelerometers
   const MethodPrediction white = PredictJoint(bench, unit, o);
   for (int i = 0; i < kNumParams; ++i) {
     const ParamPrediction& p = white.params[i];
@@ -170,7 +169,7 @@ TEST(PlanEvaluate, WithoutSeries1GyroScaleXAndMisalignXyGrowTenfoldAndAreNamed) 
   BenchSettings paper, no_s1;
   no_s1.plan = StandardPlan(StandardPlanVariant("no-series1"));
   EvaluateOptions o = Fast();
-  o.closed_form = false;
+  o.closed_form.clear();
   const MethodPrediction a = PredictJoint(paper, unit, o), b = PredictJoint(no_s1, unit, o);
   for (const char* name : {"gyro_scale_x", "gyro_misalign_xy"}) {
     const int i = Index(name);
@@ -199,6 +198,7 @@ TEST(PlanRequire, AnswerMeetsTargetsWhenEvaluated) {
   o.evaluate = Fast();
   o.roughness_grid_deg = {0.25, 0.5, 1.0, 2.0};
   o.max_static_s = 300.0;  // the targets need about a minute; keeps the search short
+  o.max_turn_s = 60.0;     // likewise: the closed-form check's cost grows with the turn samples
   o.evaluate.model_rate_hz = 10.0;
   const std::vector<MethodRequirement> reqs = RequireBench(DefaultPlan(), unit, target, 20.0, o);
   ASSERT_EQ(reqs.size(), 2u);
@@ -210,7 +210,12 @@ TEST(PlanRequire, AnswerMeetsTargetsWhenEvaluated) {
     bench.roughness_deg = r.roughness_deg;
     bench.static_s = r.static_s;
     bench.turn_s = r.turn_s;
-    const PlanEvaluation ev = EvaluatePlan(bench, unit, o.evaluate);
+    // Only the answer's method: the others are not what is checked.
+    EvaluateOptions eo = o.evaluate;
+    eo.joint = r.method == "joint";
+    if (eo.joint) eo.closed_form.clear();
+    else eo.closed_form = {ClosedFormMethod::kSequential};
+    const PlanEvaluation ev = EvaluatePlan(bench, unit, eo);
     const TargetCheck c = CheckTargets(*ev.Find(r.method, r.iteration), target);
     EXPECT_LE(c.ratio, 1.0) << r.method << " " << ParamTable()[c.param].name;
     EXPECT_FALSE(r.static_binding.empty());
