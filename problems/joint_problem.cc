@@ -337,7 +337,8 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
   for (RunBlocks& b : blocks) {
     for (double* q : b.quat) all_blocks.push_back(q);
   }
-  const std::vector<bool> deficient_column = RankDeficientColumns(*problem, all_blocks);
+  const std::vector<bool> deficient_column =
+      opt.covariance ? RankDeficientColumns(*problem, all_blocks) : std::vector<bool>();
   ceres::Covariance::Options co;
   co.algorithm_type = ceres::DENSE_SVD;
   co.null_space_rank = -1;
@@ -356,7 +357,7 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
       for (double* q : b.quat) pairs.emplace_back(q, q);
     }
   }
-  if (!cov.Compute(pairs, problem.get())) throw InputError("joint covariance could not be computed");
+  if (opt.covariance && !cov.Compute(pairs, problem.get())) throw InputError("joint covariance could not be computed");
   const int sizes[4] = {kBiasBlockSize, kAccRestSize, kBiasBlockSize, kGyroRestSize};
   const int offsets[4] = {0, kBiasBlockSize, kAccBlockSize, kAccBlockSize + kBiasBlockSize};
   std::vector<JointResult> results(n_runs, stats);
@@ -369,6 +370,16 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
     JointResult& res = results[r];
     const JointInput& in = pin.runs[r];
     const double* order[4] = {b.acc_bias, b.acc_rest, b.gyro_bias, b.gyro_rest};
+    res.params.acc = b.Acc();
+    res.params.gyro = b.Gyro();
+    res.degrees_of_freedom = stats.residuals - free_params;
+    if (!opt.covariance) {
+      res.covariance.setConstant(std::numeric_limits<double>::quiet_NaN());
+      res.sigma.fill(std::numeric_limits<double>::quiet_NaN());
+      res.observable.fill(false);
+      for (double* q : b.quat) res.attitudes.push_back(QuaternionToAttitude(q));
+      continue;
+    }
     for (int i = 0; i < 4; ++i) {
       for (int k = i; k < 4; ++k) {
         Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> c(sizes[i], sizes[k]);
@@ -377,8 +388,6 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
         res.covariance.block(offsets[k], offsets[i], sizes[k], sizes[i]) = c.transpose();
       }
     }
-    res.params.acc = b.Acc();
-    res.params.gyro = b.Gyro();
     // Jacobian column of each of the 21 parameters of this run.
     auto column_of = [&](int i) {
       const int own = first_column[r];
@@ -414,7 +423,6 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
         res.attitude_sigma_rad.push_back(c.diagonal().cwiseMax(0.0).cwiseSqrt());
       }
     }
-    res.degrees_of_freedom = stats.residuals - free_params;
   }
   const double cov_s = SecondsSince(cov_start);
   for (JointResult& res : results) res.covariance_s = cov_s;

@@ -48,6 +48,10 @@ struct JointOptions {
   double relinearize_angle_rad = 1e-5;
   int max_relinearizations = 5;
   bool attitude_covariance = false;
+  // false: the estimate only (covariance and sigma NaN, observable false,
+  // no reason), for callers that need just the solution, e.g. the linear
+  // response of plan evaluate; the covariance is half of a solve's time.
+  bool covariance = true;
   // Floors of the whitening sigmas, so that noise-free data still solve:
   // static means (m/s^2, rad/s), turns and priors (rad).
   double floor_acc_mps2 = 1e-9;

@@ -45,7 +45,7 @@ SimulatedCampaign NoiseFreeCampaign(const BenchSettings& bench, const UnitSpec& 
 // The joint solution of measurements m of the noise-free campaign c, from
 // its truth; at the unperturbed measurements its covariance is the CRB.
 JointResult JointAtTruth(const SimulatedCampaign& c, const RunMeasurements& m, const Site& site,
-                         const UnitSpec& unit, const BenchSettings& bench) {
+                         const UnitSpec& unit, const BenchSettings& bench, bool covariance = true) {
   const SimulatedRun& run = c.runs[0];
   JointInput in;
   in.measurements = &m;
@@ -57,7 +57,9 @@ JointResult JointAtTruth(const SimulatedCampaign& c, const RunMeasurements& m, c
   in.expected = unit.expected;
   in.initial = run.truth.params;
   for (const StaticMeasurement& s : m.statics) in.initial_attitudes.push_back(run.truth.attitudes.at(s.id));
-  return SolveJoint(in, JointOptions{});
+  JointOptions options;
+  options.covariance = covariance;
+  return SolveJoint(in, options);
 }
 
 RunMeasurements MeasurementsOf(const SimulatedCampaign& c) {
@@ -112,7 +114,7 @@ std::array<double, kNumParams> JointInstabilityVariance(const SimulatedCampaign&
       TurnMeasurement& t = m.turns[in.turn_index];
       for (size_t j = 0; j < t.dtheta.size(); ++j) t.dtheta[j][in.axis] += step * t.dt_s[j];
     }
-    const JointResult r = JointAtTruth(c, m, site, unit, bench);
+    const JointResult r = JointAtTruth(c, m, site, unit, bench, /*covariance=*/false);
     for (int i = 0; i < kNumParams; ++i) h(i, col) = (ParamValue(r.params, i) - ParamValue(base.params, i)) / step;
   });
   const ImuLog& log = c.runs[0].log;
@@ -183,7 +185,7 @@ MethodPrediction PredictJoint(const BenchSettings& bench, const UnitSpec& unit, 
   if (unit.gravity_sigma_mps2 > 0.0) {
     const SimulatedCampaign shifted =
         NoiseFreeCampaign(bench, unit, options, bench.static_s, site.gravity_mps2 + unit.gravity_sigma_mps2);
-    const JointResult r = JointAtTruth(shifted, MeasurementsOf(shifted), site, unit, bench);
+    const JointResult r = JointAtTruth(shifted, MeasurementsOf(shifted), site, unit, bench, /*covariance=*/false);
     for (int i = 0; i < kNumParams; ++i) ParamRef(gravity_shift, i) = ParamValue(r.params, i) - ParamValue(white.params, i);
   }
   MethodPrediction out;
