@@ -66,6 +66,39 @@ RunMeasurements MeasurementsOf(const SimulatedCampaign& c) {
   return ExtractMeasurements(c.runs[0].log, c.runs[0].segments, c.plan, "simulated");
 }
 
+// A measurement summary's bias content: `scale` times the mean of one
+// sensor's (0 accelerometers, 1 gyros) bias on one axis over (t0, t1].
+struct BiasSummary {
+  int sensor, axis;
+  double t0, t1;
+  double scale = 1.0;
+};
+
+// Covariance of the summaries' bias errors under the unit's Gauss-Markov
+// instability: each summary's bias minus its in-run mean over (run0, run1],
+// which the truth holds. Sensors and axes are independent.
+Eigen::MatrixXd BiasSummaryCovariance(const std::vector<BiasSummary>& in, const UnitSpec& unit, double run0,
+                                      double run1) {
+  const double sigma[2] = {unit.bias_instability_acc_mps2, unit.bias_instability_gyro_radps};
+  const double tau = unit.bias_tau_s;
+  const int n = static_cast<int>(in.size());
+  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(n, n);
+  for (int a = 0; a < n; ++a) {
+    const BiasSummary& p = in[a];
+    for (int b = 0; b < n; ++b) {
+      const BiasSummary& q = in[b];
+      if (p.sensor != q.sensor || p.axis != q.axis) continue;
+      const double s = sigma[p.sensor];
+      cov(a, b) = p.scale * q.scale *
+                  (GaussMarkovMeanCovariance(s, tau, p.t0, p.t1, q.t0, q.t1) -
+                   GaussMarkovMeanCovariance(s, tau, p.t0, p.t1, run0, run1) -
+                   GaussMarkovMeanCovariance(s, tau, run0, run1, q.t0, q.t1) +
+                   GaussMarkovMeanCovariance(s, tau, run0, run1, run0, run1));
+    }
+  }
+  return cov;
+}
+
 // The bias instability's part of the joint error variance. The joint
 // problem weights with white noise only, so under a Gauss-Markov bias its
 // error is H d: H = d(estimate) / d(measurement summaries), the linear
@@ -82,22 +115,21 @@ std::array<double, kNumParams> JointInstabilityVariance(const SimulatedCampaign&
                                                         int threads) {
   const double sigma[2] = {unit.bias_instability_acc_mps2, unit.bias_instability_gyro_radps};
   struct Summary {
-    int sensor, axis;  // sensor 0 accelerometers, 1 gyros
+    BiasSummary bias;
     int static_index, turn_index;
-    double t0, t1;
   };
   std::vector<Summary> inputs;
   for (int sensor = 0; sensor < 2; ++sensor) {
     if (sigma[sensor] <= 0.0) continue;
     for (int axis = 0; axis < 3; ++axis) {
       for (size_t s = 0; s < m0.statics.size(); ++s) {
-        inputs.push_back({sensor, axis, static_cast<int>(s), -1, m0.statics[s].t_start, m0.statics[s].t_end});
+        inputs.push_back({{sensor, axis, m0.statics[s].t_start, m0.statics[s].t_end}, static_cast<int>(s), -1});
       }
       // The joint problem uses only the gyros of a turn.
       for (size_t t = 0; sensor == 1 && t < m0.turns.size(); ++t) {
         const Segment* seg = c.runs[0].segments.Find(m0.turns[t].id);
         if (seg == nullptr) throw InputError("plan evaluate: no segment for turn '" + m0.turns[t].id + "'");
-        inputs.push_back({sensor, axis, -1, static_cast<int>(t), seg->t_start, seg->t_end});
+        inputs.push_back({{sensor, axis, seg->t_start, seg->t_end}, -1, static_cast<int>(t)});
       }
     }
   }
@@ -105,33 +137,23 @@ std::array<double, kNumParams> JointInstabilityVariance(const SimulatedCampaign&
   Eigen::MatrixXd h(kNumParams, n);
   ParallelFor(n, threads, [&](int col) {
     const Summary& in = inputs[col];
-    const double step = sigma[in.sensor];  // the process's own scale: deep in the linear regime
+    const int sensor = in.bias.sensor, axis = in.bias.axis;
+    const double step = sigma[sensor];  // the process's own scale: deep in the linear regime
     RunMeasurements m = m0;
     if (in.static_index >= 0) {
       StaticMeasurement& s = m.statics[in.static_index];
-      (in.sensor == 0 ? s.acc_mps2 : s.gyro_radps)[in.axis] += step;
+      (sensor == 0 ? s.acc_mps2 : s.gyro_radps)[axis] += step;
     } else {
       TurnMeasurement& t = m.turns[in.turn_index];
-      for (size_t j = 0; j < t.dtheta.size(); ++j) t.dtheta[j][in.axis] += step * t.dt_s[j];
+      for (size_t j = 0; j < t.dtheta.size(); ++j) t.dtheta[j][axis] += step * t.dt_s[j];
     }
     const JointResult r = JointAtTruth(c, m, site, unit, bench, /*covariance=*/false);
     for (int i = 0; i < kNumParams; ++i) h(i, col) = (ParamValue(r.params, i) - ParamValue(base.params, i)) / step;
   });
   const ImuLog& log = c.runs[0].log;
-  const double run0 = log.t.front(), run1 = log.t.back(), tau = unit.bias_tau_s;
-  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(n, n);
-  for (int a = 0; a < n; ++a) {
-    const Summary& p = inputs[a];
-    for (int b = 0; b < n; ++b) {
-      const Summary& q = inputs[b];
-      if (p.sensor != q.sensor || p.axis != q.axis) continue;
-      const double s = sigma[p.sensor];
-      cov(a, b) = GaussMarkovMeanCovariance(s, tau, p.t0, p.t1, q.t0, q.t1) -
-                  GaussMarkovMeanCovariance(s, tau, p.t0, p.t1, run0, run1) -
-                  GaussMarkovMeanCovariance(s, tau, run0, run1, q.t0, q.t1) +
-                  GaussMarkovMeanCovariance(s, tau, run0, run1, run0, run1);
-    }
-  }
+  std::vector<BiasSummary> summaries;
+  for (const Summary& in : inputs) summaries.push_back(in.bias);
+  const Eigen::MatrixXd cov = BiasSummaryCovariance(summaries, unit, log.t.front(), log.t.back());
   const Eigen::MatrixXd hch = h * cov * h.transpose();
   std::array<double, kNumParams> out;
   for (int i = 0; i < kNumParams; ++i) out[i] = std::max(0.0, hch(i, i));
@@ -314,21 +336,46 @@ MethodPrediction CombineClosedForm(const ClosedFormModel& model, const Roughness
                                    const BenchSettings& bench, const UnitSpec& unit) {
   const int k = iteration - 1;
   const int j = model.method == ClosedFormMethod::kSequential ? 0 : 1;
-  const double t = bench.static_s, tau = unit.bias_tau_s;
+  const double t = bench.static_s;
   const double arw = unit.noise.arw_rad_sqrt_s(), vrw = unit.noise.vrw_mps_sqrt_s();
-  const double acc_eff = EffectiveDensity(vrw, unit.bias_instability_acc_mps2, tau, t);
-  const double gyro_eff = EffectiveDensity(arw, unit.bias_instability_gyro_radps, tau, t);
-  // Input variances: static means rw^2 / T; a turn piece ARW^2 T_turn / pieces.
+  // White input variances: static means rw^2 / T; a turn piece ARW^2 T_turn / pieces.
   const int columns = static_cast<int>(model.jacobian[k].cols());
-  Eigen::VectorXd var_white(columns), var_all(columns);
+  Eigen::VectorXd var_white(columns);
   for (int col = 0; col < columns; ++col) {
     if (col < 6 * model.statics) {
-      const bool acc = col % 6 < 3;
-      var_white[col] = std::pow(acc ? vrw : arw, 2) / t;
-      var_all[col] = std::pow(acc ? acc_eff : gyro_eff, 2) / t;
+      var_white[col] = std::pow(col % 6 < 3 ? vrw : arw, 2) / t;
     } else {
-      var_white[col] = var_all[col] = arw * arw * bench.turn_s / model.pieces;
+      var_white[col] = arw * arw * bench.turn_s / model.pieces;
     }
+  }
+  // The bias instability: J cov J^T over the bench's timeline (that of a
+  // noise-free campaign at these durations; only its segments are used).
+  Eigen::VectorXd var_instability = Eigen::VectorXd::Zero(kNumParams);
+  if (unit.bias_instability_acc_mps2 > 0.0 || unit.bias_instability_gyro_radps > 0.0) {
+    EvaluateOptions timeline;
+    timeline.model_rate_hz = 5.0;
+    const SimulatedCampaign c = NoiseFreeCampaign(bench, unit, timeline, t, unit.MakeSite().gravity_mps2);
+    const RunMeasurements m = MeasurementsOf(c);
+    if (static_cast<int>(m.statics.size()) != model.statics ||
+        static_cast<int>(m.turns.size()) * 3 * model.pieces != model.turn_inputs) {
+      throw InputError("plan evaluate: the closed-form model was built for another plan");
+    }
+    std::vector<BiasSummary> in;
+    for (int col = 0; col < columns; ++col) {
+      if (col < 6 * model.statics) {
+        const StaticMeasurement& s = m.statics[col / 6];
+        in.push_back({col % 6 < 3 ? 0 : 1, col % 3, s.t_start, s.t_end});
+      } else {
+        const int j = col - 6 * model.statics;
+        const Segment* seg = c.runs[0].segments.Find(m.turns[j / (3 * model.pieces)].id);
+        if (seg == nullptr) throw InputError("plan evaluate: no segment for a turn");
+        const double piece_s = (seg->t_end - seg->t_start) / model.pieces;
+        const double t0 = seg->t_start + ((j / 3) % model.pieces) * piece_s;
+        in.push_back({1, j % 3, t0, t0 + piece_s, piece_s});  // a piece's gyro angle: its bias times its duration
+      }
+    }
+    const Eigen::MatrixXd cov = BiasSummaryCovariance(in, unit, c.runs[0].log.t.front(), c.runs[0].log.t.back());
+    var_instability = (model.jacobian[k] * cov * model.jacobian[k].transpose()).diagonal();
   }
   MethodPrediction out;
   out.method = ClosedFormMethodName(model.method);
@@ -336,9 +383,8 @@ MethodPrediction CombineClosedForm(const ClosedFormModel& model, const Roughness
   for (int i = 0; i < kNumParams; ++i) {
     ParamPrediction& p = out.params[i];
     const Eigen::ArrayXd row2 = model.jacobian[k].row(i).array().square().transpose();
-    const double white = (row2 * var_white.array()).sum(), all = (row2 * var_all.array()).sum();
-    p.noise = std::sqrt(white);
-    p.instability = std::sqrt(std::max(0.0, all - white));
+    p.noise = std::sqrt((row2 * var_white.array()).sum());
+    p.instability = std::sqrt(std::max(0.0, var_instability[i]));
     p.roughness = roughness.rms[j][k][i];
     p.roughness_source = roughness.source[j][k][i];
     p.gravity = std::abs(ParamValue(model.gravity_shift[k], i));

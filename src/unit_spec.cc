@@ -14,12 +14,6 @@ Site UnitSpec::MakeSite() const {
   return c.MakeSite();
 }
 
-double EffectiveDensity(double rw, double instability, double tau_s, double duration_s) {
-  if (instability <= 0.0) return rw;
-  const double var_gm = GaussMarkovMeanCovariance(instability, tau_s, 0.0, duration_s, 0.0, duration_s);
-  return std::sqrt(rw * rw + duration_s * var_gm);
-}
-
 double GaussMarkovMeanCovariance(double sigma, double tau_s, double a1, double b1, double a2, double b2) {
   auto psi = [tau_s](double x) {
     const double u = std::abs(x);

@@ -30,23 +30,13 @@ struct UnitSpec {
   Site MakeSite() const;
 };
 
-// The white-noise density whose mean over a static of duration_s has the
-// variance of white noise (density rw) plus the Gauss-Markov bias
-// instability (1-sigma, correlation time tau_s) averaged over it:
-//   var_mean = rw^2 / T + 2 s^2 (tau / T) (1 - (tau / T)(1 - exp(-T / tau))),
-//   rw_eff = sqrt(T var_mean).
-// The instability is thus treated as white between statics (statics longer
-// than tau, or a run much longer than tau); an approximation stated in
-// docs/design.md.
-double EffectiveDensity(double rw, double instability, double tau_s, double duration_s);
-
 // Covariance of the means over (a1, b1] and (a2, b2] (s) of a stationary
 // first-order Gauss-Markov process of 1-sigma `sigma` and correlation time
 // tau_s:
 //   sigma^2 / (T1 T2) int_a1^b1 int_a2^b2 exp(-|t - s| / tau) ds dt
 //   = sigma^2 / (T1 T2) (psi(b1 - a2) - psi(a1 - a2) - psi(b1 - b2) + psi(a1 - b2)),
 //   psi(x) = tau |x| - tau^2 (1 - exp(-|x| / tau))   (psi'' = exp(-|x| / tau)).
-// With both intervals (0, T] it is the variance EffectiveDensity adds.
+// With both intervals (0, T]: 2 s^2 (tau / T) (1 - (tau / T)(1 - exp(-T / tau))).
 double GaussMarkovMeanCovariance(double sigma, double tau_s, double a1, double b1, double a2, double b2);
 
 // Natural unit suffix of a parameter's key in target.yaml: ug, ppm,

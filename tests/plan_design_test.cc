@@ -120,9 +120,9 @@ TEST(GaussMarkov, MeanCovarianceMatchesTheDoubleIntegral) {
     EXPECT_NEAR(GaussMarkovMeanCovariance(sigma, tau, c[0], c[1], c[2], c[3]), numeric, 1e-4 * numeric)
         << c[0] << " " << c[1] << " " << c[2] << " " << c[3];
   }
-  // The variance of one mean is what EffectiveDensity adds.
-  const double t = 60.0;
-  EXPECT_NEAR(std::pow(EffectiveDensity(0.0, sigma, tau, t), 2) / t,
+  // The variance of one mean: 2 s^2 r (1 - r (1 - exp(-1 / r))), r = tau / T.
+  const double t = 60.0, r = tau / t;
+  EXPECT_NEAR(2.0 * sigma * sigma * r * (1.0 - r * (1.0 - std::exp(-1.0 / r))),
               GaussMarkovMeanCovariance(sigma, tau, 0.0, t, 0.0, t), 1e-12);
 }
 
