@@ -362,7 +362,8 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
     for (double* q : blocks[r].quat) all_blocks.push_back(q);
     next_column += 3 * static_cast<int>(blocks[r].quat.size());
   }
-  const JacobianCovariance jc = CovarianceOfColumns(*problem, all_blocks);
+  const JacobianCovariance jc =
+      opt.covariance ? CovarianceOfColumns(*problem, all_blocks) : JacobianCovariance{};
   const std::vector<bool>& deficient_column = jc.deficient;
   std::vector<JointResult> results(n_runs, stats);
   for (JointResult& res : results) res.residual_list.clear();
@@ -375,6 +376,14 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
     const JointInput& in = pin.runs[r];
     res.params.acc = b.Acc();
     res.params.gyro = b.Gyro();
+    res.degrees_of_freedom = stats.residuals - free_params;
+    if (!opt.covariance) {
+      res.covariance.setConstant(std::numeric_limits<double>::quiet_NaN());
+      res.sigma.fill(std::numeric_limits<double>::quiet_NaN());
+      res.observable.fill(false);
+      for (double* q : b.quat) res.attitudes.push_back(QuaternionToAttitude(q));
+      continue;
+    }
     // Jacobian column of each of the 21 parameters of this run.
     auto column_of = [&](int i) {
       const int own = first_column[r];
@@ -412,7 +421,6 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
         res.attitude_sigma_rad.push_back(jc.covariance.block<3, 3>(q, q).diagonal().cwiseMax(0.0).cwiseSqrt());
       }
     }
-    res.degrees_of_freedom = stats.residuals - free_params;
   }
   const double cov_s = SecondsSince(cov_start);
   for (JointResult& res : results) res.covariance_s = cov_s;

@@ -33,7 +33,7 @@ SimulatedCampaign NoiseFreeCampaign(const BenchSettings& bench, const UnitSpec& 
   so.rate_hz = options.model_rate_hz;
   so.static_s = static_s;
   so.turn_s = bench.turn_s;
-  so.move_s = 1.0;
+  so.move_s = bench.move_s;
   so.roughness_deg = bench.roughness_deg;
   so.magnitudes = unit.expected;
   so.latitude_deg = unit.latitude_deg;
@@ -42,22 +42,122 @@ SimulatedCampaign NoiseFreeCampaign(const BenchSettings& bench, const UnitSpec& 
   return Simulate(so);
 }
 
-// The CRB of the joint problem at the truth of a noise-free campaign.
-JointResult JointAtTruth(const SimulatedCampaign& c, const Site& site, const UnitSpec& unit,
-                         const BenchSettings& bench, double arw_rad_sqrt_s, double vrw_mps_sqrt_s) {
+// The joint solution of measurements m of the noise-free campaign c, from
+// its truth; at the unperturbed measurements its covariance is the CRB.
+JointResult JointAtTruth(const SimulatedCampaign& c, const RunMeasurements& m, const Site& site,
+                         const UnitSpec& unit, const BenchSettings& bench, bool covariance = true) {
   const SimulatedRun& run = c.runs[0];
-  const RunMeasurements m = ExtractMeasurements(run.log, run.segments, c.plan, "simulated");
   JointInput in;
   in.measurements = &m;
   in.plan = &c.plan;
   in.site = site;
-  in.noise.arw_rad_sqrt_s = arw_rad_sqrt_s;
-  in.noise.vrw_mps_sqrt_s = vrw_mps_sqrt_s;
+  in.noise.arw_rad_sqrt_s = unit.noise.arw_rad_sqrt_s();
+  in.noise.vrw_mps_sqrt_s = unit.noise.vrw_mps_sqrt_s();
   in.turntable_accuracy_deg = bench.roughness_deg;
   in.expected = unit.expected;
   in.initial = run.truth.params;
   for (const StaticMeasurement& s : m.statics) in.initial_attitudes.push_back(run.truth.attitudes.at(s.id));
-  return SolveJoint(in, JointOptions{});
+  JointOptions options;
+  options.covariance = covariance;
+  return SolveJoint(in, options);
+}
+
+RunMeasurements MeasurementsOf(const SimulatedCampaign& c) {
+  return ExtractMeasurements(c.runs[0].log, c.runs[0].segments, c.plan, "simulated");
+}
+
+// A measurement summary's bias content: `scale` times the mean of one
+// sensor's (0 accelerometers, 1 gyros) bias on one axis over (t0, t1].
+struct BiasSummary {
+  int sensor, axis;
+  double t0, t1;
+  double scale = 1.0;
+};
+
+// Covariance of the summaries' bias errors under the unit's Gauss-Markov
+// instability: each summary's bias minus its in-run mean over (run0, run1],
+// which the truth holds. Sensors and axes are independent.
+Eigen::MatrixXd BiasSummaryCovariance(const std::vector<BiasSummary>& in, const UnitSpec& unit, double run0,
+                                      double run1) {
+  const double sigma[2] = {unit.bias_instability_acc_mps2, unit.bias_instability_gyro_radps};
+  const double tau = unit.bias_tau_s;
+  const int n = static_cast<int>(in.size());
+  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(n, n);
+  for (int a = 0; a < n; ++a) {
+    const BiasSummary& p = in[a];
+    for (int b = 0; b < n; ++b) {
+      const BiasSummary& q = in[b];
+      if (p.sensor != q.sensor || p.axis != q.axis) continue;
+      const double s = sigma[p.sensor];
+      cov(a, b) = p.scale * q.scale *
+                  (GaussMarkovMeanCovariance(s, tau, p.t0, p.t1, q.t0, q.t1) -
+                   GaussMarkovMeanCovariance(s, tau, p.t0, p.t1, run0, run1) -
+                   GaussMarkovMeanCovariance(s, tau, run0, run1, q.t0, q.t1) +
+                   GaussMarkovMeanCovariance(s, tau, run0, run1, run0, run1));
+    }
+  }
+  return cov;
+}
+
+// The bias instability's part of the joint error variance. The joint
+// problem weights with white noise only, so under a Gauss-Markov bias its
+// error is H d: H = d(estimate) / d(measurement summaries), the linear
+// response of SolveJoint itself at the truth of the noise-free campaign
+// (one-sided differences: a static mean's accelerometer or gyro component,
+// or a constant gyro rate over a turn's samples, which is its mean bias to
+// first order), and d the summaries' bias errors: the bias mean over each
+// static or turn minus its mean over the run, which the truth holds. d's
+// covariance follows from the process (GaussMarkovMeanCovariance); axes
+// and sensors are independent. Returns diag(H cov(d) H^T).
+std::array<double, kNumParams> JointInstabilityVariance(const SimulatedCampaign& c, const RunMeasurements& m0,
+                                                        const JointResult& base, const Site& site,
+                                                        const UnitSpec& unit, const BenchSettings& bench,
+                                                        int threads) {
+  const double sigma[2] = {unit.bias_instability_acc_mps2, unit.bias_instability_gyro_radps};
+  struct Summary {
+    BiasSummary bias;
+    int static_index, turn_index;
+  };
+  std::vector<Summary> inputs;
+  for (int sensor = 0; sensor < 2; ++sensor) {
+    if (sigma[sensor] <= 0.0) continue;
+    for (int axis = 0; axis < 3; ++axis) {
+      for (size_t s = 0; s < m0.statics.size(); ++s) {
+        inputs.push_back({{sensor, axis, m0.statics[s].t_start, m0.statics[s].t_end}, static_cast<int>(s), -1});
+      }
+      // The joint problem uses only the gyros of a turn.
+      for (size_t t = 0; sensor == 1 && t < m0.turns.size(); ++t) {
+        const Segment* seg = c.runs[0].segments.Find(m0.turns[t].id);
+        if (seg == nullptr) throw InputError("plan evaluate: no segment for turn '" + m0.turns[t].id + "'");
+        inputs.push_back({{sensor, axis, seg->t_start, seg->t_end}, -1, static_cast<int>(t)});
+      }
+    }
+  }
+  const int n = static_cast<int>(inputs.size());
+  Eigen::MatrixXd h(kNumParams, n);
+  ParallelFor(n, threads, [&](int col) {
+    const Summary& in = inputs[col];
+    const int sensor = in.bias.sensor, axis = in.bias.axis;
+    const double step = sigma[sensor];  // the process's own scale: deep in the linear regime
+    RunMeasurements m = m0;
+    if (in.static_index >= 0) {
+      StaticMeasurement& s = m.statics[in.static_index];
+      (sensor == 0 ? s.acc_mps2 : s.gyro_radps)[axis] += step;
+    } else {
+      TurnMeasurement& t = m.turns[in.turn_index];
+      for (size_t j = 0; j < t.dtheta.size(); ++j) t.dtheta[j][axis] += step * t.dt_s[j];
+    }
+    const JointResult r = JointAtTruth(c, m, site, unit, bench, /*covariance=*/false);
+    for (int i = 0; i < kNumParams; ++i) h(i, col) = (ParamValue(r.params, i) - ParamValue(base.params, i)) / step;
+  });
+  const ImuLog& log = c.runs[0].log;
+  std::vector<BiasSummary> summaries;
+  for (const Summary& in : inputs) summaries.push_back(in.bias);
+  const Eigen::MatrixXd cov = BiasSummaryCovariance(summaries, unit, log.t.front(), log.t.back());
+  const Eigen::MatrixXd hch = h * cov * h.transpose();
+  std::array<double, kNumParams> out;
+  for (int i = 0; i < kNumParams; ++i) out[i] = std::max(0.0, hch(i, i));
+  return out;
 }
 
 std::string NeedsReason(const std::string& message) {
@@ -96,20 +196,18 @@ const MethodPrediction* PlanEvaluation::Find(const std::string& method, int iter
 
 MethodPrediction PredictJoint(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options) {
   const Site site = unit.MakeSite();
-  const double arw = unit.noise.arw_rad_sqrt_s(), vrw = unit.noise.vrw_mps_sqrt_s();
   const SimulatedCampaign c = NoiseFreeCampaign(bench, unit, options, bench.static_s, site.gravity_mps2);
-  const JointResult white = JointAtTruth(c, site, unit, bench, arw, vrw);
-  JointResult with_instability = white;
+  const RunMeasurements m = MeasurementsOf(c);
+  const JointResult white = JointAtTruth(c, m, site, unit, bench);
+  std::array<double, kNumParams> instability2{};
   if (unit.bias_instability_acc_mps2 > 0.0 || unit.bias_instability_gyro_radps > 0.0) {
-    with_instability = JointAtTruth(
-        c, site, unit, bench, EffectiveDensity(arw, unit.bias_instability_gyro_radps, unit.bias_tau_s, bench.static_s),
-        EffectiveDensity(vrw, unit.bias_instability_acc_mps2, unit.bias_tau_s, bench.static_s));
+    instability2 = JointInstabilityVariance(c, m, white, site, unit, bench, options.threads);
   }
   Params gravity_shift;
   if (unit.gravity_sigma_mps2 > 0.0) {
     const SimulatedCampaign shifted =
         NoiseFreeCampaign(bench, unit, options, bench.static_s, site.gravity_mps2 + unit.gravity_sigma_mps2);
-    const JointResult r = JointAtTruth(shifted, site, unit, bench, arw, vrw);
+    const JointResult r = JointAtTruth(shifted, MeasurementsOf(shifted), site, unit, bench, /*covariance=*/false);
     for (int i = 0; i < kNumParams; ++i) ParamRef(gravity_shift, i) = ParamValue(r.params, i) - ParamValue(white.params, i);
   }
   MethodPrediction out;
@@ -117,7 +215,7 @@ MethodPrediction PredictJoint(const BenchSettings& bench, const UnitSpec& unit, 
   for (int i = 0; i < kNumParams; ++i) {
     ParamPrediction& p = out.params[i];
     p.noise = white.sigma[i];
-    p.instability = std::sqrt(std::max(0.0, std::pow(with_instability.sigma[i], 2) - std::pow(white.sigma[i], 2)));
+    p.instability = std::sqrt(instability2[i]);
     p.gravity = std::abs(ParamValue(gravity_shift, i));
     p.sigma = std::isfinite(white.sigma[i]) ? Hypot4(p.noise, p.instability, 0.0, p.gravity) : kNaN;
     p.observable = white.observable[i] && std::isfinite(p.sigma);
@@ -217,10 +315,15 @@ std::vector<RoughnessPart> ClosedFormRoughness(const BenchSettings& bench, const
       const StudyMethodSums& s = row.methods[j];
       for (int k = 0; k < 2; ++k) {
         for (int i = 0; i < kNumParams; ++i) {
-          const Relation rel = s.relation[k][i];
-          const double sum = rel == Relation::kNone ? s.simulated2[k][i] : s.predicted2[k][i];
+          // A bound on |error| is not its RMS (the scalar method's first
+          // iteration: on the nav unit at 1.5 deg its bound on acc_bias_x
+          // is 1.4 ug, the simulated error 0.025 ug): there, as where no
+          // relation exists, the simulated noise-free error of the same
+          // campaigns.
+          const bool analytic = s.relation[k][i] == Relation::kFirstOrder;
+          const double sum = analytic ? s.predicted2[k][i] : s.simulated2[k][i];
           part.rms[j][k][i] = std::sqrt(sum / so.trials);
-          part.source[j][k][i] = rel == Relation::kNone ? "simulated" : rel == Relation::kBound ? "bound" : "analytic";
+          part.source[j][k][i] = analytic ? "analytic" : "simulated";
         }
       }
     }
@@ -233,21 +336,46 @@ MethodPrediction CombineClosedForm(const ClosedFormModel& model, const Roughness
                                    const BenchSettings& bench, const UnitSpec& unit) {
   const int k = iteration - 1;
   const int j = model.method == ClosedFormMethod::kSequential ? 0 : 1;
-  const double t = bench.static_s, tau = unit.bias_tau_s;
+  const double t = bench.static_s;
   const double arw = unit.noise.arw_rad_sqrt_s(), vrw = unit.noise.vrw_mps_sqrt_s();
-  const double acc_eff = EffectiveDensity(vrw, unit.bias_instability_acc_mps2, tau, t);
-  const double gyro_eff = EffectiveDensity(arw, unit.bias_instability_gyro_radps, tau, t);
-  // Input variances: static means rw^2 / T; a turn piece ARW^2 T_turn / pieces.
+  // White input variances: static means rw^2 / T; a turn piece ARW^2 T_turn / pieces.
   const int columns = static_cast<int>(model.jacobian[k].cols());
-  Eigen::VectorXd var_white(columns), var_all(columns);
+  Eigen::VectorXd var_white(columns);
   for (int col = 0; col < columns; ++col) {
     if (col < 6 * model.statics) {
-      const bool acc = col % 6 < 3;
-      var_white[col] = std::pow(acc ? vrw : arw, 2) / t;
-      var_all[col] = std::pow(acc ? acc_eff : gyro_eff, 2) / t;
+      var_white[col] = std::pow(col % 6 < 3 ? vrw : arw, 2) / t;
     } else {
-      var_white[col] = var_all[col] = arw * arw * bench.turn_s / model.pieces;
+      var_white[col] = arw * arw * bench.turn_s / model.pieces;
     }
+  }
+  // The bias instability: J cov J^T over the bench's timeline (that of a
+  // noise-free campaign at these durations; only its segments are used).
+  Eigen::VectorXd var_instability = Eigen::VectorXd::Zero(kNumParams);
+  if (unit.bias_instability_acc_mps2 > 0.0 || unit.bias_instability_gyro_radps > 0.0) {
+    EvaluateOptions timeline;
+    timeline.model_rate_hz = 5.0;
+    const SimulatedCampaign c = NoiseFreeCampaign(bench, unit, timeline, t, unit.MakeSite().gravity_mps2);
+    const RunMeasurements m = MeasurementsOf(c);
+    if (static_cast<int>(m.statics.size()) != model.statics ||
+        static_cast<int>(m.turns.size()) * 3 * model.pieces != model.turn_inputs) {
+      throw InputError("plan evaluate: the closed-form model was built for another plan");
+    }
+    std::vector<BiasSummary> in;
+    for (int col = 0; col < columns; ++col) {
+      if (col < 6 * model.statics) {
+        const StaticMeasurement& s = m.statics[col / 6];
+        in.push_back({col % 6 < 3 ? 0 : 1, col % 3, s.t_start, s.t_end});
+      } else {
+        const int j = col - 6 * model.statics;
+        const Segment* seg = c.runs[0].segments.Find(m.turns[j / (3 * model.pieces)].id);
+        if (seg == nullptr) throw InputError("plan evaluate: no segment for a turn");
+        const double piece_s = (seg->t_end - seg->t_start) / model.pieces;
+        const double t0 = seg->t_start + ((j / 3) % model.pieces) * piece_s;
+        in.push_back({1, j % 3, t0, t0 + piece_s, piece_s});  // a piece's gyro angle: its bias times its duration
+      }
+    }
+    const Eigen::MatrixXd cov = BiasSummaryCovariance(in, unit, c.runs[0].log.t.front(), c.runs[0].log.t.back());
+    var_instability = (model.jacobian[k] * cov * model.jacobian[k].transpose()).diagonal();
   }
   MethodPrediction out;
   out.method = ClosedFormMethodName(model.method);
@@ -255,9 +383,8 @@ MethodPrediction CombineClosedForm(const ClosedFormModel& model, const Roughness
   for (int i = 0; i < kNumParams; ++i) {
     ParamPrediction& p = out.params[i];
     const Eigen::ArrayXd row2 = model.jacobian[k].row(i).array().square().transpose();
-    const double white = (row2 * var_white.array()).sum(), all = (row2 * var_all.array()).sum();
-    p.noise = std::sqrt(white);
-    p.instability = std::sqrt(std::max(0.0, all - white));
+    p.noise = std::sqrt((row2 * var_white.array()).sum());
+    p.instability = std::sqrt(std::max(0.0, var_instability[i]));
     p.roughness = roughness.rms[j][k][i];
     p.roughness_source = roughness.source[j][k][i];
     p.gravity = std::abs(ParamValue(model.gravity_shift[k], i));
@@ -283,10 +410,10 @@ PlanEvaluation EvaluatePlan(const BenchSettings& bench, const UnitSpec& unit, co
     say("joint: Cramer-Rao bound of the joint problem");
     ev.methods.push_back(PredictJoint(bench, unit, options));
   }
-  if (options.closed_form) {
+  if (!options.closed_form.empty()) {
     say("closed form: roughness part by the analytic relations (" + std::to_string(options.cf_trials) + " campaigns)");
     const RoughnessPart rough = ClosedFormRoughness(bench, unit, {bench.roughness_deg}, options)[0];
-    for (ClosedFormMethod method : {ClosedFormMethod::kSequential, ClosedFormMethod::kScalar}) {
+    for (ClosedFormMethod method : options.closed_form) {
       say(std::string("closed form: noise propagation through the ") + ClosedFormMethodName(method) + " method");
       const ClosedFormModel model = BuildClosedFormModel(method, bench, unit, options);
       for (int it = 1; it <= 2; ++it) ev.methods.push_back(CombineClosedForm(model, rough, it, bench, unit));

@@ -6,11 +6,16 @@
 // * joint: the covariance of the joint problem (SolveJoint) at the truth of
 //   a noise-free simulated campaign, whitened with the unit's noise: the
 //   Cramer-Rao bound. Its table prior is the roughness; the attitudes are
-//   estimated, so the table enters only through that prior.
+//   estimated, so the table enters only through that prior. The bias
+//   instability, which the joint problem does not model, by the sandwich
+//   H cov H^T: H the linear response of SolveJoint to the static means and
+//   the turns' mean gyro bias, cov that of the Gauss-Markov bias errors of
+//   those summaries over the campaign's timeline.
 // * sequential and scalar, iterations 1 and 2: the table's roughness by the
 //   closed-form study (src/study.h) at that roughness, RMS over seeded
 //   noise-free campaigns of the analytic relations (PredictClosedForm), or
-//   of the simulated error where no relation exists; the noise by linear
+//   of the simulated error where no first-order relation exists (none, or
+//   only a bound on |error|, which is not an RMS); the noise by linear
 //   propagation through the closed-form code itself: central differences
 //   of CalibrateClosedForm with respect to every static mean and to the
 //   gyro angle of each of `turn_pieces` pieces of every turn, times the
@@ -42,6 +47,9 @@ struct BenchSettings {
   double roughness_deg = 1.5;
   double static_s = 60.0;
   double turn_s = 20.0;
+  // Each move between set-ups: with the statics and turns the timeline over
+  // which the bias instability is correlated.
+  double move_s = 10.0;
 };
 
 struct EvaluateOptions {
@@ -51,7 +59,8 @@ struct EvaluateOptions {
   double model_rate_hz = 20.0;  // sample rate of the noise-free campaigns (results do not depend on it)
   int turn_pieces = 6;      // pieces of a turn for the noise propagation
   bool joint = true;
-  bool closed_form = true;
+  // The closed-form methods to predict (empty: none).
+  std::vector<ClosedFormMethod> closed_form = {ClosedFormMethod::kSequential, ClosedFormMethod::kScalar};
 };
 
 struct ParamPrediction {
@@ -59,7 +68,7 @@ struct ParamPrediction {
   // Components (1-sigma, SI): white noise, bias instability, table
   // roughness, knowledge of g.
   double noise = 0.0, instability = 0.0, roughness = 0.0, gravity = 0.0;
-  std::string roughness_source;  // analytic, bound, simulated (closed form), or empty
+  std::string roughness_source;  // analytic or simulated (closed form), or empty
   bool observable = true;
   std::string reason;  // "needs ..." where not observable
 };

@@ -104,12 +104,72 @@ TEST(PlanEvaluate, WithoutPairsSequentialCannotEstimateAccAnglesJointKeepsThem) 
   }
 }
 
+TEST(GaussMarkov, MeanCovarianceMatchesTheDoubleIntegral) {
+  const double sigma = 2.0, tau = 30.0;
+  // Overlapping, nested, touching and distant intervals against a midpoint
+  // double sum of sigma^2 exp(-|t - s| / tau) over both, divided by T1 T2.
+  const double cases[][4] = {{0, 10, 0, 10}, {0, 10, 5, 40}, {0, 60, 20, 30}, {0, 10, 10, 20}, {0, 20, 200, 260}};
+  for (const auto& c : cases) {
+    const int n = 2000;
+    const double d1 = (c[1] - c[0]) / n, d2 = (c[3] - c[2]) / n;
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) sum += std::exp(-std::abs(c[0] + (i + 0.5) * d1 - c[2] - (j + 0.5) * d2) / tau);
+    }
+    const double numeric = sigma * sigma * sum / (n * n);
+    EXPECT_NEAR(GaussMarkovMeanCovariance(sigma, tau, c[0], c[1], c[2], c[3]), numeric, 1e-4 * numeric)
+        << c[0] << " " << c[1] << " " << c[2] << " " << c[3];
+  }
+  // The variance of one mean: 2 s^2 r (1 - r (1 - exp(-1 / r))), r = tau / T.
+  const double t = 60.0, r = tau / t;
+  EXPECT_NEAR(2.0 * sigma * sigma * r * (1.0 - r * (1.0 - std::exp(-1.0 / r))),
+              GaussMarkovMeanCovariance(sigma, tau, 0.0, t, 0.0, t), 1e-12);
+}
+
+// The joint instability part is the sandwich H cov H^T over the campaign's
+// timeline; two limits check it without a Monte Carlo.
+// * A bias nearly constant over the run (tau = 1e9 s): the truth holds the
+//   in-run mean, so the error is only the bias's wander over the ~1000 s run,
+//   sigma sqrt(2 L / tau) ~ 1.4e-3 sigma (an independent-per-static model
+//   would give ~sigma / sqrt(21), hundreds of times more).
+// * A bias far shorter than every static (tau = 0.01 s) is white noise of
+//   density sigma sqrt(2 tau); chosen equal to the unit's white noise, the
+//   sandwich is the accelerometers' part of the CRB. The accelerometer scale
+//   factors come from the statics' accelerometers alone: equal within 1 %.
+//   Elsewhere it can only be smaller (the gyros', the attitude priors' part
+//   is not in it; the truth's run mean absorbs part of the bias error).
+TEST(PlanEvaluate, JointInstabilityLimitsConstantBiasAndWhiteNoise) {
+  UnitSpec unit = NavUnit();
+  BenchSettings bench;
+  bench.static_s = 20.0;
+  bench.turn_s = 10.0;
+  EvaluateOptions o = Fast();
+  o.model_rate_hz = 10.0;
+  unit.bias_instability_acc_mps2 = 1e-5;
+  unit.bias_instability_gyro_radps = 1e-8;
+  unit.bias_tau_s = 1e9;
+  const MethodPrediction constant = PredictJoint(bench, unit, o);
+  for (int i = 0; i < kNumParams; ++i) {
+    EXPECT_LT(constant.params[i].instability, 1e-2 * constant.params[i].noise) << ParamTable()[i].name;
+  }
+  unit.bias_tau_s = 0.01;
+  unit.bias_instability_acc_mps2 = unit.noise.vrw_mps_sqrt_s() / std::sqrt(2.0 * unit.bias_tau_s);
+  unit.bias_instability_gyro_radps = 0.0;  // the scale factors' check needs only the accelerometers
+  const MethodPrediction white = PredictJoint(bench, unit, o);
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamPrediction& p = white.params[i];
+    const std::string name = ParamTable()[i].name;
+    EXPECT_LE(p.instability, p.noise * 1.01) << name;
+    if (name.rfind("acc_scale", 0) == 0) EXPECT_NEAR(p.instability / p.noise, 1.0, 0.01) << name;
+  }
+}
+
 TEST(PlanEvaluate, WithoutSeries1GyroScaleXAndMisalignXyGrowTenfoldAndAreNamed) {
   const UnitSpec unit = NavUnit();
   BenchSettings paper, no_s1;
   no_s1.plan = StandardPlan(StandardPlanVariant("no-series1"));
   EvaluateOptions o = Fast();
-  o.closed_form = false;
+  o.closed_form.clear();
   const MethodPrediction a = PredictJoint(paper, unit, o), b = PredictJoint(no_s1, unit, o);
   for (const char* name : {"gyro_scale_x", "gyro_misalign_xy"}) {
     const int i = Index(name);
@@ -138,6 +198,7 @@ TEST(PlanRequire, AnswerMeetsTargetsWhenEvaluated) {
   o.evaluate = Fast();
   o.roughness_grid_deg = {0.25, 0.5, 1.0, 2.0};
   o.max_static_s = 300.0;  // the targets need about a minute; keeps the search short
+  o.max_turn_s = 60.0;     // likewise: the closed-form check's cost grows with the turn samples
   o.evaluate.model_rate_hz = 10.0;
   const std::vector<MethodRequirement> reqs = RequireBench(DefaultPlan(), unit, target, 20.0, o);
   ASSERT_EQ(reqs.size(), 2u);
@@ -149,7 +210,12 @@ TEST(PlanRequire, AnswerMeetsTargetsWhenEvaluated) {
     bench.roughness_deg = r.roughness_deg;
     bench.static_s = r.static_s;
     bench.turn_s = r.turn_s;
-    const PlanEvaluation ev = EvaluatePlan(bench, unit, o.evaluate);
+    // Only the answer's method: the others are not what is checked.
+    EvaluateOptions eo = o.evaluate;
+    eo.joint = r.method == "joint";
+    if (eo.joint) eo.closed_form.clear();
+    else eo.closed_form = {ClosedFormMethod::kSequential};
+    const PlanEvaluation ev = EvaluatePlan(bench, unit, eo);
     const TargetCheck c = CheckTargets(*ev.Find(r.method, r.iteration), target);
     EXPECT_LE(c.ratio, 1.0) << r.method << " " << ParamTable()[c.param].name;
     EXPECT_FALSE(r.static_binding.empty());
