@@ -53,7 +53,7 @@ struct BenchSettings {
 };
 
 struct EvaluateOptions {
-  int cf_trials = 20;       // noise-free campaigns for the closed-form roughness part
+  int cf_trials = 200;      // noise-free campaigns for the closed-form roughness part (1/sqrt(2N) sampling error)
   int threads = 2;
   uint64_t seed = 1;
   double model_rate_hz = 20.0;  // sample rate of the noise-free campaigns (results do not depend on it)

@@ -22,7 +22,10 @@ DEFINE_string(target, "", "plan require: target.yaml (1-sigma targets per parame
 DEFINE_int32(monte_carlo, 0,
              "plan evaluate: also run N noisy simulated campaigns and compare the predicted sigmas with the "
              "RMS errors (0: no Monte Carlo)");
-DEFINE_int32(cf_trials, 20, "plan evaluate/require: noise-free campaigns for the closed-form roughness part");
+DEFINE_int32(cf_trials, 0,
+             "plan evaluate/require: noise-free campaigns for the closed-form roughness part, an RMS over N "
+             "table draws with relative sampling error 1/sqrt(2N) (0: 200 for evaluate, 5 %; 40 for require, "
+             "11 %, which evaluates ten roughnesses)");
 DEFINE_string(variant, "paper",
               "plan make: paper, no-pairs, no-series1, mirrored-pairs (A10-A12 added), double-attitudes (each set-up twice)");
 
@@ -39,11 +42,12 @@ namespace simucal::tools {
 
 namespace {
 
-EvaluateOptions EvaluateOptionsFromFlags() {
-  if (FLAGS_cf_trials < 2) throw InputError("--cf_trials must be at least 2");
+// default_cf_trials: when --cf_trials is 0.
+EvaluateOptions EvaluateOptionsFromFlags(int default_cf_trials) {
+  if (FLAGS_cf_trials == 1 || FLAGS_cf_trials < 0) throw InputError("--cf_trials must be 0 (default) or at least 2");
   if (FLAGS_threads < 1) throw InputError("--threads must be at least 1");
   EvaluateOptions o;
-  o.cf_trials = FLAGS_cf_trials;
+  o.cf_trials = FLAGS_cf_trials > 0 ? FLAGS_cf_trials : default_cf_trials;
   o.threads = FLAGS_threads;
   o.seed = FLAGS_seed;
   return o;
@@ -138,7 +142,7 @@ int RunPlanEvaluate() {
   if (!(bench.static_s > 0.0) || !(bench.turn_s > 0.0)) throw InputError("--static_s and --turn_s must be positive");
   if (FLAGS_monte_carlo < 0 || FLAGS_monte_carlo == 1) throw InputError("--monte_carlo must be 0 or at least 2");
   const auto start = std::chrono::steady_clock::now();
-  const PlanEvaluation ev = EvaluatePlan(bench, unit, EvaluateOptionsFromFlags(), &Progress);
+  const PlanEvaluation ev = EvaluatePlan(bench, unit, EvaluateOptionsFromFlags(200), &Progress);
   std::fputs(FormatPlanEvaluation(ev, unit).c_str(), stdout);
   std::printf("(%.1f s)\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   if (FLAGS_monte_carlo > 0) MonteCarlo(ev, bench, unit, FLAGS_monte_carlo);
@@ -155,7 +159,7 @@ int RunPlanRequire() {
   const TargetSpec target = ReadTargetYaml(FLAGS_target);
   if (!(FLAGS_turn_s > 0.0)) throw InputError("--turn_s must be positive");
   RequireOptions o;
-  o.evaluate = EvaluateOptionsFromFlags();
+  o.evaluate = EvaluateOptionsFromFlags(40);
   const std::vector<MethodRequirement> reqs = RequireBench(PlanFromFlags(), unit, target, FLAGS_turn_s, o, &Progress);
   std::fputs(FormatRequirements(reqs, target).c_str(), stdout);
   if (!FLAGS_out.empty()) {
