@@ -40,8 +40,7 @@ const SimulatedCampaign& Campaign(double rate_hz, double static_s = 60.0, int ru
 
 // The whole refit from samples in memory: one pass over the samples
 // (measurements), the closed-form start, the joint solve and covariance.
-void BM_JointRefit(benchmark::State& state) {
-  const SimulatedCampaign& c = Campaign(static_cast<double>(state.range(0)));
+void Refit(benchmark::State& state, const SimulatedCampaign& c) {
   const SimulatedRun& run = c.runs[0];
   for (auto _ : state) {
     const RunMeasurements m = ExtractMeasurements(run.log, run.segments, c.plan, "bench");
@@ -50,6 +49,8 @@ void BM_JointRefit(benchmark::State& state) {
   }
   state.counters["samples"] = static_cast<double>(run.log.size());
 }
+
+void BM_JointRefit(benchmark::State& state) { Refit(state, Campaign(static_cast<double>(state.range(0)))); }
 BENCHMARK(BM_JointRefit)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
 
 // The parts: the pass over the samples, the closed-form start, the solve.
@@ -124,14 +125,7 @@ BENCHMARK(BM_Covariance)->UseManualTime()->Unit(benchmark::kMillisecond);
 // How the refit grows with the log length: statics of 30 to 480 s at
 // 100 Hz (the pass over the samples grows, the solve does not).
 void BM_JointRefitLength(benchmark::State& state) {
-  const SimulatedCampaign& c = Campaign(100.0, static_cast<double>(state.range(0)));
-  const SimulatedRun& run = c.runs[0];
-  for (auto _ : state) {
-    const RunMeasurements m = ExtractMeasurements(run.log, run.segments, c.plan, "bench");
-    const JointRun r = CalibrateJoint(m, &c.plan, c.config, c.site, JointOptions{});
-    benchmark::DoNotOptimize(r.result.params.acc.bias[0]);
-  }
-  state.counters["samples"] = static_cast<double>(run.log.size());
+  Refit(state, Campaign(100.0, static_cast<double>(state.range(0))));
 }
 BENCHMARK(BM_JointRefitLength)->Arg(30)->Arg(60)->Arg(120)->Arg(240)->Arg(480)->Unit(benchmark::kMillisecond);
 
