@@ -107,11 +107,17 @@ void Stage2AccAngles(const RunMeasurements& data, const StaticSelection& sel, co
                      Triad* acc) {
   const double g = site.gravity_mps2;
   const int pair_axes[3][2] = {{0, 1}, {0, 2}, {1, 2}};
+  // The three angles are solved together: name every missing pair.
+  std::string missing;
+  for (int k = 0; k < 3; ++k) {
+    if (!sel.pair[k].empty()) continue;
+    missing += std::string(missing.empty() ? "" : ", ") + kAxisName[pair_axes[k][0]] + " and " +
+               kAxisName[pair_axes[k][1]];
+  }
+  if (!missing.empty()) throw InputError("plan: stage 2 needs the symmetric-pair statics of " + missing);
   double theta[3];
   for (int k = 0; k < 3; ++k) {
     const int p = pair_axes[k][0], q = pair_axes[k][1], r = 3 - p - q;
-    RequireNonEmpty(sel.pair[k], std::string("stage 2 needs the symmetric-pair static of ") +
-                                     kAxisName[p] + " and " + kAxisName[q]);
     double sum = 0.0;
     for (int i : sel.pair[k]) {
       // Stage-1-corrected readings of the three accelerometers.

@@ -175,7 +175,7 @@ TEST(ClosedFormTest, APlanWithoutSymmetricPairsCannotGiveTheAccelerometerAngles)
     CalibrateClosedForm(ClosedFormMethod::kSequential, c.measurements, plan, c.campaign.site, {});
     FAIL() << "no error";
   } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), ::testing::HasSubstr("stage 2 needs the symmetric-pair static of x' and y'"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("stage 2 needs the symmetric-pair statics of x' and y', x' and z', y' and z'"));
   }
 }
 
