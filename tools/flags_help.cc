@@ -35,7 +35,7 @@ const std::vector<Command>& Commands() {
       {"report",
        "calibrate a campaign (joint) and write a self-contained report.html with figures into --out (a folder)",
        "report_cmd.cc",
-       {"campaign", "out", "run", "threads", "iterations", "robust_loss"},
+       {"campaign", "out", "run", "threads", "iterations", "robust_loss", "pooled", "cache_dir"},
        &RunReportCommand},
       {"export", "write one run of a calibration as a Kalibr-style imu.yaml or a plain matrix-and-vector file",
        "export_cmd.cc", {"calibration", "out", "run"}, &RunExport},
