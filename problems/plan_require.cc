@@ -81,6 +81,7 @@ std::vector<MethodRequirement> RequireBench(const Plan& plan, const UnitSpec& un
     BenchSettings bench;
     bench.plan = plan;
     bench.turn_s = turn_s;
+    bench.move_s = options.move_s;
     bench.static_s = options.max_static_s;
     // predict(bench): the method's forward prediction.
     std::function<MethodPrediction(const BenchSettings&)> predict;

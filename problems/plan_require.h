@@ -28,6 +28,7 @@ struct RequireOptions {
   double min_static_s = 2.0, max_static_s = 1800.0;
   double min_turn_s = 5.0, max_turn_s = 120.0;
   double margin = 1.2;  // static duration answered = margin x the shortest that meets
+  double move_s = 10.0;  // moves between set-ups (the bias instability's timeline)
 };
 
 struct MethodRequirement {

@@ -63,7 +63,7 @@ const std::vector<Command>& Commands() {
       {"plan require",
        "the inverse problem: largest table roughness, shortest statics, longest turns that meet --target, "
        "per method, with the binding constraint",
-       "plan_cmd.cc", {"plan", "turn_s", "out", "threads", "seed"}, &RunPlanRequire},
+       "plan_cmd.cc", {"plan", "turn_s", "move_s", "out", "threads", "seed"}, &RunPlanRequire},
       {"plan make", "write a standard plan.yaml (--variant)", "plan_cmd.cc", {"out"}, &RunPlanMake},
   };
   return commands;

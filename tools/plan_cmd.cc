@@ -158,8 +158,10 @@ int RunPlanRequire() {
   if (FLAGS_target.empty()) throw InputError("--target is required (target.yaml: 1-sigma targets)");
   const TargetSpec target = ReadTargetYaml(FLAGS_target);
   if (!(FLAGS_turn_s > 0.0)) throw InputError("--turn_s must be positive");
+  if (!(FLAGS_move_s > 0.0)) throw InputError("--move_s must be positive");
   RequireOptions o;
   o.evaluate = EvaluateOptionsFromFlags(40);
+  o.move_s = FLAGS_move_s;
   const std::vector<MethodRequirement> reqs = RequireBench(PlanFromFlags(), unit, target, FLAGS_turn_s, o, &Progress);
   std::fputs(FormatRequirements(reqs, target).c_str(), stdout);
   if (!FLAGS_out.empty()) {
