@@ -594,6 +594,19 @@ TEST_F(IoTest, ImuCsvStreamedAcrossBuffers) {
               HasSubstr(Path("bad.csv") + ":" + std::to_string(line_of[bad]) + ": column 'gx': '"));
 }
 
+// A line longer than the 4 MiB buffer grows it: a 6 MB comment before the
+// header is skipped, and a 6 MB field is reported on its own line.
+TEST_F(IoTest, ImuCsvLineLongerThanTheBuffer) {
+  const std::string long_comment = "# " + std::string(6'000'000, 'c') + "\n";
+  Write("long.csv", long_comment + "t,gx,gy,gz,ax,ay,az\n1,0,0,0,0,0,9.8\n2,0,0,0,0,0,9.8\n");
+  const ImuLog log = ReadImuCsv(Path("long.csv"), OutputKind::kRate);
+  ASSERT_EQ(log.size(), 2u);
+  EXPECT_EQ(log.line[1], 4);
+  Write("field.csv", "t,gx,gy,gz,ax,ay,az\n1,0,0,0,0,0,9.8\n2," + std::string(6'000'000, '7') + "x,0,0,0,0,9.8\n");
+  EXPECT_THAT(ErrorOf([&] { ReadImuCsv(Path("field.csv"), OutputKind::kRate); }),
+              HasSubstr(Path("field.csv") + ":3: column 'gx': '777"));
+}
+
 TEST_F(IoTest, ImuCsvKindFromHeader) {
   WriteImuCsv(MakeLog(OutputKind::kIncrement, 10, 1), Path("inc.csv.gz"));
   WriteImuCsv(MakeLog(OutputKind::kRate, 10, 1), Path("rate.csv"));
