@@ -347,20 +347,6 @@ struct TurnKernel {
   Mat3<double> b = Mat3<double>::Zero();
 };
 
-Eigen::Matrix<double, 3, 9> GyroSensitivity(const Vec3<double>& v) {
-  Eigen::Matrix<double, 3, 9> d = Eigen::Matrix<double, 3, 9>::Zero();
-  d(0, 0) = v[0];
-  d(1, 1) = v[1];
-  d(2, 2) = v[2];
-  d(0, 3) = v[1];  // gam_xy
-  d(0, 4) = v[2];  // gam_xz
-  d(1, 5) = v[0];  // gam_yx
-  d(1, 6) = v[2];  // gam_yz
-  d(2, 7) = v[0];  // gam_zx
-  d(2, 8) = v[1];  // gam_zy
-  return d;
-}
-
 TurnKernel IntegrateTurn(const Step& step, const Mat3<double>& l0, const Mat3<double>& l1, const AnalyticScene& s) {
   // The realised rotation l1 l0^T about a fixed axis, turned the programmed
   // way and by the multiple of 2 pi nearest the programmed angle.

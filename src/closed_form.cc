@@ -145,6 +145,20 @@ void Stage2AccAngles(const RunMeasurements& data, const StaticSelection& sel, co
   acc->misalign[kZY] = std::asin(std::clamp(s, -1.0, 1.0));
 }
 
+Eigen::Matrix<double, 3, 9> GyroSensitivity(const Vec3<double>& v) {
+  Eigen::Matrix<double, 3, 9> d = Eigen::Matrix<double, 3, 9>::Zero();
+  d(0, 0) = v[0];
+  d(1, 1) = v[1];
+  d(2, 2) = v[2];
+  d(0, 3) = v[1];  // gam_xy
+  d(0, 4) = v[2];  // gam_xz
+  d(1, 5) = v[0];  // gam_yx
+  d(1, 6) = v[2];  // gam_yz
+  d(2, 7) = v[0];  // gam_zx
+  d(2, 8) = v[1];  // gam_zy
+  return d;
+}
+
 Eigen::Matrix<double, 1, 9> ScalarRow(const Vec3<double>& u, double g) {
   Eigen::Matrix<double, 1, 9> h;
   h << u[0] * u[0], u[1] * u[1], u[2] * u[2], u[0] * u[1], u[0] * u[2], u[1] * u[2], u[0] / g, u[1] / g, u[2] / g;
@@ -242,21 +256,11 @@ void Stage4GyroIndirect(const RunMeasurements& data, const Plan& plan, const Sit
     // B_k the body factor at the middle of sample k.
     StrapdownIntegrator<double> integ;
     Eigen::Matrix<double, 3, 9> body_sum = Eigen::Matrix<double, 3, 9>::Zero();
-    Eigen::Matrix<double, 3, 9> d = Eigen::Matrix<double, 3, 9>::Zero();
     for (size_t k = 0; k < turn.dtheta.size(); ++k) {
       const Vec3<double> v = turn.dtheta[k] - gyro->bias * turn.dt_s[k];
       const Mat3<double> mid = integ.body() * ExpSO3<double>(0.5 * v);
       integ.Add(v, turn.dt_s[k]);
-      d(0, 0) = v[0];
-      d(1, 1) = v[1];
-      d(2, 2) = v[2];
-      d(0, 3) = v[1];  // gam_xy
-      d(0, 4) = v[2];  // gam_xz
-      d(1, 5) = v[0];  // gam_yx
-      d(1, 6) = v[2];  // gam_yz
-      d(2, 7) = v[0];  // gam_zx
-      d(2, 8) = v[1];  // gam_zy
-      body_sum += mid * d;
+      body_sum += mid * GyroSensitivity(v);
     }
     const Eigen::Matrix<double, 3, 9> sens =
         -(ExpSO3<double>(-omega_n * integ.elapsed_s()) * l0) * body_sum;

@@ -106,6 +106,11 @@ Eigen::Matrix<double, 1, 9> ScalarRow(const Vec3<double>& u, double g);
 Eigen::Matrix<double, 9, 1> ScalarVector(const Triad& acc);
 Triad TriadFromScalar(const Eigen::Matrix<double, 9, 1>& x);
 
+// Stage 4's unknowns theta = (kG_x, kG_y, kG_z, gam_xy, gam_xz, gam_yx,
+// gam_yz, gam_zx, gam_zy) and the first-order change of the gyro reading of
+// a body rate (or increment) v: D(v) theta (method.md (P1)).
+Eigen::Matrix<double, 3, 9> GyroSensitivity(const Vec3<double>& v);
+
 // Scalar method (P12)-(P13): all nine accelerometer parameters.
 void ScalarAcc(const RunMeasurements& data, const StaticSelection& sel, const Plan& plan,
                const Site& site, bool programmed, Triad* acc);
