@@ -26,18 +26,15 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // the g the simulated unit senses.
 SimulatedCampaign NoiseFreeCampaign(const BenchSettings& bench, const UnitSpec& unit,
                                     const EvaluateOptions& options, double static_s, double g_true) {
-  SimulatorOptions so;
+  SimulatorOptions so = SimulatorOptionsFor(bench, unit);
+  const SimulatorOptions defaults;
   so.seed = options.seed;
-  so.plan = bench.plan;
   so.noise = NoiseSpec{};
+  so.bias_instability_acc_mps2 = defaults.bias_instability_acc_mps2;
+  so.bias_instability_gyro_radps = defaults.bias_instability_gyro_radps;
+  so.bias_tau_s = defaults.bias_tau_s;
   so.rate_hz = options.model_rate_hz;
   so.static_s = static_s;
-  so.turn_s = bench.turn_s;
-  so.move_s = bench.move_s;
-  so.roughness_deg = bench.roughness_deg;
-  so.magnitudes = unit.expected;
-  so.latitude_deg = unit.latitude_deg;
-  so.height_m = unit.height_m;
   so.gravity_mps2 = g_true;
   return Simulate(so);
 }
@@ -182,6 +179,25 @@ void FlagAboveExpected(const UnitSpec& unit, std::array<ParamPrediction, kNumPar
 }
 
 }  // namespace
+
+SimulatorOptions SimulatorOptionsFor(const BenchSettings& bench, const UnitSpec& unit) {
+  SimulatorOptions so;
+  so.plan = bench.plan;
+  so.roughness_deg = bench.roughness_deg;
+  so.static_s = bench.static_s;
+  so.turn_s = bench.turn_s;
+  so.move_s = bench.move_s;
+  so.rate_hz = unit.rate_hz;
+  so.noise = unit.noise;
+  so.magnitudes = unit.expected;
+  so.bias_instability_acc_mps2 = unit.bias_instability_acc_mps2;
+  so.bias_instability_gyro_radps = unit.bias_instability_gyro_radps;
+  so.bias_tau_s = unit.bias_tau_s;
+  so.latitude_deg = unit.latitude_deg;
+  so.height_m = unit.height_m;
+  so.gravity_mps2 = unit.gravity_mps2;
+  return so;
+}
 
 std::string MethodPrediction::label() const {
   return iteration == 0 ? method : method + " it" + std::to_string(iteration);

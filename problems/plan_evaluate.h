@@ -36,6 +36,7 @@
 
 #include "src/closed_form.h"
 #include "src/plan.h"
+#include "src/simulator.h"
 #include "src/unit_spec.h"
 
 namespace simucal {
@@ -91,6 +92,12 @@ using Progress = std::function<void(const std::string&)>;
 
 PlanEvaluation EvaluatePlan(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options,
                             const Progress& progress = {});
+
+// The simulated campaign the bench and the unit describe: plan, table,
+// durations, the unit's noise, bias instability, magnitudes, rate and site.
+// The prediction's noise-free campaigns and its Monte Carlo check both
+// start from it, so they simulate the same bench.
+SimulatorOptions SimulatorOptionsFor(const BenchSettings& bench, const UnitSpec& unit);
 
 // The parts, for the inverse problem (problems/plan_require.h).
 // The joint CRB at one bench setting.

@@ -8,6 +8,13 @@
 
 namespace simucal {
 
+double Rms(const std::vector<double>& v) {
+  if (v.empty()) return 0.0;
+  double s = 0.0;
+  for (double x : v) s += x * x;
+  return std::sqrt(s / static_cast<double>(v.size()));
+}
+
 double ChiSquareUpperTail(double x, int k) {
   // Q(k/2, x/2): the regularised upper incomplete gamma function, by its
   // series below a + 1 and its continued fraction above (Numerical Recipes).

@@ -10,6 +10,7 @@
 
 #include "problems/joint_study.h"
 #include "src/error.h"
+#include "src/run_stats.h"
 #include "src/io/file_util.h"
 #include "src/units.h"
 #include "tools/commands.h"
@@ -23,16 +24,6 @@ DECLARE_int32(trials);
 DECLARE_string(csv);
 
 namespace simucal::tools {
-
-namespace {
-
-double Rms(const std::vector<double>& v) {
-  double s = 0.0;
-  for (double x : v) s += x * x;
-  return std::sqrt(s / v.size());
-}
-
-}  // namespace
 
 int RunConsistency() {
   if (FLAGS_trials < 2) throw InputError("--trials must be at least 2");

@@ -11,6 +11,7 @@
 #include "problems/plan_evaluate.h"
 #include "problems/plan_require.h"
 #include "src/error.h"
+#include "src/run_stats.h"
 #include "src/io/campaign_io.h"
 #include "src/io/file_util.h"
 #include "src/plan_make.h"
@@ -62,12 +63,6 @@ Plan PlanFromFlags() { return FLAGS_plan.empty() ? DefaultPlan() : ReadPlanYaml(
 
 void Progress(const std::string& what) { std::fprintf(stderr, "%s ...\n", what.c_str()); }
 
-double Rms(const std::vector<double>& v) {
-  double s = 0.0;
-  for (double x : v) s += x * x;
-  return std::sqrt(s / v.size());
-}
-
 // Predicted sigma against the RMS error of N noisy simulated campaigns.
 void MonteCarlo(const PlanEvaluation& ev, const BenchSettings& bench, const UnitSpec& unit, int n) {
   JointStudyOptions o;
@@ -75,21 +70,7 @@ void MonteCarlo(const PlanEvaluation& ev, const BenchSettings& bench, const Unit
   o.threads = FLAGS_threads;
   o.seed = FLAGS_seed;
   o.closed_form_iterations = 2;
-  SimulatorOptions& so = o.simulator;
-  so.plan = bench.plan;
-  so.roughness_deg = bench.roughness_deg;
-  so.static_s = bench.static_s;
-  so.turn_s = bench.turn_s;
-  so.move_s = bench.move_s;
-  so.rate_hz = unit.rate_hz;
-  so.noise = unit.noise;
-  so.magnitudes = unit.expected;
-  so.bias_instability_acc_mps2 = unit.bias_instability_acc_mps2;
-  so.bias_instability_gyro_radps = unit.bias_instability_gyro_radps;
-  so.bias_tau_s = unit.bias_tau_s;
-  so.latitude_deg = unit.latitude_deg;
-  so.height_m = unit.height_m;
-  so.gravity_mps2 = unit.gravity_mps2;
+  o.simulator = SimulatorOptionsFor(bench, unit);
   const std::vector<JointTrial> trials = RunJointStudy(o, [](int done, int total) {
     if (done % 50 == 0 || done == total) std::fprintf(stderr, "\r%d/%d campaigns", done, total);
   });
