@@ -160,7 +160,9 @@ TEST(PlanEvaluate, JointInstabilityLimitsConstantBiasAndWhiteNoise) {
     const ParamPrediction& p = white.params[i];
     const std::string name = ParamTable()[i].name;
     EXPECT_LE(p.instability, p.noise * 1.01) << name;
-    if (name.rfind("acc_scale", 0) == 0) EXPECT_NEAR(p.instability / p.noise, 1.0, 0.01) << name;
+    if (name.rfind("acc_scale", 0) == 0) {
+      EXPECT_NEAR(p.instability / p.noise, 1.0, 0.01) << name;
+    }
   }
 }
 
