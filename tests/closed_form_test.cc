@@ -21,19 +21,6 @@ SimulatorOptions NoiseFree(double roughness_deg, uint64_t seed) {
   return o;
 }
 
-struct Case {
-  SimulatedCampaign campaign;
-  RunMeasurements measurements;
-  const Params& truth() const { return campaign.runs[0].truth.params; }
-};
-
-Case Make(const SimulatorOptions& o) {
-  Case c{Simulate(o), {}};
-  const SimulatedRun& run = c.campaign.runs[0];
-  c.measurements = ExtractMeasurements(run.log, run.segments, c.campaign.plan, "sim");
-  return c;
-}
-
 // 1-sigma noise of each parameter on the default navigation-grade campaign
 // (ARW 0.005 deg/sqrt(h), VRW 0.01 m/s/sqrt(h), 60 s statics, 20 s turns),
 // by first-order propagation: a bias from the mean of an up and a down

@@ -18,6 +18,7 @@
 #include "src/simulator.h"
 #include "src/strapdown.h"
 #include "src/turn_preintegration.h"
+#include "tests/test_campaigns.h"
 
 namespace simucal {
 namespace {
@@ -32,20 +33,8 @@ SimulatorOptions Short(uint64_t seed) {
   return o;
 }
 
-struct Case {
-  SimulatedCampaign campaign;
-  RunMeasurements m;
-  const Params& truth() const { return campaign.runs[0].truth.params; }
-};
-
-Case Make(const SimulatorOptions& o) {
-  Case c{Simulate(o), {}};
-  c.m = ExtractMeasurements(c.campaign.runs[0].log, c.campaign.runs[0].segments, c.campaign.plan, "sim");
-  return c;
-}
-
 JointRun SolveCase(const Case& c, const JointOptions& opt = {}) {
-  return CalibrateJoint(c.m, &c.campaign.plan, c.campaign.config, c.campaign.site, opt);
+  return CalibrateJoint(c.measurements, &c.campaign.plan, c.campaign.config, c.campaign.site, opt);
 }
 
 // Checks a cost function's Jacobians against numeric differentiation, with
@@ -109,7 +98,7 @@ TEST(JointFunctorTest, JacobiansAgreeWithNumericDifferentiation) {
 
 TEST(PreintegrationTest, FirstOrderCorrectionMatchesReintegration) {
   const Case c = Make(Short(5));
-  const TurnMeasurement& turn = c.m.turns[0];
+  const TurnMeasurement& turn = c.measurements.turns[0];
   const Triad& truth = c.truth().gyro;
   const PreintegratedTurn at_zero = Preintegrate(turn, Triad{});
   const PreintegratedTurn at_truth = Preintegrate(turn, truth);

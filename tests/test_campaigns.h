@@ -3,6 +3,7 @@
 
 #include <cstdint>
 
+#include "src/measurements.h"
 #include "src/simulator.h"
 
 namespace simucal {
@@ -19,6 +20,20 @@ inline SimulatorOptions NoiseFreeShort(double roughness_deg, uint64_t seed) {
   o.noise = NoiseSpec{};
   o.roughness_deg = roughness_deg;
   return o;
+}
+
+// A simulated campaign and the measurements of its first run.
+struct Case {
+  SimulatedCampaign campaign;
+  RunMeasurements measurements;
+  const Params& truth() const { return campaign.runs[0].truth.params; }
+};
+
+inline Case Make(const SimulatorOptions& o) {
+  Case c{Simulate(o), {}};
+  const SimulatedRun& run = c.campaign.runs[0];
+  c.measurements = ExtractMeasurements(run.log, run.segments, c.campaign.plan, "sim");
+  return c;
 }
 
 }  // namespace simucal
