@@ -95,7 +95,8 @@ if(SIMUCAL_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
-  # Every test binary built is registered: one helper for all of them.
+  # Every test binary built is registered: one helper for all of them. Each
+  # may run the simucal binary (SIMUCAL_BINARY), so each is built after it.
   function(simucal_test name)
     add_executable(${name} ${ARGN})
     target_link_libraries(${name} PRIVATE simucal_problems simucal_core GTest::gtest GTest::gmock GTest::gtest_main
@@ -103,6 +104,7 @@ if(SIMUCAL_BUILD_TESTS)
     target_compile_definitions(${name} PRIVATE
       SIMUCAL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
       SIMUCAL_BINARY="$<TARGET_FILE:simucal>")
+    add_dependencies(${name} simucal)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
   endfunction()
 
@@ -119,14 +121,10 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(units_test tests/units_test.cc)
   simucal_test(handheld_test tests/handheld_test.cc)
   simucal_test(cli_test tests/cli_test.cc)
-  add_dependencies(cli_test simucal)
   simucal_test(report_test tests/report_test.cc)
-  add_dependencies(report_test simucal)
   simucal_test(export_test tests/export_test.cc)
-  add_dependencies(export_test simucal)
   target_link_libraries(export_test PRIVATE yaml-cpp)
   simucal_test(plan_design_test tests/plan_design_test.cc)
-  add_dependencies(plan_design_test simucal)
 endif()
 
 if(SIMUCAL_BUILD_BENCH)
