@@ -23,42 +23,49 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 
-# src/: the model, frames, I/O, closed-form methods, simulator. No Ceres here.
+# src/: the library, one folder a layer (docs/design.md "Layers"): base,
+# model, plan, data (with io/), sim, methods, report. No Ceres problems here.
 add_library(simucal_core STATIC
-  src/params.cc
-  src/frames.cc
-  src/earth.cc
-  src/plan.cc
-  src/campaign.cc
-  src/simulator.cc
-  src/measurements.cc
-  src/segmentation.cc
-  src/sensor_units.cc
-  src/closed_form.cc
-  src/analytic_errors.cc
-  src/study.cc
-  src/report.cc
-  src/report_summary.cc
-  src/export.cc
-  src/run_stats.cc
-  src/turn_preintegration.cc
-  src/io/campaign_yaml.cc
-  src/io/imu_csv.cc
-  src/io/imu_cache.cc
-  src/io/segments_csv.cc
-  src/io/truth_json.cc
-  src/io/campaign_dir.cc
-  src/io/imutk_import.cc
-  src/io/file_util.cc
-  src/plan_make.cc
-  src/unit_spec.cc
-  src/io/unit_yaml.cc
+  src/model/params.cc
+  src/model/frames.cc
+  src/model/earth.cc
+  src/plan/plan.cc
+  src/plan/plan_make.cc
+  src/data/campaign.cc
+  src/data/measurements.cc
+  src/data/segmentation.cc
+  src/data/sensor_units.cc
+  src/data/unit_spec.cc
+  src/data/io/campaign_dir.cc
+  src/data/io/campaign_yaml.cc
+  src/data/io/file_util.cc
+  src/data/io/imu_cache.cc
+  src/data/io/imu_csv.cc
+  src/data/io/imutk_import.cc
+  src/data/io/segments_csv.cc
+  src/data/io/truth_json.cc
+  src/data/io/unit_yaml.cc
+  src/sim/simulator.cc
+  src/methods/closed_form.cc
+  src/methods/analytic_errors.cc
+  src/methods/study.cc
+  src/report/report.cc
+  src/report/report_summary.cc
+  src/report/export.cc
+  src/report/run_stats.cc
 )
 target_include_directories(simucal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(simucal_core PUBLIC Eigen3::Eigen glog::glog Ceres::ceres
+target_link_libraries(simucal_core PUBLIC Eigen3::Eigen glog::glog Threads::Threads
   PRIVATE yaml-cpp nlohmann_json::nlohmann_json ZLIB::ZLIB)
 
-# cost_functions/ (header-only functors) and problems/: the joint estimator.
+# cost_functions/: one autodiff functor per measurement type (headers) and
+# the preintegration of a turn they consume.
+add_library(simucal_cost_functions STATIC
+  cost_functions/turn_preintegration.cc
+)
+target_link_libraries(simucal_cost_functions PUBLIC simucal_core Ceres::ceres)
+
+# problems/: the Ceres problems built from a campaign, and their covariance.
 # One translation unit per heavy autodiff instantiation keeps builds parallel.
 add_library(simucal_problems STATIC
   problems/joint_problem.cc
@@ -67,7 +74,7 @@ add_library(simucal_problems STATIC
   problems/plan_evaluate.cc
   problems/plan_require.cc
 )
-target_link_libraries(simucal_problems PUBLIC simucal_core Ceres::ceres Threads::Threads)
+target_link_libraries(simucal_problems PUBLIC simucal_cost_functions simucal_core Ceres::ceres Threads::Threads)
 
 # tools/: the command line; the only place that reads flags.
 add_executable(simucal
@@ -108,23 +115,23 @@ if(SIMUCAL_BUILD_TESTS)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
   endfunction()
 
-  simucal_test(model_test tests/model_test.cc)
-  simucal_test(plan_test tests/plan_test.cc)
-  simucal_test(simulator_test tests/simulator_test.cc)
-  simucal_test(io_test tests/io_test.cc)
-  simucal_test(closed_form_test tests/closed_form_test.cc)
-  simucal_test(segmentation_test tests/segmentation_test.cc)
-  simucal_test(analytic_errors_test tests/analytic_errors_test.cc)
-  simucal_test(study_test tests/study_test.cc)
-  simucal_test(joint_test tests/joint_test.cc)
-  simucal_test(dataset_test tests/dataset_test.cc)
-  simucal_test(units_test tests/units_test.cc)
-  simucal_test(handheld_test tests/handheld_test.cc)
-  simucal_test(cli_test tests/cli_test.cc)
-  simucal_test(report_test tests/report_test.cc)
-  simucal_test(export_test tests/export_test.cc)
+  simucal_test(model_test tests/model/model_test.cc)
+  simucal_test(plan_test tests/plan/plan_test.cc)
+  simucal_test(simulator_test tests/sim/simulator_test.cc)
+  simucal_test(io_test tests/data/io_test.cc)
+  simucal_test(closed_form_test tests/methods/closed_form_test.cc)
+  simucal_test(segmentation_test tests/data/segmentation_test.cc)
+  simucal_test(analytic_errors_test tests/methods/analytic_errors_test.cc)
+  simucal_test(study_test tests/methods/study_test.cc)
+  simucal_test(joint_test tests/problems/joint_test.cc)
+  simucal_test(dataset_test tests/tools/dataset_test.cc)
+  simucal_test(units_test tests/data/units_test.cc)
+  simucal_test(handheld_test tests/problems/handheld_test.cc)
+  simucal_test(cli_test tests/tools/cli_test.cc)
+  simucal_test(report_test tests/tools/report_test.cc)
+  simucal_test(export_test tests/tools/export_test.cc)
   target_link_libraries(export_test PRIVATE yaml-cpp)
-  simucal_test(plan_design_test tests/plan_design_test.cc)
+  simucal_test(plan_design_test tests/problems/plan_design_test.cc)
 endif()
 
 if(SIMUCAL_BUILD_BENCH)

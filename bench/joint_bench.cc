@@ -13,10 +13,10 @@
 
 #include "problems/joint_calibration.h"
 #include "problems/joint_study.h"
-#include "src/closed_form.h"
-#include "src/io/campaign_io.h"
-#include "src/segmentation.h"
-#include "src/simulator.h"
+#include "src/methods/closed_form.h"
+#include "src/data/io/campaign_io.h"
+#include "src/data/segmentation.h"
+#include "src/sim/simulator.h"
 
 namespace simucal {
 namespace {

@@ -6,7 +6,7 @@
 
 #include <ceres/rotation.h>
 
-#include "src/params.h"
+#include "src/model/params.h"
 
 namespace simucal {
 

@@ -9,7 +9,7 @@
 #include <ceres/autodiff_cost_function.h>
 
 #include "cost_functions/rotation.h"
-#include "src/sensor_model.h"
+#include "src/model/sensor_model.h"
 
 namespace simucal {
 

@@ -11,8 +11,8 @@
 #include <ceres/autodiff_cost_function.h>
 
 #include "cost_functions/rotation.h"
-#include "src/turn_preintegration.h"
-#include "src/frames.h"
+#include "cost_functions/turn_preintegration.h"
+#include "src/model/frames.h"
 
 namespace simucal {
 

@@ -47,17 +47,17 @@ add_link_options(${sanitize})
 # The readers and what they link against, with coverage for the fuzzer.
 # Not campaign_dir.cc: LoadCampaign only combines these readers.
 add_library(simucal_readers STATIC
-  ${SIMUCAL_ROOT}/src/io/campaign_yaml.cc
-  ${SIMUCAL_ROOT}/src/io/file_util.cc
-  ${SIMUCAL_ROOT}/src/io/imu_csv.cc
-  ${SIMUCAL_ROOT}/src/io/segments_csv.cc
-  ${SIMUCAL_ROOT}/src/io/truth_json.cc
-  ${SIMUCAL_ROOT}/src/campaign.cc
-  ${SIMUCAL_ROOT}/src/earth.cc
-  ${SIMUCAL_ROOT}/src/frames.cc
-  ${SIMUCAL_ROOT}/src/params.cc
-  ${SIMUCAL_ROOT}/src/plan.cc
-  ${SIMUCAL_ROOT}/src/plan_make.cc
+  ${SIMUCAL_ROOT}/src/data/io/campaign_yaml.cc
+  ${SIMUCAL_ROOT}/src/data/io/file_util.cc
+  ${SIMUCAL_ROOT}/src/data/io/imu_csv.cc
+  ${SIMUCAL_ROOT}/src/data/io/segments_csv.cc
+  ${SIMUCAL_ROOT}/src/data/io/truth_json.cc
+  ${SIMUCAL_ROOT}/src/data/campaign.cc
+  ${SIMUCAL_ROOT}/src/model/earth.cc
+  ${SIMUCAL_ROOT}/src/model/frames.cc
+  ${SIMUCAL_ROOT}/src/model/params.cc
+  ${SIMUCAL_ROOT}/src/plan/plan.cc
+  ${SIMUCAL_ROOT}/src/plan/plan_make.cc
 )
 target_compile_options(simucal_readers PRIVATE -fsanitize=fuzzer-no-link)
 target_include_directories(simucal_readers PUBLIC ${SIMUCAL_ROOT})

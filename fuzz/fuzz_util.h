@@ -21,8 +21,8 @@
 
 #include <glog/logging.h>
 
-#include "src/error.h"
-#include "src/io/file_util.h"
+#include "src/base/error.h"
+#include "src/data/io/file_util.h"
 
 namespace simucal {
 

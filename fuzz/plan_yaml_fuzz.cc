@@ -8,7 +8,7 @@
 #include <glog/logging.h>
 
 #include "fuzz/fuzz_util.h"
-#include "src/io/campaign_io.h"
+#include "src/data/io/campaign_io.h"
 
 namespace simucal {
 namespace {

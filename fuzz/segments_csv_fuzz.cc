@@ -9,7 +9,7 @@
 #include <glog/logging.h>
 
 #include "fuzz/fuzz_util.h"
-#include "src/io/campaign_io.h"
+#include "src/data/io/campaign_io.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace simucal;

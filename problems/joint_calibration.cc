@@ -4,10 +4,10 @@
 #include <cmath>
 #include <cstdio>
 
-#include "src/closed_form.h"
-#include "src/error.h"
-#include "src/sensor_model.h"
-#include "src/strapdown.h"
+#include "src/methods/closed_form.h"
+#include "src/base/error.h"
+#include "src/model/sensor_model.h"
+#include "src/model/strapdown.h"
 
 namespace simucal {
 

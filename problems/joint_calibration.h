@@ -5,9 +5,9 @@
 #include <string>
 
 #include "problems/joint_problem.h"
-#include "src/campaign.h"
-#include "src/measurements.h"
-#include "src/report.h"
+#include "src/data/campaign.h"
+#include "src/data/measurements.h"
+#include "src/report/report.h"
 
 namespace simucal {
 

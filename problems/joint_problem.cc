@@ -14,10 +14,10 @@
 #include "cost_functions/static_cost.h"
 #include "cost_functions/turn_cost.h"
 #include "cost_functions/yaw_gauge_cost.h"
-#include "src/error.h"
-#include "src/frames.h"
-#include "src/sensor_model.h"
-#include "src/turn_preintegration.h"
+#include "src/base/error.h"
+#include "src/model/frames.h"
+#include "src/model/sensor_model.h"
+#include "cost_functions/turn_preintegration.h"
 
 namespace simucal {
 
@@ -334,7 +334,7 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
 
   // Covariance of each run's 21 parameters (and attitudes on request), in
   // the block order [acc bias, acc rest, gyro bias, gyro rest] that is
-  // ParamTable() order (src/params.h).
+  // ParamTable() order (src/model/params.h).
   const auto cov_start = std::chrono::steady_clock::now();
   std::vector<double*> all_blocks;
   std::vector<int> first_column(n_runs);  // column of each run's acc bias in the Jacobian

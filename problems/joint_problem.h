@@ -20,10 +20,10 @@
 
 #include <Eigen/Core>
 
-#include "src/campaign.h"
-#include "src/measurements.h"
-#include "src/params.h"
-#include "src/plan.h"
+#include "src/data/campaign.h"
+#include "src/data/measurements.h"
+#include "src/model/params.h"
+#include "src/plan/plan.h"
 
 namespace simucal {
 

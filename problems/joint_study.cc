@@ -4,10 +4,10 @@
 #include <Eigen/Cholesky>
 
 #include "problems/joint_calibration.h"
-#include "src/closed_form.h"
-#include "src/parallel.h"
-#include "src/random.h"
-#include "src/sensor_model.h"
+#include "src/methods/closed_form.h"
+#include "src/base/parallel.h"
+#include "src/sim/random.h"
+#include "src/model/sensor_model.h"
 
 namespace simucal {
 

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "problems/joint_problem.h"
-#include "src/simulator.h"
+#include "src/sim/simulator.h"
 
 namespace simucal {
 

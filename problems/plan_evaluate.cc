@@ -8,13 +8,13 @@
 #include <nlohmann/json.hpp>
 
 #include "problems/joint_problem.h"
-#include "src/error.h"
-#include "src/measurements.h"
-#include "src/parallel.h"
-#include "src/sensor_model.h"
-#include "src/simulator.h"
-#include "src/study.h"
-#include "src/units.h"
+#include "src/base/error.h"
+#include "src/data/measurements.h"
+#include "src/base/parallel.h"
+#include "src/model/sensor_model.h"
+#include "src/sim/simulator.h"
+#include "src/methods/study.h"
+#include "src/model/units.h"
 
 namespace simucal {
 

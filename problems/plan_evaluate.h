@@ -1,5 +1,5 @@
 // Predicted accuracy of a calibration plan (issue: designing a campaign,
-// item 1): for a plan, a unit specification (src/unit_spec.h) and a
+// item 1): for a plan, a unit specification (src/data/unit_spec.h) and a
 // table, the 1-sigma of every parameter for each method, split into its
 // sources, without a Monte Carlo:
 //
@@ -12,7 +12,7 @@
 //   the turns' mean gyro bias, cov that of the Gauss-Markov bias errors of
 //   those summaries over the campaign's timeline.
 // * sequential and scalar, iterations 1 and 2: the table's roughness by the
-//   closed-form study (src/study.h) at that roughness, RMS over seeded
+//   closed-form study (src/methods/study.h) at that roughness, RMS over seeded
 //   noise-free campaigns of the analytic relations (PredictClosedForm), or
 //   of the simulated error where no first-order relation exists (none, or
 //   only a bound on |error|, which is not an RMS); the noise by linear
@@ -34,10 +34,11 @@
 
 #include <Eigen/Core>
 
-#include "src/closed_form.h"
-#include "src/plan.h"
-#include "src/simulator.h"
-#include "src/unit_spec.h"
+#include "src/methods/closed_form.h"
+#include "src/plan/plan.h"
+#include "src/plan/plan_make.h"
+#include "src/sim/simulator.h"
+#include "src/data/unit_spec.h"
 
 namespace simucal {
 

@@ -7,7 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "src/units.h"
+#include "src/model/units.h"
 
 namespace simucal {
 

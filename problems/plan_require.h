@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "problems/plan_evaluate.h"
-#include "src/unit_spec.h"
+#include "src/data/unit_spec.h"
 
 namespace simucal {
 

@@ -3,8 +3,8 @@
 
 #include <cstdint>
 
-#include "src/measurements.h"
-#include "src/simulator.h"
+#include "src/data/measurements.h"
+#include "src/sim/simulator.h"
 
 namespace simucal {
 

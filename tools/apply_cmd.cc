@@ -9,10 +9,10 @@
 
 #include <gflags/gflags.h>
 
-#include "src/error.h"
-#include "src/io/campaign_io.h"
-#include "src/report.h"
-#include "src/sensor_model.h"
+#include "src/base/error.h"
+#include "src/data/io/campaign_io.h"
+#include "src/report/report.h"
+#include "src/model/sensor_model.h"
 #include "tools/commands.h"
 
 DEFINE_string(in, "", "imu.csv (or .gz) to correct, in SI units, rate or increment (required)");

@@ -9,19 +9,19 @@
 #include <gflags/gflags.h>
 
 #include "problems/joint_calibration.h"
-#include "src/closed_form.h"
-#include "src/error.h"
-#include "src/io/campaign_io.h"
-#include "src/io/file_util.h"
-#include "src/measurements.h"
+#include "src/methods/closed_form.h"
+#include "src/base/error.h"
+#include "src/data/io/campaign_io.h"
+#include "src/data/io/file_util.h"
+#include "src/data/measurements.h"
 #include <cmath>
-#include "src/parallel.h"
-#include "src/report.h"
-#include "src/run_stats.h"
-#include "src/segmentation.h"
-#include "src/sensor_units.h"
-#include "src/units.h"
-#include "src/sensor_model.h"
+#include "src/base/parallel.h"
+#include "src/report/report.h"
+#include "src/report/run_stats.h"
+#include "src/data/segmentation.h"
+#include "src/data/sensor_units.h"
+#include "src/model/units.h"
+#include "src/model/sensor_model.h"
 #include "tools/commands.h"
 
 DEFINE_string(method, "joint", "joint (the Ceres batch estimator, with sigmas) | sequential | scalar (the paper's closed-form methods)");

@@ -5,10 +5,10 @@
 #include <string>
 #include <vector>
 
-#include "src/io/campaign_io.h"
-#include "src/report.h"
-#include "src/segmentation.h"
-#include "src/simulator.h"
+#include "src/data/io/campaign_io.h"
+#include "src/report/report.h"
+#include "src/data/segmentation.h"
+#include "src/sim/simulator.h"
 
 namespace simucal::tools {
 

@@ -5,7 +5,7 @@
 
 #include <gflags/gflags.h>
 
-#include "src/io/campaign_io.h"
+#include "src/data/io/campaign_io.h"
 #include "tools/commands.h"
 
 DEFINE_string(out, "",

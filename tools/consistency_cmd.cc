@@ -9,10 +9,10 @@
 #include <gflags/gflags.h>
 
 #include "problems/joint_study.h"
-#include "src/error.h"
-#include "src/run_stats.h"
-#include "src/io/file_util.h"
-#include "src/units.h"
+#include "src/base/error.h"
+#include "src/report/run_stats.h"
+#include "src/data/io/file_util.h"
+#include "src/model/units.h"
 #include "tools/commands.h"
 
 DEFINE_int32(cf_iterations, 4, "closed-form iterations for the convergence table");

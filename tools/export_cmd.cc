@@ -1,15 +1,15 @@
 // simucal export: one run of a calibration in the formats other tools
-// read: a Kalibr-style imu.yaml (src/export.h says how the models differ)
+// read: a Kalibr-style imu.yaml (src/report/export.h says how the models differ)
 // or a plain matrix-and-vector file.
 #include <cstdio>
 #include <string>
 
 #include <gflags/gflags.h>
 
-#include "src/error.h"
-#include "src/export.h"
-#include "src/io/file_util.h"
-#include "src/report.h"
+#include "src/base/error.h"
+#include "src/report/export.h"
+#include "src/data/io/file_util.h"
+#include "src/report/report.h"
 #include "tools/commands.h"
 
 DEFINE_string(format, "", "kalibr (Kalibr-style imu.yaml) | matrix (A, A^-1 and b per triad, plain text) (required)");

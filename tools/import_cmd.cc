@@ -5,9 +5,9 @@
 
 #include <gflags/gflags.h>
 
-#include "src/error.h"
-#include "src/io/campaign_io.h"
-#include "src/io/imutk_import.h"
+#include "src/base/error.h"
+#include "src/data/io/campaign_io.h"
+#include "src/data/io/imutk_import.h"
 #include "tools/commands.h"
 
 DEFINE_string(acc, "", "imu_tk accelerometer file (t x y z, raw counts)");

@@ -10,12 +10,12 @@
 #include "problems/joint_study.h"
 #include "problems/plan_evaluate.h"
 #include "problems/plan_require.h"
-#include "src/error.h"
-#include "src/run_stats.h"
-#include "src/io/campaign_io.h"
-#include "src/io/file_util.h"
-#include "src/plan_make.h"
-#include "src/units.h"
+#include "src/base/error.h"
+#include "src/report/run_stats.h"
+#include "src/data/io/campaign_io.h"
+#include "src/data/io/file_util.h"
+#include "src/plan/plan_make.h"
+#include "src/model/units.h"
 #include "tools/commands.h"
 
 DEFINE_string(unit, "", "plan evaluate/require: unit.yaml (noise, bias instability, expected magnitudes; docs/formats.md)");

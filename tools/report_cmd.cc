@@ -22,10 +22,10 @@
 
 #include <gflags/gflags.h>
 
-#include "src/error.h"
-#include "src/io/file_util.h"
-#include "src/report.h"
-#include "src/units.h"
+#include "src/base/error.h"
+#include "src/data/io/file_util.h"
+#include "src/report/report.h"
+#include "src/model/units.h"
 #include "tools/commands.h"
 
 #ifndef SIMUCAL_REPORT_SCRIPT

@@ -1,15 +1,15 @@
 // simucal segment: finds the statics and turns of each run in its samples
-// (src/segmentation.h) and writes them as a segments.csv.
+// (src/data/segmentation.h) and writes them as a segments.csv.
 #include <cstdio>
 #include <string>
 #include <vector>
 
 #include <gflags/gflags.h>
 
-#include "src/error.h"
-#include "src/io/campaign_io.h"
-#include "src/io/file_util.h"
-#include "src/segmentation.h"
+#include "src/base/error.h"
+#include "src/data/io/campaign_io.h"
+#include "src/data/io/file_util.h"
+#include "src/data/segmentation.h"
 #include "tools/commands.h"
 
 DEFINE_double(seg_window_s, simucal::SegmentationOptions{}.window_s,

@@ -9,7 +9,7 @@
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 
-#include "src/error.h"
+#include "src/base/error.h"
 #include "tools/commands.h"
 
 int main(int argc, char** argv) {

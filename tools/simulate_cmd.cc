@@ -5,10 +5,10 @@
 
 #include <gflags/gflags.h>
 
-#include "src/earth.h"
-#include "src/error.h"
-#include "src/io/campaign_io.h"
-#include "src/simulator.h"
+#include "src/model/earth.h"
+#include "src/base/error.h"
+#include "src/data/io/campaign_io.h"
+#include "src/sim/simulator.h"
 #include "tools/commands.h"
 
 DEFINE_int32(runs, 1, "number of runs (power-ups) of the unit, each its own folder runNN");

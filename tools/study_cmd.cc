@@ -12,9 +12,9 @@
 #include <gflags/gflags.h>
 #include <unistd.h>
 
-#include "src/error.h"
-#include "src/io/file_util.h"
-#include "src/study.h"
+#include "src/base/error.h"
+#include "src/data/io/file_util.h"
+#include "src/methods/study.h"
 #include "tools/commands.h"
 
 DEFINE_string(roughnesses_deg, "0.25,0.5,1,2,3",

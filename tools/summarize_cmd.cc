@@ -8,10 +8,10 @@
 
 #include <gflags/gflags.h>
 
-#include "src/error.h"
-#include "src/io/file_util.h"
-#include "src/report.h"
-#include "src/report_summary.h"
+#include "src/base/error.h"
+#include "src/data/io/file_util.h"
+#include "src/report/report.h"
+#include "src/report/report_summary.h"
 #include "tools/commands.h"
 
 DEFINE_string(reports_dir, "", "folder searched (with its subfolders) for files named REPORT.json");

@@ -1,0 +1,62 @@
+#include "src/data/campaign.h"
+
+#include <cmath>
+
+#include <glog/logging.h>
+
+namespace simucal {
+
+const char* OutputKindName(OutputKind kind) {
+  switch (kind) {
+    case OutputKind::kRate:
+      return "rate";
+    case OutputKind::kIncrement:
+      return "increment";
+  }
+  return "?";
+}
+
+// deg/sqrt(h) -> rad/sqrt(s): deg -> rad, sqrt(3600 s) = 60 sqrt(s).
+double NoiseSpec::arw_rad_sqrt_s() const { return arw_deg_sqrt_h * kDegToRad / 60.0; }
+
+// m/s/sqrt(h) -> m/s/sqrt(s).
+double NoiseSpec::vrw_mps_sqrt_s() const { return vrw_mps_sqrt_h / 60.0; }
+
+double ExpectedMagnitudes::ForParam(int i) const {
+  const ParamInfo& info = ParamTable().at(i);
+  const bool acc = info.sensor == Sensor::kAcc;
+  switch (info.field) {
+    case Field::kBias:
+      return acc ? acc_bias_mps2 : gyro_bias_radps;
+    case Field::kScale:
+      return acc ? acc_scale : gyro_scale;
+    case Field::kMisalign:
+      break;
+  }
+  return acc ? acc_misalign_rad : gyro_misalign_rad;
+}
+
+Site CampaignConfig::MakeSite() const {
+  Site site;
+  site.latitude_rad = latitude_deg.value_or(0.0) * kDegToRad;
+  site.height_m = height_m;
+  site.gravity_mps2 = gravity_mps2 ? *gravity_mps2 : NormalGravity(site.latitude_rad, height_m);
+  return site;
+}
+
+void ImuLog::Increment(size_t i, Vec3<double>* dtheta, Vec3<double>* dv) const {
+  CHECK(i > 0 && i < t.size()) << "sample " << i << " of " << t.size() << " has no interval";
+  const std::array<double, 6>& s = v[i];
+  const double scale = kind == OutputKind::kRate ? t[i] - t[i - 1] : 1.0;
+  *dtheta = Vec3<double>(s[0], s[1], s[2]) * scale;
+  *dv = Vec3<double>(s[3], s[4], s[5]) * scale;
+}
+
+const Segment* Segments::Find(const std::string& step) const {
+  for (const Segment& row : rows) {
+    if (row.step == step) return &row;
+  }
+  return nullptr;
+}
+
+}  // namespace simucal

@@ -1,0 +1,112 @@
+// A calibration campaign in memory (contract.md "A campaign on disk").
+// The readers and writers are in src/io/; they fill these types and throw
+// InputError (file, line, problem) on bad input.
+#pragma once
+
+#include <array>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "src/model/earth.h"
+#include "src/model/params.h"
+#include "src/plan/plan.h"
+
+namespace simucal {
+
+enum class OutputKind { kRate, kIncrement };
+const char* OutputKindName(OutputKind kind);
+
+// Sensor white noise, in the contract's units.
+struct NoiseSpec {
+  double arw_deg_sqrt_h = 0.0;  // gyro angle random walk
+  double vrw_mps_sqrt_h = 0.0;  // accelerometer velocity random walk
+
+  // SI: rad/sqrt(s) and m/s/sqrt(s); a white rate noise sampled at dt has
+  // sigma = arw_si / sqrt(dt), an increment sigma = arw_si * sqrt(dt).
+  double arw_rad_sqrt_s() const;
+  double vrw_mps_sqrt_s() const;
+};
+
+// 1-sigma magnitudes of the parameters (campaign.yaml imu.expected), SI.
+struct ExpectedMagnitudes {
+  double acc_bias_mps2 = 0.0;
+  double acc_scale = 0.0;
+  double acc_misalign_rad = 0.0;
+  double gyro_bias_radps = 0.0;
+  double gyro_scale = 0.0;
+  double gyro_misalign_rad = 0.0;
+
+  // The magnitude that applies to parameter i of ParamTable().
+  double ForParam(int i) const;
+};
+
+// Nominal conversions of raw sensor units: si = (raw - offset) / scale.
+struct NominalConversion {
+  std::array<double, 3> gyro_offset{{0, 0, 0}};
+  std::array<double, 3> gyro_scale{{1, 1, 1}};
+  std::array<double, 3> acc_offset{{0, 0, 0}};
+  std::array<double, 3> acc_scale{{1, 1, 1}};
+};
+
+struct CampaignConfig {
+  // site:
+  std::optional<double> latitude_deg;  // required for a turntable campaign
+  double height_m = 0.0;
+  std::optional<double> gravity_mps2;  // default: WGS-84 normal gravity
+  // imu:
+  OutputKind output = OutputKind::kRate;
+  double turntable_accuracy_deg = 2.0;
+  std::optional<NoiseSpec> noise;
+  std::optional<ExpectedMagnitudes> expected;
+  std::string gyro_unit = "rad/s";
+  std::string acc_unit = "m/s^2";
+  std::optional<NominalConversion> nominal;
+  std::vector<std::string> runs;
+  // Free-form provenance written by the simulator (simulation: key).
+  std::map<std::string, std::string> simulation;
+
+  // The site as the model uses it (g given, or normal gravity).
+  Site MakeSite() const;
+};
+
+// One run's samples as read from imu.csv. Column order gx gy gz ax ay az
+// (rate: rad/s, m/s^2) or dthx dthy dthz dvx dvy dvz (increment: rad, m/s).
+// Sample i > 0 stands for the interval (t[i-1], t[i]]; sample 0 is unused.
+struct ImuLog {
+  OutputKind kind = OutputKind::kRate;
+  std::vector<double> t;                   // s, strictly ascending
+  std::vector<std::array<double, 6>> v;    // values as in the file
+  std::vector<int> line;                   // file line of each sample (for messages)
+
+  size_t size() const { return t.size(); }
+  // Gyro and accelerometer increments of sample i > 0 over (t[i-1], t[i]].
+  void Increment(size_t i, Vec3<double>* dtheta, Vec3<double>* dv) const;
+};
+
+// One row of segments.csv.
+struct Segment {
+  std::string step;
+  double t_start = 0.0;
+  double t_end = 0.0;
+  int line = 0;
+};
+
+struct Segments {
+  std::vector<Segment> rows;
+  // Row for a step id, or nullptr.
+  const Segment* Find(const std::string& step) const;
+};
+
+// truth.json: true parameters per run, plus (extension) the realised
+// attitude of every static for scoring attitude estimates.
+struct RunTruth {
+  Params params;
+  std::map<std::string, Mat3<double>> attitudes;  // step id -> realised L
+};
+struct Truth {
+  std::map<std::string, RunTruth> runs;
+};
+
+}  // namespace simucal

@@ -1,0 +1,135 @@
+// truth.json (contract.md): {"runs": {RUN: {NAME: value, ...}}} with the 21
+// names in SI units, plus the extension {"attitudes": {RUN: {STEP: L}}}
+// with L as three rows.
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "src/base/error.h"
+#include "src/data/io/campaign_io.h"
+#include "src/data/io/file_util.h"
+
+namespace simucal {
+
+namespace {
+
+using Json = nlohmann::json;
+using OrderedJson = nlohmann::ordered_json;
+
+// nlohmann's message without its "[json.exception.NAME.ID] " prefix.
+std::string StripPrefix(const std::string& what) {
+  const size_t close = what.find("] ");
+  return what.rfind("[json.exception.", 0) == 0 && close != std::string::npos
+             ? what.substr(close + 2)
+             : what;
+}
+
+void ExpectObject(const Json& j, const std::string& path, const std::string& what) {
+  if (!j.is_object()) throw InputError(path, 0, what + " must be an object");
+}
+
+Mat3<double> ReadMatrix(const Json& j, const std::string& path, const std::string& what) {
+  Mat3<double> m;
+  const bool rows_ok = j.is_array() && j.size() == 3 &&
+                       std::all_of(j.begin(), j.end(), [](const Json& row) {
+                         return row.is_array() && row.size() == 3 &&
+                                std::all_of(row.begin(), row.end(),
+                                            [](const Json& x) { return x.is_number(); });
+                       });
+  if (!rows_ok) throw InputError(path, 0, what + " must be 3 rows of 3 numbers");
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) m(r, c) = j[r][c].get<double>();
+  }
+  return m;
+}
+
+}  // namespace
+
+Truth ReadTruthJson(const std::string& path) {
+  const FileContents file(path);
+  const std::string_view text = file.view();
+  Json root;
+  try {
+    root = Json::parse(text);
+  } catch (const Json::parse_error& e) {
+    const size_t end = std::min(e.byte, text.size());
+    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + end, '\n'));
+    throw InputError(path, line, "JSON " + StripPrefix(e.what()));
+  } catch (const Json::out_of_range& e) {
+    // A number beyond the range of a double: nlohmann gives no position.
+    throw InputError(path, 0, "JSON " + StripPrefix(e.what()));
+  }
+  ExpectObject(root, path, "the top level");
+  const auto runs = root.find("runs");
+  if (runs == root.end()) throw InputError(path, 0, "missing 'runs'");
+  ExpectObject(*runs, path, "'runs'");
+  Truth truth;
+  for (const auto& [run, params] : runs->items()) {
+    const std::string where = "run '" + run + "': ";
+    ExpectObject(params, path, where + "the parameters");
+    Params& p = truth.runs[run].params;
+    for (int i = 0; i < kNumParams; ++i) {
+      const std::string name = ParamTable()[i].name;
+      const auto it = params.find(name);
+      if (it == params.end()) throw InputError(path, 0, where + "missing parameter '" + name + "'");
+      if (!it->is_number()) throw InputError(path, 0, where + "'" + name + "' is not a number");
+      ParamRef(p, i) = it->get<double>();
+    }
+  }
+  const auto attitudes = root.find("attitudes");
+  if (attitudes != root.end()) {
+    ExpectObject(*attitudes, path, "'attitudes'");
+    for (const auto& [run, steps] : attitudes->items()) {
+      ExpectObject(steps, path, "attitudes of run '" + run + "'");
+      for (const auto& [step, m] : steps.items()) {
+        truth.runs[run].attitudes[step] =
+            ReadMatrix(m, path, "attitude '" + step + "' of run '" + run + "'");
+      }
+    }
+  }
+  return truth;
+}
+
+void WriteTruthJson(const Truth& truth, const std::string& path) {
+  OrderedJson runs = OrderedJson::object();
+  OrderedJson attitudes = OrderedJson::object();
+  for (const auto& [run, rt] : truth.runs) {
+    OrderedJson params = OrderedJson::object();
+    for (int i = 0; i < kNumParams; ++i) {
+      const double value = ParamValue(rt.params, i);
+      if (!std::isfinite(value)) {
+        throw InputError(path, 0,
+                         "cannot write run '" + run + "': " + ParamTable()[i].name +
+                             " is not finite");
+      }
+      params[ParamTable()[i].name] = value;
+    }
+    runs[run] = params;
+    if (rt.attitudes.empty()) continue;
+    OrderedJson steps = OrderedJson::object();
+    for (const auto& [step, l] : rt.attitudes) {
+      OrderedJson rows = OrderedJson::array();
+      if (!l.allFinite()) {
+        throw InputError(path, 0,
+                         "cannot write run '" + run + "': attitude '" + step + "' is not finite");
+      }
+      for (int r = 0; r < 3; ++r) rows.push_back({l(r, 0), l(r, 1), l(r, 2)});
+      steps[step] = rows;
+    }
+    attitudes[run] = steps;
+  }
+  OrderedJson root = OrderedJson::object();
+  root["runs"] = runs;
+  if (!attitudes.empty()) root["attitudes"] = attitudes;
+  std::string text;
+  try {
+    text = root.dump(2) + "\n";
+  } catch (const OrderedJson::exception& e) {
+    throw InputError(path, 0, "cannot write: " + StripPrefix(e.what()));
+  }
+  WriteFileAtomic(path, text);
+}
+
+}  // namespace simucal

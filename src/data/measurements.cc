@@ -1,0 +1,230 @@
+#include "src/data/measurements.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "src/base/error.h"
+
+namespace simucal {
+
+namespace {
+
+// Samples i of a step: t_start < t[i] <= t_end, i >= 1.
+std::pair<size_t, size_t> StepRange(const ImuLog& log, double t_start, double t_end) {
+  const auto begin = std::upper_bound(log.t.begin(), log.t.end(), t_start);
+  const auto end = std::upper_bound(log.t.begin(), log.t.end(), t_end);
+  size_t b = static_cast<size_t>(begin - log.t.begin());
+  const size_t e = static_cast<size_t>(end - log.t.begin());
+  if (b == 0) b = 1;
+  return {b, std::max(b, e)};
+}
+
+std::string Seconds(double t) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.6f", t);
+  return buf;
+}
+
+// First usable sample of [b, e): skips a first sample that follows a gap.
+// Throws for a gap further inside.
+size_t CheckGaps(const ImuLog& log, size_t b, size_t e, double median_dt, const std::string& id,
+                 const std::string& imu_path) {
+  const double limit = 1.5 * median_dt;
+  if (b < e && log.t[b] - log.t[b - 1] > limit) ++b;
+  for (size_t i = b + 1; i < e; ++i) {
+    const double dt = log.t[i] - log.t[i - 1];
+    if (dt > limit) {
+      throw InputError(imu_path, log.line.empty() ? 0 : log.line[i],
+                       "time gap of " + Seconds(dt) + " s (median dt " + Seconds(median_dt) +
+                           " s) inside step '" + id + "' between t = " + Seconds(log.t[i - 1]) +
+                           " and " + Seconds(log.t[i]));
+    }
+  }
+  return b;
+}
+
+// Saturated samples: a channel flat at its extreme value over the whole
+// log for at least five samples of a step while another channel still
+// changes (a noise-free log, flat in every channel at rest, is not
+// saturated). Throws naming the step, the channel and the time.
+void CheckSaturation(const ImuLog& log, size_t b, size_t e, const std::array<double, 6>& lo,
+                     const std::array<double, 6>& hi, const std::string& id, const std::string& imu_path) {
+  static const char* const kChannel[6] = {"gyro x", "gyro y", "gyro z", "accelerometer x", "accelerometer y",
+                                          "accelerometer z"};
+  constexpr size_t kMinRun = 5;
+  for (int c = 0; c < 6; ++c) {
+    if (lo[c] == hi[c]) continue;
+    size_t run = 0;
+    bool others_move = false;
+    for (size_t i = b; i < e; ++i) {
+      const double v = log.v[i][c];
+      const bool flat_at_limit = (v == hi[c] || v == lo[c]) && i > b && v == log.v[i - 1][c];
+      if (!flat_at_limit) {
+        run = 0;
+        others_move = false;
+        continue;
+      }
+      ++run;
+      for (int o = 0; o < 6; ++o) others_move = others_move || (o != c && log.v[i][o] != log.v[i - 1][o]);
+      if (run + 1 >= kMinRun && others_move) {
+        char buf[96];
+        std::snprintf(buf, sizeof(buf), "%.6f", log.t[i]);
+        throw InputError(imu_path, log.line.empty() ? 0 : log.line[i],
+                         std::string("saturated samples in step '") + id + "': " + kChannel[c] + " flat at " +
+                             std::to_string(v) + " (its limit in this log) up to t = " + buf + " s");
+      }
+    }
+  }
+}
+
+// The raw increments of samples [b, e) as a turn.
+TurnMeasurement CollectMotion(const ImuLog& log, size_t b, size_t e, const std::string& id) {
+  TurnMeasurement t;
+  t.id = id;
+  t.dtheta.reserve(e - b);
+  t.dv.reserve(e - b);
+  t.dt_s.reserve(e - b);
+  for (size_t i = b; i < e; ++i) {
+    Vec3<double> dth, dv;
+    log.Increment(i, &dth, &dv);
+    t.dtheta.push_back(dth);
+    t.dv.push_back(dv);
+    t.dt_s.push_back(log.t[i] - log.t[i - 1]);
+    t.duration_s += t.dt_s.back();
+  }
+  return t;
+}
+
+// Per channel the smallest and largest value of the log.
+void ChannelExtremes(const ImuLog& log, std::array<double, 6>* lo, std::array<double, 6>* hi) {
+  lo->fill(0.0);
+  hi->fill(0.0);
+  if (log.v.size() < 2) return;
+  *lo = *hi = log.v[1];
+  for (size_t i = 1; i < log.v.size(); ++i) {
+    for (int c = 0; c < 6; ++c) {
+      (*lo)[c] = std::min((*lo)[c], log.v[i][c]);
+      (*hi)[c] = std::max((*hi)[c], log.v[i][c]);
+    }
+  }
+}
+
+}  // namespace
+
+int RunMeasurements::StaticOfStep(int step) const {
+  for (size_t i = 0; i < statics.size(); ++i) {
+    if (statics[i].step == step) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+double MedianDt(const ImuLog& log) {
+  if (log.t.size() < 2) return 0.0;
+  std::vector<double> dt(log.t.size() - 1);
+  for (size_t i = 1; i < log.t.size(); ++i) dt[i - 1] = log.t[i] - log.t[i - 1];
+  std::nth_element(dt.begin(), dt.begin() + dt.size() / 2, dt.end());
+  return dt[dt.size() / 2];
+}
+
+StaticMeasurement MeasureStatic(const ImuLog& log, double t_start, double t_end, double median_dt_s,
+                                const std::string& id, const std::string& imu_path) {
+  auto [b, e] = StepRange(log, t_start, t_end);
+  b = CheckGaps(log, b, e, median_dt_s, id, imu_path);
+  StaticMeasurement m;
+  m.id = id;
+  m.t_start = t_start;
+  m.t_end = t_end;
+  if (e - b < 2) {
+    throw InputError(imu_path, 0,
+                     "static '" + id + "' (" + Seconds(t_start) + " to " + Seconds(t_end) +
+                         " s) holds fewer than two usable samples");
+  }
+  Vec3<double> sum_g = Vec3<double>::Zero(), sum_a = Vec3<double>::Zero();
+  for (size_t i = b; i < e; ++i) {
+    Vec3<double> dth, dv;
+    log.Increment(i, &dth, &dv);
+    sum_g += dth;
+    sum_a += dv;
+    m.duration_s += log.t[i] - log.t[i - 1];
+  }
+  m.samples = static_cast<int>(e - b);
+  m.gyro_radps = sum_g / m.duration_s;
+  m.acc_mps2 = sum_a / m.duration_s;
+  m.mean_dt_s = m.duration_s / m.samples;
+  // Scatter of single-sample rates (increment / dt) about the mean.
+  Vec3<double> ss_g = Vec3<double>::Zero(), ss_a = Vec3<double>::Zero();
+  for (size_t i = b; i < e; ++i) {
+    Vec3<double> dth, dv;
+    log.Increment(i, &dth, &dv);
+    const double dt = log.t[i] - log.t[i - 1];
+    ss_g += (dth / dt - m.gyro_radps).cwiseAbs2();
+    ss_a += (dv / dt - m.acc_mps2).cwiseAbs2();
+  }
+  m.gyro_sample_sigma_radps = (ss_g / (m.samples - 1)).cwiseSqrt();
+  m.acc_sample_sigma_mps2 = (ss_a / (m.samples - 1)).cwiseSqrt();
+  return m;
+}
+
+RunMeasurements ExtractMeasurements(const ImuLog& log, const Segments& segments, const Plan& plan,
+                                    const std::string& imu_path) {
+  RunMeasurements out;
+  out.median_dt_s = MedianDt(log);
+  std::array<double, 6> lo, hi;
+  ChannelExtremes(log, &lo, &hi);
+  for (size_t s = 0; s < plan.steps.size(); ++s) {
+    const Step& st = plan.steps[s];
+    const Segment* seg = segments.Find(st.id);
+    if (seg == nullptr) throw InputError(imu_path, 0, "no segment for plan step '" + st.id + "'");
+    {
+      const auto [b, e] = StepRange(log, seg->t_start, seg->t_end);
+      CheckSaturation(log, b, e, lo, hi, st.id, imu_path);
+    }
+    if (st.is_static()) {
+      StaticMeasurement m = MeasureStatic(log, seg->t_start, seg->t_end, out.median_dt_s, st.id, imu_path);
+      m.step = static_cast<int>(s);
+      out.statics.push_back(std::move(m));
+      continue;
+    }
+    auto [b, e] = StepRange(log, seg->t_start, seg->t_end);
+    b = CheckGaps(log, b, e, out.median_dt_s, st.id, imu_path);
+    if (e - b < 2) {
+      throw InputError(imu_path, 0, "rotation '" + st.id + "' holds fewer than two usable samples");
+    }
+    TurnMeasurement t = CollectMotion(log, b, e, st.id);
+    t.step = static_cast<int>(s);
+    t.static_before = static_cast<int>(out.statics.size()) - 1;  // plan order: static, turn, static
+    t.static_after = t.static_before + 1;
+    out.turns.push_back(std::move(t));
+  }
+  return out;
+}
+
+RunMeasurements ExtractHandheld(const ImuLog& log, const Segments& segments, const std::string& imu_path) {
+  RunMeasurements out;
+  out.median_dt_s = MedianDt(log);
+  std::vector<Segment> rows = segments.rows;
+  std::sort(rows.begin(), rows.end(), [](const Segment& a, const Segment& b) { return a.t_start < b.t_start; });
+  std::array<double, 6> lo, hi;
+  ChannelExtremes(log, &lo, &hi);
+  for (const Segment& row : rows) {
+    const auto [b, e] = StepRange(log, row.t_start, row.t_end);
+    CheckSaturation(log, b, e, lo, hi, row.step, imu_path);
+    out.statics.push_back(MeasureStatic(log, row.t_start, row.t_end, out.median_dt_s, row.step, imu_path));
+  }
+  const double limit = 1.5 * out.median_dt_s;
+  for (size_t k = 0; k + 1 < out.statics.size(); ++k) {
+    // The motion between two statics: samples over (t_end_k, t_start_k+1].
+    auto [b, e] = StepRange(log, out.statics[k].t_end, out.statics[k + 1].t_start);
+    bool gap = false;
+    for (size_t i = b; i < e; ++i) gap = gap || log.t[i] - log.t[i - 1] > limit;
+    if (gap || e <= b) continue;
+    TurnMeasurement t = CollectMotion(log, b, e, out.statics[k].id + "-" + out.statics[k + 1].id);
+    t.static_before = static_cast<int>(k);
+    t.static_after = static_cast<int>(k + 1);
+    out.turns.push_back(std::move(t));
+  }
+  return out;
+}
+
+}  // namespace simucal

@@ -1,0 +1,574 @@
+#include "src/data/segmentation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include <glog/logging.h>
+
+#include "src/model/earth.h"
+#include "src/base/error.h"
+#include "src/model/frames.h"
+#include "src/data/measurements.h"
+#include "src/model/strapdown.h"
+
+namespace simucal {
+
+namespace {
+
+constexpr double kRadToDeg = 180.0 / kPi;
+
+std::string Fixed(double v, int decimals) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.*f", decimals, v);
+  return buf;
+}
+
+std::string General(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.3g", v);
+  return buf;
+}
+
+std::string Direction(const Vec3<double>& v) {
+  return "(" + Fixed(v[0], 3) + ", " + Fixed(v[1], 3) + ", " + Fixed(v[2], 3) + ")";
+}
+
+std::string Times(double t0, double t1) { return "t = " + Fixed(t0, 3) + " .. " + Fixed(t1, 3) + " s"; }
+
+void CheckOptions(const SegmentationOptions& o) {
+  auto require = [](bool ok, const std::string& what) {
+    if (!ok) throw InputError("segmentation: " + what);
+  };
+  require(o.window_s > 0.0, "window_s must be positive");
+  require(o.quiet_percentile > 0.0 && o.quiet_percentile < 1.0, "quiet_percentile must be in (0, 1)");
+  require(o.scatter_factor > 0.0 && o.mean_factor > 0.0, "threshold factors must be positive");
+  require(o.rest_rate_allowance >= 0.0 && o.acc_floor_rel >= 0.0, "floors must not be negative");
+  require(o.min_static_s > 0.0, "min_static_s must be positive");
+  require(o.settle_trim_s >= 0.0, "settle_trim_s must not be negative");
+  require(o.up_tolerance_deg > 0.0 && o.up_tolerance_deg < 90.0, "up_tolerance_deg must be in (0, 90)");
+  require(o.turn_tolerance_deg > 0.0 && o.turn_tolerance_deg < 90.0,
+          "turn_tolerance_deg must be in (0, 90)");
+}
+
+// Sums over the samples [i0, i1) of one window.
+struct Window {
+  size_t i0 = 0, i1 = 0;
+  bool after_gap = false;  // a gap separates it from the window before
+  double dt_s = 0.0;
+  Vec3<double> dtheta = Vec3<double>::Zero();  // summed increments
+  Vec3<double> dv = Vec3<double>::Zero();
+  // Square root of the summed per-axis variances of the single-sample
+  // rates (0 for a single sample).
+  double gyro_scatter = 0.0, acc_scatter = 0.0;
+
+  size_t samples() const { return i1 - i0; }
+  Vec3<double> gyro_rate() const { return dtheta / dt_s; }
+  Vec3<double> acc_rate() const { return dv / dt_s; }
+};
+
+// s1, s2: sums of (x - x_first) and its square over n samples.
+double Scatter(const Vec3<double>& s1, const Vec3<double>& s2, size_t n) {
+  if (n < 2) return 0.0;
+  const double var = (s2 - s1.cwiseAbs2() / static_cast<double>(n)).sum() / static_cast<double>(n - 1);
+  return std::sqrt(std::max(0.0, var));
+}
+
+Window Accumulate(const ImuLog& log, size_t i0, size_t i1, bool after_gap) {
+  Window w;
+  w.i0 = i0;
+  w.i1 = i1;
+  w.after_gap = after_gap;
+  Vec3<double> shift_g = Vec3<double>::Zero(), shift_a = Vec3<double>::Zero();
+  Vec3<double> s1g = Vec3<double>::Zero(), s2g = Vec3<double>::Zero();
+  Vec3<double> s1a = Vec3<double>::Zero(), s2a = Vec3<double>::Zero();
+  for (size_t i = i0; i < i1; ++i) {
+    Vec3<double> dth, dv;
+    log.Increment(i, &dth, &dv);
+    const double dt = log.t[i] - log.t[i - 1];
+    const Vec3<double> rg = dth / dt, ra = dv / dt;
+    if (i == i0) {
+      shift_g = rg;
+      shift_a = ra;
+    }
+    const Vec3<double> dg = rg - shift_g, da = ra - shift_a;
+    s1g += dg;
+    s2g += dg.cwiseAbs2();
+    s1a += da;
+    s2a += da.cwiseAbs2();
+    w.dt_s += dt;
+    w.dtheta += dth;
+    w.dv += dv;
+  }
+  w.gyro_scatter = Scatter(s1g, s2g, i1 - i0);
+  w.acc_scatter = Scatter(s1a, s2a, i1 - i0);
+  return w;
+}
+
+// Cuts samples [b, e) into windows: each gap-free stretch into equal parts
+// of about n_win samples. The first sample after a gap is not used
+// (contract.md) and the window after it is marked.
+void CutWindows(const ImuLog& log, size_t b, size_t e, size_t n_win, double gap_limit_s,
+                std::vector<Window>* out) {
+  bool after_gap = false;
+  size_t r0 = std::max<size_t>(b, 1);
+  while (r0 < e) {
+    if (log.t[r0] - log.t[r0 - 1] > gap_limit_s) {
+      ++r0;
+      after_gap = true;
+      continue;
+    }
+    size_t r1 = r0 + 1;
+    while (r1 < e && log.t[r1] - log.t[r1 - 1] <= gap_limit_s) ++r1;
+    const size_t m = r1 - r0;
+    const size_t count = std::max<size_t>(1, (m + n_win / 2) / n_win);
+    for (size_t k = 0; k < count; ++k) {
+      out->push_back(Accumulate(log, r0 + m * k / count, r0 + m * (k + 1) / count, after_gap && k == 0));
+    }
+    after_gap = false;
+    r0 = r1;
+  }
+}
+
+// The p-quantile of v (reordered), 0 for none.
+double Percentile(std::vector<double>* v, double p) {
+  if (v->empty()) return 0.0;
+  const auto k = v->begin() + static_cast<std::ptrdiff_t>(p * static_cast<double>(v->size() - 1));
+  std::nth_element(v->begin(), k, v->end());
+  return *k;
+}
+
+// Factor that brings the change of the mean between windows a and b to the
+// noise of two nominal windows (a window mean's noise goes as 1/sqrt(n)).
+double ChangeScale(const Window& a, const Window& b, size_t n_win) {
+  const double n = static_cast<double>(n_win);
+  return std::sqrt(0.5 * n * (1.0 / static_cast<double>(a.samples()) + 1.0 / static_cast<double>(b.samples())));
+}
+
+struct Thresholds {
+  double gyro_scatter = 0.0, acc_scatter = 0.0;
+  double gyro_change = 0.0, acc_change = 0.0;  // for nominal windows
+};
+
+// The windows of a whole log and the thresholds its quietest stretch sets.
+struct Analysis {
+  double median_dt_s = 0.0;
+  double gap_limit_s = 0.0;
+  size_t n_win = 0;
+  std::vector<Window> windows;
+  QuietLevels quiet;
+  Thresholds thr;
+};
+
+Analysis Analyze(const ImuLog& log, const SegmentationOptions& o, const std::string& imu_path) {
+  CheckOptions(o);
+  if (log.size() < 3) throw InputError(imu_path, 0, "too few samples to find segments");
+  Analysis a;
+  a.median_dt_s = MedianDt(log);
+  a.gap_limit_s = 1.5 * a.median_dt_s;
+  a.n_win = static_cast<size_t>(std::max<long long>(2, std::llround(o.window_s / a.median_dt_s)));
+  a.windows.reserve(log.size() / a.n_win + 16);
+  CutWindows(log, 1, log.size(), a.n_win, a.gap_limit_s, &a.windows);
+  const std::vector<Window>& w = a.windows;
+
+  std::vector<double> buf;
+  buf.reserve(w.size());
+  // The quiet_percentile of a window statistic: of the scatter over windows
+  // of two samples or more, of the change over windows with a neighbour.
+  auto quiet = [&](auto value, bool change) {
+    buf.clear();
+    for (size_t j = change ? 1 : 0; j < w.size(); ++j) {
+      if (change ? !w[j].after_gap : w[j].samples() >= 2) buf.push_back(value(j));
+    }
+    return Percentile(&buf, o.quiet_percentile);
+  };
+  a.quiet.gyro_scatter = quiet([&](size_t j) { return w[j].gyro_scatter; }, false);
+  a.quiet.acc_scatter = quiet([&](size_t j) { return w[j].acc_scatter; }, false);
+  a.quiet.gyro_change = quiet(
+      [&](size_t j) {
+        return (w[j].gyro_rate() - w[j - 1].gyro_rate()).norm() / ChangeScale(w[j - 1], w[j], a.n_win);
+      },
+      true);
+  a.quiet.acc_change = quiet(
+      [&](size_t j) {
+        return (w[j].acc_rate() - w[j - 1].acc_rate()).norm() / ChangeScale(w[j - 1], w[j], a.n_win);
+      },
+      true);
+  // |f| at rest, for the accelerometer floor: the median over windows.
+  buf.clear();
+  for (const Window& x : w) buf.push_back(x.acc_rate().norm());
+  const double f_rest = Percentile(&buf, 0.5);
+  const double acc_floor = o.acc_floor_rel * f_rest;
+  a.thr.gyro_scatter = o.scatter_factor * a.quiet.gyro_scatter + o.rest_rate_allowance;
+  a.thr.acc_scatter = o.scatter_factor * a.quiet.acc_scatter + acc_floor;
+  a.thr.gyro_change = o.mean_factor * a.quiet.gyro_change + o.rest_rate_allowance;
+  a.thr.acc_change = o.mean_factor * a.quiet.acc_change + acc_floor;
+  return a;
+}
+
+// A static found in the samples.
+struct FoundStatic {
+  size_t k0 = 0, k1 = 0;          // trimmed samples [k0, k1)
+  double t0 = 0.0, t1 = 0.0;      // their interval (t[k0 - 1], t[k1 - 1]]
+  Vec3<double> gyro_rate = Vec3<double>::Zero();  // means over the untrimmed rest stretch
+  Vec3<double> acc_rate = Vec3<double>::Zero();
+
+  Vec3<double> up() const { return acc_rate.normalized(); }
+};
+
+// The rest stretches of the log, trimmed, at least min_static_s long.
+std::vector<FoundStatic> FindStatics(const ImuLog& log, const Analysis& a, const SegmentationOptions& o,
+                                     SegmentationSummary* summary) {
+  const std::vector<Window>& w = a.windows;
+  const size_t n = w.size();
+  const Thresholds& thr = a.thr;
+  auto same_mean = [&](size_t j, size_t k) {
+    const double scale = ChangeScale(w[j], w[k], a.n_win);
+    return (w[k].gyro_rate() - w[j].gyro_rate()).norm() <= thr.gyro_change * scale &&
+           (w[k].acc_rate() - w[j].acc_rate()).norm() <= thr.acc_change * scale;
+  };
+  // Steady: quiet inside, and the same mean as its neighbours.
+  std::vector<char> steady(n, 0);
+  for (size_t j = 0; j < n; ++j) {
+    steady[j] = w[j].gyro_scatter <= thr.gyro_scatter && w[j].acc_scatter <= thr.acc_scatter &&
+                (j == 0 || w[j].after_gap || same_mean(j - 1, j)) &&
+                (j + 1 == n || w[j + 1].after_gap || same_mean(j, j + 1));
+  }
+  // The rest level of the gyros to start from: per-axis median of the steady windows.
+  Vec3<double> level = Vec3<double>::Zero();
+  {
+    std::vector<double> buf;
+    buf.reserve(n);
+    for (int axis = 0; axis < 3; ++axis) {
+      buf.clear();
+      for (size_t j = 0; j < n; ++j) {
+        if (steady[j]) buf.push_back(w[j].gyro_rate()[axis]);
+      }
+      if (buf.empty()) return {};
+      level[axis] = Percentile(&buf, 0.5);
+    }
+  }
+
+  std::vector<FoundStatic> out;
+  const double trim = o.settle_trim_s;
+  auto close = [&](size_t w0, size_t w1, const Vec3<double>& dtheta, const Vec3<double>& dv, double dt) {
+    const double t_begin = log.t[w[w0].i0 - 1], t_end = log.t[w[w1 - 1].i1 - 1];
+    const size_t k0 =
+        static_cast<size_t>(std::lower_bound(log.t.begin(), log.t.end(), t_begin + trim) - log.t.begin()) + 1;
+    const size_t k1 =
+        static_cast<size_t>(std::upper_bound(log.t.begin(), log.t.end(), t_end - trim) - log.t.begin());
+    if (k1 < k0 + 2 || log.t[k1 - 1] - log.t[k0 - 1] < o.min_static_s) return;
+    FoundStatic s;
+    s.k0 = k0;
+    s.k1 = k1;
+    s.t0 = log.t[k0 - 1];
+    s.t1 = log.t[k1 - 1];
+    s.gyro_rate = dtheta / dt;
+    s.acc_rate = dv / dt;
+    out.push_back(s);
+    summary->static_s += s.t1 - s.t0;
+    summary->trimmed_s += (t_end - t_begin) - (s.t1 - s.t0);
+  };
+  // Runs of rest windows; the rest level follows the current run.
+  bool open = false;
+  size_t run_begin = 0;
+  Vec3<double> run_dtheta = Vec3<double>::Zero(), run_dv = Vec3<double>::Zero();
+  double run_dt = 0.0;
+  for (size_t j = 0; j < n; ++j) {
+    const double scale = std::sqrt(static_cast<double>(a.n_win) / static_cast<double>(w[j].samples()));
+    const bool rest = steady[j] && (w[j].gyro_rate() - level).norm() <= thr.gyro_change * scale;
+    if (open && (!rest || w[j].after_gap)) {
+      close(run_begin, j, run_dtheta, run_dv, run_dt);
+      open = false;
+    }
+    if (!rest) continue;
+    if (!open) {
+      open = true;
+      run_begin = j;
+      run_dtheta.setZero();
+      run_dv.setZero();
+      run_dt = 0.0;
+    }
+    run_dtheta += w[j].dtheta;
+    run_dv += w[j].dv;
+    run_dt += w[j].dt_s;
+    level = run_dtheta / run_dt;
+  }
+  if (open) close(run_begin, n, run_dtheta, run_dv, run_dt);
+  summary->statics = static_cast<int>(out.size());
+  return out;
+}
+
+// Matches the statics found to the plan and builds its segments.
+class PlanMatcher {
+ public:
+  PlanMatcher(const ImuLog& log, const Plan& plan, const std::vector<FoundStatic>& found,
+              const Analysis& a, const SegmentationOptions& o, const std::string& imu_path)
+      : log_(log), plan_(plan), found_(found), a_(a), o_(o), path_(imu_path) {}
+
+  Segments Match(SegmentationSummary* summary) {
+    Segments out;
+    size_t f = 0;       // next static found
+    int prev = -1;      // the static found for the last static step
+    for (size_t i = 0; i < plan_.steps.size(); ++i) {
+      const Step& st = plan_.steps[i];
+      if (!st.is_static()) continue;
+      if (f >= found_.size()) {
+        throw InputError(path_, 0,
+                         "step '" + st.id + "': no static left for it in the log (" +
+                             std::to_string(found_.size()) + " statics found, the last at " +
+                             Times(found_.back().t0, found_.back().t1) + "; the plan has " + std::to_string(plan_.StaticIndices().size()) + ")");
+      }
+      if (i > 0 && !plan_.steps[i - 1].is_static()) {
+        CHECK_GE(prev, 0) << "plan not validated: rotation '" << plan_.steps[i - 1].id << "' first";
+        CheckTurn(i - 1, static_cast<size_t>(prev), f);
+        const Step& turn = plan_.steps[i - 1];
+        out.rows.push_back({turn.id, found_[prev].t1, found_[f].t0, 0});
+        ++summary->turns;
+      } else if (!UpMatches(found_[f], st)) {
+        DiagnoseExtraOrMissing(i, prev, f);
+      }
+      CheckUp(found_[f], st);
+      out.rows.push_back({st.id, found_[f].t0, found_[f].t1, 0});
+      prev = static_cast<int>(f);
+      ++f;
+    }
+    if (f < found_.size()) {
+      const FoundStatic& extra = found_[f];
+      throw InputError(path_, LineAt(extra.k0),
+                       "an extra move in the log at " + Times(found_[f - 1].t1, extra.t0) +
+                           " after the last step '" + plan_.steps.back().id + "': " +
+                           std::to_string(found_.size() - f) + " more static(s), the first at " +
+                           Times(extra.t0, extra.t1) + " with up " + Direction(extra.up()));
+    }
+    return out;
+  }
+
+ private:
+  int LineAt(size_t k) const { return k < log_.line.size() ? log_.line[k] : 0; }
+
+  double UpAngleRad(const FoundStatic& s, const Step& st) const {
+    return std::acos(std::clamp(s.up().dot(st.up_b.normalized()), -1.0, 1.0));
+  }
+  bool UpMatches(const FoundStatic& s, const Step& st) const {
+    return UpAngleRad(s, st) <= o_.up_tolerance_deg * kDegToRad;
+  }
+
+  void CheckUp(const FoundStatic& s, const Step& st) const {
+    if (UpMatches(s, st)) return;
+    throw InputError(path_, LineAt(s.k0),
+                     "step '" + st.id + "': the static at " + Times(s.t0, s.t1) + " has up " +
+                         Direction(s.up()) + " in instrument axes, " + Fixed(UpAngleRad(s, st) * kRadToDeg, 1) +
+                         " deg from the programmed " + Direction(st.up_b.normalized()) + " (tolerance " +
+                         Fixed(o_.up_tolerance_deg, 1) + " deg)");
+  }
+
+  // Time span of the move into found static f.
+  std::string MoveInto(int prev, size_t f) const {
+    return Times(prev < 0 ? log_.t.front() : found_[prev].t1, found_[f].t0);
+  }
+
+  // A set-up static whose up does not match: throws when the log has an
+  // extra static there or lacks the step (else the up is simply wrong).
+  void DiagnoseExtraOrMissing(size_t step, int prev, size_t f) const {
+    const Step& st = plan_.steps[step];
+    const FoundStatic& s = found_[f];
+    const std::string after = prev < 0 ? "" : " after step '" + plan_.steps[PrevStatic(step)].id + "'";
+    if (f + 1 < found_.size() && UpMatches(found_[f + 1], st)) {
+      const std::string extra = prev < 0 ? "an extra static at the start of the log"
+                                         : "an extra move in the log at " + MoveInto(prev, f) + after;
+      throw InputError(path_, LineAt(s.k0),
+                       "step '" + st.id + "': " + extra + ": the static " + (prev < 0 ? "" : "after it ") + "(" +
+                           Times(s.t0, s.t1) + ", up " + Direction(s.up()) +
+                           ") is not in the plan; the next static (" + Times(found_[f + 1].t0, found_[f + 1].t1) +
+                           ") matches '" + st.id + "'");
+    }
+    size_t next = step + 1;
+    while (next < plan_.steps.size() && !plan_.steps[next].is_static()) ++next;
+    if (next < plan_.steps.size() && UpMatches(s, plan_.steps[next])) {
+      throw InputError(path_, LineAt(s.k0),
+                       "step '" + st.id + "' (up " + Direction(st.up_b.normalized()) +
+                           ") is missing from the log: the static at " + Times(s.t0, s.t1) + after +
+                           " has up " + Direction(s.up()) + ", that of the next step '" +
+                           plan_.steps[next].id + "'");
+    }
+  }
+
+  // The static step before step (there is one).
+  size_t PrevStatic(size_t step) const {
+    size_t k = step - 1;
+    while (!plan_.steps[k].is_static()) --k;
+    return k;
+  }
+
+  // Turn the gyros integrate from the end of static `before` to the start
+  // of static `after`, the rest level of `before` removed, written in n
+  // with the attitude l_before.
+  Mat3<double> MeasuredTurn(size_t before, size_t after, const Mat3<double>& l_before,
+                            const std::string& id) const {
+    StrapdownIntegrator<double> integrator;
+    const FoundStatic& b = found_[before];
+    for (size_t k = b.k1; k < found_[after].k0; ++k) {
+      const double dt = log_.t[k] - log_.t[k - 1];
+      if (dt > a_.gap_limit_s) {
+        throw InputError(path_, LineAt(k),
+                         "rotation '" + id + "': time gap of " + Fixed(dt, 6) + " s inside the turn at t = " +
+                             Fixed(log_.t[k], 3) + " s");
+      }
+      Vec3<double> dth, dv;
+      log_.Increment(k, &dth, &dv);
+      integrator.Add(dth - b.gyro_rate * dt, dt);
+    }
+    return l_before * integrator.body() * l_before.transpose();
+  }
+
+  // The axis and angle differences between a measured turn (rotation
+  // vector v in n, |v| <= pi) and a programmed turn of angle_rad about
+  // unit_axis, for the closer of the two ways of writing the measured one,
+  // (a, t) and (-a, 2 pi - t).
+  struct TurnOff {
+    double axis_rad = 0.0, angle_rad = 0.0;
+    double worst() const { return std::max(axis_rad, angle_rad); }
+  };
+  static TurnOff CompareTurn(const Vec3<double>& v, const Vec3<double>& unit_axis, double angle_rad) {
+    const Vec3<double> axis = angle_rad < 0.0 ? Vec3<double>(-unit_axis) : unit_axis;
+    const double angle = std::abs(angle_rad);
+    const double t = v.norm();
+    if (!(t > 1e-12)) return {0.0, angle};
+    const double axis_off = std::acos(std::clamp(v.dot(axis) / t, -1.0, 1.0));
+    const TurnOff direct{axis_off, std::abs(t - angle)};
+    const TurnOff other{kPi - axis_off, std::abs(2.0 * kPi - t - angle)};
+    return direct.worst() <= other.worst() ? direct : other;
+  }
+
+  // The turn from static `before` to static `after`, in n with the
+  // programmed attitude of the static before levelled by its measured up
+  // (the set-up's tilt error then stays out of the turn axis; its azimuth
+  // error remains), against the programmed turn: axis and angle each
+  // within turn_tolerance_deg.
+  void CheckTurn(size_t turn_step, size_t before, size_t after) const {
+    const Step& turn = plan_.steps[turn_step];
+    const Step& from = plan_.steps[turn_step - 1];
+    const FoundStatic& b = found_[before];
+    const FoundStatic& s = found_[after];
+    const Mat3<double> l = AttitudeFromUpNorth(b.up(), from.north_b);
+    const Vec3<double> axis = GeoUnit(turn.axis);
+    const double tol = o_.turn_tolerance_deg * kDegToRad;
+    const Vec3<double> v = LogSO3(MeasuredTurn(before, after, l, turn.id));
+    const TurnOff off = CompareTurn(v, axis, turn.angle_rad);
+    if (off.worst() <= tol) return;
+    const std::string where = "rotation '" + turn.id + "' at " + Times(b.t1, s.t0);
+    const std::string programmed = Fixed(turn.angle_rad * kRadToDeg, 1) + " deg about " + GeoAxisName(turn.axis);
+    if (std::abs(std::remainder(turn.angle_rad, 2.0 * kPi)) < kPi - tol &&
+        CompareTurn(v, axis, -turn.angle_rad).worst() <= tol) {
+      throw InputError(path_, LineAt(b.k1),
+                       where + ": the turn went the wrong way: measured " + Fixed(v.dot(axis) * kRadToDeg, 1) +
+                           " deg about " + GeoAxisName(turn.axis) + ", programmed " + programmed +
+                           " (the sign of the angle is reversed)");
+    }
+    std::string hint;
+    if (after + 1 < found_.size() &&
+        CompareTurn(LogSO3(MeasuredTurn(before, after + 1, l, turn.id)), axis, turn.angle_rad).worst() <= tol) {
+      hint = "; turning on through the rest at " + Times(s.t0, s.t1) + " to the static at " +
+             Times(found_[after + 1].t0, found_[after + 1].t1) +
+             " completes the programmed turn: an extra stop inside the turn?";
+    }
+    throw InputError(path_, LineAt(b.k1),
+                     where + " (from step '" + from.id + "'): measured a turn of " + Fixed(v.norm() * kRadToDeg, 1) +
+                         " deg about " + Direction(v.normalized()) + " (N, U, E), programmed " + programmed +
+                         ": the axis is " + Fixed(off.axis_rad * kRadToDeg, 1) + " deg off, the angle " +
+                         Fixed(off.angle_rad * kRadToDeg, 1) + " deg (tolerance " +
+                         Fixed(o_.turn_tolerance_deg, 1) + " deg)" + hint);
+  }
+
+  const ImuLog& log_;
+  const Plan& plan_;
+  const std::vector<FoundStatic>& found_;
+  const Analysis& a_;
+  const SegmentationOptions& o_;
+  const std::string& path_;
+};
+
+}  // namespace
+
+Segments FindSegments(const ImuLog& log, const Plan* plan, const SegmentationOptions& options,
+                      const std::string& imu_path, SegmentationSummary* summary) {
+  SegmentationSummary local;
+  SegmentationSummary* sum = summary != nullptr ? summary : &local;
+  *sum = SegmentationSummary{};
+  const Analysis a = Analyze(log, options, imu_path);
+  sum->windows = static_cast<int>(a.windows.size());
+  sum->window_s = static_cast<double>(a.n_win) * a.median_dt_s;
+  sum->quiet = a.quiet;
+  const std::vector<FoundStatic> found = FindStatics(log, a, options, sum);
+  if (found.empty()) {
+    throw InputError(imu_path, 0,
+                     "no static found in the samples (no rest of " + Fixed(options.min_static_s, 1) +
+                         " s after trimming " + Fixed(options.settle_trim_s, 1) + " s at each edge)");
+  }
+  if (plan != nullptr) return PlanMatcher(log, *plan, found, a, options, imu_path).Match(sum);
+  Segments out;
+  for (size_t i = 0; i < found.size(); ++i) {
+    char id[32];
+    std::snprintf(id, sizeof(id), "H%02zu", i + 1);
+    out.rows.push_back({id, found[i].t0, found[i].t1, 0});
+  }
+  return out;
+}
+
+void CheckGivenSegments(const ImuLog& log, const Segments& given, const Plan& plan,
+                        const SegmentationOptions& options, const std::string& segments_path) {
+  const Analysis a = Analyze(log, options, segments_path);
+  const Thresholds& thr = a.thr;
+  std::vector<Window> windows;
+  std::vector<double> buf;
+  for (const Step& st : plan.steps) {
+    if (!st.is_static()) continue;
+    const Segment* seg = given.Find(st.id);
+    if (seg == nullptr) throw InputError(segments_path, 0, "plan step '" + st.id + "' has no row");
+    const size_t b =
+        static_cast<size_t>(std::upper_bound(log.t.begin(), log.t.end(), seg->t_start) - log.t.begin());
+    const size_t e =
+        static_cast<size_t>(std::upper_bound(log.t.begin(), log.t.end(), seg->t_end) - log.t.begin());
+    windows.clear();
+    CutWindows(log, b, e, a.n_win, a.gap_limit_s, &windows);
+    if (windows.empty()) continue;
+    // The static's own level: per-axis median of its window means.
+    Vec3<double> gyro_level, acc_level;
+    for (int axis = 0; axis < 3; ++axis) {
+      buf.clear();
+      for (const Window& w : windows) buf.push_back(w.gyro_rate()[axis]);
+      gyro_level[axis] = Percentile(&buf, 0.5);
+      buf.clear();
+      for (const Window& w : windows) buf.push_back(w.acc_rate()[axis]);
+      acc_level[axis] = Percentile(&buf, 0.5);
+    }
+    for (const Window& w : windows) {
+      const double scale = std::sqrt(static_cast<double>(a.n_win) / static_cast<double>(w.samples()));
+      const double gyro_off = (w.gyro_rate() - gyro_level).norm();
+      const double acc_off = (w.acc_rate() - acc_level).norm();
+      std::string why;
+      if (gyro_off > thr.gyro_change * scale) {
+        why = "the rotation rate is off the static's level by " + General(gyro_off) + " (threshold " +
+              General(thr.gyro_change * scale) + ")";
+      } else if (acc_off > thr.acc_change * scale) {
+        why = "the specific force is off the static's level by " + General(acc_off) + " (threshold " +
+              General(thr.acc_change * scale) + ")";
+      } else if (w.gyro_scatter > thr.gyro_scatter) {
+        why = "the gyro samples scatter by " + General(w.gyro_scatter) + " (threshold " +
+              General(thr.gyro_scatter) + ")";
+      } else if (w.acc_scatter > thr.acc_scatter) {
+        why = "the accelerometer samples scatter by " + General(w.acc_scatter) + " (threshold " +
+              General(thr.acc_scatter) + ")";
+      } else {
+        continue;
+      }
+      throw InputError(segments_path, seg->line,
+                       "static '" + st.id + "' (" + Times(seg->t_start, seg->t_end) + "): the unit moves at " +
+                           Times(log.t[w.i0 - 1], log.t[w.i1 - 1]) + ": " + why +
+                           "; a static's samples are averaged, so it must hold no motion");
+    }
+  }
+}
+
+}  // namespace simucal

@@ -1,0 +1,88 @@
+#include "src/data/sensor_units.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include "src/base/error.h"
+
+namespace simucal {
+
+namespace {
+
+// SI per raw unit of a non-count unit.
+double UnitFactor(const std::string& unit) {
+  if (unit == "deg/s") return kDegToRad;
+  if (unit == "deg/h") return kDegToRad / 3600.0;
+  if (unit == "g") return kStandardGravityMps2;
+  return 1.0;  // rad/s, m/s^2 (counts are handled with nominal)
+}
+
+std::string Fixed(double x, int decimals) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.*f", decimals, x);
+  return buf;
+}
+
+}  // namespace
+
+void ConvertLogToSi(const CampaignConfig& config, ImuLog* log) {
+  const bool gyro_counts = config.gyro_unit == "counts", acc_counts = config.acc_unit == "counts";
+  const double gyro_factor = UnitFactor(config.gyro_unit), acc_factor = UnitFactor(config.acc_unit);
+  if (!gyro_counts && !acc_counts && gyro_factor == 1.0 && acc_factor == 1.0) return;
+  const NominalConversion nominal = config.nominal.value_or(NominalConversion{});
+  const bool increment = log->kind == OutputKind::kIncrement;
+  for (size_t i = 0; i < log->size(); ++i) {
+    // The first sample has no interval; its dt only matters for increments.
+    const double dt = i > 0 ? log->t[i] - log->t[i - 1] : (log->size() > 1 ? log->t[1] - log->t[0] : 0.0);
+    const double per = increment ? dt : 1.0;
+    std::array<double, 6>& v = log->v[i];
+    for (int j = 0; j < 3; ++j) {
+      v[j] = gyro_counts ? (v[j] - nominal.gyro_offset[j] * per) / nominal.gyro_scale[j] : v[j] * gyro_factor;
+      v[3 + j] = acc_counts ? (v[3 + j] - nominal.acc_offset[j] * per) / nominal.acc_scale[j]
+                            : v[3 + j] * acc_factor;
+    }
+  }
+}
+
+void CheckPlausibleUnits(const RunMeasurements& m, const Plan* plan, const Site& site,
+                         const std::string& imu_path) {
+  const double g = site.gravity_mps2;
+  for (const StaticMeasurement& s : m.statics) {
+    const double ratio = s.acc_mps2.norm() / g;
+    if (ratio > 0.8 && ratio < 1.25) continue;
+    std::string hint;
+    if (std::abs(s.acc_mps2.norm() - 1.0) < 0.3) {
+      hint = "the accelerometers look like g units: set imu.acc_unit: g in campaign.yaml";
+    } else if (s.acc_mps2.norm() > 100.0) {
+      hint = "the accelerometers look like raw counts: set imu.acc_unit: counts and imu.nominal";
+    } else {
+      hint = "check imu.acc_unit, imu.nominal and site.gravity_mps2";
+    }
+    throw InputError(imu_path, 0,
+                     "static '" + s.id + "' (t " + Fixed(s.t_start, 3) + " to " + Fixed(s.t_end, 3) +
+                         " s) measures a specific force of " + Fixed(s.acc_mps2.norm(), 4) +
+                         " in SI, not g = " + Fixed(g, 4) + " m/s^2: " + hint);
+  }
+  if (plan == nullptr) return;
+  for (const TurnMeasurement& t : m.turns) {
+    const Step& st = plan->steps[t.step];
+    // The turn is about one axis: the summed increment lengths are its
+    // angle (plus Earth rate and sensor errors, far below the bounds).
+    double summed = 0.0;
+    for (const Vec3<double>& d : t.dtheta) summed += d.norm();
+    const double programmed = std::abs(st.angle_rad);
+    const double ratio = summed / programmed;
+    if (ratio > 0.8 && ratio < 1.25) continue;
+    std::string hint = "check imu.gyro_unit and imu.nominal";
+    if (std::abs(ratio - 180.0 / kPi) < 0.25 * 180.0 / kPi) {
+      hint = "the gyros look like degrees: set imu.gyro_unit: deg/s (deg for increments)";
+    } else if (ratio > 100.0) {
+      hint = "the gyros look like raw counts: set imu.gyro_unit: counts and imu.nominal";
+    }
+    throw InputError(imu_path, 0,
+                     "rotation '" + t.id + "' integrates to " + Fixed(summed / kDegToRad, 2) +
+                         " deg of motion, the plan turns " + Fixed(programmed / kDegToRad, 2) + " deg: " + hint);
+  }
+}
+
+}  // namespace simucal

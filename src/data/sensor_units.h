@@ -1,0 +1,25 @@
+// Raw sensor units (contract.md campaign.yaml imu.gyro_unit, acc_unit,
+// nominal): the conversion of a log to SI, and plausibility checks that
+// catch a wrong unit early with a hint. The calibration then estimates the
+// deviations from the nominal conversion.
+#pragma once
+
+#include <string>
+
+#include "src/data/campaign.h"
+#include "src/data/measurements.h"
+
+namespace simucal {
+
+// Converts every sample in place to SI (rad/s, m/s^2; for increments rad,
+// m/s): for counts si = (raw - offset) / scale (increments: (raw - offset
+// dt) / scale), deg/s, deg/h and g by their factors. A no-op for SI units.
+void ConvertLogToSi(const CampaignConfig& config, ImuLog* log);
+
+// Throws InputError with a hint when the statics' specific force is not
+// near g (g units? counts?) or a turn integrates to about 180/pi times its
+// programmed angle (degrees?). plan may be null (handheld session).
+void CheckPlausibleUnits(const RunMeasurements& m, const Plan* plan, const Site& site,
+                         const std::string& imu_path);
+
+}  // namespace simucal

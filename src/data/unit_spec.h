@@ -1,0 +1,57 @@
+// What a campaign designer knows before the bench (issue: designing a
+// campaign): the unit's specification (unit.yaml) and the accuracy the
+// calibration must reach (target.yaml). Formats in docs/formats.md.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "src/data/campaign.h"
+#include "src/model/params.h"
+
+namespace simucal {
+
+struct UnitSpec {
+  NoiseSpec noise;  // white noise: ARW, VRW
+  // First-order Gauss-Markov bias instability, stationary 1-sigma (0: none).
+  double bias_instability_acc_mps2 = 0.0;
+  double bias_instability_gyro_radps = 0.0;
+  double bias_tau_s = 300.0;
+  ExpectedMagnitudes expected;  // typical 1-sigma of the parameters
+  // 1-sigma knowledge of local g (0: exact), m/s^2.
+  double gravity_sigma_mps2 = 0.0;
+  double rate_hz = 100.0;
+  double latitude_deg = 56.84;
+  double height_m = 0.0;
+  std::optional<double> gravity_mps2;  // default: WGS-84 normal gravity
+
+  Site MakeSite() const;
+};
+
+// Covariance of the means over (a1, b1] and (a2, b2] (s) of a stationary
+// first-order Gauss-Markov process of 1-sigma `sigma` and correlation time
+// tau_s:
+//   sigma^2 / (T1 T2) int_a1^b1 int_a2^b2 exp(-|t - s| / tau) ds dt
+//   = sigma^2 / (T1 T2) (psi(b1 - a2) - psi(a1 - a2) - psi(b1 - b2) + psi(a1 - b2)),
+//   psi(x) = tau |x| - tau^2 (1 - exp(-|x| / tau))   (psi'' = exp(-|x| / tau)).
+// With both intervals (0, T]: 2 s^2 (tau / T) (1 - (tau / T)(1 - exp(-T / tau))).
+double GaussMarkovMeanCovariance(double sigma, double tau_s, double a1, double b1, double a2, double b2);
+
+// Natural unit suffix of a parameter's key in target.yaml: ug, ppm,
+// arcsec, deg_h.
+std::string TargetUnitSuffix(int param);
+
+struct TargetSpec {
+  // 1-sigma target per parameter, SI; absent where none is given.
+  std::array<std::optional<double>, kNumParams> sigma;
+  std::vector<std::string> methods = {"joint", "sequential", "scalar"};
+  int iteration = 2;  // the closed-form iteration that must meet the targets
+};
+
+// unit.yaml and target.yaml; InputError "FILE:LINE: message".
+UnitSpec ReadUnitYaml(const std::string& path);
+TargetSpec ReadTargetYaml(const std::string& path);
+
+}  // namespace simucal

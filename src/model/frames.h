@@ -1,0 +1,88 @@
+// Frames and rotations (method.md section 2).
+//
+// Geographic frame n: N-U-E (x north, y up, z east). Attitude L = C_b^n,
+// v_n = L v_b; the rows of L are north, up and east written in b.
+// Rotations are active and right-handed: R(axis, angle) v turns v about axis.
+// A rotation vector phi written in n perturbs an attitude as L' = Exp(phi) L.
+#pragma once
+
+#include <cmath>
+#include <string>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "src/model/params.h"
+
+namespace simucal {
+
+// Index of each geographic axis in N-U-E.
+enum class GeoAxis { kNorth = 0, kUp = 1, kEast = 2 };
+
+inline Vec3<double> GeoUnit(GeoAxis axis) {
+  Vec3<double> v = Vec3<double>::Zero();
+  v[static_cast<int>(axis)] = 1.0;
+  return v;
+}
+
+// Skew matrix [v x]: [v x] w = v x w.
+template <typename T>
+Mat3<T> Skew(const Vec3<T>& v) {
+  Mat3<T> m;
+  m << T(0), -v[2], v[1], v[2], T(0), -v[0], -v[1], v[0], T(0);
+  return m;
+}
+
+// Rodrigues' formula; second-order Taylor branch near zero so that
+// autodiff never meets sqrt(0) or 0/0.
+template <typename T>
+Mat3<T> ExpSO3(const Vec3<T>& phi) {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  const T theta2 = phi.squaredNorm();
+  const Mat3<T> k = Skew(phi);
+  if (theta2 > T(1e-16)) {
+    const T theta = sqrt(theta2);
+    return Mat3<T>::Identity() + (sin(theta) / theta) * k +
+           ((T(1) - cos(theta)) / theta2) * (k * k);
+  }
+  return Mat3<T>::Identity() + k + T(0.5) * (k * k);
+}
+
+// Rotation vector of a rotation matrix (double only: used by the simulator
+// and by diagnostics, not inside autodiff). Correct up to and at pi.
+Vec3<double> LogSO3(const Mat3<double>& r);
+
+// Rotation by angle_rad about a unit axis.
+template <typename T>
+Mat3<T> RotationAbout(const Vec3<T>& unit_axis, const T& angle_rad) {
+  return ExpSO3<T>(unit_axis * angle_rad);
+}
+
+// Attitude from the directions of geographic up and north written in b:
+// up is kept exactly (normalised), north made orthogonal to it by
+// Gram-Schmidt, east = north x up; rows of L = (north, up, east).
+template <typename T>
+Mat3<T> AttitudeFromUpNorth(const Vec3<T>& up_b, const Vec3<T>& north_b) {
+  const Vec3<T> u = up_b.normalized();
+  const Vec3<T> n = (north_b - u * u.dot(north_b)).normalized();
+  const Vec3<T> e = n.cross(u);
+  Mat3<T> l;
+  l.row(0) = n.transpose();
+  l.row(1) = u.transpose();
+  l.row(2) = e.transpose();
+  return l;
+}
+
+// Up and north of an attitude, written in b (second and first rows of L).
+inline Vec3<double> UpOf(const Mat3<double>& l) { return l.row(1).transpose(); }
+inline Vec3<double> NorthOf(const Mat3<double>& l) { return l.row(0).transpose(); }
+
+// Angle of the rotation between two attitudes, rad.
+double AngleBetween(const Mat3<double>& l1, const Mat3<double>& l2);
+
+// Re-orthonormalises a rotation matrix (nearest rotation, by SVD).
+Mat3<double> Orthonormalize(const Mat3<double>& r);
+
+}  // namespace simucal

@@ -1,0 +1,46 @@
+// Strapdown attitude integration on a turntable (method.md 5.5).
+//
+// The attitude L = C_b^n of a unit on the Earth-fixed table obeys
+//   dL/dt = L [omega_b x] - [Omega_n x] L,
+// whose exact solution splits into an n-side and a b-side factor:
+//   L(t) = Exp(-Omega_n t) L(0) E_b(t),   dE_b/dt = E_b [omega_b x].
+// E_b is advanced per sample with the rotation vector of the gyro
+// increment plus the classic two-sample coning term (1/12) d_prev x d.
+#pragma once
+
+#include "src/model/frames.h"
+#include "src/model/params.h"
+
+namespace simucal {
+
+template <typename T>
+class StrapdownIntegrator {
+ public:
+  StrapdownIntegrator() = default;
+
+  // Advances the body factor by one corrected gyro increment (rad, in b).
+  void Add(const Vec3<T>& dtheta_b, const T& dt) {
+    Vec3<T> phi = dtheta_b;
+    if (has_prev_) phi += prev_.cross(dtheta_b) / T(12);
+    body_ = body_ * ExpSO3(phi);
+    prev_ = dtheta_b;
+    has_prev_ = true;
+    elapsed_s_ += dt;
+  }
+
+  // L at the end, from L at the start (Earth rate compensated).
+  Mat3<T> Attitude(const Mat3<T>& l_start, const Vec3<T>& earth_rate_n) const {
+    return ExpSO3<T>(-earth_rate_n * elapsed_s_) * l_start * body_;
+  }
+
+  const Mat3<T>& body() const { return body_; }
+  const T& elapsed_s() const { return elapsed_s_; }
+
+ private:
+  Mat3<T> body_ = Mat3<T>::Identity();
+  Vec3<T> prev_ = Vec3<T>::Zero();
+  bool has_prev_ = false;
+  T elapsed_s_ = T(0);
+};
+
+}  // namespace simucal

@@ -1,0 +1,167 @@
+#include "src/report/export.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include <Eigen/Dense>
+
+#include "src/base/error.h"
+#include "src/model/sensor_model.h"
+
+namespace simucal {
+
+namespace {
+
+std::string Number(double v) {
+  if (std::isnan(v)) return ".nan";
+  if (v == 0.0) v = 0.0;  // no "-0" (A^-1 of a triangular A)
+  char buf[40];
+  std::snprintf(buf, sizeof(buf), "%.17g", v);
+  return buf;
+}
+
+// [a, b, c] in YAML flow style.
+std::string Row(const Vec3<double>& v) { return "[" + Number(v[0]) + ", " + Number(v[1]) + ", " + Number(v[2]) + "]"; }
+
+std::string MatrixYaml(const Mat3<double>& m, const std::string& indent) {
+  std::string out;
+  for (int r = 0; r < 3; ++r) out += indent + "- " + Row(m.row(r).transpose()) + "\n";
+  return out;
+}
+
+std::string MatrixRows(const Mat3<double>& m) {
+  std::string out;
+  for (int r = 0; r < 3; ++r) {
+    out += Number(m(r, 0)) + " " + Number(m(r, 1)) + " " + Number(m(r, 2)) + "\n";
+  }
+  return out;
+}
+
+}  // namespace
+
+void LowerTimesRotation(const Mat3<double>& a, Mat3<double>* l, Mat3<double>* q) {
+  if (!(a.determinant() > 0.0)) {
+    throw InputError("the sensor matrix A is singular or a mirror (det A = " + Number(a.determinant()) +
+                     "): it has no lower-triangular times rotation form");
+  }
+  l->setZero();
+  for (int r = 0; r < 3; ++r) {
+    Vec3<double> v = a.row(r).transpose();
+    for (int k = 0; k < r; ++k) {
+      (*l)(r, k) = a.row(r).dot(q->row(k));
+      v -= (*l)(r, k) * q->row(k).transpose();
+    }
+    (*l)(r, r) = v.norm();
+    q->row(r) = v.transpose() / v.norm();
+  }
+}
+
+std::string KalibrImuYaml(const RunReport& run, const std::string& source, const KalibrExportOptions& options,
+                          std::string* missing) {
+  const Params p = run.Values();
+  const Mat3<double> a_acc = SensorMatrix(p.acc), a_gyro = SensorMatrix(p.gyro);
+  Mat3<double> m_gyro, c_gyro_i;
+  LowerTimesRotation(a_gyro, &m_gyro, &c_gyro_i);
+  const double nan = std::nan("");
+  const double vrw = run.fit && run.fit->vrw_mps_sqrt_s > 0.0 ? run.fit->vrw_mps_sqrt_s : nan;
+  const double arw = run.fit && run.fit->arw_rad_sqrt_s > 0.0 ? run.fit->arw_rad_sqrt_s : nan;
+  const double rate = options.update_rate_hz > 0.0 ? options.update_rate_hz
+                                                   : (run.sample_rate_hz > 0.0 ? run.sample_rate_hz : nan);
+  const double acc_rw = options.acc_random_walk >= 0.0 ? options.acc_random_walk : nan;
+  const double gyro_rw = options.gyro_random_walk >= 0.0 ? options.gyro_random_walk : nan;
+  std::string lacking;
+  auto note = [&](double v, const char* what) {
+    if (std::isnan(v)) lacking += std::string(lacking.empty() ? "" : "; ") + what;
+  };
+  note(vrw, "accelerometer_noise_density (the report has no fit noise: use a joint calibration)");
+  note(arw, "gyroscope_noise_density (the report has no fit noise: use a joint calibration)");
+  note(acc_rw, "accelerometer_random_walk (not estimated by simucal: --acc_random_walk)");
+  note(gyro_rw, "gyroscope_random_walk (not estimated by simucal: --gyro_random_walk)");
+  note(rate, "update_rate (--update_rate_hz)");
+  if (missing != nullptr) *missing = lacking;
+
+  std::string out;
+  out += "# Kalibr-style IMU description, written by simucal export from " + source + ", run '" + run.name + "'.\n";
+  out += R"(#
+# How simucal's model maps onto Kalibr's (kalibr_calibrate_imu_camera
+# --imu-models scale-misalignment; see README "Exporting a calibration"):
+# * simucal, per triad: y = A x + b, A = diag(1 + k) M, rows of M the unit
+#   sensitive axes; correction x = A^-1 (y - b). SI units.
+# * Kalibr: accelerometers y_a = M_a a_i + b_a(t); gyros
+#   y_g = M_g C_gyro_i w_i + A_g a + b_g(t), M_a and M_g lower triangular.
+# * Frames: simucal's instrument frame is defined by the accelerometers
+#   (their xy, xz, yz angles are zero), so its accelerometer A is lower
+#   triangular: accelerometers.M below is simucal's acc A exactly, and the
+#   frame i of this file is simucal's b. The gyro A (six angles, full) is
+#   factored exactly as A = M_g C_gyro_i (Gram-Schmidt on its rows).
+# * gyroscopes.A (g-sensitivity): simucal does not model it; written zero.
+# * Biases: Kalibr estimates them as random walks during its own
+#   calibration and has no key for a fixed bias; simucal's constant biases
+#   are under simucal: below, with the 21 parameters and their sigmas.
+# * Noise: *_noise_density is simucal's white noise used for whitening the
+#   fit (VRW in m/s^2/sqrt(Hz) = m/s/sqrt(s), ARW in rad/s/sqrt(Hz) =
+#   rad/sqrt(s)). *_random_walk is bias diffusion, which simucal does not
+#   estimate (its campaign cannot separate it from the constant bias); it
+#   is .nan unless given (--acc_random_walk, --gyro_random_walk), e.g.
+#   from an Allan variance of a long static log.
+# * Temperature, timing, lever arms (size effect): not modelled by simucal.
+)";
+  if (!lacking.empty()) out += "# NOT FILLED (written .nan): " + lacking + "\n";
+  out += "accelerometer_noise_density: " + Number(vrw) + "  # m/s^2/sqrt(Hz)\n";
+  out += "accelerometer_random_walk: " + Number(acc_rw) + "  # m/s^3/sqrt(Hz)\n";
+  out += "gyroscope_noise_density: " + Number(arw) + "  # rad/s/sqrt(Hz)\n";
+  out += "gyroscope_random_walk: " + Number(gyro_rw) + "  # rad/s^2/sqrt(Hz)\n";
+  out += "rostopic: " + options.rostopic + "\n";
+  out += "update_rate: " + Number(rate) + "  # Hz\n";
+  out += "model: scale-misalignment\n";
+  out += "accelerometers:\n  M:  # = simucal acc A (lower triangular), dimensionless\n" + MatrixYaml(a_acc, "    ");
+  out += "gyroscopes:\n  M:  # lower triangular, dimensionless; M C_gyro_i = simucal gyro A\n" +
+         MatrixYaml(m_gyro, "    ");
+  out += "  A:  # (rad/s)/(m/s^2), not modelled by simucal\n" + MatrixYaml(Mat3<double>::Zero(), "    ");
+  out += "  C_gyro_i:  # rotation from the frame i (accelerometer-defined) to the gyro frame\n" +
+         MatrixYaml(c_gyro_i, "    ");
+  out += "simucal:\n";
+  out += "  source: \"" + source + "\"\n";
+  out += "  run: \"" + run.name + "\"\n";
+  out += "  model: \"y = A x + b, A = diag(1 + k) M; x = A^-1 (y - b)\"\n";
+  out += "  acc_bias_mps2: " + Row(p.acc.bias) + "\n";
+  out += "  gyro_bias_radps: " + Row(p.gyro.bias) + "\n";
+  out += "  acc_A:\n" + MatrixYaml(a_acc, "    ");
+  out += "  gyro_A:\n" + MatrixYaml(a_gyro, "    ");
+  out += "  parameters:  # SI (m/s^2, rad/s, 1, rad); sigma .nan where the report has none\n";
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamEstimate& e = run.parameters[i];
+    out += std::string("    ") + ParamTable()[i].name + ": {value: " + Number(e.value) +
+           ", sigma: " + Number(e.sigma.value_or(nan)) + "}\n";
+  }
+  return out;
+}
+
+std::string CalibrationMatrixText(const RunReport& run, const std::string& source) {
+  const Params p = run.Values();
+  std::string out;
+  out += "# simucal calibration, run '" + run.name + "' of " + source + "\n";
+  out += R"(# Model, per triad: y = A x + b, A = diag(1 + k) M (rows of M the unit
+# sensitive axes, method.md (P1)), in the instrument frame defined by the
+# accelerometers. Correction, as `simucal apply` does it:
+#   rate sample:       x = A^-1 (y - b)
+#   increment sample: dx = A^-1 (dy - b dt),   dt = t - t_previous
+# Units: gyro y, x, b in rad/s (increments rad); accelerometer y, x, b in
+# m/s^2 (increments m/s); A and A^-1 dimensionless. Each name line is
+# followed by its rows (3 numbers a row; a vector is one row).
+)";
+  struct Entry {
+    const char* name;
+    const Triad* triad;
+  };
+  for (const Entry& e : {Entry{"gyro", &p.gyro}, Entry{"acc", &p.acc}}) {
+    const Mat3<double> a = SensorMatrix(*e.triad);
+    out += std::string(e.name) + "_A\n" + MatrixRows(a);
+    out += std::string(e.name) + "_A_inv\n" + MatrixRows(a.inverse());
+    out += std::string(e.name) + (std::string(e.name) == "gyro" ? "_b_radps\n" : "_b_mps2\n");
+    out += Number(e.triad->bias[0]) + " " + Number(e.triad->bias[1]) + " " + Number(e.triad->bias[2]) + "\n";
+  }
+  return out;
+}
+
+}  // namespace simucal

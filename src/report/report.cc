@@ -1,0 +1,371 @@
+#include "src/report/report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include <nlohmann/json.hpp>
+
+#include "src/base/error.h"
+#include "src/data/io/file_util.h"
+#include "src/model/sensor_model.h"
+#include "src/model/units.h"
+
+namespace simucal {
+
+namespace {
+
+using OrderedJson = nlohmann::ordered_json;
+
+OrderedJson ValuesJson(const Params& p) {
+  OrderedJson j = OrderedJson::object();
+  for (int i = 0; i < kNumParams; ++i) j[ParamTable()[i].name] = {{"value", ParamValue(p, i)}};
+  return j;
+}
+
+double NumberAt(const nlohmann::json& j, const std::string& key, const std::string& path,
+                const std::string& where) {
+  if (!j.contains(key) || !j[key].is_number()) {
+    throw InputError(path, 0, where + ": '" + key + "' must be a number");
+  }
+  return j[key].get<double>();
+}
+
+Params ReadValues(const nlohmann::json& j, const std::string& path, const std::string& where) {
+  if (!j.is_object()) throw InputError(path, 0, where + " must be an object");
+  Params p;
+  for (int i = 0; i < kNumParams; ++i) {
+    const char* name = ParamTable()[i].name;
+    if (!j.contains(name)) throw InputError(path, 0, where + ": missing parameter '" + name + "'");
+    ParamRef(p, i) = NumberAt(j[name], "value", path, where + "." + name);
+  }
+  return p;
+}
+
+}  // namespace
+
+Params RunReport::Values() const {
+  Params p;
+  for (int i = 0; i < kNumParams; ++i) ParamRef(p, i) = parameters[i].value;
+  return p;
+}
+
+void RunReport::SetValues(const Params& p) {
+  for (int i = 0; i < kNumParams; ++i) parameters[i].value = ParamValue(p, i);
+}
+
+const RunReport* Report::FindRun(const std::string& name) const {
+  for (const RunReport& r : runs) {
+    if (r.name == name) return &r;
+  }
+  return nullptr;
+}
+
+const RunReport& SelectRun(const Report& report, const std::string& path, const std::string& name) {
+  if (name.empty()) {
+    if (report.runs.size() != 1) {
+      throw InputError(path, 0, "holds " + std::to_string(report.runs.size()) + " runs: choose one with --run");
+    }
+    return report.runs[0];
+  }
+  const RunReport* run = report.FindRun(name);
+  if (run == nullptr) throw InputError(path, 0, "has no run '" + name + "'");
+  return *run;
+}
+
+static OrderedJson RunJson(const RunReport& run) {
+    OrderedJson r;
+    r["name"] = run.name;
+    OrderedJson params = OrderedJson::object();
+    for (int i = 0; i < kNumParams; ++i) {
+      const ParamEstimate& e = run.parameters[i];
+      OrderedJson p = {{"value", e.value}};
+      if (e.has_sigma) p["sigma"] = e.sigma ? OrderedJson(*e.sigma) : OrderedJson(nullptr);
+      if (!e.observable) {
+        p["observable"] = false;
+        p["reason"] = e.reason;
+      }
+      params[ParamTable()[i].name] = p;
+    }
+    r["parameters"] = params;
+    if (run.fit) {
+      r["fit"] = {{"chi_square", run.fit->chi_square},
+                  {"degrees_of_freedom", run.fit->degrees_of_freedom},
+                  {"residuals", run.fit->residuals},
+                  {"noise", run.fit->noise}};
+      if (run.fit->arw_rad_sqrt_s > 0.0) r["fit"]["arw_rad_sqrt_s"] = run.fit->arw_rad_sqrt_s;
+      if (run.fit->vrw_mps_sqrt_s > 0.0) r["fit"]["vrw_mps_sqrt_s"] = run.fit->vrw_mps_sqrt_s;
+    }
+    if (!run.notes.empty()) r["notes"] = run.notes;
+    if (!run.iterations.empty()) {
+      r["iterations"] = OrderedJson::array();
+      for (const Params& it : run.iterations) r["iterations"].push_back({{"parameters", ValuesJson(it)}});
+    }
+    if (run.sample_rate_hz > 0.0) r["sample_rate_hz"] = run.sample_rate_hz;
+    if (!run.correlation.empty()) {
+      OrderedJson names = OrderedJson::array(), matrix = OrderedJson::array();
+      for (int i = 0; i < kNumParams; ++i) {
+        names.push_back(ParamTable()[i].name);
+        OrderedJson row = OrderedJson::array();
+        for (int k = 0; k < kNumParams; ++k) {
+          const double c = run.correlation[i * kNumParams + k];
+          row.push_back(std::isfinite(c) ? OrderedJson(c) : OrderedJson(nullptr));
+        }
+        matrix.push_back(row);
+      }
+      r["correlation"] = {{"parameters", names}, {"matrix", matrix}};
+    }
+    if (!run.residuals.empty()) {
+      r["residuals"] = OrderedJson::array();
+      for (const MeasurementFit& m : run.residuals) {
+        r["residuals"].push_back({{"id", m.id}, {"type", m.type}, {"whitened", m.whitened}});
+      }
+    }
+    if (!run.closed_form.empty()) {
+      r["closed_form"] = OrderedJson::array();
+      for (const IterationTrack& t : run.closed_form) {
+        OrderedJson composed = OrderedJson::array();
+        for (const Params& p : t.composed) composed.push_back({{"parameters", ValuesJson(p)}});
+        r["closed_form"].push_back({{"method", t.method}, {"composed", composed}});
+      }
+    }
+    return r;
+}
+
+void WriteReportJson(const Report& report, const std::string& path) {
+  OrderedJson root;
+  root["method"] = report.method;
+  if (!report.campaign.empty()) root["campaign"] = report.campaign;
+  root["runs"] = OrderedJson::array();
+  for (const RunReport& run : report.runs) root["runs"].push_back(RunJson(run));
+  if (!report.pooled.empty()) {
+    OrderedJson pooled;
+    pooled["shared"] = "scale factors and axis angles (one set for all runs); biases per run";
+    pooled["runs"] = OrderedJson::array();
+    for (const RunReport& run : report.pooled) pooled["runs"].push_back(RunJson(run));
+    root["pooled"] = pooled;
+  }
+  if (report.run_to_run) {
+    OrderedJson stats = OrderedJson::object();
+    for (int i = 0; i < kNumParams; ++i) {
+      const ParamRunStats& p = (*report.run_to_run)[i];
+      OrderedJson e = {{"mean", p.mean}, {"std", p.std_dev}, {"min", p.min}, {"max", p.max}};
+      if (p.has_sigma && p.degrees_of_freedom > 0) {
+        e["weighted_mean"] = p.weighted_mean;
+        e["chi_square"] = p.chi_square;
+        e["degrees_of_freedom"] = p.degrees_of_freedom;
+        e["p_value"] = p.p_value;
+        e["differs_beyond_error_bars"] = p.differs;
+      }
+      stats[ParamTable()[i].name] = e;
+    }
+    root["run_to_run"] = stats;
+  }
+  WriteFileAtomic(path, root.dump(2) + "\n");
+}
+
+Report ReadReportJson(const std::string& path) {
+  const FileContents contents(path);
+  const std::string text(contents.view());
+  nlohmann::json root;
+  try {
+    root = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError(path, 0, std::string("not valid JSON: ") + e.what());
+  }
+  Report report;
+  if (!root.is_object() || !root.contains("runs") || !root["runs"].is_array()) {
+    throw InputError(path, 0, "a report needs a 'runs' list");
+  }
+  report.method = root.value("method", "");
+  report.campaign = root.value("campaign", "");
+  for (const auto& r : root["runs"]) {
+    RunReport run;
+    run.name = r.value("name", "");
+    if (run.name.empty()) throw InputError(path, 0, "a run without a name");
+    const std::string where = "run '" + run.name + "'";
+    if (!r.contains("parameters")) throw InputError(path, 0, where + " has no parameters");
+    run.SetValues(ReadValues(r["parameters"], path, where + " parameters"));
+    for (int i = 0; i < kNumParams; ++i) {
+      const auto& p = r["parameters"][ParamTable()[i].name];
+      ParamEstimate& e = run.parameters[i];
+      if (p.contains("sigma")) {
+        e.has_sigma = true;
+        if (p["sigma"].is_number()) e.sigma = p["sigma"].get<double>();
+      }
+      if (p.contains("observable")) e.observable = p["observable"].get<bool>();
+      if (p.contains("reason")) e.reason = p["reason"].get<std::string>();
+    }
+    if (r.contains("fit") && r["fit"].is_object()) {
+      FitStats f;
+      f.chi_square = r["fit"].value("chi_square", 0.0);
+      f.degrees_of_freedom = r["fit"].value("degrees_of_freedom", 0);
+      f.residuals = r["fit"].value("residuals", 0);
+      f.noise = r["fit"].value("noise", "");
+      f.arw_rad_sqrt_s = r["fit"].value("arw_rad_sqrt_s", 0.0);
+      f.vrw_mps_sqrt_s = r["fit"].value("vrw_mps_sqrt_s", 0.0);
+      run.fit = f;
+    }
+    if (r.contains("iterations")) {
+      for (const auto& it : r["iterations"]) {
+        if (!it.contains("parameters")) throw InputError(path, 0, where + ": an iteration without parameters");
+        run.iterations.push_back(ReadValues(it["parameters"], path, where + " iteration"));
+      }
+    }
+    run.sample_rate_hz = r.value("sample_rate_hz", 0.0);
+    if (r.contains("correlation") && r["correlation"].is_object() && r["correlation"].contains("matrix")) {
+      const auto& matrix = r["correlation"]["matrix"];
+      if (!matrix.is_array() || matrix.size() != kNumParams) {
+        throw InputError(path, 0, where + ": correlation.matrix must be 21 rows");
+      }
+      for (const auto& row : matrix) {
+        if (!row.is_array() || row.size() != kNumParams) {
+          throw InputError(path, 0, where + ": correlation.matrix rows must hold 21 numbers");
+        }
+        for (const auto& c : row) run.correlation.push_back(c.is_number() ? c.get<double>() : std::nan(""));
+      }
+    }
+    if (r.contains("residuals") && r["residuals"].is_array()) {
+      for (const auto& m : r["residuals"]) {
+        MeasurementFit f;
+        f.id = m.value("id", "");
+        f.type = m.value("type", "");
+        if (!m.contains("whitened") || !m["whitened"].is_array() || m["whitened"].size() != 3) {
+          throw InputError(path, 0, where + ": a residual needs 3 whitened components");
+        }
+        for (int k = 0; k < 3; ++k) f.whitened[k] = m["whitened"][k].get<double>();
+        run.residuals.push_back(f);
+      }
+    }
+    if (r.contains("closed_form") && r["closed_form"].is_array()) {
+      for (const auto& t : r["closed_form"]) {
+        IterationTrack track;
+        track.method = t.value("method", "");
+        if (t.contains("composed")) {
+          for (const auto& c : t["composed"]) {
+            if (!c.contains("parameters")) throw InputError(path, 0, where + ": closed_form entry without parameters");
+            track.composed.push_back(ReadValues(c["parameters"], path, where + " closed_form"));
+          }
+        }
+        run.closed_form.push_back(std::move(track));
+      }
+    }
+    report.runs.push_back(std::move(run));
+  }
+  return report;
+}
+
+std::string FormatRunTable(const RunReport& run, const Params* truth) {
+  std::string out;
+  char buf[256];
+  std::snprintf(buf, sizeof(buf), "%-18s %-7s", "parameter", "unit");
+  out += buf;
+  for (size_t k = 0; k < run.iterations.size(); ++k) {
+    std::snprintf(buf, sizeof(buf), " %12s", ("iter " + std::to_string(k + 1)).c_str());
+    out += buf;
+  }
+  std::snprintf(buf, sizeof(buf), " %12s", "estimate");
+  out += buf;
+  const bool sigma = std::any_of(run.parameters.begin(), run.parameters.end(),
+                                 [](const ParamEstimate& e) { return e.has_sigma; });
+  if (sigma) out += "     +- sigma";
+  if (truth != nullptr) out += "        truth        error";
+  out += "\n";
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    const NaturalUnit u = NaturalUnitOf(info);
+    std::snprintf(buf, sizeof(buf), "%-18s %-7s", info.name, u.name);
+    out += buf;
+    for (const Params& it : run.iterations) {
+      std::snprintf(buf, sizeof(buf), " %12.4f", ParamValue(it, i) * u.per_si);
+      out += buf;
+    }
+    const ParamEstimate& e = run.parameters[i];
+    std::snprintf(buf, sizeof(buf), " %12.4f", e.value * u.per_si);
+    out += buf;
+    if (sigma) {
+      if (e.sigma) {
+        std::snprintf(buf, sizeof(buf), " +- %9.4f", *e.sigma * u.per_si);
+      } else {
+        std::snprintf(buf, sizeof(buf), " +- %9s", e.has_sigma ? "null" : "");
+      }
+      out += buf;
+    }
+    if (truth != nullptr) {
+      const double t = ParamValue(*truth, i);
+      std::snprintf(buf, sizeof(buf), " %12.4f %12.4f", t * u.per_si, (e.value - t) * u.per_si);
+      out += buf;
+    }
+    if (!e.observable) out += "  not observable: " + e.reason;
+    out += "\n";
+  }
+  return out;
+}
+
+std::string FormatCrossCheck(const RunReport& joint, const Params* sequential, const Params* scalar) {
+  std::string out;
+  char buf[320];
+  std::snprintf(buf, sizeof(buf), "%-18s %-7s %12s %10s | %12s %8s %8s | %12s %8s %8s\n", "parameter", "unit",
+                "joint", "+- sigma", "sequential", "d/sigma", "d %", "scalar", "d/sigma", "d %");
+  out += buf;
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    const NaturalUnit u = NaturalUnitOf(info);
+    const ParamEstimate& e = joint.parameters[i];
+    const double sigma = e.sigma.value_or(std::nan(""));
+    std::snprintf(buf, sizeof(buf), "%-18s %-7s %12.4f %10.4f", info.name, u.name, e.value * u.per_si,
+                  sigma * u.per_si);
+    out += buf;
+    for (const Params* other : {sequential, scalar}) {
+      if (other == nullptr) {
+        std::snprintf(buf, sizeof(buf), " | %12s %8s %8s", "n/a", "", "");
+      } else {
+        const double v = ParamValue(*other, i);
+        const double d = v - e.value;
+        std::snprintf(buf, sizeof(buf), " | %12.4f %8.2f %8.2f", v * u.per_si, d / sigma,
+                      100.0 * d / std::abs(e.value));
+      }
+      out += buf;
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+std::string FormatConvergence(const RunReport& joint, const std::vector<IterationTrack>& tracks,
+                              std::string* csv) {
+  std::string out;
+  char buf[128];
+  std::snprintf(buf, sizeof(buf), "%-18s", "parameter");
+  out += buf;
+  for (const IterationTrack& t : tracks) {
+    for (size_t k = 0; k < t.composed.size(); ++k) {
+      std::snprintf(buf, sizeof(buf), " %12s", (t.method.substr(0, 3) + " it" + std::to_string(k + 1)).c_str());
+      out += buf;
+    }
+  }
+  out += "\n";
+  for (int i = 0; i < kNumParams; ++i) {
+    std::snprintf(buf, sizeof(buf), "%-18s", ParamTable()[i].name);
+    out += buf;
+    const ParamEstimate& e = joint.parameters[i];
+    const double sigma = e.sigma.value_or(std::nan(""));
+    for (const IterationTrack& t : tracks) {
+      for (size_t k = 0; k < t.composed.size(); ++k) {
+        const double d = (ParamValue(t.composed[k], i) - e.value) / sigma;
+        std::snprintf(buf, sizeof(buf), " %12.4f", d);
+        out += buf;
+        if (csv != nullptr) {
+          char row[256];
+          std::snprintf(row, sizeof(row), "%s,%s,%zu,%s,%.9g\n", joint.name.c_str(), t.method.c_str(), k + 1,
+                        ParamTable()[i].name, d);
+          *csv += row;
+        }
+      }
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+}  // namespace simucal

@@ -1,0 +1,118 @@
+// REPORT.json (contract.md): per run the final estimate of each of the 21
+// parameters (value, sigma where the method gives one, observability), and
+// for iterative methods what each iteration found.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "src/model/params.h"
+
+namespace simucal {
+
+struct ParamEstimate {
+  double value = 0.0;
+  bool has_sigma = false;           // the method gives a sigma
+  std::optional<double> sigma;      // null where rank-deficient
+  bool observable = true;
+  std::string reason;               // why not observable
+};
+
+// Goodness of fit of a least-squares method (extension of the contract).
+struct FitStats {
+  double chi_square = 0.0;  // twice the final cost of the whitened problem
+  int degrees_of_freedom = 0;
+  int residuals = 0;
+  std::string noise;  // where the whitening noise came from
+  // The white-noise levels used for whitening, SI (0: not known).
+  double arw_rad_sqrt_s = 0.0;
+  double vrw_mps_sqrt_s = 0.0;
+};
+
+// One static mean or turn of a joint fit and its residual over its noise
+// sigma, per component (extension: the report's residual figure).
+struct MeasurementFit {
+  std::string id;    // the plan step
+  std::string type;  // "static accelerometers", "static gyros", "turn"
+  std::array<double, 3> whitened{};
+};
+
+// The closed-form estimates after each iteration (composed), per method.
+struct IterationTrack {
+  std::string method;
+  std::vector<Params> composed;  // after 1, 2, ... iterations
+};
+
+struct RunReport {
+  std::string name;
+  std::optional<FitStats> fit;
+  std::vector<std::string> notes;  // extension: what the method decided and why
+  std::array<ParamEstimate, kNumParams> parameters;
+  std::vector<Params> iterations;  // iterative methods only
+  // Extensions, written when present (the joint method fills them):
+  double sample_rate_hz = 0.0;  // of the log (0: not recorded)
+  // Correlation of the 21 parameters from the joint covariance, row-major
+  // in ParamTable() order; NaN where a sigma is null. Empty: none.
+  std::vector<double> correlation;
+  std::vector<MeasurementFit> residuals;
+  // The cross-check: each closed-form method after 1, 2, ... iterations.
+  std::vector<IterationTrack> closed_form;
+
+  Params Values() const;
+  void SetValues(const Params& p);
+};
+
+// Run-to-run statistics of one parameter over a campaign's runs.
+struct ParamRunStats {
+  double mean = 0.0, std_dev = 0.0, min = 0.0, max = 0.0;
+  // With sigmas: the inverse-variance weighted mean and the chi-square of
+  // the runs about it, (n - 1) degrees of freedom; `differs` when its
+  // upper-tail probability is below 0.1 %: the runs differ beyond their
+  // error bars.
+  bool has_sigma = false;
+  double weighted_mean = 0.0;
+  double chi_square = 0.0;
+  int degrees_of_freedom = 0;
+  double p_value = 1.0;
+  bool differs = false;
+};
+
+struct Report {
+  std::string method;
+  std::string campaign;  // extension: the campaign folder
+  std::vector<RunReport> runs;
+  // Extension: with two runs or more, the spread of the estimates.
+  std::optional<std::array<ParamRunStats, kNumParams>> run_to_run;
+  // Extension: the pooled refit (scale factors and angles shared by all
+  // runs, biases per run), one entry per run.
+  std::vector<RunReport> pooled;
+
+  const RunReport* FindRun(const std::string& name) const;
+};
+
+// The run called `name` of a report read from `path`; with name empty the
+// only run (InputError when there are several, or no such run).
+const RunReport& SelectRun(const Report& report, const std::string& path, const std::string& name);
+
+// Atomic write: no partial file on failure.
+void WriteReportJson(const Report& report, const std::string& path);
+Report ReadReportJson(const std::string& path);
+
+// The readable table of one run on stdout-ready text: natural units, the
+// iterations side by side, and the truth with the error when given.
+std::string FormatRunTable(const RunReport& run, const Params* truth);
+
+// The cross-check of methods (the paper's Table 1 layout): the joint value
+// with its sigma beside each closed-form value (null: not available) and
+// its difference from the joint one in sigma units and in %.
+std::string FormatCrossCheck(const RunReport& joint, const Params* sequential, const Params* scalar);
+
+// How the closed-form iterations approach the joint solution: per
+// parameter and iteration, (closed-form - joint) / joint sigma. Text table,
+// and CSV rows "run,method,iteration,parameter,distance_sigma" appended to csv.
+std::string FormatConvergence(const RunReport& joint, const std::vector<IterationTrack>& tracks,
+                              std::string* csv);
+
+}  // namespace simucal

@@ -1,0 +1,24 @@
+// Run-to-run statistics of a campaign (method.md section 1: the spread of
+// the per-run estimates is the unit's run-to-run instability; the paper
+// calibrates over seven runs).
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "src/report/report.h"
+
+namespace simucal {
+
+std::array<ParamRunStats, kNumParams> RunToRunStats(const std::vector<RunReport>& runs);
+
+// Root mean square of v (0 for an empty v).
+double Rms(const std::vector<double>& v);
+
+// Upper-tail probability of a chi-square with k degrees of freedom.
+double ChiSquareUpperTail(double x, int k);
+
+std::string FormatRunToRun(const std::array<ParamRunStats, kNumParams>& stats, int runs);
+
+}  // namespace simucal

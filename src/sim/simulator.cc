@@ -1,0 +1,465 @@
+#include "src/sim/simulator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <system_error>
+#include <unistd.h>
+
+#include <glog/logging.h>
+
+#include "src/base/error.h"
+#include "src/model/frames.h"
+#include "src/data/io/campaign_io.h"
+#include "src/data/io/file_util.h"
+#include "src/sim/random.h"
+#include "src/model/sensor_model.h"
+
+namespace simucal {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kArcsec = kDegToRad / 3600.0;
+constexpr double kDegPerHour = kDegToRad / 3600.0;
+
+// Independent streams of one campaign (OpenVINS-style seeding).
+enum Stream : uint64_t { kUnitStream = 1, kRunParams, kTable, kNoise, kBiasWalk };
+
+// A stretch of the timeline: rest (angle 0) or a smooth turn about a fixed
+// geographic axis, starting from attitude l0. Covers the sample intervals
+// (t[k0], t[k1]].
+struct Phase {
+  int64_t k0 = 0, k1 = 0;
+  Mat3<double> l0 = Mat3<double>::Identity();
+  Vec3<double> axis_n = Vec3<double>::UnitX();
+  double angle_rad = 0.0;
+
+  bool moving() const { return angle_rad != 0.0; }
+};
+
+double SampleTime(int64_t k, double rate_hz) {
+  return static_cast<double>(std::llround(static_cast<double>(k) * 1e6 / rate_hz)) / 1e6;
+}
+
+int64_t SampleCount(double seconds, double rate_hz) {
+  return static_cast<int64_t>(std::llround(seconds * rate_hz));
+}
+
+// Turn profile: theta(tau) = A (tau - sin(2 pi tau) / (2 pi)), tau in [0, 1].
+double ProfileAngle(double angle, double tau) {
+  return angle * (tau - std::sin(2.0 * kPi * tau) / (2.0 * kPi));
+}
+
+// True increments over (ta, tb] inside one phase (t0, t1 its bounds).
+void IntegrateInterval(const Phase& ph, double t0, double t1, double ta, double tb,
+                       const Site& site, Vec3<double>* dtheta_b, Vec3<double>* dv_b) {
+  const Vec3<double> omega_n = site.EarthRate();
+  const Vec3<double> f_n = site.SpecificForce();
+  const double dt = tb - ta;
+  if (!ph.moving()) {
+    *dtheta_b = ph.l0.transpose() * omega_n * dt;
+    *dv_b = ph.l0.transpose() * f_n * dt;
+    return;
+  }
+  // integral of R(theta)^T v = v C - (a x v) S + (a.v) a (dt - C), with
+  // C, S the integrals of cos(theta), sin(theta) over the interval.
+  const double span = t1 - t0;
+  const double th_a = ProfileAngle(ph.angle_rad, (ta - t0) / span);
+  const double th_b = ProfileAngle(ph.angle_rad, (tb - t0) / span);
+  static const double kNodes[5] = {-0.9061798459386640, -0.5384693101056831, 0.0,
+                                   0.5384693101056831, 0.9061798459386640};
+  static const double kWeights[5] = {0.2369268850561891, 0.4786286704993665,
+                                     0.5688888888888889, 0.4786286704993665,
+                                     0.2369268850561891};
+  const int sub = std::max(1, static_cast<int>(std::ceil(std::abs(th_b - th_a) / 0.02)));
+  const double h = dt / sub;
+  double c = 0.0, s = 0.0;
+  for (int j = 0; j < sub; ++j) {
+    const double mid = ta + (j + 0.5) * h;
+    for (int q = 0; q < 5; ++q) {
+      const double t = mid + 0.5 * h * kNodes[q];
+      const double th = ProfileAngle(ph.angle_rad, (t - t0) / span);
+      c += 0.5 * h * kWeights[q] * std::cos(th);
+      s += 0.5 * h * kWeights[q] * std::sin(th);
+    }
+  }
+  const Vec3<double>& a = ph.axis_n;
+  auto rotated_integral = [&](const Vec3<double>& v) -> Vec3<double> {
+    return v * c - a.cross(v) * s + a * (a.dot(v) * (dt - c));
+  };
+  *dtheta_b = ph.l0.transpose() * (a * (th_b - th_a) + rotated_integral(omega_n));
+  *dv_b = ph.l0.transpose() * rotated_integral(f_n);
+}
+
+double GroupSpread(const SimulatorOptions& o, const ParamInfo& info) {
+  return info.field == Field::kBias ? o.spread_bias : o.spread_other;
+}
+
+// Whether parameter i exists (the accelerometer's xy, xz, yz are zero by
+// the definition of the instrument frame).
+bool IsFreeParam(const ParamInfo& info) {
+  return !(info.sensor == Sensor::kAcc && info.field == Field::kMisalign &&
+           (info.index == kXY || info.index == kXZ || info.index == kYZ));
+}
+
+Vec3<double> NormalVec3(NormalStream& rng, double sigma) {
+  const double x = rng.Normal(), y = rng.Normal(), z = rng.Normal();
+  return Vec3<double>(x, y, z) * sigma;
+}
+
+// Realised attitudes of the statics and turns of one run.
+struct TableRealisation {
+  std::vector<Mat3<double>> attitude;  // per step (statics)
+  std::vector<Vec3<double>> axis_n;    // per step (rotations)
+  std::vector<double> angle_rad;       // per step (rotations)
+};
+
+TableRealisation RealiseTable(const SimulatorOptions& o, NormalStream& rng) {
+  const Plan& plan = o.plan;
+  const size_t n = plan.steps.size();
+  TableRealisation tr;
+  tr.attitude.assign(n, Mat3<double>::Identity());
+  tr.axis_n.assign(n, Vec3<double>::UnitX());
+  tr.angle_rad.assign(n, 0.0);
+  const double sigma_setup = o.roughness_deg * kDegToRad;
+  const double sigma_axis =
+      o.turn_axis_roughness_deg.value_or(o.roughness_deg / 3.0) * kDegToRad;
+  for (size_t i = 0; i < n; ++i) {
+    const Step& st = plan.steps[i];
+    if (st.is_static()) {
+      if (plan.IsSetUp(static_cast<int>(i))) {
+        tr.attitude[i] = ExpSO3<double>(NormalVec3(rng, sigma_setup)) * st.Attitude();
+      } else {
+        tr.attitude[i] = RotationAbout<double>(tr.axis_n[i - 1], tr.angle_rad[i - 1]) *
+                         tr.attitude[i - 2];
+      }
+    } else {
+      tr.axis_n[i] = ExpSO3<double>(NormalVec3(rng, sigma_axis)) * GeoUnit(st.axis);
+      tr.angle_rad[i] = st.angle_rad * (1.0 + o.turn_angle_rel * rng.Normal());
+    }
+  }
+  return tr;
+}
+
+// The run's timeline: pad, static, pad, motion, pad, static, ... with a
+// move between consecutive set-up statics. Fills the segments.
+std::vector<Phase> BuildTimeline(const SimulatorOptions& o, const TableRealisation& tr,
+                                 std::vector<std::pair<int64_t, int64_t>>* step_ranges) {
+  const Plan& plan = o.plan;
+  const int64_t n_static = SampleCount(o.static_s, o.rate_hz);
+  const int64_t n_turn = SampleCount(o.turn_s, o.rate_hz);
+  const int64_t n_move = SampleCount(o.move_s, o.rate_hz);
+  const int64_t n_pad = SampleCount(o.pad_s, o.rate_hz);
+  std::vector<Phase> phases;
+  int64_t k = 0;
+  auto add = [&](int64_t count, const Mat3<double>& l0, const Vec3<double>& axis, double angle) {
+    if (count <= 0) return;
+    Phase ph;
+    ph.k0 = k;
+    ph.k1 = k + count;
+    ph.l0 = l0;
+    ph.axis_n = axis;
+    ph.angle_rad = angle;
+    phases.push_back(ph);
+    k += count;
+  };
+  auto rest = [&](int64_t count, const Mat3<double>& l) { add(count, l, Vec3<double>::UnitX(), 0.0); };
+  step_ranges->assign(plan.steps.size(), {0, 0});
+  for (size_t i = 0; i < plan.steps.size(); ++i) {
+    const Step& st = plan.steps[i];
+    if (st.is_static()) {
+      const Mat3<double>& l = tr.attitude[i];
+      if (i == 0) {
+        rest(n_pad, l);
+      } else if (plan.steps[i - 1].is_static()) {
+        const Mat3<double>& prev = tr.attitude[i - 1];
+        const Vec3<double> rot = LogSO3(l * prev.transpose());
+        const double angle = rot.norm();
+        if (angle > 1e-12) {
+          add(n_move, prev, rot / angle, angle);
+        } else {
+          rest(n_move, prev);
+        }
+        rest(n_pad, l);
+      }
+      (*step_ranges)[i] = {k, k + n_static};
+      rest(n_static, l);
+      rest(n_pad, l);
+    } else {
+      (*step_ranges)[i] = {k, k + n_turn};
+      add(n_turn, tr.attitude[i - 1], tr.axis_n[i], tr.angle_rad[i]);
+      rest(n_pad, tr.attitude[i + 1]);
+    }
+  }
+  return phases;
+}
+
+Params DrawParams(const ExpectedMagnitudes& mag, NormalStream& rng) {
+  Params p;
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    const double x = rng.Normal();
+    if (IsFreeParam(info)) ParamRef(p, i) = mag.ForParam(i) * x;
+  }
+  return p;
+}
+
+SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const NoiseSpec& noise,
+                         const ExpectedMagnitudes& mag, const Params& systematic, int run) {
+  SimulatedRun out;
+  char name[32];
+  std::snprintf(name, sizeof(name), "run%02d", run + 1);
+  out.name = name;
+
+  // Run-to-run: each parameter around the unit's systematic value.
+  NormalStream param_rng(MixSeed(o.seed, run, kRunParams));
+  Params truth = systematic;
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    const double x = param_rng.Normal();
+    if (IsFreeParam(info)) ParamRef(truth, i) += GroupSpread(o, info) * mag.ForParam(i) * x;
+  }
+
+  NormalStream table_rng(MixSeed(o.seed, run, kTable));
+  const TableRealisation tr = RealiseTable(o, table_rng);
+  std::vector<std::pair<int64_t, int64_t>> ranges;
+  const std::vector<Phase> phases = BuildTimeline(o, tr, &ranges);
+  const int64_t n_samples = phases.back().k1 + 1;
+
+  for (size_t i = 0; i < o.plan.steps.size(); ++i) {
+    const Step& st = o.plan.steps[i];
+    out.segments.rows.push_back(
+        {st.id, SampleTime(ranges[i].first, o.rate_hz), SampleTime(ranges[i].second, o.rate_hz), 0});
+    if (st.is_static()) out.truth.attitudes[st.id] = tr.attitude[i];
+  }
+
+  NormalStream noise_rng(MixSeed(o.seed, run, kNoise));
+  NormalStream walk_rng(MixSeed(o.seed, run, kBiasWalk));
+  const double arw = noise.arw_rad_sqrt_s();
+  const double vrw = noise.vrw_mps_sqrt_s();
+  const bool walk = o.bias_instability_acc_mps2 > 0.0 || o.bias_instability_gyro_radps > 0.0;
+  Vec3<double> walk_acc = Vec3<double>::Zero(), walk_gyro = Vec3<double>::Zero();
+  Vec3<double> walk_acc_sum = Vec3<double>::Zero(), walk_gyro_sum = Vec3<double>::Zero();
+  if (walk) {
+    walk_acc = NormalVec3(walk_rng, o.bias_instability_acc_mps2);
+    walk_gyro = NormalVec3(walk_rng, o.bias_instability_gyro_radps);
+  }
+  const Mat3<double> a_acc = SensorMatrix(truth.acc);
+  const Mat3<double> a_gyro = SensorMatrix(truth.gyro);
+
+  ImuLog& log = out.log;
+  log.kind = o.output;
+  ReserveLarge(&log.t, n_samples);  // huge pages: see AdviseHugePages
+  ReserveLarge(&log.v, n_samples);
+  ReserveLarge(&log.line, n_samples);
+  log.t.resize(n_samples);
+  log.v.resize(n_samples);
+  log.line.resize(n_samples);
+  size_t phase = 0;
+  double total_dt = 0.0;
+  for (int64_t k = 0; k < n_samples; ++k) {
+    const double tb = SampleTime(k, o.rate_hz);
+    // Sample 0 stands for (-1/rate, 0], at rest at the first attitude.
+    const double ta = k == 0 ? -1.0 / o.rate_hz : SampleTime(k - 1, o.rate_hz);
+    const double dt = tb - ta;
+    Vec3<double> dtheta, dv;
+    if (k == 0) {
+      Phase first = phases.front();
+      first.angle_rad = 0.0;
+      IntegrateInterval(first, ta, tb, ta, tb, site, &dtheta, &dv);
+    } else {
+      while (phases[phase].k1 < k) ++phase;
+      const Phase& ph = phases[phase];
+      IntegrateInterval(ph, SampleTime(ph.k0, o.rate_hz), SampleTime(ph.k1, o.rate_hz), ta, tb,
+                        site, &dtheta, &dv);
+    }
+    if (walk) {
+      const double phi = std::exp(-dt / o.bias_tau_s);
+      const double q = std::sqrt(1.0 - phi * phi);
+      walk_acc = phi * walk_acc + NormalVec3(walk_rng, q * o.bias_instability_acc_mps2);
+      walk_gyro = phi * walk_gyro + NormalVec3(walk_rng, q * o.bias_instability_gyro_radps);
+      if (k > 0) {
+        walk_acc_sum += walk_acc * dt;
+        walk_gyro_sum += walk_gyro * dt;
+      }
+    }
+    if (k > 0) total_dt += dt;
+    const Vec3<double> meas_gyro = a_gyro * dtheta + (truth.gyro.bias + walk_gyro) * dt +
+                                   NormalVec3(noise_rng, arw * std::sqrt(dt));
+    const Vec3<double> meas_acc = a_acc * dv + (truth.acc.bias + walk_acc) * dt +
+                                  NormalVec3(noise_rng, vrw * std::sqrt(dt));
+    const double div = o.output == OutputKind::kRate ? dt : 1.0;
+    log.t[k] = tb;
+    for (int j = 0; j < 3; ++j) {
+      log.v[k][j] = meas_gyro[j] / div;
+      log.v[k][3 + j] = meas_acc[j] / div;
+    }
+    log.line[k] = static_cast<int>(k + 2);  // line 1 is the header
+  }
+  // The truth is the in-run mean of each parameter (method.md section 1).
+  if (walk) {
+    truth.acc.bias += walk_acc_sum / total_dt;
+    truth.gyro.bias += walk_gyro_sum / total_dt;
+  }
+  out.truth.params = truth;
+  return out;
+}
+
+}  // namespace
+
+GradePreset Preset(const std::string& name) {
+  GradePreset p;
+  if (name == "nav") {
+    p.noise.arw_deg_sqrt_h = 0.005;
+    p.noise.vrw_mps_sqrt_h = 0.01;
+    p.magnitudes.acc_bias_mps2 = 1e-3;
+    p.magnitudes.acc_scale = 3e-4;
+    p.magnitudes.acc_misalign_rad = 30 * kArcsec;
+    p.magnitudes.gyro_bias_radps = 0.3 * kDegPerHour;
+    p.magnitudes.gyro_scale = 1e-4;
+    p.magnitudes.gyro_misalign_rad = 15 * kArcsec;
+  } else if (name == "mems") {
+    p.noise.arw_deg_sqrt_h = 0.3;
+    p.noise.vrw_mps_sqrt_h = 0.1;
+    p.magnitudes.acc_bias_mps2 = 0.05;
+    p.magnitudes.acc_scale = 5e-3;
+    p.magnitudes.acc_misalign_rad = 0.3 * kDegToRad;
+    p.magnitudes.gyro_bias_radps = 200 * kDegPerHour;
+    p.magnitudes.gyro_scale = 5e-3;
+    p.magnitudes.gyro_misalign_rad = 0.3 * kDegToRad;
+  } else {
+    throw InputError("unknown preset '" + name + "' (known: nav, mems)");
+  }
+  return p;
+}
+
+void ValidateSimulatorOptions(const SimulatorOptions& o) {
+  auto require = [](bool ok, const std::string& what) {
+    if (!ok) throw InputError("simulate: " + what);
+  };
+  Preset(o.preset);
+  require(o.runs >= 1 && o.runs <= 99, "--runs must be between 1 and 99");
+  require(std::isfinite(o.rate_hz) && o.rate_hz > 0.0 && o.rate_hz <= 1e5,
+          "--rate_hz must be in (0, 100000]");
+  require(o.static_s * o.rate_hz >= 2.0, "--static_s must hold at least two samples");
+  require(o.turn_s * o.rate_hz >= 2.0, "--turn_s must hold at least two samples");
+  require(o.move_s * o.rate_hz >= 2.0, "--move_s must hold at least two samples");
+  require(o.pad_s >= 0.0, "--pad_s must not be negative");
+  require(o.roughness_deg >= 0.0 && o.roughness_deg <= 20.0, "--roughness_deg must be in [0, 20]");
+  require(o.turn_angle_rel >= 0.0 && o.turn_angle_rel < 0.1, "turn angle error must be in [0, 0.1)");
+  require(o.spread_bias >= 0.0 && o.spread_other >= 0.0, "run-to-run spreads must not be negative");
+  require(o.bias_instability_acc_mps2 >= 0.0 && o.bias_instability_gyro_radps >= 0.0,
+          "bias instability must not be negative");
+  require(o.bias_tau_s > 0.0, "--bias_tau_s must be positive");
+  require(std::abs(o.latitude_deg) <= 90.0, "--latitude_deg must be in [-90, 90]");
+  if (o.noise) {
+    require(o.noise->arw_deg_sqrt_h >= 0.0 && o.noise->vrw_mps_sqrt_h >= 0.0,
+            "noise levels must not be negative");
+  }
+  require(!o.plan.steps.empty(), "the plan has no steps");
+}
+
+SimulatedCampaign Simulate(const SimulatorOptions& o) {
+  ValidateSimulatorOptions(o);
+  ValidatePlan(o.plan, "plan");
+  const GradePreset preset = Preset(o.preset);
+  const NoiseSpec noise = o.noise.value_or(preset.noise);
+  const ExpectedMagnitudes mag = o.magnitudes.value_or(preset.magnitudes);
+
+  SimulatedCampaign c;
+  c.plan = o.plan;
+  c.site.latitude_rad = o.latitude_deg * kDegToRad;
+  c.site.height_m = o.height_m;
+  c.site.gravity_mps2 = o.gravity_mps2.value_or(NormalGravity(c.site.latitude_rad, o.height_m));
+
+  CampaignConfig& cfg = c.config;
+  cfg.latitude_deg = o.latitude_deg;
+  cfg.height_m = o.height_m;
+  cfg.gravity_mps2 = c.site.gravity_mps2;
+  cfg.output = o.output;
+  cfg.turntable_accuracy_deg = o.roughness_deg;
+  cfg.noise = noise;
+  cfg.expected = mag;
+
+  NormalStream unit_rng(MixSeed(o.seed, 0, kUnitStream));
+  const Params systematic = o.systematic.value_or(DrawParams(mag, unit_rng));
+  for (int r = 0; r < o.runs; ++r) {
+    c.runs.push_back(SimulateRun(o, c.site, noise, mag, systematic, r));
+    cfg.runs.push_back(c.runs.back().name);
+  }
+
+  auto num = [](double x) {
+    char buf[64];
+    std::snprintf(buf, sizeof(buf), "%.10g", x);
+    return std::string(buf);
+  };
+  cfg.simulation["generator"] = "simucal simulate";
+  cfg.simulation["seed"] = std::to_string(o.seed);
+  cfg.simulation["preset"] = o.preset;
+  cfg.simulation["rate_hz"] = num(o.rate_hz);
+  cfg.simulation["static_s"] = num(o.static_s);
+  cfg.simulation["turn_s"] = num(o.turn_s);
+  cfg.simulation["move_s"] = num(o.move_s);
+  cfg.simulation["roughness_deg"] = num(o.roughness_deg);
+  cfg.simulation["turn_axis_roughness_deg"] =
+      num(o.turn_axis_roughness_deg.value_or(o.roughness_deg / 3.0));
+  cfg.simulation["turn_angle_rel"] = num(o.turn_angle_rel);
+  cfg.simulation["spread_bias"] = num(o.spread_bias);
+  cfg.simulation["spread_other"] = num(o.spread_other);
+  cfg.simulation["bias_instability_acc_mps2"] = num(o.bias_instability_acc_mps2);
+  cfg.simulation["bias_instability_gyro_radps"] = num(o.bias_instability_gyro_radps);
+  cfg.simulation["bias_tau_s"] = num(o.bias_tau_s);
+  return c;
+}
+
+Truth SimulatedCampaign::MakeTruth() const {
+  Truth t;
+  for (const SimulatedRun& r : runs) t.runs[r.name] = r.truth;
+  return t;
+}
+
+void WriteSimulatedCampaign(const SimulatedCampaign& c, const std::string& dir, bool gzip) {
+  const fs::path target(dir);
+  if (fs::exists(target / "campaign.yaml")) {
+    throw InputError(dir, 0, "already holds a campaign (campaign.yaml); choose another --out");
+  }
+  if (fs::exists(target) && !fs::is_directory(target)) {
+    throw InputError(dir, 0, "exists and is not a folder");
+  }
+  const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  std::error_code ec;
+  fs::create_directories(parent, ec);
+  if (ec) throw InputError(parent.string(), 0, "cannot create folder: " + ec.message());
+  const fs::path tmp = parent / (target.filename().string() + ".partial." + std::to_string(getpid()));
+  fs::remove_all(tmp, ec);
+  try {
+    fs::create_directories(tmp);
+    WriteCampaignYaml(c.config, (tmp / "campaign.yaml").string());
+    WritePlanYaml(c.plan, (tmp / "plan.yaml").string());
+    for (const SimulatedRun& r : c.runs) {
+      fs::create_directories(tmp / r.name);
+      WriteImuCsv(r.log, (tmp / r.name / (gzip ? "imu.csv.gz" : "imu.csv")).string());
+      WriteSegmentsCsv(r.segments, (tmp / r.name / "segments.csv").string());
+    }
+    WriteTruthJson(c.MakeTruth(), (tmp / "truth.json").string());
+    if (fs::exists(target)) {
+      // An existing empty (or campaign-free) folder: move the files in.
+      for (const auto& entry : fs::directory_iterator(tmp)) {
+        fs::rename(entry.path(), target / entry.path().filename());
+      }
+      fs::remove_all(tmp);
+    } else {
+      fs::rename(tmp, target);
+    }
+  } catch (const fs::filesystem_error& e) {
+    fs::remove_all(tmp, ec);
+    throw InputError(dir, 0, std::string("cannot write the campaign: ") + e.what());
+  } catch (...) {
+    fs::remove_all(tmp, ec);
+    throw;
+  }
+}
+
+}  // namespace simucal

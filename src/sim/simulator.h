@@ -1,0 +1,98 @@
+// The bench simulator: whole runs of raw samples as a real turntable
+// produces them (issue 2, method.md sections 2-4).
+//
+// Truth, table errors and noise come from independent seeded streams.
+// Each set-up static is the programmed attitude turned by a random small
+// rotation in n (per-axis 1-sigma roughness); a turn is about the
+// programmed geographic axis turned by a smaller random rotation, by the
+// programmed angle times (1 + relative error), so the static after it is the
+// rotated static before it. Motions (turns and the moves between set-ups)
+// follow theta(tau) = A (tau - sin(2 pi tau) / (2 pi)), rate zero at both
+// ends. The unit senses omega_b = L^T (axis theta' + Omega_n) and
+// f_b = L^T (0, g, 0); an increment is the exact integral over its sample
+// interval (closed form for the table rate, Gauss-Legendre inside the
+// interval for the rest), a rate is the increment over dt.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "src/data/campaign.h"
+#include "src/plan/plan.h"
+#include "src/plan/plan_make.h"
+
+namespace simucal {
+
+// A grade of unit: white noise and 1-sigma parameter magnitudes.
+struct GradePreset {
+  NoiseSpec noise;
+  ExpectedMagnitudes magnitudes;
+};
+// "nav" or "mems" (issue 2's table); throws InputError for another name.
+GradePreset Preset(const std::string& name);
+
+struct SimulatorOptions {
+  std::string preset = "nav";
+  int runs = 1;
+  uint64_t seed = 1;
+  double rate_hz = 100.0;
+  OutputKind output = OutputKind::kIncrement;
+  double static_s = 60.0;
+  double turn_s = 20.0;
+  double move_s = 10.0;
+  double pad_s = 0.5;  // rest between a static and the motion next to it
+  // Table: per-axis 1-sigma of each set-up attitude; turn axes (default a
+  // third of it) and relative turn angle error.
+  double roughness_deg = 1.5;
+  std::optional<double> turn_axis_roughness_deg;
+  double turn_angle_rel = 0.002;
+  // Noise and magnitudes default to the preset's.
+  std::optional<NoiseSpec> noise;
+  std::optional<ExpectedMagnitudes> magnitudes;
+  // Run-to-run spread as a fraction of each group's magnitude.
+  double spread_bias = 0.3;
+  double spread_other = 0.05;
+  // First-order Gauss-Markov bias instability (0: off), stationary 1-sigma.
+  double bias_instability_acc_mps2 = 0.0;
+  double bias_instability_gyro_radps = 0.0;
+  double bias_tau_s = 300.0;
+  // Site; gravity defaults to WGS-84 normal gravity.
+  double latitude_deg = 56.84;
+  double height_m = 270.0;
+  std::optional<double> gravity_mps2;
+  Plan plan = DefaultPlan();
+  // The unit's systematic parameters; drawn from the magnitudes when absent.
+  std::optional<Params> systematic;
+};
+
+struct SimulatedRun {
+  std::string name;
+  RunTruth truth;  // parameters (in-run means) and realised static attitudes
+  ImuLog log;
+  Segments segments;
+};
+
+struct SimulatedCampaign {
+  CampaignConfig config;
+  Plan plan;
+  std::vector<SimulatedRun> runs;
+  Site site;
+
+  Truth MakeTruth() const;
+};
+
+// Checks the options (positive rate and durations, etc.): InputError.
+void ValidateSimulatorOptions(const SimulatorOptions& options);
+
+SimulatedCampaign Simulate(const SimulatorOptions& options);
+
+// Writes campaign.yaml, plan.yaml, RUN/imu.csv (or imu.csv.gz), RUN/segments.csv
+// and truth.json into dir, which must not hold a campaign already. The
+// campaign is built in a sibling temporary folder and renamed into place,
+// so a failure leaves nothing behind.
+void WriteSimulatedCampaign(const SimulatedCampaign& campaign, const std::string& dir, bool gzip);
+
+}  // namespace simucal

@@ -1,0 +1,218 @@
+// The shared model: Earth, frames, the 21-parameter sensor model, its
+// inverse and composition, instantiated with double and ceres::Jet.
+#include <random>
+
+#include <ceres/jet.h>
+#include <gtest/gtest.h>
+
+#include "src/model/earth.h"
+#include "src/model/frames.h"
+#include "src/model/params.h"
+#include "src/sim/random.h"
+#include "src/model/sensor_model.h"
+
+namespace simucal {
+namespace {
+
+// Random parameters of a given size per group (SI).
+Params RandomParams(NormalStream& rng, double bias, double scale, double angle) {
+  Params p;
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    const double sigma = info.field == Field::kBias ? bias : info.field == Field::kScale ? scale : angle;
+    ParamRef(p, i) = sigma * rng.Normal();
+  }
+  // The accelerometer triad defines b: its xy, xz, yz are zero.
+  p.acc.misalign[kXY] = p.acc.misalign[kXZ] = p.acc.misalign[kYZ] = 0.0;
+  return p;
+}
+
+TEST(EarthTest, NormalGravityMatchesWgs84AtEquatorAndPole) {
+  // WGS-84 normal gravity: gamma_e = 9.7803253359, gamma_p = 9.8321849378.
+  EXPECT_NEAR(NormalGravity(0.0, 0.0), 9.7803253359, 1e-10);
+  EXPECT_NEAR(NormalGravity(kPi / 2, 0.0), 9.8321849378, 1e-9);
+  EXPECT_NEAR(NormalGravity(-kPi / 2, 0.0), 9.8321849378, 1e-9);
+  // Free-air term: -3.086e-6 per metre.
+  EXPECT_NEAR(NormalGravity(0.3, 1000.0) - NormalGravity(0.3, 0.0), -3.086e-3, 1e-15);
+}
+
+TEST(EarthTest, EarthRateIsNorthAndUp) {
+  const double lat = 56.84 * kDegToRad;
+  const Vec3<double> w = EarthRateN(lat);
+  EXPECT_NEAR(w.norm(), 7.292115e-5, 1e-18);
+  EXPECT_NEAR(w[0], 7.292115e-5 * std::cos(lat), 1e-18);
+  EXPECT_NEAR(w[1], 7.292115e-5 * std::sin(lat), 1e-18);
+  EXPECT_EQ(w[2], 0.0);
+}
+
+TEST(FramesTest, AttitudeFromUpNorthIsOrthonormalRightHandedWithUpInRow2) {
+  NormalStream rng(11);
+  for (int trial = 0; trial < 200; ++trial) {
+    const Vec3<double> up(rng.Normal(), rng.Normal(), rng.Normal());
+    Vec3<double> north = up.unitOrthogonal() * 3.0 + up * 0.01 * rng.Normal();
+    const Mat3<double> l = AttitudeFromUpNorth(up, north);
+    EXPECT_LT((l * l.transpose() - Mat3<double>::Identity()).norm(), 1e-14);
+    EXPECT_NEAR(l.determinant(), 1.0, 1e-14);
+    EXPECT_LT((l.row(1).transpose() - up.normalized()).norm(), 1e-15);
+    // v_n = L v_b: geographic up in b maps to (0, 1, 0).
+    EXPECT_LT((l * up.normalized() - Vec3<double>(0, 1, 0)).norm(), 1e-14);
+    // North keeps its direction apart from the Gram-Schmidt correction.
+    EXPECT_GT(l.row(0).dot(north.normalized()), 0.999);
+  }
+}
+
+TEST(FramesTest, PlanConventionNorthTimesUpIsEast) {
+  // x' up, north along y': east = north x up = y x x = -z.
+  const Mat3<double> l = AttitudeFromUpNorth<double>(Vec3<double>(1, 0, 0), Vec3<double>(0, 1, 0));
+  EXPECT_LT((l.row(2).transpose() - Vec3<double>(0, 0, -1)).norm(), 1e-15);
+}
+
+TEST(FramesTest, ExpLogRoundTripIncludingNearPi) {
+  NormalStream rng(5);
+  for (double angle : {1e-12, 1e-6, 0.1, 1.0, 3.0, kPi - 1e-9, kPi}) {
+    for (int trial = 0; trial < 20; ++trial) {
+      const Vec3<double> axis = Vec3<double>(rng.Normal(), rng.Normal(), rng.Normal()).normalized();
+      const Mat3<double> r = ExpSO3<double>(axis * angle);
+      EXPECT_LT((r * r.transpose() - Mat3<double>::Identity()).norm(), 1e-14);
+      const Mat3<double> back = ExpSO3<double>(LogSO3(r));
+      EXPECT_LT((back - r).norm(), 1e-9) << "angle " << angle;
+    }
+  }
+}
+
+TEST(SensorModelTest, ForwardThenInverseReturnsTheInput) {
+  NormalStream rng(42);
+  for (int trial = 0; trial < 100; ++trial) {
+    // Magnitudes far beyond a MEMS unit's, so the test is not trivially linear.
+    const Params p = RandomParams(rng, 0.5, 0.05, 0.05);
+    const Vec3<double> f(rng.Normal() * 9.8, rng.Normal() * 9.8, rng.Normal() * 9.8);
+    const Vec3<double> w(rng.Normal(), rng.Normal(), rng.Normal());
+    EXPECT_LT((Correct(p.acc, Measure(p.acc, f)) - f).norm(), 1e-12 * 9.8);
+    EXPECT_LT((Correct(p.gyro, Measure(p.gyro, w)) - w).norm(), 1e-12);
+    const double dt = 0.01;
+    EXPECT_LT((CorrectIncrement(p.gyro, MeasureIncrement(p.gyro, Vec3<double>(w * dt), dt), dt) -
+               w * dt).norm(), 1e-14);
+  }
+}
+
+TEST(SensorModelTest, ModelRowsAreUnitVectorsScaledByOnePlusK) {
+  NormalStream rng(3);
+  const Params p = RandomParams(rng, 1e-3, 1e-2, 0.1);
+  const Mat3<double> a = SensorMatrix(p.gyro);
+  for (int r = 0; r < 3; ++r) EXPECT_NEAR(a.row(r).norm(), 1.0 + p.gyro.scale[r], 1e-15);
+  // Angle convention: gam_xy > 0 tilts the x gyro toward +y.
+  Triad t;
+  t.misalign[kXY] = 0.01;
+  EXPECT_NEAR(SensorMatrix(t)(0, 1), std::sin(0.01), 1e-16);
+  EXPECT_GT(Measure(t, Vec3<double>(0, 1, 0))[0], 0.0);
+}
+
+TEST(SensorModelTest, FromMatrixInvertsSensorMatrix) {
+  NormalStream rng(7);
+  for (int trial = 0; trial < 100; ++trial) {
+    const Params p = RandomParams(rng, 0.1, 0.05, 0.2);
+    for (const Triad* t : {&p.acc, &p.gyro}) {
+      const Triad back = FromMatrix<double>(SensorMatrix(*t), t->bias);
+      EXPECT_LT((back.scale - t->scale).norm(), 1e-14);
+      EXPECT_LT((back.misalign - t->misalign).norm(), 1e-14);
+      EXPECT_EQ(back.bias, t->bias);
+    }
+  }
+}
+
+TEST(SensorModelTest, CompositionEqualsApplyingBothModels) {
+  // y = A1 x1 + b1 with x1 = A2 x + b2 (the residual model of corrected data).
+  NormalStream rng(9);
+  for (int trial = 0; trial < 100; ++trial) {
+    const Params first = RandomParams(rng, 0.05, 5e-3, 5e-3);
+    const Params second = RandomParams(rng, 0.01, 1e-3, 1e-3);
+    ASSERT_GT(first.gyro.misalign.cwiseAbs().minCoeff(), 0.0);
+    const Params both = Compose(first, second);
+    const Vec3<double> x(rng.Normal(), rng.Normal(), rng.Normal());
+    EXPECT_LT((Measure(both.gyro, x) - Measure(first.gyro, Measure(second.gyro, x))).norm(), 1e-12);
+    EXPECT_LT((Measure(both.acc, x) - Measure(first.acc, Measure(second.acc, x))).norm(), 1e-12);
+    // Lower-triangular accelerometer matrices stay lower-triangular.
+    EXPECT_NEAR(both.acc.misalign[kXY], 0.0, 1e-15);
+    EXPECT_NEAR(both.acc.misalign[kXZ], 0.0, 1e-15);
+    EXPECT_NEAR(both.acc.misalign[kYZ], 0.0, 1e-15);
+  }
+  // Per axis without angles: k = (1 + k1)(1 + k2) - 1, b = b1 + (1 + k1) b2.
+  Triad a, b;
+  a.scale << 1e-3, 2e-3, -1e-3;
+  a.bias << 0.1, 0.2, 0.3;
+  b.scale << 5e-4, -5e-4, 1e-4;
+  b.bias << 0.01, -0.02, 0.03;
+  const Triad ab = Compose(a, b);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(ab.scale[i], (1 + a.scale[i]) * (1 + b.scale[i]) - 1, 1e-15);
+    EXPECT_NEAR(ab.bias[i], a.bias[i] + (1 + a.scale[i]) * b.bias[i], 1e-15);
+  }
+}
+
+TEST(SensorModelTest, NonLinearRowsReduceToFirstOrderForSmallAngles) {
+  // e_p = E_p + sum_q a_pq E_q + O(a^2): the remainder shrinks as the square.
+  NormalStream rng(13);
+  Eigen::Matrix<double, 6, 1> dir;
+  for (int i = 0; i < 6; ++i) dir[i] = rng.Normal();
+  for (double eps : {1e-2, 1e-3, 1e-4, 1e-5}) {
+    const Eigen::Matrix<double, 6, 1> a = dir * eps;
+    Mat3<double> first;
+    first << 1, a[kXY], a[kXZ], a[kYX], 1, a[kYZ], a[kZX], a[kZY], 1;
+    const double rest = (AxisRows(a) - first).cwiseAbs().maxCoeff();
+    EXPECT_LT(rest, 2.0 * dir.squaredNorm() * eps * eps) << eps;
+  }
+}
+
+TEST(SensorModelTest, JetInstantiationMatchesDoubleAndNumericDerivative) {
+  using J = ceres::Jet<double, 12>;
+  NormalStream rng(17);
+  const Params p = RandomParams(rng, 1e-3, 1e-3, 1e-3);
+  double block[kGyroBlockSize];
+  GyroToBlock(p.gyro, block);
+  J jblock[kGyroBlockSize];
+  for (int i = 0; i < kGyroBlockSize; ++i) jblock[i] = J(block[i], i);
+  const Vec3<double> w(0.3, -0.2, 0.9);
+  const Vec3<J> y = Measure(GyroFromBlock(jblock), Vec3<J>(w.cast<J>()));
+  const Vec3<double> y0 = Measure(GyroFromBlock(block), w);
+  for (int r = 0; r < 3; ++r) {
+    EXPECT_NEAR(y[r].a, y0[r], 1e-15);
+    for (int i = 0; i < kGyroBlockSize; ++i) {
+      double plus[kGyroBlockSize], minus[kGyroBlockSize];
+      std::copy(block, block + kGyroBlockSize, plus);
+      std::copy(block, block + kGyroBlockSize, minus);
+      const double h = 1e-6;
+      plus[i] += h;
+      minus[i] -= h;
+      const double numeric =
+          (Measure(GyroFromBlock(plus), w)[r] - Measure(GyroFromBlock(minus), w)[r]) / (2 * h);
+      EXPECT_NEAR(y[r].v[i], numeric, 1e-8) << "row " << r << " param " << i;
+    }
+  }
+  // Exp with Jets at exactly zero takes the Taylor branch: finite derivatives.
+  const Vec3<J> zero(J(0.0, 0), J(0.0, 1), J(0.0, 2));
+  const Mat3<J> r = ExpSO3(zero);
+  EXPECT_TRUE(std::isfinite(r(0, 1).v[2]));
+  EXPECT_NEAR(r(0, 1).v[2], -1.0, 1e-15);  // d/dphi_z of [phi x](0, 1) = -phi_z
+}
+
+TEST(ParamsTest, NameTableRoundTripAndBlocks) {
+  NormalStream rng(19);
+  const Params p = RandomParams(rng, 1.0, 1.0, 1.0);
+  const auto m = ToNameMap(p);
+  EXPECT_EQ(m.size(), 21u);
+  const Params back = FromNameMap(m);
+  for (int i = 0; i < kNumParams; ++i) EXPECT_EQ(ParamValue(back, i), ParamValue(p, i));
+  double acc[kAccBlockSize], gyro[kGyroBlockSize];
+  AccToBlock(p.acc, acc);
+  GyroToBlock(p.gyro, gyro);
+  const Triad a = AccFromBlock(acc), g = GyroFromBlock(gyro);
+  EXPECT_EQ(a.bias, p.acc.bias);
+  EXPECT_EQ(a.misalign, p.acc.misalign);
+  EXPECT_EQ(g.misalign, p.gyro.misalign);
+  auto missing = m;
+  missing.erase("gyro_misalign_zy");
+  EXPECT_THROW(FromNameMap(missing), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace simucal

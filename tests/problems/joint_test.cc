@@ -1,0 +1,308 @@
+// The joint estimator: functor Jacobians, preintegration, recovery of the
+// truth, chi-square cost, observability.
+#include <cmath>
+#include <cstdio>
+
+#include <ceres/gradient_checker.h>
+#include <ceres/manifold.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "cost_functions/attitude_prior_cost.h"
+#include "cost_functions/static_cost.h"
+#include "cost_functions/turn_cost.h"
+#include "problems/joint_calibration.h"
+#include "src/methods/closed_form.h"
+#include "src/sim/random.h"
+#include "src/model/sensor_model.h"
+#include "src/sim/simulator.h"
+#include "src/model/strapdown.h"
+#include "cost_functions/turn_preintegration.h"
+#include "tests/test_campaigns.h"
+
+namespace simucal {
+namespace {
+
+SimulatorOptions Short(uint64_t seed) {
+  SimulatorOptions o;
+  o.seed = seed;
+  o.rate_hz = 50.0;
+  o.static_s = 20.0;
+  o.turn_s = 10.0;
+  o.move_s = 2.0;
+  return o;
+}
+
+JointRun SolveCase(const Case& c, const JointOptions& opt = {}) {
+  return CalibrateJoint(c.measurements, &c.campaign.plan, c.campaign.config, c.campaign.site, opt);
+}
+
+// Checks a cost function's Jacobians against numeric differentiation, with
+// the quaternion manifold on the attitude blocks.
+void ExpectJacobiansMatch(ceres::CostFunction* cost, const std::vector<double*>& params,
+                          const std::vector<bool>& is_quaternion) {
+  ceres::QuaternionManifold quaternion;
+  std::vector<const ceres::Manifold*> manifolds;
+  for (bool q : is_quaternion) manifolds.push_back(q ? &quaternion : nullptr);
+  ceres::NumericDiffOptions nd;
+  nd.relative_step_size = 1e-7;
+  ceres::GradientChecker checker(cost, &manifolds, nd);
+  ceres::GradientChecker::ProbeResults results;
+  checker.Probe(params.data(), 1e-6, &results);
+  ASSERT_TRUE(results.return_value);
+  // Entry-wise relative errors are meaningless for entries 1e-17 of the
+  // block's scale: compare each block's error to its largest entry. Central
+  // differences with a 1e-7 relative step are good to about 1e-7 of it.
+  for (size_t b = 0; b < params.size(); ++b) {
+    const Eigen::MatrixXd& ana = results.local_jacobians[b];
+    const Eigen::MatrixXd& num = results.local_numeric_jacobians[b];
+    const double scale = std::max(ana.cwiseAbs().maxCoeff(), 1e-300);
+    EXPECT_LT((ana - num).cwiseAbs().maxCoeff() / scale, 1e-6) << "block " << b << "\n"
+                                                                << ana << "\nnumeric\n" << num;
+  }
+  delete cost;
+}
+
+TEST(JointFunctorTest, JacobiansAgreeWithNumericDifferentiation) {
+  NormalStream rng(77);
+  for (double angle_scale : {0.0, 1e-8, 0.3}) {
+    double acc[kAccBlockSize], gyro[kGyroBlockSize];
+    for (double& a : acc) a = 1e-3 * rng.Normal();
+    for (double& g : gyro) g = 1e-4 * rng.Normal();
+    const Mat3<double> l1 =
+        ExpSO3<double>(Vec3<double>(rng.Normal(), rng.Normal(), rng.Normal()) * angle_scale);
+    const Mat3<double> l2 = RotationAbout<double>(Vec3<double>(1, 0, 0), 3.0) * l1;
+    double q1[4], q2[4];
+    AttitudeToQuaternion(l1, q1);
+    AttitudeToQuaternion(l2, q2);
+    const Vec3<double> sigma(1e-5, 2e-5, 3e-5);
+    ExpectJacobiansMatch(StaticAccCost::Create(Vec3<double>(0.1, 9.8, 0.2), sigma, Vec3<double>(0, 9.81, 0)),
+                         {acc, acc + kBiasBlockSize, q1}, {false, false, true});
+    ExpectJacobiansMatch(StaticGyroCost::Create(Vec3<double>(4e-5, 6e-5, 1e-6), Vec3<double>::Constant(1e-7),
+                                                Vec3<double>(4e-5, 6e-5, 0)),
+                         {gyro, gyro + kBiasBlockSize, q1}, {false, false, true});
+    ExpectJacobiansMatch(AttitudePriorCost::Create(l1 * ExpSO3<double>(Vec3<double>(0.01, 0.02, -0.01)), 0.02),
+                         {q1}, {true});
+    // A turn preintegrated at a point other than gyro.
+    TurnMeasurement turn;
+    for (int k = 0; k < 100; ++k) {
+      turn.dtheta.push_back(Vec3<double>(0.03, 0.001, -0.002));
+      turn.dt_s.push_back(0.01);
+      turn.dv.push_back(Vec3<double>::Zero());
+    }
+    const PreintegratedTurn pre = Preintegrate(turn, Triad{});
+    ExpectJacobiansMatch(TurnCost::Create(pre, Vec3<double>(4e-5, 6e-5, 0), 1e-5),
+                         {gyro, gyro + kBiasBlockSize, q1, q2}, {false, false, true, true});
+  }
+}
+
+TEST(PreintegrationTest, FirstOrderCorrectionMatchesReintegration) {
+  const Case c = Make(Short(5));
+  const TurnMeasurement& turn = c.measurements.turns[0];
+  const Triad& truth = c.truth().gyro;
+  const PreintegratedTurn at_zero = Preintegrate(turn, Triad{});
+  const PreintegratedTurn at_truth = Preintegrate(turn, truth);
+  double block[kGyroBlockSize];
+  GyroToBlock(truth, block);
+  const Eigen::Map<const Eigen::Matrix<double, kGyroBlockSize, 1>> p(block);
+  const Mat3<double> predicted = at_zero.body * ExpSO3<double>(at_zero.jacobian * (p - at_zero.p0));
+  const double step = CorrectionAngle(at_zero, block);
+  const double err = AngleBetween(predicted, at_truth.body);
+  // The correction (~1e-4 rad for nav-grade parameters over a 180-degree
+  // turn) is right to second order: the error is below step^2.
+  EXPECT_GT(step, 1e-5);
+  EXPECT_LT(err, step * step);
+}
+
+TEST(JointTest, NoiseFreeRoughTableGivesTheTruthFarBelowTheNoise) {
+  SimulatorOptions o = Short(11);
+  o.roughness_deg = 3.0;
+  o.noise = NoiseSpec{};
+  const Case c = Make(o);
+  const JointRun r = SolveCase(c);
+  // The navigation-grade sigmas of the same plan (the joint covariance with
+  // the nav preset's noise): the noise-free error must be 100 times smaller.
+  SimulatorOptions noisy = Short(11);
+  noisy.roughness_deg = 3.0;
+  const Case cn = Make(noisy);
+  const JointRun rn = SolveCase(cn);
+  double worst = 0.0;
+  for (int i = 0; i < kNumParams; ++i) {
+    const double err = ParamValue(r.result.params, i) - ParamValue(c.truth(), i);
+    EXPECT_LT(std::abs(err), rn.result.sigma[i] / 100.0) << ParamTable()[i].name;
+    worst = std::max(worst, std::abs(err) / rn.result.sigma[i]);
+  }
+  // The table's roughness is estimated, not suffered. What remains is the
+  // turn integration (two-sample coning at 50 Hz) and the neglected second
+  // order of the preintegration (below 1e-11 rad after re-integration).
+  std::printf("worst noise-free error: %.2e of the nav-grade sigma\n", worst);
+}
+
+TEST(JointTest, NoisyCampaignChiSquareAndErrorsWithinSigma) {
+  const Case c = Make(Short(12));
+  const JointRun r = SolveCase(c);
+  const double chi2 = 2.0 * r.result.final_cost;
+  const int dof = r.result.degrees_of_freedom;
+  std::printf("chi2 %.1f dof %d relinearizations %d iterations %d\n", chi2, dof, r.result.relinearizations,
+              r.result.solver_iterations);
+  // chi-square with dof degrees of freedom: mean dof, sigma sqrt(2 dof).
+  EXPECT_NEAR(chi2, dof, 4.0 * std::sqrt(2.0 * dof));
+  for (int i = 0; i < kNumParams; ++i) {
+    const double z = (ParamValue(r.result.params, i) - ParamValue(c.truth(), i)) / r.result.sigma[i];
+    std::printf("%-18s z %+.2f sigma %.3e\n", ParamTable()[i].name, z, r.result.sigma[i]);
+    EXPECT_LT(std::abs(z), 4.5) << ParamTable()[i].name;
+  }
+}
+
+}  // namespace
+}  // namespace simucal
+
+namespace simucal {
+namespace {
+
+TEST(JointTest, WithoutTurnsGyroScalesAndAnglesAreMarkedNotObservable) {
+  SimulatorOptions o = Short(13);
+  Plan statics_only;
+  for (const Step& s : o.plan.steps) {
+    if (s.is_static()) statics_only.steps.push_back(s);
+  }
+  o.plan = statics_only;
+  const Case c = Make(o);
+  ASSERT_TRUE(c.campaign.config.expected.has_value());
+  const JointRun r = SolveCase(c);
+  EXPECT_EQ(r.start_method, "zero");  // stage 4 has no turns: no closed-form start
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    const bool gyro_turn_param = info.sensor == Sensor::kGyro && info.field != Field::kBias;
+    EXPECT_EQ(r.result.observable[i], !gyro_turn_param) << info.name << " sigma " << r.result.sigma[i];
+    if (gyro_turn_param) {
+      // Earth rate alone gives a numeric sigma, far above the expected magnitude.
+      EXPECT_TRUE(std::isfinite(r.result.sigma[i])) << info.name;
+      EXPECT_GT(r.result.sigma[i], c.campaign.config.expected->ForParam(i)) << info.name;
+      EXPECT_THAT(r.result.reason[i], ::testing::HasSubstr("needs turns of the rotation series"));
+    } else {
+      const double z = (ParamValue(r.result.params, i) - ParamValue(c.truth(), i)) / r.result.sigma[i];
+      EXPECT_LT(std::abs(z), 4.5) << info.name;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace simucal
+
+#include "problems/joint_study.h"
+
+namespace simucal {
+namespace {
+
+TEST(JointStudyTest, ResultsAreBitIdenticalForOneAndTwoThreads) {
+  JointStudyOptions o;
+  o.simulator = Short(0);
+  o.simulator.static_s = 5.0;
+  o.simulator.turn_s = 5.0;
+  o.trials = 6;
+  o.closed_form_iterations = 2;
+  o.seed = 321;
+  o.threads = 1;
+  const std::vector<JointTrial> one = RunJointStudy(o, nullptr);
+  o.threads = 2;
+  const std::vector<JointTrial> two = RunJointStudy(o, nullptr);
+  ASSERT_EQ(one.size(), two.size());
+  for (size_t t = 0; t < one.size(); ++t) {
+    for (int i = 0; i < kNumParams; ++i) {
+      // Exact equality on purpose: each trial's arithmetic is independent of
+      // the thread that runs it.
+      EXPECT_EQ(ParamValue(one[t].joint, i), ParamValue(two[t].joint, i)) << t << " " << i;
+      EXPECT_EQ(one[t].sigma[i], two[t].sigma[i]);
+      EXPECT_EQ(ParamValue(one[t].scalar[1], i), ParamValue(two[t].scalar[1], i));
+    }
+    EXPECT_EQ(one[t].nees, two[t].nees);
+  }
+  // Different trials are different campaigns.
+  EXPECT_NE(ParamValue(one[0].truth, 0), ParamValue(one[1].truth, 0));
+}
+
+}  // namespace
+}  // namespace simucal
+
+namespace simucal {
+namespace {
+
+TEST(PooledTest, SharedScaleFactorsAndAnglesBeatEverySingleRun) {
+  // Seven runs (the paper's campaign) of one unit whose scale factors and
+  // angles do not change from run to run; biases vary 30 %.
+  SimulatorOptions o = Short(21);
+  o.runs = 7;
+  o.spread_other = 0.0;
+  const SimulatedCampaign c = Simulate(o);
+  std::vector<RunMeasurements> m;
+  for (const SimulatedRun& run : c.runs) m.push_back(ExtractMeasurements(run.log, run.segments, c.plan, "sim"));
+  std::vector<const RunMeasurements*> ptrs;
+  for (const RunMeasurements& x : m) ptrs.push_back(&x);
+  const std::vector<JointResult> pooled = CalibratePooled(ptrs, &c.plan, c.config, c.site, JointOptions{});
+  ASSERT_EQ(pooled.size(), 7u);
+  std::vector<JointRun> single;
+  for (const RunMeasurements& x : m) single.push_back(CalibrateJoint(x, &c.plan, c.config, c.site, JointOptions{}));
+  // One problem: six fewer sets of 15 scale factors and angles to fit.
+  EXPECT_EQ(pooled[0].degrees_of_freedom, 7 * single[0].result.degrees_of_freedom + 6 * 15);
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    const bool shared = info.field != Field::kBias;
+    for (size_t r = 0; r < 7; ++r) {
+      const double truth = ParamValue(c.runs[r].truth.params, i);
+      const double z = (ParamValue(pooled[r].params, i) - truth) / pooled[r].sigma[i];
+      EXPECT_LT(std::abs(z), 4.5) << info.name << " run " << r;
+      if (shared) {
+        EXPECT_EQ(ParamValue(pooled[r].params, i), ParamValue(pooled[0].params, i));
+        // About sqrt(7) smaller than any single run's sigma (allow 1.5).
+        EXPECT_LT(pooled[r].sigma[i] * 1.5, single[r].result.sigma[i]) << info.name << " run " << r;
+      }
+    }
+  }
+  const double chi2 = 2.0 * pooled[0].final_cost;
+  const double dof = pooled[0].degrees_of_freedom;
+  EXPECT_NEAR(chi2, dof, 4.0 * std::sqrt(2.0 * dof));
+}
+
+}  // namespace
+}  // namespace simucal
+
+namespace simucal {
+namespace {
+
+TEST(RobustTest, AKnockDuringAStaticIsReportedAndDownWeighted) {
+  SimulatorOptions o = Short(31);
+  SimulatedCampaign c = Simulate(o);
+  SimulatedRun& run = c.runs[0];
+  // A knock: 0.3 m/s^2 on the y accelerometer for 0.4 s inside static A3.
+  const Segment* a3 = run.segments.Find("A3");
+  int hit = 0;
+  for (size_t i = 1; i < run.log.size() && hit < 20; ++i) {
+    if (run.log.t[i] > a3->t_start + 5.0) {
+      run.log.v[i][4] += 0.3 * (run.log.t[i] - run.log.t[i - 1]);  // increments: m/s
+      ++hit;
+    }
+  }
+  const RunMeasurements m = ExtractMeasurements(run.log, run.segments, c.plan, "sim");
+  const JointRun plain = CalibrateJoint(m, &c.plan, c.config, c.site, JointOptions{});
+  ASSERT_FALSE(plain.result.outliers.empty());
+  EXPECT_THAT(plain.result.outliers[0], ::testing::HasSubstr("static 'A3' accelerometers"));
+  JointOptions robust;
+  robust.robust_loss_scale = 3.0;
+  const JointRun r = CalibrateJoint(m, &c.plan, c.config, c.site, robust);
+  ASSERT_FALSE(r.result.outliers.empty());
+  EXPECT_THAT(r.result.outliers[0], ::testing::HasSubstr("static 'A3' accelerometers"));
+  double worst_plain = 0.0, worst_robust = 0.0;
+  for (int i = 0; i < kNumParams; ++i) {
+    const double t = ParamValue(run.truth.params, i);
+    worst_plain = std::max(worst_plain, std::abs(ParamValue(plain.result.params, i) - t) / plain.result.sigma[i]);
+    worst_robust = std::max(worst_robust, std::abs(ParamValue(r.result.params, i) - t) / r.result.sigma[i]);
+  }
+  // The knock (6e-3 m/s^2 on a 20 s mean whose sigma is 4e-5) drags the
+  // plain solution far out; the Huber loss brings it back within 4.5 sigma.
+  EXPECT_GT(worst_plain, 10.0);
+  EXPECT_LT(worst_robust, 4.5);
+}
+
+}  // namespace
+}  // namespace simucal

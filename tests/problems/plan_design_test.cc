@@ -1,0 +1,297 @@
+// Designing a campaign: plan evaluate (joint CRB, closed-form prediction),
+// plan require, plan make, unit.yaml / target.yaml, the CLI.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "problems/joint_study.h"
+#include "problems/plan_evaluate.h"
+#include "problems/plan_require.h"
+#include "src/base/error.h"
+#include "src/plan/plan_make.h"
+#include "src/sim/simulator.h"
+#include "src/data/unit_spec.h"
+#include "tests/cli_helpers.h"
+
+namespace simucal {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+int Index(const std::string& name) {
+  for (int i = 0; i < kNumParams; ++i) {
+    if (name == ParamTable()[i].name) return i;
+  }
+  return -1;
+}
+
+// The nav preset as a unit spec, white noise only, g known exactly.
+UnitSpec NavUnit() {
+  UnitSpec u;
+  const GradePreset p = Preset("nav");
+  u.noise = p.noise;
+  u.expected = p.magnitudes;
+  return u;
+}
+
+EvaluateOptions Fast() {
+  EvaluateOptions o;
+  o.cf_trials = 4;
+  return o;
+}
+
+TEST(PlanEvaluate, JointCrbMatchesSeededMonteCarlo) {
+  const UnitSpec unit = NavUnit();
+  BenchSettings bench;
+  bench.static_s = 20.0;
+  bench.turn_s = 10.0;
+  const MethodPrediction crb = PredictJoint(bench, unit, Fast());
+  JointStudyOptions o;
+  o.trials = 40;
+  o.closed_form_iterations = 1;
+  o.seed = 2024;
+  o.simulator.plan = bench.plan;
+  o.simulator.static_s = bench.static_s;
+  o.simulator.turn_s = bench.turn_s;
+  o.simulator.rate_hz = 20.0;
+  o.simulator.noise = unit.noise;
+  o.simulator.roughness_deg = bench.roughness_deg;
+  const std::vector<JointTrial> trials = RunJointStudy(o, {});
+  const int n = static_cast<int>(trials.size());
+  // The RMS of N normal errors over their sigma has a relative 1-sigma of
+  // 1/sqrt(2N): each parameter within 3 of those (0.34 for N = 40), and the
+  // mean ratio over the 21 (correlated) parameters within 0.15.
+  const double band = 3.0 / std::sqrt(2.0 * n);
+  double mean_ratio = 0.0;
+  for (int i = 0; i < kNumParams; ++i) {
+    double s = 0.0;
+    for (const JointTrial& t : trials) s += std::pow(ParamValue(t.joint, i) - ParamValue(t.truth, i), 2);
+    const double ratio = std::sqrt(s / n) / crb.params[i].sigma;
+    EXPECT_NEAR(ratio, 1.0, band) << ParamTable()[i].name;
+    mean_ratio += ratio / kNumParams;
+  }
+  EXPECT_NEAR(mean_ratio, 1.0, 0.15);
+}
+
+TEST(PlanEvaluate, WithoutPairsSequentialCannotEstimateAccAnglesJointKeepsThem) {
+  const UnitSpec unit = NavUnit();
+  BenchSettings paper, no_pairs;
+  no_pairs.plan = StandardPlan(StandardPlanVariant("no-pairs"));
+  const PlanEvaluation a = EvaluatePlan(paper, unit, Fast());
+  const PlanEvaluation b = EvaluatePlan(no_pairs, unit, Fast());
+  for (const char* name : {"acc_misalign_yx", "acc_misalign_zx", "acc_misalign_zy"}) {
+    const int i = Index(name);
+    const ParamPrediction& seq = b.Find("sequential", 2)->params[i];
+    EXPECT_FALSE(std::isfinite(seq.sigma)) << name;
+    EXPECT_FALSE(seq.observable);
+    EXPECT_THAT(seq.reason, HasSubstr("stage 2 needs the symmetric-pair static"));
+    const double joint_a = a.Find("joint", 0)->params[i].sigma, joint_b = b.Find("joint", 0)->params[i].sigma;
+    EXPECT_TRUE(b.Find("joint", 0)->params[i].observable) << name;
+    // The joint keeps them through the series; fewer statics, larger sigma
+    // (1.2-1.4x on the nav unit), but far below 30 arcsec.
+    EXPECT_GT(joint_b, joint_a) << name;
+    EXPECT_LT(joint_b, 2.0 * joint_a) << name;
+    std::printf("%s: joint sigma grows %.2fx without the pairs\n", name, joint_b / joint_a);
+  }
+}
+
+TEST(GaussMarkov, MeanCovarianceMatchesTheDoubleIntegral) {
+  const double sigma = 2.0, tau = 30.0;
+  // Overlapping, nested, touching and distant intervals against a midpoint
+  // double sum of sigma^2 exp(-|t - s| / tau) over both, divided by T1 T2.
+  const double cases[][4] = {{0, 10, 0, 10}, {0, 10, 5, 40}, {0, 60, 20, 30}, {0, 10, 10, 20}, {0, 20, 200, 260}};
+  for (const auto& c : cases) {
+    const int n = 2000;
+    const double d1 = (c[1] - c[0]) / n, d2 = (c[3] - c[2]) / n;
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) sum += std::exp(-std::abs(c[0] + (i + 0.5) * d1 - c[2] - (j + 0.5) * d2) / tau);
+    }
+    const double numeric = sigma * sigma * sum / (n * n);
+    EXPECT_NEAR(GaussMarkovMeanCovariance(sigma, tau, c[0], c[1], c[2], c[3]), numeric, 1e-4 * numeric)
+        << c[0] << " " << c[1] << " " << c[2] << " " << c[3];
+  }
+  // The variance of one mean: 2 s^2 r (1 - r (1 - exp(-1 / r))), r = tau / T.
+  const double t = 60.0, r = tau / t;
+  EXPECT_NEAR(2.0 * sigma * sigma * r * (1.0 - r * (1.0 - std::exp(-1.0 / r))),
+              GaussMarkovMeanCovariance(sigma, tau, 0.0, t, 0.0, t), 1e-12);
+}
+
+// The joint instability part is the sandwich H cov H^T over the campaign's
+// timeline; two limits check it without a Monte Carlo.
+// * A bias nearly constant over the run (tau = 1e9 s): the truth holds the
+//   in-run mean, so the error is only the bias's wander over the ~1000 s run,
+//   sigma sqrt(2 L / tau) ~ 1.4e-3 sigma (an independent-per-static model
+//   would give ~sigma / sqrt(21), hundreds of times more).
+// * A bias far shorter than every static (tau = 0.01 s) is white noise of
+//   density sigma sqrt(2 tau); chosen equal to the unit's white noise, the
+//   sandwich is the accelerometers' part of the CRB. The accelerometer scale
+//   factors come from the statics' accelerometers alone: equal within 1 %.
+//   Elsewhere it can only be smaller (the gyros', the attitude priors' part
+//   is not in it; the truth's run mean absorbs part of the bias error).
+TEST(PlanEvaluate, JointInstabilityLimitsConstantBiasAndWhiteNoise) {
+  UnitSpec unit = NavUnit();
+  BenchSettings bench;
+  bench.static_s = 20.0;
+  bench.turn_s = 10.0;
+  EvaluateOptions o = Fast();
+  o.model_rate_hz = 10.0;
+  unit.bias_instability_acc_mps2 = 1e-5;
+  unit.bias_instability_gyro_radps = 1e-8;
+  unit.bias_tau_s = 1e9;
+  const MethodPrediction constant = PredictJoint(bench, unit, o);
+  for (int i = 0; i < kNumParams; ++i) {
+    EXPECT_LT(constant.params[i].instability, 1e-2 * constant.params[i].noise) << ParamTable()[i].name;
+  }
+  unit.bias_tau_s = 0.01;
+  unit.bias_instability_acc_mps2 = unit.noise.vrw_mps_sqrt_s() / std::sqrt(2.0 * unit.bias_tau_s);
+  unit.bias_instability_gyro_radps = 0.0;  // the scale factors' check needs only the accelerometers
+  const MethodPrediction white = PredictJoint(bench, unit, o);
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamPrediction& p = white.params[i];
+    const std::string name = ParamTable()[i].name;
+    EXPECT_LE(p.instability, p.noise * 1.01) << name;
+    if (name.rfind("acc_scale", 0) == 0) {
+      EXPECT_NEAR(p.instability / p.noise, 1.0, 0.01) << name;
+    }
+  }
+}
+
+TEST(PlanEvaluate, WithoutSeries1GyroScaleXAndMisalignXyGrowTenfoldAndAreNamed) {
+  const UnitSpec unit = NavUnit();
+  BenchSettings paper, no_s1;
+  no_s1.plan = StandardPlan(StandardPlanVariant("no-series1"));
+  EvaluateOptions o = Fast();
+  o.closed_form.clear();
+  const MethodPrediction a = PredictJoint(paper, unit, o), b = PredictJoint(no_s1, unit, o);
+  for (const char* name : {"gyro_scale_x", "gyro_misalign_xy"}) {
+    const int i = Index(name);
+    const double factor = b.params[i].sigma / a.params[i].sigma;
+    EXPECT_GE(factor, 10.0) << name;
+    EXPECT_FALSE(b.params[i].observable) << name;
+    EXPECT_THAT(b.params[i].reason, HasSubstr("needs turns of the rotation series"));
+    std::printf("%s: joint sigma grows %.1fx without series 1\n", name, factor);
+  }
+  // No other gyro parameter depends on series 1 alone: none grows tenfold.
+  for (int i = 0; i < kNumParams; ++i) {
+    const std::string name = ParamTable()[i].name;
+    if (name == "gyro_scale_x" || name == "gyro_misalign_xy") continue;
+    EXPECT_LT(b.params[i].sigma / a.params[i].sigma, 10.0) << name;
+  }
+}
+
+TEST(PlanRequire, AnswerMeetsTargetsWhenEvaluated) {
+  const UnitSpec unit = NavUnit();
+  TargetSpec target;
+  target.methods = {"joint", "sequential"};
+  target.sigma[Index("acc_bias_x")] = 5e-6 * 9.80665;   // 5 ug
+  target.sigma[Index("gyro_scale_x")] = 5e-6;           // 5 ppm
+  target.sigma[Index("acc_misalign_yx")] = 2.0 * 4.8481368e-6;  // 2 arcsec
+  RequireOptions o;
+  o.evaluate = Fast();
+  o.roughness_grid_deg = {0.25, 0.5, 1.0, 2.0};
+  o.max_static_s = 300.0;  // the targets need about a minute; keeps the search short
+  o.max_turn_s = 60.0;     // likewise: the closed-form check's cost grows with the turn samples
+  o.evaluate.model_rate_hz = 10.0;
+  const std::vector<MethodRequirement> reqs = RequireBench(DefaultPlan(), unit, target, 20.0, o);
+  ASSERT_EQ(reqs.size(), 2u);
+  for (const MethodRequirement& r : reqs) {
+    ASSERT_TRUE(r.feasible) << r.method << ": " << r.why_not;
+    // make -> evaluate: the answer's own plan at the answer's bench.
+    BenchSettings bench;
+    bench.plan = StandardPlan(StandardPlanVariant("paper"));
+    bench.roughness_deg = r.roughness_deg;
+    bench.static_s = r.static_s;
+    bench.turn_s = r.turn_s;
+    // Only the answer's method: the others are not what is checked.
+    EvaluateOptions eo = o.evaluate;
+    eo.joint = r.method == "joint";
+    if (eo.joint) eo.closed_form.clear();
+    else eo.closed_form = {ClosedFormMethod::kSequential};
+    const PlanEvaluation ev = EvaluatePlan(bench, unit, eo);
+    const TargetCheck c = CheckTargets(*ev.Find(r.method, r.iteration), target);
+    EXPECT_LE(c.ratio, 1.0) << r.method << " " << ParamTable()[c.param].name;
+    EXPECT_FALSE(r.static_binding.empty());
+  }
+}
+
+fs::path Write(const std::string& name, const std::string& text) {
+  const fs::path p = fs::temp_directory_path() / ("simucal_plan_test_" + std::to_string(getpid()) + "_" + name);
+  std::ofstream(p) << text;
+  return p;
+}
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(UnitYaml, ReadsAndRejectsWithFileAndLine) {
+  const std::string good =
+      "noise:\n  arw_deg_sqrt_h: 0.005\n  vrw_mps_sqrt_h: 0.01\nexpected:\n  acc_bias_mps2: 1e-3\n  acc_scale: 3e-4\n"
+      "  acc_misalign_rad: 1.5e-4\n  gyro_bias_radps: 1.5e-6\n  gyro_scale: 1e-4\n  gyro_misalign_rad: 7e-5\n"
+      "gravity_sigma_mgal: 2\n";
+  const UnitSpec u = ReadUnitYaml(Write("good.yaml", good).string());
+  EXPECT_DOUBLE_EQ(u.noise.arw_deg_sqrt_h, 0.005);
+  EXPECT_DOUBLE_EQ(u.gravity_sigma_mps2, 2e-5);
+  const fs::path bad = Write("bad.yaml", "noise:\n  arw_deg_sqrt_h: -1\n  vrw_mps_sqrt_h: 0.01\n");
+  EXPECT_THAT(ErrorOf([&] { ReadUnitYaml(bad.string()); }), HasSubstr(bad.string() + ":2: noise.arw_deg_sqrt_h"));
+  const fs::path typo = Write("typo.yaml", good + "nosie: 1\n");
+  EXPECT_THAT(ErrorOf([&] { ReadUnitYaml(typo.string()); }), HasSubstr(":12: unknown key 'nosie'"));
+}
+
+TEST(TargetYaml, GroupsParametersUnitsAndErrors) {
+  const TargetSpec t = ReadTargetYaml(
+      Write("t.yaml", "sigma:\n  gyro_scale_ppm: 10\n  gyro_scale_x_ppm: 5\n  acc_bias_ug: 20\n").string());
+  EXPECT_DOUBLE_EQ(*t.sigma[Index("gyro_scale_x")], 5e-6);  // the parameter's key wins over its group's
+  EXPECT_DOUBLE_EQ(*t.sigma[Index("gyro_scale_y")], 10e-6);
+  EXPECT_FALSE(t.sigma[Index("gyro_bias_x")].has_value());
+  const fs::path unit = Write("u.yaml", "sigma:\n  acc_bias_x_arcsec: 3\n");
+  EXPECT_THAT(ErrorOf([&] { ReadTargetYaml(unit.string()); }), HasSubstr(unit.string() + ":2: sigma.acc_bias_x_arcsec: the unit"));
+  const fs::path method = Write("m.yaml", "sigma:\n  acc_bias_ug: 3\nmethods: [joint, magic]\n");
+  EXPECT_THAT(ErrorOf([&] { ReadTargetYaml(method.string()); }), HasSubstr(":3: methods: unknown method 'magic'"));
+}
+
+using testing_cli::Result;
+using testing_cli::RunSimucal;
+
+TEST(PlanCli, MakeEvaluateAndErrors) {
+  const fs::path plan = Write("plan.yaml", "");
+  fs::remove(plan);
+  const Result make = RunSimucal("plan make --variant no-series1 --out " + plan.string());
+  ASSERT_EQ(make.code, 0) << make.out;
+  EXPECT_THAT(make.out, HasSubstr("17 statics, 6 turns"));
+  const std::string unit = std::string(SIMUCAL_SOURCE_DIR) + "/datasets/units/nav.yaml";
+  const fs::path json = Write("eval.json", "");
+  fs::remove(json);
+  const Result ev = RunSimucal("plan evaluate --unit " + unit + " --plan " + plan.string() +
+                               " --cf_trials 3 --out " + json.string());
+  ASSERT_EQ(ev.code, 0) << ev.out;
+  EXPECT_THAT(ev.out, HasSubstr("joint: gyro_scale_x not observable"));
+  EXPECT_TRUE(fs::exists(json));
+  const fs::path bad = Write("bad_unit.yaml", "noise: 3\n");
+  const fs::path out = Write("none.json", "");
+  fs::remove(out);
+  const Result err = RunSimucal("plan evaluate --unit " + bad.string() + " --out " + out.string());
+  EXPECT_EQ(err.code, 2);
+  EXPECT_THAT(err.out, HasSubstr(bad.string() + ":1: noise: expected a map"));
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_THAT(RunSimucal("plan make --variant nine --out " + out.string()).out, HasSubstr("unknown plan variant"));
+  EXPECT_THAT(RunSimucal("--help").out, HasSubstr("plan require"));
+}
+
+}  // namespace
+}  // namespace simucal

@@ -1,0 +1,306 @@
+// The simulator against the physics it claims: statics measure the model
+// of the truth within their noise, turns integrate to the realised
+// attitudes, rate and increment outputs agree, seeds reproduce bytes.
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "src/model/earth.h"
+#include "src/base/error.h"
+#include "src/model/frames.h"
+#include "src/data/io/campaign_io.h"
+#include "src/data/measurements.h"
+#include "src/model/sensor_model.h"
+#include "src/sim/simulator.h"
+#include "src/model/strapdown.h"
+
+namespace simucal {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A short nav-grade campaign (short statics keep the test fast).
+SimulatorOptions ShortOptions() {
+  SimulatorOptions o;
+  o.seed = 2024;
+  o.static_s = 20.0;
+  o.turn_s = 10.0;
+  o.move_s = 4.0;
+  o.rate_hz = 100.0;
+  return o;
+}
+
+std::string ReadBytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+fs::path TempDir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("simucal_sim_test_" + std::to_string(getpid())) / name;
+  fs::remove_all(p);
+  fs::create_directories(p.parent_path());
+  return p;
+}
+
+TEST(SimulatorTest, StaticMeansEqualTheModelOfTheTruthWithinFourSigma) {
+  const SimulatorOptions o = ShortOptions();
+  const SimulatedCampaign c = Simulate(o);
+  const SimulatedRun& run = c.runs[0];
+  const RunMeasurements m = ExtractMeasurements(run.log, run.segments, c.plan, "sim");
+  ASSERT_EQ(m.statics.size(), 21u);
+  const double arw = c.config.noise->arw_rad_sqrt_s();
+  const double vrw = c.config.noise->vrw_mps_sqrt_s();
+  ASSERT_GT(arw, 0.0);
+  for (const StaticMeasurement& s : m.statics) {
+    const Mat3<double>& l = run.truth.attitudes.at(s.id);
+    const Vec3<double> gyro_model = Measure(run.truth.params.gyro, Vec3<double>(l.transpose() * c.site.EarthRate()));
+    const Vec3<double> acc_model = Measure(run.truth.params.acc, Vec3<double>(l.transpose() * c.site.SpecificForce()));
+    // White noise: the sigma of a mean over T seconds is (random walk) / sqrt(T).
+    const double sigma_gyro = arw / std::sqrt(s.duration_s);
+    const double sigma_acc = vrw / std::sqrt(s.duration_s);
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_LT(std::abs(s.gyro_radps[j] - gyro_model[j]), 4.0 * sigma_gyro) << s.id << " gyro " << j;
+      EXPECT_LT(std::abs(s.acc_mps2[j] - acc_model[j]), 4.0 * sigma_acc) << s.id << " acc " << j;
+      // The single-sample scatter is the white noise at 100 Hz, within 20 %
+      // (2000 samples: the relative sigma of a sample sigma is 1/sqrt(2N) = 1.6 %).
+      EXPECT_NEAR(s.gyro_sample_sigma_radps[j], arw / std::sqrt(s.mean_dt_s), 0.2 * arw / std::sqrt(s.mean_dt_s));
+    }
+  }
+}
+
+TEST(SimulatorTest, NoiseFreeStaticsEqualTheModelExactly) {
+  SimulatorOptions o = ShortOptions();
+  o.noise = NoiseSpec{};
+  const SimulatedCampaign c = Simulate(o);
+  const SimulatedRun& run = c.runs[0];
+  const RunMeasurements m = ExtractMeasurements(run.log, run.segments, c.plan, "sim");
+  for (const StaticMeasurement& s : m.statics) {
+    const Mat3<double>& l = run.truth.attitudes.at(s.id);
+    const Vec3<double> gyro_model = Measure(run.truth.params.gyro, Vec3<double>(l.transpose() * c.site.EarthRate()));
+    const Vec3<double> acc_model = Measure(run.truth.params.acc, Vec3<double>(l.transpose() * c.site.SpecificForce()));
+    // Only rounding: 1e-12 relative to g and to Earth rate.
+    EXPECT_LT((s.acc_mps2 - acc_model).norm(), 1e-11) << s.id;
+    EXPECT_LT((s.gyro_radps - gyro_model).norm(), 1e-15) << s.id;
+  }
+}
+
+// Integrates a turn with the true parameters from the realised attitude before it.
+Mat3<double> IntegrateTurn(const TurnMeasurement& t, const Triad& gyro, const Mat3<double>& l_before,
+                           const Site& site) {
+  StrapdownIntegrator<double> integ;
+  for (size_t i = 0; i < t.dtheta.size(); ++i) {
+    integ.Add(CorrectIncrement(gyro, t.dtheta[i], t.dt_s[i]), t.dt_s[i]);
+  }
+  return integ.Attitude(l_before, site.EarthRate());
+}
+
+TEST(SimulatorTest, TurnsIntegratedWithTrueParametersLandOnTheRealisedAttitude) {
+  for (bool noisy : {false, true}) {
+    SimulatorOptions o = ShortOptions();
+    o.roughness_deg = 2.0;
+    if (!noisy) o.noise = NoiseSpec{};
+    const SimulatedCampaign c = Simulate(o);
+    const SimulatedRun& run = c.runs[0];
+    const RunMeasurements m = ExtractMeasurements(run.log, run.segments, c.plan, "sim");
+    ASSERT_EQ(m.turns.size(), 9u);
+    const double arw = Preset("nav").noise.arw_rad_sqrt_s();
+    for (const TurnMeasurement& t : m.turns) {
+      const Mat3<double>& before = run.truth.attitudes.at(m.statics[t.static_before].id);
+      const Mat3<double>& after = run.truth.attitudes.at(m.statics[t.static_after].id);
+      const double err = AngleBetween(IntegrateTurn(t, run.truth.params.gyro, before, c.site), after);
+      if (noisy) {
+        // Angle random walk over the turn, three axes: 4 sigma of the norm.
+        EXPECT_LT(err, 4.0 * std::sqrt(3.0) * arw * std::sqrt(t.duration_s)) << t.id;
+      } else {
+        // Noise-free: only the integrator's error (coning beyond second order
+        // and rounding of 12-digit-free in-memory values), far below 1e-9 rad.
+        EXPECT_LT(err, 1e-9) << t.id;
+      }
+    }
+  }
+}
+
+TEST(SimulatorTest, SetUpErrorsHaveTheStatedSpreadAndTurnsCarryThem) {
+  SimulatorOptions o = ShortOptions();
+  o.static_s = 0.1;
+  o.turn_s = 0.1;
+  o.move_s = 0.1;
+  o.pad_s = 0.0;
+  o.rate_hz = 20.0;
+  o.runs = 40;
+  o.roughness_deg = 1.5;
+  const SimulatedCampaign c = Simulate(o);
+  double sum2 = 0.0;
+  int n = 0;
+  for (const SimulatedRun& run : c.runs) {
+    for (size_t i = 0; i < c.plan.steps.size(); ++i) {
+      const Step& st = c.plan.steps[i];
+      if (!st.is_static()) continue;
+      const Mat3<double>& l = run.truth.attitudes.at(st.id);
+      EXPECT_LT((l * l.transpose() - Mat3<double>::Identity()).norm(), 1e-12);
+      const Vec3<double> err_n = LogSO3(l * st.Attitude().transpose());
+      if (c.plan.IsSetUp(static_cast<int>(i))) {
+        sum2 += err_n.squaredNorm();
+        n += 3;
+      } else {
+        // Reached by a turn: the static before, turned; within a few
+        // turn-axis sigmas (0.5 deg) plus 0.2 % of 180 deg of the plan.
+        EXPECT_LT(err_n.norm(), 15.0 * kDegToRad) << st.id;
+      }
+    }
+  }
+  // 40 runs x 12 set-ups x 3 axes = 1440 normal components: the sample
+  // sigma is within 3/sqrt(2N) = 5.6 % of the truth.
+  const double sigma = std::sqrt(sum2 / n) / kDegToRad;
+  EXPECT_NEAR(sigma, 1.5, 1.5 * 3.0 / std::sqrt(2.0 * n));
+}
+
+TEST(SimulatorTest, ZeroSpreadGivesIdenticalRunsAndZeroRoughnessTheProgrammedAttitudes) {
+  SimulatorOptions o = ShortOptions();
+  o.runs = 3;
+  o.spread_bias = 0.0;
+  o.spread_other = 0.0;
+  o.roughness_deg = 0.0;
+  o.turn_angle_rel = 0.0;
+  const SimulatedCampaign c = Simulate(o);
+  for (int i = 0; i < kNumParams; ++i) {
+    EXPECT_EQ(ParamValue(c.runs[1].truth.params, i), ParamValue(c.runs[0].truth.params, i));
+    EXPECT_EQ(ParamValue(c.runs[2].truth.params, i), ParamValue(c.runs[0].truth.params, i));
+  }
+  for (const Step& st : c.plan.steps) {
+    if (!st.is_static()) continue;
+    EXPECT_LT(AngleBetween(c.runs[0].truth.attitudes.at(st.id), st.Attitude()), 1e-12) << st.id;
+  }
+  // With spread, runs differ around the same systematic values.
+  o.spread_bias = 0.3;
+  const SimulatedCampaign d = Simulate(o);
+  EXPECT_NE(d.runs[0].truth.params.acc.bias[0], d.runs[1].truth.params.acc.bias[0]);
+  EXPECT_EQ(d.runs[0].truth.params.acc.scale[0], d.runs[1].truth.params.acc.scale[0]);
+}
+
+TEST(SimulatorTest, RateAndIncrementOutputOfTheSameSeedAgree) {
+  SimulatorOptions o = ShortOptions();
+  o.output = OutputKind::kIncrement;
+  const SimulatedCampaign inc = Simulate(o);
+  o.output = OutputKind::kRate;
+  const SimulatedCampaign rate = Simulate(o);
+  const ImuLog& a = inc.runs[0].log;
+  const ImuLog& b = rate.runs[0].log;
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 1; i < a.size(); ++i) {
+    ASSERT_EQ(a.t[i], b.t[i]);
+    Vec3<double> ga, aa, gb, ab;
+    a.Increment(i, &ga, &aa);
+    b.Increment(i, &gb, &ab);
+    // rate = increment / dt exactly, back to an increment: rounding only.
+    EXPECT_LT((ga - gb).norm(), 1e-15 * ga.norm() + 1e-22);
+    EXPECT_LT((aa - ab).norm(), 1e-15 * aa.norm() + 1e-22);
+  }
+}
+
+TEST(SimulatorTest, SameSeedGivesByteIdenticalFilesAndAnotherSeedDoesNot) {
+  SimulatorOptions o = ShortOptions();
+  o.static_s = 2.0;
+  o.turn_s = 2.0;
+  o.move_s = 1.0;
+  o.runs = 2;
+  const fs::path a = TempDir("a"), b = TempDir("b"), z = TempDir("z");
+  WriteSimulatedCampaign(Simulate(o), a.string(), /*gzip=*/true);
+  WriteSimulatedCampaign(Simulate(o), b.string(), /*gzip=*/true);
+  for (const char* f : {"campaign.yaml", "plan.yaml", "truth.json", "run01/imu.csv.gz",
+                        "run02/imu.csv.gz", "run01/segments.csv"}) {
+    const std::string x = ReadBytes(a / f);
+    ASSERT_FALSE(x.empty()) << f;
+    EXPECT_EQ(x, ReadBytes(b / f)) << f;
+  }
+  o.seed += 1;
+  WriteSimulatedCampaign(Simulate(o), z.string(), /*gzip=*/true);
+  EXPECT_NE(ReadBytes(a / "run01/imu.csv.gz"), ReadBytes(z / "run01/imu.csv.gz"));
+  // A campaign is never written over.
+  EXPECT_THROW(WriteSimulatedCampaign(Simulate(o), a.string(), true), InputError);
+}
+
+TEST(SimulatorTest, WrittenCampaignReadsBackWithTheSameSamplesAndTruth) {
+  SimulatorOptions o = ShortOptions();
+  o.static_s = 3.0;
+  o.turn_s = 3.0;
+  o.move_s = 1.0;
+  const SimulatedCampaign c = Simulate(o);
+  const fs::path dir = TempDir("rt");
+  WriteSimulatedCampaign(c, dir.string(), /*gzip=*/false);
+  const Campaign back = LoadCampaign(dir.string());
+  ASSERT_EQ(back.runs.size(), 1u);
+  EXPECT_EQ(back.config.output, OutputKind::kIncrement);
+  EXPECT_NEAR(back.site.gravity_mps2, c.site.gravity_mps2, 1e-12);
+  EXPECT_EQ(back.config.turntable_accuracy_deg, o.roughness_deg);
+  const ImuLog& log = back.runs[0].log;
+  ASSERT_EQ(log.size(), c.runs[0].log.size());
+  for (size_t i = 0; i < log.size(); i += 97) {
+    EXPECT_EQ(log.t[i], c.runs[0].log.t[i]);  // microsecond grid, printed exactly
+    for (int j = 0; j < 6; ++j) {
+      EXPECT_NEAR(log.v[i][j], c.runs[0].log.v[i][j], 1e-11 * std::abs(c.runs[0].log.v[i][j]));
+    }
+  }
+  ASSERT_TRUE(back.truth.has_value());
+  const Params& p = back.truth->runs.at("run01").params;
+  for (int i = 0; i < kNumParams; ++i) EXPECT_EQ(ParamValue(p, i), ParamValue(c.runs[0].truth.params, i));
+}
+
+}  // namespace
+}  // namespace simucal
+
+namespace simucal {
+namespace {
+
+TEST(MeasurementsTest, SaturatedSamplesAndGapsInsideAStepAreErrors) {
+  SimulatorOptions o = ShortOptions();
+  o.static_s = 5.0;
+  o.turn_s = 5.0;
+  o.move_s = 2.0;
+  SimulatedCampaign c = Simulate(o);
+  SimulatedRun& run = c.runs[0];
+  // Noise-free logs are flat at rest in every channel: not saturation.
+  SimulatorOptions quiet = o;
+  quiet.noise = NoiseSpec{};
+  const SimulatedCampaign q = Simulate(quiet);
+  EXPECT_NO_THROW(ExtractMeasurements(q.runs[0].log, q.runs[0].segments, q.plan, "imu.csv"));
+  // Clip the x gyro inside A5 at a new extreme for eight samples.
+  ImuLog clipped = run.log;
+  const Segment* a5 = run.segments.Find("A5");
+  double top = 0.0;
+  for (const auto& v : clipped.v) top = std::max(top, v[0]);
+  int n = 0;
+  for (size_t i = 1; i < clipped.size() && n < 8; ++i) {
+    if (clipped.t[i] > a5->t_start + 1.0) clipped.v[i][0] = top + 1.0, ++n;
+  }
+  try {
+    ExtractMeasurements(clipped, run.segments, c.plan, "imu.csv");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("saturated samples in step 'A5': gyro x flat at"), std::string::npos)
+        << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind("imu.csv:", 0), 0u);
+  }
+  // A gap inside a static (drop 10 samples): named with its time.
+  ImuLog gap = run.log;
+  const Segment* a2 = run.segments.Find("A2");
+  size_t k = 1;
+  while (gap.t[k] <= a2->t_start + 2.0) ++k;
+  gap.t.erase(gap.t.begin() + k, gap.t.begin() + k + 10);
+  gap.v.erase(gap.v.begin() + k, gap.v.begin() + k + 10);
+  gap.line.erase(gap.line.begin() + k, gap.line.begin() + k + 10);
+  try {
+    ExtractMeasurements(gap, run.segments, c.plan, "imu.csv");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("time gap of 0.110000 s"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("inside step 'A2'"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace simucal

@@ -1,0 +1,473 @@
+// The simucal command line as a user runs it.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include "src/data/io/campaign_io.h"
+#include "src/data/measurements.h"
+#include "src/report/report.h"
+#include "src/model/sensor_model.h"
+#include "src/model/units.h"
+#include "tests/cli_helpers.h"
+
+namespace simucal {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using testing_cli::Result;
+using testing_cli::RunShell;
+using testing_cli::RunSimucal;
+
+fs::path TempDir(const std::string& name) { return testing_cli::TempPath("simucal_cli_test", name); }
+
+TEST(CliTest, HelpListsCommandsAndEveryFlagWithUnits) {
+  const Result top = RunSimucal("--help");
+  EXPECT_EQ(top.code, 0);
+  EXPECT_THAT(top.out, HasSubstr("simulate"));
+  const Result sim = RunSimucal("simulate --help");
+  EXPECT_EQ(sim.code, 0);
+  for (const char* flag : {"--out", "--runs", "--seed", "--preset", "--roughness_deg", "--rate_hz",
+                           "--output", "--static_s", "--turn_s", "--move_s", "--gzip"}) {
+    EXPECT_THAT(sim.out, HasSubstr(flag)) << flag;
+  }
+  EXPECT_THAT(sim.out, HasSubstr("deg/sqrt(h)"));
+  EXPECT_THAT(sim.out, HasSubstr("Hz"));
+  // Only the command's own flags, not glog's.
+  EXPECT_THAT(sim.out, ::testing::Not(HasSubstr("--logtostderr")));
+}
+
+TEST(CliTest, SimulateWritesACompleteCampaignWithTruth) {
+  const fs::path dir = TempDir("campaign");
+  const Result r = RunSimucal("simulate --out " + dir.string() +
+                              " --runs 2 --seed 4242 --static_s 4 --turn_s 4 --move_s 2 --rate_hz 50");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("truth.json"));
+  const Campaign c = LoadCampaign(dir.string());
+  EXPECT_EQ(c.runs.size(), 2u);
+  ASSERT_TRUE(c.truth.has_value());
+  EXPECT_EQ(c.truth->runs.size(), 2u);
+  ASSERT_TRUE(c.plan.has_value());
+  EXPECT_EQ(c.plan->steps.size(), 30u);
+  ASSERT_TRUE(c.runs[0].segments.has_value());
+  EXPECT_EQ(c.runs[0].segments->rows.size(), 30u);
+  ASSERT_TRUE(c.config.noise.has_value());
+  EXPECT_EQ(c.config.noise->arw_deg_sqrt_h, 0.005);
+  ASSERT_TRUE(c.config.gravity_mps2.has_value());
+  EXPECT_EQ(c.config.turntable_accuracy_deg, 1.5);
+  // Writing over an existing campaign is refused and leaves it as it was.
+  const auto before = fs::last_write_time(dir / "campaign.yaml");
+  const Result again = RunSimucal("simulate --out " + dir.string() + " --static_s 4 --turn_s 4 --move_s 2");
+  EXPECT_NE(again.code, 0);
+  EXPECT_THAT(again.out, HasSubstr("already holds a campaign"));
+  EXPECT_EQ(fs::last_write_time(dir / "campaign.yaml"), before);
+}
+
+TEST(CliTest, BadArgumentsGiveAOneLineReasonAndNoOutput) {
+  const fs::path dir = TempDir("bad");
+  Result r = RunSimucal("simulate");
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.out, HasSubstr("--out is required"));
+  r = RunSimucal("simulate --out " + dir.string() + " --output velocity");
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.out, HasSubstr("--output must be increment or rate"));
+  r = RunSimucal("simulate --out " + dir.string() + " --preset tactical");
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.out, HasSubstr("unknown preset 'tactical'"));
+  r = RunSimucal("simulate --out " + dir.string() + " --rate_hz -5");
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.out, HasSubstr("--rate_hz"));
+  r = RunSimucal("frobnicate");
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.out, HasSubstr("unknown command 'frobnicate'"));
+  EXPECT_FALSE(fs::exists(dir));
+}
+
+// A small simulated campaign shared by the calibrate tests.
+const fs::path& SmallCampaign() {
+  static const fs::path dir = [] {
+    const fs::path d = TempDir("small");
+    const Result r = RunSimucal("simulate --out " + d.string() +
+                                " --runs 2 --seed 4242 --static_s 10 --turn_s 5 --move_s 2 --rate_hz 50");
+    EXPECT_EQ(r.code, 0) << r.out;
+    return d;
+  }();
+  return dir;
+}
+
+TEST(CliTest, CalibrateJointWritesSigmasFitAndTheCrossCheck) {
+  const fs::path report = TempDir("joint.json");
+  const Result r =
+      RunSimucal("calibrate --campaign " + SmallCampaign().string() + " --out " + report.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("+- sigma"));
+  EXPECT_THAT(r.out, HasSubstr("cross-check"));
+  EXPECT_THAT(r.out, HasSubstr("degrees of freedom"));
+  const Report rep = ReadReportJson(report.string());
+  EXPECT_EQ(rep.method, "joint");
+  ASSERT_EQ(rep.runs.size(), 2u);
+  for (const RunReport& run : rep.runs) {
+    EXPECT_TRUE(run.iterations.empty());  // the joint method has no iterations list
+    ASSERT_TRUE(run.fit.has_value());
+    for (const ParamEstimate& e : run.parameters) {
+      EXPECT_TRUE(e.has_sigma);
+      ASSERT_TRUE(e.sigma.has_value());
+      EXPECT_GT(*e.sigma, 0.0);
+      EXPECT_TRUE(e.observable);
+    }
+  }
+}
+
+// The runs of a campaign are calibrated in parallel threads; the report
+// does not depend on how many (issue 6): byte-identical for 1 and 2.
+TEST(CliTest, CalibrateIsByteIdenticalForOneAndTwoThreads) {
+  const fs::path one = TempDir("threads1.json"), two = TempDir("threads2.json");
+  for (const auto& [threads, path] : {std::make_pair(1, one), std::make_pair(2, two)}) {
+    const Result r = RunSimucal("calibrate --campaign " + SmallCampaign().string() + " --threads=" +
+                                std::to_string(threads) + " --pooled --out " + path.string());
+    ASSERT_EQ(r.code, 0) << r.out;
+  }
+  auto bytes = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  const std::string a = bytes(one);
+  EXPECT_GT(a.size(), 1000u);
+  EXPECT_EQ(a, bytes(two));
+}
+
+TEST(CliTest, CalibrateSequentialIterationsComposeToTheParameters) {
+  const fs::path report = TempDir("seq.json");
+  const Result r = RunSimucal("calibrate --campaign " + SmallCampaign().string() +
+                              " --method sequential --iterations 3 --out " + report.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const Report rep = ReadReportJson(report.string());
+  for (const RunReport& run : rep.runs) {
+    ASSERT_EQ(run.iterations.size(), 3u);
+    // contract.md: composing the iterations in order gives parameters.
+    const Params composed = Compose(Compose(run.iterations[0], run.iterations[1]), run.iterations[2]);
+    const Params values = run.Values();
+    for (int i = 0; i < kNumParams; ++i) {
+      EXPECT_NEAR(ParamValue(composed, i), ParamValue(values, i),
+                  1e-15 + 1e-12 * std::abs(ParamValue(values, i)))
+          << ParamTable()[i].name;
+    }
+    for (const ParamEstimate& e : run.parameters) EXPECT_FALSE(e.has_sigma);
+  }
+}
+
+TEST(CliTest, CalibrateBadInputNamesTheProblemAndWritesNoReport) {
+  const fs::path report = TempDir("bad.json");
+  Result r = RunSimucal("calibrate --out " + report.string());
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.out, HasSubstr("--campaign is required"));
+  r = RunSimucal("calibrate --campaign /nonexistent/campaign --out " + report.string());
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.out, HasSubstr("/nonexistent/campaign"));
+  r = RunSimucal("calibrate --campaign " + SmallCampaign().string() + " --method magic --out " +
+                 report.string());
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.out, HasSubstr("--method must be joint, sequential or scalar"));
+  // A campaign whose second run is broken: no partial report for the first.
+  const fs::path broken = TempDir("broken");
+  fs::copy(SmallCampaign(), broken, fs::copy_options::recursive);
+  fs::remove(broken / "run02" / "segments.csv");
+  {
+    std::ofstream seg(broken / "run02" / "segments.csv");
+    seg << "step,t_start,t_end\nA1,0.5,10.5\nNOPE,11,12\n";
+  }
+  r = RunSimucal("calibrate --campaign " + broken.string() + " --out " + report.string());
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.out, HasSubstr("segments.csv:3"));
+  EXPECT_THAT(r.out, HasSubstr("NOPE"));
+  EXPECT_FALSE(fs::exists(report));
+}
+
+// Replaces line `line` (1-based) of a text file; line 0 appends.
+void EditLine(const fs::path& file, int line, const std::string& text) {
+  std::ifstream in(file);
+  std::vector<std::string> lines;
+  std::string l;
+  while (std::getline(in, l)) lines.push_back(l);
+  in.close();
+  if (line == 0) {
+    lines.push_back(text);
+  } else {
+    lines[line - 1] = text;
+  }
+  std::ofstream out(file);
+  for (const std::string& x : lines) out << x << "\n";
+}
+
+TEST(CliTest, EveryBadInputNamesFileLineAndProblemAndWritesNoReport) {
+  // A plain-CSV copy of a small campaign per case, broken one way.
+  const fs::path base = TempDir("badbase");
+  ASSERT_EQ(RunSimucal("simulate --out " + base.string() +
+                       " --runs 2 --seed 5 --static_s 4 --turn_s 4 --move_s 2 --rate_hz 20")
+                .code,
+            0);
+  struct Case {
+    const char* name;
+    std::function<void(const fs::path&)> broken;
+    std::vector<std::string> expected;  // substrings of the one-line reason
+  };
+  const std::vector<Case> cases = {
+      {"empty file",
+       [](const fs::path& d) { std::ofstream(d / "run01" / "imu.csv"); },
+       {"run01/imu.csv", "empty"}},
+      {"truncated line",
+       [](const fs::path& d) { EditLine(d / "run01" / "imu.csv", 50, "2.450000,1e-6,2e-6"); },
+       {"run01/imu.csv:50"}},
+      {"misspelt column",
+       [](const fs::path& d) { EditLine(d / "run01" / "imu.csv", 1, "t,dthx,dthy,dthz,dvx,dvy,dvzz"); },
+       {"run01/imu.csv:1", "dvz"}},
+      {"not a number",
+       [](const fs::path& d) { EditLine(d / "run01" / "imu.csv", 60, "2.950000,abc,0,0,0,0,0"); },
+       {"run01/imu.csv:60", "'abc' is not a number"}},
+      {"NaN",
+       [](const fs::path& d) { EditLine(d / "run01" / "imu.csv", 61, "3.000000,nan,0,0,0,0,0"); },
+       {"run01/imu.csv:61"}},
+      {"infinity",
+       [](const fs::path& d) { EditLine(d / "run01" / "imu.csv", 61, "3.000000,inf,0,0,0,0,0"); },
+       {"run01/imu.csv:61"}},
+      {"duplicate time",
+       [](const fs::path& d) { EditLine(d / "run01" / "imu.csv", 71, "3.400000,0,0,0,0,0,0"); },
+       {"run01/imu.csv:71"}},  // line 70 holds t = 3.40 (line n: sample n - 2 at 20 Hz)
+      {"backward time",
+       [](const fs::path& d) { EditLine(d / "run01" / "imu.csv", 71, "1.000000,0,0,0,0,0,0"); },
+       {"run01/imu.csv:71"}},
+      {"time gap inside a static",
+       [](const fs::path& d) {
+         for (int k = 0; k < 6; ++k) EditLine(d / "run01" / "imu.csv", 40 + k, "# removed");
+       },
+       {"run01/imu.csv", "time gap", "inside step 'A1'"}},
+      {"saturated samples",
+       [](const fs::path& d) {
+         // Lines 40..47 are samples inside A1 (20 Hz, A1 from 0.5 to 4.5 s):
+         // gyro x pinned at a value no other sample reaches.
+         std::ifstream in(d / "run01" / "imu.csv");
+         std::vector<std::string> lines;
+         std::string l;
+         while (std::getline(in, l)) lines.push_back(l);
+         in.close();
+         for (int n = 40; n < 48; ++n) {
+           std::string& x = lines[n - 1];
+           const size_t a = x.find(','), b = x.find(',', a + 1);
+           x = x.substr(0, a + 1) + "0.5" + x.substr(b);
+         }
+         std::ofstream out(d / "run01" / "imu.csv");
+         for (const std::string& x : lines) out << x << "\n";
+       },
+       {"run01/imu.csv", "saturated samples in step 'A1': gyro x"}},
+      {"missing run folder", [](const fs::path& d) { fs::remove_all(d / "run02"); }, {"run02"}},
+      {"segment of a step the plan lacks",
+       [](const fs::path& d) { EditLine(d / "run02" / "segments.csv", 0, "XX9,900,901"); },
+       {"run02/segments.csv", "XX9"}},
+      {"unknown output kind",
+       [](const fs::path& d) {
+         std::ifstream in(d / "campaign.yaml");
+         std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+         in.close();
+         text.replace(text.find("output: increment"), 17, "output: velocity");
+         std::ofstream(d / "campaign.yaml") << text;
+       },
+       {"campaign.yaml", "velocity"}},
+  };
+  for (const Case& c : cases) {
+    const fs::path dir = TempDir(std::string("bad_") + std::to_string(&c - cases.data()));
+    fs::copy(base, dir, fs::copy_options::recursive);
+    c.broken(dir);
+    const fs::path report = dir / "report.json";
+    const Result r = RunSimucal("calibrate --campaign " + dir.string() + " --out " + report.string());
+    EXPECT_NE(r.code, 0) << c.name;
+    for (const std::string& e : c.expected) EXPECT_THAT(r.out, HasSubstr(e)) << c.name << ": " << r.out;
+    EXPECT_FALSE(fs::exists(report)) << c.name;
+  }
+}
+
+TEST(CliTest, ACampaignWithoutSegmentsCalibratesAsWellAsWithThem) {
+  const fs::path dir = TempDir("noseg");
+  ASSERT_EQ(RunSimucal("simulate --out " + dir.string() +
+                       " --runs 1 --seed 9 --static_s 20 --turn_s 10 --rate_hz 50")
+                .code,
+            0);
+  const fs::path with = dir / "with.json", without = dir / "without.json";
+  ASSERT_EQ(RunSimucal("calibrate --campaign " + dir.string() + " --out " + with.string()).code, 0);
+  fs::remove(dir / "run01" / "segments.csv");
+  const Result r = RunSimucal("calibrate --campaign " + dir.string() + " --out " + without.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("segments found in the samples"));
+  const Report a = ReadReportJson(with.string()), b = ReadReportJson(without.string());
+  const Campaign c = LoadCampaign(dir.string());
+  const Params& truth = c.truth->runs.at("run01").params;
+  for (int i = 0; i < kNumParams; ++i) {
+    // Both within 4.5 sigma of the truth; the found statics are trimmed by
+    // their settling, so their sigma is at most a little larger.
+    const ParamEstimate& ea = a.runs[0].parameters[i];
+    const ParamEstimate& eb = b.runs[0].parameters[i];
+    EXPECT_LT(std::abs(ea.value - ParamValue(truth, i)) / *ea.sigma, 4.5) << ParamTable()[i].name;
+    EXPECT_LT(std::abs(eb.value - ParamValue(truth, i)) / *eb.sigma, 4.5) << ParamTable()[i].name;
+    EXPECT_LT(*eb.sigma, 1.3 * *ea.sigma) << ParamTable()[i].name;
+  }
+}
+
+// segment finds every step of the plan within the given segments (it trims
+// settling, so each found static lies inside its given one), and a refit
+// through the binary cache gives the very same numbers as from the text.
+TEST(CliTest, SegmentFindsThePlanAndTheCacheChangesNoNumber) {
+  const fs::path dir = TempDir("segment"), cache = TempDir("segment_cache");
+  ASSERT_EQ(RunSimucal("simulate --out " + dir.string() + " --runs 1 --seed 9 --static_s 20 --turn_s 10 --rate_hz 50")
+                .code,
+            0);
+  const Result seg = RunSimucal("segment --campaign " + dir.string() + " --cache_dir " + cache.string());
+  ASSERT_EQ(seg.code, 0) << seg.out;
+  EXPECT_THAT(seg.out, HasSubstr("21 statics found"));
+  EXPECT_THAT(seg.out, HasSubstr("9 turns matched"));
+  const Segments given = ReadSegmentsCsv((dir / "run01" / "segments.csv").string());
+  const Segments found = ReadSegmentsCsv((dir / "run01" / "segments.found.csv").string());
+  ASSERT_EQ(found.rows.size(), given.rows.size());
+  for (size_t i = 0; i < found.rows.size(); ++i) {
+    EXPECT_EQ(found.rows[i].step, given.rows[i].step);
+    if (found.rows[i].step[0] == 'A') {
+      EXPECT_GE(found.rows[i].t_start, given.rows[i].t_start) << found.rows[i].step;
+      EXPECT_LE(found.rows[i].t_end, given.rows[i].t_end) << found.rows[i].step;
+    }
+  }
+  ASSERT_EQ(std::distance(fs::directory_iterator(cache), fs::directory_iterator()), 1);
+
+  const fs::path plain = dir / "plain.json", cached = dir / "cached.json";
+  ASSERT_EQ(RunSimucal("calibrate --campaign " + dir.string() + " --out " + plain.string()).code, 0);
+  const Result r =
+      RunSimucal("calibrate --campaign " + dir.string() + " --cache_dir " + cache.string() + " --out " + cached.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const Report a = ReadReportJson(plain.string()), b = ReadReportJson(cached.string());
+  for (int i = 0; i < kNumParams; ++i) {
+    EXPECT_EQ(a.runs[0].parameters[i].value, b.runs[0].parameters[i].value) << ParamTable()[i].name;
+    EXPECT_EQ(*a.runs[0].parameters[i].sigma, *b.runs[0].parameters[i].sigma) << ParamTable()[i].name;
+  }
+}
+
+std::vector<std::string> SplitComma(const std::string& line) {
+  std::vector<std::string> f;
+  size_t start = 0;
+  for (size_t k = 0; k <= line.size(); ++k) {
+    if (k == line.size() || line[k] == ',') {
+      f.push_back(line.substr(start, k - start));
+      start = k + 1;
+    }
+  }
+  return f;
+}
+
+// scripts/batch: every campaign its own process under GNU parallel, a
+// failed campaign named with its reason and the exit status 1, the others
+// calibrated, and summary.csv holding each run's values and sigmas in
+// natural units as in its REPORT.json. The Slurm array step, run as Slurm
+// runs it (SLURM_ARRAY_TASK_ID), writes the same report as the batch.
+TEST(CliTest, BatchOverCampaignsAndTheSlurmArrayStep) {
+  const fs::path base = TempDir("batch");
+  for (const char* unit : {"unit1", "unit2"}) {
+    ASSERT_EQ(RunSimucal("simulate --out " + (base / "2026-01" / unit).string() +
+                         " --runs 2 --seed 5 --static_s 10 --turn_s 8 --rate_hz 50")
+                  .code,
+              0);
+  }
+  fs::create_directories(base / "2026-01" / "broken");
+  std::ofstream(base / "2026-01" / "broken" / "campaign.yaml") << "site: [\n";
+  const std::string batch = std::string(SIMUCAL_SOURCE_DIR) + "/scripts/batch";
+  const std::string env = "SIMUCAL=" + std::string(SIMUCAL_BINARY) + " ";
+  const fs::path out = base / "out";
+  const Result r = RunShell("cd " + base.string() + " && " + env + batch +
+                            " --jobs 2 out 2026-01/unit1 2026-01/unit2 2026-01/broken");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("FAILED 2026-01/broken: simucal calibrate: error: 2026-01/broken/campaign.yaml:2:"));
+  EXPECT_THAT(r.out, HasSubstr("2 of 3 campaigns calibrated"));
+  EXPECT_FALSE(fs::exists(out / "2026-01_broken" / "REPORT.json"));
+  EXPECT_TRUE(fs::exists(out / "joblog.tsv"));
+
+  std::ifstream in(out / "summary.csv");
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  const std::vector<std::string> header = SplitComma(line);
+  ASSERT_EQ(header.size(), 6u + 2u * kNumParams);
+  EXPECT_EQ(header[6], "acc_bias_x_ug");
+  EXPECT_EQ(header[7], "acc_bias_x_sigma_ug");
+  int rows = 0;
+  while (std::getline(in, line)) {
+    const std::vector<std::string> f = SplitComma(line);
+    ASSERT_EQ(f.size(), header.size()) << line;
+    const Report rep = ReadReportJson(f[0].front() == '/' ? f[0] : (base / f[0]).string());
+    const RunReport* run = rep.FindRun(f[3]);
+    ASSERT_NE(run, nullptr) << line;
+    EXPECT_NEAR(std::stod(f[4]), run->fit->chi_square, 1e-6 * run->fit->chi_square);
+    for (int i = 0; i < kNumParams; ++i) {
+      const double per_si = NaturalUnitOf(ParamTable()[i]).per_si;
+      const ParamEstimate& e = run->parameters[i];
+      // Printed with 10 and 6 significant digits.
+      EXPECT_NEAR(std::stod(f[6 + 2 * i]), e.value * per_si, 1e-9 * std::abs(e.value * per_si) + 1e-12);
+      EXPECT_NEAR(std::stod(f[7 + 2 * i]), *e.sigma * per_si, 1e-5 * *e.sigma * per_si);
+    }
+    ++rows;
+  }
+  EXPECT_EQ(rows, 4);  // 2 campaigns of 2 runs
+
+  // The Slurm array step: task 2 of the list is unit2.
+  std::ofstream(base / "campaigns.txt") << "2026-01/unit1\n2026-01/unit2\n";
+  const Result slurm = RunShell("cd " + base.string() + " && " + env + "SLURM_ARRAY_TASK_ID=2 SLURM_SUBMIT_DIR=" +
+                                SIMUCAL_SOURCE_DIR + " " + SIMUCAL_SOURCE_DIR +
+                                "/scripts/slurm-calibrate.sbatch campaigns.txt slurm_out");
+  ASSERT_EQ(slurm.code, 0) << slurm.out;
+  const Report a = ReadReportJson((out / "2026-01_unit2" / "REPORT.json").string());
+  const Report b = ReadReportJson((base / "slurm_out" / "2026-01_unit2" / "REPORT.json").string());
+  ASSERT_EQ(a.runs.size(), b.runs.size());
+  for (size_t k = 0; k < a.runs.size(); ++k) {
+    for (int i = 0; i < kNumParams; ++i) EXPECT_EQ(a.runs[k].parameters[i].value, b.runs[k].parameters[i].value);
+  }
+  const Result no_task = RunShell(std::string(SIMUCAL_SOURCE_DIR) + "/scripts/slurm-calibrate.sbatch campaigns.txt x");
+  EXPECT_EQ(no_task.code, 2);
+  EXPECT_THAT(no_task.out, HasSubstr("usage: sbatch --array=1-N"));
+}
+
+TEST(CliTest, ApplyRoundTripCorrectedStaticsMeasureGravityAndEarthRate) {
+  const fs::path dir = TempDir("apply");
+  ASSERT_EQ(RunSimucal("simulate --out " + dir.string() + " --seed 17 --static_s 20 --turn_s 10 --rate_hz 50").code, 0);
+  const fs::path report = dir / "report.json", corrected = dir / "corrected.csv";
+  ASSERT_EQ(RunSimucal("calibrate --campaign " + dir.string() + " --out " + report.string()).code, 0);
+  const Result r = RunSimucal("apply --calibration " + report.string() + " --in " + (dir / "run01" / "imu.csv").string() +
+                              " --out " + corrected.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const Campaign c = LoadCampaign(dir.string());
+  const ImuLog fixed = ReadImuCsv(corrected.string(), OutputKind::kIncrement);
+  const RunMeasurements m = ExtractMeasurements(fixed, *c.runs[0].segments, *c.plan, corrected.string());
+  const double vrw = c.config.noise->vrw_mps_sqrt_s(), arw = c.config.noise->arw_rad_sqrt_s();
+  for (const StaticMeasurement& s : m.statics) {
+    const Mat3<double>& l = c.truth->runs.at("run01").attitudes.at(s.id);
+    const Vec3<double> f = l.transpose() * c.site.SpecificForce();
+    const Vec3<double> w = l.transpose() * c.site.EarthRate();
+    // The corrected mean is the true vector within the noise of the mean and
+    // the calibration's own error, which is of the same order (its biases
+    // come from means like this one, averaged over several statics): the
+    // two together stay within 5 sigma of one mean.
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_NEAR(s.acc_mps2[j], f[j], 5.0 * vrw / std::sqrt(s.duration_s)) << s.id;
+      EXPECT_NEAR(s.gyro_radps[j], w[j], 5.0 * arw / std::sqrt(s.duration_s)) << s.id;
+    }
+  }
+  // Never over the input.
+  const Result same = RunSimucal("apply --calibration " + report.string() + " --in " + corrected.string() +
+                                 " --out " + corrected.string());
+  EXPECT_NE(same.code, 0);
+  EXPECT_THAT(same.out, HasSubstr("inputs are never modified"));
+}
+
+}  // namespace
+}  // namespace simucal
