@@ -43,8 +43,10 @@ struct JointOptions {
   double robust_loss_scale = 0.0;
   int max_iterations = 200;
   // Re-integrate the turns at the current parameters when the first-order
-  // correction of some turn exceeds this angle: its second-order error is
-  // then below 1e-11 rad (issue 4: re-integrate only when far).
+  // correction of some turn exceeds this angle (issue 4: re-integrate only
+  // when far). The correction's error is then at most about 20 step^2 =
+  // 2e-9 rad, typically 5e-11 rad (measured over every turn of seeded nav
+  // and MEMS runs: PreintegrationTest in tests/problems/joint_test.cc).
   double relinearize_angle_rad = 1e-5;
   int max_relinearizations = 5;
   bool attitude_covariance = false;

@@ -1,7 +1,9 @@
 // The joint estimator: functor Jacobians, preintegration, recovery of the
 // truth, chi-square cost, observability.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include <ceres/gradient_checker.h>
 #include <ceres/manifold.h>
@@ -96,22 +98,66 @@ TEST(JointFunctorTest, JacobiansAgreeWithNumericDifferentiation) {
   }
 }
 
-TEST(PreintegrationTest, FirstOrderCorrectionMatchesReintegration) {
-  const Case c = Make(Short(5));
-  const TurnMeasurement& turn = c.measurements.turns[0];
-  const Triad& truth = c.truth().gyro;
-  const PreintegratedTurn at_zero = Preintegrate(turn, Triad{});
-  const PreintegratedTurn at_truth = Preintegrate(turn, truth);
-  double block[kGyroBlockSize];
-  GyroToBlock(truth, block);
-  const Eigen::Map<const Eigen::Matrix<double, kGyroBlockSize, 1>> p(block);
-  const Mat3<double> predicted = at_zero.body * ExpSO3<double>(at_zero.jacobian * (p - at_zero.p0));
-  const double step = CorrectionAngle(at_zero, block);
-  const double err = AngleBetween(predicted, at_truth.body);
-  // The correction (~1e-4 rad for nav-grade parameters over a 180-degree
-  // turn) is right to second order: the error is below step^2.
-  EXPECT_GT(step, 1e-5);
-  EXPECT_LT(err, step * step);
+// The first-order correction of a turn, E0 Exp(J dp), against a fresh
+// integration at p0 + dp, on every turn of three seeded noise-free runs per
+// grade and turn length (nav and MEMS, p0 the run's truth, dp drawn with the
+// grade's 1-sigma gyro magnitudes, 4 directions a turn; 5 and 20 s turns at
+// 50 Hz: 432 draws), each direction scaled to |J dp| = step for steps around
+// the 1e-5 rad re-integration threshold. Measured: err/step^2 at most 23.4,
+// 20.3, 19.4 at steps 3e-6, 1e-5, 3e-5, median 0.52 at 1e-5. The worst
+// draw is err = a step + C step^2 with C = 18.9 and a = 1.4e-5, the small
+// first-order part from the coning term's derivative that G_k leaves out
+// (cost_functions/turn_preintegration.h). So at the threshold the neglected
+// error is typically 5e-11 rad and here at most 2e-9 rad. C has a tail from
+// directions a turn barely sees at first order (a scale factor about an axis
+// across the turn, a bias and a scale factor that cancel) but that still act
+// at second order: with ten seeds and 20 directions a turn it reached 130.
+TEST(PreintegrationTest, FirstOrderCorrectionIsSecondOrderAccurateOnEveryTurn) {
+  const double steps[] = {3e-6, 1e-5, 3e-5};
+  double worst[3] = {0.0, 0.0, 0.0};
+  std::vector<double> at_threshold;
+  for (const char* grade : {"nav", "mems"}) {
+    const ExpectedMagnitudes size = Preset(grade).magnitudes;
+    for (double turn_s : {5.0, 20.0}) {
+      for (uint64_t seed : {1, 2, 3}) {
+        SimulatorOptions o = NoiseFreeShort(1.5, seed);
+        o.preset = grade;
+        o.turn_s = turn_s;
+        const Case c = Make(o);
+        NormalStream rng(seed);
+        for (const TurnMeasurement& turn : c.measurements.turns) {
+          const PreintegratedTurn pre = Preintegrate(turn, c.truth().gyro);
+          for (int d = 0; d < 4; ++d) {
+            Eigen::Matrix<double, kGyroBlockSize, 1> dir;
+            for (int j = 0; j < kGyroBlockSize; ++j) {
+              const double sigma = j < 3 ? size.gyro_bias_radps : j < 6 ? size.gyro_scale : size.gyro_misalign_rad;
+              dir[j] = sigma * rng.Normal();
+            }
+            const double unit = (pre.jacobian * dir).norm();
+            for (int s = 0; s < 3; ++s) {
+              const Eigen::Matrix<double, kGyroBlockSize, 1> p = pre.p0 + dir * (steps[s] / unit);
+              const double step = CorrectionAngle(pre, p.data());
+              const Mat3<double> predicted = pre.body * ExpSO3<double>(pre.jacobian * (p - pre.p0));
+              const Mat3<double> fresh = Preintegrate(turn, GyroFromBlock(p.data())).body;
+              const double c2 = AngleBetween(predicted, fresh) / (step * step);
+              worst[s] = std::max(worst[s], c2);
+              if (s == 1) at_threshold.push_back(c2);
+            }
+          }
+        }
+      }
+    }
+  }
+  std::sort(at_threshold.begin(), at_threshold.end());
+  std::printf("err/step^2: max %.2f %.2f %.2f at steps 3e-6 1e-5 3e-5; median %.2f of %zu draws\n", worst[0], worst[1],
+              worst[2], at_threshold[at_threshold.size() / 2], at_threshold.size());
+  // Second order: over a tenfold range of step, err/step^2 changes by less
+  // than 25 % (a first-order error would change it tenfold).
+  EXPECT_NEAR(worst[0] / worst[1], 1.0, 0.25);
+  EXPECT_NEAR(worst[2] / worst[1], 1.0, 0.25);
+  // The measured constant at the threshold, 20.3, with a margin of 1.5
+  // (rounding and platform differences in the simulated samples).
+  EXPECT_LT(worst[1], 30.0);
 }
 
 TEST(JointTest, NoiseFreeRoughTableGivesTheTruthFarBelowTheNoise) {
@@ -134,7 +180,8 @@ TEST(JointTest, NoiseFreeRoughTableGivesTheTruthFarBelowTheNoise) {
   }
   // The table's roughness is estimated, not suffered. What remains is the
   // turn integration (two-sample coning at 50 Hz) and the neglected second
-  // order of the preintegration (below 1e-11 rad after re-integration).
+  // order of the preintegration (about 5e-11 rad, at most 1.7e-9 rad after
+  // re-integration: PreintegrationTest).
   std::printf("worst noise-free error: %.2e of the nav-grade sigma\n", worst);
 }
 
