@@ -109,9 +109,9 @@ void BM_JointSolve(benchmark::State& state) {
 }
 BENCHMARK(BM_JointSolve)->Arg(100)->Arg(1000)->Arg(2000)->Unit(benchmark::kMillisecond);
 
-// The covariance of the 21 parameters alone (ceres::Covariance, dense SVD,
-// and the rank check), timed inside the solve: manual time is its
-// covariance_s.
+// The covariance and rank analysis of one run (one BDCSVD of the
+// column-scaled whitened Jacobian, parameters and attitudes), timed inside
+// the solve: manual time is its covariance_s.
 void BM_Covariance(benchmark::State& state) {
   const SimulatedCampaign& c = Campaign(100.0);
   const RunMeasurements m = ExtractMeasurements(c.runs[0].log, c.runs[0].segments, c.plan, "bench");

@@ -8,9 +8,13 @@
 // the 21 parameters is the inverse of the information.
 //
 // Gauge: the instrument frame is defined by the accelerometers (their xy,
-// xz, yz angles are zero by construction and are not parameters), and
-// gravity plus Earth rate fix every attitude, so the problem has no free
-// gauge; the attitude priors carry the table's stated accuracy only.
+// xz, yz angles are zero by construction and are not parameters). With
+// Earth rate modelled (every turntable campaign), gravity and Earth rate
+// fix every attitude and no gauge is left free; the attitude priors carry
+// the table's stated accuracy only. A handheld session that leaves Earth
+// rate out (JointInput::model_earth_rate) has one free rotation, about the
+// vertical, of all attitudes together: a yaw gauge residual on the first
+// static fixes it (cost_functions/yaw_gauge_cost.h).
 #pragma once
 
 #include <array>

@@ -14,8 +14,7 @@
 // rate has steady means; the rest level itself changes with attitude by
 // Earth rate, which rest_rate_allowance covers). A run of rest windows
 // trimmed by settle_trim_s at each edge is a static when at least
-// min_static_s remain. Being relative to the quietest stretch, the
-// detection works in any units (raw counts too).
+// min_static_s remain.
 //
 // With a plan the statics are matched to it in order: each static step by
 // its up direction (normalised mean accelerometer reading) against the
@@ -25,9 +24,14 @@
 // the static before levelled by its measured up, whose axis and angle must
 // each be within turn_tolerance_deg of the programmed turn's. A rotation's
 // interval is everything between its two statics' intervals, so it holds
-// the whole motion. Moves between set-up statics are free motion. The
-// matching needs SI samples (gyros in rad/s or rad, accelerometers with
-// their zero at zero): convert raw units first (src/data/sensor_units.h).
+// the whole motion. Moves between set-up statics are free motion.
+//
+// Units: the samples must be SI (gyros in rad/s or rad, accelerometers in
+// m/s^2 or m/s, zero at zero), as LoadCampaign leaves them after
+// converting raw units (src/data/sensor_units.h). The thresholds are
+// relative to the quietest stretch, but their floor rest_rate_allowance is
+// in rad/s, and the plan matching compares up directions (zero at zero)
+// and turn angles (rad).
 #pragma once
 
 #include <string>
@@ -42,8 +46,8 @@ struct SegmentationOptions {
   double quiet_percentile = 0.1;  // fraction of windows that defines the quietest stretch
   double scatter_factor = 4.0;    // rest: window sample scatter below this times the quiet level
   double mean_factor = 8.0;       // rest: window mean change below this times the quiet level
-  // In the log's gyro rate unit (rad/s for SI logs): the gyro thresholds'
-  // floor, above the change of Earth rate between attitudes (2 x 7.3e-5).
+  // rad/s: the gyro thresholds' floor, above the change of Earth rate
+  // between attitudes (2 x 7.3e-5).
   double rest_rate_allowance = 5e-4;
   // Floor of the accelerometer thresholds, relative to the measured |f| at rest.
   double acc_floor_rel = 1e-5;
@@ -54,7 +58,7 @@ struct SegmentationOptions {
 };
 
 // Noise levels of the quietest stretch (the quiet_percentile of each
-// window statistic), in the log's rate units (value per second).
+// window statistic), SI rates (rad/s, m/s^2).
 struct QuietLevels {
   double gyro_scatter = 0.0;  // sample scatter (root of the summed per-axis variances)
   double acc_scatter = 0.0;
