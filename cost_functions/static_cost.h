@@ -1,7 +1,7 @@
 // Static residuals (method.md 6): the mean accelerometer and gyro outputs of
 // a static against the model of gravity and Earth rate in the static's
 // attitude L, whitened by the 1-sigma of each mean (parameter blocks: the
-// triad's bias, the rest of the triad, the attitude):
+// triad's bias, its scale factors and angles, the attitude):
 //   r_acc  = (A_a L^T f_n + b_a - mean_acc)  / sigma_acc    (3)
 //   r_gyro = (A_g L^T Omega_n + b_g - mean_gyro) / sigma_gyro (3)
 #pragma once
@@ -17,14 +17,12 @@ namespace simucal {
 // vector (f_n or Omega_n) and the parameter block layout differ.
 template <Sensor kSensor>
 struct StaticMeanCost {
-  static constexpr int kRest = kSensor == Sensor::kAcc ? kAccRestSize : kGyroRestSize;
-
   StaticMeanCost(const Vec3<double>& mean, const Vec3<double>& sigma, const Vec3<double>& reference_n)
       : mean_(mean), inv_sigma_(sigma.cwiseInverse()), reference_n_(reference_n) {}
 
   template <typename T>
-  bool operator()(const T* bias, const T* rest, const T* attitude, T* residual) const {
-    const TriadParams<T> p = TriadFromBlocks<T, kRest>(bias, rest);
+  bool operator()(const T* bias, const T* scale_misalign, const T* attitude, T* residual) const {
+    const TriadParams<T> p = TriadFromBlocks<kSensor>(bias, scale_misalign);
     const Mat3<T> l = QuaternionToAttitude(attitude);
     const Vec3<T> x_b = l.transpose() * reference_n_.cast<T>();
     const Vec3<T> pred = Measure(p, x_b);
@@ -34,7 +32,7 @@ struct StaticMeanCost {
 
   static ceres::CostFunction* Create(const Vec3<double>& mean, const Vec3<double>& sigma,
                                      const Vec3<double>& reference_n) {
-    return new ceres::AutoDiffCostFunction<StaticMeanCost, 3, kBiasBlockSize, kRest, 4>(
+    return new ceres::AutoDiffCostFunction<StaticMeanCost, 3, kBiasBlockSize, kScaleMisalignSize<kSensor>, 4>(
         new StaticMeanCost(mean, sigma, reference_n));
   }
 

@@ -4,8 +4,8 @@
 //   L_pred = Exp(-Omega_n T) L_before E0 Exp(J (p - p0)),
 //   r = Log(L_pred L_after^T) / sigma,   (3, written in n)
 // with E0, J, p0 from the turn's preintegration (problems/) and sigma the
-// angle random walk times sqrt(T). Parameter blocks: gyro bias, gyro rest,
-// attitude before, attitude after.
+// angle random walk times sqrt(T). Parameter blocks: gyro bias, gyro scale
+// factors and angles, attitude before, attitude after.
 #pragma once
 
 #include <ceres/autodiff_cost_function.h>
@@ -23,11 +23,12 @@ struct TurnCost {
         inv_sigma_(1.0 / sigma_rad) {}
 
   template <typename T>
-  bool operator()(const T* gyro_bias, const T* gyro_rest, const T* before, const T* after, T* residual) const {
+  bool operator()(const T* gyro_bias, const T* gyro_scale_misalign, const T* before, const T* after,
+                  T* residual) const {
     Eigen::Matrix<T, kGyroBlockSize, 1> dp;
     for (int j = 0; j < kBiasBlockSize; ++j) dp[j] = gyro_bias[j] - T(turn_.p0[j]);
-    for (int j = 0; j < kGyroRestSize; ++j) {
-      dp[kBiasBlockSize + j] = gyro_rest[j] - T(turn_.p0[kBiasBlockSize + j]);
+    for (int j = 0; j < kGyroScaleMisalignSize; ++j) {
+      dp[kBiasBlockSize + j] = gyro_scale_misalign[j] - T(turn_.p0[kBiasBlockSize + j]);
     }
     const Vec3<T> correction = turn_.jacobian.cast<T>() * dp;
     const Mat3<T> pred = earth_.cast<T>() * QuaternionToAttitude(before) * turn_.body.cast<T>() *
@@ -39,7 +40,7 @@ struct TurnCost {
 
   static ceres::CostFunction* Create(const PreintegratedTurn& turn, const Vec3<double>& earth_rate_n,
                                      double sigma_rad) {
-    return new ceres::AutoDiffCostFunction<TurnCost, 3, kBiasBlockSize, kGyroRestSize, 4, 4>(
+    return new ceres::AutoDiffCostFunction<TurnCost, 3, kBiasBlockSize, kGyroScaleMisalignSize, 4, 4>(
         new TurnCost(turn, earth_rate_n, sigma_rad));
   }
 

@@ -25,13 +25,13 @@ Mat3<double> RightJacobian(const Vec3<double>& phi) {
 
 PreintegratedTurn Preintegrate(const TurnMeasurement& turn, const Triad& gyro_at) {
   PreintegratedTurn out;
-  GyroToBlock(gyro_at, out.p0.data());
+  TriadToBlock<Sensor::kGyro>(gyro_at, out.p0.data());
   // A^-1 and its derivatives with respect to the 12 parameters (exact, by
   // forward-mode autodiff through the shared model).
   using J12 = ceres::Jet<double, kGyroBlockSize>;
   J12 block[kGyroBlockSize];
   for (int j = 0; j < kGyroBlockSize; ++j) block[j] = J12(out.p0[j], j);
-  const Mat3<J12> a_inv_jet = SensorMatrix(GyroFromBlock(block)).inverse();
+  const Mat3<J12> a_inv_jet = SensorMatrix(TriadFromBlock<Sensor::kGyro>(block)).inverse();
   Mat3<double> a_inv;
   Mat3<double> d_a_inv[kGyroBlockSize];
   for (int r = 0; r < 3; ++r) {

@@ -144,25 +144,14 @@ namespace {
 struct RunBlocks {
   double* acc_bias = nullptr;
   double* gyro_bias = nullptr;
-  double* acc_rest = nullptr;
-  double* gyro_rest = nullptr;
+  double* acc_scale_misalign = nullptr;
+  double* gyro_scale_misalign = nullptr;
   std::vector<double*> quat;
   std::vector<PreintegratedTurn> turns;
 
-  Triad Gyro() const { return TriadFromBlocks<double, kGyroRestSize>(gyro_bias, gyro_rest); }
-  Triad Acc() const { return TriadFromBlocks<double, kAccRestSize>(acc_bias, acc_rest); }
+  Triad Gyro() const { return TriadFromBlocks<Sensor::kGyro>(gyro_bias, gyro_scale_misalign); }
+  Triad Acc() const { return TriadFromBlocks<Sensor::kAcc>(acc_bias, acc_scale_misalign); }
 };
-
-void SplitBlocks(const Triad& t, int rest_size, double* bias, double* rest) {
-  double full[kGyroBlockSize];
-  if (rest_size == kAccRestSize) {
-    AccToBlock(t, full);
-  } else {
-    GyroToBlock(t, full);
-  }
-  for (int i = 0; i < kBiasBlockSize; ++i) bias[i] = full[i];
-  for (int i = 0; i < rest_size; ++i) rest[i] = full[kBiasBlockSize + i];
-}
 
 }  // namespace
 
@@ -172,12 +161,12 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
   const Vec3<double> f_n = pin.runs[0].site.SpecificForce();
   const bool shared = pin.share_scale_and_angles && n_runs > 1;
 
-  const int rest_size = kAccRestSize + kGyroRestSize;
-  size_t arena_size = shared ? rest_size : 0;
+  const int scale_misalign_size = kAccScaleMisalignSize + kGyroScaleMisalignSize;
+  size_t arena_size = shared ? scale_misalign_size : 0;
   for (const JointInput& in : pin.runs) {
     CHECK(in.measurements != nullptr);
     CHECK_EQ(in.initial_attitudes.size(), in.measurements->statics.size());
-    arena_size += 2 * kBiasBlockSize + (shared ? 0 : rest_size) + 4 * in.measurements->statics.size();
+    arena_size += 2 * kBiasBlockSize + (shared ? 0 : scale_misalign_size) + 4 * in.measurements->statics.size();
   }
   std::vector<double> arena(arena_size, 0.0);
   double* next = arena.data();
@@ -186,20 +175,20 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
     next += n;
     return p;
   };
-  double* const shared_acc_rest = shared ? take(kAccRestSize) : nullptr;
-  double* const shared_gyro_rest = shared ? take(kGyroRestSize) : nullptr;
+  double* const shared_acc_scale_misalign = shared ? take(kAccScaleMisalignSize) : nullptr;
+  double* const shared_gyro_scale_misalign = shared ? take(kGyroScaleMisalignSize) : nullptr;
   std::vector<RunBlocks> blocks(n_runs);
-  double scratch[kGyroRestSize];
+  double scratch[kGyroScaleMisalignSize];
   for (size_t r = 0; r < n_runs; ++r) {
     const JointInput& in = pin.runs[r];
     RunBlocks& b = blocks[r];
     b.acc_bias = take(kBiasBlockSize);
     b.gyro_bias = take(kBiasBlockSize);
-    b.acc_rest = shared ? shared_acc_rest : take(kAccRestSize);
-    b.gyro_rest = shared ? shared_gyro_rest : take(kGyroRestSize);
+    b.acc_scale_misalign = shared ? shared_acc_scale_misalign : take(kAccScaleMisalignSize);
+    b.gyro_scale_misalign = shared ? shared_gyro_scale_misalign : take(kGyroScaleMisalignSize);
     // Shared blocks start from the first run's closed-form values.
-    SplitBlocks(in.initial.acc, kAccRestSize, b.acc_bias, shared && r > 0 ? scratch : b.acc_rest);
-    SplitBlocks(in.initial.gyro, kGyroRestSize, b.gyro_bias, shared && r > 0 ? scratch : b.gyro_rest);
+    TriadToBlocks<Sensor::kAcc>(in.initial.acc, b.acc_bias, shared && r > 0 ? scratch : b.acc_scale_misalign);
+    TriadToBlocks<Sensor::kGyro>(in.initial.gyro, b.gyro_bias, shared && r > 0 ? scratch : b.gyro_scale_misalign);
     for (size_t s = 0; s < in.measurements->statics.size(); ++s) {
       b.quat.push_back(take(4));
       AttitudeToQuaternion(in.initial_attitudes[s], b.quat.back());
@@ -257,11 +246,11 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
         const Vec3<double> sigma_gyro =
             Vec3<double>::Constant(std::max(in.noise.arw_rad_sqrt_s / std::sqrt(t), opt.floor_gyro_radps));
         ids[0].push_back(problem->AddResidualBlock(StaticAccCost::Create(st.acc_mps2, sigma_acc, f_n), make_loss(),
-                                                   b.acc_bias, b.acc_rest, b.quat[s]));
+                                                   b.acc_bias, b.acc_scale_misalign, b.quat[s]));
         labels.push_back({ids[0].back(), "run " + std::to_string(r + 1) + " static '" + st.id + "' accelerometers", r,
                           {st.id, "static accelerometers"}});
         ids[1].push_back(problem->AddResidualBlock(StaticGyroCost::Create(st.gyro_radps, sigma_gyro, omega_n),
-                                                   make_loss(), b.gyro_bias, b.gyro_rest, b.quat[s]));
+                                                   make_loss(), b.gyro_bias, b.gyro_scale_misalign, b.quat[s]));
         labels.push_back({ids[1].back(), "run " + std::to_string(r + 1) + " static '" + st.id + "' gyros", r,
                           {st.id, "static gyros"}});
         stats.residuals += 6;
@@ -277,7 +266,7 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
         const double sigma =
             std::max(in.noise.arw_rad_sqrt_s * std::sqrt(b.turns[t].duration_s), opt.floor_turn_rad);
         ids[2].push_back(problem->AddResidualBlock(TurnCost::Create(b.turns[t], omega_n, sigma), make_loss(),
-                                                   b.gyro_bias, b.gyro_rest, b.quat[tm.static_before],
+                                                   b.gyro_bias, b.gyro_scale_misalign, b.quat[tm.static_before],
                                                    b.quat[tm.static_after]));
         labels.push_back({ids[2].back(), "run " + std::to_string(r + 1) + " turn '" + tm.id + "'", r, {tm.id, "turn"}});
         stats.residuals += 3;
@@ -325,7 +314,7 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
     double worst = 0.0;
     for (const RunBlocks& b : blocks) {
       double gyro_full[kGyroBlockSize];
-      GyroToBlock(b.Gyro(), gyro_full);
+      TriadToBlock<Sensor::kGyro>(b.Gyro(), gyro_full);
       for (const PreintegratedTurn& t : b.turns) worst = std::max(worst, CorrectionAngle(t, gyro_full));
     }
     if (worst <= opt.relinearize_angle_rad || pass >= opt.max_relinearizations) break;
@@ -333,16 +322,16 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
   }
 
   // Covariance of each run's 21 parameters (and attitudes on request), in
-  // the block order [acc bias, acc rest, gyro bias, gyro rest] that is
+  // the block order [acc bias, acc scale-and-misalignment, gyro bias, gyro ...] that is
   // ParamTable() order (src/model/params.h).
   const auto cov_start = std::chrono::steady_clock::now();
   std::vector<double*> all_blocks;
   std::vector<int> first_column(n_runs);  // column of each run's acc bias in the Jacobian
   if (shared) {
-    all_blocks.push_back(shared_acc_rest);
-    all_blocks.push_back(shared_gyro_rest);
+    all_blocks.push_back(shared_acc_scale_misalign);
+    all_blocks.push_back(shared_gyro_scale_misalign);
   }
-  int column = shared ? kAccRestSize + kGyroRestSize : 0;
+  int column = shared ? kAccScaleMisalignSize + kGyroScaleMisalignSize : 0;
   for (size_t r = 0; r < n_runs; ++r) {
     RunBlocks& b = blocks[r];
     first_column[r] = column;
@@ -350,9 +339,9 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
     all_blocks.push_back(b.gyro_bias);
     column += 2 * kBiasBlockSize;
     if (!shared) {
-      all_blocks.push_back(b.acc_rest);
-      all_blocks.push_back(b.gyro_rest);
-      column += kAccRestSize + kGyroRestSize;
+      all_blocks.push_back(b.acc_scale_misalign);
+      all_blocks.push_back(b.gyro_scale_misalign);
+      column += kAccScaleMisalignSize + kGyroScaleMisalignSize;
     }
   }
   std::vector<int> quat_column(n_runs);  // column of each run's first attitude
@@ -368,7 +357,7 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
   std::vector<JointResult> results(n_runs, stats);
   for (JointResult& res : results) res.residual_list.clear();
   for (const Labelled& l : labels) results[l.run].residual_list.push_back(l.what);
-  int free_params = column;  // every bias and rest column
+  int free_params = column;  // every bias and scale-and-misalignment column
   for (const RunBlocks& b : blocks) free_params += 3 * static_cast<int>(b.quat.size());
   for (size_t r = 0; r < n_runs; ++r) {
     RunBlocks& b = blocks[r];
@@ -388,12 +377,12 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
     auto column_of = [&](int i) {
       const int own = first_column[r];
       if (i < kBiasBlockSize) return own + i;                                    // acc bias
-      if (i < kAccBlockSize) {                                                   // acc rest
+      if (i < kAccBlockSize) {                                                   // acc scale, angles
         return shared ? i - kBiasBlockSize : own + 2 * kBiasBlockSize + (i - kBiasBlockSize);
       }
       if (i < kAccBlockSize + kBiasBlockSize) return own + kBiasBlockSize + (i - kAccBlockSize);  // gyro bias
-      const int g = i - kAccBlockSize - kBiasBlockSize;                          // gyro rest
-      return shared ? kAccRestSize + g : own + 2 * kBiasBlockSize + kAccRestSize + g;
+      const int g = i - kAccBlockSize - kBiasBlockSize;                          // gyro scale, angles
+      return shared ? kAccScaleMisalignSize + g : own + 2 * kBiasBlockSize + kAccScaleMisalignSize + g;
     };
     for (int i = 0; i < kNumParams; ++i) {
       for (int k = 0; k < kNumParams; ++k) res.covariance(i, k) = jc.covariance(column_of(i), column_of(k));

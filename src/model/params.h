@@ -10,8 +10,7 @@
 #pragma once
 
 #include <array>
-#include <map>
-#include <string>
+#include <iterator>
 
 #include <Eigen/Core>
 
@@ -62,65 +61,77 @@ struct ParamInfo {
 };
 
 constexpr int kNumParams = 21;
-// The 21 names in the contract's order (method.md section 3).
+// The 21 names in the contract's order (method.md section 3): acc_bias_x,
+// _y, _z, acc_scale_x, _y, _z, acc_misalign_yx, _zx, _zy, gyro_bias_x, _y,
+// _z, gyro_scale_x, _y, _z, gyro_misalign_xy, _xz, _yx, _yz, _zx, _zy.
 const std::array<ParamInfo, kNumParams>& ParamTable();
 
 // Access to parameter i of ParamTable().
 double& ParamRef(Params& p, int i);
 double ParamValue(const Params& p, int i);
 
-// Name -> value, SI units; every one of the 21 names.
-std::map<std::string, double> ToNameMap(const Params& p);
-// Throws std::invalid_argument naming the first missing key.
-Params FromNameMap(const std::map<std::string, double>& m);
-
-// Layout of the Ceres parameter blocks (problems/): accelerometers
-// [bias(3), scale(3), yx, zx, zy] and gyros [bias(3), scale(3), misalign(6)].
-constexpr int kAccBlockSize = 9;
-constexpr int kGyroBlockSize = 12;
-
-template <typename T>
-TriadParams<T> AccFromBlock(const T* p) {
-  TriadParams<T> t;
-  for (int i = 0; i < 3; ++i) {
-    t.bias[i] = p[i];
-    t.scale[i] = p[3 + i];
-  }
-  t.misalign.setConstant(T(0));
-  t.misalign[kYX] = p[6];
-  t.misalign[kZX] = p[7];
-  t.misalign[kZY] = p[8];
-  return t;
-}
-
-template <typename T>
-TriadParams<T> GyroFromBlock(const T* p) {
-  TriadParams<T> t;
-  for (int i = 0; i < 3; ++i) {
-    t.bias[i] = p[i];
-    t.scale[i] = p[3 + i];
-  }
-  for (int i = 0; i < 6; ++i) t.misalign[i] = p[6 + i];
-  return t;
-}
-
-void AccToBlock(const Triad& t, double* p);
-void GyroToBlock(const Triad& t, double* p);
-
-// The same layouts split into a bias block (3) and the rest: scale
-// factors and angles, accelerometers (6) [scale(3), yx, zx, zy], gyros (9)
-// [scale(3), misalign(6)]. The pooled refit of several runs shares the rest
-// blocks while each run keeps its biases.
+// Layout of the Ceres parameter blocks (problems/): a triad's block is
+// [bias(3), scale(3), angles], the angles of the accelerometers yx, zx, zy
+// (the others are zero by definition of b), those of the gyros all six in
+// TriadParams order; the accelerometer block then the gyro block is
+// ParamTable() order. The pooled refit of several runs splits each block
+// into a bias block (3) and a scale-and-misalignment block (the rest: 6 for
+// the accelerometers, 9 for the gyros), shared by the runs while each keeps
+// its biases.
 constexpr int kBiasBlockSize = 3;
-constexpr int kAccRestSize = kAccBlockSize - kBiasBlockSize;
-constexpr int kGyroRestSize = kGyroBlockSize - kBiasBlockSize;
+inline constexpr MisalignIndex kAccBlockAngles[] = {kYX, kZX, kZY};
+inline constexpr MisalignIndex kGyroBlockAngles[] = {kXY, kXZ, kYX, kYZ, kZX, kZY};
+template <Sensor kSensor>
+constexpr int kBlockAngles =
+    static_cast<int>(kSensor == Sensor::kAcc ? std::size(kAccBlockAngles) : std::size(kGyroBlockAngles));
+template <Sensor kSensor>
+constexpr int kScaleMisalignSize = 3 + kBlockAngles<kSensor>;
+template <Sensor kSensor>
+constexpr int kBlockSize = kBiasBlockSize + kScaleMisalignSize<kSensor>;
+constexpr int kAccScaleMisalignSize = kScaleMisalignSize<Sensor::kAcc>;
+constexpr int kGyroScaleMisalignSize = kScaleMisalignSize<Sensor::kGyro>;
+constexpr int kAccBlockSize = kBlockSize<Sensor::kAcc>;
+constexpr int kGyroBlockSize = kBlockSize<Sensor::kGyro>;
+static_assert(kAccBlockSize + kGyroBlockSize == kNumParams, "the two blocks hold the 21 parameters");
 
-template <typename T, int kRest>
-TriadParams<T> TriadFromBlocks(const T* bias, const T* rest) {
-  T p[kBiasBlockSize + kRest];
-  for (int i = 0; i < kBiasBlockSize; ++i) p[i] = bias[i];
-  for (int i = 0; i < kRest; ++i) p[kBiasBlockSize + i] = rest[i];
-  return kRest == kAccRestSize ? AccFromBlock(p) : GyroFromBlock(p);
+// The misalignment index of angle j of a sensor's block.
+template <Sensor kSensor>
+constexpr MisalignIndex BlockAngle(int j) {
+  return kSensor == Sensor::kAcc ? kAccBlockAngles[j] : kGyroBlockAngles[j];
+}
+
+// A triad from its bias and scale-and-misalignment blocks.
+template <Sensor kSensor, typename T>
+TriadParams<T> TriadFromBlocks(const T* bias, const T* scale_misalign) {
+  TriadParams<T> t;  // the angles not in the block stay zero
+  for (int i = 0; i < 3; ++i) {
+    t.bias[i] = bias[i];
+    t.scale[i] = scale_misalign[i];
+  }
+  for (int j = 0; j < kBlockAngles<kSensor>; ++j) t.misalign[BlockAngle<kSensor>(j)] = scale_misalign[3 + j];
+  return t;
+}
+
+// A triad from its whole block.
+template <Sensor kSensor, typename T>
+TriadParams<T> TriadFromBlock(const T* block) {
+  return TriadFromBlocks<kSensor>(block, block + kBiasBlockSize);
+}
+
+// The inverses: a triad's bias and scale-and-misalignment blocks, and its
+// whole block.
+template <Sensor kSensor>
+void TriadToBlocks(const Triad& t, double* bias, double* scale_misalign) {
+  for (int i = 0; i < 3; ++i) {
+    bias[i] = t.bias[i];
+    scale_misalign[i] = t.scale[i];
+  }
+  for (int j = 0; j < kBlockAngles<kSensor>; ++j) scale_misalign[3 + j] = t.misalign[BlockAngle<kSensor>(j)];
+}
+
+template <Sensor kSensor>
+void TriadToBlock(const Triad& t, double* block) {
+  TriadToBlocks<kSensor>(t, block, block + kBiasBlockSize);
 }
 
 }  // namespace simucal

@@ -168,12 +168,12 @@ TEST(SensorModelTest, JetInstantiationMatchesDoubleAndNumericDerivative) {
   NormalStream rng(17);
   const Params p = RandomParams(rng, 1e-3, 1e-3, 1e-3);
   double block[kGyroBlockSize];
-  GyroToBlock(p.gyro, block);
+  TriadToBlock<Sensor::kGyro>(p.gyro, block);
   J jblock[kGyroBlockSize];
   for (int i = 0; i < kGyroBlockSize; ++i) jblock[i] = J(block[i], i);
   const Vec3<double> w(0.3, -0.2, 0.9);
-  const Vec3<J> y = Measure(GyroFromBlock(jblock), Vec3<J>(w.cast<J>()));
-  const Vec3<double> y0 = Measure(GyroFromBlock(block), w);
+  const Vec3<J> y = Measure(TriadFromBlock<Sensor::kGyro>(jblock), Vec3<J>(w.cast<J>()));
+  const Vec3<double> y0 = Measure(TriadFromBlock<Sensor::kGyro>(block), w);
   for (int r = 0; r < 3; ++r) {
     EXPECT_NEAR(y[r].a, y0[r], 1e-15);
     for (int i = 0; i < kGyroBlockSize; ++i) {
@@ -184,7 +184,7 @@ TEST(SensorModelTest, JetInstantiationMatchesDoubleAndNumericDerivative) {
       plus[i] += h;
       minus[i] -= h;
       const double numeric =
-          (Measure(GyroFromBlock(plus), w)[r] - Measure(GyroFromBlock(minus), w)[r]) / (2 * h);
+          (Measure(TriadFromBlock<Sensor::kGyro>(plus), w)[r] - Measure(TriadFromBlock<Sensor::kGyro>(minus), w)[r]) / (2 * h);
       EXPECT_NEAR(y[r].v[i], numeric, 1e-8) << "row " << r << " param " << i;
     }
   }
@@ -195,23 +195,33 @@ TEST(SensorModelTest, JetInstantiationMatchesDoubleAndNumericDerivative) {
   EXPECT_NEAR(r(0, 1).v[2], -1.0, 1e-15);  // d/dphi_z of [phi x](0, 1) = -phi_z
 }
 
-TEST(ParamsTest, NameTableRoundTripAndBlocks) {
+TEST(ParamsTest, BlocksHoldTheParametersInTableOrderAndRoundTrip) {
   NormalStream rng(19);
   const Params p = RandomParams(rng, 1.0, 1.0, 1.0);
-  const auto m = ToNameMap(p);
-  EXPECT_EQ(m.size(), 21u);
-  const Params back = FromNameMap(m);
-  for (int i = 0; i < kNumParams; ++i) EXPECT_EQ(ParamValue(back, i), ParamValue(p, i));
-  double acc[kAccBlockSize], gyro[kGyroBlockSize];
-  AccToBlock(p.acc, acc);
-  GyroToBlock(p.gyro, gyro);
-  const Triad a = AccFromBlock(acc), g = GyroFromBlock(gyro);
+  // The accelerometer block then the gyro block is ParamTable() order: the
+  // covariance reads its 21 columns in that order (problems/joint_problem.cc).
+  double block[kNumParams];
+  TriadToBlock<Sensor::kAcc>(p.acc, block);
+  TriadToBlock<Sensor::kGyro>(p.gyro, block + kAccBlockSize);
+  for (int i = 0; i < kNumParams; ++i) EXPECT_EQ(block[i], ParamValue(p, i)) << ParamTable()[i].name;
+  // The contract's names, in its order.
+  const char* const contract[kNumParams] = {
+      "acc_bias_x",       "acc_bias_y",       "acc_bias_z",       "acc_scale_x",      "acc_scale_y",
+      "acc_scale_z",      "acc_misalign_yx",  "acc_misalign_zx",  "acc_misalign_zy",  "gyro_bias_x",
+      "gyro_bias_y",      "gyro_bias_z",      "gyro_scale_x",     "gyro_scale_y",     "gyro_scale_z",
+      "gyro_misalign_xy", "gyro_misalign_xz", "gyro_misalign_yx", "gyro_misalign_yz", "gyro_misalign_zx",
+      "gyro_misalign_zy"};
+  for (int i = 0; i < kNumParams; ++i) EXPECT_STREQ(ParamTable()[i].name, contract[i]);
+  const Triad a = TriadFromBlock<Sensor::kAcc>(block), g = TriadFromBlock<Sensor::kGyro>(block + kAccBlockSize);
   EXPECT_EQ(a.bias, p.acc.bias);
-  EXPECT_EQ(a.misalign, p.acc.misalign);
+  EXPECT_EQ(a.scale, p.acc.scale);
+  EXPECT_EQ(a.misalign, p.acc.misalign);  // xy, xz, yz zero on both sides
   EXPECT_EQ(g.misalign, p.gyro.misalign);
-  auto missing = m;
-  missing.erase("gyro_misalign_zy");
-  EXPECT_THROW(FromNameMap(missing), std::invalid_argument);
+  // Split into bias and scale-and-misalignment blocks: the same numbers.
+  double bias[kBiasBlockSize], scale_misalign[kGyroScaleMisalignSize];
+  TriadToBlocks<Sensor::kGyro>(p.gyro, bias, scale_misalign);
+  EXPECT_EQ(TriadFromBlocks<Sensor::kGyro>(bias, scale_misalign).misalign, p.gyro.misalign);
+  for (int i = 0; i < kGyroScaleMisalignSize; ++i) EXPECT_EQ(scale_misalign[i], block[kAccBlockSize + 3 + i]);
 }
 
 }  // namespace

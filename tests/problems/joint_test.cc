@@ -138,7 +138,7 @@ TEST(PreintegrationTest, FirstOrderCorrectionIsSecondOrderAccurateOnEveryTurn) {
               const Eigen::Matrix<double, kGyroBlockSize, 1> p = pre.p0 + dir * (steps[s] / unit);
               const double step = CorrectionAngle(pre, p.data());
               const Mat3<double> predicted = pre.body * ExpSO3<double>(pre.jacobian * (p - pre.p0));
-              const Mat3<double> fresh = Preintegrate(turn, GyroFromBlock(p.data())).body;
+              const Mat3<double> fresh = Preintegrate(turn, TriadFromBlock<Sensor::kGyro>(p.data())).body;
               const double c2 = AngleBetween(predicted, fresh) / (step * step);
               worst[s] = std::max(worst[s], c2);
               if (s == 1) at_threshold.push_back(c2);
