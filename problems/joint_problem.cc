@@ -284,7 +284,7 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
     ceres::Solver::Summary summary;
     ceres::Solve(so, problem.get(), &summary);
     stats.solve_s += SecondsSince(solve_start);
-    if (!summary.IsSolutionUsable()) throw InputError("joint solve failed: " + summary.message);
+    if (!summary.IsSolutionUsable()) throw NumericalError("joint solve failed: " + summary.message);
     stats.solver_iterations += static_cast<int>(summary.iterations.size());
     stats.final_cost = summary.final_cost;
     stats.solver_report = summary.BriefReport();

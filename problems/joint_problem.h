@@ -139,7 +139,8 @@ struct JointResult {
 std::vector<Mat3<double>> InitialAttitudes(const RunMeasurements& m, const Plan* plan, const Params& calib,
                                            bool gyro_north);
 
-// Builds and solves the problem; throws InputError when Ceres fails.
+// Builds and solves the problem; throws NumericalError when Ceres ends with
+// a solution it cannot use.
 JointResult SolveJoint(const JointInput& input, const JointOptions& options);
 
 // The pooled problem: one JointResult per run (its 21 parameters and their

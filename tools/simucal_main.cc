@@ -1,5 +1,9 @@
 // simucal: thin main. Picks the subcommand, parses its flags, runs it, and
-// turns an InputError into one line on stderr and exit code 2.
+// turns an error into one line on stderr. Exit status: 0 success (or what
+// the command returns); 1 any other failure; 2 bad input or usage (an
+// InputError: file, line, problem; an unknown command or argument); 3 a
+// numerical failure on accepted input (a NumericalError, e.g. a joint
+// solve whose solution Ceres cannot use).
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -62,6 +66,9 @@ int main(int argc, char** argv) {
   } catch (const simucal::InputError& e) {
     std::fprintf(stderr, "simucal %s: error: %s\n", command->name, e.what());
     return 2;
+  } catch (const simucal::NumericalError& e) {
+    std::fprintf(stderr, "simucal %s: error: %s\n", command->name, e.what());
+    return 3;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "simucal %s: error: %s\n", command->name, e.what());
     return 1;
