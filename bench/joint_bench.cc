@@ -102,7 +102,7 @@ void BM_JointSolve(benchmark::State& state) {
   // The split of the last solve: the Ceres iterations touch only summaries,
   // so solve_ms is flat in the sample rate; preint_ms is the passes over the
   // turn samples.
-  state.counters["reintegrations"] = r.relinearizations;
+  state.counters["reintegrations"] = r.solver.relinearizations;
   state.counters["preint_ms"] = 1e3 * r.preintegration_s;
   state.counters["solve_ms"] = 1e3 * r.solve_s;
   state.counters["cov_ms"] = 1e3 * r.covariance_s;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <utility>
 
 #include <ceres/ceres.h>
 #include <Eigen/Dense>
@@ -139,277 +140,454 @@ std::vector<Mat3<double>> InitialAttitudes(const RunMeasurements& m, const Plan*
 
 namespace {
 
-// One run's parameter blocks: pointers into one arena allocated once for
-// the whole problem (Ceres BALProblem style), in a fixed layout.
+// ---------------------------------------------------------------------------
+// Parameter layout.
+
+// One run's parameter blocks: pointers into the arena of the problem's
+// BlockLayout. The scale-and-misalignment blocks are those of every run
+// when the runs share them.
 struct RunBlocks {
   double* acc_bias = nullptr;
   double* gyro_bias = nullptr;
   double* acc_scale_misalign = nullptr;
   double* gyro_scale_misalign = nullptr;
-  std::vector<double*> quat;
-  std::vector<PreintegratedTurn> turns;
+  std::vector<double*> quat;               // one attitude per static, [w, x, y, z]
+  std::vector<PreintegratedTurn> turns;    // at the gyro parameters of the current pass
 
   Triad Gyro() const { return TriadFromBlocks<Sensor::kGyro>(gyro_bias, gyro_scale_misalign); }
   Triad Acc() const { return TriadFromBlocks<Sensor::kAcc>(acc_bias, acc_scale_misalign); }
 };
 
-}  // namespace
+// Every parameter block of the problem in one arena allocated once (Ceres
+// BALProblem style), in a fixed layout: the shared scale-and-misalignment
+// blocks first (pooled), then per run its biases, its own
+// scale-and-misalignment blocks (not pooled) and its attitudes. Not
+// copyable: the blocks point into the arena.
+struct BlockLayout {
+  std::vector<double> arena;
+  bool shared = false;  // the runs share the scale-and-misalignment blocks
+  std::vector<RunBlocks> runs;
 
-std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOptions& opt) {
-  const size_t n_runs = pin.runs.size();
-  CHECK_GT(n_runs, 0u);
-  const Vec3<double> f_n = pin.runs[0].site.SpecificForce();
-  const bool shared = pin.share_scale_and_angles && n_runs > 1;
+  BlockLayout() = default;
+  BlockLayout(const BlockLayout&) = delete;
+  BlockLayout& operator=(const BlockLayout&) = delete;
+  BlockLayout(BlockLayout&&) = default;
+};
 
-  const int scale_misalign_size = kAccScaleMisalignSize + kGyroScaleMisalignSize;
-  size_t arena_size = shared ? scale_misalign_size : 0;
+// The blocks at the start: each run's closed-form values and attitudes;
+// shared blocks start from the first run's values.
+BlockLayout LayOutBlocks(const PooledInput& pin) {
+  constexpr int kScaleMisalign = kAccScaleMisalignSize + kGyroScaleMisalignSize;
+  BlockLayout out;
+  out.shared = pin.share_scale_and_angles && pin.runs.size() > 1;
+  size_t arena_size = out.shared ? kScaleMisalign : 0;
   for (const JointInput& in : pin.runs) {
     CHECK(in.measurements != nullptr);
     CHECK_EQ(in.initial_attitudes.size(), in.measurements->statics.size());
-    arena_size += 2 * kBiasBlockSize + (shared ? 0 : scale_misalign_size) + 4 * in.measurements->statics.size();
+    arena_size += 2 * kBiasBlockSize + (out.shared ? 0 : kScaleMisalign) + 4 * in.measurements->statics.size();
   }
-  std::vector<double> arena(arena_size, 0.0);
-  double* next = arena.data();
+  out.arena.assign(arena_size, 0.0);
+  double* next = out.arena.data();
   auto take = [&](int n) {
     double* p = next;
     next += n;
     return p;
   };
-  double* const shared_acc_scale_misalign = shared ? take(kAccScaleMisalignSize) : nullptr;
-  double* const shared_gyro_scale_misalign = shared ? take(kGyroScaleMisalignSize) : nullptr;
-  std::vector<RunBlocks> blocks(n_runs);
-  double scratch[kGyroScaleMisalignSize];
-  for (size_t r = 0; r < n_runs; ++r) {
+  double* const shared_acc = out.shared ? take(kAccScaleMisalignSize) : nullptr;
+  double* const shared_gyro = out.shared ? take(kGyroScaleMisalignSize) : nullptr;
+  double scratch[kGyroScaleMisalignSize];  // later runs' start values of shared blocks
+  out.runs.resize(pin.runs.size());
+  for (size_t r = 0; r < pin.runs.size(); ++r) {
     const JointInput& in = pin.runs[r];
-    RunBlocks& b = blocks[r];
+    RunBlocks& b = out.runs[r];
     b.acc_bias = take(kBiasBlockSize);
     b.gyro_bias = take(kBiasBlockSize);
-    b.acc_scale_misalign = shared ? shared_acc_scale_misalign : take(kAccScaleMisalignSize);
-    b.gyro_scale_misalign = shared ? shared_gyro_scale_misalign : take(kGyroScaleMisalignSize);
-    // Shared blocks start from the first run's closed-form values.
-    TriadToBlocks<Sensor::kAcc>(in.initial.acc, b.acc_bias, shared && r > 0 ? scratch : b.acc_scale_misalign);
-    TriadToBlocks<Sensor::kGyro>(in.initial.gyro, b.gyro_bias, shared && r > 0 ? scratch : b.gyro_scale_misalign);
+    b.acc_scale_misalign = out.shared ? shared_acc : take(kAccScaleMisalignSize);
+    b.gyro_scale_misalign = out.shared ? shared_gyro : take(kGyroScaleMisalignSize);
+    const bool own_start = !out.shared || r == 0;
+    TriadToBlocks<Sensor::kAcc>(in.initial.acc, b.acc_bias, own_start ? b.acc_scale_misalign : scratch);
+    TriadToBlocks<Sensor::kGyro>(in.initial.gyro, b.gyro_bias, own_start ? b.gyro_scale_misalign : scratch);
     for (size_t s = 0; s < in.measurements->statics.size(); ++s) {
       b.quat.push_back(take(4));
       AttitudeToQuaternion(in.initial_attitudes[s], b.quat.back());
     }
     b.turns.resize(in.measurements->turns.size());
   }
-  CHECK_EQ(next, arena.data() + arena.size());
+  CHECK_EQ(next, out.arena.data() + out.arena.size());
+  return out;
+}
 
-  JointResult stats;  // fit statistics of the whole problem
-  std::unique_ptr<ceres::Problem> problem;
-  // The static and turn residual blocks of the last pass, what each is.
-  struct Labelled {
-    ceres::ResidualBlockId id;
-    std::string label;  // for the outlier note
-    size_t run;
-    JointResult::MeasurementResidual what;
-  };
-  std::vector<Labelled> labels;
-  static ceres::QuaternionManifold* const kQuaternion = new ceres::QuaternionManifold;
-  for (int pass = 0;; ++pass) {
-    const auto pre_start = std::chrono::steady_clock::now();
-    for (size_t r = 0; r < n_runs; ++r) {
-      const Triad gyro_now = blocks[r].Gyro();
-      const std::vector<TurnMeasurement>& turns = pin.runs[r].measurements->turns;
-      for (size_t t = 0; t < turns.size(); ++t) blocks[r].turns[t] = Preintegrate(turns[t], gyro_now);
-    }
-    stats.preintegration_s += SecondsSince(pre_start);
-    const auto solve_start = std::chrono::steady_clock::now();
+// The Jacobian columns (tangent space) of the blocks, in the order of
+// `blocks`: shared scale-and-misalignment blocks, then per run [acc bias,
+// gyro bias(, acc and gyro scale-and-misalignment)], then every run's
+// attitudes (3 columns each).
+struct Columns {
+  std::vector<double*> blocks;
+  bool shared = false;
+  std::vector<int> first_column;  // of each run's acc bias
+  std::vector<int> quat_column;   // of each run's first attitude
+  int total = 0;                  // every column: the free parameters
 
-    ceres::Problem::Options po;
-    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    problem = std::make_unique<ceres::Problem>(po);
-    auto make_loss = [&]() -> ceres::LossFunction* {
-      return opt.robust_loss_scale > 0.0 ? new ceres::HuberLoss(opt.robust_loss_scale) : nullptr;
-    };
-    stats.residuals = 0;
-    // Residual blocks by type, for the residual statistics, and what each is.
-    std::vector<ceres::ResidualBlockId> ids[4];
-    labels.clear();
-    for (size_t r = 0; r < n_runs; ++r) {
-      const JointInput& in = pin.runs[r];
-      const RunMeasurements& m = *in.measurements;
-      RunBlocks& b = blocks[r];
-      const double prior_sigma = std::max(in.turntable_accuracy_deg * kDegToRad, opt.floor_prior_rad);
-      const Vec3<double> omega_n = in.model_earth_rate ? in.site.EarthRate() : Vec3<double>::Zero();
-      if (!in.model_earth_rate && !m.statics.empty()) {
-        problem->AddResidualBlock(YawGaugeCost::Create(in.initial_attitudes[0], 1e-3), nullptr, b.quat[0]);
-        stats.residuals += 1;
-      }
-      for (size_t s = 0; s < m.statics.size(); ++s) {
-        const StaticMeasurement& st = m.statics[s];
-        const double t = st.duration_s;
-        const Vec3<double> sigma_acc =
-            Vec3<double>::Constant(std::max(in.noise.vrw_mps_sqrt_s / std::sqrt(t), opt.floor_acc_mps2));
-        const Vec3<double> sigma_gyro =
-            Vec3<double>::Constant(std::max(in.noise.arw_rad_sqrt_s / std::sqrt(t), opt.floor_gyro_radps));
-        ids[0].push_back(problem->AddResidualBlock(StaticAccCost::Create(st.acc_mps2, sigma_acc, f_n), make_loss(),
-                                                   b.acc_bias, b.acc_scale_misalign, b.quat[s]));
-        labels.push_back({ids[0].back(), "run " + std::to_string(r + 1) + " static '" + st.id + "' accelerometers", r,
-                          {st.id, "static accelerometers"}});
-        ids[1].push_back(problem->AddResidualBlock(StaticGyroCost::Create(st.gyro_radps, sigma_gyro, omega_n),
-                                                   make_loss(), b.gyro_bias, b.gyro_scale_misalign, b.quat[s]));
-        labels.push_back({ids[1].back(), "run " + std::to_string(r + 1) + " static '" + st.id + "' gyros", r,
-                          {st.id, "static gyros"}});
-        stats.residuals += 6;
-        problem->SetManifold(b.quat[s], kQuaternion);
-        if (in.plan != nullptr && st.step >= 0 && in.plan->IsSetUp(st.step)) {
-          ids[3].push_back(problem->AddResidualBlock(
-              AttitudePriorCost::Create(in.plan->steps[st.step].Attitude(), prior_sigma), nullptr, b.quat[s]));
-          stats.residuals += 3;
-        }
-      }
-      for (size_t t = 0; t < m.turns.size(); ++t) {
-        const TurnMeasurement& tm = m.turns[t];
-        const double sigma =
-            std::max(in.noise.arw_rad_sqrt_s * std::sqrt(b.turns[t].duration_s), opt.floor_turn_rad);
-        ids[2].push_back(problem->AddResidualBlock(TurnCost::Create(b.turns[t], omega_n, sigma), make_loss(),
-                                                   b.gyro_bias, b.gyro_scale_misalign, b.quat[tm.static_before],
-                                                   b.quat[tm.static_after]));
-        labels.push_back({ids[2].back(), "run " + std::to_string(r + 1) + " turn '" + tm.id + "'", r, {tm.id, "turn"}});
-        stats.residuals += 3;
-      }
+  // Column of parameter i (ParamTable() order) of run r: the blocks
+  // [acc bias, acc scale-and-misalignment, gyro bias, gyro ...] in that order
+  // hold the 21 parameters in ParamTable() order (src/model/params.h).
+  int Of(size_t r, int i) const {
+    const int own = first_column[r];
+    const int own_scale_misalign = own + 2 * kBiasBlockSize;
+    if (i < kBiasBlockSize) return own + i;  // acc bias
+    if (i < kAccBlockSize) {                 // acc scale and angles
+      const int k = i - kBiasBlockSize;
+      return shared ? k : own_scale_misalign + k;
     }
-
-    ceres::Solver::Options so;
-    so.linear_solver_type = n_runs > 1 ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
-    so.max_num_iterations = opt.max_iterations;
-    so.function_tolerance = 1e-16;
-    so.gradient_tolerance = 1e-16;
-    so.parameter_tolerance = 1e-15;
-    so.num_threads = 1;
-    so.logging_type = ceres::SILENT;
-    ceres::Solver::Summary summary;
-    ceres::Solve(so, problem.get(), &summary);
-    stats.solve_s += SecondsSince(solve_start);
-    if (!summary.IsSolutionUsable()) throw NumericalError("joint solve failed: " + summary.message);
-    stats.solver_iterations += static_cast<int>(summary.iterations.size());
-    stats.final_cost = summary.final_cost;
-    stats.solver_report = summary.BriefReport();
-    const char* const type_names[4] = {"static accelerometer means", "static gyro means", "turns",
-                                       "attitude priors"};
-    stats.by_type.clear();
-    for (int k = 0; k < 4; ++k) {
-      if (ids[k].empty()) continue;
-      ceres::Problem::EvaluateOptions eo;
-      eo.residual_blocks = ids[k];
-      double cost = 0.0;
-      problem->Evaluate(eo, &cost, nullptr, nullptr, nullptr);
-      stats.by_type.push_back({type_names[k], 2.0 * cost, 3 * static_cast<int>(ids[k].size())});
-    }
-    stats.outliers.clear();
-    for (auto& [id, label, run, what] : labels) {
-      double* res = what.whitened;
-      double cost = 0.0;
-      problem->EvaluateResidualBlock(id, /*apply_loss_function=*/false, &cost, res, nullptr);
-      const double rms = std::sqrt((res[0] * res[0] + res[1] * res[1] + res[2] * res[2]) / 3.0);
-      if (rms > 4.0) {
-        char buf[64];
-        std::snprintf(buf, sizeof(buf), ": residual %.1f sigma (RMS per component)", rms);
-        stats.outliers.push_back(label + buf);
-      }
-    }
-    double worst = 0.0;
-    for (const RunBlocks& b : blocks) {
-      double gyro_full[kGyroBlockSize];
-      TriadToBlock<Sensor::kGyro>(b.Gyro(), gyro_full);
-      for (const PreintegratedTurn& t : b.turns) worst = std::max(worst, CorrectionAngle(t, gyro_full));
-    }
-    if (worst <= opt.relinearize_angle_rad || pass >= opt.max_relinearizations) break;
-    ++stats.relinearizations;
+    const int g = i - kAccBlockSize;
+    if (g < kBiasBlockSize) return own + kBiasBlockSize + g;  // gyro bias
+    const int k = g - kBiasBlockSize;                         // gyro scale and angles
+    return shared ? kAccScaleMisalignSize + k : own_scale_misalign + kAccScaleMisalignSize + k;
   }
+};
 
-  // Covariance of each run's 21 parameters (and attitudes on request), in
-  // the block order [acc bias, acc scale-and-misalignment, gyro bias, gyro ...] that is
-  // ParamTable() order (src/model/params.h).
-  const auto cov_start = std::chrono::steady_clock::now();
-  std::vector<double*> all_blocks;
-  std::vector<int> first_column(n_runs);  // column of each run's acc bias in the Jacobian
-  if (shared) {
-    all_blocks.push_back(shared_acc_scale_misalign);
-    all_blocks.push_back(shared_gyro_scale_misalign);
+Columns ColumnsOf(const BlockLayout& layout) {
+  Columns c;
+  c.shared = layout.shared;
+  const size_t n_runs = layout.runs.size();
+  if (c.shared) {
+    c.blocks.push_back(layout.runs[0].acc_scale_misalign);
+    c.blocks.push_back(layout.runs[0].gyro_scale_misalign);
   }
-  int column = shared ? kAccScaleMisalignSize + kGyroScaleMisalignSize : 0;
+  int column = c.shared ? kAccScaleMisalignSize + kGyroScaleMisalignSize : 0;
+  c.first_column.resize(n_runs);
   for (size_t r = 0; r < n_runs; ++r) {
-    RunBlocks& b = blocks[r];
-    first_column[r] = column;
-    all_blocks.push_back(b.acc_bias);
-    all_blocks.push_back(b.gyro_bias);
+    const RunBlocks& b = layout.runs[r];
+    c.first_column[r] = column;
+    c.blocks.push_back(b.acc_bias);
+    c.blocks.push_back(b.gyro_bias);
     column += 2 * kBiasBlockSize;
-    if (!shared) {
-      all_blocks.push_back(b.acc_scale_misalign);
-      all_blocks.push_back(b.gyro_scale_misalign);
+    if (!c.shared) {
+      c.blocks.push_back(b.acc_scale_misalign);
+      c.blocks.push_back(b.gyro_scale_misalign);
       column += kAccScaleMisalignSize + kGyroScaleMisalignSize;
     }
   }
-  std::vector<int> quat_column(n_runs);  // column of each run's first attitude
-  int next_column = column;
+  c.quat_column.resize(n_runs);
   for (size_t r = 0; r < n_runs; ++r) {
-    quat_column[r] = next_column;
-    for (double* q : blocks[r].quat) all_blocks.push_back(q);
-    next_column += 3 * static_cast<int>(blocks[r].quat.size());
+    c.quat_column[r] = column;
+    for (double* q : layout.runs[r].quat) c.blocks.push_back(q);
+    column += 3 * static_cast<int>(layout.runs[r].quat.size());
   }
-  const JacobianCovariance jc =
-      opt.covariance ? CovarianceOfColumns(*problem, all_blocks) : JacobianCovariance{};
-  const std::vector<bool>& deficient_column = jc.deficient;
-  std::vector<JointResult> results(n_runs, stats);
-  for (JointResult& res : results) res.residual_list.clear();
-  for (const Labelled& l : labels) results[l.run].residual_list.push_back(l.what);
-  int free_params = column;  // every bias and scale-and-misalignment column
-  for (const RunBlocks& b : blocks) free_params += 3 * static_cast<int>(b.quat.size());
-  for (size_t r = 0; r < n_runs; ++r) {
-    RunBlocks& b = blocks[r];
-    JointResult& res = results[r];
+  c.total = column;
+  return c;
+}
+
+// ---------------------------------------------------------------------------
+// Residuals.
+
+// The measurement types of the problem (the yaw gauge of a handheld session
+// is not a measurement and is none of them).
+enum class Measurement { kStaticAcc, kStaticGyro, kTurn, kAttitudePrior };
+constexpr Measurement kMeasurements[] = {Measurement::kStaticAcc, Measurement::kStaticGyro, Measurement::kTurn,
+                                         Measurement::kAttitudePrior};
+
+// How a measurement type is named in the results.
+struct MeasurementNames {
+  const char* fit;       // JointResult::by_type
+  const char* residual;  // JointResult::residual_list (REPORT.json residuals)
+  const char* before;    // in an outlier note, before the step id ...
+  const char* after;     // ... and after it
+};
+
+const MeasurementNames& NamesOf(Measurement m) {
+  static const MeasurementNames kNames[] = {
+      {"static accelerometer means", "static accelerometers", "static", " accelerometers"},  // kStaticAcc
+      {"static gyro means", "static gyros", "static", " gyros"},                             // kStaticGyro
+      {"turns", "turn", "turn", ""},                                                        // kTurn
+      {"attitude priors", "attitude prior", "attitude prior", ""},                          // kAttitudePrior
+  };
+  return kNames[static_cast<int>(m)];
+}
+
+// One measurement's residual block and what it is.
+struct ResidualRecord {
+  ceres::ResidualBlockId id;
+  Measurement type;
+  size_t run;
+  std::string step;  // the plan step (or handheld static/motion)
+
+  // For the outlier note: "run 1 static 'A3' accelerometers", "run 1 turn 'S1R2'".
+  std::string Label() const {
+    const MeasurementNames& names = NamesOf(type);
+    return "run " + std::to_string(run + 1) + " " + names.before + " '" + step + "'" + names.after;
+  }
+};
+
+struct BuiltProblem {
+  std::unique_ptr<ceres::Problem> problem;
+  std::vector<ResidualRecord> records;  // every measurement, in the order of the measurements
+  int residuals = 0;                    // every residual, the yaw gauge's included
+};
+
+// The whitened problem at the current blocks, with the turns preintegrated
+// at the current gyro parameters (RunBlocks::turns).
+BuiltProblem BuildProblem(const PooledInput& pin, const JointOptions& opt, BlockLayout& layout) {
+  static ceres::QuaternionManifold* const kQuaternion = new ceres::QuaternionManifold;
+  const Vec3<double> f_n = pin.runs[0].site.SpecificForce();
+  BuiltProblem out;
+  ceres::Problem::Options po;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  out.problem = std::make_unique<ceres::Problem>(po);
+  ceres::Problem& problem = *out.problem;
+  auto make_loss = [&]() -> ceres::LossFunction* {
+    return opt.robust_loss_scale > 0.0 ? new ceres::HuberLoss(opt.robust_loss_scale) : nullptr;
+  };
+  auto record = [&](ceres::ResidualBlockId id, Measurement type, size_t run, const std::string& step) {
+    out.records.push_back({id, type, run, step});
+    out.residuals += 3;
+  };
+  for (size_t r = 0; r < pin.runs.size(); ++r) {
     const JointInput& in = pin.runs[r];
+    const RunMeasurements& m = *in.measurements;
+    RunBlocks& b = layout.runs[r];
+    const double prior_sigma = std::max(in.turntable_accuracy_deg * kDegToRad, opt.floor_prior_rad);
+    const Vec3<double> omega_n = in.model_earth_rate ? in.site.EarthRate() : Vec3<double>::Zero();
+    if (!in.model_earth_rate && !m.statics.empty()) {
+      problem.AddResidualBlock(YawGaugeCost::Create(in.initial_attitudes[0], 1e-3), nullptr, b.quat[0]);
+      out.residuals += 1;
+    }
+    for (size_t s = 0; s < m.statics.size(); ++s) {
+      const StaticMeasurement& st = m.statics[s];
+      const double t = st.duration_s;
+      const Vec3<double> sigma_acc =
+          Vec3<double>::Constant(std::max(in.noise.vrw_mps_sqrt_s / std::sqrt(t), opt.floor_acc_mps2));
+      const Vec3<double> sigma_gyro =
+          Vec3<double>::Constant(std::max(in.noise.arw_rad_sqrt_s / std::sqrt(t), opt.floor_gyro_radps));
+      record(problem.AddResidualBlock(StaticAccCost::Create(st.acc_mps2, sigma_acc, f_n), make_loss(), b.acc_bias,
+                                      b.acc_scale_misalign, b.quat[s]),
+             Measurement::kStaticAcc, r, st.id);
+      record(problem.AddResidualBlock(StaticGyroCost::Create(st.gyro_radps, sigma_gyro, omega_n), make_loss(),
+                                      b.gyro_bias, b.gyro_scale_misalign, b.quat[s]),
+             Measurement::kStaticGyro, r, st.id);
+      problem.SetManifold(b.quat[s], kQuaternion);
+      if (in.plan != nullptr && st.step >= 0 && in.plan->IsSetUp(st.step)) {
+        record(problem.AddResidualBlock(AttitudePriorCost::Create(in.plan->steps[st.step].Attitude(), prior_sigma),
+                                        nullptr, b.quat[s]),
+               Measurement::kAttitudePrior, r, st.id);
+      }
+    }
+    for (size_t t = 0; t < m.turns.size(); ++t) {
+      const TurnMeasurement& tm = m.turns[t];
+      const double sigma = std::max(in.noise.arw_rad_sqrt_s * std::sqrt(b.turns[t].duration_s), opt.floor_turn_rad);
+      record(problem.AddResidualBlock(TurnCost::Create(b.turns[t], omega_n, sigma), make_loss(), b.gyro_bias,
+                                      b.gyro_scale_misalign, b.quat[tm.static_before], b.quat[tm.static_after]),
+             Measurement::kTurn, r, tm.id);
+    }
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------
+// The solve and its re-linearisations.
+
+ceres::Solver::Summary RunCeres(ceres::Problem& problem, const JointOptions& opt, size_t n_runs) {
+  ceres::Solver::Options so;
+  so.linear_solver_type = n_runs > 1 ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
+  so.max_num_iterations = opt.max_iterations;
+  so.function_tolerance = 1e-16;
+  so.gradient_tolerance = 1e-16;
+  so.parameter_tolerance = 1e-15;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  if (!summary.IsSolutionUsable()) throw NumericalError("joint solve failed: " + summary.message);
+  return summary;
+}
+
+// The largest first-order correction of any turn at the current gyro
+// parameters (rad): how far they moved from the preintegration point.
+double WorstCorrection(const BlockLayout& layout) {
+  double worst = 0.0;
+  for (const RunBlocks& b : layout.runs) {
+    double gyro_block[kGyroBlockSize];
+    TriadToBlock<Sensor::kGyro>(b.Gyro(), gyro_block);
+    for (const PreintegratedTurn& t : b.turns) worst = std::max(worst, CorrectionAngle(t, gyro_block));
+  }
+  return worst;
+}
+
+struct Solution {
+  BuiltProblem built;  // of the last pass, at the solution
+  double final_cost = 0.0;
+  JointSolverSummary solver;
+  double preintegration_s = 0.0;
+  double solve_s = 0.0;
+};
+
+// Preintegrates the turns at the current gyro parameters, builds and solves;
+// again from the solution while some turn's correction exceeds
+// relinearize_angle_rad, at most max_relinearizations times.
+Solution SolveRelinearizing(const PooledInput& pin, const JointOptions& opt, BlockLayout& layout) {
+  Solution out;
+  for (int pass = 0;; ++pass) {
+    const auto pre_start = std::chrono::steady_clock::now();
+    for (size_t r = 0; r < layout.runs.size(); ++r) {
+      RunBlocks& b = layout.runs[r];
+      const Triad gyro_now = b.Gyro();
+      const std::vector<TurnMeasurement>& turns = pin.runs[r].measurements->turns;
+      for (size_t t = 0; t < turns.size(); ++t) b.turns[t] = Preintegrate(turns[t], gyro_now);
+    }
+    out.preintegration_s += SecondsSince(pre_start);
+    const auto solve_start = std::chrono::steady_clock::now();
+    out.built = BuildProblem(pin, opt, layout);
+    const ceres::Solver::Summary summary = RunCeres(*out.built.problem, opt, layout.runs.size());
+    out.solve_s += SecondsSince(solve_start);
+    out.final_cost = summary.final_cost;
+    JointSolverSummary& s = out.solver;
+    if (pass == 0) s.initial_cost = summary.initial_cost;
+    s.iterations += static_cast<int>(summary.iterations.size());
+    s.termination = summary.termination_type;
+    s.converged = summary.termination_type == ceres::CONVERGENCE;
+    s.gradient_max_norm = summary.iterations.empty() ? 0.0 : summary.iterations.back().gradient_max_norm;
+    s.brief_report = summary.BriefReport();
+    s.full_report = summary.FullReport();
+    if (WorstCorrection(layout) <= opt.relinearize_angle_rad) break;
+    if (pass >= opt.max_relinearizations) {
+      s.relinearization_cap_hit = true;
+      break;
+    }
+    ++s.relinearizations;
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------
+// The fit at the solution.
+
+struct Fit {
+  std::vector<JointResult::TypeFit> by_type;
+  std::vector<std::string> outliers;
+  std::vector<std::vector<JointResult::MeasurementResidual>> residuals;  // per run
+};
+
+// Chi-square by measurement type, every static and turn's whitened
+// residual, and those beyond 4 sigma (RMS per component).
+Fit EvaluateFit(const BuiltProblem& built, size_t n_runs) {
+  ceres::Problem& problem = *built.problem;
+  Fit fit;
+  for (Measurement type : kMeasurements) {
+    ceres::Problem::EvaluateOptions eo;
+    for (const ResidualRecord& r : built.records) {
+      if (r.type == type) eo.residual_blocks.push_back(r.id);
+    }
+    if (eo.residual_blocks.empty()) continue;
+    double cost = 0.0;
+    problem.Evaluate(eo, &cost, nullptr, nullptr, nullptr);
+    fit.by_type.push_back({NamesOf(type).fit, 2.0 * cost, 3 * static_cast<int>(eo.residual_blocks.size())});
+  }
+  fit.residuals.resize(n_runs);
+  for (const ResidualRecord& r : built.records) {
+    if (r.type == Measurement::kAttitudePrior) continue;
+    JointResult::MeasurementResidual what{r.step, NamesOf(r.type).residual};
+    double* res = what.whitened;
+    double cost = 0.0;
+    problem.EvaluateResidualBlock(r.id, /*apply_loss_function=*/false, &cost, res, nullptr);
+    const double rms = std::sqrt((res[0] * res[0] + res[1] * res[1] + res[2] * res[2]) / 3.0);
+    if (rms > 4.0) {
+      char buf[64];
+      std::snprintf(buf, sizeof(buf), ": residual %.1f sigma (RMS per component)", rms);
+      fit.outliers.push_back(r.Label() + buf);
+    }
+    fit.residuals[r.run].push_back(what);
+  }
+  return fit;
+}
+
+// ---------------------------------------------------------------------------
+// Covariance and observability of one run's 21 parameters.
+
+struct Uncertainty {
+  Eigen::Matrix<double, kNumParams, kNumParams> covariance;
+  std::array<double, kNumParams> sigma;
+  std::array<bool, kNumParams> observable;
+  std::array<std::string, kNumParams> reason;
+};
+
+// Without a covariance (JointOptions::covariance false): NaN, not observable.
+Uncertainty NoUncertainty() {
+  Uncertainty u;
+  u.covariance.setConstant(std::numeric_limits<double>::quiet_NaN());
+  u.sigma.fill(std::numeric_limits<double>::quiet_NaN());
+  u.observable.fill(false);
+  return u;
+}
+
+// A parameter is not observable when its column is rank-deficient (sigma
+// NaN), or, with expected magnitudes, when its sigma exceeds them; the
+// reason names the measurement that would observe it.
+Uncertainty Diagnose(const JacobianCovariance& jc, const Columns& columns, size_t run,
+                     const std::optional<ExpectedMagnitudes>& expected) {
+  Uncertainty u;
+  for (int i = 0; i < kNumParams; ++i) {
+    for (int k = 0; k < kNumParams; ++k) u.covariance(i, k) = jc.covariance(columns.Of(run, i), columns.Of(run, k));
+  }
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    u.observable[i] = true;
+    u.sigma[i] = std::sqrt(std::max(u.covariance(i, i), 0.0));
+    if (jc.deficient[columns.Of(run, i)]) {
+      u.sigma[i] = std::numeric_limits<double>::quiet_NaN();
+      u.observable[i] = false;
+      u.reason[i] = "rank-deficient: the campaign does not determine it; " + MissingMeasurement(info);
+    } else if (expected && u.sigma[i] > expected->ForParam(i)) {
+      char buf[160];
+      std::snprintf(buf, sizeof(buf), "sigma %.3g exceeds the expected magnitude %.3g (SI); ", u.sigma[i],
+                    expected->ForParam(i));
+      u.observable[i] = false;
+      u.reason[i] = buf + MissingMeasurement(info);
+    }
+  }
+  return u;
+}
+
+}  // namespace
+
+std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOptions& opt) {
+  const size_t n_runs = pin.runs.size();
+  CHECK_GT(n_runs, 0u);
+  BlockLayout layout = LayOutBlocks(pin);
+  Solution solution = SolveRelinearizing(pin, opt, layout);
+  Fit fit = EvaluateFit(solution.built, n_runs);
+
+  const auto cov_start = std::chrono::steady_clock::now();
+  const Columns columns = ColumnsOf(layout);
+  const JacobianCovariance jc =
+      opt.covariance ? CovarianceOfColumns(*solution.built.problem, columns.blocks) : JacobianCovariance{};
+  std::vector<JointResult> results(n_runs);
+  for (size_t r = 0; r < n_runs; ++r) {
+    const RunBlocks& b = layout.runs[r];
+    JointResult& res = results[r];
     res.params.acc = b.Acc();
     res.params.gyro = b.Gyro();
-    res.degrees_of_freedom = stats.residuals - free_params;
-    if (!opt.covariance) {
-      res.covariance.setConstant(std::numeric_limits<double>::quiet_NaN());
-      res.sigma.fill(std::numeric_limits<double>::quiet_NaN());
-      res.observable.fill(false);
-      for (double* q : b.quat) res.attitudes.push_back(QuaternionToAttitude(q));
-      continue;
-    }
-    // Jacobian column of each of the 21 parameters of this run.
-    auto column_of = [&](int i) {
-      const int own = first_column[r];
-      if (i < kBiasBlockSize) return own + i;                                    // acc bias
-      if (i < kAccBlockSize) {                                                   // acc scale, angles
-        return shared ? i - kBiasBlockSize : own + 2 * kBiasBlockSize + (i - kBiasBlockSize);
-      }
-      if (i < kAccBlockSize + kBiasBlockSize) return own + kBiasBlockSize + (i - kAccBlockSize);  // gyro bias
-      const int g = i - kAccBlockSize - kBiasBlockSize;                          // gyro scale, angles
-      return shared ? kAccScaleMisalignSize + g : own + 2 * kBiasBlockSize + kAccScaleMisalignSize + g;
-    };
-    for (int i = 0; i < kNumParams; ++i) {
-      for (int k = 0; k < kNumParams; ++k) res.covariance(i, k) = jc.covariance(column_of(i), column_of(k));
-    }
-    for (int i = 0; i < kNumParams; ++i) {
-      const ParamInfo& info = ParamTable()[i];
-      res.observable[i] = true;
-      res.sigma[i] = std::sqrt(std::max(res.covariance(i, i), 0.0));
-      if (deficient_column[column_of(i)]) {
-        res.sigma[i] = std::numeric_limits<double>::quiet_NaN();
-        res.observable[i] = false;
-        res.reason[i] = "rank-deficient: the campaign does not determine it; " + MissingMeasurement(info);
-      } else if (in.expected && res.sigma[i] > in.expected->ForParam(i)) {
-        char buf[160];
-        std::snprintf(buf, sizeof(buf), "sigma %.3g exceeds the expected magnitude %.3g (SI); ", res.sigma[i],
-                      in.expected->ForParam(i));
-        res.observable[i] = false;
-        res.reason[i] = buf + MissingMeasurement(info);
-      }
-    }
+    const Uncertainty u = opt.covariance ? Diagnose(jc, columns, r, pin.runs[r].expected) : NoUncertainty();
+    res.covariance = u.covariance;
+    res.sigma = u.sigma;
+    res.observable = u.observable;
+    res.reason = u.reason;
     for (size_t a = 0; a < b.quat.size(); ++a) {
       res.attitudes.push_back(QuaternionToAttitude(b.quat[a]));
-      if (opt.attitude_covariance) {
-        const int q = quat_column[r] + 3 * static_cast<int>(a);  // tangent space, delta in n
+      if (opt.covariance && opt.attitude_covariance) {
+        const int q = columns.quat_column[r] + 3 * static_cast<int>(a);  // tangent space, delta in n
         res.attitude_sigma_rad.push_back(jc.covariance.block<3, 3>(q, q).diagonal().cwiseMax(0.0).cwiseSqrt());
       }
     }
+    // The fit of the whole problem.
+    res.final_cost = solution.final_cost;
+    res.residuals = solution.built.residuals;
+    res.degrees_of_freedom = solution.built.residuals - columns.total;
+    res.solver = solution.solver;
+    res.by_type = fit.by_type;
+    res.outliers = fit.outliers;
+    res.residual_list = std::move(fit.residuals[r]);
+    res.preintegration_s = solution.preintegration_s;
+    res.solve_s = solution.solve_s;
   }
   const double cov_s = SecondsSince(cov_start);
   for (JointResult& res : results) res.covariance_s = cov_s;

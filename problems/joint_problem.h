@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include <ceres/types.h>
 #include <Eigen/Core>
 
 #include "src/data/campaign.h"
@@ -90,6 +91,26 @@ struct PooledInput {
   bool share_scale_and_angles = true;
 };
 
+// What the Ceres solves of a joint problem reported. The solve and its
+// re-linearisations: each pass preintegrates the turns at the current gyro
+// parameters and solves; the facts below are of the last pass (the one whose
+// solution is reported) unless they say otherwise.
+struct JointSolverSummary {
+  ceres::TerminationType termination = ceres::FAILURE;
+  bool converged = false;          // termination == CONVERGENCE
+  int iterations = 0;              // Ceres iterations (iteration 0 included), summed over the passes
+  // Ceres cost at the start of the first pass (the given start); the cost
+  // at the solution is JointResult::final_cost.
+  double initial_cost = 0.0;
+  double gradient_max_norm = 0.0;  // of the cost at the solution, max-norm (tangent space)
+  std::string brief_report;        // ceres::Solver::Summary::BriefReport()
+  std::string full_report;         // ceres::Solver::Summary::FullReport()
+  int relinearizations = 0;        // passes after the first
+  // Stopped at JointOptions::max_relinearizations with some turn's
+  // correction still above relinearize_angle_rad.
+  bool relinearization_cap_hit = false;
+};
+
 struct JointResult {
   Params params;
   std::array<double, kNumParams> sigma;     // NaN where rank-deficient
@@ -98,12 +119,10 @@ struct JointResult {
   Eigen::Matrix<double, kNumParams, kNumParams> covariance;
   std::vector<Mat3<double>> attitudes;      // one per static
   std::vector<Vec3<double>> attitude_sigma_rad;  // when requested (tangent space, n)
-  double final_cost = 0.0;                  // Ceres cost: half the chi-square
+  double final_cost = 0.0;                  // Ceres cost at the solution: half the chi-square
   int residuals = 0;
   int degrees_of_freedom = 0;
-  int solver_iterations = 0;
-  int relinearizations = 0;
-  std::string solver_report;
+  JointSolverSummary solver;
   // Residual statistics by measurement type: chi-square (twice the cost)
   // and number of residuals: static accelerometer means, static gyro means,
   // turns (or handheld motions), attitude priors.
@@ -145,8 +164,8 @@ JointResult SolveJoint(const JointInput& input, const JointOptions& options);
 
 // The pooled problem: one JointResult per run (its 21 parameters and their
 // covariance, the shared ones identical across runs); the fit statistics
-// (cost, residuals, degrees of freedom, iterations) are those of the whole
-// problem, repeated in every entry.
+// (cost, residuals, degrees of freedom, by type, outliers) and the solver
+// summary are those of the whole problem, repeated in every entry.
 std::vector<JointResult> SolveJointPooled(const PooledInput& input, const JointOptions& options);
 
 }  // namespace simucal

@@ -101,7 +101,7 @@ std::string FormatFit(const JointRun& jr) {
                 chi2, r.degrees_of_freedom, chi2 / r.degrees_of_freedom,
                 jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise",
                 jr.noise.arw_rad_sqrt_s * 60.0 / kDegToRad, jr.noise.vrw_mps_sqrt_s * 60.0, jr.start_method.c_str(),
-                r.solver_iterations, r.relinearizations);
+                r.solver.iterations, r.solver.relinearizations);
   std::string out = buf;
   if (ChiSquareUpperTail(chi2, r.degrees_of_freedom) < 1e-3) {
     std::snprintf(buf, sizeof(buf),

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <vector>
 
 #include <ceres/gradient_checker.h>
@@ -14,6 +15,7 @@
 #include "cost_functions/static_cost.h"
 #include "cost_functions/turn_cost.h"
 #include "problems/joint_calibration.h"
+#include "src/base/error.h"
 #include "src/methods/closed_form.h"
 #include "src/sim/random.h"
 #include "src/model/sensor_model.h"
@@ -185,13 +187,61 @@ TEST(JointTest, NoiseFreeRoughTableGivesTheTruthFarBelowTheNoise) {
   std::printf("worst noise-free error: %.2e of the nav-grade sigma\n", worst);
 }
 
+// A joint input for a simulated case: its first run, started from `start`
+// with attitudes by TRIAD on the measurements corrected by it.
+JointInput InputOf(const Case& c, const RunMeasurements& m, const Params& start) {
+  JointInput in;
+  in.measurements = &m;
+  in.plan = &c.campaign.plan;
+  in.site = c.campaign.site;
+  in.noise = ResolveNoise(c.campaign.config.noise, m);
+  in.initial = start;
+  in.initial_attitudes = InitialAttitudes(m, in.plan, start, /*gyro_north=*/false);
+  return in;
+}
+
+TEST(JointTest, SolverSummaryIsKeptAndTheRelinearizationCapIsSaid) {
+  const Case c = Make(NoiseFreeShort(1.5, 41));
+  // From zero: the nav unit's parameters (1e-4) move every turn's
+  // correction far beyond 1e-5 rad, so the turns are re-integrated.
+  const JointInput in = InputOf(c, c.measurements, Params{});
+  const JointResult r = SolveJoint(in, JointOptions{});
+  const JointSolverSummary& s = r.solver;
+  EXPECT_TRUE(s.converged) << s.brief_report;
+  EXPECT_EQ(s.termination, ceres::CONVERGENCE);
+  EXPECT_GT(s.iterations, 0);
+  // Noise-free data: the cost falls from the start by orders of magnitude.
+  EXPECT_LT(r.final_cost, 1e-6 * s.initial_cost);
+  EXPECT_GE(s.gradient_max_norm, 0.0);
+  EXPECT_THAT(s.brief_report, ::testing::HasSubstr("CONVERGENCE"));
+  EXPECT_THAT(s.full_report, ::testing::HasSubstr("Termination:"));
+  EXPECT_GE(s.relinearizations, 1);
+  EXPECT_FALSE(s.relinearization_cap_hit);
+  JointOptions no_relinearization;
+  no_relinearization.max_relinearizations = 0;
+  const JointSolverSummary capped = SolveJoint(in, no_relinearization).solver;
+  EXPECT_EQ(capped.relinearizations, 0);
+  EXPECT_TRUE(capped.relinearization_cap_hit);
+}
+
+TEST(JointTest, ASolveCeresCannotUseIsANumericalErrorNotAnInputError) {
+  const Case c = Make(NoiseFreeShort(1.5, 42));
+  RunMeasurements m = c.measurements;
+  JointInput in = InputOf(c, c.measurements, c.truth());
+  // A non-finite mean (the readers would refuse it first; here it stands
+  // for any evaluation that goes non-finite): Ceres fails at the start.
+  m.statics[0].acc_mps2[0] = std::numeric_limits<double>::quiet_NaN();
+  in.measurements = &m;
+  EXPECT_THROW(SolveJoint(in, JointOptions{}), NumericalError);
+}
+
 TEST(JointTest, NoisyCampaignChiSquareAndErrorsWithinSigma) {
   const Case c = Make(Short(12));
   const JointRun r = SolveCase(c);
   const double chi2 = 2.0 * r.result.final_cost;
   const int dof = r.result.degrees_of_freedom;
-  std::printf("chi2 %.1f dof %d relinearizations %d iterations %d\n", chi2, dof, r.result.relinearizations,
-              r.result.solver_iterations);
+  std::printf("chi2 %.1f dof %d relinearizations %d iterations %d\n", chi2, dof, r.result.solver.relinearizations,
+              r.result.solver.iterations);
   // chi-square with dof degrees of freedom: mean dof, sigma sqrt(2 dof).
   EXPECT_NEAR(chi2, dof, 4.0 * std::sqrt(2.0 * dof));
   for (int i = 0; i < kNumParams; ++i) {
