@@ -26,6 +26,7 @@ find_package(Threads REQUIRED)
 # src/: the library, one folder a layer (docs/design.md "Layers"): base,
 # model, plan, data (with io/), sim, methods, report. No Ceres problems here.
 add_library(simucal_core STATIC
+  src/base/statistics.cc
   src/model/params.cc
   src/model/frames.cc
   src/model/earth.cc

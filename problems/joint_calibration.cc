@@ -6,6 +6,7 @@
 
 #include "src/methods/closed_form.h"
 #include "src/base/error.h"
+#include "src/base/statistics.h"
 #include "src/model/sensor_model.h"
 #include "src/model/strapdown.h"
 
@@ -84,8 +85,8 @@ JointRun CalibrateHandheld(const RunMeasurements& m, const CampaignConfig& confi
     durations.push_back(m.statics[s].duration_s);
     if (m.statics[s].duration_s > m.statics[longest].duration_s) longest = s;
   }
-  std::nth_element(durations.begin(), durations.begin() + durations.size() / 2, durations.end());
-  const double sigma_mean_rate = run.noise.arw_rad_sqrt_s / std::sqrt(durations[durations.size() / 2]);
+  const double median_static_s = Median(durations);
+  const double sigma_mean_rate = run.noise.arw_rad_sqrt_s / std::sqrt(median_static_s);
   JointInput in;
   in.measurements = &m;
   in.site = site;
@@ -97,7 +98,7 @@ JointRun CalibrateHandheld(const RunMeasurements& m, const CampaignConfig& confi
                 "Earth rate %s the gyro model: the sigma of a static's mean rate (%.3g deg/h, median static "
                 "%.1f s) is %s Earth rate (%.3g deg/h)",
                 in.model_earth_rate ? "kept in" : "left out of", sigma_mean_rate * 3600.0 / kDegToRad,
-                durations[durations.size() / 2], in.model_earth_rate ? "below" : "above",
+                median_static_s, in.model_earth_rate ? "below" : "above",
                 site.EarthRate().norm() * 3600.0 / kDegToRad);
   run.notes.push_back(buf);
   // The start: nominal conversion, gyro biases from the longest static.

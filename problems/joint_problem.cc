@@ -15,6 +15,7 @@
 #include "cost_functions/turn_cost.h"
 #include "cost_functions/yaw_gauge_cost.h"
 #include "src/base/error.h"
+#include "src/base/statistics.h"
 #include "src/model/frames.h"
 #include "src/model/sensor_model.h"
 #include "cost_functions/turn_preintegration.h"
@@ -25,12 +26,6 @@ namespace {
 
 double SecondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
 }
 
 // What a campaign must add to observe a parameter, by group.

@@ -16,6 +16,7 @@
 #include "src/data/measurements.h"
 #include <cmath>
 #include "src/base/parallel.h"
+#include "src/base/statistics.h"
 #include "src/report/report.h"
 #include "src/report/run_stats.h"
 #include "src/data/segmentation.h"

@@ -10,7 +10,7 @@
 
 #include "problems/joint_study.h"
 #include "src/base/error.h"
-#include "src/report/run_stats.h"
+#include "src/base/statistics.h"
 #include "src/data/io/file_util.h"
 #include "src/model/units.h"
 #include "tools/commands.h"

@@ -11,7 +11,7 @@
 #include "problems/plan_evaluate.h"
 #include "problems/plan_require.h"
 #include "src/base/error.h"
-#include "src/report/run_stats.h"
+#include "src/base/statistics.h"
 #include "src/data/io/campaign_io.h"
 #include "src/data/io/file_util.h"
 #include "src/plan/plan_make.h"

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "src/base/error.h"
+#include "src/base/statistics.h"
 
 namespace simucal {
 
@@ -123,8 +124,7 @@ double MedianDt(const ImuLog& log) {
   if (log.t.size() < 2) return 0.0;
   std::vector<double> dt(log.t.size() - 1);
   for (size_t i = 1; i < log.t.size(); ++i) dt[i - 1] = log.t[i] - log.t[i - 1];
-  std::nth_element(dt.begin(), dt.begin() + dt.size() / 2, dt.end());
-  return dt[dt.size() / 2];
+  return Median(std::move(dt));
 }
 
 StaticMeasurement MeasureStatic(const ImuLog& log, double t_start, double t_end, double median_dt_s,

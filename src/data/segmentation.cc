@@ -8,6 +8,7 @@
 
 #include "src/model/earth.h"
 #include "src/base/error.h"
+#include "src/base/statistics.h"
 #include "src/model/frames.h"
 #include "src/data/measurements.h"
 #include "src/model/strapdown.h"
@@ -130,14 +131,6 @@ void CutWindows(const ImuLog& log, size_t b, size_t e, size_t n_win, double gap_
   }
 }
 
-// The p-quantile of v (reordered), 0 for none.
-double Percentile(std::vector<double>* v, double p) {
-  if (v->empty()) return 0.0;
-  const auto k = v->begin() + static_cast<std::ptrdiff_t>(p * static_cast<double>(v->size() - 1));
-  std::nth_element(v->begin(), k, v->end());
-  return *k;
-}
-
 // Factor that brings the change of the mean between windows a and b to the
 // noise of two nominal windows (a window mean's noise goes as 1/sqrt(n)).
 double ChangeScale(const Window& a, const Window& b, size_t n_win) {
@@ -180,7 +173,7 @@ Analysis Analyze(const ImuLog& log, const SegmentationOptions& o, const std::str
     for (size_t j = change ? 1 : 0; j < w.size(); ++j) {
       if (change ? !w[j].after_gap : w[j].samples() >= 2) buf.push_back(value(j));
     }
-    return Percentile(&buf, o.quiet_percentile);
+    return Quantile(&buf, o.quiet_percentile);
   };
   a.quiet.gyro_scatter = quiet([&](size_t j) { return w[j].gyro_scatter; }, false);
   a.quiet.acc_scatter = quiet([&](size_t j) { return w[j].acc_scatter; }, false);
@@ -197,7 +190,7 @@ Analysis Analyze(const ImuLog& log, const SegmentationOptions& o, const std::str
   // |f| at rest, for the accelerometer floor: the median over windows.
   buf.clear();
   for (const Window& x : w) buf.push_back(x.acc_rate().norm());
-  const double f_rest = Percentile(&buf, 0.5);
+  const double f_rest = Quantile(&buf, 0.5);
   const double acc_floor = o.acc_floor_rel * f_rest;
   a.thr.gyro_scatter = o.scatter_factor * a.quiet.gyro_scatter + o.rest_rate_allowance;
   a.thr.acc_scatter = o.scatter_factor * a.quiet.acc_scatter + acc_floor;
@@ -245,7 +238,7 @@ std::vector<FoundStatic> FindStatics(const ImuLog& log, const Analysis& a, const
         if (steady[j]) buf.push_back(w[j].gyro_rate()[axis]);
       }
       if (buf.empty()) return {};
-      level[axis] = Percentile(&buf, 0.5);
+      level[axis] = Quantile(&buf, 0.5);
     }
   }
 
@@ -538,10 +531,10 @@ void CheckGivenSegments(const ImuLog& log, const Segments& given, const Plan& pl
     for (int axis = 0; axis < 3; ++axis) {
       buf.clear();
       for (const Window& w : windows) buf.push_back(w.gyro_rate()[axis]);
-      gyro_level[axis] = Percentile(&buf, 0.5);
+      gyro_level[axis] = Quantile(&buf, 0.5);
       buf.clear();
       for (const Window& w : windows) buf.push_back(w.acc_rate()[axis]);
-      acc_level[axis] = Percentile(&buf, 0.5);
+      acc_level[axis] = Quantile(&buf, 0.5);
     }
     for (const Window& w : windows) {
       const double scale = std::sqrt(static_cast<double>(a.n_win) / static_cast<double>(w.samples()));

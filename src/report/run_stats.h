@@ -13,12 +13,6 @@ namespace simucal {
 
 std::array<ParamRunStats, kNumParams> RunToRunStats(const std::vector<RunReport>& runs);
 
-// Root mean square of v (0 for an empty v).
-double Rms(const std::vector<double>& v);
-
-// Upper-tail probability of a chi-square with k degrees of freedom.
-double ChiSquareUpperTail(double x, int k);
-
 std::string FormatRunToRun(const std::array<ParamRunStats, kNumParams>& stats, int runs);
 
 }  // namespace simucal

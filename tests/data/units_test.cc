@@ -8,6 +8,7 @@
 
 #include "src/base/error.h"
 #include "src/data/io/campaign_io.h"
+#include "src/base/statistics.h"
 #include "src/report/run_stats.h"
 #include "src/data/sensor_units.h"
 #include "src/sim/simulator.h"
@@ -146,7 +147,21 @@ TEST(UnitsTest, CampaignInCountsLoadsAsSi) {
   fs::remove_all(dir);
 }
 
-TEST(RunStatsTest, ChiSquareUpperTailMatchesTables) {
+TEST(StatisticsTest, MedianIsTheUpperMiddleAndQuantileTheLower) {
+  // An even count: Median takes v[n/2] (the noise and sample-interval
+  // estimates have always done so), Quantile(0.5) the rank floor((n-1)/2).
+  std::vector<double> even = {4.0, 1.0, 3.0, 2.0};
+  EXPECT_EQ(Median(even), 3.0);
+  EXPECT_EQ(Quantile(&even, 0.5), 2.0);
+  std::vector<double> odd = {5.0, 1.0, 3.0};
+  EXPECT_EQ(Median(odd), 3.0);
+  EXPECT_EQ(Quantile(&odd, 0.5), 3.0);
+  EXPECT_EQ(Quantile(&odd, 1.0), 5.0);
+  EXPECT_EQ(Median({}), 0.0);
+  EXPECT_NEAR(Rms({3.0, -4.0}), std::sqrt(12.5), 1e-15);
+}
+
+TEST(StatisticsTest, ChiSquareUpperTailMatchesTables) {
   // 95 % points of the chi-square distribution.
   EXPECT_NEAR(ChiSquareUpperTail(3.841459, 1), 0.05, 1e-6);
   EXPECT_NEAR(ChiSquareUpperTail(5.991465, 2), 0.05, 1e-6);
