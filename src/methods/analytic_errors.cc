@@ -10,6 +10,7 @@
 #include "src/base/error.h"
 #include "src/model/frames.h"
 #include "src/model/sensor_model.h"
+#include "src/model/turn_profile.h"
 
 namespace simucal {
 
@@ -361,19 +362,17 @@ TurnKernel IntegrateTurn(const Step& step, const Mat3<double>& l0, const Mat3<do
   angle += kTwoPi * std::round((std::abs(step.angle_rad) - angle) / kTwoPi);
   const Vec3<double> omega_n = s.site.EarthRate();
   const double t_total = s.turn_s;
-  // Composite 5-point Gauss-Legendre over tau = t / T.
-  static const double kNodes[5] = {-0.9061798459386640, -0.5384693101056831, 0.0, 0.5384693101056831,
-                                   0.9061798459386640};
-  static const double kWeights[5] = {0.2369268850561891, 0.4786286704993665, 0.5688888888888889,
-                                     0.4786286704993665, 0.2369268850561891};
+  // Composite 5-point Gauss-Legendre over tau = t / T, along the
+  // simulator's profile (src/model/turn_profile.h).
+  using GL = GaussLegendre5;
   constexpr int kPanels = 64;
   TurnKernel k;
   for (int panel = 0; panel < kPanels; ++panel) {
-    for (int j = 0; j < 5; ++j) {
-      const double tau = (panel + 0.5 + 0.5 * kNodes[j]) / kPanels;
-      const double dt = 0.5 * kWeights[j] / kPanels * t_total;
-      const double theta = angle * (tau - std::sin(kTwoPi * tau) / kTwoPi);
-      const double rate = angle / t_total * (1.0 - std::cos(kTwoPi * tau));
+    for (int j = 0; j < GL::kPoints; ++j) {
+      const double tau = (panel + 0.5 + 0.5 * GL::kNodes[j]) / kPanels;
+      const double dt = 0.5 * GL::kWeights[j] / kPanels * t_total;
+      const double theta = TurnProfileAngle(angle, tau);
+      const double rate = TurnProfileRate(angle, t_total, tau);
       const Mat3<double> l = ExpSO3<double>(axis * theta) * l0;
       const Vec3<double> omega_b = l.transpose() * (axis * rate + omega_n);
       const Mat3<double> kernel = ExpSO3<double>(-omega_n * (t_total * (1.0 - tau))) * l;

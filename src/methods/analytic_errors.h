@@ -29,8 +29,8 @@ struct AnalyticScene {
   Site site;
   std::vector<Mat3<double>> attitude;  // true L = C_b^n per plan step (statics)
   // Every turn lasts turn_s and follows the simulator's profile
-  // theta(tau) = A (tau - sin(2 pi tau) / (2 pi)) about its realised axis
-  // (design.md); only stage 4 uses it.
+  // (TurnProfileAngle, src/model/turn_profile.h) about its realised axis;
+  // only stage 4 uses it.
   double turn_s = 20.0;
 };
 

@@ -14,6 +14,7 @@
 #include "src/data/io/file_util.h"
 #include "src/sim/random.h"
 #include "src/model/sensor_model.h"
+#include "src/model/turn_profile.h"
 
 namespace simucal {
 
@@ -47,11 +48,6 @@ int64_t SampleCount(double seconds, double rate_hz) {
   return static_cast<int64_t>(std::llround(seconds * rate_hz));
 }
 
-// Turn profile: theta(tau) = A (tau - sin(2 pi tau) / (2 pi)), tau in [0, 1].
-double ProfileAngle(double angle, double tau) {
-  return angle * (tau - std::sin(2.0 * kPi * tau) / (2.0 * kPi));
-}
-
 // True increments over (ta, tb] inside one phase (t0, t1 its bounds).
 void IntegrateInterval(const Phase& ph, double t0, double t1, double ta, double tb,
                        const Site& site, Vec3<double>* dtheta_b, Vec3<double>* dv_b) {
@@ -66,23 +62,19 @@ void IntegrateInterval(const Phase& ph, double t0, double t1, double ta, double 
   // integral of R(theta)^T v = v C - (a x v) S + (a.v) a (dt - C), with
   // C, S the integrals of cos(theta), sin(theta) over the interval.
   const double span = t1 - t0;
-  const double th_a = ProfileAngle(ph.angle_rad, (ta - t0) / span);
-  const double th_b = ProfileAngle(ph.angle_rad, (tb - t0) / span);
-  static const double kNodes[5] = {-0.9061798459386640, -0.5384693101056831, 0.0,
-                                   0.5384693101056831, 0.9061798459386640};
-  static const double kWeights[5] = {0.2369268850561891, 0.4786286704993665,
-                                     0.5688888888888889, 0.4786286704993665,
-                                     0.2369268850561891};
+  const double th_a = TurnProfileAngle(ph.angle_rad, (ta - t0) / span);
+  const double th_b = TurnProfileAngle(ph.angle_rad, (tb - t0) / span);
+  using GL = GaussLegendre5;
   const int sub = std::max(1, static_cast<int>(std::ceil(std::abs(th_b - th_a) / 0.02)));
   const double h = dt / sub;
   double c = 0.0, s = 0.0;
   for (int j = 0; j < sub; ++j) {
     const double mid = ta + (j + 0.5) * h;
-    for (int q = 0; q < 5; ++q) {
-      const double t = mid + 0.5 * h * kNodes[q];
-      const double th = ProfileAngle(ph.angle_rad, (t - t0) / span);
-      c += 0.5 * h * kWeights[q] * std::cos(th);
-      s += 0.5 * h * kWeights[q] * std::sin(th);
+    for (int q = 0; q < GL::kPoints; ++q) {
+      const double t = mid + 0.5 * h * GL::kNodes[q];
+      const double th = TurnProfileAngle(ph.angle_rad, (t - t0) / span);
+      c += 0.5 * h * GL::kWeights[q] * std::cos(th);
+      s += 0.5 * h * GL::kWeights[q] * std::sin(th);
     }
   }
   const Vec3<double>& a = ph.axis_n;

@@ -7,8 +7,7 @@
 // programmed geographic axis turned by a smaller random rotation, by the
 // programmed angle times (1 + relative error), so the static after it is the
 // rotated static before it. Motions (turns and the moves between set-ups)
-// follow theta(tau) = A (tau - sin(2 pi tau) / (2 pi)), rate zero at both
-// ends. The unit senses omega_b = L^T (axis theta' + Omega_n) and
+// follow the profile of src/model/turn_profile.h, rate zero at both ends. The unit senses omega_b = L^T (axis theta' + Omega_n) and
 // f_b = L^T (0, g, 0); an increment is the exact integral over its sample
 // interval (closed form for the table rate, Gauss-Legendre inside the
 // interval for the rest), a rate is the increment over dt.
