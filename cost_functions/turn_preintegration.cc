@@ -6,6 +6,7 @@
 
 #include "src/model/frames.h"
 #include "src/model/sensor_model.h"
+#include "src/model/strapdown.h"
 
 namespace simucal {
 
@@ -51,7 +52,7 @@ PreintegratedTurn Preintegrate(const TurnMeasurement& turn, const Triad& gyro_at
     const Vec3<double> c = a_inv * v;  // CorrectIncrement at p0
     for (int j = 0; j < 3; ++j) g.col(j) = -a_inv.col(j) * dt;
     for (int j = 3; j < kGyroBlockSize; ++j) g.col(j) = d_a_inv[j] * v;
-    const Vec3<double> phi = k == 0 ? c : Vec3<double>(c + prev.cross(c) / 12.0);
+    const Vec3<double> phi = k == 0 ? c : ConingRotationVector(prev, c);
     body = body * ExpSO3<double>(phi);
     sum += body * RightJacobian(phi) * g;
     prev = c;

@@ -13,6 +13,17 @@
 
 namespace simucal {
 
+// The coning-corrected rotation vector of one sample, phi = d + (1/12)
+// d_prev x d, d the sample's corrected gyro increment and d_prev the one
+// before it (for the first sample of a stretch phi = d). The one copy: the
+// integrator below and the joint problem's preintegrated turns
+// (cost_functions/turn_preintegration.cc) both use it, so the closed form
+// and the joint solve integrate a turn alike.
+template <typename T>
+Vec3<T> ConingRotationVector(const Vec3<T>& d_prev, const Vec3<T>& d) {
+  return d + d_prev.cross(d) / T(12);
+}
+
 template <typename T>
 class StrapdownIntegrator {
  public:
@@ -20,8 +31,7 @@ class StrapdownIntegrator {
 
   // Advances the body factor by one corrected gyro increment (rad, in b).
   void Add(const Vec3<T>& dtheta_b, const T& dt) {
-    Vec3<T> phi = dtheta_b;
-    if (has_prev_) phi += prev_.cross(dtheta_b) / T(12);
+    const Vec3<T> phi = has_prev_ ? ConingRotationVector(prev_, dtheta_b) : dtheta_b;
     body_ = body_ * ExpSO3(phi);
     prev_ = dtheta_b;
     has_prev_ = true;
