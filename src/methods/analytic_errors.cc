@@ -120,8 +120,7 @@ void PredictStage1(const Triad& model, const RunMeasurements& m, const StaticSel
 //   d(theta) = kappa_a + kappa_b + sqrt(2) (beta_a - beta_b)/g + 2 o eps_r,
 // the variance of whose in-plane part for equal uncorrelated residuals is
 // (P9). 1/rho_m - 1/rho is kept exact: at small o the eps_r^2 part leads.
-// The angles follow exactly as in the stage: a_yx = pi/2 - theta_x'y',
-// a_zx = pi/2 - theta_x'z', a_zy from cos theta_y'z'.
+// The angles follow from theta by the stage's own AccAnglesFromPairAngles.
 Stage2Terms PredictStage2(const Triad& model, const RunMeasurements& m, const StaticSelection& sel,
                           const AnalyticScene& s, Triad* est) {
   const double g = s.site.gravity_mps2;
@@ -131,11 +130,10 @@ Stage2Terms PredictStage2(const Triad& model, const RunMeasurements& m, const St
     kappa[j] = (1.0 + model.scale[j]) / (1.0 + est->scale[j]) - 1.0;
     beta_g[j] = (model.bias[j] - est->bias[j]) / (1.0 + est->scale[j]) / g;
   }
-  const int pair_axes[3][2] = {{0, 1}, {0, 2}, {1, 2}};
   Stage2Terms terms;
-  double theta[3];
+  Vec3<double> theta;
   for (int k = 0; k < 3; ++k) {
-    const int p = pair_axes[k][0], q = pair_axes[k][1], r = 3 - p - q;
+    const int p = kPairAxes[k][0], q = kPairAxes[k][1], r = 3 - p - q;
     Require(!sel.pair[k].empty(), "stage 2 needs the three symmetric-pair statics");
     const Vec3<double> normal = axes.row(p).cross(axes.row(q)).normalized().transpose();
     for (int i : sel.pair[k]) {
@@ -155,13 +153,7 @@ Stage2Terms PredictStage2(const Triad& model, const RunMeasurements& m, const St
     }
     theta[k] = std::acos(axes.row(p).dot(axes.row(q))) + terms.in_plane_rad[k] + terms.out_of_plane_rad[k];
   }
-  const double a_yx = kPi / 2 - theta[0];
-  const double a_zx = kPi / 2 - theta[1];
-  const double sin_zy = (std::cos(theta[2]) - std::sin(a_yx) * std::sin(a_zx)) / (std::cos(a_yx) * std::cos(a_zx));
-  est->misalign.setZero();
-  est->misalign[kYX] = a_yx;
-  est->misalign[kZX] = a_zx;
-  est->misalign[kZY] = std::asin(sin_zy);
+  est->misalign = AccAnglesFromPairAngles(theta);
   return terms;
 }
 

@@ -52,7 +52,6 @@ const char* ClosedFormMethodName(ClosedFormMethod method) {
 StaticSelection SelectStatics(const RunMeasurements& data, const Plan& plan,
                               const ClosedFormOptions& options) {
   StaticSelection sel;
-  const int pair_axes[3][2] = {{0, 1}, {0, 2}, {1, 2}};
   for (size_t i = 0; i < data.statics.size(); ++i) {
     const int step = data.statics[i].step;
     if (step < 0) continue;
@@ -68,8 +67,8 @@ StaticSelection SelectStatics(const RunMeasurements& data, const Plan& plan,
       if (direct && Near(up, -e)) sel.down[p].push_back(idx), used = true;
     }
     for (int k = 0; k < 3; ++k) {
-      const Vec3<double> ep = Vec3<double>::Unit(pair_axes[k][0]);
-      const Vec3<double> eq = Vec3<double>::Unit(pair_axes[k][1]);
+      const Vec3<double> ep = Vec3<double>::Unit(kPairAxes[k][0]);
+      const Vec3<double> eq = Vec3<double>::Unit(kPairAxes[k][1]);
       if (setup && (Near(up, ep - eq) || Near(up, eq - ep))) sel.pair[k].push_back(idx), used = true;
     }
     if (options.scalar_all_statics || (used && direct)) sel.scalar.push_back(idx);
@@ -106,18 +105,17 @@ void Stage1AccBiasScale(const RunMeasurements& data, const StaticSelection& sel,
 void Stage2AccAngles(const RunMeasurements& data, const StaticSelection& sel, const Site& site,
                      Triad* acc) {
   const double g = site.gravity_mps2;
-  const int pair_axes[3][2] = {{0, 1}, {0, 2}, {1, 2}};
   // The three angles are solved together: name every missing pair.
   std::string missing;
   for (int k = 0; k < 3; ++k) {
     if (!sel.pair[k].empty()) continue;
-    missing += std::string(missing.empty() ? "" : ", ") + kAxisName[pair_axes[k][0]] + " and " +
-               kAxisName[pair_axes[k][1]];
+    missing += std::string(missing.empty() ? "" : ", ") + kAxisName[kPairAxes[k][0]] + " and " +
+               kAxisName[kPairAxes[k][1]];
   }
   if (!missing.empty()) throw InputError("plan: stage 2 needs the symmetric-pair statics of " + missing);
-  double theta[3];
+  Vec3<double> theta;
   for (int k = 0; k < 3; ++k) {
-    const int p = pair_axes[k][0], q = pair_axes[k][1], r = 3 - p - q;
+    const int p = kPairAxes[k][0], q = kPairAxes[k][1], r = 3 - p - q;
     double sum = 0.0;
     for (int i : sel.pair[k]) {
       // Stage-1-corrected readings of the three accelerometers.
@@ -133,16 +131,19 @@ void Stage2AccAngles(const RunMeasurements& data, const StaticSelection& sel, co
     }
     theta[k] = sum / static_cast<double>(sel.pair[k].size());
   }
-  // theta_x'y' = pi/2 - a_yx, theta_x'z' = pi/2 - a_zx,
-  // cos theta_y'z' = sin a_yx sin a_zx + cos a_yx cos a_zx sin a_zy.
-  const double a_yx = kPi / 2 - theta[0];
-  const double a_zx = kPi / 2 - theta[1];
-  const double s = (std::cos(theta[2]) - std::sin(a_yx) * std::sin(a_zx)) /
+  acc->misalign = AccAnglesFromPairAngles(theta);
+}
+
+Eigen::Matrix<double, 6, 1> AccAnglesFromPairAngles(const Vec3<double>& theta_rad) {
+  const double a_yx = kPi / 2 - theta_rad[0];
+  const double a_zx = kPi / 2 - theta_rad[1];
+  const double s = (std::cos(theta_rad[2]) - std::sin(a_yx) * std::sin(a_zx)) /
                    (std::cos(a_yx) * std::cos(a_zx));
-  acc->misalign.setZero();
-  acc->misalign[kYX] = a_yx;
-  acc->misalign[kZX] = a_zx;
-  acc->misalign[kZY] = std::asin(std::clamp(s, -1.0, 1.0));
+  Eigen::Matrix<double, 6, 1> angles = Eigen::Matrix<double, 6, 1>::Zero();
+  angles[kYX] = a_yx;
+  angles[kZX] = a_zx;
+  angles[kZY] = std::asin(std::clamp(s, -1.0, 1.0));
+  return angles;
 }
 
 Eigen::Matrix<double, 3, 9> GyroSensitivity(const Vec3<double>& v) {

@@ -79,11 +79,16 @@ Params ClosedFormIteration(ClosedFormMethod method, const RunMeasurements& data,
 
 // The stages, each using the ones before it (exposed for tests and for the
 // analytic error relations).
+
+// The axes of the three symmetric pairs: 0 = (x', y'), 1 = (x', z'),
+// 2 = (y', z').
+inline constexpr int kPairAxes[3][2] = {{0, 1}, {0, 2}, {1, 2}};
+
 struct StaticSelection {
   // For axis p: the statics (indices into RunMeasurements::statics) with up
   // +E_p and -E_p.
   std::vector<int> up[3], down[3];
-  // Symmetric pairs: index 0 = (x', y'), 1 = (x', z'), 2 = (y', z').
+  // Symmetric pairs: index k holds the statics of the axes kPairAxes[k].
   std::vector<int> pair[3];
   // Every static the scalar method uses.
   std::vector<int> scalar;
@@ -98,6 +103,11 @@ void Stage1AccBiasScale(const RunMeasurements& data, const StaticSelection& sel,
 // Stage 2: accelerometer angles by (P10) from stage-1-corrected readings.
 void Stage2AccAngles(const RunMeasurements& data, const StaticSelection& sel, const Site& site,
                      Triad* acc);
+// Stage 2's last step: the accelerometer angles (misalign, xy, xz, yz zero)
+// from the angles theta_k between the axes of the pairs kPairAxes[k], by
+//   theta_x'y' = pi/2 - a_yx,   theta_x'z' = pi/2 - a_zx,
+//   cos theta_y'z' = sin a_yx sin a_zx + cos a_yx cos a_zx sin a_zy.
+Eigen::Matrix<double, 6, 1> AccAnglesFromPairAngles(const Vec3<double>& theta_rad);
 // The scalar method's unknowns X = (kA_x, kA_y, kA_z, a_yx, a_zx, a_zy,
 // dw_x, dw_y, dw_z) and its row (P12) for an up direction u:
 //   h(u) = (u1^2, u2^2, u3^2, u1 u2, u1 u3, u2 u3, u1/g, u2/g, u3/g),
