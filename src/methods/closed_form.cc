@@ -299,36 +299,44 @@ RunMeasurements ApplyCalibration(const RunMeasurements& raw, const Params& c) {
 
 namespace {
 
+// Why each stage of one iteration could not run (empty: it ran).
+struct StageGaps {
+  std::string acc_bias_scale;     // stage 1, or the scalar method (all nine accelerometer parameters)
+  std::string acc_angles;         // stage 2
+  std::string gyro_bias;          // stage 3
+  std::string gyro_scale_angles;  // stage 4
+};
+
 // The stages of one iteration. A stage that throws InputError for missing
-// input leaves its parameters at zero and its message in gaps[stage] when
-// `skip` is set (0: stage 1 or the scalar method, 1: stage 2, 2: stage 3,
-// 3: stage 4); otherwise the error propagates.
+// input leaves its parameters at zero and its message in its field of
+// `gaps` when `skip` is set; otherwise the error propagates.
 Params RunStages(ClosedFormMethod method, const RunMeasurements& data, const Plan& plan, const Site& site,
-                 const ClosedFormOptions& options, int iteration, bool skip, std::array<std::string, 4>* gaps) {
+                 const ClosedFormOptions& options, int iteration, bool skip, StageGaps* gaps) {
   const StaticSelection sel = SelectStatics(data, plan, options);
   Params r;
-  auto stage = [&](int index, const std::function<void()>& run) {
+  auto stage = [&](std::string* gap, const std::function<void()>& run) {
     if (!skip) return run();
     try {
       run();
     } catch (const InputError& e) {
-      (*gaps)[index] = e.what();
+      *gap = e.what();
     }
   };
   if (method == ClosedFormMethod::kSequential) {
-    stage(0, [&] { Stage1AccBiasScale(data, sel, site, &r.acc); });
-    stage(1, [&] {
+    stage(&gaps->acc_bias_scale, [&] { Stage1AccBiasScale(data, sel, site, &r.acc); });
+    stage(&gaps->acc_angles, [&] {
       Triad acc = r.acc;
       Stage2AccAngles(data, sel, site, &acc);
       r.acc = acc;
     });
   } else {
-    stage(0, [&] { ScalarAcc(data, sel, plan, site, options.scalar_programmed, &r.acc); });
+    stage(&gaps->acc_bias_scale, [&] { ScalarAcc(data, sel, plan, site, options.scalar_programmed, &r.acc); });
   }
   const bool gyro_north = !options.programmed_azimuth;
   // Stage 3 gyrocompasses only once the data's gyro biases are corrected.
-  stage(2, [&] { Stage3GyroBias(data, sel, plan, site, r.acc, gyro_north && iteration > 1, &r.gyro); });
-  stage(3, [&] {
+  stage(&gaps->gyro_bias,
+        [&] { Stage3GyroBias(data, sel, plan, site, r.acc, gyro_north && iteration > 1, &r.gyro); });
+  stage(&gaps->gyro_scale_angles, [&] {
     Triad gyro = r.gyro;
     Stage4GyroIndirect(data, plan, site, r.acc, gyro_north, &gyro);
     r.gyro = gyro;
@@ -340,25 +348,24 @@ Params RunStages(ClosedFormMethod method, const RunMeasurements& data, const Pla
 
 Params ClosedFormIteration(ClosedFormMethod method, const RunMeasurements& data, const Plan& plan,
                            const Site& site, const ClosedFormOptions& options, int iteration) {
-  std::array<std::string, 4> gaps;
+  StageGaps gaps;
   return RunStages(method, data, plan, site, options, iteration, options.skip_stages_without_input, &gaps);
 }
 
 std::array<std::string, kNumParams> ClosedFormGaps(ClosedFormMethod method, const RunMeasurements& data,
                                                    const Plan& plan, const Site& site,
                                                    const ClosedFormOptions& options) {
-  std::array<std::string, 4> gaps;
+  StageGaps gaps;
   RunStages(method, data, plan, site, options, 1, true, &gaps);
   std::array<std::string, kNumParams> out;
   for (int i = 0; i < kNumParams; ++i) {
     const ParamInfo& p = ParamTable()[i];
-    int stage = 0;
     if (p.sensor == Sensor::kAcc) {
-      stage = (method == ClosedFormMethod::kSequential && p.field == Field::kMisalign) ? 1 : 0;
+      const bool angles = method == ClosedFormMethod::kSequential && p.field == Field::kMisalign;
+      out[i] = angles ? gaps.acc_angles : gaps.acc_bias_scale;
     } else {
-      stage = p.field == Field::kBias ? 2 : 3;
+      out[i] = p.field == Field::kBias ? gaps.gyro_bias : gaps.gyro_scale_angles;
     }
-    out[i] = gaps[stage];
   }
   return out;
 }
