@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include <Eigen/Dense>
@@ -214,7 +215,15 @@ void BoundScalarMeasured(const Triad& model, const RunMeasurements& m, const Sta
   const Mat3<double> f = SensorMatrix(model) - Mat3<double>::Identity() - e1;
   const double beta = model.bias.norm() / g;
   const double e = (e1 + f).norm() + beta;
-  CHECK_LT(e, 1.0);
+  // The truth (truth.json, or drawn from unit.yaml's magnitudes) can be
+  // that far from the nominal: data, not a programming error.
+  if (!(e < 1.0)) {
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%.3g", e);
+    throw InputError(std::string("plan: analytic relations: the accelerometer errors are too large for the "
+                                 "scalar method's bound: ||A - I|| + |b|/g = ") +
+                     buf + ", the bound needs it below 1");
+  }
   const double d_max = std::asin(e);
   const double r_max = d_max * ((e1 + e1.transpose()).norm() + beta) + d_max * d_max * e1.norm() + f.norm() +
                        0.5 * e * e;

@@ -8,8 +8,10 @@
 #include <map>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "src/base/error.h"
 #include "src/methods/analytic_errors.h"
 #include "src/methods/closed_form.h"
 #include "src/model/sensor_model.h"
@@ -284,6 +286,24 @@ TEST(AnalyticErrorsTest, RelationKindsFollowTheOptions) {
     EXPECT_EQ(s.iterations[0].relation[i], scalar) << info.name;
     EXPECT_EQ(p.iterations[1].relation[i], Relation::kNone) << info.name;
     EXPECT_EQ(s.iterations[1].relation[i], Relation::kNone) << info.name;
+  }
+}
+
+TEST(AnalyticErrorsTest, AnAccelerometerTooFarFromNominalForTheBoundIsAnInputError) {
+  // A scale factor of 1.2 puts ||A - I|| above 1, where the scalar method's
+  // second-order bound does not exist: the truth comes from the user's
+  // files, so the answer is a message, not an abort.
+  const SimulatorOptions o = NoiseFreeShort(1.0, 5000);
+  const SimulatedCampaign sim = Simulate(o);
+  const AnalyticScene scene = MakeAnalyticScene(sim.plan, sim.site, sim.runs[0].truth, o.turn_s);
+  Params truth = sim.runs[0].truth.params;
+  truth.acc.scale[0] = 1.2;
+  try {
+    PredictClosedForm(ClosedFormMethod::kScalar, truth, scene, ClosedFormOptions{});
+    FAIL() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("accelerometer errors are too large for the scalar method's "
+                                               "bound: ||A - I|| + |b|/g = 1.2"));
   }
 }
 
