@@ -69,7 +69,7 @@ TrialOutcome RunTrial(const AccuracyStudyOptions& options, double roughness_deg,
       p.composed.assign(2, out.truth);
     }
     TrialOutcome::PerMethod pm;
-    const Params composed[2] = {r.iterations[0], Compose(r.iterations[0], r.iterations[1])};
+    const std::vector<Params> composed = ComposeIterations(r.iterations);
     for (int k = 0; k < 2; ++k) {
       pm.simulated_error[k] = Difference(composed[k], out.truth);
       pm.predicted_error[k] = Difference(p.composed[k], out.truth);

@@ -61,11 +61,7 @@ Outcome RunMethod(ClosedFormMethod method, const ClosedFormOptions& options, dou
   out.campaigns = &Campaigns(roughness_deg);
   for (const Campaign& c : *out.campaigns) {
     const ClosedFormResult r = CalibrateClosedForm(method, c.measurements, c.sim.plan, c.sim.site, options);
-    std::vector<Params> composed;
-    for (size_t k = 0; k < r.iterations.size(); ++k) {
-      composed.push_back(k == 0 ? r.iterations[0] : Compose(composed.back(), r.iterations[k]));
-    }
-    out.simulated.push_back(composed);
+    out.simulated.push_back(ComposeIterations(r.iterations));
     out.prediction.push_back(PredictClosedForm(method, c.truth(), c.scene, options));
     out.predicted.push_back(out.prediction.back().composed);
   }
