@@ -13,7 +13,6 @@
 #include "cost_functions/rotation.h"
 #include "cost_functions/static_cost.h"
 #include "cost_functions/turn_cost.h"
-#include "cost_functions/yaw_gauge_cost.h"
 #include "src/base/error.h"
 #include "src/base/statistics.h"
 #include "src/model/frames.h"
@@ -241,7 +240,7 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
       const double prior_sigma = std::max(in.turntable_accuracy_deg * kDegToRad, opt.floor_prior_rad);
       const Vec3<double> omega_n = in.model_earth_rate ? in.site.EarthRate() : Vec3<double>::Zero();
       if (!in.model_earth_rate && !m.statics.empty()) {
-        problem->AddResidualBlock(YawGaugeCost::Create(in.initial_attitudes[0], 1e-3), nullptr, b.quat[0]);
+        problem->AddResidualBlock(CreateYawGauge(in.initial_attitudes[0], 1e-3), nullptr, b.quat[0]);
         stats.residuals += 1;
       }
       for (size_t s = 0; s < m.statics.size(); ++s) {
@@ -263,7 +262,7 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
         problem->SetManifold(b.quat[s], kQuaternion);
         if (in.plan != nullptr && st.step >= 0 && in.plan->IsSetUp(st.step)) {
           ids[3].push_back(problem->AddResidualBlock(
-              AttitudePriorCost::Create(in.plan->steps[st.step].Attitude(), prior_sigma), nullptr, b.quat[s]));
+              CreateTablePrior(in.plan->steps[st.step].Attitude(), prior_sigma), nullptr, b.quat[s]));
           stats.residuals += 3;
         }
       }

@@ -81,8 +81,10 @@ TEST(JointFunctorTest, JacobiansAgreeWithNumericDifferentiation) {
     ExpectJacobiansMatch(StaticGyroCost::Create(Vec3<double>(4e-5, 6e-5, 1e-6), Vec3<double>::Constant(1e-7),
                                                 Vec3<double>(4e-5, 6e-5, 0)),
                          {gyro, gyro + kBiasBlockSize, q1}, {false, false, true});
-    ExpectJacobiansMatch(AttitudePriorCost::Create(l1 * ExpSO3<double>(Vec3<double>(0.01, 0.02, -0.01)), 0.02),
+    ExpectJacobiansMatch(CreateTablePrior(l1 * ExpSO3<double>(Vec3<double>(0.01, 0.02, -0.01)), 0.02),
                          {q1}, {true});
+    ExpectJacobiansMatch(CreateYawGauge(l1 * ExpSO3<double>(Vec3<double>(-0.02, 0.01, 0.03)), 1e-3), {q1},
+                         {true});
     // A turn preintegrated at a point other than gyro.
     TurnMeasurement turn;
     for (int k = 0; k < 100; ++k) {
