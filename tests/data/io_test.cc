@@ -847,7 +847,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCsv{"DuplicateStep", "step,t_start,t_end\nA,1,2\nB,3,4\nA,5,6\n", 4,
                "duplicate step 'A' (first on line 2)"},
         BadCsv{"WrongFieldCount", "step,t_start,t_end\nA,1\n", 2,
-               "expected 3 fields as in the header, found 2"}),
+               "expected 3 fields as in the header (line 1), found 2 (truncated line?)"}),
     [](const auto& info) { return std::string(info.param.name); });
 
 TEST_F(IoTest, CheckSegmentsAgainstPlan) {

@@ -235,6 +235,16 @@ void SplitCsvLine(std::string_view line, std::vector<std::string_view>* fields) 
   }
 }
 
+void SplitCsvRow(std::string_view line, size_t num_fields, const std::string& path, int line_number,
+                 int header_line, std::vector<std::string_view>* fields) {
+  SplitCsvLine(line, fields);
+  if (fields->size() == num_fields) return;
+  throw InputError(path, line_number,
+                   "expected " + std::to_string(num_fields) + " fields as in the header (line " +
+                       std::to_string(header_line) + "), found " + std::to_string(fields->size()) +
+                       (fields->size() < num_fields ? " (truncated line?)" : ""));
+}
+
 CsvLines::CsvLines(std::string_view text, bool skip_bom) : text_(text) {
   if (skip_bom && text_.substr(0, 3) == "\xEF\xBB\xBF") pos_ = 3;
 }
@@ -342,20 +352,25 @@ bool CsvLines::Next(std::string_view* line) {
   return false;
 }
 
-void AppendFixed(std::string* out, double v, int decimals) {
+namespace {
+
+// to_chars into out; 512 bytes hold any double in fixed notation (1e308
+// has 309 digits) with the decimals the writers ask for.
+void AppendChars(std::string* out, double v, std::chars_format format, int precision) {
   char buf[512];
-  const std::to_chars_result r =
-      std::to_chars(buf, buf + sizeof(buf), v, std::chars_format::fixed, decimals);
+  const std::to_chars_result r = std::to_chars(buf, buf + sizeof(buf), v, format, precision);
   CHECK(r.ec == std::errc()) << "cannot format " << v;
   out->append(buf, r.ptr);
 }
 
+}  // namespace
+
+void AppendFixed(std::string* out, double v, int decimals) {
+  AppendChars(out, v, std::chars_format::fixed, decimals);
+}
+
 void AppendGeneral(std::string* out, double v, int significant_digits) {
-  char buf[64];
-  const std::to_chars_result r =
-      std::to_chars(buf, buf + sizeof(buf), v, std::chars_format::general, significant_digits);
-  CHECK(r.ec == std::errc()) << "cannot format " << v;
-  out->append(buf, r.ptr);
+  AppendChars(out, v, std::chars_format::general, significant_digits);
 }
 
 std::string FormatShortest(double v) {

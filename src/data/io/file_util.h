@@ -56,6 +56,11 @@ std::string_view TrimBlanks(std::string_view s);
 // Splits a CSV line at commas into fields without their blanks.
 void SplitCsvLine(std::string_view line, std::vector<std::string_view>* fields);
 
+// SplitCsvLine of a data row (line_number of path) that must have the
+// header's (header_line's) num_fields fields; throws InputError otherwise.
+void SplitCsvRow(std::string_view line, size_t num_fields, const std::string& path, int line_number,
+                 int header_line, std::vector<std::string_view>* fields);
+
 // Iterates the lines of a CSV text: a UTF-8 byte-order mark, line ends
 // "\n" or "\r\n", blank lines and comment lines (first non-blank '#') are
 // skipped.

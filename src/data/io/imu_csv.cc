@@ -99,14 +99,7 @@ ImuLog ReadImuCsv(const std::string& path, OutputKind kind) {
   ReserveLarge(&log.line, estimate);
   while (lines.Next(&line)) {
     const int n = lines.line_number();
-    SplitCsvLine(line, &fields);
-    if (fields.size() != num_fields) {
-      throw InputError(path, n,
-                       "expected " + std::to_string(num_fields) + " fields as in the header (line " +
-                           std::to_string(header_line) + "), found " +
-                           std::to_string(fields.size()) +
-                           (fields.size() < num_fields ? " (truncated line?)" : ""));
-    }
+    SplitCsvRow(line, num_fields, path, n, header_line, &fields);
     double row[kNumColumns];
     for (size_t c = 0; c < num_fields; ++c) {
       const int k = slot[c];

@@ -51,12 +51,7 @@ Segments ReadSegmentsCsv(const std::string& path) {
   std::map<std::string, int> first_line;  // step -> line of its row
   while (lines.Next(&line)) {
     const int n = lines.line_number();
-    SplitCsvLine(line, &fields);
-    if (fields.size() != num_fields) {
-      throw InputError(path, n,
-                       "expected " + std::to_string(num_fields) + " fields as in the header, found " +
-                           std::to_string(fields.size()));
-    }
+    SplitCsvRow(line, num_fields, path, n, header_line, &fields);
     Segment s;
     s.step = std::string(fields[index[0]]);
     s.line = n;
