@@ -58,6 +58,65 @@ target_include_directories(simucal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(simucal_core PUBLIC Eigen3::Eigen glog::glog Threads::Threads
   PRIVATE yaml-cpp nlohmann_json::nlohmann_json ZLIB::ZLIB)
 
+# ROS bags (docs/formats.md "ROS bags"), a library of its own so that only
+# the command line and its tests link ROS. ROS 1: Debian's rosbag_storage
+# (librosbag-storage-dev) and sensor_msgs (libsensor-msgs-dev). Their CMake
+# configs are catkin's and pull pluginlib's ament packaging (and a Python
+# with ament_package) into our configure, so the headers and libraries are
+# found directly. rosbag/bag.h includes pluginlib, class_loader, rcpputils,
+# rcutils and ament_index_cpp, installed by Debian under include/<name>/.
+# ROS 2: sqlite3 (libsqlite3-dev); CDR is decoded here. Required:
+# scripts/setup installs them.
+set(_simucal_ros_hint "ROS bag support needs librosbag-storage-dev, libsensor-msgs-dev and libsqlite3-dev (scripts/setup installs them)")
+find_package(SQLite3)
+find_path(ROSBAG_INCLUDE_DIR rosbag/bag.h)
+find_path(SENSOR_MSGS_INCLUDE_DIR sensor_msgs/Imu.h)
+set(_simucal_ros_include_vars ROSBAG_INCLUDE_DIR SENSOR_MSGS_INCLUDE_DIR)
+foreach(_pkg_header pluginlib:pluginlib/class_loader.hpp class_loader:class_loader/class_loader.hpp
+        rcpputils:rcpputils/shared_library.hpp rcutils:rcutils/types.h
+        ament_index_cpp:ament_index_cpp/get_package_prefix.hpp)
+  string(REPLACE ":" ";" _pair ${_pkg_header})
+  list(GET _pair 0 _pkg)
+  list(GET _pair 1 _header)
+  string(TOUPPER ${_pkg} _var)
+  find_path(${_var}_INCLUDE_DIR ${_header} PATH_SUFFIXES ${_pkg})
+  list(APPEND _simucal_ros_include_vars ${_var}_INCLUDE_DIR)
+endforeach()
+set(_simucal_ros_library_vars)
+foreach(_lib rosbag_storage roscpp_serialization rostime cpp_common)
+  string(TOUPPER ${_lib} _var)
+  find_library(${_var}_LIBRARY ${_lib})
+  list(APPEND _simucal_ros_library_vars ${_var}_LIBRARY)
+endforeach()
+foreach(_var ${_simucal_ros_include_vars} ${_simucal_ros_library_vars})
+  if(NOT ${_var})
+    message(FATAL_ERROR "${_simucal_ros_hint}: ${_var} not found")
+  endif()
+endforeach()
+if(NOT SQLite3_FOUND)
+  message(FATAL_ERROR "${_simucal_ros_hint}: sqlite3 not found")
+endif()
+set(_simucal_ros_includes)
+foreach(_var ${_simucal_ros_include_vars})
+  list(APPEND _simucal_ros_includes ${${_var}})
+endforeach()
+list(REMOVE_DUPLICATES _simucal_ros_includes)
+set(_simucal_ros_libraries)
+foreach(_var ${_simucal_ros_library_vars})
+  list(APPEND _simucal_ros_libraries ${${_var}})
+endforeach()
+
+add_library(simucal_bags STATIC
+  src/data/io/imu_bag.cc
+  src/data/io/cdr_imu.cc
+  src/data/io/ros1_bag.cc
+  src/data/io/ros2_bag.cc
+  src/data/io/bag_campaign.cc
+)
+target_link_libraries(simucal_bags PUBLIC simucal_core PRIVATE yaml-cpp SQLite::SQLite3 ${_simucal_ros_libraries})
+# ROS headers are not ours: system includes, so their warnings stay theirs.
+target_include_directories(simucal_bags SYSTEM PRIVATE ${_simucal_ros_includes})
+
 # cost_functions/: one autodiff functor per measurement type (headers) and
 # the preintegration of a turn they consume.
 add_library(simucal_cost_functions STATIC
@@ -83,6 +142,7 @@ add_executable(simucal
   tools/calibrate_cmd.cc
   tools/segment_cmd.cc
   tools/import_cmd.cc
+  tools/import_bag_cmd.cc
   tools/apply_cmd.cc
   tools/summarize_cmd.cc
   tools/report_cmd.cc
@@ -93,7 +153,7 @@ add_executable(simucal
   tools/common_flags.cc
   tools/plan_cmd.cc
 )
-target_link_libraries(simucal PRIVATE simucal_problems simucal_core gflags glog::glog)
+target_link_libraries(simucal PRIVATE simucal_problems simucal_bags simucal_core gflags glog::glog)
 # simucal report runs this script (matplotlib) on the folder it writes.
 target_compile_definitions(simucal PRIVATE
   SIMUCAL_REPORT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/tools/report/simucal_report.py")

@@ -43,6 +43,7 @@ struct CampaignCalibration {
 CampaignCalibration CalibrateCampaign(const std::string& method);
 int RunSegment();
 int RunImportImuTk();
+int RunImportBag();
 int RunApply();
 int RunSummarize();
 int RunPlanEvaluate();

@@ -43,6 +43,9 @@ const std::vector<Command>& Commands() {
        "summarize_cmd.cc", {"out"}, &RunSummarize},
       {"import-imutk", "write a campaign (handheld session) from imu_tk's accelerometer and gyro files",
        "import_cmd.cc", {"out", "latitude_deg", "gravity_mps2"}, &RunImportImuTk},
+      {"import-bag",
+       "write a campaign (one run) from the sensor_msgs/Imu messages of a ROS 1 .bag or ROS 2 .db3 bag",
+       "import_bag_cmd.cc", {"out", "plan", "latitude_deg", "gravity_mps2", "height_m"}, &RunImportBag},
       {"consistency",
        "Monte Carlo of simulated campaigns: joint sigmas against the spread of its errors (NEES), "
        "joint against closed-form RMS errors, convergence of the closed-form iterations",
