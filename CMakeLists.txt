@@ -37,6 +37,7 @@ add_library(simucal_core STATIC
   src/data/sensor_units.cc
   src/data/unit_spec.cc
   src/data/io/campaign_dir.cc
+  src/data/io/campaign_folder.cc
   src/data/io/campaign_yaml.cc
   src/data/io/file_util.cc
   src/data/io/imu_cache.cc

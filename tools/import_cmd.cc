@@ -47,19 +47,12 @@ int RunImportImuTk() {
   c.nominal = n;
   c.runs = {"run01"};
   c.simulation["imported_from"] = "imu_tk: " + FLAGS_acc + " + " + FLAGS_gyro;
-  // Build beside the target and rename: no partial campaign on failure.
-  const fs::path target(FLAGS_out);
-  const fs::path tmp = fs::path(FLAGS_out + ".partial");
-  fs::remove_all(tmp);
-  try {
-    fs::create_directories(tmp / "run01");
-    WriteCampaignYaml(c, (tmp / "campaign.yaml").string());
-    WriteImuCsv(log, (tmp / "run01" / "imu.csv").string());
-    fs::rename(tmp, target);
-  } catch (...) {
-    fs::remove_all(tmp);
-    throw;
-  }
+  // Built beside the target and renamed: no partial campaign on failure.
+  WriteCampaignFolder(FLAGS_out, [&](const std::string& tmp) {
+    fs::create_directories(fs::path(tmp) / "run01");
+    WriteCampaignYaml(c, (fs::path(tmp) / "campaign.yaml").string());
+    WriteImuCsv(log, (fs::path(tmp) / "run01" / "imu.csv").string());
+  });
   std::printf("wrote %s: a handheld session (no plan.yaml), %zu samples over %.1f s, raw counts with nominal "
               "conversions\n",
               FLAGS_out.c_str(), log.size(), log.t.back() - log.t.front());

@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <system_error>
-#include <unistd.h>
 
 #include <glog/logging.h>
 
@@ -421,45 +419,17 @@ Truth SimulatedCampaign::MakeTruth() const {
 }
 
 void WriteSimulatedCampaign(const SimulatedCampaign& c, const std::string& dir, bool gzip) {
-  const fs::path target(dir);
-  if (fs::exists(target / "campaign.yaml")) {
-    throw InputError(dir, 0, "already holds a campaign (campaign.yaml); choose another --out");
-  }
-  if (fs::exists(target) && !fs::is_directory(target)) {
-    throw InputError(dir, 0, "exists and is not a folder");
-  }
-  const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  std::error_code ec;
-  fs::create_directories(parent, ec);
-  if (ec) throw InputError(parent.string(), 0, "cannot create folder: " + ec.message());
-  const fs::path tmp = parent / (target.filename().string() + ".partial." + std::to_string(getpid()));
-  fs::remove_all(tmp, ec);
-  try {
-    fs::create_directories(tmp);
-    WriteCampaignYaml(c.config, (tmp / "campaign.yaml").string());
-    WritePlanYaml(c.plan, (tmp / "plan.yaml").string());
+  WriteCampaignFolder(dir, [&](const std::string& tmp) {
+    WriteCampaignYaml(c.config, JoinPath(tmp, "campaign.yaml"));
+    WritePlanYaml(c.plan, JoinPath(tmp, "plan.yaml"));
     for (const SimulatedRun& r : c.runs) {
-      fs::create_directories(tmp / r.name);
-      WriteImuCsv(r.log, (tmp / r.name / (gzip ? "imu.csv.gz" : "imu.csv")).string());
-      WriteSegmentsCsv(r.segments, (tmp / r.name / "segments.csv").string());
+      const std::string run_dir = JoinPath(tmp, r.name);
+      fs::create_directories(run_dir);
+      WriteImuCsv(r.log, JoinPath(run_dir, gzip ? "imu.csv.gz" : "imu.csv"));
+      WriteSegmentsCsv(r.segments, JoinPath(run_dir, "segments.csv"));
     }
-    WriteTruthJson(c.MakeTruth(), (tmp / "truth.json").string());
-    if (fs::exists(target)) {
-      // An existing empty (or campaign-free) folder: move the files in.
-      for (const auto& entry : fs::directory_iterator(tmp)) {
-        fs::rename(entry.path(), target / entry.path().filename());
-      }
-      fs::remove_all(tmp);
-    } else {
-      fs::rename(tmp, target);
-    }
-  } catch (const fs::filesystem_error& e) {
-    fs::remove_all(tmp, ec);
-    throw InputError(dir, 0, std::string("cannot write the campaign: ") + e.what());
-  } catch (...) {
-    fs::remove_all(tmp, ec);
-    throw;
-  }
+    WriteTruthJson(c.MakeTruth(), JoinPath(tmp, "truth.json"));
+  });
 }
 
 }  // namespace simucal

@@ -158,6 +158,14 @@ TEST_F(ImportBagTest, AHandheldSessionNeedsGravityOrLatitude) {
   EXPECT_EQ(again.code, 2);
   EXPECT_THAT(again.out, HasSubstr("already holds a campaign"));
   EXPECT_EQ(LoadCampaign((dir / "c").string()).config.gravity_mps2, 9.8155);
+  // A folder without a campaign gets the files, unless one is there already.
+  fs::create_directories(dir / "d" / "run01");
+  const Result clash = RunSimucal("import-bag --bag " + bag + " --topic /imu --gravity_mps2 9.8 --out " +
+                                  (dir / "d").string());
+  EXPECT_EQ(clash.code, 2);
+  EXPECT_THAT(clash.out, HasSubstr("already holds run01; choose another --out"));
+  EXPECT_FALSE(fs::exists(dir / "d" / "campaign.yaml"));
+  EXPECT_TRUE(fs::is_empty(dir / "d" / "run01"));
 }
 
 TEST_F(ImportBagTest, AMissingTopicOrAnotherTypeListsTheTopicsThereAre) {

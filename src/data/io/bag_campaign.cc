@@ -1,8 +1,6 @@
 // simucal import-bag's campaign (src/data/io/bag_campaign.h).
 #include "src/data/io/bag_campaign.h"
 
-#include <unistd.h>
-
 #include <cinttypes>
 #include <cstdio>
 #include <filesystem>
@@ -51,13 +49,6 @@ int64_t BagTimeOrigin(const BagImu& bag) {
 
 void WriteBagCampaign(const BagImu& bag, CampaignConfig config, const std::string& plan_path,
                       const std::string& dir) {
-  const fs::path target(dir);
-  if (fs::exists(target / "campaign.yaml")) {
-    throw InputError(dir, 0, "already holds a campaign (campaign.yaml); choose another --out");
-  }
-  if (fs::exists(target) && !(fs::is_directory(target) && fs::is_empty(target))) {
-    throw InputError(dir, 0, "exists and is not an empty folder; choose another --out");
-  }
   if (!plan_path.empty()) {
     ReadPlanYaml(plan_path);  // validated before anything is written
     if (!config.latitude_deg) {
@@ -77,27 +68,13 @@ void WriteBagCampaign(const BagImu& bag, CampaignConfig config, const std::strin
   config.simulation["time_origin_s"] = std::to_string(origin / kNsPerS);
   config.simulation["time_source"] = "header.stamp; t = stamp - time_origin_s";
 
-  const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  std::error_code ec;
-  fs::create_directories(parent, ec);
-  if (ec) throw InputError(parent.string(), 0, "cannot create folder: " + ec.message());
-  const fs::path tmp = parent / (target.filename().string() + ".partial." + std::to_string(getpid()));
-  fs::remove_all(tmp, ec);
-  try {
-    fs::create_directories(tmp / "run01");
-    WriteCampaignYaml(config, (tmp / "campaign.yaml").string());
-    if (!plan_path.empty()) fs::copy_file(plan_path, tmp / "plan.yaml");
-    WriteFileAtomic((tmp / "run01" / "imu.csv").string(), ImuCsvText(bag, origin));
-    LoadCampaign(tmp.string());  // what calibrate will read: fail here, not there
-    if (fs::exists(target)) fs::remove(target);  // an empty folder
-    fs::rename(tmp, target);
-  } catch (const fs::filesystem_error& e) {
-    fs::remove_all(tmp, ec);
-    throw InputError(dir, 0, std::string("cannot write the campaign: ") + e.what());
-  } catch (...) {
-    fs::remove_all(tmp, ec);
-    throw;
-  }
+  WriteCampaignFolder(dir, [&](const std::string& tmp) {
+    fs::create_directories(fs::path(tmp) / "run01");
+    WriteCampaignYaml(config, JoinPath(tmp, "campaign.yaml"));
+    if (!plan_path.empty()) fs::copy_file(plan_path, JoinPath(tmp, "plan.yaml"));
+    WriteFileAtomic(JoinPath(tmp, "run01/imu.csv"), ImuCsvText(bag, origin));
+    LoadCampaign(tmp);  // what calibrate will read: fail here, not there
+  });
 }
 
 }  // namespace simucal

@@ -18,10 +18,9 @@ int64_t BagTimeOrigin(const BagImu& bag);
 // dir/run01/imu.csv (t the header stamp minus BagTimeOrigin, exact to the
 // nanosecond; values the shortest text that reads back as the message's
 // doubles) and, when plan_path is not empty, a copy of plan.yaml (read and
-// validated first; a plan needs config.latitude_deg). The campaign is built
-// in a sibling temporary folder, loaded back with LoadCampaign and then
-// renamed to dir: on any failure nothing is left. dir must not exist or be
-// an empty folder. bag's stamps must ascend (CheckBagStamps).
+// validated first; a plan needs config.latitude_deg). Written by
+// WriteCampaignFolder after LoadCampaign has read it back: on any failure
+// nothing is left. bag's stamps must ascend (CheckBagStamps).
 void WriteBagCampaign(const BagImu& bag, CampaignConfig config, const std::string& plan_path,
                       const std::string& dir);
 

@@ -4,6 +4,7 @@
 // failure never leaves a partial file.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -79,5 +80,13 @@ struct LoadOptions {
 // (e.g. a cache it could not write); may be null.
 Campaign LoadCampaign(const std::string& dir, const LoadOptions& options = {},
                       std::vector<std::string>* warnings = nullptr);
+
+// Writes a campaign folder whole or not at all: fill(tmp) writes the files
+// into a fresh sibling folder DIR.partial.PID, whose entries then become
+// dir (a rename; an existing folder gets them moved in). Refused, before
+// anything is written, when dir holds a campaign.yaml or is a file, and
+// before anything is moved when dir holds an entry of the same name. On
+// any failure the temporary folder is removed.
+void WriteCampaignFolder(const std::string& dir, const std::function<void(const std::string& tmp)>& fill);
 
 }  // namespace simucal
