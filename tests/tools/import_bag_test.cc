@@ -97,7 +97,8 @@ TEST_F(ImportBagTest, Ros1AndRos2BagsCalibrateExactlyAsTheirCsv) {
   const fs::path dir = TempDir("same");
   const std::string csv = Sim("run01/imu.csv");
   // Stamps 1.7e9 s on: t must keep every digit of the CSV's.
-  ASSERT_EQ(WriteBag("--format ros1 --csv " + csv + " --out " + (dir / "r1.bag").string()).code, 0);
+  // The ROS 1 bag's chunks lz4-compressed (the error cases' are plain).
+  ASSERT_EQ(WriteBag("--format ros1 --compression lz4 --csv " + csv + " --out " + (dir / "r1.bag").string()).code, 0);
   ASSERT_EQ(WriteBag("--format ros2 --metadata --csv " + csv + " --out " + (dir / "r2").string()).code, 0);
   ASSERT_EQ(WriteBag("--format ros2 --cdr be --csv " + csv + " --out " + (dir / "be.db3").string()).code, 0);
   ASSERT_EQ(WriteBag("--format ros2 --cdr xcdr2 --csv " + csv + " --out " + (dir / "x2.db3").string()).code, 0);
@@ -215,6 +216,16 @@ TEST_F(ImportBagTest, McapAndOtherFilesAreRefusedClearly) {
       << "rosbag2_bagfile_information:\n  storage_identifier: mcap\n  relative_file_paths: [bag_0.mcap]\n";
   EXPECT_THAT(ImportFails("--bag " + (dir / "bag").string() + site, dir / "c"),
               HasSubstr("metadata.yaml: an MCAP bag: not read"));
+  // Compressed ROS 2 bags: by their metadata, or by zstd's magic.
+  fs::create_directories(dir / "zbag");
+  std::ofstream(dir / "zbag" / "metadata.yaml")
+      << "rosbag2_bagfile_information:\n  storage_identifier: sqlite3\n  relative_file_paths: [bag_0.db3.zstd]\n"
+         "  compression_format: zstd\n  compression_mode: FILE\n";
+  EXPECT_THAT(ImportFails("--bag " + (dir / "zbag").string() + site, dir / "c"),
+              HasSubstr("a compressed ROS 2 bag (zstd, mode FILE): not read"));
+  std::ofstream(dir / "zbag" / "bag_0.db3.zstd", std::ios::binary) << "\x28\xb5\x2f\xfd" << std::string(16, '\0');
+  EXPECT_THAT(ImportFails("--bag " + (dir / "zbag" / "bag_0.db3.zstd").string() + site, dir / "c"),
+              HasSubstr("zstd-compressed"));
   std::ofstream(dir / "x.csv") << "t,gx,gy,gz,ax,ay,az\n";
   EXPECT_THAT(ImportFails("--bag " + (dir / "x.csv").string() + site, dir / "c"),
               HasSubstr("not a ROS bag: a ROS 1 bag starts with '#ROSBAG V2.0'"));

@@ -13,7 +13,7 @@ jitter. --reorder K / --duplicate K spoil the stamps of messages K and K+1
 (1-based), receive times untouched.
 
 usage: write_bag.py --csv imu.csv --out FILE|DIR --format ros1|ros2
-       [--topic /imu] [--offset_s 1700000000] [--cdr le|be|xcdr2]
+       [--topic /imu] [--offset_s 1700000000] [--cdr le|be|xcdr2] [--compression lz4]
        [--metadata] [--reorder K] [--duplicate K]
 """
 import argparse
@@ -73,7 +73,7 @@ def write_ros1(args, msgs):
     def time(ns):
         return genpy.Time(ns // NS, ns % NS)
 
-    with rosbag.Bag(args.out, "w") as bag:
+    with rosbag.Bag(args.out, "w", compression=args.compression) as bag:
         for i, (stamp, receive, v) in enumerate(msgs):
             m = Imu()
             m.header.seq = i
@@ -169,6 +169,7 @@ def main():
     p.add_argument("--topic", default="/imu")
     p.add_argument("--offset_s", type=int, default=1700000000)
     p.add_argument("--cdr", choices=["le", "be", "xcdr2"], default="le")
+    p.add_argument("--compression", choices=["none", "bz2", "lz4"], default="none", help="ROS 1 chunks")
     p.add_argument("--metadata", action="store_true", help="ROS 2: a bag folder with metadata.yaml")
     p.add_argument("--reorder", type=int, default=0)
     p.add_argument("--duplicate", type=int, default=0)

@@ -45,7 +45,15 @@ BagKind KindOfFile(const std::string& path) {
 struct Ros2Metadata {
   std::string storage;             // sqlite3, mcap
   std::vector<std::string> files;  // relative to the folder
+  std::string compression;         // empty, or the format and mode
 };
+
+void RefuseCompressed(const std::string& metadata_path, const Ros2Metadata& m) {
+  if (m.compression.empty()) return;
+  throw InputError(metadata_path, 0,
+                   "a compressed ROS 2 bag (" + m.compression +
+                       "): not read; for mode FILE decompress each file with zstd -d and give the .db3");
+}
 
 Ros2Metadata ReadRos2Metadata(const std::string& path) {
   Ros2Metadata m;
@@ -60,11 +68,7 @@ Ros2Metadata ReadRos2Metadata(const std::string& path) {
     const std::string compression =
         info["compression_format"] ? info["compression_format"].as<std::string>() : std::string();
     const std::string mode = info["compression_mode"] ? info["compression_mode"].as<std::string>() : std::string();
-    if (!compression.empty() || (!mode.empty() && mode != "NONE")) {
-      throw InputError(path, 0,
-                       "a compressed ROS 2 bag (" + compression + ", mode " + mode +
-                           "): not read; for mode FILE decompress each file with zstd -d and give the .db3");
-    }
+    if (!compression.empty() || (!mode.empty() && mode != "NONE")) m.compression = compression + ", mode " + mode;
   } catch (const YAML::Exception& e) {
     throw InputError(path, e.mark.line + 1, std::string("cannot read the ROS 2 bag's metadata: ") + e.msg);
   }
@@ -78,6 +82,7 @@ std::vector<std::string> Ros2FilesOfFolder(const std::string& dir) {
   if (fs::exists(metadata)) {
     const Ros2Metadata m = ReadRos2Metadata(metadata.string());
     if (m.storage == "mcap") RefuseMcap(metadata.string());
+    RefuseCompressed(metadata.string(), m);
     if (!m.storage.empty() && m.storage != "sqlite3") {
       throw InputError(metadata.string(), 0, "storage '" + m.storage + "': only sqlite3 is read");
     }
@@ -107,6 +112,7 @@ std::vector<std::string> Ros2FilesOf(const std::string& file) {
   if (fs::exists(metadata)) {
     const Ros2Metadata m = ReadRos2Metadata(metadata.string());
     if (std::find(m.files.begin(), m.files.end(), p.filename().string()) != m.files.end()) {
+      RefuseCompressed(metadata.string(), m);
       std::vector<std::string> files;
       for (const std::string& f : m.files) files.push_back((p.parent_path() / f).string());
       return files;
