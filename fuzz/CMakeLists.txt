@@ -48,6 +48,7 @@ add_link_options(${sanitize})
 # Not campaign_dir.cc: LoadCampaign only combines these readers.
 add_library(simucal_readers STATIC
   ${SIMUCAL_ROOT}/src/data/io/campaign_yaml.cc
+  ${SIMUCAL_ROOT}/src/data/io/cdr_imu.cc
   ${SIMUCAL_ROOT}/src/data/io/file_util.cc
   ${SIMUCAL_ROOT}/src/data/io/imu_csv.cc
   ${SIMUCAL_ROOT}/src/data/io/segments_csv.cc
@@ -65,7 +66,7 @@ target_link_libraries(simucal_readers PUBLIC Eigen3::Eigen glog::glog
   PRIVATE yaml-cpp nlohmann_json::nlohmann_json ZLIB::ZLIB)
 
 enable_testing()
-set(SIMUCAL_FUZZ_TARGETS imu_csv segments_csv campaign_yaml plan_yaml truth_json)
+set(SIMUCAL_FUZZ_TARGETS imu_csv segments_csv campaign_yaml plan_yaml truth_json cdr_imu)
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
 foreach(name IN LISTS SIMUCAL_FUZZ_TARGETS)
   set(target ${name}_fuzz)

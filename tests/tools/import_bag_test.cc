@@ -108,7 +108,7 @@ TEST_F(ImportBagTest, Ros1AndRos2BagsCalibrateExactlyAsTheirCsv) {
                                 (dir / (std::string("c_") + bag)).string() + site);
     ASSERT_EQ(r.code, 0) << bag << ": " << r.out;
     EXPECT_THAT(r.out, HasSubstr("topic /imu")) << bag;
-    EXPECT_THAT(r.out, HasSubstr("frame_id 'imu_link'")) << bag;
+    EXPECT_THAT(r.out, HasSubstr("frame_id 'imu_0'")) << bag;
     EXPECT_THAT(r.out, HasSubstr("(10 Hz), 0 gap(s)")) << bag;
     // write_bag.py: received 2 ms after the stamp plus up to 0.12 ms.
     EXPECT_THAT(r.out, HasSubstr("0.002 .. 0.00212 s")) << bag;

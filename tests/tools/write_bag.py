@@ -78,7 +78,7 @@ def write_ros1(args, msgs):
             m = Imu()
             m.header.seq = i
             m.header.stamp = time(stamp)
-            m.header.frame_id = "imu_link"
+            m.header.frame_id = "imu_0"
             m.orientation_covariance[0] = -1.0  # no orientation
             (m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z,
              m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z) = v
@@ -117,10 +117,12 @@ class Cdr:
 
 
 def imu_cdr(kind, stamp, v):
+    """frame_id 'imu_0' (6 bytes with its NUL) ends at 18 from the header's
+    end: the first float64 starts at 24 in XCDR1, at 20 in XCDR2."""
     c = Cdr(kind)
     c.u32(stamp // NS, "i")
     c.u32(stamp % NS)
-    c.string("imu_link")
+    c.string("imu_0")
     for x in [0.0, 0.0, 0.0, 1.0] + [-1.0] + [0.0] * 8:  # orientation (none) and its covariance
         c.f64(x)
     for x in v[0:3] + [0.0] * 9 + v[3:6] + [0.0] * 9:
