@@ -131,6 +131,7 @@ target_link_libraries(simucal_cost_functions PUBLIC simucal_core Ceres::ceres)
 add_library(simucal_problems STATIC
   problems/joint_problem.cc
   problems/joint_calibration.cc
+  problems/campaign_calibration.cc
   problems/joint_study.cc
   problems/plan_evaluate.cc
   problems/plan_require.cc

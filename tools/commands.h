@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "problems/campaign_calibration.h"
 #include "src/data/io/campaign_io.h"
 #include "src/report/report.h"
 #include "src/data/segmentation.h"
@@ -32,15 +33,13 @@ int RunCalibrate();
 int RunReportCommand();
 int RunExport();
 
-// A whole campaign calibrated as `simucal calibrate` does it (its flags:
-// --campaign, --run, --iterations, --robust_loss, --pooled, ...), with the
-// method given: the report, the text it prints and the convergence CSV.
-struct CampaignCalibration {
-  Report report;
-  std::string text;
-  std::string convergence_csv;
-};
-CampaignCalibration CalibrateCampaign(const std::string& method);
+// The campaign calibration the calibrate flags describe (--iterations,
+// --robust_loss, --run, --pooled, --threads, the closed-form and seg_*
+// flags), checked; `report` uses it too.
+CampaignCalibrationOptions CampaignCalibrationOptionsFromFlags(CalibrationMethod method);
+// --campaign loaded (with --cache_dir) and calibrated with those options,
+// progress on stderr.
+CampaignCalibration CalibrateCampaignFromFlags(CalibrationMethod method);
 int RunSegment();
 int RunImportImuTk();
 int RunImportBag();

@@ -122,7 +122,7 @@ int RunReportCommand() {
       throw InputError(FLAGS_out, 0, "holds files that are not a simucal report; choose another --out");
     }
   }
-  const CampaignCalibration c = CalibrateCampaign("joint");
+  const CampaignCalibration c = CalibrateCampaignFromFlags(CalibrationMethod::kJoint);
 
   const fs::path tmp = target.parent_path() / (target.filename().string() + ".partial." + std::to_string(getpid()));
   std::error_code ec;

@@ -72,11 +72,7 @@ int RunSegment() {
   const SegmentationOptions options = SegmentationOptionsFromFlags();
   const Plan* plan = campaign.plan ? &*campaign.plan : nullptr;
 
-  std::vector<const RunData*> runs;
-  for (const RunData& run : campaign.runs) {
-    if (FLAGS_run.empty() || run.name == FLAGS_run) runs.push_back(&run);
-  }
-  if (runs.empty()) throw InputError("--run: campaign.yaml lists no run '" + FLAGS_run + "'");
+  const std::vector<const RunData*> runs = SelectRuns(campaign, FLAGS_run);
   if (!FLAGS_out.empty() && runs.size() != 1) {
     throw InputError("--out is only valid with one run (choose it with --run)");
   }

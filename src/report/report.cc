@@ -62,14 +62,17 @@ const RunReport* Report::FindRun(const std::string& name) const {
 }
 
 const RunReport& SelectRun(const Report& report, const std::string& path, const std::string& name) {
+  std::string names;
+  for (const RunReport& r : report.runs) names += (names.empty() ? "" : ", ") + r.name;
   if (name.empty()) {
     if (report.runs.size() != 1) {
-      throw InputError(path, 0, "holds " + std::to_string(report.runs.size()) + " runs: choose one with --run");
+      throw InputError(path, 0,
+                       "holds " + std::to_string(report.runs.size()) + " runs (" + names + "): choose one with --run");
     }
     return report.runs[0];
   }
   const RunReport* run = report.FindRun(name);
-  if (run == nullptr) throw InputError(path, 0, "has no run '" + name + "'");
+  if (run == nullptr) throw InputError(path, 0, "has no run '" + name + "' (its runs: " + names + ")");
   return *run;
 }
 

@@ -58,4 +58,18 @@ Campaign LoadCampaign(const std::string& dir, const LoadOptions& options,
   return campaign;
 }
 
+std::vector<const RunData*> SelectRuns(const Campaign& campaign, const std::string& name) {
+  std::vector<const RunData*> selected;
+  std::string names;
+  for (const RunData& run : campaign.runs) {
+    if (name.empty() || run.name == name) selected.push_back(&run);
+    names += (names.empty() ? "" : ", ") + run.name;
+  }
+  if (selected.empty()) {
+    throw InputError("--run '" + name + "': " + JoinPath(campaign.dir, "campaign.yaml") +
+                     " lists no such run (its runs: " + names + ")");
+  }
+  return selected;
+}
+
 }  // namespace simucal

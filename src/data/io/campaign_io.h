@@ -89,4 +89,8 @@ Campaign LoadCampaign(const std::string& dir, const LoadOptions& options = {},
 // any failure the temporary folder is removed.
 void WriteCampaignFolder(const std::string& dir, const std::function<void(const std::string& tmp)>& fill);
 
+// The run called `name` (empty: every run, in campaign.yaml's order);
+// InputError naming the runs there are when the campaign has no such run.
+std::vector<const RunData*> SelectRuns(const Campaign& campaign, const std::string& name);
+
 }  // namespace simucal

@@ -1,0 +1,311 @@
+#include "problems/campaign_calibration.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "problems/joint_calibration.h"
+#include "src/base/error.h"
+#include "src/base/parallel.h"
+#include "src/data/io/file_util.h"
+#include "src/data/measurements.h"
+#include "src/data/sensor_units.h"
+#include "src/model/sensor_model.h"
+#include "src/model/units.h"
+#include "src/base/statistics.h"
+#include "src/report/run_stats.h"
+
+namespace simucal {
+
+namespace {
+
+const Params* TruthOf(const Campaign& campaign, const std::string& run) {
+  if (!campaign.truth) return nullptr;
+  auto it = campaign.truth->runs.find(run);
+  return it == campaign.truth->runs.end() ? nullptr : &it->second.params;
+}
+
+// A closed-form calibration for the cross-check, or nothing when the plan
+// does not support the method.
+std::optional<ClosedFormResult> TryClosedForm(ClosedFormMethod method, const RunMeasurements& m,
+                                              const Plan& plan, const Site& site,
+                                              const ClosedFormOptions& options, std::string* why) {
+  try {
+    return CalibrateClosedForm(method, m, plan, site, options);
+  } catch (const InputError& e) {
+    *why = e.what();
+    return std::nullopt;
+  }
+}
+
+// The fit statistics of a joint solve for REPORT.json.
+FitStats FitOf(const JointRun& jr) {
+  FitStats fit;
+  fit.chi_square = 2.0 * jr.result.final_cost;
+  fit.degrees_of_freedom = jr.result.degrees_of_freedom;
+  fit.residuals = jr.result.residuals;
+  fit.noise = jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise";
+  fit.arw_rad_sqrt_s = jr.noise.arw_rad_sqrt_s;
+  fit.vrw_mps_sqrt_s = jr.noise.vrw_mps_sqrt_s;
+  return fit;
+}
+
+// Samples per second of a log: its intervals over its span.
+double SampleRateHz(const ImuLog& log) {
+  return log.size() < 2 ? 0.0 : static_cast<double>(log.size() - 1) / (log.t.back() - log.t.front());
+}
+
+// The fit of a joint solve: chi-square against its degrees of freedom, by
+// measurement type, the noise used, the start and the solver's effort; a
+// note when the misfit is far beyond white noise, and the outliers.
+std::string FormatFit(const JointRun& jr, bool robust) {
+  const JointResult& r = jr.result;
+  const double chi2 = 2.0 * r.final_cost;
+  char buf[640];
+  std::snprintf(buf, sizeof(buf),
+                "fit: chi-square %.1f for %d degrees of freedom (%.2f per dof; 1 expected), noise %s "
+                "(ARW %.4g deg/sqrt(h), VRW %.4g m/s/sqrt(h)); start: %s; %d solver iterations, "
+                "%d re-integration(s) of the turns\n",
+                chi2, r.degrees_of_freedom, chi2 / r.degrees_of_freedom,
+                jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise",
+                jr.noise.arw_rad_sqrt_s * 60.0 / kDegToRad, jr.noise.vrw_mps_sqrt_s * 60.0, jr.start_method.c_str(),
+                r.solver_iterations, r.relinearizations);
+  std::string out = buf;
+  if (ChiSquareUpperTail(chi2, r.degrees_of_freedom) < 1e-3) {
+    std::snprintf(buf, sizeof(buf),
+                  "note: the residuals are %.2f times the white noise (RMS): errors the model lacks (bias drift, "
+                  "temperature, timing) dominate; the sigmas above assume white noise, multiply them by %.2f for "
+                  "an uncertainty that covers the misfit\n",
+                  std::sqrt(chi2 / r.degrees_of_freedom), std::sqrt(chi2 / r.degrees_of_freedom));
+    out += buf;
+  }
+  for (const std::string& o : r.outliers) {
+    out += "outlier: " + o + (robust ? " (down-weighted by the robust loss)\n" : " (consider --robust_loss=3)\n");
+  }
+  for (const JointResult::TypeFit& t : r.by_type) {
+    std::snprintf(buf, sizeof(buf), "  %-28s %4d residuals, chi-square %9.1f, RMS whitened residual %.3f\n",
+                  t.type.c_str(), t.residuals, t.chi_square, std::sqrt(t.chi_square / t.residuals));
+    out += buf;
+  }
+  return out;
+}
+
+// The pooled refit against the runs: its chi-square with the verdict (the
+// runs share their scale factors and angles, or they do not), then each
+// shared parameter with its sigma beside the best single run's.
+std::string FormatPooled(const JointResult& pooled, const std::vector<RunReport>& runs) {
+  std::string text = "\npooled refit: scale factors and angles shared by all runs, biases per run\n";
+  char buf[512];
+  const double chi2 = 2.0 * pooled.final_cost;
+  const double p_value = ChiSquareUpperTail(chi2, pooled.degrees_of_freedom);
+  std::snprintf(buf, sizeof(buf), "fit: chi-square %.1f for %d degrees of freedom (p = %.2g)%s\n", chi2,
+                pooled.degrees_of_freedom, p_value,
+                p_value < 1e-3 ? ": the runs are NOT consistent with shared scale factors and angles; their "
+                                 "run-to-run change is real (see the run-to-run table), use the per-run values"
+                               : "");
+  text += buf;
+  std::snprintf(buf, sizeof(buf), "%-18s %-7s %12s %12s %18s\n", "parameter", "unit", "pooled", "+- sigma",
+                "best single sigma");
+  text += buf;
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    if (info.field == Field::kBias) continue;
+    const NaturalUnit u = NaturalUnitOf(info);
+    double best = 1e300;
+    for (const RunReport& rr : runs) best = std::min(best, rr.parameters[i].sigma.value_or(1e300));
+    std::snprintf(buf, sizeof(buf), "%-18s %-7s %12.4f %12.4f %18.4f\n", info.name, u.name,
+                  ParamValue(pooled.params, i) * u.per_si, pooled.sigma[i] * u.per_si, best * u.per_si);
+    text += buf;
+  }
+  return text;
+}
+
+// What one run gave, kept in run order.
+struct RunOutcome {
+  RunReport report;
+  RunMeasurements measurements;  // kept for the pooled refit
+  std::string notes;             // printed after the campaign's header line
+  std::string text, csv;
+  std::exception_ptr error;
+};
+
+// A handheld session (no plan.yaml): statics given or found in the
+// samples, the joint method with free attitudes.
+RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
+                                const CampaignCalibrationOptions& options,
+                                const std::function<void(const std::string&)>& progress) {
+  RunOutcome out;
+  const Segments segments =
+      run.segments ? *run.segments : FindSegments(run.log, nullptr, options.segmentation, run.imu_path);
+  const RunMeasurements m = ExtractHandheld(run.log, segments, run.imu_path);
+  CheckPlausibleUnits(m, nullptr, campaign.site, run.imu_path);
+  progress(run.name + ": handheld session, " + std::to_string(m.statics.size()) + " statics, " +
+           std::to_string(m.turns.size()) + " motions between them, joint method ...");
+  const JointRun jr = CalibrateHandheld(m, campaign.config, campaign.site, options.joint);
+  out.report = MakeJointRunReport(run.name, jr.result);
+  out.report.notes = jr.notes;
+  out.report.notes.insert(out.report.notes.begin(),
+                          std::to_string(m.statics.size()) + " statics " +
+                              (run.segments ? "from segments.csv" : "found in the samples") + ", " +
+                              std::to_string(m.turns.size()) + " motions between them; attitudes free");
+  out.report.fit = FitOf(jr);
+  out.report.sample_rate_hz = SampleRateHz(run.log);
+  out.text += "\nrun " + run.name + " (handheld session)\n";
+  for (const std::string& note : out.report.notes) out.text += "note: " + note + "\n";
+  out.text += FormatRunTable(out.report, TruthOf(campaign, run.name));
+  out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
+  return out;
+}
+
+// A turntable run: segments.csv when given (checked: motion inside a
+// static is an error), otherwise found in the samples; then the method.
+RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
+                                 const CampaignCalibrationOptions& options,
+                                 const std::function<void(const std::string&)>& progress) {
+  RunOutcome out;
+  const Plan& plan = *campaign.plan;
+  const std::string segments_path = JoinPath(JoinPath(campaign.dir, run.name), "segments.csv");
+  Segments segments;
+  if (run.segments) {
+    segments = *run.segments;
+  } else {
+    segments = FindSegments(run.log, &plan, options.segmentation, run.imu_path);
+    out.text += "\n" + run.name + ": no segments.csv, segments found in the samples (simucal segment writes them)";
+  }
+  // Gaps and saturation first (their messages are the specific ones), then
+  // motion inside the given statics; both stop before anything is used.
+  out.measurements = ExtractMeasurements(run.log, segments, plan, run.imu_path);
+  const RunMeasurements& m = out.measurements;
+  if (run.segments) CheckGivenSegments(run.log, *run.segments, plan, options.segmentation, segments_path);
+  CheckPlausibleUnits(m, &plan, campaign.site, run.imu_path);
+  progress(run.name + ": " + std::to_string(m.statics.size()) + " statics, " + std::to_string(m.turns.size()) +
+           " turns, " + CalibrationMethodName(options.method) + " method ...");
+  const Params* truth = TruthOf(campaign, run.name);
+  const std::string heading =
+      "\nrun " + run.name + (truth ? " (truth.json present: truth and error shown)" : "");
+  if (options.method != CalibrationMethod::kJoint) {
+    const ClosedFormMethod method =
+        options.method == CalibrationMethod::kScalar ? ClosedFormMethod::kScalar : ClosedFormMethod::kSequential;
+    const ClosedFormResult r = CalibrateClosedForm(method, m, plan, campaign.site, options.closed_form);
+    RunReport rr;
+    rr.name = run.name;
+    rr.SetValues(r.parameters);
+    rr.iterations = r.iterations;
+    rr.sample_rate_hz = SampleRateHz(run.log);
+    out.report = rr;
+    out.text += heading + "\niter k: the residual model found by iteration k; estimate: their composition\n" +
+                FormatRunTable(rr, truth);
+    return out;
+  }
+  const JointRun jr = CalibrateJoint(m, &plan, campaign.config, campaign.site, options.joint);
+  RunReport rr = MakeJointRunReport(run.name, jr.result);
+  rr.fit = FitOf(jr);
+  rr.sample_rate_hz = SampleRateHz(run.log);
+  // The cross-check: both closed-form methods where the plan supports them.
+  std::string why_seq, why_sca;
+  const auto seq = TryClosedForm(ClosedFormMethod::kSequential, m, plan, campaign.site, options.closed_form, &why_seq);
+  const auto sca = TryClosedForm(ClosedFormMethod::kScalar, m, plan, campaign.site, options.closed_form, &why_sca);
+  out.text += heading + "\n" + FormatRunTable(rr, truth);
+  out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
+  out.text += "\ncross-check (" + std::to_string(options.closed_form.iterations) +
+              " closed-form iterations; d = closed-form minus joint):\n" +
+              FormatCrossCheck(rr, seq ? &seq->parameters : nullptr, sca ? &sca->parameters : nullptr);
+  if (!seq) out.notes += "sequential: " + why_seq + "\n";
+  if (!sca) out.notes += "scalar: " + why_sca + "\n";
+  std::vector<IterationTrack> tracks;
+  if (seq) tracks.push_back({"sequential", ComposeIterations(seq->iterations)});
+  if (sca) tracks.push_back({"scalar", ComposeIterations(sca->iterations)});
+  rr.closed_form = tracks;
+  out.report = rr;
+  if (!tracks.empty()) {
+    out.text += "\nclosed-form iterations against the joint solution, (closed-form - joint) / joint sigma:\n" +
+                FormatConvergence(rr, tracks, &out.csv);
+  }
+  return out;
+}
+
+}  // namespace
+
+const char* CalibrationMethodName(CalibrationMethod method) {
+  switch (method) {
+    case CalibrationMethod::kJoint:
+      return "joint";
+    case CalibrationMethod::kSequential:
+      return "sequential";
+    case CalibrationMethod::kScalar:
+      break;
+  }
+  return "scalar";
+}
+
+CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCalibrationOptions& options,
+                                      const std::function<void(const std::string& line)>& progress_fn) {
+  const auto progress = [&](const std::string& line) {
+    if (progress_fn) progress_fn(line);
+  };
+  const bool joint = options.method == CalibrationMethod::kJoint;
+  const std::string method_name = CalibrationMethodName(options.method);
+  // No plan.yaml: a handheld session (contract.md), joint method only.
+  const bool handheld = !campaign.plan;
+  if (handheld && !joint) {
+    throw InputError(campaign.dir, 0,
+                     "no plan.yaml: a handheld session has no programmed attitudes for the closed-form "
+                     "methods; use --method joint");
+  }
+  if (handheld && options.pooled) throw InputError("--pooled needs a turntable campaign (plan.yaml)");
+  const std::vector<const RunData*> selected = SelectRuns(campaign, options.run);
+
+  CampaignCalibration result;
+  Report& report = result.report;
+  report.method = method_name;
+  report.campaign = campaign.dir;
+  std::string& text = result.text;
+  char buf[512];
+  std::snprintf(buf, sizeof(buf), "campaign %s, method %s, g = %.8f m/s^2, latitude %.4f deg\n",
+                campaign.dir.c_str(), method_name.c_str(), campaign.site.gravity_mps2,
+                campaign.site.latitude_rad / kDegToRad);
+  text += buf;
+
+  // Every run on its own, in parallel; results are kept in run order and
+  // the first failure (in run order) stops the calibration.
+  std::vector<RunOutcome> outcomes(selected.size());
+  ParallelFor(static_cast<int>(selected.size()), options.threads, [&](int i) {
+    try {
+      outcomes[i] = handheld ? CalibrateHandheldRun(campaign, *selected[i], options, progress)
+                             : CalibrateTurntableRun(campaign, *selected[i], options, progress);
+    } catch (...) {
+      outcomes[i].error = std::current_exception();  // reported in run order below
+    }
+  });
+  for (const RunOutcome& o : outcomes) {
+    if (o.error) std::rethrow_exception(o.error);
+  }
+  result.convergence_csv = "run,method,iteration,parameter,distance_sigma\n";
+  for (const RunOutcome& o : outcomes) text += o.notes;
+  for (const RunOutcome& o : outcomes) {
+    report.runs.push_back(o.report);
+    text += o.text;
+    result.convergence_csv += o.csv;
+  }
+  if (report.runs.size() >= 2) {
+    report.run_to_run = RunToRunStats(report.runs);
+    text += "\n" + FormatRunToRun(*report.run_to_run, static_cast<int>(report.runs.size()));
+  }
+  if (options.pooled) {
+    if (!joint || report.runs.size() < 2) throw InputError("--pooled needs --method joint and two runs or more");
+    progress("pooled refit of " + std::to_string(report.runs.size()) + " runs ...");
+    std::vector<const RunMeasurements*> ptrs;
+    for (const RunOutcome& o : outcomes) ptrs.push_back(&o.measurements);
+    const std::vector<JointResult> pooled =
+        CalibratePooled(ptrs, &*campaign.plan, campaign.config, campaign.site, options.joint);
+    for (size_t r = 0; r < pooled.size(); ++r) report.pooled.push_back(MakeJointRunReport(selected[r]->name, pooled[r]));
+    text += FormatPooled(pooled[0], report.runs);
+  }
+  return result;
+}
+
+}  // namespace simucal
