@@ -133,6 +133,7 @@ add_library(simucal_problems STATIC
   problems/joint_calibration.cc
   problems/campaign_calibration.cc
   problems/joint_study.cc
+  problems/joint_study_summary.cc
   problems/plan_evaluate.cc
   problems/plan_require.cc
 )

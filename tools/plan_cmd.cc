@@ -1,22 +1,21 @@
 // simucal plan evaluate | require | make: designing a campaign (predicted
 // accuracy of a plan, what the bench must deliver, standard plans).
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <string>
 
 #include <gflags/gflags.h>
 
-#include "problems/joint_study.h"
+#include "problems/joint_study_summary.h"
 #include "problems/plan_evaluate.h"
 #include "problems/plan_require.h"
 #include "src/base/error.h"
-#include "src/base/statistics.h"
 #include "src/data/io/campaign_io.h"
 #include "src/data/io/file_util.h"
 #include "src/plan/plan_make.h"
 #include "src/model/units.h"
 #include "tools/commands.h"
+#include "tools/progress.h"
 
 DEFINE_string(unit, "", "plan evaluate/require: unit.yaml (noise, bias instability, expected magnitudes; docs/formats.md)");
 DEFINE_string(target, "", "plan require: target.yaml (1-sigma targets per parameter or group, natural units)");
@@ -63,52 +62,6 @@ Plan PlanFromFlags() { return FLAGS_plan.empty() ? DefaultPlan() : ReadPlanYaml(
 
 void Progress(const std::string& what) { std::fprintf(stderr, "%s ...\n", what.c_str()); }
 
-// Predicted sigma against the RMS error of N noisy simulated campaigns.
-void MonteCarlo(const PlanEvaluation& ev, const BenchSettings& bench, const UnitSpec& unit, int n) {
-  JointStudyOptions o;
-  o.trials = n;
-  o.threads = FLAGS_threads;
-  o.seed = FLAGS_seed;
-  o.closed_form_iterations = 2;
-  o.simulator = SimulatorOptionsFor(bench, unit);
-  const std::vector<JointTrial> trials = RunJointStudy(o, [](int done, int total) {
-    if (done % 50 == 0 || done == total) std::fprintf(stderr, "\r%d/%d campaigns", done, total);
-  });
-  std::fprintf(stderr, "\n");
-  const double band = 3.0 / std::sqrt(2.0 * n);
-  std::printf("\nMonte Carlo of %d noisy campaigns: predicted sigma against the RMS error\n", n);
-  std::printf("(joint: ratio RMS / predicted expected 1 +- %.3f, 3/sqrt(2N); predicted without the knowledge-of-g part, which the simulation does not have)\n", band);
-  const char* const labels[5] = {"joint", "sequential it1", "sequential it2", "scalar it1", "scalar it2"};
-  std::printf("%-18s %-7s", "parameter", "unit");
-  for (const char* l : labels) std::printf(" %27s", (std::string(l) + " pred/MC/ratio").c_str());
-  std::printf("\n");
-  int outside = 0;
-  for (int i = 0; i < kNumParams; ++i) {
-    const ParamInfo& info = ParamTable()[i];
-    const NaturalUnit u = NaturalUnitOf(info);
-    std::printf("%-18s %-7s", info.name, u.name);
-    for (int c = 0; c < 5; ++c) {
-      const MethodPrediction* m = c == 0 ? ev.Find("joint", 0) : ev.Find(c < 3 ? "sequential" : "scalar", 2 - c % 2);
-      std::vector<double> e;
-      for (const JointTrial& t : trials) {
-        const Params& p = c == 0 ? t.joint : c < 3 ? t.sequential[(c - 1) % 2] : t.scalar[(c - 1) % 2];
-        e.push_back(ParamValue(p, i) - ParamValue(t.truth, i));
-      }
-      // The simulated campaigns know g exactly: compare without the g part.
-      const double pred = m ? std::sqrt(std::pow(m->params[i].sigma, 2) - std::pow(m->params[i].gravity, 2)) : NAN;
-      const double rms = Rms(e);
-      const double ratio = rms / pred;
-      if (c == 0 && std::abs(ratio - 1.0) > band) ++outside;
-      char cell[64];
-      std::snprintf(cell, sizeof(cell), "%.4g/%.4g/%.3f%s", pred * u.per_si, rms * u.per_si, ratio,
-                    c == 0 && std::abs(ratio - 1.0) > band ? "!" : "");
-      std::printf(" %27s", cell);
-    }
-    std::printf("\n");
-  }
-  std::printf("joint: %d of 21 parameters outside the 3/sqrt(2N) = %.3f band (marked !)\n", outside, band);
-}
-
 }  // namespace
 
 int RunPlanEvaluate() {
@@ -126,7 +79,15 @@ int RunPlanEvaluate() {
   const PlanEvaluation ev = EvaluatePlan(bench, unit, EvaluateOptionsFromFlags(200), &Progress);
   std::fputs(FormatPlanEvaluation(ev, unit).c_str(), stdout);
   std::printf("(%.1f s)\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  if (FLAGS_monte_carlo > 0) MonteCarlo(ev, bench, unit, FLAGS_monte_carlo);
+  if (FLAGS_monte_carlo > 0) {
+    // Predicted sigma against the RMS error of N noisy simulated campaigns.
+    const ProgressLine progress;
+    const PlanMonteCarlo mc =
+        CheckPlanByMonteCarlo(ev, bench, unit, FLAGS_monte_carlo, FLAGS_threads, FLAGS_seed, [&](int done, int total) {
+          progress.Show(done, total, std::to_string(done) + "/" + std::to_string(total) + " campaigns");
+        });
+    std::fputs(FormatPlanMonteCarlo(mc).c_str(), stdout);
+  }
   if (!FLAGS_out.empty()) {
     WriteFileAtomic(FLAGS_out, PlanEvaluationJson(ev));
     std::printf("wrote %s\n", FLAGS_out.c_str());

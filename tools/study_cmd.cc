@@ -2,7 +2,6 @@
 // 6): relative errors of every parameter after iterations 1 and 2 of each
 // closed-form method against the table's roughness, simulated beside the
 // analytic prediction.
-#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <string>
@@ -10,12 +9,12 @@
 #include <vector>
 
 #include <gflags/gflags.h>
-#include <unistd.h>
 
 #include "src/base/error.h"
 #include "src/data/io/file_util.h"
 #include "src/methods/study.h"
 #include "tools/commands.h"
+#include "tools/progress.h"
 
 DEFINE_string(roughnesses_deg, "0.25,0.5,1,2,3",
               "table roughnesses to study: per-axis 1-sigma of the set-up attitudes, deg, comma-separated");
@@ -67,17 +66,12 @@ int RunStudy() {
   o.threads = FLAGS_threads;
   ValidateStudyOptions(o);
 
-  const bool tty = isatty(fileno(stderr));
+  const ProgressLine progress;
   const auto start = std::chrono::steady_clock::now();
   const AccuracyStudy study = RunAccuracyStudy(o, [&](double roughness, int done, int total) {
-    // On a terminal one line rewritten per campaign; in a log every 10 %.
-    const int step = std::max(1, total / 10);
-    if (tty) {
-      std::fprintf(stderr, "\rroughness %g deg: %d/%d campaigns", roughness, done, total);
-      if (done == total) std::fprintf(stderr, "\n");
-    } else if (done % step == 0 || done == total) {
-      std::fprintf(stderr, "roughness %g deg: %d/%d campaigns\n", roughness, done, total);
-    }
+    char text[96];
+    std::snprintf(text, sizeof(text), "roughness %g deg: %d/%d campaigns", roughness, done, total);
+    progress.Show(done, total, text);
   });
   const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::fputs(FormatAccuracyStudy(study, FLAGS_by_parameter).c_str(), stdout);
