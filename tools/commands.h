@@ -13,12 +13,19 @@
 
 namespace simucal::tools {
 
-struct Command {
+// A flag of a command as its --help shows it.
+struct CommandFlag {
   const char* name;
+  // What the flag means for this command; null: the flag's own description
+  // (its DEFINE_), for flags one command owns or that mean the same for all.
+  const char* description = nullptr;
+};
+
+struct Command {
+  const char* name;  // one word, or two for a group ("plan evaluate")
   const char* summary;
-  const char* source_file;  // the file whose flags belong to the command
-  std::vector<std::string> shared_flags;  // flags of other files it uses
-  int (*run)();             // after flags are parsed; throws InputError
+  std::vector<CommandFlag> flags;  // every flag the command reads, in --help order
+  int (*run)();                    // after flags are parsed; throws InputError
 };
 
 const std::vector<Command>& Commands();
@@ -56,8 +63,16 @@ SegmentationOptions SegmentationOptionsFromFlags();
 // warnings (tools/common_flags.cc).
 Campaign LoadCampaignFromFlags();
 
-// Prints the usage of a command: its flags with type, default and meaning.
+// Prints the usage of a command: its flags with type, default (a double in
+// its shortest form that reads back the same) and meaning.
 void PrintCommandHelp(const Command& command);
 void PrintTopHelp();
+// The commands of a group ("plan": evaluate, require, make); empty when
+// `group` is not the first word of a two-word command.
+std::vector<const Command*> GroupCommands(const std::string& group);
+void PrintGroupHelp(const std::string& group);
+// The flags given on the command line that are not flags of the command
+// (tools/ flags only; glog's and gflags' own are always accepted).
+std::vector<std::string> ForeignFlagsGiven(const Command& command);
 
 }  // namespace simucal::tools

@@ -8,14 +8,15 @@
 #include "src/data/io/campaign_io.h"
 #include "tools/commands.h"
 
-DEFINE_string(out, "",
-              "what to write: the campaign folder (simulate, required), REPORT.json (calibrate, required), segments.csv (segment, one run), the report folder (report), the corrected imu.csv (apply), the exported file (export)");
+// Each command describes these for itself (tools/flags_help.cc); the texts
+// here are what they share.
+DEFINE_string(out, "", "what the command writes (its --help says what)");
 DEFINE_string(campaign, "", "campaign folder (campaign.yaml, plan.yaml, RUN/imu.csv, RUN/segments.csv)");
-DEFINE_int32(threads, 2, "worker threads: runs (calibrate) or trials (studies) in parallel; results do not depend on it");
-DEFINE_string(run, "", "only this run of the campaign (default: every run of campaign.yaml)");
+DEFINE_int32(threads, 2, "worker threads; the results do not depend on it");
+DEFINE_string(run, "", "one run, by its name in campaign.yaml");
 DEFINE_int32(trials, 500, "Monte Carlo studies: number of simulated campaigns");
 DEFINE_string(csv, "", "studies: also write the tables as CSV to this file");
-DEFINE_string(calibration, "", "REPORT.json whose run's parameters to use (apply: correct the samples; export: write)");
+DEFINE_string(calibration, "", "REPORT.json whose run's parameters to use");
 DEFINE_string(cache_dir, "",
               "keep a binary copy of each parsed imu.csv here (about half the text's size), read instead of "
               "the text while the log is unchanged (same size, mtime, inode): a refit of a large log skips "

@@ -14,11 +14,11 @@
 
 DEFINE_string(format, "", "kalibr (Kalibr-style imu.yaml) | matrix (A, A^-1 and b per triad, plain text) (required)");
 DEFINE_string(rostopic, "/imu0", "kalibr: the rostopic key");
-DEFINE_double(update_rate_hz, 0.0, "kalibr: update_rate, Hz (default: the run's sample rate from REPORT.json)");
+DEFINE_double(update_rate_hz, 0.0, "kalibr: update_rate, Hz (0: the run's sample rate from REPORT.json)");
 DEFINE_double(acc_random_walk, -1.0,
-              "kalibr: accelerometer_random_walk, m/s^3/sqrt(Hz); simucal does not estimate it (default: .nan)");
+              "kalibr: accelerometer_random_walk, m/s^3/sqrt(Hz); simucal does not estimate it (negative: written .nan)");
 DEFINE_double(gyro_random_walk, -1.0,
-              "kalibr: gyroscope_random_walk, rad/s^2/sqrt(Hz); simucal does not estimate it (default: .nan)");
+              "kalibr: gyroscope_random_walk, rad/s^2/sqrt(Hz); simucal does not estimate it (negative: written .nan)");
 DECLARE_string(calibration);
 DECLARE_string(out);
 DECLARE_string(run);

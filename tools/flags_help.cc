@@ -1,75 +1,228 @@
+// The commands, each with the list of the flags it reads (gflags names are
+// global, so the list, not the file a flag is defined in, says which flags
+// belong to a command), and their --help.
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
 #include <gflags/gflags.h>
+#include <glog/logging.h>
 
+#include "src/data/io/file_util.h"
 #include "tools/commands.h"
 
 namespace simucal::tools {
 
 namespace {
 
-bool EndsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+using Flags = std::vector<CommandFlag>;
+
+Flags Concat(std::initializer_list<Flags> lists) {
+  Flags out;
+  for (const Flags& l : lists) out.insert(out.end(), l.begin(), l.end());
+  return out;
 }
+
+// Finding the steps of a run in its samples (calibrate, report, segment).
+const Flags& SegmentationFlags() {
+  static const Flags flags = {
+      {"seg_window_s"},        {"seg_quiet_percentile"},    {"seg_scatter_factor"}, {"seg_mean_factor"},
+      {"seg_rest_rate_allowance"}, {"seg_acc_floor_rel"},   {"seg_min_static_s"},   {"seg_settle_trim_s"},
+      {"seg_up_tolerance_deg"}, {"seg_turn_tolerance_deg"},
+  };
+  return flags;
+}
+
+// The closed-form methods' options (calibrate; report's cross-check).
+const Flags& ClosedFormFlags() {
+  static const Flags flags = {
+      {"scalar_all_statics"}, {"scalar_programmed"}, {"programmed_azimuth"}, {"series_in_direct"}};
+  return flags;
+}
+
+// The simulated campaigns (simulate; consistency simulates its own).
+const Flags& SimulatedCampaignFlags() {
+  static const Flags flags = {
+      {"preset"},          {"plan"},           {"roughness_deg"}, {"turn_axis_roughness_deg"},
+      {"turn_angle_rel"},  {"rate_hz"},        {"output"},        {"static_s"},
+      {"turn_s"},          {"move_s"},         {"pad_s"},         {"arw_deg_sqrt_h"},
+      {"vrw_mps_sqrt_h"},  {"noise_free"},     {"spread_bias"},   {"spread_other"},
+      {"bias_instability_acc_ug"}, {"bias_instability_gyro_deg_h"}, {"bias_tau_s"},
+      {"latitude_deg"},    {"height_m"},       {"gravity_mps2"},
+  };
+  return flags;
+}
+
+const char kCalibrateCampaign[] =
+    "the campaign folder (required): campaign.yaml, plan.yaml (none: a handheld session), RUN/imu.csv[.gz], "
+    "RUN/segments.csv (none: found in the samples)";
+const char kCalibrateRun[] = "only this run of the campaign (default: every run of campaign.yaml)";
+const char kCalibrateThreads[] = "runs calibrated in parallel; the results do not depend on it";
+const char kStudyThreads[] = "simulated campaigns calibrated in parallel; the results do not depend on it";
+const char kReportRun[] =
+    "the run of --calibration to use (required when it holds several runs; the only run otherwise)";
+const char kNewCampaign[] = "the campaign folder to write (required; refused when it already holds a campaign)";
+const char kDefaultPlan[] = "plan.yaml to evaluate (default: the paper's nine attitudes and three series)";
 
 }  // namespace
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {
       {"simulate", "write a simulated calibration campaign (samples, segments, truth)",
-       "simulate_cmd.cc", {"out"}, &RunSimulate},
+       Concat({{{"out", kNewCampaign}, {"runs"}, {"seed"}}, SimulatedCampaignFlags(), {{"gzip"}}}), &RunSimulate},
       {"calibrate", "calibrate every run of a campaign; REPORT.json and a table",
-       "calibrate_cmd.cc",
-       {"campaign", "out", "threads", "run", "cache_dir", "seg_window_s", "seg_quiet_percentile", "seg_scatter_factor",
-        "seg_mean_factor", "seg_rest_rate_allowance", "seg_acc_floor_rel", "seg_min_static_s", "seg_settle_trim_s",
-        "seg_up_tolerance_deg", "seg_turn_tolerance_deg"},
+       Concat({{{"campaign", kCalibrateCampaign},
+                {"out", "the REPORT.json to write (required; written only when every run succeeded)"},
+                {"method"},
+                {"iterations"},
+                {"run", kCalibrateRun},
+                {"pooled"},
+                {"robust_loss"},
+                {"convergence_csv"},
+                {"quiet"},
+                {"threads", kCalibrateThreads},
+                {"cache_dir"}},
+               ClosedFormFlags(),
+               SegmentationFlags()}),
        &RunCalibrate},
       {"segment",
        "find the statics and turns of each run in its samples; writes RUN/segments.found.csv (or --out)",
-       "segment_cmd.cc", {"campaign", "out", "run", "cache_dir"}, &RunSegment},
+       Concat({{{"campaign", "the campaign folder whose runs to segment (required)"},
+                {"run", kCalibrateRun},
+                {"out",
+                 "the segments.csv to write, one run only (default: RUN/segments.found.csv beside each run's "
+                 "log; an existing segments.csv is never overwritten)"},
+                {"cache_dir"}},
+               SegmentationFlags()}),
+       &RunSegment},
       {"apply", "correct raw samples with a calibration: x = A^-1 (y - b), A = diag(1 + k) M; writes a new imu.csv",
-       "apply_cmd.cc", {"calibration", "out", "run"}, &RunApply},
+       {{"calibration", "the REPORT.json whose run corrects the samples (required)"},
+        {"run", kReportRun},
+        {"in"},
+        {"out", "the corrected imu.csv to write (required; not --in)"}},
+       &RunApply},
       {"report",
        "calibrate a campaign (joint) and write a self-contained report.html with figures into --out (a folder)",
-       "report_cmd.cc",
-       {"campaign", "out", "run", "threads", "iterations", "robust_loss", "pooled", "cache_dir"},
+       Concat({{{"campaign", kCalibrateCampaign},
+                {"out",
+                 "the report folder to write (required): report.html, figures/, REPORT.json and the CSVs the "
+                 "figures come from; an existing folder is replaced only when it holds a report"},
+                {"run", kCalibrateRun},
+                {"iterations", "closed-form iterations of the cross-check (the paper uses 2)"},
+                {"pooled"},
+                {"robust_loss"},
+                {"study_csv"},
+                {"consistency_csv"},
+                {"python"},
+                {"report_script"},
+                {"threads", kCalibrateThreads},
+                {"cache_dir"}},
+               ClosedFormFlags(),
+               SegmentationFlags()}),
        &RunReportCommand},
-      {"export", "write one run of a calibration as a Kalibr-style imu.yaml or a plain matrix-and-vector file",
-       "export_cmd.cc", {"calibration", "out", "run"}, &RunExport},
+      {"export",
+       "write one run of a calibration as a Kalibr-style imu.yaml or a plain matrix-and-vector file",
+       {{"calibration", "the REPORT.json whose run to export (required)"},
+        {"run", kReportRun},
+        {"format"},
+        {"out", "the file to write (required): the imu.yaml (kalibr) or the text file (matrix)"},
+        {"rostopic"},
+        {"update_rate_hz"},
+        {"acc_random_walk"},
+        {"gyro_random_walk"}},
+       &RunExport},
       {"summarize", "one CSV of every REPORT.json under a folder (a batch of campaigns), a row per run",
-       "summarize_cmd.cc", {"out"}, &RunSummarize},
+       {{"reports_dir"}, {"out", "the summary CSV to write (required)"}}, &RunSummarize},
       {"import-imutk", "write a campaign (handheld session) from imu_tk's accelerometer and gyro files",
-       "import_cmd.cc", {"out", "latitude_deg", "gravity_mps2"}, &RunImportImuTk},
+       {{"acc"},
+        {"gyro"},
+        {"out", kNewCampaign},
+        {"gravity_mps2",
+         "measured local g, m/s^2 (imu_tk's test data: 9.81744); 0: WGS-84 normal gravity at --latitude_deg; "
+         "give it, --latitude_deg, or both"},
+        {"latitude_deg", "site latitude, deg, used only when given (give it, --gravity_mps2, or both)"},
+        {"acc_counts_per_mps2"},
+        {"gyro_counts_per_radps"},
+        {"offset_counts"}},
+       &RunImportImuTk},
       {"import-bag",
        "write a campaign (one run) from the sensor_msgs/Imu messages of a ROS 1 .bag or ROS 2 .db3 bag",
-       "import_bag_cmd.cc", {"out", "plan", "latitude_deg", "gravity_mps2", "height_m"}, &RunImportBag},
+       {{"bag"},
+        {"topic"},
+        {"out", kNewCampaign},
+        {"plan", "the plan.yaml the bench ran, copied into the campaign (default: none, a handheld session)"},
+        {"latitude_deg", "site latitude, deg, used only when given (required with --plan; else give it, --gravity_mps2, or both)"},
+        {"gravity_mps2", "measured local g, m/s^2 (0: WGS-84 normal gravity at --latitude_deg)"},
+        {"height_m", "site height, m, used only when given (else campaign.yaml's default, 0)"}},
+       &RunImportBag},
       {"consistency",
        "Monte Carlo of simulated campaigns: joint sigmas against the spread of its errors (NEES), "
        "joint against closed-form RMS errors, convergence of the closed-form iterations",
-       "consistency_cmd.cc",
-       {"seed", "preset", "plan", "roughness_deg", "turn_axis_roughness_deg", "turn_angle_rel", "rate_hz",
-        "output", "static_s", "turn_s", "move_s", "pad_s", "arw_deg_sqrt_h", "vrw_mps_sqrt_h", "noise_free",
-        "latitude_deg", "height_m", "gravity_mps2", "threads", "trials", "csv"},
+       Concat({{{"trials", "number of simulated campaigns"},
+                {"seed", "random seed: campaign k is seeded from (seed, k); the same seed gives the same tables"},
+                {"cf_iterations"},
+                {"csv",
+                 "also write the tables as CSV, with every campaign's normalised errors (for simucal report "
+                 "--consistency_csv)"},
+                {"threads", kStudyThreads}},
+               SimulatedCampaignFlags()}),
        &RunConsistency},
       {"study",
        "the paper's accuracy claims by simulation: relative errors of the closed-form methods after "
        "iterations 1 and 2 against the table's roughness, with the analytic prediction beside them",
-       "study_cmd.cc", {"trials", "threads", "csv", "seed", "preset"}, &RunStudy},
+       {{"roughnesses_deg"},
+        {"methods"},
+        {"trials", "simulated campaigns per roughness"},
+        {"preset"},
+        {"noise"},
+        {"by_parameter"},
+        {"seed", "random seed: campaign k is seeded from (seed, k); the same seed gives the same tables"},
+        {"csv", "also write the tables as CSV (for simucal report --study_csv)"},
+        {"threads", kStudyThreads}},
+       &RunStudy},
       {"plan evaluate",
        "predicted 1-sigma of every parameter per method (joint CRB, sequential/scalar it1/it2) for a plan, "
        "a unit (--unit) and a table (--roughness_deg, --static_s, --turn_s); --monte_carlo N checks it",
-       "plan_cmd.cc", {"plan", "roughness_deg", "static_s", "turn_s", "move_s", "out", "threads", "seed"},
+       {{"unit"},
+        {"plan", kDefaultPlan},
+        {"roughness_deg", "the table's roughness: per-axis 1-sigma of each set-up attitude, deg, in (0, 10]"},
+        {"static_s"},
+        {"turn_s"},
+        {"move_s", "duration of each move between set-ups, s (the bias instability's timeline)"},
+        {"cf_trials"},
+        {"monte_carlo"},
+        {"out", "also write the prediction as JSON to this file"},
+        {"seed", "random seed of the simulated campaigns (the closed-form roughness part, --monte_carlo)"},
+        {"threads", "worker threads; the results do not depend on it"}},
        &RunPlanEvaluate},
       {"plan require",
        "the inverse problem: largest table roughness, shortest statics, longest turns that meet --target, "
        "per method, with the binding constraint",
-       "plan_cmd.cc", {"plan", "turn_s", "move_s", "out", "threads", "seed"}, &RunPlanRequire},
-      {"plan make", "write a standard plan.yaml (--variant)", "plan_cmd.cc", {"out"}, &RunPlanMake},
+       {{"unit"},
+        {"target"},
+        {"plan", "plan.yaml whose bench to find (default: the paper's nine attitudes and three series)"},
+        {"turn_s", "duration of each turn while the statics are searched, s"},
+        {"move_s", "duration of each move between set-ups, s (the bias instability's timeline)"},
+        {"cf_trials"},
+        {"out", "also write the requirements as JSON to this file"},
+        {"seed", "random seed of the simulated campaigns (the closed-form roughness part)"},
+        {"threads", "worker threads; the results do not depend on it"}},
+       &RunPlanRequire},
+      {"plan make", "write a standard plan.yaml (--variant)",
+       {{"variant"}, {"out", "the plan.yaml to write (required)"}}, &RunPlanMake},
   };
   return commands;
+}
+
+std::vector<const Command*> GroupCommands(const std::string& group) {
+  std::vector<const Command*> out;
+  for (const Command& c : Commands()) {
+    if (std::string(c.name).rfind(group + " ", 0) == 0) out.push_back(&c);
+  }
+  return out;
 }
 
 void PrintTopHelp() {
@@ -80,17 +233,39 @@ void PrintTopHelp() {
   std::printf("\n'simucal COMMAND --help' lists the flags of a command with their units.\n");
 }
 
+void PrintGroupHelp(const std::string& group) {
+  std::printf("usage: simucal %s SUBCOMMAND [--flag=value ...]\n\nsubcommands:\n", group.c_str());
+  for (const Command* c : GroupCommands(group)) {
+    std::printf("  %-9s %s\n", c->name + group.size() + 1, c->summary);
+  }
+  std::printf("\n'simucal %s SUBCOMMAND --help' lists the flags of a subcommand with their units.\n", group.c_str());
+}
+
 void PrintCommandHelp(const Command& command) {
   std::printf("usage: simucal %s [--flag=value ...]\n%s\n\nflags:\n", command.name, command.summary);
+  for (const CommandFlag& flag : command.flags) {
+    gflags::CommandLineFlagInfo f;
+    CHECK(gflags::GetCommandLineFlagInfo(flag.name, &f)) << "command " << command.name << " lists no flag "
+                                                         << flag.name;
+    std::string default_value = f.default_value.empty() ? "\"\"" : f.default_value;
+    // gflags prints a double with 17 digits (0.29999999999999999).
+    if (f.type == "double") default_value = FormatShortest(std::strtod(f.default_value.c_str(), nullptr));
+    std::printf("  --%s (%s, default %s)\n      %s\n", f.name.c_str(), f.type.c_str(), default_value.c_str(),
+                flag.description != nullptr ? flag.description : f.description.c_str());
+  }
+}
+
+std::vector<std::string> ForeignFlagsGiven(const Command& command) {
+  std::vector<std::string> out;
   std::vector<gflags::CommandLineFlagInfo> flags;
   gflags::GetAllFlags(&flags);
-  for (const auto& f : flags) {
-    const bool shared = std::find(command.shared_flags.begin(), command.shared_flags.end(), f.name) !=
-                        command.shared_flags.end();
-    if (!shared && !EndsWith(f.filename, command.source_file)) continue;
-    std::printf("  --%s (%s, default %s)\n      %s\n", f.name.c_str(), f.type.c_str(),
-                f.default_value.empty() ? "\"\"" : f.default_value.c_str(), f.description.c_str());
+  for (const gflags::CommandLineFlagInfo& f : flags) {
+    if (f.is_default || f.filename.find("tools/") == std::string::npos) continue;
+    const bool own = std::any_of(command.flags.begin(), command.flags.end(),
+                                 [&](const CommandFlag& c) { return f.name == c.name; });
+    if (!own) out.push_back(f.name);
   }
+  return out;
 }
 
 }  // namespace simucal::tools

@@ -25,7 +25,6 @@
 #include "src/base/error.h"
 #include "src/data/io/file_util.h"
 #include "src/report/report.h"
-#include "src/model/units.h"
 #include "tools/commands.h"
 
 #ifndef SIMUCAL_REPORT_SCRIPT
@@ -57,19 +56,6 @@ std::string PythonInterpreter() {
   const char* env = std::getenv("SIMUCAL_PYTHON");
   if (env != nullptr && *env != '\0') return env;
   return "/usr/bin/python3";
-}
-
-// The natural unit of each parameter, for the tables and axes.
-std::string UnitsCsv() {
-  std::string out = "parameter,sensor,field,unit,per_si,si_unit\n";
-  for (int i = 0; i < kNumParams; ++i) {
-    const ParamInfo& info = ParamTable()[i];
-    const NaturalUnit u = NaturalUnitOf(info);
-    const char* field = info.field == Field::kBias ? "bias" : info.field == Field::kScale ? "scale" : "misalign";
-    out += std::string(info.name) + "," + (info.sensor == Sensor::kAcc ? "acc" : "gyro") + "," + field + "," +
-           u.name + "," + FormatShortest(u.per_si) + "," + SiUnitOf(info) + "\n";
-  }
-  return out;
 }
 
 // A CSV given by flag, checked by its header and copied into the report.
@@ -130,7 +116,7 @@ int RunReportCommand() {
   try {
     fs::create_directories(tmp);
     WriteReportJson(c.report, (tmp / "REPORT.json").string());
-    WriteFileAtomic((tmp / "units.csv").string(), UnitsCsv());
+    WriteFileAtomic((tmp / "units.csv").string(), NaturalUnitsCsv());
     WriteFileAtomic((tmp / "convergence.csv").string(), c.convergence_csv);
     WriteFileAtomic((tmp / "calibrate.txt").string(), c.text);
     // A simulated campaign's truth (already read and checked by the

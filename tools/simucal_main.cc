@@ -32,6 +32,16 @@ int main(int argc, char** argv) {
       if (two == c.name) command = &c, first_flag = 3;
     }
   }
+  if (command == nullptr && !simucal::tools::GroupCommands(argv[1]).empty()) {
+    // A group without a subcommand of it ("simucal plan", "simucal plan --help").
+    const bool help = argc >= 3 && (std::strcmp(argv[2], "--help") == 0 || std::strcmp(argv[2], "-h") == 0 ||
+                                    std::strcmp(argv[2], "-help") == 0);
+    if (argc >= 3 && !help) {
+      std::fprintf(stderr, "simucal %s: unknown subcommand '%s'\n\n", argv[1], argv[2]);
+    }
+    simucal::tools::PrintGroupHelp(argv[1]);
+    return help ? 0 : 2;
+  }
   if (command == nullptr) {
     std::fprintf(stderr, "simucal: unknown command '%s' (simucal --help lists them)\n", argv[1]);
     return 2;
@@ -54,6 +64,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "simucal %s: unexpected argument '%s' (flags are --name=value)\n",
                  command->name, a[1]);
     return 2;
+  }
+  for (const std::string& name : simucal::tools::ForeignFlagsGiven(*command)) {
+    std::fprintf(stderr, "simucal %s: warning: --%s is not a flag of %s, ignored (simucal %s --help lists them)\n",
+                 command->name, name.c_str(), command->name, command->name);
   }
   FLAGS_logtostderr = true;
   google::InitGoogleLogging(argv[0]);

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "src/base/error.h"
+#include "src/model/sensor_model.h"
 
 namespace simucal {
 
@@ -82,6 +83,18 @@ void CheckPlausibleUnits(const RunMeasurements& m, const Plan* plan, const Site&
     throw InputError(imu_path, 0,
                      "rotation '" + t.id + "' integrates to " + Fixed(summed / kDegToRad, 2) +
                          " deg of motion, the plan turns " + Fixed(programmed / kDegToRad, 2) + " deg: " + hint);
+  }
+}
+
+void CorrectLog(const Params& calibration, OutputKind kind, ImuLog* log) {
+  const bool increment = kind == OutputKind::kIncrement;
+  for (size_t i = 0; i < log->size(); ++i) {
+    const double dt = i > 0 ? log->t[i] - log->t[i - 1] : log->t[1] - log->t[0];
+    std::array<double, 6>& v = log->v[i];
+    Vec3<double> g(v[0], v[1], v[2]), a(v[3], v[4], v[5]);
+    g = increment ? CorrectIncrement(calibration.gyro, g, dt) : Correct(calibration.gyro, g);
+    a = increment ? CorrectIncrement(calibration.acc, a, dt) : Correct(calibration.acc, a);
+    v = {g[0], g[1], g[2], a[0], a[1], a[2]};
   }
 }
 

@@ -8,6 +8,7 @@
 
 #include "src/data/campaign.h"
 #include "src/data/measurements.h"
+#include "src/model/params.h"
 
 namespace simucal {
 
@@ -15,6 +16,13 @@ namespace simucal {
 // m/s): for counts si = (raw - offset) / scale (increments: (raw - offset
 // dt) / scale), deg/s, deg/h and g by their factors. A no-op for SI units.
 void ConvertLogToSi(const CampaignConfig& config, ImuLog* log);
+
+// Corrects an SI log with a calibration (simucal apply), per triad with
+// y = A x + b, A = diag(1 + k) M:
+//   rate:       x = A^-1 (y - b)
+//   increment:  integral(x dt) = A^-1 (dy - b dt),  dt = t - t_previous
+// (the first sample, which has no interval, uses the next sample's dt).
+void CorrectLog(const Params& calibration, OutputKind kind, ImuLog* log);
 
 // Throws InputError with a hint when the statics' specific force is not
 // near g (g units? counts?) or a turn integrates to about 180/pi times its

@@ -61,6 +61,18 @@ const RunReport* Report::FindRun(const std::string& name) const {
   return nullptr;
 }
 
+std::string NaturalUnitsCsv() {
+  std::string out = "parameter,sensor,field,unit,per_si,si_unit\n";
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    const NaturalUnit u = NaturalUnitOf(info);
+    const char* field = info.field == Field::kBias ? "bias" : info.field == Field::kScale ? "scale" : "misalign";
+    out += std::string(info.name) + "," + (info.sensor == Sensor::kAcc ? "acc" : "gyro") + "," + field + "," +
+           u.name + "," + FormatShortest(u.per_si) + "," + SiUnitOf(info) + "\n";
+  }
+  return out;
+}
+
 const RunReport& SelectRun(const Report& report, const std::string& path, const std::string& name) {
   std::string names;
   for (const RunReport& r : report.runs) names += (names.empty() ? "" : ", ") + r.name;

@@ -96,6 +96,10 @@ struct Report {
 // only run (InputError when there are several, or no such run).
 const RunReport& SelectRun(const Report& report, const std::string& path, const std::string& name);
 
+// The natural unit of every parameter, for tables and figure axes:
+// "parameter,sensor,field,unit,per_si,si_unit", a row per parameter.
+std::string NaturalUnitsCsv();
+
 // Atomic write: no partial file on failure.
 void WriteReportJson(const Report& report, const std::string& path);
 Report ReadReportJson(const std::string& path);
