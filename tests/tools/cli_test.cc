@@ -4,11 +4,16 @@
 #include <sys/wait.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <map>
+#include <regex>
+#include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -44,6 +49,167 @@ TEST(CliTest, HelpListsCommandsAndEveryFlagWithUnits) {
   EXPECT_THAT(sim.out, HasSubstr("Hz"));
   // Only the command's own flags, not glog's.
   EXPECT_THAT(sim.out, ::testing::Not(HasSubstr("--logtostderr")));
+}
+
+// A flag as a command's --help lists it: "  --name (type, default value)".
+struct HelpFlag {
+  std::string name, type, default_value, description;
+};
+
+std::vector<HelpFlag> HelpFlags(const std::string& help) {
+  std::vector<HelpFlag> flags;
+  std::istringstream in(help);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("  --", 0) != 0) {
+      if (!flags.empty() && line.rfind("      ", 0) == 0) flags.back().description += line.substr(6);
+      continue;
+    }
+    const size_t open = line.find(" ("), comma = line.find(", default ");
+    if (open == std::string::npos || comma == std::string::npos || line.back() != ')') continue;
+    HelpFlag f;
+    f.name = line.substr(4, open - 4);
+    f.type = line.substr(open + 2, comma - open - 2);
+    f.default_value = line.substr(comma + 10, line.size() - comma - 11);
+    flags.push_back(f);
+  }
+  return flags;
+}
+
+// The fewest significant digits that read back as exactly v.
+int ShortestDigits(double v) {
+  char buf[64];
+  int digits = 1;
+  for (; digits < 17; ++digits) {
+    std::snprintf(buf, sizeof(buf), "%.*g", digits, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return digits;
+}
+
+// The significant digits of a number's text ("0.29999999999999999": 17,
+// "5e-04": 1, "300": 1).
+int DigitsOf(const std::string& text) {
+  std::string digits;
+  for (char ch : text.substr(0, text.find_first_of("eE"))) {
+    if (ch >= '0' && ch <= '9') digits += ch;
+  }
+  const size_t first = digits.find_first_not_of('0');
+  if (first == std::string::npos) return 1;
+  digits = digits.substr(first);
+  return static_cast<int>(digits.find_last_not_of('0') + 1);
+}
+
+TEST(CliTest, EveryCommandsHelpListsItsOwnFlagsOnlyWithShortestDefaults) {
+  struct Case {
+    std::string command;
+    std::vector<std::string> has, lacks;
+  };
+  const std::vector<Case> cases = {
+      {"simulate", {"out", "runs", "seed", "preset", "plan", "rate_hz", "bias_tau_s", "gzip"},
+       {"campaign", "method", "unit", "trials", "threads", "seg_window_s"}},
+      {"calibrate",
+       {"campaign", "out", "method", "iterations", "run", "pooled", "robust_loss", "convergence_csv", "quiet",
+        "threads", "cache_dir", "series_in_direct", "seg_window_s", "seg_turn_tolerance_deg"},
+       {"study_csv", "unit", "trials", "seed", "format", "variant", "rate_hz"}},
+      {"report", {"campaign", "out", "run", "iterations", "pooled", "study_csv", "consistency_csv", "python",
+                  "seg_window_s"},
+       {"method", "quiet", "convergence_csv", "unit", "format", "trials"}},
+      {"segment", {"campaign", "run", "out", "cache_dir", "seg_window_s"}, {"method", "iterations", "unit"}},
+      {"apply", {"calibration", "run", "in", "out"}, {"campaign", "format", "threads", "seg_window_s"}},
+      {"export", {"calibration", "run", "format", "out", "rostopic", "gyro_random_walk"},
+       {"campaign", "in", "threads"}},
+      {"summarize", {"reports_dir", "out"}, {"campaign", "run", "threads"}},
+      {"import-imutk", {"acc", "gyro", "out", "gravity_mps2", "latitude_deg", "offset_counts"},
+       {"runs", "seed", "campaign", "height_m"}},
+      {"consistency", {"trials", "seed", "cf_iterations", "csv", "threads", "rate_hz", "static_s", "plan"},
+       {"out", "runs", "gzip", "campaign", "unit"}},
+      {"study", {"roughnesses_deg", "methods", "trials", "seed", "csv", "threads", "preset"},
+       {"out", "campaign", "rate_hz", "unit", "cf_iterations"}},
+      {"plan evaluate",
+       {"unit", "plan", "roughness_deg", "static_s", "turn_s", "move_s", "cf_trials", "monte_carlo", "out"},
+       {"target", "variant", "campaign", "rate_hz", "trials", "csv"}},
+      {"plan require", {"unit", "target", "plan", "turn_s", "move_s", "cf_trials", "out"},
+       {"roughness_deg", "static_s", "monte_carlo", "variant", "unit_yaml"}},
+      {"plan make", {"variant", "out"}, {"unit", "target", "threads", "seed", "plan"}},
+  };
+  std::set<std::string> listed;
+  std::map<std::string, std::string> out_description;
+  for (const Case& c : cases) {
+    const Result r = RunSimucal(c.command + " --help");
+    ASSERT_EQ(r.code, 0) << c.command << "\n" << r.out;
+    const std::vector<HelpFlag> flags = HelpFlags(r.out);
+    std::set<std::string> names;
+    for (const HelpFlag& f : flags) {
+      EXPECT_TRUE(names.insert(f.name).second) << c.command << " lists --" << f.name << " twice";
+      listed.insert(f.name);
+      if (f.name == "out") out_description[c.command] = f.description;
+      // gflags' own text of a double has 17 digits (0.29999999999999999).
+      if (f.type == "double") {
+        EXPECT_LE(DigitsOf(f.default_value), ShortestDigits(std::strtod(f.default_value.c_str(), nullptr)))
+            << c.command << " --" << f.name << " default " << f.default_value;
+      }
+    }
+    for (const std::string& f : c.has) EXPECT_TRUE(names.count(f)) << c.command << " lacks --" << f;
+    for (const std::string& f : c.lacks) EXPECT_FALSE(names.count(f)) << c.command << " lists --" << f;
+  }
+  // --out means something else for each command; each says what.
+  EXPECT_THAT(out_description["calibrate"], HasSubstr("REPORT.json"));
+  EXPECT_THAT(out_description["report"], HasSubstr("report folder"));
+  EXPECT_THAT(out_description["plan make"], HasSubstr("plan.yaml"));
+  EXPECT_THAT(out_description["calibrate"], ::testing::Not(HasSubstr("segments.csv")));
+  // export refuses a report of several runs without --run: its help says so.
+  const Result exp = RunSimucal("export --help");
+  EXPECT_THAT(exp.out, HasSubstr("required when it holds several runs"));
+  EXPECT_THAT(exp.out, ::testing::Not(HasSubstr("every run")));
+  // Every flag the tools define belongs to some command.
+  const std::regex define(R"(DEFINE_[a-z0-9]+\(([a-z_0-9]+),)");
+  for (const auto& entry : fs::directory_iterator(fs::path(SIMUCAL_SOURCE_DIR) / "tools")) {
+    if (entry.path().extension() != ".cc") continue;
+    std::ifstream in(entry.path());
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    for (std::sregex_iterator m(text.begin(), text.end(), define), end; m != end; ++m) {
+      EXPECT_TRUE(listed.count((*m)[1])) << "--" << (*m)[1] << " (" << entry.path().filename().string()
+                                         << ") is in no command's --help";
+    }
+  }
+}
+
+TEST(CliTest, PlanAloneListsItsSubcommands) {
+  for (const char* args : {"plan --help", "plan"}) {
+    const Result r = RunSimucal(args);
+    EXPECT_EQ(r.code, std::string(args) == "plan" ? 2 : 0) << args;
+    for (const char* sub : {"evaluate", "require", "make"}) EXPECT_THAT(r.out, HasSubstr(sub)) << args;
+    EXPECT_THAT(r.out, ::testing::Not(HasSubstr("unknown command")));
+  }
+  const Result bad = RunSimucal("plan frobnicate");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_THAT(bad.out, HasSubstr("unknown subcommand 'frobnicate'"));
+  EXPECT_THAT(bad.out, HasSubstr("evaluate"));
+}
+
+TEST(CliTest, AFlagOfAnotherCommandIsReportedAsIgnored) {
+  const Result r = RunSimucal("plan make --variant paper --unit x.yaml --out " + TempDir("plan.yaml").string());
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("--unit is not a flag of plan make, ignored"));
+}
+
+// Progress into a log file: plain lines, no carriage returns (those only
+// on a terminal).
+TEST(CliTest, ProgressInALogFileHasNoCarriageReturns) {
+  const fs::path log = TempDir("progress.log");
+  const std::string commands[] = {
+      "consistency --trials 2 --static_s 4 --turn_s 3 --move_s 1 --pad_s 0.2 --rate_hz 20 --threads 1",
+      "study --trials 2 --roughnesses_deg 1 --methods scalar --threads 1"};
+  const std::string expected[] = {"2/2 campaigns (100 %)\n", "roughness 1 deg: 2/2 campaigns\n"};
+  for (int i = 0; i < 2; ++i) {
+    const Result r = RunShell("{ " + std::string(SIMUCAL_BINARY) + " " + commands[i] + " 2> " + log.string() + "; }");
+    ASSERT_EQ(r.code, 0) << r.out;
+    std::ifstream in(log);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_EQ(text.find('\r'), std::string::npos) << text;
+    EXPECT_THAT(text, HasSubstr(expected[i]));
+  }
 }
 
 TEST(CliTest, SimulateWritesACompleteCampaignWithTruth) {
@@ -177,6 +343,14 @@ TEST(CliTest, CalibrateBadInputNamesTheProblemAndWritesNoReport) {
                  report.string());
   EXPECT_NE(r.code, 0);
   EXPECT_THAT(r.out, HasSubstr("--method must be joint, sequential or scalar"));
+  // A run the campaign lacks: the message lists the runs it has.
+  r = RunSimucal("calibrate --campaign " + SmallCampaign().string() + " --run run09 --out " + report.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.out, HasSubstr("--run 'run09': "));
+  EXPECT_THAT(r.out, HasSubstr("campaign.yaml lists no such run (its runs: run01, run02)"));
+  r = RunSimucal("segment --campaign " + SmallCampaign().string() + " --run run09");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.out, HasSubstr("lists no such run (its runs: run01, run02)"));
   // A campaign whose second run is broken: no partial report for the first.
   const fs::path broken = TempDir("broken");
   fs::copy(SmallCampaign(), broken, fs::copy_options::recursive);

@@ -186,10 +186,15 @@ TEST(ExportTest, BadArgumentsNameTheProblemAndWriteNothing) {
   EXPECT_THAT(r.out, HasSubstr("--format must be kalibr or matrix"));
   r = RunSimucal("export --calibration " + report + " --format kalibr --out " + out.string());
   EXPECT_EQ(r.code, 2);
-  EXPECT_THAT(r.out, HasSubstr("choose one with --run"));
+  EXPECT_THAT(r.out, HasSubstr("holds 2 runs (run01, run02): choose one with --run"));
+  // The message lists the runs there are, for export and apply alike.
   r = RunSimucal("export --calibration " + report + " --run run09 --format kalibr --out " + out.string());
   EXPECT_EQ(r.code, 2);
-  EXPECT_THAT(r.out, HasSubstr("has no run 'run09'"));
+  EXPECT_THAT(r.out, HasSubstr("has no run 'run09' (its runs: run01, run02)"));
+  r = RunSimucal("apply --calibration " + report + " --run run09 --in " +
+                 (Calibrated() / "run01" / "imu.csv").string() + " --out " + out.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.out, HasSubstr("has no run 'run09' (its runs: run01, run02)"));
   EXPECT_FALSE(fs::exists(out));
 }
 
