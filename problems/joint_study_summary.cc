@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -128,14 +129,25 @@ std::string JointStudySummaryCsv(const JointStudySummary& s) {
                  double v) {
     Appendf(&csv, "%s,%s,%s,%s,%.9g\n", section.c_str(), param, unit, column.c_str(), v);
   };
-  for (int i = 0; i < kNumParams; ++i) {
-    const ParamInfo& info = ParamTable()[i];
-    const NaturalUnit u = NaturalUnitOf(info);
-    const JointStudySummary::Parameter& p = s.parameters[i];
-    row("consistency", info.name, u.name, "rms_error", p.rms_error * u.per_si);
-    row("consistency", info.name, u.name, "mean_sigma", p.mean_sigma * u.per_si);
-    row("consistency", info.name, u.name, "ratio", p.ratio);
-  }
+  // A section of per-parameter columns, each in natural units or not.
+  struct Column {
+    const char* name;
+    double JointStudySummary::Parameter::*value;
+    bool natural;
+  };
+  auto per_parameter = [&](const char* section, std::initializer_list<Column> columns) {
+    for (int i = 0; i < kNumParams; ++i) {
+      const ParamInfo& info = ParamTable()[i];
+      const NaturalUnit u = NaturalUnitOf(info);
+      for (const Column& c : columns) {
+        row(section, info.name, u.name, c.name, s.parameters[i].*c.value * (c.natural ? u.per_si : 1.0));
+      }
+    }
+  };
+  using P = JointStudySummary::Parameter;
+  per_parameter("consistency", {{"rms_error", &P::rms_error, true},
+                                {"mean_sigma", &P::mean_sigma, true},
+                                {"ratio", &P::ratio, false}});
   row("nees", "all", "1", "mean", s.mean_nees);
   for (size_t k = 0; k < s.normalized_errors.size(); ++k) {
     for (int i = 0; i < kNumParams; ++i) {
@@ -144,14 +156,9 @@ std::string JointStudySummaryCsv(const JointStudySummary& s) {
   }
   row("fit", "all", "1", "mean_chi_square", s.mean_chi_square);
   row("fit", "all", "1", "degrees_of_freedom", s.mean_degrees_of_freedom);
-  for (int i = 0; i < kNumParams; ++i) {
-    const ParamInfo& info = ParamTable()[i];
-    const NaturalUnit u = NaturalUnitOf(info);
-    const JointStudySummary::Parameter& p = s.parameters[i];
-    row("rms_error", info.name, u.name, "joint", p.rms_error * u.per_si);
-    row("rms_error", info.name, u.name, "sequential", p.rms_sequential * u.per_si);
-    row("rms_error", info.name, u.name, "scalar", p.rms_scalar * u.per_si);
-  }
+  per_parameter("rms_error", {{"joint", &P::rms_error, true},
+                              {"sequential", &P::rms_sequential, true},
+                              {"scalar", &P::rms_scalar, true}});
   for (const bool sequential : {true, false}) {
     const std::string section = sequential ? "convergence_sequential" : "convergence_scalar";
     for (int i = 0; i < kNumParams; ++i) {
