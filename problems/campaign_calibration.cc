@@ -11,12 +11,12 @@
 #include "problems/joint_calibration.h"
 #include "src/base/error.h"
 #include "src/base/parallel.h"
+#include "src/base/statistics.h"
 #include "src/data/io/file_util.h"
 #include "src/data/measurements.h"
 #include "src/data/sensor_units.h"
 #include "src/model/sensor_model.h"
 #include "src/model/units.h"
-#include "src/base/statistics.h"
 #include "src/report/run_stats.h"
 
 namespace simucal {

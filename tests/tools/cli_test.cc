@@ -122,6 +122,8 @@ TEST(CliTest, EveryCommandsHelpListsItsOwnFlagsOnlyWithShortestDefaults) {
       {"summarize", {"reports_dir", "out"}, {"campaign", "run", "threads"}},
       {"import-imutk", {"acc", "gyro", "out", "gravity_mps2", "latitude_deg", "offset_counts"},
        {"runs", "seed", "campaign", "height_m"}},
+      {"import-bag", {"bag", "topic", "out", "plan", "latitude_deg", "gravity_mps2", "height_m"},
+       {"acc", "gyro", "runs", "seed", "campaign"}},
       {"consistency", {"trials", "seed", "cf_iterations", "csv", "threads", "rate_hz", "static_s", "plan"},
        {"out", "runs", "gzip", "campaign", "unit"}},
       {"study", {"roughnesses_deg", "methods", "trials", "seed", "csv", "threads", "preset"},
