@@ -33,6 +33,7 @@ add_library(simucal_core STATIC
   src/plan/plan.cc
   src/plan/plan_make.cc
   src/data/campaign.cc
+  src/data/grade.cc
   src/data/measurements.cc
   src/data/segmentation.cc
   src/data/sensor_units.cc
@@ -190,6 +191,7 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(joint_test tests/problems/joint_test.cc)
   simucal_test(dataset_test tests/tools/dataset_test.cc)
   simucal_test(units_test tests/data/units_test.cc)
+  simucal_test(grade_test tests/data/grade_test.cc)
   simucal_test(handheld_test tests/problems/handheld_test.cc)
   simucal_test(cli_test tests/tools/cli_test.cc)
   simucal_test(report_test tests/tools/report_test.cc)

@@ -20,9 +20,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kArcsec = kDegToRad / 3600.0;
-constexpr double kDegPerHour = kDegToRad / 3600.0;
-
 // Independent streams of one campaign (OpenVINS-style seeding).
 enum Stream : uint64_t { kUnitStream = 1, kRunParams, kTable, kNoise, kBiasWalk };
 
@@ -298,32 +295,6 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
 }
 
 }  // namespace
-
-GradePreset Preset(const std::string& name) {
-  GradePreset p;
-  if (name == "nav") {
-    p.noise.arw_deg_sqrt_h = 0.005;
-    p.noise.vrw_mps_sqrt_h = 0.01;
-    p.magnitudes.acc_bias_mps2 = 1e-3;
-    p.magnitudes.acc_scale = 3e-4;
-    p.magnitudes.acc_misalign_rad = 30 * kArcsec;
-    p.magnitudes.gyro_bias_radps = 0.3 * kDegPerHour;
-    p.magnitudes.gyro_scale = 1e-4;
-    p.magnitudes.gyro_misalign_rad = 15 * kArcsec;
-  } else if (name == "mems") {
-    p.noise.arw_deg_sqrt_h = 0.3;
-    p.noise.vrw_mps_sqrt_h = 0.1;
-    p.magnitudes.acc_bias_mps2 = 0.05;
-    p.magnitudes.acc_scale = 5e-3;
-    p.magnitudes.acc_misalign_rad = 0.3 * kDegToRad;
-    p.magnitudes.gyro_bias_radps = 200 * kDegPerHour;
-    p.magnitudes.gyro_scale = 5e-3;
-    p.magnitudes.gyro_misalign_rad = 0.3 * kDegToRad;
-  } else {
-    throw InputError("unknown preset '" + name + "' (known: nav, mems)");
-  }
-  return p;
-}
 
 void ValidateSimulatorOptions(const SimulatorOptions& o) {
   auto require = [](bool ok, const std::string& what) {

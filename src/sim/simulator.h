@@ -20,18 +20,12 @@
 #include <vector>
 
 #include "src/data/campaign.h"
+#include "src/data/grade.h"
 #include "src/plan/plan.h"
 #include "src/plan/plan_make.h"
 
 namespace simucal {
 
-// A grade of unit: white noise and 1-sigma parameter magnitudes.
-struct GradePreset {
-  NoiseSpec noise;
-  ExpectedMagnitudes magnitudes;
-};
-// "nav" or "mems" (issue 2's table); throws InputError for another name.
-GradePreset Preset(const std::string& name);
 
 struct SimulatorOptions {
   std::string preset = "nav";
