@@ -14,8 +14,8 @@
 #include "cost_functions/rotation.h"
 #include "cost_functions/static_cost.h"
 #include "cost_functions/turn_cost.h"
-#include "cost_functions/yaw_gauge_cost.h"
 #include "src/base/error.h"
+#include "src/base/statistics.h"
 #include "src/model/frames.h"
 #include "src/model/sensor_model.h"
 #include "cost_functions/turn_preintegration.h"
@@ -26,12 +26,6 @@ namespace {
 
 double SecondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
 }
 
 // What a campaign must add to observe a parameter, by group.
@@ -349,7 +343,7 @@ BuiltProblem BuildProblem(const PooledInput& pin, const JointOptions& opt, Block
     const double prior_sigma = std::max(in.turntable_accuracy_deg * kDegToRad, opt.floor_prior_rad);
     const Vec3<double> omega_n = in.model_earth_rate ? in.site.EarthRate() : Vec3<double>::Zero();
     if (!in.model_earth_rate && !m.statics.empty()) {
-      problem.AddResidualBlock(YawGaugeCost::Create(in.initial_attitudes[0], 1e-3), nullptr, b.quat[0]);
+      problem.AddResidualBlock(CreateYawGauge(in.initial_attitudes[0], 1e-3), nullptr, b.quat[0]);
       out.residuals += 1;
     }
     for (size_t s = 0; s < m.statics.size(); ++s) {
@@ -367,7 +361,7 @@ BuiltProblem BuildProblem(const PooledInput& pin, const JointOptions& opt, Block
              Measurement::kStaticGyro, r, st.id);
       problem.SetManifold(b.quat[s], kQuaternion);
       if (in.plan != nullptr && st.step >= 0 && in.plan->IsSetUp(st.step)) {
-        record(problem.AddResidualBlock(AttitudePriorCost::Create(in.plan->steps[st.step].Attitude(), prior_sigma),
+        record(problem.AddResidualBlock(CreateTablePrior(in.plan->steps[st.step].Attitude(), prior_sigma),
                                         nullptr, b.quat[s]),
                Measurement::kAttitudePrior, r, st.id);
       }

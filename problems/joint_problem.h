@@ -14,7 +14,7 @@
 // the table's stated accuracy only. A handheld session that leaves Earth
 // rate out (JointInput::model_earth_rate) has one free rotation, about the
 // vertical, of all attitudes together: a yaw gauge residual on the first
-// static fixes it (cost_functions/yaw_gauge_cost.h).
+// static fixes it (CreateYawGauge, cost_functions/attitude_prior_cost.h).
 #pragma once
 
 #include <array>

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include <Eigen/Dense>
@@ -10,6 +11,7 @@
 #include "src/base/error.h"
 #include "src/model/frames.h"
 #include "src/model/sensor_model.h"
+#include "src/model/turn_profile.h"
 
 namespace simucal {
 
@@ -119,8 +121,7 @@ void PredictStage1(const Triad& model, const RunMeasurements& m, const StaticSel
 //   d(theta) = kappa_a + kappa_b + sqrt(2) (beta_a - beta_b)/g + 2 o eps_r,
 // the variance of whose in-plane part for equal uncorrelated residuals is
 // (P9). 1/rho_m - 1/rho is kept exact: at small o the eps_r^2 part leads.
-// The angles follow exactly as in the stage: a_yx = pi/2 - theta_x'y',
-// a_zx = pi/2 - theta_x'z', a_zy from cos theta_y'z'.
+// The angles follow from theta by the stage's own AccAnglesFromPairAngles.
 Stage2Terms PredictStage2(const Triad& model, const RunMeasurements& m, const StaticSelection& sel,
                           const AnalyticScene& s, Triad* est) {
   const double g = s.site.gravity_mps2;
@@ -130,11 +131,10 @@ Stage2Terms PredictStage2(const Triad& model, const RunMeasurements& m, const St
     kappa[j] = (1.0 + model.scale[j]) / (1.0 + est->scale[j]) - 1.0;
     beta_g[j] = (model.bias[j] - est->bias[j]) / (1.0 + est->scale[j]) / g;
   }
-  const int pair_axes[3][2] = {{0, 1}, {0, 2}, {1, 2}};
   Stage2Terms terms;
-  double theta[3];
+  Vec3<double> theta;
   for (int k = 0; k < 3; ++k) {
-    const int p = pair_axes[k][0], q = pair_axes[k][1], r = 3 - p - q;
+    const int p = kPairAxes[k][0], q = kPairAxes[k][1], r = 3 - p - q;
     Require(!sel.pair[k].empty(), "stage 2 needs the three symmetric-pair statics");
     const Vec3<double> normal = axes.row(p).cross(axes.row(q)).normalized().transpose();
     for (int i : sel.pair[k]) {
@@ -154,13 +154,7 @@ Stage2Terms PredictStage2(const Triad& model, const RunMeasurements& m, const St
     }
     theta[k] = std::acos(axes.row(p).dot(axes.row(q))) + terms.in_plane_rad[k] + terms.out_of_plane_rad[k];
   }
-  const double a_yx = kPi / 2 - theta[0];
-  const double a_zx = kPi / 2 - theta[1];
-  const double sin_zy = (std::cos(theta[2]) - std::sin(a_yx) * std::sin(a_zx)) / (std::cos(a_yx) * std::cos(a_zx));
-  est->misalign.setZero();
-  est->misalign[kYX] = a_yx;
-  est->misalign[kZX] = a_zx;
-  est->misalign[kZY] = std::asin(sin_zy);
+  est->misalign = AccAnglesFromPairAngles(theta);
   return terms;
 }
 
@@ -221,7 +215,15 @@ void BoundScalarMeasured(const Triad& model, const RunMeasurements& m, const Sta
   const Mat3<double> f = SensorMatrix(model) - Mat3<double>::Identity() - e1;
   const double beta = model.bias.norm() / g;
   const double e = (e1 + f).norm() + beta;
-  CHECK_LT(e, 1.0);
+  // The truth (truth.json, or drawn from unit.yaml's magnitudes) can be
+  // that far from the nominal: data, not a programming error.
+  if (!(e < 1.0)) {
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%.3g", e);
+    throw InputError(std::string("plan: analytic relations: the accelerometer errors are too large for the "
+                                 "scalar method's bound: ||A - I|| + |b|/g = ") +
+                     buf + ", the bound needs it below 1");
+  }
   const double d_max = std::asin(e);
   const double r_max = d_max * ((e1 + e1.transpose()).norm() + beta) + d_max * d_max * e1.norm() + f.norm() +
                        0.5 * e * e;
@@ -361,19 +363,17 @@ TurnKernel IntegrateTurn(const Step& step, const Mat3<double>& l0, const Mat3<do
   angle += kTwoPi * std::round((std::abs(step.angle_rad) - angle) / kTwoPi);
   const Vec3<double> omega_n = s.site.EarthRate();
   const double t_total = s.turn_s;
-  // Composite 5-point Gauss-Legendre over tau = t / T.
-  static const double kNodes[5] = {-0.9061798459386640, -0.5384693101056831, 0.0, 0.5384693101056831,
-                                   0.9061798459386640};
-  static const double kWeights[5] = {0.2369268850561891, 0.4786286704993665, 0.5688888888888889,
-                                     0.4786286704993665, 0.2369268850561891};
+  // Composite 5-point Gauss-Legendre over tau = t / T, along the
+  // simulator's profile (src/model/turn_profile.h).
+  using GL = GaussLegendre5;
   constexpr int kPanels = 64;
   TurnKernel k;
   for (int panel = 0; panel < kPanels; ++panel) {
-    for (int j = 0; j < 5; ++j) {
-      const double tau = (panel + 0.5 + 0.5 * kNodes[j]) / kPanels;
-      const double dt = 0.5 * kWeights[j] / kPanels * t_total;
-      const double theta = angle * (tau - std::sin(kTwoPi * tau) / kTwoPi);
-      const double rate = angle / t_total * (1.0 - std::cos(kTwoPi * tau));
+    for (int j = 0; j < GL::kPoints; ++j) {
+      const double tau = (panel + 0.5 + 0.5 * GL::kNodes[j]) / kPanels;
+      const double dt = 0.5 * GL::kWeights[j] / kPanels * t_total;
+      const double theta = TurnProfileAngle(angle, tau);
+      const double rate = TurnProfileRate(angle, t_total, tau);
       const Mat3<double> l = ExpSO3<double>(axis * theta) * l0;
       const Vec3<double> omega_b = l.transpose() * (axis * rate + omega_n);
       const Mat3<double> kernel = ExpSO3<double>(-omega_n * (t_total * (1.0 - tau))) * l;

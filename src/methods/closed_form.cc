@@ -52,7 +52,6 @@ const char* ClosedFormMethodName(ClosedFormMethod method) {
 StaticSelection SelectStatics(const RunMeasurements& data, const Plan& plan,
                               const ClosedFormOptions& options) {
   StaticSelection sel;
-  const int pair_axes[3][2] = {{0, 1}, {0, 2}, {1, 2}};
   for (size_t i = 0; i < data.statics.size(); ++i) {
     const int step = data.statics[i].step;
     if (step < 0) continue;
@@ -68,8 +67,8 @@ StaticSelection SelectStatics(const RunMeasurements& data, const Plan& plan,
       if (direct && Near(up, -e)) sel.down[p].push_back(idx), used = true;
     }
     for (int k = 0; k < 3; ++k) {
-      const Vec3<double> ep = Vec3<double>::Unit(pair_axes[k][0]);
-      const Vec3<double> eq = Vec3<double>::Unit(pair_axes[k][1]);
+      const Vec3<double> ep = Vec3<double>::Unit(kPairAxes[k][0]);
+      const Vec3<double> eq = Vec3<double>::Unit(kPairAxes[k][1]);
       if (setup && (Near(up, ep - eq) || Near(up, eq - ep))) sel.pair[k].push_back(idx), used = true;
     }
     if (options.scalar_all_statics || (used && direct)) sel.scalar.push_back(idx);
@@ -106,18 +105,17 @@ void Stage1AccBiasScale(const RunMeasurements& data, const StaticSelection& sel,
 void Stage2AccAngles(const RunMeasurements& data, const StaticSelection& sel, const Site& site,
                      Triad* acc) {
   const double g = site.gravity_mps2;
-  const int pair_axes[3][2] = {{0, 1}, {0, 2}, {1, 2}};
   // The three angles are solved together: name every missing pair.
   std::string missing;
   for (int k = 0; k < 3; ++k) {
     if (!sel.pair[k].empty()) continue;
-    missing += std::string(missing.empty() ? "" : ", ") + kAxisName[pair_axes[k][0]] + " and " +
-               kAxisName[pair_axes[k][1]];
+    missing += std::string(missing.empty() ? "" : ", ") + kAxisName[kPairAxes[k][0]] + " and " +
+               kAxisName[kPairAxes[k][1]];
   }
   if (!missing.empty()) throw InputError("plan: stage 2 needs the symmetric-pair statics of " + missing);
-  double theta[3];
+  Vec3<double> theta;
   for (int k = 0; k < 3; ++k) {
-    const int p = pair_axes[k][0], q = pair_axes[k][1], r = 3 - p - q;
+    const int p = kPairAxes[k][0], q = kPairAxes[k][1], r = 3 - p - q;
     double sum = 0.0;
     for (int i : sel.pair[k]) {
       // Stage-1-corrected readings of the three accelerometers.
@@ -133,16 +131,19 @@ void Stage2AccAngles(const RunMeasurements& data, const StaticSelection& sel, co
     }
     theta[k] = sum / static_cast<double>(sel.pair[k].size());
   }
-  // theta_x'y' = pi/2 - a_yx, theta_x'z' = pi/2 - a_zx,
-  // cos theta_y'z' = sin a_yx sin a_zx + cos a_yx cos a_zx sin a_zy.
-  const double a_yx = kPi / 2 - theta[0];
-  const double a_zx = kPi / 2 - theta[1];
-  const double s = (std::cos(theta[2]) - std::sin(a_yx) * std::sin(a_zx)) /
+  acc->misalign = AccAnglesFromPairAngles(theta);
+}
+
+Eigen::Matrix<double, 6, 1> AccAnglesFromPairAngles(const Vec3<double>& theta_rad) {
+  const double a_yx = kPi / 2 - theta_rad[0];
+  const double a_zx = kPi / 2 - theta_rad[1];
+  const double s = (std::cos(theta_rad[2]) - std::sin(a_yx) * std::sin(a_zx)) /
                    (std::cos(a_yx) * std::cos(a_zx));
-  acc->misalign.setZero();
-  acc->misalign[kYX] = a_yx;
-  acc->misalign[kZX] = a_zx;
-  acc->misalign[kZY] = std::asin(std::clamp(s, -1.0, 1.0));
+  Eigen::Matrix<double, 6, 1> angles = Eigen::Matrix<double, 6, 1>::Zero();
+  angles[kYX] = a_yx;
+  angles[kZX] = a_zx;
+  angles[kZY] = std::asin(std::clamp(s, -1.0, 1.0));
+  return angles;
 }
 
 Eigen::Matrix<double, 3, 9> GyroSensitivity(const Vec3<double>& v) {
@@ -298,36 +299,44 @@ RunMeasurements ApplyCalibration(const RunMeasurements& raw, const Params& c) {
 
 namespace {
 
+// Why each stage of one iteration could not run (empty: it ran).
+struct StageGaps {
+  std::string acc_bias_scale;     // stage 1, or the scalar method (all nine accelerometer parameters)
+  std::string acc_angles;         // stage 2
+  std::string gyro_bias;          // stage 3
+  std::string gyro_scale_angles;  // stage 4
+};
+
 // The stages of one iteration. A stage that throws InputError for missing
-// input leaves its parameters at zero and its message in gaps[stage] when
-// `skip` is set (0: stage 1 or the scalar method, 1: stage 2, 2: stage 3,
-// 3: stage 4); otherwise the error propagates.
+// input leaves its parameters at zero and its message in its field of
+// `gaps` when `skip` is set; otherwise the error propagates.
 Params RunStages(ClosedFormMethod method, const RunMeasurements& data, const Plan& plan, const Site& site,
-                 const ClosedFormOptions& options, int iteration, bool skip, std::array<std::string, 4>* gaps) {
+                 const ClosedFormOptions& options, int iteration, bool skip, StageGaps* gaps) {
   const StaticSelection sel = SelectStatics(data, plan, options);
   Params r;
-  auto stage = [&](int index, const std::function<void()>& run) {
+  auto stage = [&](std::string* gap, const std::function<void()>& run) {
     if (!skip) return run();
     try {
       run();
     } catch (const InputError& e) {
-      (*gaps)[index] = e.what();
+      *gap = e.what();
     }
   };
   if (method == ClosedFormMethod::kSequential) {
-    stage(0, [&] { Stage1AccBiasScale(data, sel, site, &r.acc); });
-    stage(1, [&] {
+    stage(&gaps->acc_bias_scale, [&] { Stage1AccBiasScale(data, sel, site, &r.acc); });
+    stage(&gaps->acc_angles, [&] {
       Triad acc = r.acc;
       Stage2AccAngles(data, sel, site, &acc);
       r.acc = acc;
     });
   } else {
-    stage(0, [&] { ScalarAcc(data, sel, plan, site, options.scalar_programmed, &r.acc); });
+    stage(&gaps->acc_bias_scale, [&] { ScalarAcc(data, sel, plan, site, options.scalar_programmed, &r.acc); });
   }
   const bool gyro_north = !options.programmed_azimuth;
   // Stage 3 gyrocompasses only once the data's gyro biases are corrected.
-  stage(2, [&] { Stage3GyroBias(data, sel, plan, site, r.acc, gyro_north && iteration > 1, &r.gyro); });
-  stage(3, [&] {
+  stage(&gaps->gyro_bias,
+        [&] { Stage3GyroBias(data, sel, plan, site, r.acc, gyro_north && iteration > 1, &r.gyro); });
+  stage(&gaps->gyro_scale_angles, [&] {
     Triad gyro = r.gyro;
     Stage4GyroIndirect(data, plan, site, r.acc, gyro_north, &gyro);
     r.gyro = gyro;
@@ -339,25 +348,24 @@ Params RunStages(ClosedFormMethod method, const RunMeasurements& data, const Pla
 
 Params ClosedFormIteration(ClosedFormMethod method, const RunMeasurements& data, const Plan& plan,
                            const Site& site, const ClosedFormOptions& options, int iteration) {
-  std::array<std::string, 4> gaps;
+  StageGaps gaps;
   return RunStages(method, data, plan, site, options, iteration, options.skip_stages_without_input, &gaps);
 }
 
 std::array<std::string, kNumParams> ClosedFormGaps(ClosedFormMethod method, const RunMeasurements& data,
                                                    const Plan& plan, const Site& site,
                                                    const ClosedFormOptions& options) {
-  std::array<std::string, 4> gaps;
+  StageGaps gaps;
   RunStages(method, data, plan, site, options, 1, true, &gaps);
   std::array<std::string, kNumParams> out;
   for (int i = 0; i < kNumParams; ++i) {
     const ParamInfo& p = ParamTable()[i];
-    int stage = 0;
     if (p.sensor == Sensor::kAcc) {
-      stage = (method == ClosedFormMethod::kSequential && p.field == Field::kMisalign) ? 1 : 0;
+      const bool angles = method == ClosedFormMethod::kSequential && p.field == Field::kMisalign;
+      out[i] = angles ? gaps.acc_angles : gaps.acc_bias_scale;
     } else {
-      stage = p.field == Field::kBias ? 2 : 3;
+      out[i] = p.field == Field::kBias ? gaps.gyro_bias : gaps.gyro_scale_angles;
     }
-    out[i] = gaps[stage];
   }
   return out;
 }

@@ -61,15 +61,30 @@ const RunReport* Report::FindRun(const std::string& name) const {
   return nullptr;
 }
 
+std::string NaturalUnitsCsv() {
+  std::string out = "parameter,sensor,field,unit,per_si,si_unit\n";
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    const NaturalUnit u = NaturalUnitOf(info);
+    const char* field = info.field == Field::kBias ? "bias" : info.field == Field::kScale ? "scale" : "misalign";
+    out += std::string(info.name) + "," + (info.sensor == Sensor::kAcc ? "acc" : "gyro") + "," + field + "," +
+           u.name + "," + FormatShortest(u.per_si) + "," + SiUnitOf(info) + "\n";
+  }
+  return out;
+}
+
 const RunReport& SelectRun(const Report& report, const std::string& path, const std::string& name) {
+  std::string names;
+  for (const RunReport& r : report.runs) names += (names.empty() ? "" : ", ") + r.name;
   if (name.empty()) {
     if (report.runs.size() != 1) {
-      throw InputError(path, 0, "holds " + std::to_string(report.runs.size()) + " runs: choose one with --run");
+      throw InputError(path, 0,
+                       "holds " + std::to_string(report.runs.size()) + " runs (" + names + "): choose one with --run");
     }
     return report.runs[0];
   }
   const RunReport* run = report.FindRun(name);
-  if (run == nullptr) throw InputError(path, 0, "has no run '" + name + "'");
+  if (run == nullptr) throw InputError(path, 0, "has no run '" + name + "' (its runs: " + names + ")");
   return *run;
 }
 

@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <system_error>
-#include <unistd.h>
 
 #include <glog/logging.h>
 
@@ -14,15 +12,13 @@
 #include "src/data/io/file_util.h"
 #include "src/sim/random.h"
 #include "src/model/sensor_model.h"
+#include "src/model/turn_profile.h"
 
 namespace simucal {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-constexpr double kArcsec = kDegToRad / 3600.0;
-constexpr double kDegPerHour = kDegToRad / 3600.0;
 
 // Independent streams of one campaign (OpenVINS-style seeding).
 enum Stream : uint64_t { kUnitStream = 1, kRunParams, kTable, kNoise, kBiasWalk };
@@ -47,11 +43,6 @@ int64_t SampleCount(double seconds, double rate_hz) {
   return static_cast<int64_t>(std::llround(seconds * rate_hz));
 }
 
-// Turn profile: theta(tau) = A (tau - sin(2 pi tau) / (2 pi)), tau in [0, 1].
-double ProfileAngle(double angle, double tau) {
-  return angle * (tau - std::sin(2.0 * kPi * tau) / (2.0 * kPi));
-}
-
 // True increments over (ta, tb] inside one phase (t0, t1 its bounds).
 void IntegrateInterval(const Phase& ph, double t0, double t1, double ta, double tb,
                        const Site& site, Vec3<double>* dtheta_b, Vec3<double>* dv_b) {
@@ -66,23 +57,19 @@ void IntegrateInterval(const Phase& ph, double t0, double t1, double ta, double 
   // integral of R(theta)^T v = v C - (a x v) S + (a.v) a (dt - C), with
   // C, S the integrals of cos(theta), sin(theta) over the interval.
   const double span = t1 - t0;
-  const double th_a = ProfileAngle(ph.angle_rad, (ta - t0) / span);
-  const double th_b = ProfileAngle(ph.angle_rad, (tb - t0) / span);
-  static const double kNodes[5] = {-0.9061798459386640, -0.5384693101056831, 0.0,
-                                   0.5384693101056831, 0.9061798459386640};
-  static const double kWeights[5] = {0.2369268850561891, 0.4786286704993665,
-                                     0.5688888888888889, 0.4786286704993665,
-                                     0.2369268850561891};
+  const double th_a = TurnProfileAngle(ph.angle_rad, (ta - t0) / span);
+  const double th_b = TurnProfileAngle(ph.angle_rad, (tb - t0) / span);
+  using GL = GaussLegendre5;
   const int sub = std::max(1, static_cast<int>(std::ceil(std::abs(th_b - th_a) / 0.02)));
   const double h = dt / sub;
   double c = 0.0, s = 0.0;
   for (int j = 0; j < sub; ++j) {
     const double mid = ta + (j + 0.5) * h;
-    for (int q = 0; q < 5; ++q) {
-      const double t = mid + 0.5 * h * kNodes[q];
-      const double th = ProfileAngle(ph.angle_rad, (t - t0) / span);
-      c += 0.5 * h * kWeights[q] * std::cos(th);
-      s += 0.5 * h * kWeights[q] * std::sin(th);
+    for (int q = 0; q < GL::kPoints; ++q) {
+      const double t = mid + 0.5 * h * GL::kNodes[q];
+      const double th = TurnProfileAngle(ph.angle_rad, (t - t0) / span);
+      c += 0.5 * h * GL::kWeights[q] * std::cos(th);
+      s += 0.5 * h * GL::kWeights[q] * std::sin(th);
     }
   }
   const Vec3<double>& a = ph.axis_n;
@@ -309,32 +296,6 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
 
 }  // namespace
 
-GradePreset Preset(const std::string& name) {
-  GradePreset p;
-  if (name == "nav") {
-    p.noise.arw_deg_sqrt_h = 0.005;
-    p.noise.vrw_mps_sqrt_h = 0.01;
-    p.magnitudes.acc_bias_mps2 = 1e-3;
-    p.magnitudes.acc_scale = 3e-4;
-    p.magnitudes.acc_misalign_rad = 30 * kArcsec;
-    p.magnitudes.gyro_bias_radps = 0.3 * kDegPerHour;
-    p.magnitudes.gyro_scale = 1e-4;
-    p.magnitudes.gyro_misalign_rad = 15 * kArcsec;
-  } else if (name == "mems") {
-    p.noise.arw_deg_sqrt_h = 0.3;
-    p.noise.vrw_mps_sqrt_h = 0.1;
-    p.magnitudes.acc_bias_mps2 = 0.05;
-    p.magnitudes.acc_scale = 5e-3;
-    p.magnitudes.acc_misalign_rad = 0.3 * kDegToRad;
-    p.magnitudes.gyro_bias_radps = 200 * kDegPerHour;
-    p.magnitudes.gyro_scale = 5e-3;
-    p.magnitudes.gyro_misalign_rad = 0.3 * kDegToRad;
-  } else {
-    throw InputError("unknown preset '" + name + "' (known: nav, mems)");
-  }
-  return p;
-}
-
 void ValidateSimulatorOptions(const SimulatorOptions& o) {
   auto require = [](bool ok, const std::string& what) {
     if (!ok) throw InputError("simulate: " + what);
@@ -421,45 +382,17 @@ Truth SimulatedCampaign::MakeTruth() const {
 }
 
 void WriteSimulatedCampaign(const SimulatedCampaign& c, const std::string& dir, bool gzip) {
-  const fs::path target(dir);
-  if (fs::exists(target / "campaign.yaml")) {
-    throw InputError(dir, 0, "already holds a campaign (campaign.yaml); choose another --out");
-  }
-  if (fs::exists(target) && !fs::is_directory(target)) {
-    throw InputError(dir, 0, "exists and is not a folder");
-  }
-  const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  std::error_code ec;
-  fs::create_directories(parent, ec);
-  if (ec) throw InputError(parent.string(), 0, "cannot create folder: " + ec.message());
-  const fs::path tmp = parent / (target.filename().string() + ".partial." + std::to_string(getpid()));
-  fs::remove_all(tmp, ec);
-  try {
-    fs::create_directories(tmp);
-    WriteCampaignYaml(c.config, (tmp / "campaign.yaml").string());
-    WritePlanYaml(c.plan, (tmp / "plan.yaml").string());
+  WriteCampaignFolder(dir, [&](const std::string& tmp) {
+    WriteCampaignYaml(c.config, JoinPath(tmp, "campaign.yaml"));
+    WritePlanYaml(c.plan, JoinPath(tmp, "plan.yaml"));
     for (const SimulatedRun& r : c.runs) {
-      fs::create_directories(tmp / r.name);
-      WriteImuCsv(r.log, (tmp / r.name / (gzip ? "imu.csv.gz" : "imu.csv")).string());
-      WriteSegmentsCsv(r.segments, (tmp / r.name / "segments.csv").string());
+      const std::string run_dir = JoinPath(tmp, r.name);
+      fs::create_directories(run_dir);
+      WriteImuCsv(r.log, JoinPath(run_dir, gzip ? "imu.csv.gz" : "imu.csv"));
+      WriteSegmentsCsv(r.segments, JoinPath(run_dir, "segments.csv"));
     }
-    WriteTruthJson(c.MakeTruth(), (tmp / "truth.json").string());
-    if (fs::exists(target)) {
-      // An existing empty (or campaign-free) folder: move the files in.
-      for (const auto& entry : fs::directory_iterator(tmp)) {
-        fs::rename(entry.path(), target / entry.path().filename());
-      }
-      fs::remove_all(tmp);
-    } else {
-      fs::rename(tmp, target);
-    }
-  } catch (const fs::filesystem_error& e) {
-    fs::remove_all(tmp, ec);
-    throw InputError(dir, 0, std::string("cannot write the campaign: ") + e.what());
-  } catch (...) {
-    fs::remove_all(tmp, ec);
-    throw;
-  }
+    WriteTruthJson(c.MakeTruth(), JoinPath(tmp, "truth.json"));
+  });
 }
 
 }  // namespace simucal

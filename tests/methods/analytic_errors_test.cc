@@ -8,8 +8,10 @@
 #include <map>
 #include <vector>
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "src/base/error.h"
 #include "src/methods/analytic_errors.h"
 #include "src/methods/closed_form.h"
 #include "src/model/sensor_model.h"
@@ -59,11 +61,7 @@ Outcome RunMethod(ClosedFormMethod method, const ClosedFormOptions& options, dou
   out.campaigns = &Campaigns(roughness_deg);
   for (const Campaign& c : *out.campaigns) {
     const ClosedFormResult r = CalibrateClosedForm(method, c.measurements, c.sim.plan, c.sim.site, options);
-    std::vector<Params> composed;
-    for (size_t k = 0; k < r.iterations.size(); ++k) {
-      composed.push_back(k == 0 ? r.iterations[0] : Compose(composed.back(), r.iterations[k]));
-    }
-    out.simulated.push_back(composed);
+    out.simulated.push_back(ComposeIterations(r.iterations));
     out.prediction.push_back(PredictClosedForm(method, c.truth(), c.scene, options));
     out.predicted.push_back(out.prediction.back().composed);
   }
@@ -284,6 +282,24 @@ TEST(AnalyticErrorsTest, RelationKindsFollowTheOptions) {
     EXPECT_EQ(s.iterations[0].relation[i], scalar) << info.name;
     EXPECT_EQ(p.iterations[1].relation[i], Relation::kNone) << info.name;
     EXPECT_EQ(s.iterations[1].relation[i], Relation::kNone) << info.name;
+  }
+}
+
+TEST(AnalyticErrorsTest, AnAccelerometerTooFarFromNominalForTheBoundIsAnInputError) {
+  // A scale factor of 1.2 puts ||A - I|| above 1, where the scalar method's
+  // second-order bound does not exist: the truth comes from the user's
+  // files, so the answer is a message, not an abort.
+  const SimulatorOptions o = NoiseFreeShort(1.0, 5000);
+  const SimulatedCampaign sim = Simulate(o);
+  const AnalyticScene scene = MakeAnalyticScene(sim.plan, sim.site, sim.runs[0].truth, o.turn_s);
+  Params truth = sim.runs[0].truth.params;
+  truth.acc.scale[0] = 1.2;
+  try {
+    PredictClosedForm(ClosedFormMethod::kScalar, truth, scene, ClosedFormOptions{});
+    FAIL() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("accelerometer errors are too large for the scalar method's "
+                                               "bound: ||A - I|| + |b|/g = 1.2"));
   }
 }
 
