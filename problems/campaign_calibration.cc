@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "problems/joint_calibration.h"
+#include "src/base/enum_names.h"
 #include "src/base/error.h"
 #include "src/base/parallel.h"
 #include "src/base/statistics.h"
@@ -231,15 +232,8 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
 }  // namespace
 
 const char* CalibrationMethodName(CalibrationMethod method) {
-  switch (method) {
-    case CalibrationMethod::kJoint:
-      return "joint";
-    case CalibrationMethod::kSequential:
-      return "sequential";
-    case CalibrationMethod::kScalar:
-      break;
-  }
-  return "scalar";
+  static constexpr const char* kNames[] = {"joint", "sequential", "scalar"};  // CalibrationMethod order
+  return EnumName(method, kNames);
 }
 
 CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCalibrationOptions& options,

@@ -4,16 +4,13 @@
 
 #include <glog/logging.h>
 
+#include "src/base/enum_names.h"
+
 namespace simucal {
 
 const char* OutputKindName(OutputKind kind) {
-  switch (kind) {
-    case OutputKind::kRate:
-      return "rate";
-    case OutputKind::kIncrement:
-      return "increment";
-  }
-  return "?";
+  static constexpr const char* kNames[] = {"rate", "increment"};  // OutputKind order
+  return EnumName(kind, kNames);
 }
 
 // deg/sqrt(h) -> rad/sqrt(s): deg -> rad, sqrt(3600 s) = 60 sqrt(s).

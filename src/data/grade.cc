@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "src/base/enum_names.h"
 #include "src/base/error.h"
 #include "src/model/earth.h"
 
@@ -11,67 +12,35 @@ namespace {
 
 constexpr double kArcsec = kDegToRad / 3600.0;
 constexpr double kDegPerHour = kDegToRad / 3600.0;
+constexpr const char* kGradeNames[] = {"nav", "mems", "consumer"};  // UnitGrade order
 
 }  // namespace
 
-const char* UnitGradeName(UnitGrade grade) {
-  switch (grade) {
-    case UnitGrade::kNavigation:
-      return "nav";
-    case UnitGrade::kMems:
-      return "mems";
-    case UnitGrade::kConsumer:
-      break;
-  }
-  return "consumer";
-}
+const char* UnitGradeName(UnitGrade grade) { return EnumName(grade, kGradeNames); }
 
 UnitGrade ParseUnitGrade(const std::string& name) {
-  for (UnitGrade g : {UnitGrade::kNavigation, UnitGrade::kMems, UnitGrade::kConsumer}) {
-    if (name == UnitGradeName(g)) return g;
+  UnitGrade grade;
+  if (!EnumFromName(name, kGradeNames, &grade)) {
+    throw InputError("unknown grade '" + name + "' (known: nav, mems, consumer)");
   }
-  throw InputError("unknown grade '" + name + "' (known: nav, mems, consumer)");
+  return grade;
 }
 
 GradePreset GradeDefaults(UnitGrade grade) {
-  GradePreset p;
-  ExpectedMagnitudes& m = p.magnitudes;
-  switch (grade) {
-    case UnitGrade::kNavigation:
-      p.noise.arw_deg_sqrt_h = 0.005;
-      p.noise.vrw_mps_sqrt_h = 0.01;
-      m.acc_bias_mps2 = 1e-3;
-      m.acc_scale = 3e-4;
-      m.acc_misalign_rad = 30 * kArcsec;
-      m.gyro_bias_radps = 0.3 * kDegPerHour;
-      m.gyro_scale = 1e-4;
-      m.gyro_misalign_rad = 15 * kArcsec;
-      break;
-    case UnitGrade::kMems:
-      p.noise.arw_deg_sqrt_h = 0.3;
-      p.noise.vrw_mps_sqrt_h = 0.1;
-      m.acc_bias_mps2 = 0.05;
-      m.acc_scale = 5e-3;
-      m.acc_misalign_rad = 0.3 * kDegToRad;
-      m.gyro_bias_radps = 200 * kDegPerHour;
-      m.gyro_scale = 5e-3;
-      m.gyro_misalign_rad = 0.3 * kDegToRad;
-      break;
-    case UnitGrade::kConsumer:
-      // The Xsens log of shared/datasets read with its datasheet counts:
-      // offsets a few hundred counts off (about 1 m/s^2, a few deg/s),
-      // scale factors and axes off by a few tenths of a percent.
-      p.noise.arw_deg_sqrt_h = 2.0;
-      p.noise.vrw_mps_sqrt_h = 0.05;
-      m.acc_bias_mps2 = 0.5;
-      m.acc_scale = 1e-2;
-      m.acc_misalign_rad = 0.5 * kDegToRad;
-      m.gyro_bias_radps = 3.0 * kDegToRad;
-      m.gyro_scale = 1e-2;
-      m.gyro_misalign_rad = 0.5 * kDegToRad;
-      break;
-  }
-  return p;
+  // Per grade: white noise {ARW deg/sqrt(h), VRW m/s/sqrt(h)}, then the
+  // magnitudes {acc bias m/s^2, acc scale, acc angle rad, gyro bias rad/s,
+  // gyro scale, gyro angle rad}, in UnitGrade order.
+  static const GradePreset kPresets[] = {
+      // navigation grade (the simulator's nav preset, issue 2's table)
+      {{0.005, 0.01}, {1e-3, 3e-4, 30 * kArcsec, 0.3 * kDegPerHour, 1e-4, 15 * kArcsec}},
+      // MEMS (the simulator's mems preset)
+      {{0.3, 0.1}, {0.05, 5e-3, 0.3 * kDegToRad, 200 * kDegPerHour, 5e-3, 0.3 * kDegToRad}},
+      // consumer: the Xsens log of shared/datasets read with its datasheet
+      // counts, offsets a few hundred counts off (about 1 m/s^2, a few
+      // deg/s), scale factors and axes off by a few tenths of a percent
+      {{2.0, 0.05}, {0.5, 1e-2, 0.5 * kDegToRad, 3.0 * kDegToRad, 1e-2, 0.5 * kDegToRad}},
+  };
+  return kPresets[static_cast<int>(grade)];
 }
 
 GradePreset Preset(const std::string& name) {

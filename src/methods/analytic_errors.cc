@@ -8,6 +8,7 @@
 #include <Eigen/Dense>
 #include <glog/logging.h>
 
+#include "src/base/enum_names.h"
 #include "src/base/error.h"
 #include "src/model/frames.h"
 #include "src/model/sensor_model.h"
@@ -456,15 +457,8 @@ PredictedIteration PredictIteration(ClosedFormMethod method, const Params& model
 }  // namespace
 
 const char* RelationName(Relation relation) {
-  switch (relation) {
-    case Relation::kNone:
-      return "none";
-    case Relation::kFirstOrder:
-      return "first_order";
-    case Relation::kBound:
-      return "bound";
-  }
-  return "?";
+  static constexpr const char* kNames[] = {"none", "first_order", "bound"};  // Relation order
+  return EnumName(relation, kNames);
 }
 
 AnalyticScene MakeAnalyticScene(const Plan& plan, const Site& site, const RunTruth& truth, double turn_s) {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <set>
 
+#include "src/base/enum_names.h"
 #include "src/model/earth.h"
 #include "src/base/error.h"
 
@@ -51,15 +52,8 @@ Step RotationStep(const std::string& id, GeoAxis axis, double angle_rad) {
 
 
 const char* GeoAxisName(GeoAxis axis) {
-  switch (axis) {
-    case GeoAxis::kNorth:
-      return "north";
-    case GeoAxis::kUp:
-      return "up";
-    case GeoAxis::kEast:
-      return "east";
-  }
-  return "?";
+  static constexpr const char* kNames[] = {"north", "up", "east"};  // GeoAxis order (N-U-E)
+  return EnumName(axis, kNames);
 }
 
 int Plan::Find(const std::string& id) const {
