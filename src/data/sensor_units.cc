@@ -25,22 +25,32 @@ std::string Fixed(double x, int decimals) {
 
 }  // namespace
 
+SiConversion::SiConversion(const CampaignConfig& config, OutputKind kind)
+    : increment_(kind == OutputKind::kIncrement),
+      gyro_counts_(config.gyro_unit == "counts"),
+      acc_counts_(config.acc_unit == "counts"),
+      gyro_factor_(UnitFactor(config.gyro_unit)),
+      acc_factor_(UnitFactor(config.acc_unit)),
+      nominal_(config.nominal.value_or(NominalConversion{})) {
+  identity_ = !gyro_counts_ && !acc_counts_ && gyro_factor_ == 1.0 && acc_factor_ == 1.0;
+}
+
+void SiConversion::Apply(double dt_s, std::array<double, 6>* v) const {
+  const double per = increment_ ? dt_s : 1.0;
+  for (int j = 0; j < 3; ++j) {
+    (*v)[j] = gyro_counts_ ? ((*v)[j] - nominal_.gyro_offset[j] * per) / nominal_.gyro_scale[j] : (*v)[j] * gyro_factor_;
+    (*v)[3 + j] = acc_counts_ ? ((*v)[3 + j] - nominal_.acc_offset[j] * per) / nominal_.acc_scale[j]
+                              : (*v)[3 + j] * acc_factor_;
+  }
+}
+
 void ConvertLogToSi(const CampaignConfig& config, ImuLog* log) {
-  const bool gyro_counts = config.gyro_unit == "counts", acc_counts = config.acc_unit == "counts";
-  const double gyro_factor = UnitFactor(config.gyro_unit), acc_factor = UnitFactor(config.acc_unit);
-  if (!gyro_counts && !acc_counts && gyro_factor == 1.0 && acc_factor == 1.0) return;
-  const NominalConversion nominal = config.nominal.value_or(NominalConversion{});
-  const bool increment = log->kind == OutputKind::kIncrement;
+  const SiConversion si(config, log->kind);
+  if (si.identity()) return;
   for (size_t i = 0; i < log->size(); ++i) {
     // The first sample has no interval; its dt only matters for increments.
     const double dt = i > 0 ? log->t[i] - log->t[i - 1] : (log->size() > 1 ? log->t[1] - log->t[0] : 0.0);
-    const double per = increment ? dt : 1.0;
-    std::array<double, 6>& v = log->v[i];
-    for (int j = 0; j < 3; ++j) {
-      v[j] = gyro_counts ? (v[j] - nominal.gyro_offset[j] * per) / nominal.gyro_scale[j] : v[j] * gyro_factor;
-      v[3 + j] = acc_counts ? (v[3 + j] - nominal.acc_offset[j] * per) / nominal.acc_scale[j]
-                            : v[3 + j] * acc_factor;
-    }
+    si.Apply(dt, &log->v[i]);
   }
 }
 

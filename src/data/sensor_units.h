@@ -11,6 +11,23 @@
 
 namespace simucal {
 
+// The conversion of one sample to SI (the step ConvertLogToSi applies to
+// every sample; streaming readers apply it per sample).
+class SiConversion {
+ public:
+  SiConversion(const CampaignConfig& config, OutputKind kind);
+  // True when the log is in SI already (rad/s, m/s^2 and their increments).
+  bool identity() const { return identity_; }
+  // v in the file's units to SI in place; dt_s the sample's interval (used
+  // for increments in counts, whose offset accrues over it).
+  void Apply(double dt_s, std::array<double, 6>* v) const;
+
+ private:
+  bool identity_ = true, increment_ = false, gyro_counts_ = false, acc_counts_ = false;
+  double gyro_factor_ = 1.0, acc_factor_ = 1.0;
+  NominalConversion nominal_;
+};
+
 // Converts every sample in place to SI (rad/s, m/s^2; for increments rad,
 // m/s): for counts si = (raw - offset) / scale (increments: (raw - offset
 // dt) / scale), deg/s, deg/h and g by their factors. A no-op for SI units.

@@ -675,6 +675,124 @@ TEST_F(IoTest, ImuCsvBinaryCache) {
   EXPECT_THAT(warning, HasSubstr("cannot write the cache " + Path("blocked/cache")));
 }
 
+// The whole samples of a streamed log, concatenated from its blocks.
+ImuLog Collect(const std::function<void(const ImuBlockSink&)>& stream, OutputKind kind, size_t* blocks = nullptr) {
+  ImuLog log;
+  log.kind = kind;
+  size_t n = 0;
+  stream([&](const ImuBlock& b) {
+    ++n;
+    EXPECT_GT(b.size, 0u);
+    log.t.insert(log.t.end(), b.t, b.t + b.size);
+    log.v.insert(log.v.end(), b.v, b.v + b.size);
+    log.line.insert(log.line.end(), b.line, b.line + b.size);
+    return true;
+  });
+  if (blocks != nullptr) *blocks = n;
+  return log;
+}
+
+// The streaming readers hand over exactly ReadImuCsv's samples (text plain
+// and gzipped, and the binary cache), a block at a time, and stop when asked.
+TEST_F(IoTest, ImuCsvStreamed) {
+  const ImuLog log = MakeLog(OutputKind::kIncrement, 10000, 12);
+  fs::create_directories(Path("run"));
+  WriteImuCsv(log, Path("run/imu.csv"));
+  WriteImuCsv(log, Path("run/imu.csv.gz"));
+  for (const std::string name : {"run/imu.csv", "run/imu.csv.gz"}) {
+    const ImuLog read = ReadImuCsv(Path(name), log.kind);
+    size_t blocks = 0;
+    const ImuLog streamed =
+        Collect([&](const ImuBlockSink& sink) { StreamImuCsv(Path(name), log.kind, sink); }, log.kind, &blocks);
+    EXPECT_EQ(streamed.t, read.t);
+    EXPECT_EQ(streamed.v, read.v);
+    EXPECT_EQ(streamed.line, read.line);
+    EXPECT_EQ(blocks, (log.size() + ImuBlockBuffer::kCapacity - 1) / ImuBlockBuffer::kCapacity);
+  }
+  // Stopping after the first block.
+  size_t seen = 0;
+  StreamImuCsv(Path("run/imu.csv"), log.kind, [&](const ImuBlock& b) {
+    seen += b.size;
+    return false;
+  });
+  EXPECT_EQ(seen, ImuBlockBuffer::kCapacity);
+
+  // Through the cache: without one the text (and none is written), with one
+  // the cache, stale the text again.
+  const std::string source = Path("run/imu.csv"), cache_dir = Path("cache");
+  const ImuLog parsed = ReadImuCsv(source, log.kind);
+  bool from_cache = true;
+  ImuLog streamed = Collect(
+      [&](const ImuBlockSink& sink) { StreamImuCsvCached(source, log.kind, cache_dir, sink, &from_cache); }, log.kind);
+  EXPECT_FALSE(from_cache);
+  EXPECT_FALSE(fs::exists(ImuCachePath(cache_dir, source)));
+  EXPECT_EQ(streamed.v, parsed.v);
+  std::string warning;
+  ReadImuCsvCached(source, log.kind, cache_dir, &warning);
+  ASSERT_TRUE(fs::exists(ImuCachePath(cache_dir, source)));
+  streamed = Collect(
+      [&](const ImuBlockSink& sink) { StreamImuCsvCached(source, log.kind, cache_dir, sink, &from_cache); }, log.kind);
+  EXPECT_TRUE(from_cache);
+  EXPECT_EQ(streamed.t, parsed.t);
+  EXPECT_EQ(streamed.v, parsed.v);
+  EXPECT_EQ(streamed.line, parsed.line);
+  const ImuLog other = MakeLog(OutputKind::kIncrement, 5000, 13);
+  WriteImuCsv(other, source);
+  streamed = Collect(
+      [&](const ImuBlockSink& sink) { StreamImuCsvCached(source, log.kind, cache_dir, sink, &from_cache); }, log.kind);
+  EXPECT_FALSE(from_cache);
+  EXPECT_EQ(streamed.v, ReadImuCsv(source, log.kind).v);
+}
+
+// StreamImuSi converts raw units per sample exactly as LoadCampaign converts
+// the whole log (counts with offsets accruing over dt, g, deg/s).
+TEST_F(IoTest, StreamImuSiMatchesLoadCampaign) {
+  for (const bool counts : {true, false}) {
+    const std::string dir = Path(counts ? "counts" : "deg");
+    fs::create_directories(dir + "/run01");
+    CampaignConfig c = FullConfig();
+    c.runs = {"run01"};
+    if (!counts) {
+      c.gyro_unit = "deg/s";
+      c.nominal.reset();
+    }
+    WriteCampaignYaml(c, dir + "/campaign.yaml");
+    ImuLog raw = MakeLog(OutputKind::kIncrement, 9000, 14);
+    WriteImuCsv(raw, dir + "/run01/imu.csv.gz");
+    const Campaign loaded = LoadCampaign(dir);
+    const std::string path = RunImuPath(dir, dir + "/campaign.yaml", "run01");
+    EXPECT_EQ(path, dir + "/run01/imu.csv.gz");
+    const ImuLog streamed = Collect(
+        [&](const ImuBlockSink& sink) { StreamImuSi(path, loaded.config, "", sink); }, OutputKind::kIncrement);
+    EXPECT_EQ(streamed.t, loaded.runs[0].log.t);
+    EXPECT_EQ(streamed.v, loaded.runs[0].log.v) << (counts ? "counts" : "deg/s");
+  }
+}
+
+// A file written in pieces appears whole or not at all.
+TEST_F(IoTest, AtomicFileWriterLeavesNoPartialFile) {
+  for (const std::string name : {"big.txt", "big.txt.gz"}) {
+    {
+      AtomicFileWriter w(Path(name));
+      w.Append("line 1\n");
+      w.Append("line 2\n");
+      EXPECT_FALSE(fs::exists(Path(name)));
+    }  // no Commit: abandoned
+    EXPECT_FALSE(fs::exists(Path(name)));
+    EXPECT_THAT(FilesIn(dir_), ::testing::IsEmpty());
+    {
+      AtomicFileWriter w(Path(name));
+      w.Append("line 1\n");
+      w.Append("line 2\n");
+      w.Commit();
+    }
+    EXPECT_EQ(FileContents(Path(name)).view(), "line 1\nline 2\n");
+    fs::remove(Path(name));
+  }
+  EXPECT_THAT(ErrorOf([&] { AtomicFileWriter w(Path("no/such/folder/x.csv")); }),
+              HasSubstr(Path("no/such/folder/x.csv") + ": cannot write"));
+}
+
 TEST_F(IoTest, ImuCsvFlexibleLayout) {
   const std::string text =
       "\xEF\xBB\xBF# exported by a converter\r\n"
@@ -714,6 +832,8 @@ TEST_P(BadImuCsvTest, NamesFileLineAndProblem) {
       GetParam().line > 0 ? path + ":" + std::to_string(GetParam().line) + ": " : path + ": ";
   EXPECT_THAT(msg, ::testing::StartsWith(where));
   EXPECT_THAT(msg, HasSubstr(GetParam().problem));
+  // The streaming reader shares the parser: the same message.
+  EXPECT_EQ(ErrorOf([&] { StreamImuCsv(path, OutputKind::kRate, [](const ImuBlock&) { return true; }); }), msg);
 }
 
 INSTANTIATE_TEST_SUITE_P(

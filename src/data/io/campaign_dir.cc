@@ -1,4 +1,5 @@
 // A campaign folder (contract.md "A campaign on disk").
+#include <algorithm>
 #include <string>
 
 #include "src/base/error.h"
@@ -7,6 +8,40 @@
 #include "src/data/io/file_util.h"
 
 namespace simucal {
+
+std::string RunImuPath(const std::string& dir, const std::string& config_path, const std::string& name) {
+  const std::string run_dir = JoinPath(dir, name);
+  const std::string listed = config_path + " lists run '" + name + "' but ";
+  if (!IsDirectory(run_dir)) throw InputError(listed + "folder " + run_dir + " does not exist");
+  const std::string csv = JoinPath(run_dir, "imu.csv");
+  const bool has_csv = PathExists(csv), has_gz = PathExists(csv + ".gz");
+  if (!has_csv && !has_gz) throw InputError(listed + csv + "(.gz) does not exist");
+  if (has_csv && has_gz) throw InputError(run_dir, 0, "both imu.csv and imu.csv.gz exist; keep only one");
+  return has_csv ? csv : csv + ".gz";
+}
+
+void StreamImuSi(const std::string& path, const CampaignConfig& config, const std::string& cache_dir,
+                 const ImuBlockSink& sink, bool* from_cache) {
+  const SiConversion si(config, config.output);
+  if (si.identity()) return StreamImuCsvCached(path, config.output, cache_dir, sink, from_cache);
+  bool first = true;
+  double t_before = 0.0;  // the time of the sample before the block
+  ImuBlockBuffer converted;
+  StreamImuCsvCached(
+      path, config.output, cache_dir,
+      [&](const ImuBlock& b) {
+        std::copy(b.v, b.v + b.size, converted.v.begin());
+        for (size_t i = 0; i < b.size; ++i) {
+          // As ConvertLogToSi: the first sample of the log takes the next one's dt.
+          const double dt = i > 0 ? b.t[i] - b.t[i - 1] : first ? (b.size > 1 ? b.t[1] - b.t[0] : 0.0) : b.t[0] - t_before;
+          si.Apply(dt, &converted.v[i]);
+        }
+        first = false;
+        t_before = b.t[b.size - 1];
+        return sink(ImuBlock{b.t, converted.v.data(), b.line, b.size});
+      },
+      from_cache);
+}
 
 Campaign LoadCampaign(const std::string& dir, const LoadOptions& options,
                       std::vector<std::string>* warnings) {
@@ -29,17 +64,9 @@ Campaign LoadCampaign(const std::string& dir, const LoadOptions& options,
 
   for (const std::string& name : config.runs) {
     const std::string run_dir = JoinPath(dir, name);
-    const std::string listed = config_path + " lists run '" + name + "' but ";
-    if (!IsDirectory(run_dir)) throw InputError(listed + "folder " + run_dir + " does not exist");
-    const std::string csv = JoinPath(run_dir, "imu.csv");
-    const bool has_csv = PathExists(csv), has_gz = PathExists(csv + ".gz");
-    if (!has_csv && !has_gz) throw InputError(listed + csv + "(.gz) does not exist");
-    if (has_csv && has_gz) {
-      throw InputError(run_dir, 0, "both imu.csv and imu.csv.gz exist; keep only one");
-    }
     RunData run;
     run.name = name;
-    run.imu_path = has_csv ? csv : csv + ".gz";
+    run.imu_path = RunImuPath(dir, config_path, name);
     std::string warning;
     run.log = ReadImuCsvCached(run.imu_path, config.output, options.cache_dir, &warning);
     if (!warning.empty() && warnings != nullptr) warnings->push_back(warning);

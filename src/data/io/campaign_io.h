@@ -4,6 +4,8 @@
 // failure never leaves a partial file.
 #pragma once
 
+#include <array>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -30,6 +32,33 @@ OutputKind ImuCsvKind(const std::string& path);
 ImuLog ReadImuCsv(const std::string& path, OutputKind kind);
 void WriteImuCsv(const ImuLog& log, const std::string& path);  // gzip if path ends in .gz
 
+// A block of consecutive samples of a log, in file order, for the streaming
+// readers: memory independent of the log's length.
+struct ImuBlock {
+  const double* t;
+  const std::array<double, 6>* v;
+  const int* line;  // file line of each sample (for messages)
+  size_t size;
+};
+// Receives each block in turn; returns false to stop reading (the rest of
+// the file is then neither read nor checked).
+using ImuBlockSink = std::function<bool(const ImuBlock&)>;
+
+// The storage of one block.
+struct ImuBlockBuffer {
+  static constexpr size_t kCapacity = 4096;
+  std::vector<double> t = std::vector<double>(kCapacity);
+  std::vector<std::array<double, 6>> v = std::vector<std::array<double, 6>>(kCapacity);
+  std::vector<int> line = std::vector<int>(kCapacity);
+  size_t size = 0;
+  ImuBlock View() const { return {t.data(), v.data(), line.data(), size}; }
+};
+
+// ReadImuCsv's samples (the same parser and checks) handed to sink a block
+// at a time instead of kept: one pass, the text through StreamedLines'
+// buffer. The sample count check (at least 2) comes before the last block.
+void StreamImuCsv(const std::string& path, OutputKind kind, const ImuBlockSink& sink);
+
 // ReadImuCsv through a binary cache in cache_dir (src/data/io/imu_cache.cc):
 // a cache made from the same file (same size, mtime and inode) is read
 // instead of the text, else the text is parsed and the cache written. An
@@ -39,6 +68,12 @@ ImuLog ReadImuCsvCached(const std::string& path, OutputKind kind, const std::str
                         std::string* warning);
 // The cache file of source in cache_dir.
 std::string ImuCachePath(const std::string& cache_dir, const std::string& source);
+// StreamImuCsv through the cache: a valid cache of path in cache_dir is
+// streamed (read a block at a time, never whole), else the text; no cache is
+// written (that needs the whole log: ReadImuCsvCached). *from_cache (may be
+// null) says which was read.
+void StreamImuCsvCached(const std::string& path, OutputKind kind, const std::string& cache_dir,
+                        const ImuBlockSink& sink, bool* from_cache);
 
 // segments.csv; CheckSegments against the plan: a row whose step the plan
 // lacks, a plan step missing, t_end <= t_start.
@@ -79,5 +114,16 @@ struct LoadOptions {
 // (e.g. a cache it could not write); may be null.
 Campaign LoadCampaign(const std::string& dir, const LoadOptions& options = {},
                       std::vector<std::string>* warnings = nullptr);
+
+// The log of run `name` of the campaign in dir whose campaign.yaml is
+// config_path: DIR/NAME/imu.csv or imu.csv.gz; throws InputError when the
+// folder or the log is missing or both files exist.
+std::string RunImuPath(const std::string& dir, const std::string& config_path, const std::string& name);
+
+// A log streamed in SI: StreamImuCsvCached with every sample converted by
+// the campaign's units and nominal conversions (SiConversion,
+// src/data/sensor_units.h, as LoadCampaign converts whole logs).
+void StreamImuSi(const std::string& path, const CampaignConfig& config, const std::string& cache_dir,
+                 const ImuBlockSink& sink, bool* from_cache = nullptr);
 
 }  // namespace simucal

@@ -87,37 +87,6 @@ std::string ReadGzip(const std::string& path) {
   return data;
 }
 
-// Writes content to tmp; returns an error text, empty on success.
-std::string WritePlain(const std::string& tmp, std::string_view content) {
-  FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (f == nullptr) return ErrnoText();
-  const bool wrote = std::fwrite(content.data(), 1, content.size(), f) == content.size();
-  const std::string why = wrote ? "" : ErrnoText();
-  if (std::fclose(f) != 0 && wrote) return ErrnoText();
-  return why;
-}
-
-std::string WriteGzip(const std::string& tmp, std::string_view content) {
-  // zlib's gzip header carries no name and mtime 0: identical content gives
-  // identical bytes. Level 1: five times faster than 6 on sample logs, for
-  // 13 % more bytes.
-  gzFile gz = gzopen(tmp.c_str(), "wb1");
-  if (gz == nullptr) return ErrnoText();
-  size_t done = 0;
-  while (done < content.size()) {
-    const unsigned n = static_cast<unsigned>(std::min(content.size() - done, kChunkBytes));
-    if (gzwrite(gz, content.data() + done, n) != static_cast<int>(n)) {
-      int err = Z_OK;
-      const std::string why = gzerror(gz, &err);
-      gzclose_w(gz);
-      return why;
-    }
-    done += n;
-  }
-  if (gzclose_w(gz) != Z_OK) return "gzip close failed: " + ErrnoText();
-  return "";
-}
-
 }  // namespace
 
 bool EndsWith(std::string_view s, std::string_view suffix) {
@@ -167,13 +136,71 @@ FileContents::~FileContents() {
 }
 
 void WriteFileAtomic(const std::string& path, std::string_view content) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  std::string why = EndsWith(path, ".gz") ? WriteGzip(tmp, content) : WritePlain(tmp, content);
-  if (why.empty() && std::rename(tmp.c_str(), path.c_str()) != 0) why = ErrnoText();
-  if (!why.empty()) {
-    std::remove(tmp.c_str());
-    throw InputError(path, 0, "cannot write: " + why);
+  AtomicFileWriter writer(path);
+  writer.Append(content);
+  writer.Commit();
+}
+
+AtomicFileWriter::AtomicFileWriter(const std::string& path)
+    : path_(path), tmp_(path + ".tmp." + std::to_string(::getpid())), gzip_(EndsWith(path, ".gz")) {
+  // zlib's gzip header carries no name and mtime 0: identical content gives
+  // identical bytes. Level 1: five times faster than 6 on sample logs, for
+  // 13 % more bytes.
+  file_ = gzip_ ? static_cast<void*>(gzopen(tmp_.c_str(), "wb1")) : static_cast<void*>(std::fopen(tmp_.c_str(), "wb"));
+  if (file_ == nullptr) throw InputError(path_, 0, "cannot write: " + ErrnoText());
+}
+
+AtomicFileWriter::~AtomicFileWriter() {
+  if (file_ == nullptr) return;
+  if (gzip_) {
+    gzclose_w(static_cast<gzFile>(file_));
+  } else {
+    std::fclose(static_cast<FILE*>(file_));
   }
+  std::remove(tmp_.c_str());
+}
+
+void AtomicFileWriter::Fail(const std::string& why) {
+  if (file_ != nullptr) {
+    if (gzip_) {
+      gzclose_w(static_cast<gzFile>(file_));
+    } else {
+      std::fclose(static_cast<FILE*>(file_));
+    }
+    file_ = nullptr;
+  }
+  std::remove(tmp_.c_str());
+  throw InputError(path_, 0, "cannot write: " + why);
+}
+
+void AtomicFileWriter::Append(std::string_view content) {
+  CHECK(file_ != nullptr) << "Append after Commit";
+  if (!gzip_) {
+    if (std::fwrite(content.data(), 1, content.size(), static_cast<FILE*>(file_)) != content.size()) {
+      Fail(ErrnoText());
+    }
+    return;
+  }
+  gzFile gz = static_cast<gzFile>(file_);
+  size_t done = 0;
+  while (done < content.size()) {
+    const unsigned n = static_cast<unsigned>(std::min(content.size() - done, kChunkBytes));
+    if (gzwrite(gz, content.data() + done, n) != static_cast<int>(n)) {
+      int err = Z_OK;
+      Fail(gzerror(gz, &err));
+    }
+    done += n;
+  }
+}
+
+void AtomicFileWriter::Commit() {
+  CHECK(file_ != nullptr) << "Commit twice";
+  void* f = file_;
+  file_ = nullptr;
+  const bool closed = gzip_ ? gzclose_w(static_cast<gzFile>(f)) == Z_OK : std::fclose(static_cast<FILE*>(f)) == 0;
+  std::string why = closed ? "" : (gzip_ ? "gzip close failed: " : "") + ErrnoText();
+  if (why.empty() && std::rename(tmp_.c_str(), path_.c_str()) != 0) why = ErrnoText();
+  if (!why.empty()) Fail(why);
 }
 
 void AdviseHugePages(const void* p, size_t bytes) {

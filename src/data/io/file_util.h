@@ -40,6 +40,29 @@ class FileContents {
 // temporary file.
 void WriteFileAtomic(const std::string& path, std::string_view content);
 
+// The same, for content too large to hold: appended in pieces to
+// PATH.tmp.PID (gzip when the name ends in ".gz") and renamed to path by
+// Commit(); destroyed without Commit() (an exception on the way), the
+// temporary file is removed and path is untouched. Throws InputError on a
+// write failure.
+class AtomicFileWriter {
+ public:
+  explicit AtomicFileWriter(const std::string& path);
+  ~AtomicFileWriter();
+  AtomicFileWriter(const AtomicFileWriter&) = delete;
+  AtomicFileWriter& operator=(const AtomicFileWriter&) = delete;
+
+  void Append(std::string_view content);
+  void Commit();
+
+ private:
+  [[noreturn]] void Fail(const std::string& why);
+
+  std::string path_, tmp_;
+  void* file_ = nullptr;  // FILE*, or gzFile when gzip_
+  bool gzip_ = false;
+};
+
 enum class NumberStatus { kOk, kNotANumber, kNotFinite, kOutOfRange };
 
 // Parses the whole of text (no surrounding blanks) as a decimal number;

@@ -11,6 +11,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -62,9 +63,11 @@ bool ReadAll(int fd, void* p, size_t bytes) {
   return true;
 }
 
-bool TryRead(const std::string& cache, const CacheHeader& want, ImuLog* log) {
+// Opens cache when it is a complete cache made from the source want
+// describes: its descriptor (the caller closes it) and sample count, or -1.
+int OpenValid(const std::string& cache, const CacheHeader& want, size_t* samples) {
   const int fd = ::open(cache.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return false;
+  if (fd < 0) return -1;
   CacheHeader h;
   bool ok = ReadAll(fd, &h, sizeof(h)) && std::memcmp(h.magic, want.magic, sizeof(h.magic)) == 0 &&
             h.version == want.version && h.kind == want.kind && h.source_bytes == want.source_bytes &&
@@ -73,22 +76,78 @@ bool TryRead(const std::string& cache, const CacheHeader& want, ImuLog* log) {
   const size_t n = ok ? static_cast<size_t>(h.samples) : 0;
   ok = ok && ::fstat(fd, &st) == 0 &&
        static_cast<uint64_t>(st.st_size) == sizeof(h) + n * (7 * sizeof(double) + sizeof(int32_t));
-  if (ok) {
-    log->kind = static_cast<OutputKind>(h.kind);
-    ReserveLarge(&log->t, n);
-    ReserveLarge(&log->v, n);
-    ReserveLarge(&log->line, n);
-    log->t.resize(n);
-    log->v.resize(n);
-    log->line.resize(n);
-    static_assert(sizeof(log->v[0]) == 6 * sizeof(double), "samples are packed");
-    static_assert(sizeof(log->line[0]) == sizeof(int32_t), "lines are int32");
-    ok = ReadAll(fd, log->t.data(), n * sizeof(double)) && ReadAll(fd, log->v.data(), n * 6 * sizeof(double)) &&
-         ReadAll(fd, log->line.data(), n * sizeof(int32_t));
+  if (!ok) {
+    ::close(fd);
+    return -1;
   }
+  *samples = n;
+  return fd;
+}
+
+bool TryRead(const std::string& cache, const CacheHeader& want, ImuLog* log) {
+  size_t n = 0;
+  const int fd = OpenValid(cache, want, &n);
+  if (fd < 0) return false;
+  log->kind = static_cast<OutputKind>(want.kind);
+  ReserveLarge(&log->t, n);
+  ReserveLarge(&log->v, n);
+  ReserveLarge(&log->line, n);
+  log->t.resize(n);
+  log->v.resize(n);
+  log->line.resize(n);
+  static_assert(sizeof(log->v[0]) == 6 * sizeof(double), "samples are packed");
+  static_assert(sizeof(log->line[0]) == sizeof(int32_t), "lines are int32");
+  const bool ok = ReadAll(fd, log->t.data(), n * sizeof(double)) && ReadAll(fd, log->v.data(), n * 6 * sizeof(double)) &&
+                  ReadAll(fd, log->line.data(), n * sizeof(int32_t));
   ::close(fd);
   if (!ok) *log = ImuLog();
   return ok;
+}
+
+// Reads exactly bytes at offset into p; false on a short read or error.
+bool PreadAll(int fd, void* p, size_t bytes, uint64_t offset) {
+  char* out = static_cast<char*>(p);
+  while (bytes > 0) {
+    const ssize_t n = ::pread(fd, out, bytes, static_cast<off_t>(offset));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    out += n;
+    offset += static_cast<uint64_t>(n);
+    bytes -= static_cast<size_t>(n);
+  }
+  return true;
+}
+
+// Streams a valid cache (fd, n samples) to sink a block at a time: the
+// three columns are read at their offsets. False when a read fails (the
+// file changed under us): the caller then reads the text, which is only
+// right if nothing was handed over yet, so a failure after the first block
+// throws.
+bool StreamCache(int fd, size_t n, const std::string& cache, const ImuBlockSink& sink) {
+  ImuBlockBuffer block;
+  const uint64_t t0 = sizeof(CacheHeader), v0 = t0 + n * sizeof(double), l0 = v0 + n * 6 * sizeof(double);
+  for (size_t i = 0; i < n; i += ImuBlockBuffer::kCapacity) {
+    const size_t m = std::min(ImuBlockBuffer::kCapacity, n - i);
+    const bool ok = PreadAll(fd, block.t.data(), m * sizeof(double), t0 + i * sizeof(double)) &&
+                    PreadAll(fd, block.v.data(), m * 6 * sizeof(double), v0 + i * 6 * sizeof(double)) &&
+                    PreadAll(fd, block.line.data(), m * sizeof(int32_t), l0 + i * sizeof(int32_t));
+    if (!ok && i == 0) return false;
+    if (!ok) throw InputError(cache, 0, "cannot read the cache: it changed while read");
+    block.size = m;
+    if (!sink(block.View())) break;
+  }
+  return true;
+}
+
+CacheHeader WantedHeader(const struct stat& st, OutputKind kind) {
+  CacheHeader want{};
+  std::memcpy(want.magic, kMagic, sizeof(kMagic));
+  want.version = kVersion;
+  want.kind = static_cast<uint32_t>(kind);
+  want.source_bytes = static_cast<uint64_t>(st.st_size);
+  want.source_mtime_ns = static_cast<int64_t>(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec;
+  want.source_inode = static_cast<uint64_t>(st.st_ino);
+  return want;
 }
 
 // Writes the cache to a temporary file and renames it; an error text, empty
@@ -127,13 +186,7 @@ ImuLog ReadImuCsvCached(const std::string& path, OutputKind kind, const std::str
   if (cache_dir.empty() || ::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) {
     return ReadImuCsv(path, kind);  // the reader says what is wrong with path
   }
-  CacheHeader want{};
-  std::memcpy(want.magic, kMagic, sizeof(kMagic));
-  want.version = kVersion;
-  want.kind = static_cast<uint32_t>(kind);
-  want.source_bytes = static_cast<uint64_t>(st.st_size);
-  want.source_mtime_ns = static_cast<int64_t>(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec;
-  want.source_inode = static_cast<uint64_t>(st.st_ino);
+  const CacheHeader want = WantedHeader(st, kind);
   const std::string cache = ImuCachePath(cache_dir, path);
   ImuLog log;
   if (TryRead(cache, want, &log)) return log;
@@ -143,6 +196,32 @@ ImuLog ReadImuCsvCached(const std::string& path, OutputKind kind, const std::str
   const std::string why = ec ? ec.message() : TryWrite(cache, want, log);
   if (!why.empty() && warning != nullptr) *warning = "cannot write the cache " + cache + ": " + why;
   return log;
+}
+
+void StreamImuCsvCached(const std::string& path, OutputKind kind, const std::string& cache_dir,
+                        const ImuBlockSink& sink, bool* from_cache) {
+  if (from_cache != nullptr) *from_cache = false;
+  struct stat st;
+  if (!cache_dir.empty() && ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
+    const std::string cache = ImuCachePath(cache_dir, path);
+    size_t n = 0;
+    const int fd = OpenValid(cache, WantedHeader(st, kind), &n);
+    if (fd >= 0) {
+      bool done = false;
+      try {
+        done = StreamCache(fd, n, cache, sink);
+      } catch (...) {
+        ::close(fd);
+        throw;
+      }
+      ::close(fd);
+      if (done) {
+        if (from_cache != nullptr) *from_cache = true;
+        return;
+      }
+    }
+  }
+  StreamImuCsv(path, kind, sink);  // the reader says what is wrong with path
 }
 
 }  // namespace simucal

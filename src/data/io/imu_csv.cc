@@ -65,82 +65,129 @@ std::array<size_t, kNumColumns> FindColumns(const std::vector<std::string_view>&
   return index;
 }
 
+// The samples of an imu.csv[.gz] in file order, one line at a time: the
+// one parser of ReadImuCsv and StreamImuCsv. Checks field counts, numbers
+// and strictly ascending times, naming the file and line.
+class ImuCsvParser {
+ public:
+  ImuCsvParser(const std::string& path, OutputKind kind) : path_(path), names_(ColumnsOf(kind)), lines_(path) {
+    std::string_view line;
+    if (!lines_.Next(&line)) {
+      throw InputError(path, 0, "empty file: no header line (expected " + JoinNames(names_) + ")");
+    }
+    header_line_ = lines_.line_number();
+    SplitCsvLine(line, &fields_);
+    num_fields_ = fields_.size();
+    // slot_[c]: which of the seven values column c holds, -1 for an extra column.
+    slot_.assign(num_fields_, -1);
+    const std::array<size_t, kNumColumns> index = FindColumns(fields_, kind, path, header_line_);
+    for (int k = 0; k < kNumColumns; ++k) slot_[index[k]] = k;
+  }
+
+  // The storage a whole log will need, from the line density of the first
+  // buffer (+10 % for longer numbers later; more grows the vectors); a
+  // sample line takes at least 2 bytes a field, so a text of blank lines
+  // (a small .gz) reserves no more than real samples of its size would need.
+  size_t EstimatedSamples() const {
+    const double size = static_cast<double>(lines_.size_hint());
+    return static_cast<size_t>(std::min(1.1 * size * lines_.first_lines_per_byte(),
+                                        size / (2.0 * static_cast<double>(num_fields_)))) + 2;
+  }
+
+  // The next sample; false at the end of the file.
+  bool Next(double* t, std::array<double, 6>* v, int* line_number) {
+    std::string_view line;
+    if (!lines_.Next(&line)) return false;
+    const int n = lines_.line_number();
+    SplitCsvLine(line, &fields_);
+    if (fields_.size() != num_fields_) {
+      throw InputError(path_, n,
+                       "expected " + std::to_string(num_fields_) + " fields as in the header (line " +
+                           std::to_string(header_line_) + "), found " + std::to_string(fields_.size()) +
+                           (fields_.size() < num_fields_ ? " (truncated line?)" : ""));
+    }
+    double row[kNumColumns];
+    for (size_t c = 0; c < num_fields_; ++c) {
+      const int k = slot_[c];
+      if (k < 0) continue;
+      const NumberStatus status = ParseNumber(fields_[c], &row[k]);
+      if (status != NumberStatus::kOk) {
+        throw InputError(path_, n, std::string("column '") + names_[k] + "': " + DescribeNumberError(fields_[c], status));
+      }
+    }
+    if (count_ > 0 && !(row[0] > last_t_)) {
+      const std::string where = " (line " + std::to_string(last_line_) + ")";
+      if (row[0] == last_t_) {
+        throw InputError(path_, n,
+                         "duplicate time " + FormatShortest(row[0]) + ": the previous sample" + where +
+                             " has the same time; times must be strictly ascending");
+      }
+      throw InputError(path_, n,
+                       "time goes backwards: " + FormatShortest(row[0]) + " after the previous sample's " +
+                           FormatShortest(last_t_) + where + "; times must be strictly ascending");
+    }
+    *t = last_t_ = row[0];
+    *v = {row[1], row[2], row[3], row[4], row[5], row[6]};
+    *line_number = last_line_ = n;
+    ++count_;
+    return true;
+  }
+
+  // Throws unless the file held at least two samples (call at its end).
+  void CheckCount() const {
+    if (count_ < 2) {
+      throw InputError(path_, 0,
+                       "only " + std::to_string(count_) + " sample(s) after the header; at least 2 are needed");
+    }
+  }
+
+ private:
+  std::string path_;
+  const ColumnNames& names_;
+  StreamedLines lines_;
+  int header_line_ = 0;
+  size_t num_fields_ = 0;
+  std::vector<int> slot_;
+  std::vector<std::string_view> fields_;  // reused: no allocation per line
+  size_t count_ = 0;
+  double last_t_ = 0.0;
+  int last_line_ = 0;
+};
+
 }  // namespace
 
 ImuLog ReadImuCsv(const std::string& path, OutputKind kind) {
-  StreamedLines lines(path);
-  const ColumnNames& names = ColumnsOf(kind);
-  std::string_view line;
-  if (!lines.Next(&line)) {
-    throw InputError(path, 0, "empty file: no header line (expected " + JoinNames(names) + ")");
-  }
-  const int header_line = lines.line_number();
-  std::vector<std::string_view> fields;
-  SplitCsvLine(line, &fields);
-  const size_t num_fields = fields.size();
-  // slot[c]: which of the seven values column c holds, -1 for an extra column.
-  std::vector<int> slot(num_fields, -1);
-  const std::array<size_t, kNumColumns> index = FindColumns(fields, kind, path, header_line);
-  for (int k = 0; k < kNumColumns; ++k) slot[index[k]] = k;
-
+  ImuCsvParser parser(path, kind);
   ImuLog log;
   log.kind = kind;
-  // The samples are streamed, never the whole text in memory: storage is
-  // sized from the line density of the first buffer (+10 % for longer
-  // numbers later; more grows the vectors), and a sample line takes at least
-  // 2 bytes a field, so a text of blank lines (a small .gz) reserves no more
-  // than real samples of its size would need.
-  const double size = static_cast<double>(lines.size_hint());
-  const size_t estimate =
-      static_cast<size_t>(std::min(1.1 * size * lines.first_lines_per_byte(),
-                                   size / (2.0 * static_cast<double>(num_fields)))) + 2;
+  // The samples are streamed, never the whole text in memory.
+  const size_t estimate = parser.EstimatedSamples();
   ReserveLarge(&log.t, estimate);
   ReserveLarge(&log.v, estimate);
   ReserveLarge(&log.line, estimate);
-  while (lines.Next(&line)) {
-    const int n = lines.line_number();
-    SplitCsvLine(line, &fields);
-    if (fields.size() != num_fields) {
-      throw InputError(path, n,
-                       "expected " + std::to_string(num_fields) + " fields as in the header (line " +
-                           std::to_string(header_line) + "), found " +
-                           std::to_string(fields.size()) +
-                           (fields.size() < num_fields ? " (truncated line?)" : ""));
-    }
-    double row[kNumColumns];
-    for (size_t c = 0; c < num_fields; ++c) {
-      const int k = slot[c];
-      if (k < 0) continue;
-      const NumberStatus status = ParseNumber(fields[c], &row[k]);
-      if (status != NumberStatus::kOk) {
-        throw InputError(path, n,
-                         std::string("column '") + names[k] + "': " +
-                             DescribeNumberError(fields[c], status));
-      }
-    }
-    if (!log.t.empty() && !(row[0] > log.t.back())) {
-      const std::string where = " (line " + std::to_string(log.line.back()) + ")";
-      if (row[0] == log.t.back()) {
-        throw InputError(path, n,
-                         "duplicate time " + FormatShortest(row[0]) +
-                             ": the previous sample" + where +
-                             " has the same time; times must be strictly ascending");
-      }
-      throw InputError(path, n,
-                       "time goes backwards: " + FormatShortest(row[0]) +
-                           " after the previous sample's " + FormatShortest(log.t.back()) +
-                           where + "; times must be strictly ascending");
-    }
-    log.t.push_back(row[0]);
-    log.v.push_back({row[1], row[2], row[3], row[4], row[5], row[6]});
-    log.line.push_back(n);
+  double t;
+  std::array<double, 6> v;
+  int line;
+  while (parser.Next(&t, &v, &line)) {
+    log.t.push_back(t);
+    log.v.push_back(v);
+    log.line.push_back(line);
   }
-  if (log.size() < 2) {
-    throw InputError(path, 0,
-                     "only " + std::to_string(log.size()) +
-                         " sample(s) after the header; at least 2 are needed");
-  }
+  parser.CheckCount();
   return log;
+}
+
+void StreamImuCsv(const std::string& path, OutputKind kind, const ImuBlockSink& sink) {
+  ImuCsvParser parser(path, kind);
+  ImuBlockBuffer block;
+  while (parser.Next(&block.t[block.size], &block.v[block.size], &block.line[block.size])) {
+    if (++block.size == ImuBlockBuffer::kCapacity) {
+      if (!sink(block.View())) return;
+      block.size = 0;
+    }
+  }
+  parser.CheckCount();
+  if (block.size > 0) sink(block.View());
 }
 
 OutputKind ImuCsvKind(const std::string& path) {
