@@ -24,7 +24,7 @@ find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 
 # src/: the library, one folder a layer (docs/design.md "Layers"): base,
-# model, plan, data (with io/), sim, methods, report. No Ceres problems here.
+# model, plan, data (with io/), noise, sim, methods, report. No Ceres problems here.
 add_library(simucal_core STATIC
   src/model/params.cc
   src/model/frames.cc
@@ -45,7 +45,13 @@ add_library(simucal_core STATIC
   src/data/io/segments_csv.cc
   src/data/io/truth_json.cc
   src/data/io/unit_yaml.cc
+  src/noise/allan.cc
+  src/noise/noise_model.cc
+  src/noise/static_check.cc
+  src/noise/noise_analysis.cc
+  src/noise/noise_json.cc
   src/sim/simulator.cc
+  src/sim/static_log.cc
   src/methods/closed_form.cc
   src/methods/analytic_errors.cc
   src/methods/study.cc
@@ -132,6 +138,7 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(export_test tests/tools/export_test.cc)
   target_link_libraries(export_test PRIVATE yaml-cpp)
   simucal_test(plan_design_test tests/problems/plan_design_test.cc)
+  simucal_test(allan_test tests/noise/allan_test.cc)
 endif()
 
 if(SIMUCAL_BUILD_BENCH)

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <system_error>
 #include <unistd.h>
 
@@ -420,7 +421,7 @@ Truth SimulatedCampaign::MakeTruth() const {
   return t;
 }
 
-void WriteSimulatedCampaign(const SimulatedCampaign& c, const std::string& dir, bool gzip) {
+void WriteCampaignFolder(const std::string& dir, const std::function<void(const std::string& folder)>& fill) {
   const fs::path target(dir);
   if (fs::exists(target / "campaign.yaml")) {
     throw InputError(dir, 0, "already holds a campaign (campaign.yaml); choose another --out");
@@ -436,14 +437,7 @@ void WriteSimulatedCampaign(const SimulatedCampaign& c, const std::string& dir, 
   fs::remove_all(tmp, ec);
   try {
     fs::create_directories(tmp);
-    WriteCampaignYaml(c.config, (tmp / "campaign.yaml").string());
-    WritePlanYaml(c.plan, (tmp / "plan.yaml").string());
-    for (const SimulatedRun& r : c.runs) {
-      fs::create_directories(tmp / r.name);
-      WriteImuCsv(r.log, (tmp / r.name / (gzip ? "imu.csv.gz" : "imu.csv")).string());
-      WriteSegmentsCsv(r.segments, (tmp / r.name / "segments.csv").string());
-    }
-    WriteTruthJson(c.MakeTruth(), (tmp / "truth.json").string());
+    fill(tmp.string());
     if (fs::exists(target)) {
       // An existing empty (or campaign-free) folder: move the files in.
       for (const auto& entry : fs::directory_iterator(tmp)) {
@@ -460,6 +454,20 @@ void WriteSimulatedCampaign(const SimulatedCampaign& c, const std::string& dir, 
     fs::remove_all(tmp, ec);
     throw;
   }
+}
+
+void WriteSimulatedCampaign(const SimulatedCampaign& c, const std::string& dir, bool gzip) {
+  WriteCampaignFolder(dir, [&](const std::string& folder) {
+    const fs::path tmp(folder);
+    WriteCampaignYaml(c.config, (tmp / "campaign.yaml").string());
+    WritePlanYaml(c.plan, (tmp / "plan.yaml").string());
+    for (const SimulatedRun& r : c.runs) {
+      fs::create_directories(tmp / r.name);
+      WriteImuCsv(r.log, (tmp / r.name / (gzip ? "imu.csv.gz" : "imu.csv")).string());
+      WriteSegmentsCsv(r.segments, (tmp / r.name / "segments.csv").string());
+    }
+    WriteTruthJson(c.MakeTruth(), (tmp / "truth.json").string());
+  });
 }
 
 }  // namespace simucal

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -94,5 +95,10 @@ SimulatedCampaign Simulate(const SimulatorOptions& options);
 // campaign is built in a sibling temporary folder and renamed into place,
 // so a failure leaves nothing behind.
 void WriteSimulatedCampaign(const SimulatedCampaign& campaign, const std::string& dir, bool gzip);
+// The folder mechanics of that: fill(folder) writes the files into a sibling
+// temporary folder of dir, which then becomes dir (or, when dir is an
+// existing folder without a campaign, its files move in); any failure
+// removes the temporary folder and leaves dir untouched.
+void WriteCampaignFolder(const std::string& dir, const std::function<void(const std::string& folder)>& fill);
 
 }  // namespace simucal

@@ -31,6 +31,10 @@ void WritePlanYaml(const Plan& plan, const std::string& path);
 OutputKind ImuCsvKind(const std::string& path);
 ImuLog ReadImuCsv(const std::string& path, OutputKind kind);
 void WriteImuCsv(const ImuLog& log, const std::string& path);  // gzip if path ends in .gz
+// WriteImuCsv's pieces, for writers that stream: the header line of a
+// kind, and a sample line (t with 6 decimals, values with 12 digits).
+std::string ImuCsvHeader(OutputKind kind);
+void AppendImuCsvLine(std::string* out, double t, const std::array<double, 6>& v);
 
 // A block of consecutive samples of a log, in file order, for the streaming
 // readers: memory independent of the log's length.

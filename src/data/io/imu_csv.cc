@@ -204,10 +204,20 @@ OutputKind ImuCsvKind(const std::string& path) {
                        ") nor a rate log (" + JoinNames(kRateColumns) + ")");
 }
 
+std::string ImuCsvHeader(OutputKind kind) { return JoinNames(ColumnsOf(kind)) + "\n"; }
+
+void AppendImuCsvLine(std::string* out, double t, const std::array<double, 6>& v) {
+  AppendFixed(out, t, 6);
+  for (double x : v) {
+    *out += ',';
+    AppendGeneral(out, x, 12);
+  }
+  *out += '\n';
+}
+
 void WriteImuCsv(const ImuLog& log, const std::string& path) {
   CHECK_EQ(log.t.size(), log.v.size());
-  const ColumnNames& names = ColumnsOf(log.kind);
-  std::string out = JoinNames(names) + "\n";
+  std::string out = ImuCsvHeader(log.kind);
   out.reserve(out.size() + log.size() * 128);
   for (size_t i = 0; i < log.size(); ++i) {
     const bool finite = std::isfinite(log.t[i]) &&
@@ -221,12 +231,7 @@ void WriteImuCsv(const ImuLog& log, const std::string& path) {
                        "cannot write sample " + std::to_string(i) +
                            ": time not after the previous sample's");
     }
-    AppendFixed(&out, log.t[i], 6);
-    for (double x : log.v[i]) {
-      out += ',';
-      AppendGeneral(&out, x, 12);
-    }
-    out += '\n';
+    AppendImuCsvLine(&out, log.t[i], log.v[i]);
   }
   WriteFileAtomic(path, out);
 }
