@@ -98,11 +98,14 @@ add_executable(simucal
   tools/flags_help.cc
   tools/common_flags.cc
   tools/plan_cmd.cc
+  tools/noise_cmd.cc
+  tools/simulate_static_cmd.cc
 )
 target_link_libraries(simucal PRIVATE simucal_problems simucal_core gflags glog::glog)
 # simucal report runs this script (matplotlib) on the folder it writes.
 target_compile_definitions(simucal PRIVATE
-  SIMUCAL_REPORT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/tools/report/simucal_report.py")
+  SIMUCAL_REPORT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/tools/report/simucal_report.py"
+  SIMUCAL_NOISE_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/tools/report/simucal_noise_plot.py")
 
 if(SIMUCAL_BUILD_TESTS)
   enable_testing()
@@ -139,6 +142,7 @@ if(SIMUCAL_BUILD_TESTS)
   target_link_libraries(export_test PRIVATE yaml-cpp)
   simucal_test(plan_design_test tests/problems/plan_design_test.cc)
   simucal_test(allan_test tests/noise/allan_test.cc)
+  simucal_test(noise_cli_test tests/tools/noise_cli_test.cc)
 endif()
 
 if(SIMUCAL_BUILD_BENCH)

@@ -56,6 +56,17 @@ SegmentationOptions SegmentationOptionsFromFlags();
 // warnings (tools/common_flags.cc).
 Campaign LoadCampaignFromFlags();
 
+// The Python that draws figures: --python, else $SIMUCAL_PYTHON, else
+// /usr/bin/python3 (tools/report_cmd.cc).
+std::string PythonInterpreter();
+// Runs `python script args...`; throws InputError when it cannot start or
+// fails, ending the message with not_written (what was not written).
+void RunPythonScript(const std::string& python, const std::string& script, const std::vector<std::string>& args,
+                     const std::string& not_written);
+
+int RunNoise();
+int RunSimulateStatic();
+
 // Prints the usage of a command: its flags with type, default and meaning.
 void PrintCommandHelp(const Command& command);
 void PrintTopHelp();

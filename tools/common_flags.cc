@@ -16,6 +16,13 @@ DEFINE_string(run, "", "only this run of the campaign (default: every run of cam
 DEFINE_int32(trials, 500, "Monte Carlo studies: number of simulated campaigns");
 DEFINE_string(csv, "", "studies: also write the tables as CSV to this file");
 DEFINE_string(calibration, "", "REPORT.json whose run's parameters to use (apply: correct the samples; export: write)");
+DEFINE_string(noise_json, "",
+              "a NOISE.json of simucal noise (docs/formats.md), each triad's number the largest of its three axes: "
+              "export --format kalibr takes its four noise keys from it (white noise N, random walk K; an "
+              "unresolved K is its 2-sigma upper bound, said in a comment; --acc/gyro_random_walk still win); "
+              "plan evaluate/require take the unit's noise from it in place of unit.yaml's noise and "
+              "bias_instability (N as ARW/VRW, the flicker floor B as a Gauss-Markov bias of 1.076 B, tau the "
+              "floor's averaging time / 1.89), and unit.yaml may leave noise out");
 DEFINE_string(cache_dir, "",
               "keep a binary copy of each parsed imu.csv here (about half the text's size), read instead of "
               "the text while the log is unchanged (same size, mtime, inode): a refit of a large log skips "

@@ -7,6 +7,7 @@
 #include <gflags/gflags.h>
 
 #include "src/base/error.h"
+#include "src/noise/noise_json.h"
 #include "src/report/export.h"
 #include "src/data/io/file_util.h"
 #include "src/report/report.h"
@@ -19,8 +20,11 @@ DEFINE_double(acc_random_walk, -1.0,
               "kalibr: accelerometer_random_walk, m/s^3/sqrt(Hz); simucal does not estimate it (default: .nan)");
 DEFINE_double(gyro_random_walk, -1.0,
               "kalibr: gyroscope_random_walk, rad/s^2/sqrt(Hz); simucal does not estimate it (default: .nan)");
+DEFINE_bool(report_noise_density, false,
+            "kalibr with --noise_json: keep the report's whitening noise as the noise densities");
 DECLARE_string(calibration);
 DECLARE_string(out);
+DECLARE_string(noise_json);
 DECLARE_string(run);
 
 namespace simucal::tools {
@@ -42,6 +46,34 @@ int RunExport() {
     o.update_rate_hz = FLAGS_update_rate_hz;
     o.acc_random_walk = FLAGS_acc_random_walk;
     o.gyro_random_walk = FLAGS_gyro_random_walk;
+    if (!FLAGS_noise_json.empty()) {
+      const NoiseSummary noise = ReadNoiseJson(FLAGS_noise_json);
+      std::string what = "From " + FLAGS_noise_json + " (simucal noise, largest axis):";
+      bool bound = false;
+      if (o.gyro_random_walk < 0.0) {
+        if (const auto k = TriadValue(noise, true, kRandomWalk, true, &bound)) {
+          o.gyro_random_walk = *k;
+          what += std::string(" gyroscope_random_walk") + (bound ? " (its upper bound: not resolved by the log)" : "");
+        }
+      }
+      if (o.acc_random_walk < 0.0) {
+        if (const auto k = TriadValue(noise, false, kRandomWalk, true, &bound)) {
+          o.acc_random_walk = *k;
+          what += std::string(" accelerometer_random_walk") + (bound ? " (its upper bound: not resolved by the log)" : "");
+        }
+      }
+      if (!FLAGS_report_noise_density) {
+        if (const auto n = TriadValue(noise, true, kWhite, false, nullptr)) {
+          o.gyro_noise_density = *n;
+          what += " gyroscope_noise_density";
+        }
+        if (const auto n = TriadValue(noise, false, kWhite, false, nullptr)) {
+          o.acc_noise_density = *n;
+          what += " accelerometer_noise_density";
+        }
+      }
+      o.noise_source = what;
+    }
     std::string missing;
     text = KalibrImuYaml(run, FLAGS_calibration, o, &missing);
     if (!missing.empty()) std::fprintf(stderr, "simucal export: warning: written .nan: %s\n", missing.c_str());

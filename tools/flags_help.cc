@@ -38,7 +38,7 @@ const std::vector<Command>& Commands() {
        {"campaign", "out", "run", "threads", "iterations", "robust_loss", "pooled", "cache_dir"},
        &RunReportCommand},
       {"export", "write one run of a calibration as a Kalibr-style imu.yaml or a plain matrix-and-vector file",
-       "export_cmd.cc", {"calibration", "out", "run"}, &RunExport},
+       "export_cmd.cc", {"calibration", "out", "run", "noise_json"}, &RunExport},
       {"summarize", "one CSV of every REPORT.json under a folder (a batch of campaigns), a row per run",
        "summarize_cmd.cc", {"out"}, &RunSummarize},
       {"import-imutk", "write a campaign (handheld session) from imu_tk's accelerometer and gyro files",
@@ -58,13 +58,22 @@ const std::vector<Command>& Commands() {
       {"plan evaluate",
        "predicted 1-sigma of every parameter per method (joint CRB, sequential/scalar it1/it2) for a plan, "
        "a unit (--unit) and a table (--roughness_deg, --static_s, --turn_s); --monte_carlo N checks it",
-       "plan_cmd.cc", {"plan", "roughness_deg", "static_s", "turn_s", "move_s", "out", "threads", "seed"},
+       "plan_cmd.cc", {"plan", "roughness_deg", "static_s", "turn_s", "move_s", "out", "threads", "seed", "noise_json"},
        &RunPlanEvaluate},
       {"plan require",
        "the inverse problem: largest table roughness, shortest statics, longest turns that meet --target, "
        "per method, with the binding constraint",
-       "plan_cmd.cc", {"plan", "turn_s", "move_s", "out", "threads", "seed"}, &RunPlanRequire},
+       "plan_cmd.cc", {"plan", "turn_s", "move_s", "out", "threads", "seed", "noise_json"}, &RunPlanRequire},
       {"plan make", "write a standard plan.yaml (--variant)", "plan_cmd.cc", {"out"}, &RunPlanMake},
+      {"noise",
+       "Allan deviation of a static log (--campaign DIR --run NAME, or --imu FILE) with its confidence band and "
+       "the fit of quantization, white noise, bias instability, random walk, ramp; NOISE.json (--out), a table, "
+       "--plot PNG; one streaming pass",
+       "noise_cmd.cc", {"campaign", "run", "out", "cache_dir", "python"}, &RunNoise},
+      {"simulate-static",
+       "write a long static log with given noise terms (a campaign of one run, streamed to disk) for simucal noise",
+       "simulate_static_cmd.cc", {"out", "rate_hz", "output", "seed", "gzip", "arw_deg_sqrt_h", "vrw_mps_sqrt_h"},
+       &RunSimulateStatic},
   };
   return commands;
 }

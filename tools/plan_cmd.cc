@@ -14,6 +14,7 @@
 #include "src/report/run_stats.h"
 #include "src/data/io/campaign_io.h"
 #include "src/data/io/file_util.h"
+#include "src/noise/noise_json.h"
 #include "src/plan/plan_make.h"
 #include "src/model/units.h"
 #include "tools/commands.h"
@@ -36,6 +37,7 @@ DECLARE_double(static_s);
 DECLARE_double(turn_s);
 DECLARE_double(move_s);
 DECLARE_string(out);
+DECLARE_string(noise_json);
 DECLARE_int32(threads);
 DECLARE_uint64(seed);
 
@@ -56,7 +58,11 @@ EvaluateOptions EvaluateOptionsFromFlags(int default_cf_trials) {
 
 UnitSpec UnitFromFlags() {
   if (FLAGS_unit.empty()) throw InputError("--unit is required (unit.yaml: noise and expected magnitudes)");
-  return ReadUnitYaml(FLAGS_unit);
+  if (FLAGS_noise_json.empty()) return ReadUnitYaml(FLAGS_unit);
+  UnitSpec unit = ReadUnitYaml(FLAGS_unit, /*noise_elsewhere=*/true);
+  const std::string how = ApplyNoiseToUnit(ReadNoiseJson(FLAGS_noise_json), &unit);
+  std::fprintf(stderr, "%s(in place of the noise and bias_instability of %s)\n", how.c_str(), FLAGS_unit.c_str());
+  return unit;
 }
 
 Plan PlanFromFlags() { return FLAGS_plan.empty() ? DefaultPlan() : ReadPlanYaml(FLAGS_plan); }

@@ -52,13 +52,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string PythonInterpreter() {
-  if (!FLAGS_python.empty()) return FLAGS_python;
-  const char* env = std::getenv("SIMUCAL_PYTHON");
-  if (env != nullptr && *env != '\0') return env;
-  return "/usr/bin/python3";
-}
-
 // The natural unit of each parameter, for the tables and axes.
 std::string UnitsCsv() {
   std::string out = "parameter,sensor,field,unit,per_si,si_unit\n";
@@ -82,12 +75,21 @@ void CopyCsv(const std::string& path, const std::string& flag, const std::string
   WriteFileAtomic(to.string(), text);
 }
 
-// Runs the figure script on the folder; throws with the reason when it
-// cannot be started or fails (its own message is on stderr above).
-void RunFigureScript(const std::string& python, const std::string& script, const fs::path& dir) {
-  std::vector<std::string> args = {python, script, dir.string()};
+}  // namespace
+
+std::string PythonInterpreter() {
+  if (!FLAGS_python.empty()) return FLAGS_python;
+  const char* env = std::getenv("SIMUCAL_PYTHON");
+  if (env != nullptr && *env != '\0') return env;
+  return "/usr/bin/python3";
+}
+
+void RunPythonScript(const std::string& python, const std::string& script, const std::vector<std::string>& args,
+                     const std::string& not_written) {
+  std::vector<std::string> all = {python, script};
+  all.insert(all.end(), args.begin(), args.end());
   std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
+  for (std::string& a : all) argv.push_back(a.data());
   argv.push_back(nullptr);
   pid_t pid = 0;
   const int err = posix_spawnp(&pid, python.c_str(), nullptr, nullptr, argv.data(), environ);
@@ -101,11 +103,9 @@ void RunFigureScript(const std::string& python, const std::string& script, const
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     throw InputError(script + " failed (" +
                      (WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status)) : std::string("killed")) +
-                     ") with " + python + ": see its message above; no report written");
+                     ") with " + python + ": see its message above; " + not_written);
   }
 }
-
-}  // namespace
 
 int RunReportCommand() {
   if (FLAGS_campaign.empty()) throw InputError("--campaign is required (the campaign folder)");
@@ -145,7 +145,7 @@ int RunReportCommand() {
               tmp / "consistency.csv");
     }
     std::fprintf(stderr, "drawing the figures with %s ...\n", python.c_str());
-    RunFigureScript(python, FLAGS_report_script, tmp);
+    RunPythonScript(python, FLAGS_report_script, {tmp.string()}, "no report written");
     if (!fs::exists(tmp / "report.html")) throw InputError(FLAGS_report_script + " wrote no report.html");
     if (fs::exists(target)) fs::remove_all(target);
     fs::rename(tmp, target);

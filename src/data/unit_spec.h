@@ -51,7 +51,9 @@ struct TargetSpec {
 };
 
 // unit.yaml and target.yaml; InputError "FILE:LINE: message".
-UnitSpec ReadUnitYaml(const std::string& path);
+// noise_elsewhere: the noise comes from elsewhere (plan --noise_json), so
+// the noise block may be absent.
+UnitSpec ReadUnitYaml(const std::string& path, bool noise_elsewhere = false);
 TargetSpec ReadTargetYaml(const std::string& path);
 
 }  // namespace simucal

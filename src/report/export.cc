@@ -63,8 +63,12 @@ std::string KalibrImuYaml(const RunReport& run, const std::string& source, const
   Mat3<double> m_gyro, c_gyro_i;
   LowerTimesRotation(a_gyro, &m_gyro, &c_gyro_i);
   const double nan = std::nan("");
-  const double vrw = run.fit && run.fit->vrw_mps_sqrt_s > 0.0 ? run.fit->vrw_mps_sqrt_s : nan;
-  const double arw = run.fit && run.fit->arw_rad_sqrt_s > 0.0 ? run.fit->arw_rad_sqrt_s : nan;
+  const double vrw = options.acc_noise_density >= 0.0
+                         ? options.acc_noise_density
+                         : (run.fit && run.fit->vrw_mps_sqrt_s > 0.0 ? run.fit->vrw_mps_sqrt_s : nan);
+  const double arw = options.gyro_noise_density >= 0.0
+                         ? options.gyro_noise_density
+                         : (run.fit && run.fit->arw_rad_sqrt_s > 0.0 ? run.fit->arw_rad_sqrt_s : nan);
   const double rate = options.update_rate_hz > 0.0 ? options.update_rate_hz
                                                    : (run.sample_rate_hz > 0.0 ? run.sample_rate_hz : nan);
   const double acc_rw = options.acc_random_walk >= 0.0 ? options.acc_random_walk : nan;
@@ -106,6 +110,7 @@ std::string KalibrImuYaml(const RunReport& run, const std::string& source, const
 #   from an Allan variance of a long static log.
 # * Temperature, timing, lever arms (size effect): not modelled by simucal.
 )";
+  if (!options.noise_source.empty()) out += "# * " + options.noise_source + "\n";
   if (!lacking.empty()) out += "# NOT FILLED (written .nan): " + lacking + "\n";
   out += "accelerometer_noise_density: " + Number(vrw) + "  # m/s^2/sqrt(Hz)\n";
   out += "accelerometer_random_walk: " + Number(acc_rw) + "  # m/s^3/sqrt(Hz)\n";

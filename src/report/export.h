@@ -27,6 +27,12 @@ struct KalibrExportOptions {
   // estimate: negative means not given and is written as .nan.
   double acc_random_walk = -1.0;   // m/s^3/sqrt(Hz)
   double gyro_random_walk = -1.0;  // rad/s^2/sqrt(Hz)
+  // White noise densities in place of the report's whitening noise
+  // (negative: the report's).
+  double acc_noise_density = -1.0;   // m/s^2/sqrt(Hz)
+  double gyro_noise_density = -1.0;  // rad/s/sqrt(Hz)
+  // Where given numbers come from (e.g. a NOISE.json), a comment line.
+  std::string noise_source;
 };
 
 // The Kalibr-style imu.yaml of one run: Kalibr's noise keys, its

@@ -22,12 +22,14 @@ void RejectUnknownKeys(const YamlReader& r, const YAML::Node& map, const std::se
 
 }  // namespace
 
-UnitSpec ReadUnitYaml(const std::string& path) {
+UnitSpec ReadUnitYaml(const std::string& path, bool noise_elsewhere) {
   const YamlReader r(path);
   const YAML::Node root = r.Load(FileContents(path).view(), "noise and expected (unit.yaml)");
   RejectUnknownKeys(r, root, {"noise", "bias_instability", "expected", "gravity_sigma_mgal", "rate_hz", "site"}, "");
   UnitSpec u;
-  u.noise = ReadNoiseSpec(r, r.RequireMap(root, "noise", "noise"), "noise.");
+  if (!noise_elsewhere || r.Get(root, "noise").IsDefined()) {
+    u.noise = ReadNoiseSpec(r, r.RequireMap(root, "noise", "noise"), "noise.");
+  }
   u.expected = ReadExpectedMagnitudes(r, r.RequireMap(root, "expected", "expected"), "expected.");
   if (r.Get(root, "bias_instability").IsDefined()) {
     const YAML::Node b = r.RequireMap(root, "bias_instability", "bias_instability");
