@@ -147,6 +147,6 @@ endif()
 
 if(SIMUCAL_BUILD_BENCH)
   find_package(benchmark REQUIRED)
-  add_executable(simucal_bench bench/joint_bench.cc)
+  add_executable(simucal_bench bench/joint_bench.cc bench/noise_bench.cc)
   target_link_libraries(simucal_bench PRIVATE simucal_problems simucal_core benchmark::benchmark)
 endif()

@@ -70,19 +70,14 @@ void StaticLogNoise::Use(double t0, double t1, int line, const std::array<double
     return;
   }
   const double dt = t1 - t0;
-  const std::string where = "the interval (" + Fixed(t0, 6) + ", " + Fixed(t1, 6) + "] s";
-  const std::string fix = "; the Allan deviation needs evenly spaced samples: give a stretch without it with "
-                          "--from_s/--to_s (evenly spaced from t = " + Fixed(t_first_, 3) + " to " +
-                          Fixed(t0, 3) + " s)";
-  if (dt > 1.5 * nominal_dt_) {
+  if (dt > 1.5 * nominal_dt_ || dt < 0.5 * nominal_dt_) {
+    const std::string where = "the interval (" + Fixed(t0, 6) + ", " + Fixed(t1, 6) + "] s is " +
+                              General(dt / nominal_dt_) + " times the sample interval " + General(nominal_dt_) + " s";
     throw InputError(path_, line,
-                     "a gap: " + where + " is " + General(dt / nominal_dt_) + " times the sample interval " +
-                         General(nominal_dt_) + " s" + fix);
-  }
-  if (dt < 0.5 * nominal_dt_) {
-    throw InputError(path_, line,
-                     "uneven sampling: " + where + " is " + General(dt / nominal_dt_) +
-                         " times the sample interval " + General(nominal_dt_) + " s" + fix);
+                     std::string(dt > nominal_dt_ ? "a gap: " : "uneven sampling: ") + where +
+                         "; the Allan deviation needs evenly spaced samples: give a stretch without it with "
+                         "--from_s/--to_s (evenly spaced from t = " + Fixed(used_ > 0 ? t_first_ : t0, 3) + " to " +
+                         Fixed(t0, 3) + " s)");
   }
   ChannelValues y;
   std::copy(v.begin(), v.end(), y.begin());

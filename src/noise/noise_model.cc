@@ -121,7 +121,7 @@ AvarCovarianceTerms::AvarCovarianceTerms(const AllanPoint& a_in, const AllanPoin
   const int64_t h = exact ? sa : sa * std::max<int64_t>(1, std::min(ma, mb) / 8 / sa);
   const int64_t lo = FloorDiv(-2 * mb - tail, sa) * sa, hi = 2 * ma + tail;
   const int64_t ea_last = 2 * ma + (a.terms - 1) * sa;
-  double sum2[4][4] = {}, sum1[4] = {};
+  double sum2[4][4] = {};
   for (int64_t u = lo; u <= hi; u += h) {
     // Pairs at this offset: l with 2 ma <= 2 mb + l sb + u <= ea_last.
     const int64_t l0 = std::max<int64_t>(0, CeilDiv(2 * ma - 2 * mb - u, sb));
@@ -138,27 +138,26 @@ AvarCovarianceTerms::AvarCovarianceTerms(const AllanPoint& a_in, const AllanPoin
     }
     const double count = static_cast<double>(l1 - l0 + 1);
     for (int t = 0; t < 4; ++t) {
-      sum1[t] += count * f[t];
       for (int v = 0; v < 4; ++v) sum2[t][v] += count * f[t] * f[v];
     }
   }
   const double w = static_cast<double>(h / sa);
-  // The ramp's mean second difference is c_ramp (m tau0)^2.
-  const double mu = std::pow(tau0, 4) * static_cast<double>(ma * ma) * static_cast<double>(mb * mb);
   for (int t = 0; t < 4; ++t) {
-    ramp[t] = 4.0 * mu * w * sum1[t] * TermScale(t, tau0);
     for (int v = 0; v < 4; ++v) pair[t][v] = 2.0 * w * sum2[t][v] * TermScale(t, tau0) * TermScale(v, tau0);
   }
   const double ta = static_cast<double>(ma) * tau0, tb = static_cast<double>(mb) * tau0;
+  ramp_tau_s = std::sqrt(ta * tb);
   scale = 1.0 / (4.0 * ta * ta * tb * tb * static_cast<double>(a.terms) * static_cast<double>(b.terms));
 }
 
 double AvarCovarianceTerms::Evaluate(const NoiseCoefficients& c) const {
   double sq[4];
   for (int t = 0; t < 4; ++t) sq[t] = c[t] * c[t];
+  // The ramp scatters as a random walk of its Allan variance (K^2 tau / 3 =
+  // R^2 tau^2 / 2) at these averaging times.
+  sq[kRandomWalk] += 1.5 * c[kRamp] * c[kRamp] * ramp_tau_s;
   double s = 0.0;
   for (int t = 0; t < 4; ++t) {
-    s += c[kRamp] * c[kRamp] * sq[t] * ramp[t];
     for (int v = 0; v < 4; ++v) s += sq[t] * sq[v] * pair[t][v];
   }
   return s * scale;
@@ -367,8 +366,7 @@ NoiseFit FitNoiseTerms(const AllanCovarianceModel& model, const std::vector<doub
       e.value = c[active[k]];
       e.sigma = s / (2.0 * e.value);
       // The ramp goes first: over the longest averaging times it can stand
-      // in for a random walk, and as a deterministic term it would then
-      // claim those estimates exact.
+      // in for a random walk, the physical explanation.
       if (z < o.significance && (weakest != kRamp) && (active[k] == kRamp || z < weakest_z)) {
         weakest_z = z;
         weakest = active[k];

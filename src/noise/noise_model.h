@@ -18,18 +18,22 @@
 //   white noise  G(x) = -N^2 |x| / 2          random walk  G(x) = K^2 |x|^3 / 12
 //   flicker      G(x) = B^2 / (2 pi) x^2 ln|x|
 // (Greenhall and Riley's "sx" functions for alpha = 0, -2, -1), quantization
-// a white error of X of variance Q^2, the ramp a deterministic mean R tau^2
-// of every second difference d. The estimate is S / (2 tau^2 M) with
-// S = sum of M squared second differences, so for Gaussian noise
-//   Cov(S_a, S_b) = sum_{k,l} [2 C_kl^2 + 4 mu_a mu_b C_kl],
-//   C_kl = Cov(d_a,k, d_b,l),
+// a white error of X of variance Q^2. The estimate is S / (2 tau^2 M) with
+// S = sum of M squared second differences d, so for Gaussian noise
+//   Cov(S_a, S_b) = 2 sum_{k,l} C_kl^2,   C_kl = Cov(d_a,k, d_b,l),
 // summed exactly over the estimator's terms (ends every `stride` samples,
 // so the stride of the long clusters enters exactly: Greenhall and Riley's
 // stride factor), and EDF = 2 E[AVAR]^2 / Var(AVAR). For one power-law
 // noise this is the sum their EDF algorithm evaluates (C. A. Greenhall and
 // W. J. Riley, "Uncertainty of stability variances based on finite
 // differences", 35th PTTI, 2003); here it is evaluated for the fitted mix
-// of terms, so no single noise type has to be chosen per tau.
+// of terms, so no single noise type has to be chosen per tau. A ramp is
+// deterministic, so strictly it adds no scatter; but fitted over the last
+// decade of averaging times it cannot be told from the excursion of a
+// random walk, and as an exact term it would declare those estimates exact
+// and itself significant. It is given the scatter of a random walk of the
+// same Allan variance at each pair of averaging times (K^2 = 1.5 R^2 tau):
+// conservative for a true ramp, honest for a false one.
 #pragma once
 
 #include <array>
@@ -66,15 +70,15 @@ void GaussMarkovPeak(double* tau_over_tc, double* adev_over_sigma);
 // m, stride and terms; the sums are not used) of one log sampled every
 // tau0_s, as a quadratic form in the squared coefficients: the lag sums of
 // each pair of stochastic terms (quantization, white, flicker, random
-// walk) and of each with the ramp's mean, done once, so a change of the
-// coefficients costs nothing. exact: every lag; else the lag sum is taken
+// walk), done once, so a change of the coefficients costs nothing (the
+// ramp enters as a random walk, see above). exact: every lag; else the lag sum is taken
 // every m_min / 8 samples (for off-diagonal entries, where 1 % is enough).
 // Beyond the overlap of the two filters only flicker remains, decaying as
 // lag^-2; it is summed over twice the filters' length (the rest is under
 // 1e-3 of the sum).
 struct AvarCovarianceTerms {
   double pair[4][4] = {};  // Cov(S_a, S_b) per unit c_t^2 c_t'^2, t, t' < kRamp
-  double ramp[4] = {};     // per unit c_t^2 c_ramp^2
+  double ramp_tau_s = 0.0; // sqrt(tau_a tau_b): the ramp's random-walk equivalent
   double scale = 0.0;      // 1 / (4 tau_a^2 tau_b^2 M_a M_b)
 
   AvarCovarianceTerms(const AllanPoint& a, const AllanPoint& b, double tau0_s, bool exact);
@@ -149,8 +153,8 @@ struct NoiseFit {
 // coefficients is the sandwich with the model's covariance between points.
 // Terms below `significance` are dropped one at a time (least significant
 // first, but an insignificant ramp before any other: over the longest
-// averaging times a deterministic ramp can stand in for a random walk and
-// would then claim those estimates exact) and the fit repeated.
+// averaging times it can stand in for a random walk, the physical
+// explanation) and the fit repeated.
 NoiseFit FitNoiseTerms(const AllanCovarianceModel& model, const std::vector<double>& avar,
                        const NoiseFitOptions& options = {});
 
