@@ -11,7 +11,7 @@
 DEFINE_string(out, "",
               "what to write: the campaign folder (simulate, required), REPORT.json (calibrate, required), segments.csv (segment, one run), the report folder (report), the corrected imu.csv (apply), the exported file (export)");
 DEFINE_string(campaign, "", "campaign folder (campaign.yaml, plan.yaml, RUN/imu.csv, RUN/segments.csv)");
-DEFINE_int32(threads, 2, "worker threads: runs (calibrate) or trials (studies) in parallel; results do not depend on it");
+DEFINE_int32(threads, 2, "worker threads: runs (calibrate) or trials (studies) in parallel, the log read ahead on a second one (noise, 2 or more); results do not depend on it");
 DEFINE_string(run, "", "only this run of the campaign (default: every run of campaign.yaml)");
 DEFINE_int32(trials, 500, "Monte Carlo studies: number of simulated campaigns");
 DEFINE_string(csv, "", "studies: also write the tables as CSV to this file");

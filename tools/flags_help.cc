@@ -69,7 +69,7 @@ const std::vector<Command>& Commands() {
        "Allan deviation of a static log (--campaign DIR --run NAME, or --imu FILE) with its confidence band and "
        "the fit of quantization, white noise, bias instability, random walk, ramp; NOISE.json (--out), a table, "
        "--plot PNG; one streaming pass",
-       "noise_cmd.cc", {"campaign", "run", "out", "cache_dir", "python"}, &RunNoise},
+       "noise_cmd.cc", {"campaign", "run", "out", "cache_dir", "python", "threads"}, &RunNoise},
       {"simulate-static",
        "write a long static log with given noise terms (a campaign of one run, streamed to disk) for simucal noise",
        "simulate_static_cmd.cc", {"out", "rate_hz", "output", "seed", "gzip", "arw_deg_sqrt_h", "vrw_mps_sqrt_h"},

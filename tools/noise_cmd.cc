@@ -47,6 +47,7 @@ DECLARE_string(campaign);
 DECLARE_string(run);
 DECLARE_string(out);
 DECLARE_string(cache_dir);
+DECLARE_int32(threads);
 
 namespace simucal::tools {
 
@@ -104,6 +105,7 @@ int RunNoise() {
     throw InputError("--confidence_sigma must be in (0, 5]");
   }
   if (FLAGS_max_tau_s < 0.0) throw InputError("--max_tau_s must not be negative");
+  if (FLAGS_threads < 1) throw InputError("--threads must be at least 1");
 
   NoiseOptions o;
   o.allan.taus_per_decade = FLAGS_taus_per_decade;
@@ -117,8 +119,13 @@ int RunNoise() {
   const auto start = std::chrono::steady_clock::now();
   StaticLogNoise noise(config.output, o, path);
   bool from_cache = false;
-  StreamImuSi(
-      path, config, FLAGS_cache_dir, [&](const ImuBlock& b) { return noise.Add(b); }, &from_cache);
+  const ImuBlockSink sink = [&](const ImuBlock& b) { return noise.Add(b); };
+  auto read = [&](const ImuBlockSink& s) { StreamImuSi(path, config, FLAGS_cache_dir, s, &from_cache); };
+  if (FLAGS_threads >= 2) {
+    StreamReadAhead(read, sink);  // parsing on a second core
+  } else {
+    read(sink);
+  }
   const NoiseResult r = noise.Finish();
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::fputs(FormatNoiseTable(r).c_str(), stdout);

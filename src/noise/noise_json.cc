@@ -97,13 +97,12 @@ std::string TermNote(const NoiseResult& r, int channel, int term) {
   note += "): ";
   if (e.estimate_sq > 0.0) {
     const double v = std::sqrt(e.estimate_sq);
-    note += "estimate " + G(v * u.per_si) + " " + u.natural + " is under " + G(r.options.fit.significance, 2) +
-            " of its sigmas (in the Allan variance: " + G(e.estimate_sq, 3) + " +- " + G(e.estimate_sq_sigma, 3) +
-            " " + u.si + "^2)";
+    note += "its estimate, " + G(v * u.per_si) + " " + u.natural + ", is within " +
+            G(r.options.fit.significance, 2) + " sigma of zero (in the Allan variance)";
   } else {
     note += "the fit puts it at zero";
   }
-  note += "; upper bound (" + G(r.options.fit.significance, 2) + " sigma) " + G(e.upper_bound * u.per_si) + " " +
+  note += "; upper bound (" + G(r.options.fit.bound_sigmas, 2) + " sigma) " + G(e.upper_bound * u.per_si) + " " +
           u.natural;
   return note;
 }
@@ -166,6 +165,9 @@ std::string NoiseJson(const NoiseResult& r) {
     j["adev"] = ch.adev;
     j["adev_low"] = ch.adev_low;
     j["adev_high"] = ch.adev_high;
+    std::vector<double> fitted;
+    for (double tau : ch.tau_s) fitted.push_back(std::sqrt(ModelAvar(ch.fit.model, tau)));
+    j["adev_fit"] = fitted;
     Json edf = Json::array();
     for (double e : ch.edf) edf.push_back(std::isfinite(e) ? Json(e) : Json(nullptr));
     j["edf"] = edf;
@@ -249,7 +251,9 @@ std::string FormatNoiseTable(const NoiseResult& r) {
     }
     out += "\n";
   }
-  out += "n.r.: not resolved by the log (value null in NOISE.json, with a note): its 2-sigma upper bound.\n";
+  out += "n.r.: not resolved by the log (under " + G(r.options.fit.significance, 2) +
+         " sigma; value null in NOISE.json, with a note): its " + G(r.options.fit.bound_sigmas, 2) +
+         "-sigma upper bound.\n";
   const NoiseSummary s = SummaryOf(r);
   auto kalibr = [&](bool gyro, int term) {
     bool bound = false;

@@ -319,96 +319,63 @@ NoiseFit FitNoiseTerms(const AllanCovarianceModel& model, const std::vector<doub
   };
 
   NoiseFit fit;
-  std::array<bool, kNumNoiseTerms> allowed, readmitted{};
+  std::array<bool, kNumNoiseTerms> allowed;
   allowed.fill(true);
   Solution sol;
-  Eigen::MatrixXd cov;
-  std::vector<int> active;
-  for (;;) {
-    // Reweighting until the coefficients settle.
-    for (int it = 0; it < o.max_iterations; ++it) {
-      const Solution next = SolveNonNegative(design, y, w, allowed);
-      CHECK(next.ok) << "no non-negative fit";  // a single positive term always fits
-      bool settled = sol.ok;
-      for (int t = 0; t < kNumNoiseTerms && settled; ++t) {
-        settled = std::abs(next.sq[t] - sol.sq[t]) <= 1e-5 * std::abs(next.sq[t]);
-      }
-      sol = next;
-      ++fit.iterations;
-      const NoiseCoefficients c = coefficients(sol);
-      fit.edf.assign(static_cast<size_t>(n), 0.0);
-      for (Eigen::Index i = 0; i < n; ++i) {
-        const double m = ModelAvar(c, model.tau_s(static_cast<size_t>(i)));
-        fit.edf[static_cast<size_t>(i)] = model.Edf(static_cast<size_t>(i), c);
-        w[i] = fit.edf[static_cast<size_t>(i)] / (2.0 * m * m);
-      }
-      if (settled) break;
+  // Reweighting until the coefficients settle.
+  for (int it = 0; it < o.max_iterations; ++it) {
+    const Solution next = SolveNonNegative(design, y, w, allowed);
+    CHECK(next.ok) << "no non-negative fit";  // a single positive term always fits
+    bool settled = sol.ok;
+    for (int t = 0; t < kNumNoiseTerms && settled; ++t) {
+      settled = std::abs(next.sq[t] - sol.sq[t]) <= 1e-5 * std::abs(next.sq[t]);
     }
+    sol = next;
+    ++fit.iterations;
     const NoiseCoefficients c = coefficients(sol);
-    const std::vector<std::vector<double>> full = model.Covariance(c);
-    cov.resize(n, n);
+    fit.edf.assign(static_cast<size_t>(n), 0.0);
     for (Eigen::Index i = 0; i < n; ++i) {
-      for (Eigen::Index j = 0; j < n; ++j) cov(i, j) = full[static_cast<size_t>(i)][static_cast<size_t>(j)];
+      const double m = ModelAvar(c, model.tau_s(static_cast<size_t>(i)));
+      fit.edf[static_cast<size_t>(i)] = model.Edf(static_cast<size_t>(i), c);
+      w[i] = fit.edf[static_cast<size_t>(i)] / (2.0 * m * m);
     }
-    active.clear();
-    for (int t = 0; t < kNumNoiseTerms; ++t) {
-      if (sol.sq[t] > 0.0) active.push_back(t);
-    }
-    const Eigen::MatrixXd sc = SandwichCovariance(design, w, cov, active);
-    int weakest = -1;
-    double weakest_z = o.significance;
-    for (size_t k = 0; k < active.size(); ++k) {
-      const double s = std::sqrt(std::max(0.0, sc(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k))));
-      const double z = s > 0.0 ? sol.sq[active[k]] / s : std::numeric_limits<double>::infinity();
-      TermEstimate& e = fit.terms[active[k]];
-      e = TermEstimate{};
-      e.resolved = true;
-      e.value = c[active[k]];
-      e.sigma = s / (2.0 * e.value);
-      // The ramp goes first: over the longest averaging times it can stand
-      // in for a random walk, the physical explanation.
-      if (z < o.significance && (weakest != kRamp) && (active[k] == kRamp || z < weakest_z)) {
-        weakest_z = z;
-        weakest = active[k];
-      }
-    }
-    if (weakest >= 0 && active.size() > 1) {
-      allowed[weakest] = false;
-      sol = Solution{};
-      continue;
-    }
-    // A term dropped earlier, under other terms' weights, that is
-    // significant beside the final ones comes back (once).
-    int back = -1;
-    for (int t = 0; t < kNumNoiseTerms && back < 0; ++t) {
-      if (allowed[t] || readmitted[t]) continue;
-      std::vector<int> set = active;
-      set.push_back(t);
-      std::sort(set.begin(), set.end());
-      const Solution s = SolveSet(design, y, w, set);
-      if (!s.ok || s.sq[t] <= 0.0) continue;
-      bool positive = true;
-      for (int v : set) positive &= s.sq[v] > 0.0;
-      const Eigen::MatrixXd st = SandwichCovariance(design, w, cov, set);
-      const auto k = static_cast<Eigen::Index>(std::find(set.begin(), set.end(), t) - set.begin());
-      if (positive && s.sq[t] >= o.significance * std::sqrt(std::max(0.0, st(k, k)))) back = t;
-    }
-    if (back < 0) break;
-    allowed[back] = true;
-    readmitted[back] = true;
-    sol = Solution{};
+    if (settled) break;
   }
+  fit.model = coefficients(sol);
+  const std::vector<std::vector<double>> full = model.Covariance(fit.model);
+  Eigen::MatrixXd cov(n, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < n; ++j) cov(i, j) = full[static_cast<size_t>(i)][static_cast<size_t>(j)];
+  }
+  std::vector<int> active;
   for (int t = 0; t < kNumNoiseTerms; ++t) {
-    if (!fit.terms[t].resolved || sol.sq[t] <= 0.0) fit.terms[t].resolved = false;
-    fit.model[t] = fit.terms[t].resolved ? fit.terms[t].value : 0.0;
+    if (sol.sq[t] > 0.0) active.push_back(t);
   }
-  // Each unresolved term added to the resolved ones, unconstrained, with
-  // the weights and covariance of that model (the resolved model's alone
-  // would be overconfident where it falls short of the data): its
-  // estimate, sigma and upper bound.
+  // Every term the fit keeps stays in it, resolved or not: dropping one
+  // that is there but under the threshold would push its share into its
+  // neighbours (a ramp into the random walk) with sigmas that ignore it.
+  const Eigen::MatrixXd sc = SandwichCovariance(design, w, cov, active);
+  for (size_t k = 0; k < active.size(); ++k) {
+    const int t = active[k];
+    const double s = std::sqrt(std::max(0.0, sc(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k))));
+    TermEstimate& e = fit.terms[t];
+    e = TermEstimate{};
+    e.estimate_sq = sol.sq[t];
+    e.estimate_sq_sigma = s;
+    e.resolved = s == 0.0 || sol.sq[t] >= o.significance * s;
+    if (e.resolved) {
+      e.value = fit.model[t];
+      e.sigma = s / (2.0 * e.value);
+    } else {
+      e.upper_bound = std::sqrt(e.estimate_sq + o.bound_sigmas * s);
+    }
+  }
+  // Each term the fit put at zero added to the others, unconstrained, with
+  // the weights and covariance of that model: its estimate, sigma and
+  // upper bound.
   for (int t = 0; t < kNumNoiseTerms; ++t) {
     TermEstimate& e = fit.terms[t];
-    if (e.resolved) continue;
+    if (sol.sq[t] > 0.0) continue;  // in the fit: done above
     e = TermEstimate{};
     std::vector<int> set = active;
     set.push_back(t);
@@ -433,7 +400,7 @@ NoiseFit FitNoiseTerms(const AllanCovarianceModel& model, const std::vector<doub
     const auto k = static_cast<Eigen::Index>(std::find(set.begin(), set.end(), t) - set.begin());
     e.estimate_sq = s.sq[t];
     e.estimate_sq_sigma = std::sqrt(std::max(0.0, sc(k, k)));
-    e.upper_bound = std::sqrt(std::max(0.0, e.estimate_sq) + o.significance * e.estimate_sq_sigma);
+    e.upper_bound = std::sqrt(std::max(0.0, e.estimate_sq) + o.bound_sigmas * e.estimate_sq_sigma);
   }
   return fit;
 }

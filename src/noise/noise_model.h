@@ -125,36 +125,42 @@ void AdevInterval(double avar, double edf, double z, double* low, double* high);
 
 // One term of a fit.
 struct TermEstimate {
-  bool resolved = false;  // significant (estimate >= 2 sigma in variance) in the final fit
+  bool resolved = false;  // significant (coefficient^2 >= significance sigmas) in the final fit
   double value = 0.0;     // SI, when resolved
   double sigma = 0.0;     // 1-sigma of value, when resolved
   // Not resolved: the unconstrained estimate with the resolved terms, its
-  // sigma (of coefficient^2, may be negative), and the 2-sigma upper bound of the coefficient.
+  // sigma (of coefficient^2, may be negative), and the upper bound of the
+  // coefficient (bound_sigmas above the estimate of coefficient^2).
   double estimate_sq = 0.0, estimate_sq_sigma = 0.0;
   double upper_bound = 0.0;
 };
 
 struct NoiseFitOptions {
-  double significance = 2.0;     // a term is resolved when coefficient^2 / its sigma >= this
+  // A term is resolved when coefficient^2 / its sigma >= this: 3 keeps the
+  // chance of a term that is not there under 0.2 % a term (with 2, a log
+  // of six channels with three absent terms each showed a false one about
+  // every third time).
+  double significance = 3.0;
+  double bound_sigmas = 2.0;  // an unresolved term's upper bound: estimate + this many sigmas
   double correlation_ratio = 10.0;  // covariance between points kept within this ratio of m (AllanCovarianceModel)
-  int max_iterations = 12;          // reweighting: weights from the fitted model's EDF
+  int max_iterations = 20;          // reweighting: weights from the fitted model's EDF
 };
 
 struct NoiseFit {
   std::array<TermEstimate, kNumNoiseTerms> terms;
-  NoiseCoefficients model{};   // resolved values, zero elsewhere
+  NoiseCoefficients model{};   // the fitted coefficients (resolved or not; zero where the fit puts them)
   std::vector<double> edf;     // per point, under the model
   int iterations = 0;
 };
 
 // Fits the terms (non-negative, weighted least squares on the Allan
 // variance, weights 1 / Var from the model's EDF, iterated) to the points of
-// `model` with measured avar (SI); the covariance of the
-// coefficients is the sandwich with the model's covariance between points.
-// Terms below `significance` are dropped one at a time (least significant
-// first, but an insignificant ramp before any other: over the longest
-// averaging times it can stand in for a random walk, the physical
-// explanation) and the fit repeated.
+// `model` with measured avar (SI); the covariance of the coefficients is
+// the sandwich with the model's covariance between points. A term is
+// resolved when its coefficient^2 is `significance` sigmas from zero;
+// every term the fit keeps, resolved or not, stays in the fit and in the
+// others' sigmas. A term the non-negative fit puts at zero gets its
+// unconstrained estimate beside the others for its bound.
 NoiseFit FitNoiseTerms(const AllanCovarianceModel& model, const std::vector<double>& avar,
                        const NoiseFitOptions& options = {});
 

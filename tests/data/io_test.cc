@@ -744,6 +744,44 @@ TEST_F(IoTest, ImuCsvStreamed) {
   EXPECT_EQ(streamed.v, ReadImuCsv(source, log.kind).v);
 }
 
+// Reading ahead on a second thread hands over the same blocks in order,
+// stops the reader when the sink says so, and rethrows a reader's error
+// after the blocks before it, a sink's error at once.
+TEST_F(IoTest, StreamReadAhead) {
+  const ImuLog log = MakeLog(OutputKind::kRate, 50000, 15);
+  WriteImuCsv(log, Path("imu.csv"));
+  const ImuLog read = ReadImuCsv(Path("imu.csv"), log.kind);
+  auto from_file = [&](const ImuBlockSink& s) { StreamImuCsv(Path("imu.csv"), log.kind, s); };
+  for (size_t depth : {1, 3}) {
+    const ImuLog ahead =
+        Collect([&](const ImuBlockSink& sink) { StreamReadAhead(from_file, sink, depth); }, log.kind);
+    EXPECT_EQ(ahead.t, read.t);
+    EXPECT_EQ(ahead.v, read.v);
+    EXPECT_EQ(ahead.line, read.line);
+  }
+  size_t blocks = 0;
+  StreamReadAhead(from_file, [&](const ImuBlock&) { return ++blocks < 2; });
+  EXPECT_EQ(blocks, 2u);
+  // A bad number near the end: every block before it arrives first.
+  std::string text(FileContents(Path("imu.csv")).view());
+  text.insert(text.rfind('\n', text.size() - 2) + 1, "x");
+  Write("bad.csv", text);
+  size_t seen = 0;
+  const std::string msg = ErrorOf([&] {
+    StreamReadAhead([&](const ImuBlockSink& s) { StreamImuCsv(Path("bad.csv"), log.kind, s); },
+                    [&](const ImuBlock& b) {
+                      seen += b.size;
+                      return true;
+                    });
+  });
+  EXPECT_THAT(msg, HasSubstr(Path("bad.csv") + ":" + std::to_string(log.size() + 1) + ": column 't'"));
+  EXPECT_EQ(seen, (log.size() - 1) / ImuBlockBuffer::kCapacity * ImuBlockBuffer::kCapacity);
+  EXPECT_THAT(ErrorOf([&] {
+                StreamReadAhead(from_file, [&](const ImuBlock&) -> bool { throw InputError("sink failed"); });
+              }),
+              HasSubstr("sink failed"));
+}
+
 // StreamImuSi converts raw units per sample exactly as LoadCampaign converts
 // the whole log (counts with offsets accruing over dt, g, deg/s).
 TEST_F(IoTest, StreamImuSiMatchesLoadCampaign) {

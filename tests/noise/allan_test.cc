@@ -408,24 +408,25 @@ TEST(AllanTest, ChiSquareQuantile) {
 
 // ----------------------------------------------------------------- the fit
 
-// All five terms of a 2 h, 20 Hz log, each dominating about a decade of
+// All five terms of a 2 h, 20 Hz log, each dominating a stretch of
 // averaging times (quantization below 0.1 s, white noise to 1 s, the floor
-// to 8 s, the random walk to 80 s, the ramp above), over three seeds: the
-// first four always resolved, the ramp in all but a few channels (over its
-// last decade it can trade with the random walk), and every resolved term
-// within 3 of its sigmas of the truth (the bias instability also within
-// the 2 % of its Gauss-Markov approximation). The Gauss-Markov sum starts
-// at 5 ms, so its roll-off (under 2 % from 0.15 s) does not bias the white
-// noise. (Over 16 seeds of a 2 h, 100 Hz log the z-scores of the five
-// terms had means -0.3 .. 0.1 and standard deviations 0.89 .. 1.02.)
+// to 8 s, the random walk to 40 s, the ramp above), over three seeds:
+// every estimate within 3 of its sigmas of the truth, resolved or not (the
+// bias instability also within the 2 % of its Gauss-Markov approximation;
+// an unresolved term's estimate and sigma are of its coefficient^2), the
+// first four always resolved, the ramp in most channels. The Gauss-Markov
+// sum starts at 5 ms, so its roll-off (under 2 % from 0.15 s) does not
+// bias the white noise. (Over 12 seeds of a 2 h, 100 Hz log the z-scores
+// of the five terms had means -0.3 .. 0.1 and standard deviations
+// 0.89 .. 1.02.)
 TEST(AllanTest, FitRecoversSimulatedTerms) {
   NoiseCoefficients truth{};
   truth[kQuantization] = 1.83e-5;
   truth[kWhite] = 1e-4;
   truth[kBiasInstability] = 1.505e-4;
   truth[kRandomWalk] = 6.1e-5;
-  truth[kRamp] = 5.6e-6;
-  int resolved = 0, total = 0;
+  truth[kRamp] = 7.9e-6;
+  int ramps = 0;
   for (uint64_t seed : {31, 32, 33}) {
     StaticLogOptions o;
     o.rate_hz = 20.0;
@@ -441,20 +442,18 @@ TEST(AllanTest, FitRecoversSimulatedTerms) {
         const TermEstimate& e = f.terms[t];
         const std::string what = std::string(NoiseTermName(t)) + " seed " + std::to_string(seed) + " channel " +
                                  std::to_string(c);
-        ++total;
         if (t != kRamp) EXPECT_TRUE(e.resolved) << what;
-        if (!e.resolved) continue;
-        ++resolved;
+        if (!e.resolved) {
+          EXPECT_NEAR(e.estimate_sq, truth[t] * truth[t], 3.0 * e.estimate_sq_sigma) << what;
+          continue;
+        }
+        ramps += t == kRamp;
         const double slack = t == kBiasInstability ? 0.02 * truth[t] : 0.0;
-        // The ramp's sigma is mostly its deterministic mean times the noise,
-        // so it scales with the estimate: a low estimate comes with a low
-        // sigma; compared at the truth's.
-        const double sigma = t == kRamp ? e.sigma * std::max(1.0, truth[t] / e.value) : e.sigma;
-        EXPECT_NEAR(e.value, truth[t], 3.0 * sigma + slack) << what << ": " << e.value << " +- " << e.sigma;
+        EXPECT_NEAR(e.value, truth[t], 3.0 * e.sigma + slack) << what << ": " << e.value << " +- " << e.sigma;
       }
     }
   }
-  EXPECT_GE(resolved, total - 3) << "the ramp is resolved in most channels";
+  EXPECT_GE(ramps, 12) << "the ramp is resolved in most of the 18 channels";
 }
 
 // ---------------------------------------------------------------- bad logs

@@ -3,10 +3,11 @@
 
 Run as `PYTHON simucal_noise_plot.py NOISE.json OUT.png`. Reads only
 NOISE.json (docs/formats.md): per channel the log-log Allan deviation with
-its confidence band, each fitted term as a line of its slope (quantization
--1, white noise -1/2, bias instability 0, random walk +1/2, ramp +1), their
-sum, and the fitted values with their sigmas in the legend (natural units);
-a term the log does not resolve is listed with its upper bound.
+its confidence band, each resolved term as a line of its slope
+(quantization -1, white noise -1/2, bias instability 0, random walk +1/2,
+ramp +1), the fit (adev_fit: every fitted term), and the fitted values with
+their sigmas in the legend (natural units); a term the log does not resolve
+is listed with its upper bound.
 
 Exit codes: 0 done, 3 matplotlib or numpy missing, 4 NOISE.json unusable.
 """
@@ -73,7 +74,6 @@ def main():
         ax.fill_between(tau, low, high, color="#9ecae1", alpha=0.6, lw=0, label="confidence interval")
         ax.plot(tau, adev, "o", ms=3, color="#08519c", label="Allan deviation")
         dense = np.logspace(math.log10(tau[0]), math.log10(tau[-1]), 200)
-        total = np.zeros_like(dense)
         for (key, basis, label, style), color in zip(TERMS, COLORS):
             term = ch["fit"][key]
             natural = term.get("natural", {})
@@ -84,12 +84,11 @@ def main():
                 ax.plot([], [], " ", label=text)
                 continue
             avar = term["value"] ** 2 * np.array([basis(t) for t in dense])
-            total += avar
             ax.plot(dense, np.sqrt(avar) * per, linestyle=style, color=color, lw=1.3,
                     label="%s = %s +- %s %s" % (label, fmt(natural["value"]), fmt(natural["sigma"]),
                                                 natural["unit"]))
-        if np.any(total > 0):
-            ax.plot(dense, np.sqrt(total) * per, "-", color="black", lw=1.0, label="fit (sum)")
+        if "adev_fit" in ch:  # every fitted term, resolved or not
+            ax.plot(tau, np.array(ch["adev_fit"], dtype=float) * per, "-", color="black", lw=1.0, label="fit")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_title(name)

@@ -72,6 +72,15 @@ ImuLog ReadImuCsvCached(const std::string& path, OutputKind kind, const std::str
                         std::string* warning);
 // The cache file of source in cache_dir.
 std::string ImuCachePath(const std::string& cache_dir, const std::string& source);
+// Runs stream(s) (one of the streaming readers above, s its sink) on a
+// second thread that reads up to `depth` blocks ahead of sink, which runs
+// on this one: parsing and the sink's work overlap on two cores. Blocks
+// reach sink in order; sink returning false stops the reader; an error of
+// either is rethrown here, the reader's only after sink has had every block
+// before it (so the first error in file order wins, as without the thread).
+void StreamReadAhead(const std::function<void(const ImuBlockSink&)>& stream, const ImuBlockSink& sink,
+                     size_t depth = 4);
+
 // StreamImuCsv through the cache: a valid cache of path in cache_dir is
 // streamed (read a block at a time, never whole), else the text; no cache is
 // written (that needs the whole log: ReadImuCsvCached). *from_cache (may be

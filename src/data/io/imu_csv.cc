@@ -4,8 +4,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <condition_variable>
+#include <exception>
+#include <mutex>
 #include <string>
 #include <string_view>
+#include <thread>
 #include <vector>
 
 #include <glog/logging.h>
@@ -202,6 +206,76 @@ OutputKind ImuCsvKind(const std::string& path) {
   throw InputError(path, lines.line_number(),
                    "the header names neither an increment log (" + JoinNames(kIncrementColumns) +
                        ") nor a rate log (" + JoinNames(kRateColumns) + ")");
+}
+
+void StreamReadAhead(const std::function<void(const ImuBlockSink&)>& stream, const ImuBlockSink& sink,
+                     size_t depth) {
+  CHECK_GE(depth, 1u);
+  std::vector<ImuBlockBuffer> ring(depth);
+  size_t head = 0, tail = 0, count = 0;  // next slot to fill, next to hand over, full slots
+  bool done = false, stop = false;
+  std::exception_ptr failure;
+  std::mutex m;
+  std::condition_variable not_full, not_empty;
+  std::thread reader([&] {
+    try {
+      stream([&](const ImuBlock& b) {
+        std::unique_lock<std::mutex> lock(m);
+        not_full.wait(lock, [&] { return count < depth || stop; });
+        if (stop) return false;
+        ImuBlockBuffer& slot = ring[head];
+        lock.unlock();  // the slot is free: the sink is on another one
+        std::copy(b.t, b.t + b.size, slot.t.begin());
+        std::copy(b.v, b.v + b.size, slot.v.begin());
+        std::copy(b.line, b.line + b.size, slot.line.begin());
+        slot.size = b.size;
+        lock.lock();
+        head = (head + 1) % depth;
+        ++count;
+        not_empty.notify_one();
+        return !stop;
+      });
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(m);
+      failure = std::current_exception();
+    }
+    std::lock_guard<std::mutex> lock(m);
+    done = true;
+    not_empty.notify_one();
+  });
+  auto finish = [&] {
+    {
+      std::lock_guard<std::mutex> lock(m);
+      stop = true;
+    }
+    not_full.notify_one();
+    reader.join();
+  };
+  for (;;) {
+    std::unique_lock<std::mutex> lock(m);
+    not_empty.wait(lock, [&] { return count > 0 || done; });
+    if (count == 0) break;
+    const ImuBlockBuffer& slot = ring[tail];
+    lock.unlock();
+    bool more = false;
+    try {
+      more = sink(slot.View());
+    } catch (...) {
+      finish();
+      throw;
+    }
+    lock.lock();
+    tail = (tail + 1) % depth;
+    --count;
+    not_full.notify_one();
+    if (!more) {
+      lock.unlock();
+      finish();
+      return;
+    }
+  }
+  reader.join();
+  if (failure) std::rethrow_exception(failure);
 }
 
 std::string ImuCsvHeader(OutputKind kind) { return JoinNames(ColumnsOf(kind)) + "\n"; }
