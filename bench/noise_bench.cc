@@ -32,19 +32,7 @@ StaticLogOptions BenchLog() {
 }
 
 const ImuLog& InMemory() {
-  static const ImuLog log = [] {
-    StaticLogGenerator gen(BenchLog());
-    ImuLog l;
-    l.kind = OutputKind::kIncrement;
-    for (int64_t k = 0; k <= gen.intervals(); ++k) {
-      std::array<double, 6> v;
-      gen.Next(&v);
-      l.t.push_back(gen.Time(k));
-      l.v.push_back(v);
-      l.line.push_back(static_cast<int>(k) + 2);
-    }
-    return l;
-  }();
+  static const ImuLog log = SimulateStaticLog(BenchLog());
   return log;
 }
 

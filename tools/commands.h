@@ -26,6 +26,8 @@ int RunSimulate();
 int RunConsistency();
 int RunStudy();
 
+// --output (increment | rate) of the simulators.
+OutputKind OutputKindFromFlag();
 // The simulator options the simulate flags describe (shared by the studies).
 SimulatorOptions SimulatorOptionsFromFlags();
 int RunCalibrate();

@@ -46,19 +46,19 @@ DECLARE_string(out);
 
 namespace simucal::tools {
 
+OutputKind OutputKindFromFlag() {
+  if (FLAGS_output == "increment") return OutputKind::kIncrement;
+  if (FLAGS_output == "rate") return OutputKind::kRate;
+  throw InputError("--output must be increment or rate, not '" + FLAGS_output + "'");
+}
+
 SimulatorOptions SimulatorOptionsFromFlags() {
   SimulatorOptions o;
   o.preset = FLAGS_preset;
   o.runs = FLAGS_runs;
   o.seed = FLAGS_seed;
   o.rate_hz = FLAGS_rate_hz;
-  if (FLAGS_output == "increment") {
-    o.output = OutputKind::kIncrement;
-  } else if (FLAGS_output == "rate") {
-    o.output = OutputKind::kRate;
-  } else {
-    throw InputError("--output must be increment or rate, not '" + FLAGS_output + "'");
-  }
+  o.output = OutputKindFromFlag();
   o.static_s = FLAGS_static_s;
   o.turn_s = FLAGS_turn_s;
   o.move_s = FLAGS_move_s;

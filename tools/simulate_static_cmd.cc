@@ -32,7 +32,6 @@ DEFINE_double(flicker_tc_max_s, 0.0,
               "simulate-static: longest correlation time of that sum, s (0: the log's length)");
 DEFINE_int32(flicker_per_decade, 3, "simulate-static: Gauss-Markov processes a decade in that sum");
 DECLARE_double(rate_hz);
-DECLARE_string(output);
 DECLARE_uint64(seed);
 DECLARE_bool(gzip);
 DECLARE_double(arw_deg_sqrt_h);
@@ -47,13 +46,7 @@ int RunSimulateStatic() {
   o.rate_hz = FLAGS_rate_hz;
   o.duration_s = FLAGS_duration_s;
   o.seed = FLAGS_seed;
-  if (FLAGS_output == "increment") {
-    o.output = OutputKind::kIncrement;
-  } else if (FLAGS_output == "rate") {
-    o.output = OutputKind::kRate;
-  } else {
-    throw InputError("--output must be increment or rate, not '" + FLAGS_output + "'");
-  }
+  o.output = OutputKindFromFlag();
   o.flicker_tc_min_s = FLAGS_flicker_tc_min_s;
   o.flicker_tc_max_s = FLAGS_flicker_tc_max_s;
   o.flicker_per_decade = FLAGS_flicker_per_decade;

@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 
 #include <glog/logging.h>
 
 #include "src/base/error.h"
+#include "src/data/io/file_util.h"
 
 namespace simucal {
 
@@ -14,17 +14,8 @@ namespace {
 
 constexpr size_t kHeldIntervals = 64;  // intervals that set the nominal interval
 
-std::string Fixed(double v, int decimals) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.*f", decimals, v);
-  return buf;
-}
-
-std::string General(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.4g", v);
-  return buf;
-}
+std::string Fixed(double v, int decimals) { return FormatFixed(v, decimals); }
+std::string General(double v) { return FormatGeneral(v, 4); }
 
 }  // namespace
 

@@ -22,11 +22,7 @@ constexpr double kMicroG = 1e-6 * kStandardGravityMps2;
 // The terms in the order NOISE.json and the table show them.
 constexpr int kShownTerms[kNumNoiseTerms] = {kWhite, kBiasInstability, kRandomWalk, kQuantization, kRamp};
 
-std::string G(double v, int digits = 4) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.*g", digits, v);
-  return buf;
-}
+std::string G(double v, int digits = 4) { return FormatGeneral(v, digits); }
 
 // The averaging time where the fitted model's deviation is lowest, over the
 // measured ones.

@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 
 #include "src/base/error.h"
+#include "src/data/io/file_util.h"
 
 namespace simucal {
 
@@ -26,17 +26,8 @@ double TriadDistance(const ChannelValues& a, const ChannelValues& b, int k) {
 
 double TriadNorm(const ChannelValues& a, int k) { return TriadDistance(a, ChannelValues{}, k); }
 
-std::string Number(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.3g", v);
-  return buf;
-}
-
-std::string Time(double t) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.3f", t);
-  return buf;
-}
+std::string Number(double v) { return FormatGeneral(v, 3); }
+std::string Time(double t) { return FormatFixed(t, 3); }
 
 }  // namespace
 

@@ -141,6 +141,24 @@ void StaticLogGenerator::Next(std::array<double, 6>* v) {
   ++k_;
 }
 
+ImuLog SimulateStaticLog(const StaticLogOptions& options) {
+  StaticLogGenerator gen(options);
+  ImuLog log;
+  log.kind = options.output;
+  const size_t n = static_cast<size_t>(gen.intervals()) + 1;
+  ReserveLarge(&log.t, n);
+  ReserveLarge(&log.v, n);
+  ReserveLarge(&log.line, n);
+  for (size_t k = 0; k < n; ++k) {
+    std::array<double, 6> v;
+    gen.Next(&v);
+    log.t.push_back(gen.Time(static_cast<int64_t>(k)));
+    log.v.push_back(v);
+    log.line.push_back(static_cast<int>(k) + 2);
+  }
+  return log;
+}
+
 void WriteStaticCampaign(const StaticLogOptions& o, const std::string& dir, bool gzip,
                          const std::function<void(double)>& progress) {
   StaticLogGenerator gen(o);

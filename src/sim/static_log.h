@@ -92,6 +92,10 @@ class StaticLogGenerator {
   double flicker_sigma_per_b_ = 0.0;
 };
 
+// The whole log in memory (tests, benchmarks): samples 0 .. intervals(),
+// file lines 2, 3, ... as WriteStaticCampaign would write them.
+ImuLog SimulateStaticLog(const StaticLogOptions& options);
+
 // Writes a campaign of one run, DIR/campaign.yaml (handheld: no plan),
 // DIR/run01/imu.csv (imu.csv.gz with gzip) and DIR/noise_truth.json (the
 // coefficients, SI, in NOISE.json's names), streaming the log. Built in a

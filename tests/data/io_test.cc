@@ -23,6 +23,7 @@
 #include "src/data/io/file_util.h"
 #include "src/plan/plan.h"
 #include "src/plan/plan_make.h"
+#include "tests/input_error.h"
 
 namespace simucal {
 namespace {
@@ -60,16 +61,7 @@ std::string ReadBytes(const std::string& path) {
   return s.str();
 }
 
-// The message of the InputError that f throws ("" and a failure if none).
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no InputError thrown";
-  return "";
-}
+using testing_errors::ErrorOf;
 
 // Files in dir other than the expected ones (e.g. left-over temporaries).
 std::vector<std::string> FilesIn(const std::string& dir) {

@@ -23,6 +23,7 @@
 #include "src/report/run_stats.h"
 #include "src/sim/random.h"
 #include "src/sim/static_log.h"
+#include "tests/input_error.h"
 
 namespace simucal {
 namespace {
@@ -56,19 +57,18 @@ double Avar(const AllanPoint& p, int c) {
   return p.sum_sq[c] / (2.0 * static_cast<double>(p.m * p.m) * static_cast<double>(p.terms));
 }
 
-// A static log in memory, SI, from the simulator.
-ImuLog Simulate(const StaticLogOptions& o) {
-  StaticLogGenerator gen(o);
-  ImuLog log;
-  log.kind = o.output;
-  for (int64_t k = 0; k <= gen.intervals(); ++k) {
-    std::array<double, 6> v;
-    gen.Next(&v);
-    log.t.push_back(gen.Time(k));
-    log.v.push_back(v);
-    log.line.push_back(static_cast<int>(k) + 2);
+ImuLog Simulate(const StaticLogOptions& o) { return SimulateStaticLog(o); }
+
+// Every point of ch from tau from_s on has want(tau) inside its interval,
+// widened by the relative slack.
+void ExpectInside(const ChannelNoise& ch, const std::function<double(double)>& want, double from_s, double slack,
+                  int channel) {
+  for (size_t i = 0; i < ch.tau_s.size(); ++i) {
+    if (ch.tau_s[i] < from_s) continue;
+    const double w = want(ch.tau_s[i]);
+    EXPECT_GE(w * (1.0 + slack), ch.adev_low[i]) << channel << " tau " << ch.tau_s[i];
+    EXPECT_LE(w * (1.0 - slack), ch.adev_high[i]) << channel << " tau " << ch.tau_s[i];
   }
-  return log;
 }
 
 StaticLogOptions OneTerm(int term, double value, double rate_hz, double duration_s, uint64_t seed) {
@@ -92,15 +92,7 @@ double Slope(const ChannelNoise& ch, double lo, double hi) {
   return (n * sxy - sx * sy) / (n * sxx - sx * sx);
 }
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no InputError thrown";
-  return "";
-}
+using testing_errors::ErrorOf;
 
 // ------------------------------------------------------------ the estimator
 
@@ -204,11 +196,7 @@ TEST(AllanTest, WhiteNoiseGivesNOverRootTau) {
   const NoiseResult r = AnalyzeNoise(Simulate(o), options, "white");
   for (int c = 0; c < kNoiseChannels; ++c) {
     const ChannelNoise& ch = r.channels[c];
-    for (size_t i = 0; i < ch.tau_s.size(); ++i) {
-      const double want = n_density / std::sqrt(ch.tau_s[i]);
-      EXPECT_GE(want, ch.adev_low[i]) << c << " tau " << ch.tau_s[i];
-      EXPECT_LE(want, ch.adev_high[i]) << c << " tau " << ch.tau_s[i];
-    }
+    ExpectInside(ch, [&](double tau) { return n_density / std::sqrt(tau); }, 0.0, 0.0, c);
     const TermEstimate& w = ch.fit.terms[kWhite];
     ASSERT_TRUE(w.resolved);
     EXPECT_NEAR(w.value, n_density, 3.0 * w.sigma);
@@ -279,12 +267,8 @@ TEST(AllanTest, GaussMarkovPeak) {
     EXPECT_GE(ch.tau_s[top], 1.3 * tc) << c;
     EXPECT_LE(ch.tau_s[top], 2.8 * tc) << c;
     EXPECT_NEAR(ch.adev[top], 0.617 * s, 0.05 * 0.617 * s) << c;
-    for (size_t i = 0; i < ch.tau_s.size(); ++i) {
-      if (ch.tau_s[i] < 0.05) continue;  // the sampled process differs from the continuous one at a few samples
-      const double want = std::sqrt(GaussMarkovAvar(s, tc, ch.tau_s[i]));
-      EXPECT_GE(want, ch.adev_low[i] * 0.98) << c << " tau " << ch.tau_s[i];
-      EXPECT_LE(want, ch.adev_high[i] * 1.02) << c << " tau " << ch.tau_s[i];
-    }
+    // From 0.05 s: the sampled process differs from the continuous one at a few samples.
+    ExpectInside(ch, [&](double tau) { return std::sqrt(GaussMarkovAvar(s, tc, tau)); }, 0.05, 0.02, c);
   }
 }
 
@@ -313,11 +297,7 @@ TEST(AllanTest, FlickerGivesFloor) {
   const NoiseResult r = AnalyzeNoise(Simulate(o), options, "flicker");
   for (int c = 0; c < kNoiseChannels; ++c) {
     const ChannelNoise& ch = r.channels[c];
-    for (size_t i = 0; i < ch.tau_s.size(); ++i) {
-      if (ch.tau_s[i] < 20.0) continue;  // white noise below
-      EXPECT_GE(0.664 * b * 1.02, ch.adev_low[i]) << c << " tau " << ch.tau_s[i];
-      EXPECT_LE(0.664 * b * 0.98, ch.adev_high[i]) << c << " tau " << ch.tau_s[i];
-    }
+    ExpectInside(ch, [&](double) { return 0.664 * b; }, 20.0, 0.02, c);  // white noise below 20 s
     const TermEstimate& e = ch.fit.terms[kBiasInstability];
     ASSERT_TRUE(e.resolved);
     EXPECT_NEAR(e.value, b, 3.0 * e.sigma + 0.02 * b) << c;
@@ -442,7 +422,9 @@ TEST(AllanTest, FitRecoversSimulatedTerms) {
         const TermEstimate& e = f.terms[t];
         const std::string what = std::string(NoiseTermName(t)) + " seed " + std::to_string(seed) + " channel " +
                                  std::to_string(c);
-        if (t != kRamp) EXPECT_TRUE(e.resolved) << what;
+        if (t != kRamp) {
+          EXPECT_TRUE(e.resolved) << what;
+        }
         if (!e.resolved) {
           EXPECT_NEAR(e.estimate_sq, truth[t] * truth[t], 3.0 * e.estimate_sq_sigma) << what;
           continue;

@@ -385,6 +385,18 @@ void AppendGeneral(std::string* out, double v, int significant_digits) {
   out->append(buf, r.ptr);
 }
 
+std::string FormatFixed(double v, int decimals) {
+  std::string s;
+  AppendFixed(&s, v, decimals);
+  return s;
+}
+
+std::string FormatGeneral(double v, int significant_digits) {
+  std::string s;
+  AppendGeneral(&s, v, significant_digits);
+  return s;
+}
+
 std::string FormatShortest(double v) {
   char buf[64];
   const std::to_chars_result r = std::to_chars(buf, buf + sizeof(buf), v);

@@ -153,6 +153,9 @@ void ReserveLarge(Vector* v, size_t n) {
 void AppendFixed(std::string* out, double v, int decimals);
 // Appends v in general notation (like %.Ng) with N significant digits.
 void AppendGeneral(std::string* out, double v, int significant_digits);
+// The same as new strings, for messages.
+std::string FormatFixed(double v, int decimals);
+std::string FormatGeneral(double v, int significant_digits);
 // The shortest text that reads back as exactly v.
 std::string FormatShortest(double v);
 
