@@ -134,6 +134,10 @@ TEST(CliTest, EveryCommandsHelpListsItsOwnFlagsOnlyWithShortestDefaults) {
       {"plan require", {"unit", "target", "plan", "turn_s", "move_s", "cf_trials", "out"},
        {"roughness_deg", "static_s", "monte_carlo", "variant", "unit_yaml"}},
       {"plan make", {"variant", "out"}, {"unit", "target", "threads", "seed", "plan"}},
+      {"noise", {"campaign", "run", "imu", "gyro_unit", "acc_unit", "from_s", "to_s", "max_tau_s", "out", "plot"},
+       {"method", "iterations", "unit", "trials", "duration_s"}},
+      {"simulate-static", {"out", "duration_s", "rate_hz", "seed", "gyro_bias_instability_deg_h", "flicker_tc_min_s"},
+       {"campaign", "run", "method", "imu", "plan"}},
   };
   std::set<std::string> listed;
   std::map<std::string, std::string> out_description;
