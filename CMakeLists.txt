@@ -46,6 +46,7 @@ add_library(simucal_core STATIC
   src/data/io/segments_csv.cc
   src/data/io/truth_json.cc
   src/data/io/unit_yaml.cc
+  src/data/io/yaml_reader.cc
   src/sim/simulator.cc
   src/methods/closed_form.cc
   src/methods/analytic_errors.cc
@@ -127,6 +128,7 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(joint_test tests/problems/joint_test.cc)
   simucal_test(dataset_test tests/tools/dataset_test.cc)
   simucal_test(units_test tests/data/units_test.cc)
+  simucal_test(strict_config_test tests/data/strict_config_test.cc)
   simucal_test(handheld_test tests/problems/handheld_test.cc)
   simucal_test(cli_test tests/tools/cli_test.cc)
   simucal_test(report_test tests/tools/report_test.cc)

@@ -15,7 +15,9 @@ DEFINE_int32(runs, 1, "number of runs (power-ups) of the unit, each its own fold
 DEFINE_uint64(seed, 1, "random seed: the same seed gives byte-identical files");
 DEFINE_string(preset, "nav", "unit grade: nav (FOG, navigation grade) or mems");
 DEFINE_string(plan, "", "plan.yaml to simulate (default: the paper's nine attitudes and three series)");
-DEFINE_double(roughness_deg, 1.5, "table roughness: per-axis 1-sigma of each set-up attitude, deg");
+DEFINE_double(roughness_deg, 1.5,
+              "table roughness: per-axis 1-sigma of each set-up attitude, deg; campaign.yaml states it as "
+              "imu.turntable_accuracy_deg (0, a perfect table, is stated as 0.01: the accuracy must be positive)");
 DEFINE_double(turn_axis_roughness_deg, -1.0,
               "per-axis 1-sigma of each turn axis, deg (negative: a third of --roughness_deg)");
 DEFINE_double(turn_angle_rel, 0.002, "1-sigma relative error of each turn angle (0.002 = 0.2 %)");

@@ -48,6 +48,39 @@ struct NominalConversion {
   std::array<double, 3> gyro_scale{{1, 1, 1}};
   std::array<double, 3> acc_offset{{0, 0, 0}};
   std::array<double, 3> acc_scale{{1, 1, 1}};
+
+  bool operator==(const NominalConversion& o) const {
+    return gyro_offset == o.gyro_offset && gyro_scale == o.gyro_scale && acc_offset == o.acc_offset &&
+           acc_scale == o.acc_scale;
+  }
+};
+
+// The units of a log's sample columns (campaign.yaml imu.output,
+// gyro_unit, acc_unit, nominal; REPORT.json "units"). Units in their rate
+// spelling: rad/s, deg/s, deg/h, counts; m/s^2, g, counts.
+struct SensorUnits {
+  OutputKind output = OutputKind::kRate;
+  std::string gyro_unit = "rad/s";
+  std::string acc_unit = "m/s^2";
+  std::optional<NominalConversion> nominal;  // for counts
+
+  // rad/s (rad) and m/s^2 (m/s): nothing to convert.
+  bool IsSi() const { return gyro_unit == "rad/s" && acc_unit == "m/s^2"; }
+  bool operator==(const SensorUnits& o) const {
+    return output == o.output && gyro_unit == o.gyro_unit && acc_unit == o.acc_unit && nominal == o.nominal;
+  }
+};
+
+// First-order Gauss-Markov bias instability (contract.md "Extensions",
+// campaign.yaml imu.bias_instability, unit.yaml bias_instability), in the
+// files' units: stationary 1-sigma (0: none) and correlation time.
+struct BiasInstabilitySpec {
+  double acc_ug = 0.0;
+  double gyro_deg_h = 0.0;
+  double tau_s = 300.0;
+
+  double acc_mps2() const;
+  double gyro_radps() const;
 };
 
 struct CampaignConfig {
@@ -57,18 +90,28 @@ struct CampaignConfig {
   std::optional<double> gravity_mps2;  // default: WGS-84 normal gravity
   // imu:
   OutputKind output = OutputKind::kRate;
-  double turntable_accuracy_deg = 2.0;
+  double turntable_accuracy_deg = 2.0;  // positive
+  // Extensions (contract.md), read and validated, not used yet:
+  std::optional<double> turn_angle_accuracy_deg;  // 1-sigma of each programmed turn angle, positive
+  std::optional<BiasInstabilitySpec> bias_instability;
   std::optional<NoiseSpec> noise;
   std::optional<ExpectedMagnitudes> expected;
   std::string gyro_unit = "rad/s";
   std::string acc_unit = "m/s^2";
   std::optional<NominalConversion> nominal;
   std::vector<std::string> runs;
+  // runs entries written as maps {name, temperature_c} (extension): the
+  // run's temperature when its log has no temperature column, degC.
+  std::map<std::string, double> run_temperature_c;
   // Free-form provenance written by the simulator (simulation: key).
   std::map<std::string, std::string> simulation;
 
-  // The site as the model uses it (g given, or normal gravity).
+  // The site as the model uses it (g given, or normal gravity). Without
+  // latitude_deg (a handheld session giving gravity_mps2) its latitude is 0
+  // and means nothing: Earth rate must then be left out (HasLatitude).
   Site MakeSite() const;
+  bool HasLatitude() const { return latitude_deg.has_value(); }
+  SensorUnits Units() const { return {output, gyro_unit, acc_unit, nominal}; }
 };
 
 // One run's samples as read from imu.csv. Column order gx gy gz ax ay az

@@ -428,7 +428,11 @@ void WriteSimulatedCampaign(const SimulatedCampaign& c, const std::string& dir, 
   fs::remove_all(tmp, ec);
   try {
     fs::create_directories(tmp);
-    WriteCampaignYaml(c.config, (tmp / "campaign.yaml").string());
+    // A perfect table (roughness 0) is stated as kPerfectTableAccuracyDeg:
+    // campaign.yaml needs a positive accuracy.
+    CampaignConfig config = c.config;
+    if (!(config.turntable_accuracy_deg > 0.0)) config.turntable_accuracy_deg = kPerfectTableAccuracyDeg;
+    WriteCampaignYaml(config, (tmp / "campaign.yaml").string());
     WritePlanYaml(c.plan, (tmp / "plan.yaml").string());
     for (const SimulatedRun& r : c.runs) {
       fs::create_directories(tmp / r.name);

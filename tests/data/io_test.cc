@@ -305,8 +305,7 @@ TEST_F(IoTest, CampaignYamlContractExample) {
       "    gyro_bias_radps: 1.5e-6\n"
       "    gyro_scale: 1.0e-4\n"
       "    gyro_misalign_rad: 7.0e-5\n"
-      "runs: [run01, run02]\n"
-      "future_key: welcome\n";
+      "runs: [run01, run02]\n";
   const CampaignConfig c = ReadCampaignYaml(Write("campaign.yaml", text));
   EXPECT_EQ(c.output, OutputKind::kIncrement);
   // Increment units are stored in their rate form.
@@ -380,7 +379,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadYaml{"NegativeAccuracy",
                 "site:\n  latitude_deg: 5\nimu:\n  output: rate\n  turntable_accuracy_deg: -1\n"
                 "runs: [r]\n",
-                5, "imu.turntable_accuracy_deg: must not be negative"},
+                5, "imu.turntable_accuracy_deg: must be positive"},
         BadYaml{"NegativeNoise",
                 "site:\n  latitude_deg: 5\nimu:\n  output: rate\n  noise:\n"
                 "    arw_deg_sqrt_h: 0.1\n    vrw_mps_sqrt_h: -0.01\nruns: [r]\n",

@@ -51,6 +51,7 @@ std::string ReadUnit(const YamlReader& r, const YAML::Node& n, const std::string
 
 void ReadSite(const YamlReader& r, const YAML::Node& root, CampaignConfig* c) {
   const YAML::Node site = r.RequireMap(root, "site", "site");
+  r.RejectUnknownKeys(site, {"latitude_deg", "height_m", "gravity_mps2"}, "site.");
   c->latitude_deg = r.OptionalNumber(site, "latitude_deg", "site.latitude_deg");
   if (c->latitude_deg && std::abs(*c->latitude_deg) > 90.0) {
     r.Fail(r.Get(site, "latitude_deg"), "site.latitude_deg: " + FormatShortest(*c->latitude_deg) +
@@ -79,6 +80,7 @@ NominalConversion ReadNominal(const YamlReader& r, const YAML::Node& n) {
                            {"gyro_scale", &nom.gyro_scale, true},
                            {"acc_offset", &nom.acc_offset, false},
                            {"acc_scale", &nom.acc_scale, true}};
+  r.RejectUnknownKeys(n, {"gyro_offset", "gyro_scale", "acc_offset", "acc_scale"}, "imu.nominal.");
   for (const Entry& e : entries) {
     const YAML::Node v = r.Get(n, e.key);
     if (!v.IsDefined()) continue;
@@ -93,6 +95,10 @@ NominalConversion ReadNominal(const YamlReader& r, const YAML::Node& n) {
 
 void ReadImu(const YamlReader& r, const YAML::Node& root, CampaignConfig* c) {
   const YAML::Node imu = r.RequireMap(root, "imu", "imu");
+  r.RejectUnknownKeys(imu,
+                      {"output", "turntable_accuracy_deg", "turn_angle_accuracy_deg", "noise", "gyro_unit",
+                       "acc_unit", "nominal", "expected", "bias_instability"},
+                      "imu.");
   const YAML::Node output = r.Require(imu, "output", "imu.output");
   const std::string kind = r.String(output, "imu.output");
   if (kind == "rate") {
@@ -104,7 +110,18 @@ void ReadImu(const YamlReader& r, const YAML::Node& root, CampaignConfig* c) {
   }
   const YAML::Node accuracy = r.Get(imu, "turntable_accuracy_deg");
   if (accuracy.IsDefined()) {
-    c->turntable_accuracy_deg = r.NonNegative(accuracy, "imu.turntable_accuracy_deg");
+    c->turntable_accuracy_deg = r.Positive(accuracy, "imu.turntable_accuracy_deg",
+                                           "the 1-sigma of a set-up attitude; even a precise table has one, "
+                                           "e.g. 0.01");
+  }
+  const YAML::Node turn_accuracy = r.Get(imu, "turn_angle_accuracy_deg");
+  if (turn_accuracy.IsDefined()) {
+    c->turn_angle_accuracy_deg =
+        r.Positive(turn_accuracy, "imu.turn_angle_accuracy_deg", "the 1-sigma of a programmed turn angle");
+  }
+  if (r.Get(imu, "bias_instability").IsDefined()) {
+    c->bias_instability = ReadBiasInstability(r, r.RequireMap(imu, "bias_instability", "imu.bias_instability"),
+                                              "imu.bias_instability.");
   }
   if (r.Get(imu, "noise").IsDefined()) {
     c->noise = ReadNoiseSpec(r, r.RequireMap(imu, "noise", "imu.noise"), "imu.noise.");
@@ -134,13 +151,27 @@ void ReadRuns(const YamlReader& r, const YAML::Node& root, CampaignConfig* c) {
   }
   std::set<std::string> seen;
   for (size_t i = 0; i < runs.size(); ++i) {
-    const YAML::Node item = runs[i];
-    const std::string name = r.String(item, "runs[" + std::to_string(i) + "]");
+    const YAML::Node entry = runs[i];
+    const std::string index = "runs[" + std::to_string(i) + "]";
+    // A folder name, or a map {name: run01, temperature_c: 25.0}. (No
+    // YAML::Node is assigned to: that would rebind the node in the file.)
+    const bool is_map = entry.IsMap();
+    if (is_map) r.RejectUnknownKeys(entry, {"name", "temperature_c"}, index + ".");
+    const YAML::Node item = is_map ? r.Require(entry, "name", index + ".name") : entry;
+    std::optional<double> temperature_c;
+    if (is_map) {
+      if (const auto t = r.OptionalNumber(entry, "temperature_c", index + ".temperature_c")) {
+        if (!(*t > -273.15)) r.Fail(r.Get(entry, "temperature_c"), index + ".temperature_c: below absolute zero");
+        temperature_c = *t;
+      }
+    }
+    const std::string name = r.String(item, is_map ? index + ".name" : index);
     if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos) {
       r.Fail(item, "runs: '" + name + "' is not a folder name");
     }
     if (!seen.insert(name).second) r.Fail(item, "runs: run '" + name + "' is listed twice");
     c->runs.push_back(name);
+    if (temperature_c) c->run_temperature_c[name] = *temperature_c;
   }
 }
 
@@ -203,6 +234,9 @@ ExpectedMagnitudes ReadExpectedMagnitudes(const YamlReader& r, const YAML::Node&
       {"acc_bias_mps2", &e.acc_bias_mps2},     {"acc_scale", &e.acc_scale},
       {"acc_misalign_rad", &e.acc_misalign_rad}, {"gyro_bias_radps", &e.gyro_bias_radps},
       {"gyro_scale", &e.gyro_scale},           {"gyro_misalign_rad", &e.gyro_misalign_rad}};
+  std::vector<std::string> known;
+  for (const auto& entry : entries) known.push_back(entry.first);
+  r.RejectUnknownKeys(n, known, prefix);
   for (const auto& [key, value] : entries) {
     const std::string name = prefix + key;
     *value = r.NonNegative(r.Require(n, key, name), name);
@@ -210,7 +244,21 @@ ExpectedMagnitudes ReadExpectedMagnitudes(const YamlReader& r, const YAML::Node&
   return e;
 }
 
+BiasInstabilitySpec ReadBiasInstability(const YamlReader& r, const YAML::Node& n, const std::string& prefix) {
+  r.RejectUnknownKeys(n, {"acc_ug", "gyro_deg_h", "tau_s"}, prefix);
+  BiasInstabilitySpec b;
+  if (r.Get(n, "acc_ug").IsDefined()) b.acc_ug = r.NonNegative(r.Get(n, "acc_ug"), prefix + "acc_ug");
+  if (r.Get(n, "gyro_deg_h").IsDefined()) {
+    b.gyro_deg_h = r.NonNegative(r.Get(n, "gyro_deg_h"), prefix + "gyro_deg_h");
+  }
+  const YAML::Node tau = r.Require(n, "tau_s", prefix + "tau_s");
+  b.tau_s = r.Number(tau, prefix + "tau_s");
+  if (!(b.tau_s > 0.0)) r.Fail(tau, prefix + "tau_s: must be positive");
+  return b;
+}
+
 NoiseSpec ReadNoiseSpec(const YamlReader& r, const YAML::Node& n, const std::string& prefix) {
+  r.RejectUnknownKeys(n, {"arw_deg_sqrt_h", "vrw_mps_sqrt_h"}, prefix);
   NoiseSpec spec;
   spec.arw_deg_sqrt_h = r.NonNegative(r.Require(n, "arw_deg_sqrt_h", prefix + "arw_deg_sqrt_h"),
                                       prefix + "arw_deg_sqrt_h");
@@ -222,6 +270,7 @@ NoiseSpec ReadNoiseSpec(const YamlReader& r, const YAML::Node& n, const std::str
 CampaignConfig ReadCampaignYaml(const std::string& path) {
   const YamlReader r(path);
   const YAML::Node root = r.Load(FileContents(path).view(), "site, imu and runs");
+  r.RejectUnknownKeys(root, {"site", "imu", "runs", "simulation"}, "");
   CampaignConfig c;
   ReadSite(r, root, &c);
   ReadImu(r, root, &c);
@@ -245,7 +294,20 @@ void WriteCampaignYaml(const CampaignConfig& c, const std::string& path) {
 
   out << YAML::Key << "imu" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "output" << YAML::Value << OutputKindName(c.output);
+  if (!(c.turntable_accuracy_deg > 0.0)) {
+    throw InputError(path, 0, "cannot write imu.turntable_accuracy_deg: must be positive");
+  }
   number("turntable_accuracy_deg", c.turntable_accuracy_deg, "imu.turntable_accuracy_deg");
+  if (c.turn_angle_accuracy_deg) {
+    number("turn_angle_accuracy_deg", *c.turn_angle_accuracy_deg, "imu.turn_angle_accuracy_deg");
+  }
+  if (c.bias_instability) {
+    out << YAML::Key << "bias_instability" << YAML::Value << YAML::BeginMap;
+    number("acc_ug", c.bias_instability->acc_ug, "imu.bias_instability.acc_ug");
+    number("gyro_deg_h", c.bias_instability->gyro_deg_h, "imu.bias_instability.gyro_deg_h");
+    number("tau_s", c.bias_instability->tau_s, "imu.bias_instability.tau_s");
+    out << YAML::EndMap;
+  }
   if (c.noise) {
     out << YAML::Key << "noise" << YAML::Value << YAML::BeginMap;
     number("arw_deg_sqrt_h", c.noise->arw_deg_sqrt_h, "imu.noise.arw_deg_sqrt_h");
@@ -280,7 +342,22 @@ void WriteCampaignYaml(const CampaignConfig& c, const std::string& path) {
   }
   out << YAML::EndMap;
 
-  out << YAML::Key << "runs" << YAML::Value << YAML::Flow << c.runs;
+  if (c.run_temperature_c.empty()) {
+    out << YAML::Key << "runs" << YAML::Value << YAML::Flow << c.runs;
+  } else {
+    out << YAML::Key << "runs" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+    for (const std::string& run : c.runs) {
+      const auto t = c.run_temperature_c.find(run);
+      if (t == c.run_temperature_c.end()) {
+        out << run;
+        continue;
+      }
+      out << YAML::BeginMap << YAML::Key << "name" << YAML::Value << run;
+      number("temperature_c", t->second, "runs temperature_c");
+      out << YAML::EndMap;
+    }
+    out << YAML::EndSeq;
+  }
   if (!c.simulation.empty()) {
     out << YAML::Key << "simulation" << YAML::Value << YAML::BeginMap;
     for (const auto& [key, value] : c.simulation) out << YAML::Key << key << YAML::Value << value;
@@ -293,6 +370,7 @@ void WriteCampaignYaml(const CampaignConfig& c, const std::string& path) {
 Plan ReadPlanYaml(const std::string& path) {
   YamlReader r(path);
   const YAML::Node root = r.Load(FileContents(path).view(), "steps");
+  r.RejectUnknownKeys(root, {"steps"}, "");
   const YAML::Node steps = r.Require(root, "steps", "steps");
   if (!steps.IsSequence()) r.Fail(steps, "steps: expected a list of steps");
   Plan plan;
@@ -300,6 +378,10 @@ Plan ReadPlanYaml(const std::string& path) {
     const YAML::Node node = steps[i];
     r.set_context("step " + std::to_string(i + 1) + ": ");
     if (!node.IsMap()) r.Fail(node, "expected a map");
+    // Without id or kind a typo of them is likely: hint among every step key.
+    if (!r.Get(node, "id").IsDefined() || !r.Get(node, "kind").IsDefined()) {
+      r.RejectUnknownKeys(node, {"id", "kind", "up", "north", "axis", "angle_deg"}, "");
+    }
     Step step;
     step.line = LineOf(node);
     step.id = r.String(r.Require(node, "id", "id"), "id");
@@ -307,10 +389,12 @@ Plan ReadPlanYaml(const std::string& path) {
     const YAML::Node kind = r.Require(node, "kind", "kind");
     const std::string kind_text = r.String(kind, "kind");
     if (kind_text == "static") {
+      r.RejectUnknownKeys(node, {"id", "kind", "up", "north"}, "", " in a static step");
       step.kind = StepKind::kStatic;
       step.up_b = Normalised(r.Vector3(r.Require(node, "up", "up"), "up"));
       step.north_b = Normalised(r.Vector3(r.Require(node, "north", "north"), "north"));
     } else if (kind_text == "rotation") {
+      r.RejectUnknownKeys(node, {"id", "kind", "axis", "angle_deg"}, "", " in a rotation step");
       step.kind = StepKind::kRotation;
       const YAML::Node axis = r.Require(node, "axis", "axis");
       const std::string axis_text = r.String(axis, "axis");

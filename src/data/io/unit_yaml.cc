@@ -10,38 +10,19 @@
 
 namespace simucal {
 
-namespace {
-
-void RejectUnknownKeys(const YamlReader& r, const YAML::Node& map, const std::set<std::string>& known,
-                       const std::string& prefix) {
-  for (const auto& kv : map) {
-    const std::string key = r.String(kv.first, prefix + "key");
-    if (!known.count(key)) r.Fail(kv.first, "unknown key '" + prefix + key + "'");
-  }
-}
-
-}  // namespace
-
 UnitSpec ReadUnitYaml(const std::string& path) {
   const YamlReader r(path);
   const YAML::Node root = r.Load(FileContents(path).view(), "noise and expected (unit.yaml)");
-  RejectUnknownKeys(r, root, {"noise", "bias_instability", "expected", "gravity_sigma_mgal", "rate_hz", "site"}, "");
+  r.RejectUnknownKeys(root, {"noise", "bias_instability", "expected", "gravity_sigma_mgal", "rate_hz", "site"}, "");
   UnitSpec u;
   u.noise = ReadNoiseSpec(r, r.RequireMap(root, "noise", "noise"), "noise.");
   u.expected = ReadExpectedMagnitudes(r, r.RequireMap(root, "expected", "expected"), "expected.");
   if (r.Get(root, "bias_instability").IsDefined()) {
-    const YAML::Node b = r.RequireMap(root, "bias_instability", "bias_instability");
-    RejectUnknownKeys(r, b, {"acc_ug", "gyro_deg_h", "tau_s"}, "bias_instability.");
-    if (r.Get(b, "acc_ug").IsDefined()) {
-      u.bias_instability_acc_mps2 =
-          r.NonNegative(r.Get(b, "acc_ug"), "bias_instability.acc_ug") * 1e-6 * kStandardGravityMps2;
-    }
-    if (r.Get(b, "gyro_deg_h").IsDefined()) {
-      u.bias_instability_gyro_radps = r.NonNegative(r.Get(b, "gyro_deg_h"), "bias_instability.gyro_deg_h") * kDegToRad / 3600.0;
-    }
-    const YAML::Node tau = r.Require(b, "tau_s", "bias_instability.tau_s");
-    u.bias_tau_s = r.Number(tau, "bias_instability.tau_s");
-    if (!(u.bias_tau_s > 0.0)) r.Fail(tau, "bias_instability.tau_s: must be positive");
+    const BiasInstabilitySpec b =
+        ReadBiasInstability(r, r.RequireMap(root, "bias_instability", "bias_instability"), "bias_instability.");
+    u.bias_instability_acc_mps2 = b.acc_mps2();
+    u.bias_instability_gyro_radps = b.gyro_radps();
+    u.bias_tau_s = b.tau_s;
   }
   if (r.Get(root, "gravity_sigma_mgal").IsDefined()) {
     u.gravity_sigma_mps2 = r.NonNegative(r.Get(root, "gravity_sigma_mgal"), "gravity_sigma_mgal") * 1e-5;
@@ -53,7 +34,7 @@ UnitSpec ReadUnitYaml(const std::string& path) {
   }
   if (r.Get(root, "site").IsDefined()) {
     const YAML::Node site = r.RequireMap(root, "site", "site");
-    RejectUnknownKeys(r, site, {"latitude_deg", "height_m", "gravity_mps2"}, "site.");
+    r.RejectUnknownKeys(site, {"latitude_deg", "height_m", "gravity_mps2"}, "site.");
     if (auto lat = r.OptionalNumber(site, "latitude_deg", "site.latitude_deg")) {
       if (std::abs(*lat) > 90.0) r.Fail(r.Get(site, "latitude_deg"), "site.latitude_deg: not a latitude (-90 .. 90)");
       u.latitude_deg = *lat;
@@ -68,7 +49,7 @@ UnitSpec ReadUnitYaml(const std::string& path) {
 TargetSpec ReadTargetYaml(const std::string& path) {
   const YamlReader r(path);
   const YAML::Node root = r.Load(FileContents(path).view(), "sigma (target.yaml)");
-  RejectUnknownKeys(r, root, {"sigma", "methods", "iteration"}, "");
+  r.RejectUnknownKeys(root, {"sigma", "methods", "iteration"}, "");
   TargetSpec t;
   const YAML::Node sigma = r.RequireMap(root, "sigma", "sigma");
   auto group_of = [](int i) {

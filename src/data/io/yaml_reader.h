@@ -9,6 +9,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <glog/logging.h>
 #include <yaml-cpp/yaml.h>
@@ -95,12 +96,29 @@ class YamlReader {
     return v;
   }
 
+  // A positive number; what (optional) says what it is, after the error.
+  double Positive(const YAML::Node& n, const std::string& name, const std::string& what = "") const {
+    const double v = Number(n, name);
+    if (!(v > 0.0)) {
+      Fail(n, name + ": must be positive (" + n.Scalar() + ")" + (what.empty() ? "" : ": " + what));
+    }
+    return v;
+  }
+
   std::optional<double> OptionalNumber(const YAML::Node& map, const std::string& key,
                                        const std::string& name) const {
     const YAML::Node n = Get(map, key);
     if (!n.IsDefined()) return std::nullopt;
     return Number(n, name);
   }
+
+  // Every key of map must be one of known: an unknown key throws at its
+  // line, "unknown key 'PREFIXkey'" with the nearest known key ("did you
+  // mean PREFIXnear?", NearestKey) or else the known keys listed. prefix
+  // names the block ("imu.noise."); where ("" or " in step 'S1'") follows
+  // the key in the message.
+  void RejectUnknownKeys(const YAML::Node& map, const std::vector<std::string>& known, const std::string& prefix,
+                         const std::string& where = "") const;
 
   std::array<double, 3> Vector3(const YAML::Node& n, const std::string& name) const {
     if (!n.IsSequence() || n.size() != 3) {
@@ -125,11 +143,20 @@ class YamlReader {
   std::string context_;
 };
 
+// The known key closest to key by edit distance (letters compared without
+// case; an insertion, deletion, substitution or swap of neighbours costs
+// 1), or "" when even the closest needs more than a third of the key's
+// letters changed (at least 1, at most 3 edits): a typo, not another word.
+std::string NearestKey(const std::string& key, const std::vector<std::string>& known);
 
 // imu.expected of campaign.yaml, and the same block of unit.yaml: every key
 // required, none negative; `prefix` names the block in messages.
 ExpectedMagnitudes ReadExpectedMagnitudes(const YamlReader& r, const YAML::Node& n, const std::string& prefix);
 // arw_deg_sqrt_h and vrw_mps_sqrt_h, both required, not negative.
 NoiseSpec ReadNoiseSpec(const YamlReader& r, const YAML::Node& n, const std::string& prefix);
+// bias_instability of unit.yaml and campaign.yaml imu.bias_instability:
+// acc_ug and gyro_deg_h optional, not negative (0: none), tau_s required,
+// positive.
+BiasInstabilitySpec ReadBiasInstability(const YamlReader& r, const YAML::Node& n, const std::string& prefix);
 
 }  // namespace simucal
