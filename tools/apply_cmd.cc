@@ -1,22 +1,36 @@
 // simucal apply: the reference way to correct raw samples with a
-// calibration. For each triad the model is y = A x + b with
+// calibration. Raw units (counts, deg/s, g ...) are first converted to SI
+// by the nominal conversion the calibration was made against (REPORT.json
+// "units"), and back when --out_units input asks. For each triad the model
+// is y = A x + b with
 // A = diag(1 + k) M (rows of M the unit axes of method.md (P1)), so
 //   rate:       x = A^-1 (y - b)
 //   increment:  integral(x dt) = A^-1 (dy - b dt),  dt = t - t_previous
 // (the first sample, which has no interval, uses the next sample's dt).
 #include <cstdio>
+#include <optional>
 #include <string>
 
 #include <gflags/gflags.h>
 
 #include "src/base/error.h"
 #include "src/data/io/campaign_io.h"
+#include "src/data/io/file_util.h"
+#include "src/data/sensor_units.h"
 #include "src/report/report.h"
 #include "src/model/sensor_model.h"
 #include "tools/commands.h"
 
-DEFINE_string(in, "", "imu.csv (or .gz) to correct, in SI units, rate or increment (required)");
+DEFINE_string(in, "", "imu.csv (or .gz) to correct, rate or increment (by its header) (required)");
+DEFINE_string(in_units, "",
+              "units of --in: empty: those the calibration was made against (REPORT.json \"units\"; for an older "
+              "report without them, campaign.yaml of --campaign); si: rad/s and m/s^2 (rad, m/s) whatever the "
+              "report says");
+DEFINE_string(out_units, "si",
+              "units of --out: si (rad/s and m/s^2; increments rad, m/s) | input (the units of --in: raw counts "
+              "through the nominal conversion, deg/s, g ...)");
 DECLARE_string(calibration);
+DECLARE_string(campaign);
 DECLARE_string(out);
 DECLARE_string(run);
 
@@ -27,11 +41,41 @@ int RunApply() {
     throw InputError("--calibration, --in and --out are required");
   }
   if (FLAGS_out == FLAGS_in) throw InputError("--out must not be --in: inputs are never modified");
+  if (FLAGS_out_units != "si" && FLAGS_out_units != "input") {
+    throw InputError("--out_units must be si or input, not '" + FLAGS_out_units + "'");
+  }
+  if (!FLAGS_in_units.empty() && FLAGS_in_units != "si") {
+    throw InputError("--in_units must be empty (the calibration's units) or si, not '" + FLAGS_in_units + "'");
+  }
   const Report report = ReadReportJson(FLAGS_calibration);
   const RunReport* run = &SelectRun(report, FLAGS_calibration, FLAGS_run);
+  // The units of the samples: the parameters are deviations from their
+  // nominal conversion, so raw samples are converted to SI first.
+  SensorUnits units;
+  if (FLAGS_in_units.empty()) {
+    std::optional<SensorUnits> from_campaign;
+    const std::string campaign_yaml = JoinPath(FLAGS_campaign, "campaign.yaml");
+    if (!FLAGS_campaign.empty()) from_campaign = ReadCampaignYaml(campaign_yaml).Units();
+    if (report.units) {
+      units = *report.units;
+      if (from_campaign && !(*from_campaign == units)) {
+        throw InputError(campaign_yaml, 0,
+                         "its units (imu.output, gyro_unit, acc_unit, nominal) differ from those " +
+                             FLAGS_calibration + " was calibrated against; drop --campaign to use the report's");
+      }
+    } else if (from_campaign) {
+      units = *from_campaign;
+    } else {
+      throw InputError(FLAGS_calibration, 0,
+                       "records no units (\"units\"; an older simucal wrote none), so the units of --in are "
+                       "unknown: give the campaign it calibrated with --campaign DIR (its "
+                       "campaign.yaml says them), or --in_units si for a log in rad/s and m/s^2");
+    }
+  }
   const OutputKind kind = ImuCsvKind(FLAGS_in);  // from the header
   const bool increment = kind == OutputKind::kIncrement;
   ImuLog log = ReadImuCsv(FLAGS_in, kind);
+  ConvertLogToSi(units, &log);
   const Params p = run->Values();
   for (size_t i = 0; i < log.size(); ++i) {
     const double dt = i > 0 ? log.t[i] - log.t[i - 1] : log.t[1] - log.t[0];
@@ -40,9 +84,17 @@ int RunApply() {
     a = increment ? CorrectIncrement(p.acc, a, dt) : Correct(p.acc, a);
     log.v[i] = {g[0], g[1], g[2], a[0], a[1], a[2]};
   }
+  const bool to_input = FLAGS_out_units == "input";
+  if (to_input) ConvertLogFromSi(units, &log);
   WriteImuCsv(log, FLAGS_out);
-  std::printf("wrote %s: %zu %s samples corrected with run '%s' of %s (x = A^-1 (y - b))\n", FLAGS_out.c_str(),
-              log.size(), OutputKindName(kind), run->name.c_str(), FLAGS_calibration.c_str());
+  std::string how;
+  if (!units.IsSi()) {
+    how = std::string(", read in gyro ") + units.gyro_unit + ", acc " + units.acc_unit +
+          (units.nominal ? " through the nominal conversion" : "") +
+          (to_input ? ", written in the same units" : ", written in SI");
+  }
+  std::printf("wrote %s: %zu %s samples corrected with run '%s' of %s (x = A^-1 (y - b))%s\n", FLAGS_out.c_str(),
+              log.size(), OutputKindName(kind), run->name.c_str(), FLAGS_calibration.c_str(), how.c_str());
   return 0;
 }
 

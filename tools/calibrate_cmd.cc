@@ -164,6 +164,7 @@ CampaignCalibration CalibrateCampaign(const std::string& method_name) {
   Report& report = result.report;
   report.method = method_name;
   report.campaign = FLAGS_campaign;
+  report.units = campaign.config.Units();  // what the parameters are deviations from
   std::string& text = result.text;  // printed only once every run succeeded
   std::string& convergence_csv = result.convergence_csv;
   convergence_csv = "run,method,iteration,parameter,distance_sigma\n";

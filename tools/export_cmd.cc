@@ -46,7 +46,7 @@ int RunExport() {
     text = KalibrImuYaml(run, FLAGS_calibration, o, &missing);
     if (!missing.empty()) std::fprintf(stderr, "simucal export: warning: written .nan: %s\n", missing.c_str());
   } else {
-    text = CalibrationMatrixText(run, FLAGS_calibration);
+    text = CalibrationMatrixText(run, FLAGS_calibration, report.units ? &*report.units : nullptr);
   }
   WriteFileAtomic(FLAGS_out, text);
   std::printf("wrote %s: run '%s' of %s as %s\n", FLAGS_out.c_str(), run.name.c_str(), FLAGS_calibration.c_str(),

@@ -31,7 +31,7 @@ const std::vector<Command>& Commands() {
        "find the statics and turns of each run in its samples; writes RUN/segments.found.csv (or --out)",
        "segment_cmd.cc", {"campaign", "out", "run", "cache_dir"}, &RunSegment},
       {"apply", "correct raw samples with a calibration: x = A^-1 (y - b), A = diag(1 + k) M; writes a new imu.csv",
-       "apply_cmd.cc", {"calibration", "out", "run"}, &RunApply},
+       "apply_cmd.cc", {"calibration", "out", "run", "campaign"}, &RunApply},
       {"report",
        "calibrate a campaign (joint) and write a self-contained report.html with figures into --out (a folder)",
        "report_cmd.cc",

@@ -1,13 +1,17 @@
 // simucal simulate: writes a complete simulated campaign with truth.json.
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include <gflags/gflags.h>
 
 #include "src/model/earth.h"
 #include "src/base/error.h"
 #include "src/data/io/campaign_io.h"
+#include "src/data/io/file_util.h"
 #include "src/sim/simulator.h"
 #include "tools/commands.h"
 
@@ -43,10 +47,36 @@ DEFINE_double(latitude_deg, 56.84, "site latitude, deg");
 DEFINE_double(height_m, 270.0, "site height, m");
 DEFINE_double(gravity_mps2, 0.0, "local g, m/s^2 (0: WGS-84 normal gravity at the site)");
 DEFINE_bool(gzip, false, "write imu.csv.gz instead of imu.csv");
+DEFINE_string(gyro_unit, "rad/s",
+              "unit of the gyro columns: rad/s | deg/s | deg/h | counts (through the nominal conversion; "
+              "increments: the unit times seconds); campaign.yaml says it");
+DEFINE_string(acc_unit, "m/s^2", "unit of the accelerometer columns: m/s^2 | g | counts");
+DEFINE_string(nominal_gyro_offset, "32768,32768,32768",
+              "counts: the gyro counts at zero rate, x,y,z (raw = si scale + offset; counts are not rounded)");
+DEFINE_string(nominal_gyro_scale, "4770,4770,4770", "counts: gyro counts per rad/s, x,y,z");
+DEFINE_string(nominal_acc_offset, "32768,32768,32768", "counts: the accelerometer counts at zero, x,y,z");
+DEFINE_string(nominal_acc_scale, "414,414,414", "counts: accelerometer counts per m/s^2, x,y,z");
 
 DECLARE_string(out);
 
 namespace simucal::tools {
+
+namespace {
+
+// "a,b,c" as three numbers; flag names the flag in the message.
+std::array<double, 3> Triple(const std::string& text, const std::string& flag) {
+  std::vector<std::string_view> fields;
+  SplitCsvLine(text, &fields);
+  std::array<double, 3> v{};
+  if (fields.size() != 3) throw InputError("--" + flag + ": expected three numbers x,y,z, not '" + text + "'");
+  for (int i = 0; i < 3; ++i) {
+    const NumberStatus status = ParseNumber(fields[i], &v[i]);
+    if (status != NumberStatus::kOk) throw InputError("--" + flag + ": " + DescribeNumberError(fields[i], status));
+  }
+  return v;
+}
+
+}  // namespace
 
 SimulatorOptions SimulatorOptionsFromFlags() {
   SimulatorOptions o;
@@ -82,6 +112,18 @@ SimulatorOptions SimulatorOptionsFromFlags() {
   o.height_m = FLAGS_height_m;
   if (FLAGS_gravity_mps2 > 0.0) o.gravity_mps2 = FLAGS_gravity_mps2;
   if (!FLAGS_plan.empty()) o.plan = ReadPlanYaml(FLAGS_plan);
+  o.gyro_unit = FLAGS_gyro_unit;
+  o.acc_unit = FLAGS_acc_unit;
+  if (o.gyro_unit == "counts" || o.acc_unit == "counts") {
+    NominalConversion n;
+    n.gyro_offset = Triple(FLAGS_nominal_gyro_offset, "nominal_gyro_offset");
+    n.gyro_scale = Triple(FLAGS_nominal_gyro_scale, "nominal_gyro_scale");
+    n.acc_offset = Triple(FLAGS_nominal_acc_offset, "nominal_acc_offset");
+    n.acc_scale = Triple(FLAGS_nominal_acc_scale, "nominal_acc_scale");
+    if (o.gyro_unit != "counts") n.gyro_offset = {0, 0, 0}, n.gyro_scale = {1, 1, 1};
+    if (o.acc_unit != "counts") n.acc_offset = {0, 0, 0}, n.acc_scale = {1, 1, 1};
+    o.nominal = n;
+  }
   return o;
 }
 

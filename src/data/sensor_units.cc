@@ -25,23 +25,59 @@ std::string Fixed(double x, int decimals) {
 
 }  // namespace
 
-void ConvertLogToSi(const CampaignConfig& config, ImuLog* log) {
-  const bool gyro_counts = config.gyro_unit == "counts", acc_counts = config.acc_unit == "counts";
-  const double gyro_factor = UnitFactor(config.gyro_unit), acc_factor = UnitFactor(config.acc_unit);
+const std::vector<UnitName>& GyroUnitNames() {
+  static const std::vector<UnitName> names = {
+      {"rad/s", "rad"}, {"deg/s", "deg"}, {"deg/h", nullptr}, {"counts", "counts*s"}};
+  return names;
+}
+
+const std::vector<UnitName>& AccUnitNames() {
+  static const std::vector<UnitName> names = {{"m/s^2", "m/s"}, {"g", "g*s"}, {"counts", "counts*s"}};
+  return names;
+}
+
+namespace {
+
+// Both directions of the conversion, so that each equation is written once.
+void ConvertLog(const SensorUnits& units, bool to_si, ImuLog* log) {
+  const bool gyro_counts = units.gyro_unit == "counts", acc_counts = units.acc_unit == "counts";
+  const double gyro_factor = UnitFactor(units.gyro_unit), acc_factor = UnitFactor(units.acc_unit);
   if (!gyro_counts && !acc_counts && gyro_factor == 1.0 && acc_factor == 1.0) return;
-  const NominalConversion nominal = config.nominal.value_or(NominalConversion{});
+  const NominalConversion nominal = units.nominal.value_or(NominalConversion{});
   const bool increment = log->kind == OutputKind::kIncrement;
+  // raw = si scale + offset per <-> si = (raw - offset per) / scale, or a factor.
+  auto convert = [to_si](double v, bool counts, double factor, double offset, double scale) {
+    if (!counts) return to_si ? v * factor : v / factor;
+    return to_si ? (v - offset) / scale : v * scale + offset;
+  };
   for (size_t i = 0; i < log->size(); ++i) {
     // The first sample has no interval; its dt only matters for increments.
     const double dt = i > 0 ? log->t[i] - log->t[i - 1] : (log->size() > 1 ? log->t[1] - log->t[0] : 0.0);
     const double per = increment ? dt : 1.0;
     std::array<double, 6>& v = log->v[i];
     for (int j = 0; j < 3; ++j) {
-      v[j] = gyro_counts ? (v[j] - nominal.gyro_offset[j] * per) / nominal.gyro_scale[j] : v[j] * gyro_factor;
-      v[3 + j] = acc_counts ? (v[3 + j] - nominal.acc_offset[j] * per) / nominal.acc_scale[j]
-                            : v[3 + j] * acc_factor;
+      v[j] = convert(v[j], gyro_counts, gyro_factor, nominal.gyro_offset[j] * per, nominal.gyro_scale[j]);
+      v[3 + j] = convert(v[3 + j], acc_counts, acc_factor, nominal.acc_offset[j] * per, nominal.acc_scale[j]);
     }
   }
+}
+
+}  // namespace
+
+void ConvertLogToSi(const SensorUnits& units, ImuLog* log) { ConvertLog(units, true, log); }
+void ConvertLogFromSi(const SensorUnits& units, ImuLog* log) { ConvertLog(units, false, log); }
+
+AffineConversion AffineOf(const SensorUnits& units) {
+  AffineConversion a;
+  const NominalConversion nominal = units.nominal.value_or(NominalConversion{});
+  const bool gyro_counts = units.gyro_unit == "counts", acc_counts = units.acc_unit == "counts";
+  a.gyro_offset = gyro_counts ? nominal.gyro_offset : std::array<double, 3>{0, 0, 0};
+  a.acc_offset = acc_counts ? nominal.acc_offset : std::array<double, 3>{0, 0, 0};
+  a.gyro_scale = nominal.gyro_scale;
+  a.acc_scale = nominal.acc_scale;
+  if (!gyro_counts) a.gyro_scale.fill(1.0 / UnitFactor(units.gyro_unit));
+  if (!acc_counts) a.acc_scale.fill(1.0 / UnitFactor(units.acc_unit));
+  return a;
 }
 
 void CheckPlausibleUnits(const RunMeasurements& m, const Plan* plan, const Site& site,

@@ -4,17 +4,43 @@
 // deviations from the nominal conversion.
 #pragma once
 
+#include <array>
 #include <string>
+#include <vector>
 
 #include "src/data/campaign.h"
 #include "src/data/measurements.h"
 
 namespace simucal {
 
+// The unit names (rate spelling, and the spelling times seconds for
+// output: increment, nullptr where there is none), in the order messages
+// list them: gyros rad/s, deg/s, deg/h, counts; accelerometers m/s^2, g,
+// counts.
+struct UnitName {
+  const char* name;
+  const char* increment;
+};
+const std::vector<UnitName>& GyroUnitNames();
+const std::vector<UnitName>& AccUnitNames();
+
 // Converts every sample in place to SI (rad/s, m/s^2; for increments rad,
 // m/s): for counts si = (raw - offset) / scale (increments: (raw - offset
 // dt) / scale), deg/s, deg/h and g by their factors. A no-op for SI units.
-void ConvertLogToSi(const CampaignConfig& config, ImuLog* log);
+// The log's own kind (rate or increment) decides the form.
+void ConvertLogToSi(const SensorUnits& units, ImuLog* log);
+inline void ConvertLogToSi(const CampaignConfig& config, ImuLog* log) { ConvertLogToSi(config.Units(), log); }
+// The inverse: SI samples in place to the units (raw = si scale + offset,
+// increments raw = si scale + offset dt).
+void ConvertLogFromSi(const SensorUnits& units, ImuLog* log);
+
+// Per triad the raw units per SI unit and the raw offset of a rate
+// (si = (raw - offset) / scale): the nominal conversion for counts, the
+// unit's factor otherwise (deg/s: scale 180/pi, offset 0).
+struct AffineConversion {
+  std::array<double, 3> gyro_offset, gyro_scale, acc_offset, acc_scale;
+};
+AffineConversion AffineOf(const SensorUnits& units);
 
 // Throws InputError with a hint when the statics' specific force is not
 // near g (g units? counts?) or a turn integrates to about 180/pi times its

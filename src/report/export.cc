@@ -6,6 +6,7 @@
 #include <Eigen/Dense>
 
 #include "src/base/error.h"
+#include "src/data/sensor_units.h"
 #include "src/model/sensor_model.h"
 
 namespace simucal {
@@ -137,7 +138,7 @@ std::string KalibrImuYaml(const RunReport& run, const std::string& source, const
   return out;
 }
 
-std::string CalibrationMatrixText(const RunReport& run, const std::string& source) {
+std::string CalibrationMatrixText(const RunReport& run, const std::string& source, const SensorUnits* units) {
   const Params p = run.Values();
   std::string out;
   out += "# simucal calibration, run '" + run.name + "' of " + source + "\n";
@@ -161,6 +162,22 @@ std::string CalibrationMatrixText(const RunReport& run, const std::string& sourc
     out += std::string(e.name) + (std::string(e.name) == "gyro" ? "_b_radps\n" : "_b_mps2\n");
     out += Number(e.triad->bias[0]) + " " + Number(e.triad->bias[1]) + " " + Number(e.triad->bias[2]) + "\n";
   }
+  if (units == nullptr || units->IsSi()) return out;
+  const AffineConversion a = AffineOf(*units);
+  const bool increment = units->output == OutputKind::kIncrement;
+  out += "# Raw samples: output " + std::string(OutputKindName(units->output)) + ", gyros in " + units->gyro_unit +
+         ", accelerometers in " + units->acc_unit + (increment ? " (times seconds)" : "") +
+         ". y above is SI: convert\n"
+         "# each raw sample first with the campaign's nominal conversion, per axis,\n"
+         "#   rate sample:       y = (raw - offset) / scale\n"
+         "#   increment sample: dy = (raw - offset dt) / scale\n"
+         "# (scale in raw units per rad/s or per m/s^2; for deg/s, deg/h and g the\n"
+         "# unit's factor, offset 0), and back, raw = y scale + offset (dt).\n";
+  auto row = [](const std::array<double, 3>& v) { return Number(v[0]) + " " + Number(v[1]) + " " + Number(v[2]) + "\n"; };
+  out += "gyro_nominal_offset\n" + row(a.gyro_offset);
+  out += "gyro_nominal_scale\n" + row(a.gyro_scale);
+  out += "acc_nominal_offset\n" + row(a.acc_offset);
+  out += "acc_nominal_scale\n" + row(a.acc_scale);
   return out;
 }
 

@@ -39,7 +39,12 @@ std::string KalibrImuYaml(const RunReport& run, const std::string& source, const
                           std::string* missing);
 
 // The plain-text matrix file of one run: A, A^-1 and b of each triad, the
-// equation and units in a header comment; 17 significant digits.
-std::string CalibrationMatrixText(const RunReport& run, const std::string& source);
+// equation and units in a header comment; 17 significant digits. With
+// units other than SI (counts, deg/s, g ...), a block follows with the
+// nominal conversion from raw samples to SI that comes first
+// (gyro_nominal_offset, gyro_nominal_scale, acc_nominal_offset,
+// acc_nominal_scale: si = (raw - offset) / scale). units may be null
+// (a report that records none).
+std::string CalibrationMatrixText(const RunReport& run, const std::string& source, const SensorUnits* units);
 
 }  // namespace simucal

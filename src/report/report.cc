@@ -10,6 +10,7 @@
 #include "src/data/io/file_util.h"
 #include "src/model/sensor_model.h"
 #include "src/model/units.h"
+#include "src/data/sensor_units.h"
 
 namespace simucal {
 
@@ -40,6 +41,70 @@ Params ReadValues(const nlohmann::json& j, const std::string& path, const std::s
     ParamRef(p, i) = NumberAt(j[name], "value", path, where + "." + name);
   }
   return p;
+}
+
+OrderedJson UnitsJson(const SensorUnits& u) {
+  OrderedJson j = {{"output", OutputKindName(u.output)}, {"gyro_unit", u.gyro_unit}, {"acc_unit", u.acc_unit}};
+  if (u.nominal) {
+    j["nominal"] = {{"gyro_offset", u.nominal->gyro_offset},
+                    {"gyro_scale", u.nominal->gyro_scale},
+                    {"acc_offset", u.nominal->acc_offset},
+                    {"acc_scale", u.nominal->acc_scale}};
+  }
+  return j;
+}
+
+SensorUnits ReadUnits(const nlohmann::json& j, const std::string& path) {
+  if (!j.is_object()) throw InputError(path, 0, "units must be an object");
+  auto text = [&](const char* key) {
+    if (!j.contains(key) || !j[key].is_string()) throw InputError(path, 0, std::string("units.") + key + " must be a string");
+    return j[key].get<std::string>();
+  };
+  SensorUnits u;
+  const std::string output = text("output");
+  if (output == "rate") {
+    u.output = OutputKind::kRate;
+  } else if (output == "increment") {
+    u.output = OutputKind::kIncrement;
+  } else {
+    throw InputError(path, 0, "units.output: unknown output kind '" + output + "' (allowed: rate, increment)");
+  }
+  auto unit = [&](const char* key, const std::vector<UnitName>& names) {
+    const std::string name = text(key);
+    for (const UnitName& n : names) {
+      if (name == n.name) return name;
+    }
+    throw InputError(path, 0, std::string("units.") + key + ": unknown unit '" + name + "'");
+  };
+  u.gyro_unit = unit("gyro_unit", GyroUnitNames());
+  u.acc_unit = unit("acc_unit", AccUnitNames());
+  if (j.contains("nominal")) {
+    const nlohmann::json& n = j["nominal"];
+    NominalConversion nom;
+    const std::pair<const char*, std::array<double, 3>*> entries[] = {{"gyro_offset", &nom.gyro_offset},
+                                                                      {"gyro_scale", &nom.gyro_scale},
+                                                                      {"acc_offset", &nom.acc_offset},
+                                                                      {"acc_scale", &nom.acc_scale}};
+    for (const auto& [key, value] : entries) {
+      const std::string where = std::string("units.nominal.") + key;
+      if (!n.is_object() || !n.contains(key) || !n[key].is_array() || n[key].size() != 3) {
+        throw InputError(path, 0, where + " must be 3 numbers");
+      }
+      for (int k = 0; k < 3; ++k) {
+        if (!n[key][k].is_number()) throw InputError(path, 0, where + " must be 3 numbers");
+        (*value)[k] = n[key][k].get<double>();
+      }
+      if (std::string(key).find("scale") != std::string::npos &&
+          std::find(value->begin(), value->end(), 0.0) != value->end()) {
+        throw InputError(path, 0, where + ": a scale must not be zero");
+      }
+    }
+    u.nominal = nom;
+  }
+  if ((u.gyro_unit == "counts" || u.acc_unit == "counts") && !u.nominal) {
+    throw InputError(path, 0, "units: counts without units.nominal");
+  }
+  return u;
 }
 
 }  // namespace
@@ -136,6 +201,7 @@ void WriteReportJson(const Report& report, const std::string& path) {
   OrderedJson root;
   root["method"] = report.method;
   if (!report.campaign.empty()) root["campaign"] = report.campaign;
+  if (report.units) root["units"] = UnitsJson(*report.units);
   root["runs"] = OrderedJson::array();
   for (const RunReport& run : report.runs) root["runs"].push_back(RunJson(run));
   if (!report.pooled.empty()) {
@@ -179,6 +245,7 @@ Report ReadReportJson(const std::string& path) {
   }
   report.method = root.value("method", "");
   report.campaign = root.value("campaign", "");
+  if (root.contains("units")) report.units = ReadUnits(root["units"], path);
   for (const auto& r : root["runs"]) {
     RunReport run;
     run.name = r.value("name", "");

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "src/data/campaign.h"
 #include "src/model/params.h"
 
 namespace simucal {
@@ -82,6 +83,10 @@ struct ParamRunStats {
 struct Report {
   std::string method;
   std::string campaign;  // extension: the campaign folder
+  // Extension: the units of the campaign's samples the calibration was made
+  // against ("units": output, gyro_unit, acc_unit and, when given, the
+  // nominal conversion); absent in reports written before it was recorded.
+  std::optional<SensorUnits> units;
   std::vector<RunReport> runs;
   // Extension: with two runs or more, the spread of the estimates.
   std::optional<std::array<ParamRunStats, kNumParams>> run_to_run;

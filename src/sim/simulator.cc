@@ -12,6 +12,7 @@
 #include "src/model/frames.h"
 #include "src/data/io/campaign_io.h"
 #include "src/data/io/file_util.h"
+#include "src/data/sensor_units.h"
 #include "src/sim/random.h"
 #include "src/model/sensor_model.h"
 #include "src/model/turn_profile.h"
@@ -351,6 +352,19 @@ void ValidateSimulatorOptions(const SimulatorOptions& o) {
             "noise levels must not be negative");
   }
   require(!o.plan.steps.empty(), "the plan has no steps");
+  auto known = [](const std::string& unit, const std::vector<UnitName>& names) {
+    return std::any_of(names.begin(), names.end(), [&](const UnitName& n) { return unit == n.name; });
+  };
+  require(known(o.gyro_unit, GyroUnitNames()), "--gyro_unit must be rad/s, deg/s, deg/h or counts");
+  require(known(o.acc_unit, AccUnitNames()), "--acc_unit must be m/s^2, g or counts");
+  require(o.nominal.has_value() || (o.gyro_unit != "counts" && o.acc_unit != "counts"),
+          "counts need a nominal conversion");
+  if (o.nominal) {
+    for (int i = 0; i < 3; ++i) {
+      require(o.nominal->gyro_scale[i] != 0.0 && o.nominal->acc_scale[i] != 0.0,
+              "a nominal scale must not be zero");
+    }
+  }
 }
 
 SimulatedCampaign Simulate(const SimulatorOptions& o) {
@@ -374,11 +388,15 @@ SimulatedCampaign Simulate(const SimulatorOptions& o) {
   cfg.turntable_accuracy_deg = o.roughness_deg;
   cfg.noise = noise;
   cfg.expected = mag;
+  cfg.gyro_unit = o.gyro_unit;
+  cfg.acc_unit = o.acc_unit;
+  if (o.gyro_unit == "counts" || o.acc_unit == "counts") cfg.nominal = o.nominal;
 
   NormalStream unit_rng(MixSeed(o.seed, 0, kUnitStream));
   const Params systematic = o.systematic.value_or(DrawParams(mag, unit_rng));
   for (int r = 0; r < o.runs; ++r) {
     c.runs.push_back(SimulateRun(o, c.site, noise, mag, systematic, r));
+    ConvertLogFromSi(cfg.Units(), &c.runs.back().log);
     cfg.runs.push_back(c.runs.back().name);
   }
 

@@ -39,6 +39,13 @@ struct SimulatorOptions {
   uint64_t seed = 1;
   double rate_hz = 100.0;
   OutputKind output = OutputKind::kIncrement;
+  // The units the log is written in (campaign.yaml imu.gyro_unit, acc_unit,
+  // nominal): SI, deg/s, deg/h, g, or counts through the nominal
+  // conversion (raw = si scale + offset; counts are not rounded). The truth
+  // stays SI, the deviations from the nominal conversion.
+  std::string gyro_unit = "rad/s";
+  std::string acc_unit = "m/s^2";
+  std::optional<NominalConversion> nominal;  // required for counts
   double static_s = 60.0;
   double turn_s = 20.0;
   double move_s = 10.0;
@@ -70,7 +77,7 @@ struct SimulatorOptions {
 struct SimulatedRun {
   std::string name;
   RunTruth truth;  // parameters (in-run means) and realised static attitudes
-  ImuLog log;
+  ImuLog log;      // in the options' units (gyro_unit, acc_unit, nominal)
   Segments segments;
 };
 

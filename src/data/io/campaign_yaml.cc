@@ -15,24 +15,16 @@
 #include "src/data/io/campaign_io.h"
 #include "src/data/io/file_util.h"
 #include "src/data/io/yaml_reader.h"
+#include "src/data/sensor_units.h"
 
 namespace simucal {
 
 namespace {
 
-struct UnitName {
-  const char* name;       // as written for output: rate (and the stored form)
-  const char* increment;  // the same unit times seconds, for output: increment
-};
-constexpr UnitName kGyroUnits[] = {
-    {"rad/s", "rad"}, {"deg/s", "deg"}, {"deg/h", nullptr}, {"counts", "counts*s"}};
-constexpr UnitName kAccUnits[] = {{"m/s^2", "m/s"}, {"g", "g*s"}, {"counts", "counts*s"}};
-
 // The stored (rate) form of a unit; a spelling times seconds is accepted
 // for output: increment.
-template <size_t N>
 std::string ReadUnit(const YamlReader& r, const YAML::Node& n, const std::string& name,
-                     const UnitName (&units)[N], OutputKind kind) {
+                     const std::vector<UnitName>& units, OutputKind kind) {
   const std::string text = r.String(n, name);
   std::string allowed;
   for (const UnitName& u : units) {
@@ -128,11 +120,11 @@ void ReadImu(const YamlReader& r, const YAML::Node& root, CampaignConfig* c) {
   }
   const YAML::Node gyro_unit = r.Get(imu, "gyro_unit");
   if (gyro_unit.IsDefined()) {
-    c->gyro_unit = ReadUnit(r, gyro_unit, "imu.gyro_unit", kGyroUnits, c->output);
+    c->gyro_unit = ReadUnit(r, gyro_unit, "imu.gyro_unit", GyroUnitNames(), c->output);
   }
   const YAML::Node acc_unit = r.Get(imu, "acc_unit");
   if (acc_unit.IsDefined()) {
-    c->acc_unit = ReadUnit(r, acc_unit, "imu.acc_unit", kAccUnits, c->output);
+    c->acc_unit = ReadUnit(r, acc_unit, "imu.acc_unit", AccUnitNames(), c->output);
   }
   if (r.Get(imu, "nominal").IsDefined()) {
     c->nominal = ReadNominal(r, r.RequireMap(imu, "nominal", "imu.nominal"));
