@@ -92,15 +92,20 @@ JointRun CalibrateHandheld(const RunMeasurements& m, const CampaignConfig& confi
   in.site = site;
   in.noise = run.noise;
   in.expected = config.expected;
-  in.model_earth_rate = sigma_mean_rate <= site.EarthRate().norm();
-  char buf[256];
-  std::snprintf(buf, sizeof(buf),
-                "Earth rate %s the gyro model: the sigma of a static's mean rate (%.3g deg/h, median static "
-                "%.1f s) is %s Earth rate (%.3g deg/h)",
-                in.model_earth_rate ? "kept in" : "left out of", sigma_mean_rate * 3600.0 / kDegToRad,
-                median_static_s, in.model_earth_rate ? "below" : "above",
+  // Earth rate needs the latitude: without one (gravity_mps2 alone) the
+  // site's latitude 0 means nothing, and Earth rate stays out.
+  const bool resolved = sigma_mean_rate <= site.EarthRate().norm();
+  in.model_earth_rate = resolved && config.HasLatitude();
+  char buf[400];
+  std::snprintf(buf, sizeof(buf), "the sigma of a static's mean rate (%.3g deg/h, median static %.1f s) is %s Earth rate (%.3g deg/h)",
+                sigma_mean_rate * 3600.0 / kDegToRad, median_static_s, resolved ? "below" : "above",
                 site.EarthRate().norm() * 3600.0 / kDegToRad);
-  run.notes.push_back(buf);
+  if (config.HasLatitude()) {
+    run.notes.push_back(std::string("Earth rate ") + (resolved ? "kept in" : "left out of") + " the gyro model: " + buf);
+  } else {
+    run.notes.push_back(std::string("Earth rate left out of the gyro model: campaign.yaml gives no site.latitude_deg "
+                                    "(give it to model Earth rate); ") + buf);
+  }
   // The start: nominal conversion, gyro biases from the longest static.
   run.start.gyro.bias = m.statics[longest].gyro_radps;
   if (in.model_earth_rate) run.start.gyro.bias.setZero();

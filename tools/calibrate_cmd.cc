@@ -172,6 +172,10 @@ CampaignCalibration CalibrateCampaign(const std::string& method_name) {
   std::snprintf(buf, sizeof(buf), "campaign %s, method %s, g = %.8f m/s^2, latitude %.4f deg\n",
                 FLAGS_campaign.c_str(), method_name.c_str(), campaign.site.gravity_mps2,
                 campaign.site.latitude_rad / kDegToRad);
+  if (!campaign.config.HasLatitude()) {
+    std::snprintf(buf, sizeof(buf), "campaign %s, method %s, g = %.8f m/s^2 (given), latitude not given: Earth rate left out\n",
+                  FLAGS_campaign.c_str(), method_name.c_str(), campaign.site.gravity_mps2);
+  }
   text += buf;
   // Every run on its own, in parallel; results are kept in run order and
   // the first failure (in run order) stops the command before any output.

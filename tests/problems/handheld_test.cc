@@ -92,6 +92,24 @@ TEST(HandheldTest, ImuTkImportReadsBothFilesAndNamesBadLines) {
   fs::remove_all(dir);
 }
 
+TEST(HandheldTest, WithoutLatitudeEarthRateIsLeftOutAndTheReportSaysSo) {
+  // ARW 0.3 deg/sqrt(h) resolves Earth rate (above), but gravity_mps2
+  // alone gives no latitude: the site's latitude 0 must not be used.
+  const SimulatedCampaign c = HandSession(61, 0.3);
+  const SimulatedRun& run = c.runs[0];
+  const RunMeasurements m = ExtractHandheld(run.log, FindSegments(run.log, nullptr, SegmentationOptions{}, "sim"), "sim");
+  CampaignConfig config = c.config;
+  config.noise.reset();
+  config.latitude_deg.reset();
+  ASSERT_TRUE(config.gravity_mps2);
+  const JointRun r = CalibrateHandheld(m, config, config.MakeSite(), JointOptions{});
+  ASSERT_FALSE(r.notes.empty());
+  EXPECT_THAT(r.notes[0], ::testing::HasSubstr("Earth rate left out of the gyro model: campaign.yaml gives no "
+                                               "site.latitude_deg (give it to model Earth rate); the sigma of a "
+                                               "static's mean rate"));
+  EXPECT_THAT(r.notes[0], ::testing::HasSubstr("is below Earth rate"));
+}
+
 TEST(HandheldTest, RealXsensLogCalibratesToPlausibleValues) {
   const fs::path data = fs::path(SIMUCAL_SOURCE_DIR) / ".." / "shared" / "datasets" / "xsens-imutk";
   if (!fs::exists(data / "xsens_acc.mat")) GTEST_SKIP() << "no " << data;
