@@ -194,9 +194,14 @@ CampaignCalibration CalibrateCampaign(const std::string& method_name) {
   const SegmentationOptions segmentation = SegmentationOptionsFromFlags();
   auto calibrate_one = [&](const RunData& run) -> RunOutcome {
     RunOutcome out;
+    SegmentationSummary found;  // its notes: what the segmentation decided (knocks)
+    std::vector<std::string> notes;
     if (handheld) {
-      const Segments segments = run.segments ? *run.segments : FindSegments(run.log, nullptr, segmentation, run.imu_path);
-      const RunMeasurements m = ExtractHandheld(run.log, segments, run.imu_path);
+      const Segments segments =
+          run.segments ? *run.segments : FindSegments(run.log, nullptr, segmentation, run.imu_path, &found);
+      notes = found.notes;
+      const MeasurementOptions mo = MeasurementOptionsFromFlags(run.log, segments, nullptr, run.imu_path, &notes);
+      const RunMeasurements m = ExtractHandheld(run.log, segments, run.imu_path, mo);
       CheckPlausibleUnits(m, nullptr, campaign.site, run.imu_path);
       std::fprintf(stderr, "%s: handheld session, %zu statics, %zu motions between them, joint method ...\n",
                    run.name.c_str(), m.statics.size(), m.turns.size());
@@ -207,6 +212,8 @@ CampaignCalibration CalibrateCampaign(const std::string& method_name) {
                               std::to_string(m.statics.size()) + " statics " +
                                   (run.segments ? "from segments.csv" : "found in the samples") + ", " +
                                   std::to_string(m.turns.size()) + " motions between them; attitudes free");
+      out.report.notes.insert(out.report.notes.end(), notes.begin(), notes.end());
+      out.report.notes.insert(out.report.notes.end(), m.notes.begin(), m.notes.end());
       out.report.fit = FitOf(jr);
       out.report.sample_rate_hz = SampleRateHz(run.log);
       out.text += "\nrun " + run.name + " (handheld session)\n";
@@ -222,13 +229,24 @@ CampaignCalibration CalibrateCampaign(const std::string& method_name) {
     if (run.segments) {
       segments = *run.segments;
     } else {
-      segments = FindSegments(run.log, &plan, segmentation, run.imu_path);
+      FoundSegments f = FindSegmentsOrDisagreement(run.log, &plan, segmentation, run.imu_path, &found);
+      if (!f.disagreement.empty()) {
+        throw InputError(f.disagreement + " (simucal segment writes what it found to " +
+                         JoinPath(run.name, "segments.found.csv") + ", marked where the log and the plan disagree, "
+                         "to edit into segments.csv)");
+      }
+      segments = std::move(f.segments);
       out.text += "\n" + run.name + ": no segments.csv, segments found in the samples (simucal segment writes them)";
     }
+    notes = found.notes;
+    const MeasurementOptions mo = MeasurementOptionsFromFlags(run.log, segments, &plan, run.imu_path, &notes);
     // Gaps and saturation first (their messages are the specific ones), then
     // motion inside the given statics; both stop before anything is used.
-    out.measurements = ExtractMeasurements(run.log, segments, plan, run.imu_path);
+    out.measurements = ExtractMeasurements(run.log, segments, plan, run.imu_path, mo);
     const RunMeasurements& m = out.measurements;
+    notes.insert(notes.end(), m.notes.begin(), m.notes.end());
+    std::string notes_text;
+    for (const std::string& note : notes) notes_text += "note: " + note + "\n";
     if (run.segments) CheckGivenSegments(run.log, *run.segments, plan, segmentation, segments_path);
     CheckPlausibleUnits(m, &plan, campaign.site, run.imu_path);
     std::fprintf(stderr, "%s: %zu statics, %zu turns, %s method ...\n", run.name.c_str(), m.statics.size(),
@@ -241,21 +259,23 @@ CampaignCalibration CalibrateCampaign(const std::string& method_name) {
       rr.SetValues(r.parameters);
       rr.iterations = r.iterations;
       rr.sample_rate_hz = SampleRateHz(run.log);
+      rr.notes = notes;
       out.report = rr;
       out.text += "\nrun " + run.name + (truth ? " (truth.json present: truth and error shown)" : "") +
-              "\niter k: the residual model found by iteration k; estimate: their composition\n" +
+              "\n" + notes_text + "iter k: the residual model found by iteration k; estimate: their composition\n" +
               FormatRunTable(rr, truth);
       return out;
     }
     const JointRun jr = CalibrateJoint(m, &plan, campaign.config, campaign.site, joint_options);
     RunReport rr = MakeJointRunReport(run.name, jr.result);
+    rr.notes.insert(rr.notes.begin(), notes.begin(), notes.end());
     rr.fit = FitOf(jr);
     rr.sample_rate_hz = SampleRateHz(run.log);
     std::string why_seq, why_sca;
     const auto seq = TryClosedForm(ClosedFormMethod::kSequential, m, plan, campaign.site, options, &why_seq);
     const auto sca = TryClosedForm(ClosedFormMethod::kScalar, m, plan, campaign.site, options, &why_sca);
     out.text += "\nrun " + run.name + (truth ? " (truth.json present: truth and error shown)" : "") + "\n" +
-            FormatRunTable(rr, truth);
+            notes_text + FormatRunTable(rr, truth);
     out.text += FormatFit(jr);
     out.text += "\ncross-check (" + std::to_string(options.iterations) +
             " closed-form iterations; d = closed-form minus joint):\n" +

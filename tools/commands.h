@@ -7,6 +7,7 @@
 
 #include "src/data/io/campaign_io.h"
 #include "src/report/report.h"
+#include "src/data/measurements.h"
 #include "src/data/segmentation.h"
 #include "src/sim/simulator.h"
 
@@ -51,6 +52,11 @@ int RunPlanMake();
 
 // The segmentation options the seg_* flags describe (tools/segment_cmd.cc).
 SegmentationOptions SegmentationOptionsFromFlags();
+// The measurement options of the gap and knock flags; with --knock
+// downweight the knocks inside the statics of `segments` are left out
+// (FindKnocks), said in notes.
+MeasurementOptions MeasurementOptionsFromFlags(const ImuLog& log, const Segments& segments, const Plan* plan,
+                                               const std::string& imu_path, std::vector<std::string>* notes);
 
 // LoadCampaign(--campaign) with the --cache_dir cache; prints the loader's
 // warnings (tools/common_flags.cc).

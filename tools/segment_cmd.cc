@@ -9,6 +9,7 @@
 #include "src/base/error.h"
 #include "src/data/io/campaign_io.h"
 #include "src/data/io/file_util.h"
+#include "src/data/measurements.h"
 #include "src/data/segmentation.h"
 #include "tools/commands.h"
 
@@ -33,6 +34,19 @@ DEFINE_double(seg_up_tolerance_deg, simucal::SegmentationOptions{}.up_tolerance_
 DEFINE_double(seg_turn_tolerance_deg, simucal::SegmentationOptions{}.turn_tolerance_deg,
               "segmentation: integrated turn against the programmed turn, deg");
 
+DEFINE_string(knock, "split",
+              "a knock inside a static (motion of at most --seg_max_knock_s, then rest at the same level): split "
+              "(the static is cut there; with a plan its longest part is the step's) | downweight (the static "
+              "kept whole, the knock and --seg_settle_trim_s around it left out of its mean)");
+DEFINE_double(seg_max_knock_s, simucal::SegmentationOptions{}.max_knock_s,
+              "segmentation: the longest interruption of a rest that is a knock, s (a spike interrupts about "
+              "three windows of --seg_window_s)");
+DEFINE_int32(max_static_gap_samples, simucal::MeasurementOptions{}.max_static_gap_samples,
+             "missing samples a gap inside a static may lose; the mean uses the samples there (more: an error)");
+DEFINE_int32(max_turn_gap_samples, simucal::MeasurementOptions{}.max_turn_gap_samples,
+             "missing samples a gap inside a turn of rate samples may lose; bridged by interpolating the rate, "
+             "with an error bound on the angle (increment logs: any gap inside a turn is an error)");
+
 DECLARE_string(campaign);
 DECLARE_string(out);
 DECLARE_string(run);
@@ -51,7 +65,31 @@ SegmentationOptions SegmentationOptionsFromFlags() {
   o.settle_trim_s = FLAGS_seg_settle_trim_s;
   o.up_tolerance_deg = FLAGS_seg_up_tolerance_deg;
   o.turn_tolerance_deg = FLAGS_seg_turn_tolerance_deg;
+  o.max_gap_samples = FLAGS_max_static_gap_samples;
+  o.max_knock_s = FLAGS_seg_max_knock_s;
+  if (FLAGS_knock == "downweight") {
+    o.knock = SegmentationOptions::Knock::kDownweight;
+  } else if (FLAGS_knock != "split") {
+    throw InputError("--knock must be split or downweight, not '" + FLAGS_knock + "'");
+  }
   return o;
+}
+
+MeasurementOptions MeasurementOptionsFromFlags(const ImuLog& log, const Segments& segments, const Plan* plan,
+                                               const std::string& imu_path, std::vector<std::string>* notes) {
+  if (FLAGS_max_static_gap_samples < 0 || FLAGS_max_turn_gap_samples < 0) {
+    throw InputError("--max_static_gap_samples and --max_turn_gap_samples must not be negative");
+  }
+  MeasurementOptions m;
+  m.max_static_gap_samples = FLAGS_max_static_gap_samples;
+  m.max_turn_gap_samples = FLAGS_max_turn_gap_samples;
+  const SegmentationOptions o = SegmentationOptionsFromFlags();
+  if (o.knock != SegmentationOptions::Knock::kDownweight) return m;
+  for (const KnockFound& k : FindKnocks(log, segments, plan, o, imu_path)) {
+    m.excluded.push_back({k.t0, k.t1});
+    if (notes != nullptr) notes->push_back(k.note);
+  }
+  return m;
 }
 
 namespace {
@@ -59,7 +97,7 @@ namespace {
 struct RunResult {
   const RunData* run = nullptr;
   std::string out_path;
-  Segments segments;
+  FoundSegments found;
   SegmentationSummary summary;
   std::string given_check;  // what checking the run's own segments.csv found ("" when none)
 };
@@ -92,7 +130,16 @@ int RunSegment() {
     if (name == "segments.csv" && PathExists(r.out_path)) {
       throw InputError(r.out_path, 0, "exists: simucal segment does not overwrite a segments.csv (choose another --out)");
     }
-    r.segments = FindSegments(run->log, plan, options, run->imu_path, &r.summary);
+    r.found = FindSegmentsOrDisagreement(run->log, plan, options, run->imu_path, &r.summary);
+    if (r.found.disagreement.empty() && options.knock == SegmentationOptions::Knock::kDownweight) {
+      // Each knock left out of a mean, said on its static's row.
+      for (const KnockFound& k : FindKnocks(run->log, r.found.segments, plan, options, run->imu_path)) {
+        for (Segment& row : r.found.segments.rows) {
+          if (row.step == k.step) row.comment += (row.comment.empty() ? "" : "\n") + k.note;
+        }
+        r.summary.notes.push_back(k.note);
+      }
+    }
     if (run->segments && plan != nullptr) {
       const std::string given_path = JoinPath(run_dir, "segments.csv");
       try {
@@ -105,8 +152,9 @@ int RunSegment() {
     results.push_back(std::move(r));
   }
 
+  std::string disagreements;
   for (const RunResult& r : results) {
-    WriteSegmentsCsv(r.segments, r.out_path);
+    WriteSegmentsCsv(r.found.segments, r.out_path);
     const SegmentationSummary& s = r.summary;
     std::printf("%s: %d statics found (%.1f s kept, %.1f s of settling trimmed), %d turns matched%s\n",
                 r.run->name.c_str(), s.statics, s.static_s, s.trimmed_s, s.turns,
@@ -116,8 +164,17 @@ int RunSegment() {
                 100.0 * options.quiet_percentile, s.windows, s.window_s, s.quiet.gyro_scatter,
                 s.quiet.acc_scatter, s.quiet.gyro_change, s.quiet.acc_change);
     if (!r.given_check.empty()) std::printf("  %s\n", r.given_check.c_str());
+    for (const std::string& note : s.notes) std::printf("  note: %s\n", note.c_str());
     std::printf("  wrote %s\n", r.out_path.c_str());
+    if (!r.found.disagreement.empty()) {
+      std::printf("  the log and plan.yaml disagree: %zu steps matched; the statics found after them are rows "
+                  "foundNN, marked in the file, for editing\n",
+                  r.found.matched_rows);
+      disagreements += (disagreements.empty() ? "" : "; ") + r.found.disagreement + " (wrote what was found to " +
+                       r.out_path + ", marked where it disagrees, to edit into segments.csv)";
+    }
   }
+  if (!disagreements.empty()) throw InputError(disagreements);
   return 0;
 }
 

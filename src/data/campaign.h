@@ -134,10 +134,18 @@ struct Segment {
   double t_start = 0.0;
   double t_end = 0.0;
   int line = 0;
+  // Written as "# " comment lines before the row (one a line of text);
+  // never read back (simucal segment marks disagreements with it).
+  std::string comment;
 };
 
 struct Segments {
   std::vector<Segment> rows;
+  // Written as "# " comment lines before the header and after the last row
+  // (never read back; simucal segment says with them where the log and the
+  // plan disagree).
+  std::string comment;
+  std::string trailing_comment;
   // Row for a step id, or nullptr.
   const Segment* Find(const std::string& step) const;
 };

@@ -27,23 +27,20 @@ std::string Seconds(double t) {
   return buf;
 }
 
-// First usable sample of [b, e): skips a first sample that follows a gap.
-// Throws for a gap further inside.
-size_t CheckGaps(const ImuLog& log, size_t b, size_t e, double median_dt, const std::string& id,
-                 const std::string& imu_path) {
-  const double limit = 1.5 * median_dt;
-  if (b < e && log.t[b] - log.t[b - 1] > limit) ++b;
-  for (size_t i = b + 1; i < e; ++i) {
-    const double dt = log.t[i] - log.t[i - 1];
-    if (dt > limit) {
-      throw InputError(imu_path, log.line.empty() ? 0 : log.line[i],
-                       "time gap of " + Seconds(dt) + " s (median dt " + Seconds(median_dt) +
-                           " s) inside step '" + id + "' between t = " + Seconds(log.t[i - 1]) +
-                           " and " + Seconds(log.t[i]));
-    }
-  }
-  return b;
+// First usable sample of [b, e): skips a first sample that follows a gap
+// (a gap between steps, contract.md).
+size_t SkipGapAtStart(const ImuLog& log, size_t b, size_t e, double median_dt) {
+  return b < e && log.t[b] - log.t[b - 1] > 1.5 * median_dt ? b + 1 : b;
 }
+
+std::string GapText(const ImuLog& log, size_t i, double median_dt, const std::string& where) {
+  const double dt = log.t[i] - log.t[i - 1];
+  return "time gap of " + Seconds(dt) + " s (median dt " + Seconds(median_dt) + " s, " +
+         std::to_string(MissingSamples(dt, median_dt)) + " missing samples) inside " + where + " between t = " +
+         Seconds(log.t[i - 1]) + " and " + Seconds(log.t[i]);
+}
+
+int LineOf(const ImuLog& log, size_t i) { return log.line.empty() ? 0 : log.line[i]; }
 
 // Saturated samples: a channel flat at its extreme value over the whole
 // log for at least five samples of a step while another channel still
@@ -79,7 +76,7 @@ void CheckSaturation(const ImuLog& log, size_t b, size_t e, const std::array<dou
   }
 }
 
-// The raw increments of samples [b, e) as a turn.
+// The raw increments of samples [b, e) as a turn (no gap inside).
 TurnMeasurement CollectMotion(const ImuLog& log, size_t b, size_t e, const std::string& id) {
   TurnMeasurement t;
   t.id = id;
@@ -93,6 +90,83 @@ TurnMeasurement CollectMotion(const ImuLog& log, size_t b, size_t e, const std::
     t.dv.push_back(dv);
     t.dt_s.push_back(log.t[i] - log.t[i - 1]);
     t.duration_s += t.dt_s.back();
+  }
+  return t;
+}
+
+// A turn whose gaps inside are bridged (rate samples, at most
+// max_turn_gap_samples missing a gap) or refused (increment samples, or
+// longer gaps): the k missing samples and the one after the gap become k + 1
+// equal intervals whose rates go linearly from the sample before the gap
+// to the one after it.
+TurnMeasurement CollectTurn(const ImuLog& log, size_t b, size_t e, const std::string& id, double median_dt,
+                            const MeasurementOptions& options, const std::string& imu_path,
+                            std::vector<std::string>* notes) {
+  const double limit = 1.5 * median_dt;
+  std::vector<size_t> gaps;
+  for (size_t i = b + 1; i < e; ++i) {
+    if (log.t[i] - log.t[i - 1] > limit) gaps.push_back(i);
+  }
+  if (gaps.empty()) return CollectMotion(log, b, e, id);
+  const std::string where = "rotation '" + id + "'";
+  for (size_t i : gaps) {
+    const int k = MissingSamples(log.t[i] - log.t[i - 1], median_dt);
+    if (log.kind == OutputKind::kIncrement) {
+      throw InputError(imu_path, LineOf(log, i),
+                       GapText(log, i, median_dt, where) +
+                           ": an increment log that lost samples inside a turn lost the angle they held, which "
+                           "nothing can recover (re-record the run, or leave the turn out of plan.yaml)");
+    }
+    if (k > options.max_turn_gap_samples) {
+      throw InputError(imu_path, LineOf(log, i),
+                       GapText(log, i, median_dt, where) + ": up to " + std::to_string(options.max_turn_gap_samples) +
+                           " missing rate samples are bridged inside a turn (--max_turn_gap_samples)");
+    }
+  }
+  TurnMeasurement t;
+  t.id = id;
+  size_t next_gap = 0;
+  std::string bridged;
+  double bound_rad = 0.0;
+  int missing = 0;
+  for (size_t i = b; i < e; ++i) {
+    if (next_gap < gaps.size() && gaps[next_gap] == i) {
+      ++next_gap;
+      const double dt = log.t[i] - log.t[i - 1];
+      const int k = MissingSamples(dt, median_dt);
+      const double sub = dt / (k + 1);
+      const Vec3<double> g0(log.v[i - 1][0], log.v[i - 1][1], log.v[i - 1][2]), g1(log.v[i][0], log.v[i][1], log.v[i][2]);
+      const Vec3<double> a0(log.v[i - 1][3], log.v[i - 1][4], log.v[i - 1][5]), a1(log.v[i][3], log.v[i][4], log.v[i][5]);
+      for (int j = 1; j <= k + 1; ++j) {
+        const double w = static_cast<double>(j) / (k + 1);
+        t.dtheta.push_back((g0 + (g1 - g0) * w) * sub);
+        t.dv.push_back((a0 + (a1 - a0) * w) * sub);
+        t.dt_s.push_back(sub);
+      }
+      t.duration_s += dt;
+      // Between the two rates when the rate moves monotonically across the
+      // gap: the interpolated angle is off by at most half their difference
+      // times the missing span.
+      const double bound = 0.5 * (g1 - g0).norm() * k * sub;
+      bound_rad += bound;
+      missing += k;
+      bridged += (bridged.empty() ? "" : ", ") + std::to_string(k) + " at t = " + Seconds(log.t[i - 1]) + " s";
+      continue;
+    }
+    Vec3<double> dth, dv;
+    log.Increment(i, &dth, &dv);
+    t.dtheta.push_back(dth);
+    t.dv.push_back(dv);
+    t.dt_s.push_back(log.t[i] - log.t[i - 1]);
+    t.duration_s += t.dt_s.back();
+  }
+  if (notes != nullptr) {
+    char buf[160];
+    std::snprintf(buf, sizeof(buf), "%.3g deg (%.3g arcsec)", bound_rad / kDegToRad, bound_rad / kDegToRad * 3600.0);
+    notes->push_back(where + ": " + std::to_string(missing) + " missing rate samples bridged (" + bridged +
+                     ") by interpolating the rate linearly; the turn angle's error from it is at most " + buf +
+                     " (half the rate change across each gap times its length, for a rate that moves "
+                     "monotonically across it)");
   }
   return t;
 }
@@ -127,34 +201,71 @@ double MedianDt(const ImuLog& log) {
   return Median(std::move(dt));
 }
 
+int MissingSamples(double dt_s, double median_dt_s) {
+  return std::max(1, static_cast<int>(std::lround(dt_s / median_dt_s)) - 1);
+}
+
 StaticMeasurement MeasureStatic(const ImuLog& log, double t_start, double t_end, double median_dt_s,
-                                const std::string& id, const std::string& imu_path) {
+                                const std::string& id, const std::string& imu_path, const MeasurementOptions& options,
+                                std::vector<std::string>* notes) {
   auto [b, e] = StepRange(log, t_start, t_end);
-  b = CheckGaps(log, b, e, median_dt_s, id, imu_path);
+  b = SkipGapAtStart(log, b, e, median_dt_s);
+  const double limit = 1.5 * median_dt_s;
+  // Gaps inside: tolerated up to max_static_gap_samples each, the sample
+  // after one not used (its interval is not a sample's).
+  int gaps = 0, missing = 0;
+  double first_gap_t = 0.0;
+  for (size_t i = b + 1; i < e; ++i) {
+    const double dt = log.t[i] - log.t[i - 1];
+    if (!(dt > limit)) continue;
+    const int k = MissingSamples(dt, median_dt_s);
+    if (k > options.max_static_gap_samples) {
+      throw InputError(imu_path, LineOf(log, i),
+                       GapText(log, i, median_dt_s, "step '" + id + "'") + ": up to " +
+                           std::to_string(options.max_static_gap_samples) +
+                           " missing samples are tolerated inside a static (--max_static_gap_samples)");
+    }
+    if (gaps++ == 0) first_gap_t = log.t[i - 1];
+    missing += k;
+  }
+  // Samples left out: after a gap, or in an excluded interval (a knock).
+  auto after_gap = [&](size_t i) { return i > b && log.t[i] - log.t[i - 1] > limit; };
+  auto excluded = [&](size_t i) {
+    for (const auto& [t0, t1] : options.excluded) {
+      if (log.t[i] > t0 && log.t[i - 1] < t1) return true;
+    }
+    return false;
+  };
+  const bool all = gaps == 0 && options.excluded.empty();
+  auto used = [&](size_t i) { return all || (!after_gap(i) && !excluded(i)); };
+  int left_out = 0;
+  for (size_t i = b; i < e && !all; ++i) left_out += !after_gap(i) && excluded(i);
   StaticMeasurement m;
   m.id = id;
   m.t_start = t_start;
   m.t_end = t_end;
-  if (e - b < 2) {
-    throw InputError(imu_path, 0,
-                     "static '" + id + "' (" + Seconds(t_start) + " to " + Seconds(t_end) +
-                         " s) holds fewer than two usable samples");
-  }
   Vec3<double> sum_g = Vec3<double>::Zero(), sum_a = Vec3<double>::Zero();
   for (size_t i = b; i < e; ++i) {
+    if (!used(i)) continue;
     Vec3<double> dth, dv;
     log.Increment(i, &dth, &dv);
     sum_g += dth;
     sum_a += dv;
     m.duration_s += log.t[i] - log.t[i - 1];
+    ++m.samples;
   }
-  m.samples = static_cast<int>(e - b);
+  if (m.samples < 2) {
+    throw InputError(imu_path, 0,
+                     "static '" + id + "' (" + Seconds(t_start) + " to " + Seconds(t_end) +
+                         " s) holds fewer than two usable samples");
+  }
   m.gyro_radps = sum_g / m.duration_s;
   m.acc_mps2 = sum_a / m.duration_s;
   m.mean_dt_s = m.duration_s / m.samples;
   // Scatter of single-sample rates (increment / dt) about the mean.
   Vec3<double> ss_g = Vec3<double>::Zero(), ss_a = Vec3<double>::Zero();
   for (size_t i = b; i < e; ++i) {
+    if (!used(i)) continue;
     Vec3<double> dth, dv;
     log.Increment(i, &dth, &dv);
     const double dt = log.t[i] - log.t[i - 1];
@@ -163,11 +274,20 @@ StaticMeasurement MeasureStatic(const ImuLog& log, double t_start, double t_end,
   }
   m.gyro_sample_sigma_radps = (ss_g / (m.samples - 1)).cwiseSqrt();
   m.acc_sample_sigma_mps2 = (ss_a / (m.samples - 1)).cwiseSqrt();
+  if (notes != nullptr && gaps > 0) {
+    notes->push_back("static '" + id + "': " + std::to_string(missing) + " samples missing in " + std::to_string(gaps) +
+                     (gaps == 1 ? " gap" : " gaps") + " (the first at t = " + Seconds(first_gap_t) +
+                     " s); its mean uses the " + std::to_string(m.samples) + " samples there");
+  }
+  if (notes != nullptr && left_out > 0) {
+    notes->push_back("static '" + id + "': " + std::to_string(left_out) +
+                     " samples of a knock left out of its mean (--knock downweight)");
+  }
   return m;
 }
 
 RunMeasurements ExtractMeasurements(const ImuLog& log, const Segments& segments, const Plan& plan,
-                                    const std::string& imu_path) {
+                                    const std::string& imu_path, const MeasurementOptions& options) {
   RunMeasurements out;
   out.median_dt_s = MedianDt(log);
   std::array<double, 6> lo, hi;
@@ -181,17 +301,18 @@ RunMeasurements ExtractMeasurements(const ImuLog& log, const Segments& segments,
       CheckSaturation(log, b, e, lo, hi, st.id, imu_path);
     }
     if (st.is_static()) {
-      StaticMeasurement m = MeasureStatic(log, seg->t_start, seg->t_end, out.median_dt_s, st.id, imu_path);
+      StaticMeasurement m =
+          MeasureStatic(log, seg->t_start, seg->t_end, out.median_dt_s, st.id, imu_path, options, &out.notes);
       m.step = static_cast<int>(s);
       out.statics.push_back(std::move(m));
       continue;
     }
     auto [b, e] = StepRange(log, seg->t_start, seg->t_end);
-    b = CheckGaps(log, b, e, out.median_dt_s, st.id, imu_path);
+    b = SkipGapAtStart(log, b, e, out.median_dt_s);
     if (e - b < 2) {
       throw InputError(imu_path, 0, "rotation '" + st.id + "' holds fewer than two usable samples");
     }
-    TurnMeasurement t = CollectMotion(log, b, e, st.id);
+    TurnMeasurement t = CollectTurn(log, b, e, st.id, out.median_dt_s, options, imu_path, &out.notes);
     t.step = static_cast<int>(s);
     t.static_before = static_cast<int>(out.statics.size()) - 1;  // plan order: static, turn, static
     t.static_after = t.static_before + 1;
@@ -200,7 +321,8 @@ RunMeasurements ExtractMeasurements(const ImuLog& log, const Segments& segments,
   return out;
 }
 
-RunMeasurements ExtractHandheld(const ImuLog& log, const Segments& segments, const std::string& imu_path) {
+RunMeasurements ExtractHandheld(const ImuLog& log, const Segments& segments, const std::string& imu_path,
+                                const MeasurementOptions& options) {
   RunMeasurements out;
   out.median_dt_s = MedianDt(log);
   std::vector<Segment> rows = segments.rows;
@@ -210,7 +332,8 @@ RunMeasurements ExtractHandheld(const ImuLog& log, const Segments& segments, con
   for (const Segment& row : rows) {
     const auto [b, e] = StepRange(log, row.t_start, row.t_end);
     CheckSaturation(log, b, e, lo, hi, row.step, imu_path);
-    out.statics.push_back(MeasureStatic(log, row.t_start, row.t_end, out.median_dt_s, row.step, imu_path));
+    out.statics.push_back(
+        MeasureStatic(log, row.t_start, row.t_end, out.median_dt_s, row.step, imu_path, options, &out.notes));
   }
   const double limit = 1.5 * out.median_dt_s;
   for (size_t k = 0; k + 1 < out.statics.size(); ++k) {

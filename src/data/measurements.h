@@ -2,9 +2,19 @@
 // per static the mean rate and specific force (and their sample scatter),
 // per turn the raw increments through it. Sample semantics of the
 // contract: sample i stands for (t[i-1], t[i]] and belongs to a step when
-// t_start < t[i] <= t_end; sample 0 is never used; a gap (dt over 1.5 times
-// the run's median dt) inside a step is an error, and the first sample
-// after a gap between steps is not used.
+// t_start < t[i] <= t_end; sample 0 is never used; the first sample after
+// a gap (dt over 1.5 times the run's median dt) is not used.
+//
+// Imperfect logs (MeasurementOptions): a gap inside a static of up to
+// max_static_gap_samples missing samples is tolerated (the mean uses the
+// samples there); inside a turn of rate samples a gap of up to
+// max_turn_gap_samples is bridged by interpolating the rate linearly from
+// the sample before the gap to the one after it, with an error bound on
+// the turn angle of half the rate change across the gap times its length
+// (exact when the rate moves monotonically in between); a gap inside a
+// turn of increment samples is an error (the angle it held is lost), as is
+// any longer gap. What was tolerated or bridged is said in
+// RunMeasurements::notes.
 #pragma once
 
 #include <string>
@@ -44,6 +54,9 @@ struct RunMeasurements {
   std::vector<StaticMeasurement> statics;  // in plan order
   std::vector<TurnMeasurement> turns;      // in plan order
   double median_dt_s = 0.0;
+  // What the extraction tolerated (gaps, bridges, samples left out), for
+  // the report: one line each.
+  std::vector<std::string> notes;
 
   // Index into statics of a plan step, or -1.
   int StaticOfStep(int step) const;
@@ -51,17 +64,32 @@ struct RunMeasurements {
 
 double MedianDt(const ImuLog& log);
 
+// How imperfect logs are measured (see the top of this file).
+struct MeasurementOptions {
+  int max_static_gap_samples = 100;  // per gap inside a static
+  int max_turn_gap_samples = 5;      // per gap inside a turn of rate samples
+  // Intervals (t0, t1] whose samples are left out of the statics' means
+  // (knocks found by FindKnocks, for --knock downweight).
+  std::vector<std::pair<double, double>> excluded;
+};
+
+// The samples a gap of dt lost, against the median interval.
+int MissingSamples(double dt_s, double median_dt_s);
+
 // All steps of the plan, using segments; imu_path names the file in errors.
 RunMeasurements ExtractMeasurements(const ImuLog& log, const Segments& segments, const Plan& plan,
-                                    const std::string& imu_path);
+                                    const std::string& imu_path, const MeasurementOptions& options = {});
 
 // A handheld session (no plan): the statics of `segments` in time order,
 // and between each pair of consecutive statics the motion that links them
 // as a "turn" (skipped, with its statics kept, when a gap interrupts it).
-RunMeasurements ExtractHandheld(const ImuLog& log, const Segments& segments, const std::string& imu_path);
+RunMeasurements ExtractHandheld(const ImuLog& log, const Segments& segments, const std::string& imu_path,
+                                const MeasurementOptions& options = {});
 
-// One static over (t_start, t_end].
+// One static over (t_start, t_end]; what it tolerated (gaps, samples left
+// out) is appended to notes when given.
 StaticMeasurement MeasureStatic(const ImuLog& log, double t_start, double t_end, double median_dt_s,
-                                const std::string& id, const std::string& imu_path);
+                                const std::string& id, const std::string& imu_path,
+                                const MeasurementOptions& options = {}, std::vector<std::string>* notes = nullptr);
 
 }  // namespace simucal

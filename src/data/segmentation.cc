@@ -50,12 +50,15 @@ void CheckOptions(const SegmentationOptions& o) {
   require(o.up_tolerance_deg > 0.0 && o.up_tolerance_deg < 90.0, "up_tolerance_deg must be in (0, 90)");
   require(o.turn_tolerance_deg > 0.0 && o.turn_tolerance_deg < 90.0,
           "turn_tolerance_deg must be in (0, 90)");
+  require(o.max_gap_samples >= 0, "max_gap_samples must not be negative");
+  require(o.max_knock_s > 0.0, "max_knock_s must be positive");
 }
 
 // Sums over the samples [i0, i1) of one window.
 struct Window {
   size_t i0 = 0, i1 = 0;
-  bool after_gap = false;  // a gap separates it from the window before
+  size_t n = 0;            // samples used: [i0, i1) but those after a (short) gap
+  bool after_gap = false;  // a long gap separates it from the window before
   double dt_s = 0.0;
   Vec3<double> dtheta = Vec3<double>::Zero();  // summed increments
   Vec3<double> dv = Vec3<double>::Zero();
@@ -63,7 +66,7 @@ struct Window {
   // rates (0 for a single sample).
   double gyro_scatter = 0.0, acc_scatter = 0.0;
 
-  size_t samples() const { return i1 - i0; }
+  size_t samples() const { return n; }
   Vec3<double> gyro_rate() const { return dtheta / dt_s; }
   Vec3<double> acc_rate() const { return dv / dt_s; }
 };
@@ -75,7 +78,8 @@ double Scatter(const Vec3<double>& s1, const Vec3<double>& s2, size_t n) {
   return std::sqrt(std::max(0.0, var));
 }
 
-Window Accumulate(const ImuLog& log, size_t i0, size_t i1, bool after_gap) {
+// The sums of samples [i0, i1) but those after a gap (dt over gap_limit_s).
+Window Accumulate(const ImuLog& log, size_t i0, size_t i1, bool after_gap, double gap_limit_s) {
   Window w;
   w.i0 = i0;
   w.i1 = i1;
@@ -84,11 +88,12 @@ Window Accumulate(const ImuLog& log, size_t i0, size_t i1, bool after_gap) {
   Vec3<double> s1g = Vec3<double>::Zero(), s2g = Vec3<double>::Zero();
   Vec3<double> s1a = Vec3<double>::Zero(), s2a = Vec3<double>::Zero();
   for (size_t i = i0; i < i1; ++i) {
+    const double dt = log.t[i] - log.t[i - 1];
+    if (dt > gap_limit_s) continue;
     Vec3<double> dth, dv;
     log.Increment(i, &dth, &dv);
-    const double dt = log.t[i] - log.t[i - 1];
     const Vec3<double> rg = dth / dt, ra = dv / dt;
-    if (i == i0) {
+    if (w.n++ == 0) {
       shift_g = rg;
       shift_a = ra;
     }
@@ -101,32 +106,43 @@ Window Accumulate(const ImuLog& log, size_t i0, size_t i1, bool after_gap) {
     w.dtheta += dth;
     w.dv += dv;
   }
-  w.gyro_scatter = Scatter(s1g, s2g, i1 - i0);
-  w.acc_scatter = Scatter(s1a, s2a, i1 - i0);
+  w.gyro_scatter = Scatter(s1g, s2g, w.n);
+  w.acc_scatter = Scatter(s1a, s2a, w.n);
   return w;
 }
 
-// Cuts samples [b, e) into windows: each gap-free stretch into equal parts
-// of about n_win samples. The first sample after a gap is not used
-// (contract.md) and the window after it is marked.
-void CutWindows(const ImuLog& log, size_t b, size_t e, size_t n_win, double gap_limit_s,
-                std::vector<Window>* out) {
+// A gap of dt that ends a gap-free stretch: more than max_gap_samples missing.
+bool LongGap(double dt, double median_dt_s, int max_gap_samples) {
+  return MissingSamples(dt, median_dt_s) > max_gap_samples;
+}
+
+// Cuts samples [b, e) into windows: each stretch without a long gap into
+// equal parts of about n_win samples. The first sample after any gap is not
+// used (contract.md); the window after a long gap is marked.
+void CutWindows(const ImuLog& log, size_t b, size_t e, size_t n_win, double gap_limit_s, double median_dt_s,
+                int max_gap_samples, std::vector<Window>* out) {
+  auto long_gap = [&](size_t i) {
+    const double dt = log.t[i] - log.t[i - 1];
+    return dt > gap_limit_s && LongGap(dt, median_dt_s, max_gap_samples);
+  };
   bool after_gap = false;
   size_t r0 = std::max<size_t>(b, 1);
   while (r0 < e) {
     if (log.t[r0] - log.t[r0 - 1] > gap_limit_s) {
+      after_gap = after_gap || long_gap(r0);
       ++r0;
-      after_gap = true;
       continue;
     }
     size_t r1 = r0 + 1;
-    while (r1 < e && log.t[r1] - log.t[r1 - 1] <= gap_limit_s) ++r1;
+    while (r1 < e && !long_gap(r1)) ++r1;
     const size_t m = r1 - r0;
     const size_t count = std::max<size_t>(1, (m + n_win / 2) / n_win);
     for (size_t k = 0; k < count; ++k) {
-      out->push_back(Accumulate(log, r0 + m * k / count, r0 + m * (k + 1) / count, after_gap && k == 0));
+      Window w = Accumulate(log, r0 + m * k / count, r0 + m * (k + 1) / count, after_gap, gap_limit_s);
+      if (w.n == 0) continue;
+      after_gap = false;
+      out->push_back(w);
     }
-    after_gap = false;
     r0 = r1;
   }
 }
@@ -161,7 +177,7 @@ Analysis Analyze(const ImuLog& log, const SegmentationOptions& o, const std::str
   a.gap_limit_s = 1.5 * a.median_dt_s;
   a.n_win = static_cast<size_t>(std::max<long long>(2, std::llround(o.window_s / a.median_dt_s)));
   a.windows.reserve(log.size() / a.n_win + 16);
-  CutWindows(log, 1, log.size(), a.n_win, a.gap_limit_s, &a.windows);
+  CutWindows(log, 1, log.size(), a.n_win, a.gap_limit_s, a.median_dt_s, o.max_gap_samples, &a.windows);
   const std::vector<Window>& w = a.windows;
 
   std::vector<double> buf;
@@ -206,6 +222,11 @@ struct FoundStatic {
   Vec3<double> gyro_rate = Vec3<double>::Zero();  // means over the untrimmed rest stretch
   Vec3<double> acc_rate = Vec3<double>::Zero();
 
+  // Split by a knock from the static before it (Knock::kSplit): the
+  // interruption of the rest between them.
+  bool knock_before = false;
+  double knock_t0 = 0.0, knock_t1 = 0.0;
+
   Vec3<double> up() const { return acc_rate.normalized(); }
 };
 
@@ -244,50 +265,104 @@ std::vector<FoundStatic> FindStatics(const ImuLog& log, const Analysis& a, const
 
   std::vector<FoundStatic> out;
   const double trim = o.settle_trim_s;
-  auto close = [&](size_t w0, size_t w1, const Vec3<double>& dtheta, const Vec3<double>& dv, double dt) {
-    const double t_begin = log.t[w[w0].i0 - 1], t_end = log.t[w[w1 - 1].i1 - 1];
+  // A run of rest windows [w0, w1) and its sums (knocks merged into it by
+  // Knock::kDownweight are left out of the sums).
+  struct Run {
+    size_t w0 = 0, w1 = 0;
+    Vec3<double> dtheta = Vec3<double>::Zero(), dv = Vec3<double>::Zero();
+    double dt = 0.0;
+    bool knock_before = false;  // a knock separates it from the run before
+  };
+  auto t_begin_of = [&](size_t w0) { return log.t[w[w0].i0 - 1]; };
+  auto t_end_of = [&](size_t w1) { return log.t[w[w1 - 1].i1 - 1]; };
+  auto close = [&](const Run& r) {
+    const double t_begin = t_begin_of(r.w0), t_end = t_end_of(r.w1);
     const size_t k0 =
         static_cast<size_t>(std::lower_bound(log.t.begin(), log.t.end(), t_begin + trim) - log.t.begin()) + 1;
     const size_t k1 =
         static_cast<size_t>(std::upper_bound(log.t.begin(), log.t.end(), t_end - trim) - log.t.begin());
-    if (k1 < k0 + 2 || log.t[k1 - 1] - log.t[k0 - 1] < o.min_static_s) return;
+    if (k1 < k0 + 2 || log.t[k1 - 1] - log.t[k0 - 1] < o.min_static_s) return false;
     FoundStatic s;
     s.k0 = k0;
     s.k1 = k1;
     s.t0 = log.t[k0 - 1];
     s.t1 = log.t[k1 - 1];
-    s.gyro_rate = dtheta / dt;
-    s.acc_rate = dv / dt;
+    s.gyro_rate = r.dtheta / r.dt;
+    s.acc_rate = r.dv / r.dt;
     out.push_back(s);
     summary->static_s += s.t1 - s.t0;
     summary->trimmed_s += (t_end - t_begin) - (s.t1 - s.t0);
+    return true;
   };
   // Runs of rest windows; the rest level follows the current run.
+  std::vector<Run> runs;
   bool open = false;
-  size_t run_begin = 0;
-  Vec3<double> run_dtheta = Vec3<double>::Zero(), run_dv = Vec3<double>::Zero();
-  double run_dt = 0.0;
+  Run run;
   for (size_t j = 0; j < n; ++j) {
     const double scale = std::sqrt(static_cast<double>(a.n_win) / static_cast<double>(w[j].samples()));
     const bool rest = steady[j] && (w[j].gyro_rate() - level).norm() <= thr.gyro_change * scale;
     if (open && (!rest || w[j].after_gap)) {
-      close(run_begin, j, run_dtheta, run_dv, run_dt);
+      run.w1 = j;
+      runs.push_back(run);
       open = false;
     }
     if (!rest) continue;
     if (!open) {
       open = true;
-      run_begin = j;
-      run_dtheta.setZero();
-      run_dv.setZero();
-      run_dt = 0.0;
+      run = Run{};
+      run.w0 = j;
     }
-    run_dtheta += w[j].dtheta;
-    run_dv += w[j].dv;
-    run_dt += w[j].dt_s;
-    level = run_dtheta / run_dt;
+    run.dtheta += w[j].dtheta;
+    run.dv += w[j].dv;
+    run.dt += w[j].dt_s;
+    level = run.dtheta / run.dt;
   }
-  if (open) close(run_begin, n, run_dtheta, run_dv, run_dt);
+  if (open) {
+    run.w1 = n;
+    runs.push_back(run);
+  }
+  // A knock: a short interruption (no long gap) between two runs at the
+  // same level, the change allowed between two windows' means.
+  auto knock = [&](const Run& x, const Run& y) {
+    if (t_begin_of(y.w0) - t_end_of(x.w1) > o.max_knock_s) return false;
+    for (size_t j = x.w1; j <= y.w0; ++j) {
+      if (w[j].after_gap) return false;
+    }
+    return (y.dtheta / y.dt - x.dtheta / x.dt).norm() <= thr.gyro_change &&
+           (y.dv / y.dt - x.dv / x.dt).norm() <= thr.acc_change;
+  };
+  std::vector<Run> merged;
+  for (const Run& r : runs) {
+    if (merged.empty() || !knock(merged.back(), r)) {
+      merged.push_back(r);
+      continue;
+    }
+    const std::string when = Times(t_end_of(merged.back().w1), t_begin_of(r.w0));
+    if (o.knock == SegmentationOptions::Knock::kDownweight) {
+      Run& m = merged.back();
+      m.w1 = r.w1;
+      m.dtheta += r.dtheta;
+      m.dv += r.dv;
+      m.dt += r.dt;
+      summary->notes.push_back("a knock at " + when +
+                               " inside a static: the static kept whole, the knock left out of its mean "
+                               "(--knock downweight)");
+    } else {
+      merged.push_back(r);
+      merged.back().knock_before = true;
+      summary->notes.push_back("a knock at " + when + " split a static in two (--knock split)");
+    }
+  }
+  bool knock_pending = false;  // the run before, split from this one, was dropped
+  for (size_t k = 0; k < merged.size(); ++k) {
+    const bool kept = close(merged[k]);
+    if (kept && merged[k].knock_before && (k > 0 && !knock_pending)) {
+      out.back().knock_before = true;
+      out.back().knock_t0 = t_end_of(merged[k - 1].w1);
+      out.back().knock_t1 = t_begin_of(merged[k].w0);
+    }
+    knock_pending = !kept;
+  }
   summary->statics = static_cast<int>(out.size());
   return out;
 }
@@ -299,9 +374,13 @@ class PlanMatcher {
               const Analysis& a, const SegmentationOptions& o, const std::string& imu_path)
       : log_(log), plan_(plan), found_(found), a_(a), o_(o), path_(imu_path) {}
 
+  // The segments of the plan; throws InputError at a disagreement, with
+  // rows() the rows matched before it and next_found() the first static
+  // found not matched.
   Segments Match(SegmentationSummary* summary) {
-    Segments out;
-    size_t f = 0;       // next static found
+    rows_.clear();
+    size_t& f = next_;  // next static found
+    f = 0;
     int prev = -1;      // the static found for the last static step
     for (size_t i = 0; i < plan_.steps.size(); ++i) {
       const Step& st = plan_.steps[i];
@@ -312,19 +391,34 @@ class PlanMatcher {
                              std::to_string(found_.size()) + " statics found, the last at " +
                              Times(found_.back().t0, found_.back().t1) + "; the plan has " + std::to_string(plan_.StaticIndices().size()) + ")");
       }
-      if (i > 0 && !plan_.steps[i - 1].is_static()) {
-        CHECK_GE(prev, 0) << "plan not validated: rotation '" << plan_.steps[i - 1].id << "' first";
-        CheckTurn(i - 1, static_cast<size_t>(prev), f);
-        const Step& turn = plan_.steps[i - 1];
-        out.rows.push_back({turn.id, found_[prev].t1, found_[f].t0, 0});
-        ++summary->turns;
-      } else if (!UpMatches(found_[f], st)) {
-        DiagnoseExtraOrMissing(i, prev, f);
+      // A static split by knocks (Knock::kSplit): its longest part is the step's.
+      size_t last = f, keep = f;
+      while (last + 1 < found_.size() && found_[last + 1].knock_before) ++last;
+      for (size_t k = f + 1; k <= last; ++k) {
+        if (found_[k].t1 - found_[k].t0 > found_[keep].t1 - found_[keep].t0) keep = k;
       }
-      CheckUp(found_[f], st);
-      out.rows.push_back({st.id, found_[f].t0, found_[f].t1, 0});
-      prev = static_cast<int>(f);
-      ++f;
+      const bool turn_before = i > 0 && !plan_.steps[i - 1].is_static();
+      if (turn_before) {
+        CHECK_GE(prev, 0) << "plan not validated: rotation '" << plan_.steps[i - 1].id << "' first";
+        CheckTurn(i - 1, static_cast<size_t>(prev), keep);
+        const Step& turn = plan_.steps[i - 1];
+        rows_.push_back({turn.id, found_[prev].t1, found_[keep].t0, 0});
+        ++summary->turns;
+      } else if (!UpMatches(found_[keep], st)) {
+        DiagnoseExtraOrMissing(i, prev, last);
+      }
+      CheckUp(found_[keep], st);
+      rows_.push_back({st.id, found_[keep].t0, found_[keep].t1, 0});
+      if (last > f) {
+        const bool turn_after = i + 1 < plan_.steps.size() && !plan_.steps[i + 1].is_static();
+        const bool rest_joins = (keep > f && turn_before) || (keep < last && turn_after);
+        summary->notes.push_back("step '" + st.id + "': a knock split its static; its longest part (" +
+                                 Times(found_[keep].t0, found_[keep].t1) + ") is used, the rest " +
+                                 (rest_joins ? "joins the rotation next to it" : "is not used") +
+                                 " (--knock downweight keeps the static whole, the knock left out)");
+      }
+      prev = static_cast<int>(keep);
+      f = last + 1;
     }
     if (f < found_.size()) {
       const FoundStatic& extra = found_[f];
@@ -334,8 +428,13 @@ class PlanMatcher {
                            std::to_string(found_.size() - f) + " more static(s), the first at " +
                            Times(extra.t0, extra.t1) + " with up " + Direction(extra.up()));
     }
+    Segments out;
+    out.rows = rows_;
     return out;
   }
+
+  const std::vector<Segment>& rows() const { return rows_; }
+  size_t next_found() const { return next_; }
 
  private:
   int LineAt(size_t k) const { return k < log_.line.size() ? log_.line[k] : 0; }
@@ -403,9 +502,12 @@ class PlanMatcher {
     const FoundStatic& b = found_[before];
     for (size_t k = b.k1; k < found_[after].k0; ++k) {
       const double dt = log_.t[k] - log_.t[k - 1];
-      if (dt > a_.gap_limit_s) {
+      // A short gap is crossed (the measurements bridge it, or refuse it
+      // for increments); a long one stops the turn.
+      if (dt > a_.gap_limit_s && LongGap(dt, a_.median_dt_s, o_.max_gap_samples)) {
         throw InputError(path_, LineAt(k),
-                         "rotation '" + id + "': time gap of " + Fixed(dt, 6) + " s inside the turn at t = " +
+                         "rotation '" + id + "': time gap of " + Fixed(dt, 6) + " s (" +
+                             std::to_string(MissingSamples(dt, a_.median_dt_s)) + " missing samples) inside the turn at t = " +
                              Fixed(log_.t[k], 3) + " s");
       }
       Vec3<double> dth, dv;
@@ -480,12 +582,14 @@ class PlanMatcher {
   const Analysis& a_;
   const SegmentationOptions& o_;
   const std::string& path_;
+  std::vector<Segment> rows_;
+  size_t next_ = 0;
 };
 
 }  // namespace
 
-Segments FindSegments(const ImuLog& log, const Plan* plan, const SegmentationOptions& options,
-                      const std::string& imu_path, SegmentationSummary* summary) {
+FoundSegments FindSegmentsOrDisagreement(const ImuLog& log, const Plan* plan, const SegmentationOptions& options,
+                                         const std::string& imu_path, SegmentationSummary* summary) {
   SegmentationSummary local;
   SegmentationSummary* sum = summary != nullptr ? summary : &local;
   *sum = SegmentationSummary{};
@@ -499,12 +603,147 @@ Segments FindSegments(const ImuLog& log, const Plan* plan, const SegmentationOpt
                      "no static found in the samples (no rest of " + Fixed(options.min_static_s, 1) +
                          " s after trimming " + Fixed(options.settle_trim_s, 1) + " s at each edge)");
   }
-  if (plan != nullptr) return PlanMatcher(log, *plan, found, a, options, imu_path).Match(sum);
-  Segments out;
-  for (size_t i = 0; i < found.size(); ++i) {
+  FoundSegments out;
+  if (plan == nullptr) {
+    for (size_t i = 0; i < found.size(); ++i) {
+      char id[32];
+      std::snprintf(id, sizeof(id), "H%02zu", i + 1);
+      out.segments.rows.push_back({id, found[i].t0, found[i].t1, 0});
+    }
+    out.matched_rows = out.segments.rows.size();
+    return out;
+  }
+  PlanMatcher matcher(log, *plan, found, a, options, imu_path);
+  try {
+    out.segments = matcher.Match(sum);
+    out.matched_rows = out.segments.rows.size();
+    return out;
+  } catch (const InputError& e) {
+    out.disagreement = e.what();
+  }
+  // What was found: the rows matched, then every static not matched.
+  out.segments.rows = matcher.rows();
+  out.matched_rows = out.segments.rows.size();
+  out.segments.comment =
+      "simucal segment: the log and plan.yaml DISAGREE (marked below): " + out.disagreement +
+      "\nRows up to the mark are matched to the plan. After it, each static found in the log is a row foundNN "
+      "(NN its number among the " + std::to_string(found.size()) + " statics found): rename each to its plan "
+      "step, add the rotations between them (a rotation from the t_end of the static before it to the t_start "
+      "of the one after it), delete what is not in the plan, and save the file as segments.csv.";
+  for (size_t k = matcher.next_found(); k < found.size(); ++k) {
     char id[32];
-    std::snprintf(id, sizeof(id), "H%02zu", i + 1);
-    out.rows.push_back({id, found[i].t0, found[i].t1, 0});
+    std::snprintf(id, sizeof(id), "found%02zu", k + 1);
+    out.segments.rows.push_back({id, found[k].t0, found[k].t1, 0});
+  }
+  const std::string mark = "DISAGREES WITH plan.yaml from here: " + out.disagreement;
+  if (out.segments.rows.size() > out.matched_rows) {
+    out.segments.rows[out.matched_rows].comment = mark;
+  } else {
+    out.segments.trailing_comment = mark;
+  }
+  return out;
+}
+
+Segments FindSegments(const ImuLog& log, const Plan* plan, const SegmentationOptions& options,
+                      const std::string& imu_path, SegmentationSummary* summary) {
+  FoundSegments found = FindSegmentsOrDisagreement(log, plan, options, imu_path, summary);
+  if (!found.disagreement.empty()) throw InputError(found.disagreement);
+  return std::move(found.segments);
+}
+
+namespace {
+
+// A stretch of consecutive windows inside a static's interval off its own
+// level (the per-axis median of its window means) or scattering more than
+// rest does.
+struct MotionStretch {
+  double t0 = 0.0, t1 = 0.0;          // from the first window's start to the last one's end
+  double first_t0 = 0.0, first_t1 = 0.0;  // the first window
+  std::string why;                    // of the first window
+};
+
+std::vector<MotionStretch> MotionInside(const ImuLog& log, const Analysis& a, const SegmentationOptions& o,
+                                        double t_start, double t_end) {
+  const Thresholds& thr = a.thr;
+  std::vector<Window> windows;
+  std::vector<double> buf;
+  const size_t b = static_cast<size_t>(std::upper_bound(log.t.begin(), log.t.end(), t_start) - log.t.begin());
+  const size_t e = static_cast<size_t>(std::upper_bound(log.t.begin(), log.t.end(), t_end) - log.t.begin());
+  CutWindows(log, b, e, a.n_win, a.gap_limit_s, a.median_dt_s, o.max_gap_samples, &windows);
+  std::vector<MotionStretch> out;
+  if (windows.empty()) return out;
+  Vec3<double> gyro_level, acc_level;
+  for (int axis = 0; axis < 3; ++axis) {
+    buf.clear();
+    for (const Window& w : windows) buf.push_back(w.gyro_rate()[axis]);
+    gyro_level[axis] = Quantile(&buf, 0.5);
+    buf.clear();
+    for (const Window& w : windows) buf.push_back(w.acc_rate()[axis]);
+    acc_level[axis] = Quantile(&buf, 0.5);
+  }
+  bool open = false;
+  for (const Window& w : windows) {
+    const double scale = std::sqrt(static_cast<double>(a.n_win) / static_cast<double>(w.samples()));
+    const double gyro_off = (w.gyro_rate() - gyro_level).norm();
+    const double acc_off = (w.acc_rate() - acc_level).norm();
+    std::string why;
+    if (gyro_off > thr.gyro_change * scale) {
+      why = "the rotation rate is off the static's level by " + General(gyro_off) + " (threshold " +
+            General(thr.gyro_change * scale) + ")";
+    } else if (acc_off > thr.acc_change * scale) {
+      why = "the specific force is off the static's level by " + General(acc_off) + " (threshold " +
+            General(thr.acc_change * scale) + ")";
+    } else if (w.gyro_scatter > thr.gyro_scatter) {
+      why = "the gyro samples scatter by " + General(w.gyro_scatter) + " (threshold " +
+            General(thr.gyro_scatter) + ")";
+    } else if (w.acc_scatter > thr.acc_scatter) {
+      why = "the accelerometer samples scatter by " + General(w.acc_scatter) + " (threshold " +
+            General(thr.acc_scatter) + ")";
+    } else {
+      open = false;
+      continue;
+    }
+    const double w0 = log.t[w.i0 - 1], w1 = log.t[w.i1 - 1];
+    if (open && !w.after_gap) {
+      out.back().t1 = w1;
+      continue;
+    }
+    open = true;
+    out.push_back({w0, w1, w0, w1, why});
+  }
+  return out;
+}
+
+// The static rows of segments: the plan's static steps, or every row.
+std::vector<const Segment*> StaticRows(const Segments& segments, const Plan* plan, const std::string& path) {
+  std::vector<const Segment*> out;
+  if (plan == nullptr) {
+    for (const Segment& row : segments.rows) out.push_back(&row);
+    return out;
+  }
+  for (const Step& st : plan->steps) {
+    if (!st.is_static()) continue;
+    const Segment* seg = segments.Find(st.id);
+    if (seg == nullptr) throw InputError(path, 0, "plan step '" + st.id + "' has no row");
+    out.push_back(seg);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<KnockFound> FindKnocks(const ImuLog& log, const Segments& segments, const Plan* plan,
+                                   const SegmentationOptions& options, const std::string& imu_path) {
+  const Analysis a = Analyze(log, options, imu_path);
+  std::vector<KnockFound> out;
+  for (const Segment* seg : StaticRows(segments, plan, imu_path)) {
+    for (const MotionStretch& m : MotionInside(log, a, options, seg->t_start, seg->t_end)) {
+      if (m.t1 - m.t0 > options.max_knock_s) continue;
+      out.push_back({seg->step, m.t0 - options.settle_trim_s, m.t1 + options.settle_trim_s,
+                     "static '" + seg->step + "': a knock at " + Times(m.t0, m.t1) + " (" + m.why +
+                         ") is left out of its mean with " + Fixed(options.settle_trim_s, 1) +
+                         " s of settling on each side (--knock downweight)"});
+    }
   }
   return out;
 }
@@ -512,54 +751,17 @@ Segments FindSegments(const ImuLog& log, const Plan* plan, const SegmentationOpt
 void CheckGivenSegments(const ImuLog& log, const Segments& given, const Plan& plan,
                         const SegmentationOptions& options, const std::string& segments_path) {
   const Analysis a = Analyze(log, options, segments_path);
-  const Thresholds& thr = a.thr;
-  std::vector<Window> windows;
-  std::vector<double> buf;
-  for (const Step& st : plan.steps) {
-    if (!st.is_static()) continue;
-    const Segment* seg = given.Find(st.id);
-    if (seg == nullptr) throw InputError(segments_path, 0, "plan step '" + st.id + "' has no row");
-    const size_t b =
-        static_cast<size_t>(std::upper_bound(log.t.begin(), log.t.end(), seg->t_start) - log.t.begin());
-    const size_t e =
-        static_cast<size_t>(std::upper_bound(log.t.begin(), log.t.end(), seg->t_end) - log.t.begin());
-    windows.clear();
-    CutWindows(log, b, e, a.n_win, a.gap_limit_s, &windows);
-    if (windows.empty()) continue;
-    // The static's own level: per-axis median of its window means.
-    Vec3<double> gyro_level, acc_level;
-    for (int axis = 0; axis < 3; ++axis) {
-      buf.clear();
-      for (const Window& w : windows) buf.push_back(w.gyro_rate()[axis]);
-      gyro_level[axis] = Quantile(&buf, 0.5);
-      buf.clear();
-      for (const Window& w : windows) buf.push_back(w.acc_rate()[axis]);
-      acc_level[axis] = Quantile(&buf, 0.5);
-    }
-    for (const Window& w : windows) {
-      const double scale = std::sqrt(static_cast<double>(a.n_win) / static_cast<double>(w.samples()));
-      const double gyro_off = (w.gyro_rate() - gyro_level).norm();
-      const double acc_off = (w.acc_rate() - acc_level).norm();
-      std::string why;
-      if (gyro_off > thr.gyro_change * scale) {
-        why = "the rotation rate is off the static's level by " + General(gyro_off) + " (threshold " +
-              General(thr.gyro_change * scale) + ")";
-      } else if (acc_off > thr.acc_change * scale) {
-        why = "the specific force is off the static's level by " + General(acc_off) + " (threshold " +
-              General(thr.acc_change * scale) + ")";
-      } else if (w.gyro_scatter > thr.gyro_scatter) {
-        why = "the gyro samples scatter by " + General(w.gyro_scatter) + " (threshold " +
-              General(thr.gyro_scatter) + ")";
-      } else if (w.acc_scatter > thr.acc_scatter) {
-        why = "the accelerometer samples scatter by " + General(w.acc_scatter) + " (threshold " +
-              General(thr.acc_scatter) + ")";
-      } else {
-        continue;
-      }
+  for (const Segment* seg : StaticRows(given, &plan, segments_path)) {
+    for (const MotionStretch& m : MotionInside(log, a, options, seg->t_start, seg->t_end)) {
+      const bool short_motion = m.t1 - m.t0 <= options.max_knock_s;
+      if (short_motion && options.knock == SegmentationOptions::Knock::kDownweight) continue;
       throw InputError(segments_path, seg->line,
-                       "static '" + st.id + "' (" + Times(seg->t_start, seg->t_end) + "): the unit moves at " +
-                           Times(log.t[w.i0 - 1], log.t[w.i1 - 1]) + ": " + why +
-                           "; a static's samples are averaged, so it must hold no motion");
+                       "static '" + seg->step + "' (" + Times(seg->t_start, seg->t_end) + "): the unit moves at " +
+                           Times(m.first_t0, m.first_t1) + ": " + m.why +
+                           "; a static's samples are averaged, so it must hold no motion" +
+                           (short_motion ? " (a knock, rest again at the same level within --seg_max_knock_s? "
+                                           "--knock downweight leaves it out of the mean)"
+                                         : ""));
     }
   }
 }

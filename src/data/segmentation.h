@@ -31,6 +31,8 @@
 #pragma once
 
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "src/data/campaign.h"
 #include "src/plan/plan.h"
@@ -51,6 +53,21 @@ struct SegmentationOptions {
   double settle_trim_s = 1.0;     // cut from each edge of a rest stretch
   double up_tolerance_deg = 15.0;    // measured against programmed up
   double turn_tolerance_deg = 10.0;  // integrated against programmed turn
+  // A gap of up to this many missing samples (against the median dt)
+  // neither ends a rest stretch nor stops the integration of a turn (the
+  // measurements tolerate or bridge it, MeasurementOptions); a longer one
+  // does. The sample after a gap is never used.
+  int max_gap_samples = 100;
+  // A knock: motion inside a static of at most max_knock_s after which the
+  // unit rests at the same level (gyro and accelerometer means within the
+  // mean-change thresholds of those before it). kSplit: the static is cut
+  // there, and with a plan its longer part is the step's (the other joins
+  // the motion next to it, or is not used); kDownweight: the static is kept
+  // whole and the knock (with settle_trim_s on each side) is left out of its
+  // mean (FindKnocks, MeasurementOptions::excluded).
+  enum class Knock { kSplit, kDownweight };
+  Knock knock = Knock::kSplit;
+  double max_knock_s = 1.0;
 };
 
 // Noise levels of the quietest stretch (the quiet_percentile of each
@@ -71,6 +88,8 @@ struct SegmentationSummary {
   int windows = 0;
   double window_s = 0.0;   // as used (a whole number of samples)
   QuietLevels quiet;
+  // What was decided about the log, for the report (knocks split or kept).
+  std::vector<std::string> notes;
 };
 
 // The segments of a run found in its samples. With a plan: one row per
@@ -82,9 +101,39 @@ struct SegmentationSummary {
 Segments FindSegments(const ImuLog& log, const Plan* plan, const SegmentationOptions& options,
                       const std::string& imu_path, SegmentationSummary* summary = nullptr);
 
+// What FindSegments found even where the log and the plan disagree (for
+// `simucal segment`, which writes it for the user to edit).
+struct FoundSegments {
+  // The rows matched to the plan up to the disagreement; after it, every
+  // static found in the log that is not matched, named foundNN (NN its
+  // 1-based index among all statics found), the first of them carrying the
+  // disagreement as its comment.
+  Segments segments;
+  std::string disagreement;  // the error FindSegments throws; "" when the log matches the plan
+  size_t matched_rows = 0;   // rows[0, matched_rows) are plan steps
+};
+// FindSegments without throwing for a disagreement with the plan (other
+// errors, such as no static in the log at all, still throw).
+FoundSegments FindSegmentsOrDisagreement(const ImuLog& log, const Plan* plan, const SegmentationOptions& options,
+                                         const std::string& imu_path, SegmentationSummary* summary = nullptr);
+
+// A knock inside a static of `segments` (Knock::kDownweight): the interval
+// (t0, t1] to leave out of its mean, its motion widened by settle_trim_s on
+// each side, and a sentence for the report.
+struct KnockFound {
+  std::string step;
+  double t0 = 0.0, t1 = 0.0;
+  std::string note;
+};
+// The knocks inside the statics of `segments` (the plan's static steps, or
+// every row without a plan). Motion longer than max_knock_s is not a knock
+// (CheckGivenSegments refuses it).
+std::vector<KnockFound> FindKnocks(const ImuLog& log, const Segments& segments, const Plan* plan,
+                                   const SegmentationOptions& options, const std::string& imu_path);
+
 // Checks given segments against the samples: motion inside a static step's
 // interval throws InputError naming segments_path, the row's line, the step
-// and the time of the motion.
+// and the time of the motion (with Knock::kDownweight, not a knock).
 void CheckGivenSegments(const ImuLog& log, const Segments& given, const Plan& plan,
                         const SegmentationOptions& options, const std::string& segments_path);
 

@@ -772,7 +772,7 @@ TEST_F(IoTest, ImuCsvMissingAndCorruptFiles) {
   const std::string gz = ReadBytes(Path("imu.csv.gz"));
   Write("cut.csv.gz", gz.substr(0, gz.size() / 2));
   EXPECT_THAT(ErrorOf([&] { ReadImuCsv(Path("cut.csv.gz"), OutputKind::kRate); }),
-              HasSubstr(Path("cut.csv.gz") + ": corrupt gzip file"));
+              HasSubstr(Path("cut.csv.gz") + ": truncated gzip file"));
 }
 
 // ------------------------------------------------------------- segments.csv

@@ -285,7 +285,8 @@ TEST(MeasurementsTest, SaturatedSamplesAndGapsInsideAStepAreErrors) {
         << e.what();
     EXPECT_EQ(std::string(e.what()).rfind("imu.csv:", 0), 0u);
   }
-  // A gap inside a static (drop 10 samples): named with its time.
+  // A gap inside a static (drop 10 samples) longer than the tolerance:
+  // named with its time and the flag that tolerates it.
   ImuLog gap = run.log;
   const Segment* a2 = run.segments.Find("A2");
   size_t k = 1;
@@ -293,12 +294,18 @@ TEST(MeasurementsTest, SaturatedSamplesAndGapsInsideAStepAreErrors) {
   gap.t.erase(gap.t.begin() + k, gap.t.begin() + k + 10);
   gap.v.erase(gap.v.begin() + k, gap.v.begin() + k + 10);
   gap.line.erase(gap.line.begin() + k, gap.line.begin() + k + 10);
+  MeasurementOptions strict;
+  strict.max_static_gap_samples = 5;
   try {
-    ExtractMeasurements(gap, run.segments, c.plan, "imu.csv");
+    ExtractMeasurements(gap, run.segments, c.plan, "imu.csv", strict);
     FAIL() << "no error";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("time gap of 0.110000 s"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("inside step 'A2'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("up to 5 missing samples are tolerated inside a static "
+                                         "(--max_static_gap_samples)"),
+              std::string::npos)
+        << e.what();
   }
 }
 

@@ -245,11 +245,12 @@ TEST(CliTest, EveryBadInputNamesFileLineAndProblemAndWritesNoReport) {
       {"backward time",
        [](const fs::path& d) { EditLine(d / "run01" / "imu.csv", 71, "1.000000,0,0,0,0,0,0"); },
        {"run01/imu.csv:71"}},
-      {"time gap inside a static",
+      {"time gap inside a turn of increments",
        [](const fs::path& d) {
-         for (int k = 0; k < 6; ++k) EditLine(d / "run01" / "imu.csv", 40 + k, "# removed");
+         // S1R1 turns over 68 .. 72 s; lines 1400..1405 hold t = 69.90 .. 70.15 s.
+         for (int k = 0; k < 6; ++k) EditLine(d / "run01" / "imu.csv", 1400 + k, "# removed");
        },
-       {"run01/imu.csv", "time gap", "inside step 'A1'"}},
+       {"run01/imu.csv:1406", "time gap", "inside rotation 'S1R1'", "lost the angle they held"}},
       {"saturated samples",
        [](const fs::path& d) {
          // Lines 40..47 are samples inside A1 (20 Hz, A1 from 0.5 to 4.5 s):

@@ -57,6 +57,23 @@ int OpenRegular(const std::string& path, struct stat* st) {
   return fd;
 }
 
+// zlib's error text without the name it gives a descriptor ("<fd:3>: ").
+std::string GzipErrorText(gzFile gz, int* err) {
+  std::string why = gzerror(gz, err);
+  if (why.rfind("<fd:", 0) == 0 && why.find(": ") != std::string::npos) why.erase(0, why.find(": ") + 2);
+  return why;
+}
+
+// The message for a gzip stream that failed after line `last_line` (the
+// last complete line of text it gave).
+std::string GzipFailure(const std::string& why, long last_line) {
+  const bool truncated = why.find("unexpected end of file") != std::string::npos;
+  return std::string(truncated ? "truncated gzip file: the compressed data ends unexpectedly"
+                               : "corrupt gzip file (" + why + ")") +
+         " after line " + std::to_string(last_line) + ", the last complete line read" +
+         (truncated ? " (the file was cut short: an interrupted copy or download?)" : "");
+}
+
 std::string ReadGzip(const std::string& path) {
   struct stat st;
   const int fd = OpenRegular(path, &st);
@@ -78,10 +95,12 @@ std::string ReadGzip(const std::string& path) {
     done += static_cast<size_t>(n);
   }
   int err = Z_OK;
-  const std::string why = gzerror(gz, &err);
+  const std::string why = GzipErrorText(gz, &err);
   gzclose_r(gz);
   if (err != Z_OK && err != Z_STREAM_END) {
-    throw InputError(path, 0, "corrupt gzip file: " + why);
+    const void* nl = ::memrchr(data.data(), '\n', done);
+    const size_t complete = nl == nullptr ? 0 : static_cast<size_t>(static_cast<const char*>(nl) - data.data()) + 1;
+    throw InputError(path, 0, GzipFailure(why, std::count(data.data(), data.data() + complete, '\n')));
   }
   data.resize(done);
   return data;
@@ -275,7 +294,11 @@ StreamedLines::~StreamedLines() {
 }
 
 bool StreamedLines::Refill() {
-  if (at_end_) return false;
+  if (at_end_) {
+    // The complete lines before a gzip failure are handed over first.
+    if (!gzip_error_.empty()) throw InputError(path_, 0, GzipFailure(gzip_error_, line_number()));
+    return false;
+  }
   // Keep the partial line after the last line end; grow the buffer when a
   // single line fills it.
   const size_t consumed = filled_ - kept_;
@@ -289,8 +312,9 @@ bool StreamedLines::Refill() {
       n = gzread(static_cast<gzFile>(gz_), buffer_.data() + filled_, static_cast<unsigned>(room));
       if (n < 0) {
         int err = Z_OK;
-        const std::string why = gzerror(static_cast<gzFile>(gz_), &err);
-        throw InputError(path_, 0, "corrupt gzip file: " + why);
+        gzip_error_ = GzipErrorText(static_cast<gzFile>(gz_), &err);
+        at_end_ = true;
+        break;
       }
     } else {
       n = ::read(fd_, buffer_.data() + filled_, room);
@@ -305,14 +329,15 @@ bool StreamedLines::Refill() {
     }
     filled_ += static_cast<size_t>(n);
   }
-  if (gz_ != nullptr && at_end_) {
+  if (gz_ != nullptr && at_end_ && gzip_error_.empty()) {
     int err = Z_OK;
-    const std::string why = gzerror(static_cast<gzFile>(gz_), &err);
-    if (err != Z_OK && err != Z_STREAM_END) throw InputError(path_, 0, "corrupt gzip file: " + why);
+    const std::string why = GzipErrorText(static_cast<gzFile>(gz_), &err);
+    if (err != Z_OK && err != Z_STREAM_END) gzip_error_ = why;
   }
-  // Hand over the complete lines; at the end of the file, everything.
+  // Hand over the complete lines; at the end of the file, everything, but
+  // never the cut-off last line of a failed gzip stream.
   size_t complete = filled_;
-  if (!at_end_) {
+  if (!at_end_ || !gzip_error_.empty()) {
     const void* nl = ::memrchr(buffer_.data(), '\n', filled_);
     complete = nl == nullptr ? 0 : static_cast<size_t>(static_cast<const char*>(nl) - buffer_.data()) + 1;
   }

@@ -84,7 +84,8 @@ class CsvLines {
 // the rules of CsvLines, streamed through a buffer of a few MiB: the file is
 // never whole in memory, so a reader's peak memory is that of what it
 // keeps. Throws InputError when the file cannot be read or the gzip stream
-// is corrupt.
+// is corrupt or truncated (after the complete lines before the failure,
+// naming the last of them).
 class StreamedLines {
  public:
   explicit StreamedLines(const std::string& path);
@@ -112,6 +113,7 @@ class StreamedLines {
   size_t kept_ = 0;      // bytes of a partial line kept at the front of buffer_
   size_t filled_ = 0;    // bytes of buffer_ holding text
   bool at_end_ = false;  // the file is read to its end
+  std::string gzip_error_;  // zlib's error, thrown once the lines before it are consumed
   bool first_ = true;
   int base_line_ = 0;
   CsvLines lines_{std::string_view()};

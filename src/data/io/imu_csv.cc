@@ -36,6 +36,21 @@ std::string JoinNames(const ColumnNames& names) {
   return out;
 }
 
+// A hint when the header is one field holding semicolons, tabs or spaces:
+// the file is not comma-separated.
+std::string DelimiterHint(const std::vector<std::string_view>& header) {
+  if (header.size() != 1) return "";
+  const std::string_view h = header[0];
+  const char* what = h.find(';') != std::string_view::npos    ? "semicolons"
+                     : h.find('\t') != std::string_view::npos ? "tabs"
+                     : h.find(' ') != std::string_view::npos  ? "spaces"
+                                                              : nullptr;
+  if (what == nullptr) return "";
+  return std::string("; the header is separated by ") + what +
+         ", not commas: simucal reads comma-separated files with a decimal point (replace the separators by "
+         "commas, and decimal commas by points)";
+}
+
 // Column index in the header of each of the kind's seven columns; throws
 // for a missing or repeated one.
 std::array<size_t, kNumColumns> FindColumns(const std::vector<std::string_view>& header,
@@ -55,7 +70,7 @@ std::array<size_t, kNumColumns> FindColumns(const std::vector<std::string_view>&
                OutputKindName(other) + " log; campaign.yaml says output: " +
                OutputKindName(kind);
       }
-      throw InputError(path, line, msg);
+      throw InputError(path, line, msg + DelimiterHint(header));
     }
     if (std::find(it + 1, header.end(), names[k]) != header.end()) {
       throw InputError(path, line, std::string("column '") + names[k] + "' appears twice");
@@ -63,6 +78,27 @@ std::array<size_t, kNumColumns> FindColumns(const std::vector<std::string_view>&
     index[k] = static_cast<size_t>(it - header.begin());
   }
   return index;
+}
+
+// Time stamps in milliseconds (or micro-, nanoseconds) instead of seconds:
+// a median dt of half a second or more over many samples is no IMU's.
+// The median of the first intervals is enough (and costs nothing).
+void CheckTimeUnit(const ImuLog& log, const std::string& path) {
+  constexpr size_t kMinSamples = 200, kIntervals = 10000;
+  if (log.size() < kMinSamples) return;
+  const size_t n = std::min(log.size() - 1, kIntervals);
+  std::vector<double> dt(n);
+  for (size_t i = 0; i < n; ++i) dt[i] = log.t[i + 1] - log.t[i];
+  std::nth_element(dt.begin(), dt.begin() + n / 2, dt.end());
+  const double median = dt[n / 2];
+  if (median < 0.5) return;
+  const char* unit = median < 200.0 ? "milliseconds" : median < 2e5 ? "microseconds" : "nanoseconds";
+  const double factor = median < 200.0 ? 1e3 : median < 2e5 ? 1e6 : 1e9;
+  throw InputError(path, log.line[1],
+                   std::string("time stamps look like ") + unit + ": the median interval of the first " +
+                       std::to_string(n + 1) + " samples is " + FormatShortest(median) +
+                       ", no IMU's sample interval in seconds; column 't' must be in seconds (divide it by " +
+                       FormatShortest(factor) + ")");
 }
 
 }  // namespace
@@ -133,6 +169,7 @@ ImuLog ReadImuCsv(const std::string& path, OutputKind kind) {
                      "only " + std::to_string(log.size()) +
                          " sample(s) after the header; at least 2 are needed");
   }
+  CheckTimeUnit(log, path);
   return log;
 }
 
@@ -147,7 +184,7 @@ OutputKind ImuCsvKind(const std::string& path) {
   }
   throw InputError(path, lines.line_number(),
                    "the header names neither an increment log (" + JoinNames(kIncrementColumns) +
-                       ") nor a rate log (" + JoinNames(kRateColumns) + ")");
+                       ") nor a rate log (" + JoinNames(kRateColumns) + ")" + DelimiterHint(fields));
 }
 
 void WriteImuCsv(const ImuLog& log, const std::string& path) {

@@ -81,12 +81,29 @@ Segments ReadSegmentsCsv(const std::string& path) {
   return segments;
 }
 
+namespace {
+
+// text as "# " lines, one a line of text.
+void AppendComment(const std::string& text, std::string* out) {
+  size_t begin = 0;
+  while (begin < text.size()) {
+    const size_t end = std::min(text.find('\n', begin), text.size());
+    *out += "# " + text.substr(begin, end - begin) + "\n";
+    begin = end + 1;
+  }
+}
+
+}  // namespace
+
 void WriteSegmentsCsv(const Segments& segments, const std::string& path) {
-  std::string out = std::string(kHeader) + "\n";
+  std::string out;
+  AppendComment(segments.comment, &out);
+  out += std::string(kHeader) + "\n";
   for (const Segment& s : segments.rows) {
     if (!std::isfinite(s.t_start) || !std::isfinite(s.t_end)) {
       throw InputError(path, 0, "cannot write step '" + s.step + "': time not finite");
     }
+    AppendComment(s.comment, &out);
     out += s.step;
     out += ',';
     AppendFixed(&out, s.t_start, 6);
@@ -94,6 +111,7 @@ void WriteSegmentsCsv(const Segments& segments, const std::string& path) {
     AppendFixed(&out, s.t_end, 6);
     out += '\n';
   }
+  AppendComment(segments.trailing_comment, &out);
   WriteFileAtomic(path, out);
 }
 
