@@ -67,7 +67,7 @@ struct SegmentationOptions {
   // mean (FindKnocks, MeasurementOptions::excluded).
   enum class Knock { kSplit, kDownweight };
   Knock knock = Knock::kSplit;
-  double max_knock_s = 1.0;
+  double max_knock_s = 2.0;  // a spike interrupts its window and both neighbours (3 x window_s)
 };
 
 // Noise levels of the quietest stretch (the quiet_percentile of each
