@@ -77,20 +77,23 @@ void CheckSaturation(const ImuLog& log, size_t b, size_t e, const std::array<dou
 }
 
 // The raw increments of samples [b, e) as a turn (no gap inside).
+// Sample i's increments appended to a turn.
+void AddSample(const ImuLog& log, size_t i, TurnMeasurement* t) {
+  Vec3<double> dth, dv;
+  log.Increment(i, &dth, &dv);
+  t->dtheta.push_back(dth);
+  t->dv.push_back(dv);
+  t->dt_s.push_back(log.t[i] - log.t[i - 1]);
+  t->duration_s += t->dt_s.back();
+}
+
 TurnMeasurement CollectMotion(const ImuLog& log, size_t b, size_t e, const std::string& id) {
   TurnMeasurement t;
   t.id = id;
   t.dtheta.reserve(e - b);
   t.dv.reserve(e - b);
   t.dt_s.reserve(e - b);
-  for (size_t i = b; i < e; ++i) {
-    Vec3<double> dth, dv;
-    log.Increment(i, &dth, &dv);
-    t.dtheta.push_back(dth);
-    t.dv.push_back(dv);
-    t.dt_s.push_back(log.t[i] - log.t[i - 1]);
-    t.duration_s += t.dt_s.back();
-  }
+  for (size_t i = b; i < e; ++i) AddSample(log, i, &t);
   return t;
 }
 
@@ -153,12 +156,7 @@ TurnMeasurement CollectTurn(const ImuLog& log, size_t b, size_t e, const std::st
       bridged += (bridged.empty() ? "" : ", ") + std::to_string(k) + " at t = " + Seconds(log.t[i - 1]) + " s";
       continue;
     }
-    Vec3<double> dth, dv;
-    log.Increment(i, &dth, &dv);
-    t.dtheta.push_back(dth);
-    t.dv.push_back(dv);
-    t.dt_s.push_back(log.t[i] - log.t[i - 1]);
-    t.duration_s += t.dt_s.back();
+    AddSample(log, i, &t);
   }
   if (notes != nullptr) {
     char buf[160];

@@ -321,17 +321,23 @@ TEST(KnockTest, FoundSegmentsSplitOrKeepTheStaticWhole) {
 
 // --------------------------------------------------- segment: disagreement
 
-TEST(SegmentCommandTest, WritesWhatItFoundWhereTheLogAndThePlanDisagree) {
-  const fs::path dir = TempDir("disagree");
-  ASSERT_EQ(RunSimucal("simulate --out " + dir.string() + " --seed 4 --static_s 6 --turn_s 4 --move_s 2 --rate_hz 20")
+// A campaign without segments.csv whose plan lacks A5 (between two free
+// moves): the log has a static too many.
+fs::path DisagreeingCampaign(const std::string& name) {
+  const fs::path dir = TempDir(name);
+  EXPECT_EQ(RunSimucal("simulate --out " + dir.string() + " --seed 4 --static_s 6 --turn_s 4 --move_s 2 --rate_hz 20")
                 .code,
             0);
   fs::remove(dir / "run01" / "segments.csv");
-  // The plan without A5 (between two free moves): the log has a static too many.
   Plan plan = ReadPlanYaml((dir / "plan.yaml").string());
+  EXPECT_EQ(plan.steps[4].id, "A5");
   plan.steps.erase(plan.steps.begin() + 4);
-  ASSERT_EQ(plan.steps[3].id, "A4");
   WritePlanYaml(plan, (dir / "plan.yaml").string());
+  return dir;
+}
+
+TEST(SegmentCommandTest, WritesWhatItFoundWhereTheLogAndThePlanDisagree) {
+  const fs::path dir = DisagreeingCampaign("disagree");
   const Result r = RunSimucal("segment --campaign " + dir.string());
   EXPECT_NE(r.code, 0);
   const fs::path found = dir / "run01" / "segments.found.csv";
@@ -360,14 +366,7 @@ TEST(SegmentCommandTest, WritesWhatItFoundWhereTheLogAndThePlanDisagree) {
 }
 
 TEST(SegmentCommandTest, CalibrateSaysWhereToFindTheSegmentsToEdit) {
-  const fs::path dir = TempDir("disagree_cal");
-  ASSERT_EQ(RunSimucal("simulate --out " + dir.string() + " --seed 4 --static_s 6 --turn_s 4 --move_s 2 --rate_hz 20")
-                .code,
-            0);
-  fs::remove(dir / "run01" / "segments.csv");
-  Plan plan = ReadPlanYaml((dir / "plan.yaml").string());
-  plan.steps.erase(plan.steps.begin() + 4);
-  WritePlanYaml(plan, (dir / "plan.yaml").string());
+  const fs::path dir = DisagreeingCampaign("disagree_cal");
   const Result r = RunSimucal("calibrate --campaign " + dir.string() + " --out " + (dir / "r.json").string());
   EXPECT_NE(r.code, 0);
   EXPECT_THAT(r.out, HasSubstr("(simucal segment writes what it found to run01/segments.found.csv, marked where the "
