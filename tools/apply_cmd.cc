@@ -1,12 +1,8 @@
 // simucal apply: the reference way to correct raw samples with a
-// calibration. Raw units (counts, deg/s, g ...) are first converted to SI
-// by the nominal conversion the calibration was made against (REPORT.json
-// "units"), and back when --out_units input asks. For each triad the model
-// is y = A x + b with
-// A = diag(1 + k) M (rows of M the unit axes of method.md (P1)), so
-//   rate:       x = A^-1 (y - b)
-//   increment:  integral(x dt) = A^-1 (dy - b dt),  dt = t - t_previous
-// (the first sample, which has no interval, uses the next sample's dt).
+// calibration, x = A^-1 (y - b) per triad (CorrectLog, src/data/sensor_units.h).
+// Raw units (counts, deg/s, g ...) are first converted to SI by the nominal
+// conversion the calibration was made against (REPORT.json "units"), and
+// back when --out_units input asks.
 #include <cstdio>
 #include <optional>
 #include <string>
@@ -18,7 +14,6 @@
 #include "src/data/io/file_util.h"
 #include "src/data/sensor_units.h"
 #include "src/report/report.h"
-#include "src/model/sensor_model.h"
 #include "tools/commands.h"
 
 DEFINE_string(in, "", "imu.csv (or .gz) to correct, rate or increment (by its header) (required)");
@@ -73,17 +68,9 @@ int RunApply() {
     }
   }
   const OutputKind kind = ImuCsvKind(FLAGS_in);  // from the header
-  const bool increment = kind == OutputKind::kIncrement;
   ImuLog log = ReadImuCsv(FLAGS_in, kind);
   ConvertLogToSi(units, &log);
-  const Params p = run->Values();
-  for (size_t i = 0; i < log.size(); ++i) {
-    const double dt = i > 0 ? log.t[i] - log.t[i - 1] : log.t[1] - log.t[0];
-    Vec3<double> g(log.v[i][0], log.v[i][1], log.v[i][2]), a(log.v[i][3], log.v[i][4], log.v[i][5]);
-    g = increment ? CorrectIncrement(p.gyro, g, dt) : Correct(p.gyro, g);
-    a = increment ? CorrectIncrement(p.acc, a, dt) : Correct(p.acc, a);
-    log.v[i] = {g[0], g[1], g[2], a[0], a[1], a[2]};
-  }
+  CorrectLog(run->Values(), kind, &log);
   const bool to_input = FLAGS_out_units == "input";
   if (to_input) ConvertLogFromSi(units, &log);
   WriteImuCsv(log, FLAGS_out);

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "problems/campaign_calibration.h"
 #include "src/data/io/campaign_io.h"
 #include "src/report/report.h"
 #include "src/data/measurements.h"
@@ -13,12 +14,19 @@
 
 namespace simucal::tools {
 
-struct Command {
+// A flag of a command as its --help shows it.
+struct CommandFlag {
   const char* name;
+  // What the flag means for this command; null: the flag's own description
+  // (its DEFINE_), for flags one command owns or that mean the same for all.
+  const char* description = nullptr;
+};
+
+struct Command {
+  const char* name;  // one word, or two for a group ("plan evaluate")
   const char* summary;
-  const char* source_file;  // the file whose flags belong to the command
-  std::vector<std::string> shared_flags;  // flags of other files it uses
-  int (*run)();             // after flags are parsed; throws InputError
+  std::vector<CommandFlag> flags;  // every flag the command reads, in --help order
+  int (*run)();                    // after flags are parsed; throws InputError
 };
 
 const std::vector<Command>& Commands();
@@ -33,17 +41,16 @@ int RunCalibrate();
 int RunReportCommand();
 int RunExport();
 
-// A whole campaign calibrated as `simucal calibrate` does it (its flags:
-// --campaign, --run, --iterations, --robust_loss, --pooled, ...), with the
-// method given: the report, the text it prints and the convergence CSV.
-struct CampaignCalibration {
-  Report report;
-  std::string text;
-  std::string convergence_csv;
-};
-CampaignCalibration CalibrateCampaign(const std::string& method);
+// The campaign calibration the calibrate flags describe (--iterations,
+// --robust_loss, --run, --pooled, --threads, the closed-form and seg_*
+// flags), checked; `report` uses it too.
+CampaignCalibrationOptions CampaignCalibrationOptionsFromFlags(CalibrationMethod method);
+// --campaign loaded (with --cache_dir) and calibrated with those options,
+// progress on stderr.
+CampaignCalibration CalibrateCampaignFromFlags(CalibrationMethod method);
 int RunSegment();
 int RunImportImuTk();
+int RunImportBag();
 int RunApply();
 int RunSummarize();
 int RunPlanEvaluate();
@@ -52,18 +59,23 @@ int RunPlanMake();
 
 // The segmentation options the seg_* flags describe (tools/segment_cmd.cc).
 SegmentationOptions SegmentationOptionsFromFlags();
-// The measurement options of the gap and knock flags; with --knock
-// downweight the knocks inside the statics of `segments` are left out
-// (FindKnocks), said in notes.
-MeasurementOptions MeasurementOptionsFromFlags(const ImuLog& log, const Segments& segments, const Plan* plan,
-                                               const std::string& imu_path, std::vector<std::string>* notes);
+// The gap limits the max_*_gap_samples flags describe (tools/segment_cmd.cc).
+MeasurementOptions MeasurementOptionsFromFlags();
 
 // LoadCampaign(--campaign) with the --cache_dir cache; prints the loader's
 // warnings (tools/common_flags.cc).
 Campaign LoadCampaignFromFlags();
 
-// Prints the usage of a command: its flags with type, default and meaning.
+// Prints the usage of a command: its flags with type, default (a double in
+// its shortest form that reads back the same) and meaning.
 void PrintCommandHelp(const Command& command);
 void PrintTopHelp();
+// The commands of a group ("plan": evaluate, require, make); empty when
+// `group` is not the first word of a two-word command.
+std::vector<const Command*> GroupCommands(const std::string& group);
+void PrintGroupHelp(const std::string& group);
+// The flags given on the command line that are not flags of the command
+// (tools/ flags only; glog's and gflags' own are always accepted).
+std::vector<std::string> ForeignFlagsGiven(const Command& command);
 
 }  // namespace simucal::tools

@@ -75,20 +75,13 @@ SegmentationOptions SegmentationOptionsFromFlags() {
   return o;
 }
 
-MeasurementOptions MeasurementOptionsFromFlags(const ImuLog& log, const Segments& segments, const Plan* plan,
-                                               const std::string& imu_path, std::vector<std::string>* notes) {
+MeasurementOptions MeasurementOptionsFromFlags() {
   if (FLAGS_max_static_gap_samples < 0 || FLAGS_max_turn_gap_samples < 0) {
     throw InputError("--max_static_gap_samples and --max_turn_gap_samples must not be negative");
   }
   MeasurementOptions m;
   m.max_static_gap_samples = FLAGS_max_static_gap_samples;
   m.max_turn_gap_samples = FLAGS_max_turn_gap_samples;
-  const SegmentationOptions o = SegmentationOptionsFromFlags();
-  if (o.knock != SegmentationOptions::Knock::kDownweight) return m;
-  for (const KnockFound& k : FindKnocks(log, segments, plan, o, imu_path)) {
-    m.excluded.push_back({k.t0, k.t1});
-    if (notes != nullptr) notes->push_back(k.note);
-  }
   return m;
 }
 
@@ -110,11 +103,7 @@ int RunSegment() {
   const SegmentationOptions options = SegmentationOptionsFromFlags();
   const Plan* plan = campaign.plan ? &*campaign.plan : nullptr;
 
-  std::vector<const RunData*> runs;
-  for (const RunData& run : campaign.runs) {
-    if (FLAGS_run.empty() || run.name == FLAGS_run) runs.push_back(&run);
-  }
-  if (runs.empty()) throw InputError("--run: campaign.yaml lists no run '" + FLAGS_run + "'");
+  const std::vector<const RunData*> runs = SelectRuns(campaign, FLAGS_run);
   if (!FLAGS_out.empty() && runs.size() != 1) {
     throw InputError("--out is only valid with one run (choose it with --run)");
   }

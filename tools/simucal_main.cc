@@ -1,5 +1,9 @@
 // simucal: thin main. Picks the subcommand, parses its flags, runs it, and
-// turns an InputError into one line on stderr and exit code 2.
+// turns an error into one line on stderr. Exit status: 0 success (or what
+// the command returns); 1 any other failure; 2 bad input or usage (an
+// InputError: file, line, problem; an unknown command or argument); 3 a
+// numerical failure on accepted input (a NumericalError, e.g. a joint
+// solve whose solution Ceres cannot use).
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -32,6 +36,16 @@ int main(int argc, char** argv) {
       if (two == c.name) command = &c, first_flag = 3;
     }
   }
+  if (command == nullptr && !simucal::tools::GroupCommands(argv[1]).empty()) {
+    // A group without a subcommand of it ("simucal plan", "simucal plan --help").
+    const bool help = argc >= 3 && (std::strcmp(argv[2], "--help") == 0 || std::strcmp(argv[2], "-h") == 0 ||
+                                    std::strcmp(argv[2], "-help") == 0);
+    if (argc >= 3 && !help) {
+      std::fprintf(stderr, "simucal %s: unknown subcommand '%s'\n\n", argv[1], argv[2]);
+    }
+    simucal::tools::PrintGroupHelp(argv[1]);
+    return help ? 0 : 2;
+  }
   if (command == nullptr) {
     std::fprintf(stderr, "simucal: unknown command '%s' (simucal --help lists them)\n", argv[1]);
     return 2;
@@ -55,6 +69,10 @@ int main(int argc, char** argv) {
                  command->name, a[1]);
     return 2;
   }
+  for (const std::string& name : simucal::tools::ForeignFlagsGiven(*command)) {
+    std::fprintf(stderr, "simucal %s: warning: --%s is not a flag of %s, ignored (simucal %s --help lists them)\n",
+                 command->name, name.c_str(), command->name, command->name);
+  }
   FLAGS_logtostderr = true;
   google::InitGoogleLogging(argv[0]);
   try {
@@ -62,6 +80,9 @@ int main(int argc, char** argv) {
   } catch (const simucal::InputError& e) {
     std::fprintf(stderr, "simucal %s: error: %s\n", command->name, e.what());
     return 2;
+  } catch (const simucal::NumericalError& e) {
+    std::fprintf(stderr, "simucal %s: error: %s\n", command->name, e.what());
+    return 3;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "simucal %s: error: %s\n", command->name, e.what());
     return 1;

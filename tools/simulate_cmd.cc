@@ -18,7 +18,9 @@
 DEFINE_int32(runs, 1, "number of runs (power-ups) of the unit, each its own folder runNN");
 DEFINE_uint64(seed, 1, "random seed: the same seed gives byte-identical files");
 DEFINE_string(preset, "nav", "unit grade: nav (FOG, navigation grade) or mems");
-DEFINE_string(plan, "", "plan.yaml to simulate (default: the paper's nine attitudes and three series)");
+DEFINE_string(plan, "",
+              "plan.yaml to simulate (default: the paper's nine attitudes and three series); import-bag: the "
+              "plan the bench ran, copied into the campaign (default: none, a handheld session)");
 DEFINE_double(roughness_deg, 1.5,
               "table roughness: per-axis 1-sigma of each set-up attitude, deg; campaign.yaml states it as "
               "imu.turntable_accuracy_deg (0, a perfect table, is stated as 0.01: the accuracy must be positive)");
@@ -112,6 +114,13 @@ SimulatorOptions SimulatorOptionsFromFlags() {
   o.height_m = FLAGS_height_m;
   if (FLAGS_gravity_mps2 > 0.0) o.gravity_mps2 = FLAGS_gravity_mps2;
   if (!FLAGS_plan.empty()) o.plan = ReadPlanYaml(FLAGS_plan);
+  return o;
+}
+
+int RunSimulate() {
+  if (FLAGS_out.empty()) throw InputError("--out is required (the campaign folder to write)");
+  SimulatorOptions o = SimulatorOptionsFromFlags();
+  // The units of the written logs (simulate only: the studies simulate SI).
   o.gyro_unit = FLAGS_gyro_unit;
   o.acc_unit = FLAGS_acc_unit;
   if (o.gyro_unit == "counts" || o.acc_unit == "counts") {
@@ -124,12 +133,6 @@ SimulatorOptions SimulatorOptionsFromFlags() {
     if (o.acc_unit != "counts") n.acc_offset = {0, 0, 0}, n.acc_scale = {1, 1, 1};
     o.nominal = n;
   }
-  return o;
-}
-
-int RunSimulate() {
-  if (FLAGS_out.empty()) throw InputError("--out is required (the campaign folder to write)");
-  const SimulatorOptions o = SimulatorOptionsFromFlags();
 
   const auto start = std::chrono::steady_clock::now();
   std::fprintf(stderr, "simulating %d run(s) of the %s unit at %.6g Hz, table roughness %.6g deg...\n",

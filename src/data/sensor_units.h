@@ -10,6 +10,7 @@
 
 #include "src/data/campaign.h"
 #include "src/data/measurements.h"
+#include "src/model/params.h"
 
 namespace simucal {
 
@@ -41,6 +42,13 @@ struct AffineConversion {
   std::array<double, 3> gyro_offset, gyro_scale, acc_offset, acc_scale;
 };
 AffineConversion AffineOf(const SensorUnits& units);
+
+// Corrects an SI log with a calibration (simucal apply), per triad with
+// y = A x + b, A = diag(1 + k) M:
+//   rate:       x = A^-1 (y - b)
+//   increment:  integral(x dt) = A^-1 (dy - b dt),  dt = t - t_previous
+// (the first sample, which has no interval, uses the next sample's dt).
+void CorrectLog(const Params& calibration, OutputKind kind, ImuLog* log);
 
 // Throws InputError with a hint when the statics' specific force is not
 // near g (g units? counts?) or a turn integrates to about 180/pi times its

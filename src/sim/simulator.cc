@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <system_error>
-#include <unistd.h>
 
 #include <glog/logging.h>
 
@@ -22,9 +20,6 @@ namespace simucal {
 namespace fs = std::filesystem;
 
 namespace {
-
-constexpr double kArcsec = kDegToRad / 3600.0;
-constexpr double kDegPerHour = kDegToRad / 3600.0;
 
 // Independent streams of one campaign (OpenVINS-style seeding).
 enum Stream : uint64_t { kUnitStream = 1, kRunParams, kTable, kNoise, kBiasWalk };
@@ -302,32 +297,6 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
 
 }  // namespace
 
-GradePreset Preset(const std::string& name) {
-  GradePreset p;
-  if (name == "nav") {
-    p.noise.arw_deg_sqrt_h = 0.005;
-    p.noise.vrw_mps_sqrt_h = 0.01;
-    p.magnitudes.acc_bias_mps2 = 1e-3;
-    p.magnitudes.acc_scale = 3e-4;
-    p.magnitudes.acc_misalign_rad = 30 * kArcsec;
-    p.magnitudes.gyro_bias_radps = 0.3 * kDegPerHour;
-    p.magnitudes.gyro_scale = 1e-4;
-    p.magnitudes.gyro_misalign_rad = 15 * kArcsec;
-  } else if (name == "mems") {
-    p.noise.arw_deg_sqrt_h = 0.3;
-    p.noise.vrw_mps_sqrt_h = 0.1;
-    p.magnitudes.acc_bias_mps2 = 0.05;
-    p.magnitudes.acc_scale = 5e-3;
-    p.magnitudes.acc_misalign_rad = 0.3 * kDegToRad;
-    p.magnitudes.gyro_bias_radps = 200 * kDegPerHour;
-    p.magnitudes.gyro_scale = 5e-3;
-    p.magnitudes.gyro_misalign_rad = 0.3 * kDegToRad;
-  } else {
-    throw InputError("unknown preset '" + name + "' (known: nav, mems)");
-  }
-  return p;
-}
-
 void ValidateSimulatorOptions(const SimulatorOptions& o) {
   auto require = [](bool ok, const std::string& what) {
     if (!ok) throw InputError("simulate: " + what);
@@ -431,49 +400,21 @@ Truth SimulatedCampaign::MakeTruth() const {
 }
 
 void WriteSimulatedCampaign(const SimulatedCampaign& c, const std::string& dir, bool gzip) {
-  const fs::path target(dir);
-  if (fs::exists(target / "campaign.yaml")) {
-    throw InputError(dir, 0, "already holds a campaign (campaign.yaml); choose another --out");
-  }
-  if (fs::exists(target) && !fs::is_directory(target)) {
-    throw InputError(dir, 0, "exists and is not a folder");
-  }
-  const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  std::error_code ec;
-  fs::create_directories(parent, ec);
-  if (ec) throw InputError(parent.string(), 0, "cannot create folder: " + ec.message());
-  const fs::path tmp = parent / (target.filename().string() + ".partial." + std::to_string(getpid()));
-  fs::remove_all(tmp, ec);
-  try {
-    fs::create_directories(tmp);
+  WriteCampaignFolder(dir, [&](const std::string& tmp) {
     // A perfect table (roughness 0) is stated as kPerfectTableAccuracyDeg:
     // campaign.yaml needs a positive accuracy.
     CampaignConfig config = c.config;
     if (!(config.turntable_accuracy_deg > 0.0)) config.turntable_accuracy_deg = kPerfectTableAccuracyDeg;
-    WriteCampaignYaml(config, (tmp / "campaign.yaml").string());
-    WritePlanYaml(c.plan, (tmp / "plan.yaml").string());
+    WriteCampaignYaml(config, JoinPath(tmp, "campaign.yaml"));
+    WritePlanYaml(c.plan, JoinPath(tmp, "plan.yaml"));
     for (const SimulatedRun& r : c.runs) {
-      fs::create_directories(tmp / r.name);
-      WriteImuCsv(r.log, (tmp / r.name / (gzip ? "imu.csv.gz" : "imu.csv")).string());
-      WriteSegmentsCsv(r.segments, (tmp / r.name / "segments.csv").string());
+      const std::string run_dir = JoinPath(tmp, r.name);
+      fs::create_directories(run_dir);
+      WriteImuCsv(r.log, JoinPath(run_dir, gzip ? "imu.csv.gz" : "imu.csv"));
+      WriteSegmentsCsv(r.segments, JoinPath(run_dir, "segments.csv"));
     }
-    WriteTruthJson(c.MakeTruth(), (tmp / "truth.json").string());
-    if (fs::exists(target)) {
-      // An existing empty (or campaign-free) folder: move the files in.
-      for (const auto& entry : fs::directory_iterator(tmp)) {
-        fs::rename(entry.path(), target / entry.path().filename());
-      }
-      fs::remove_all(tmp);
-    } else {
-      fs::rename(tmp, target);
-    }
-  } catch (const fs::filesystem_error& e) {
-    fs::remove_all(tmp, ec);
-    throw InputError(dir, 0, std::string("cannot write the campaign: ") + e.what());
-  } catch (...) {
-    fs::remove_all(tmp, ec);
-    throw;
-  }
+    WriteTruthJson(c.MakeTruth(), JoinPath(tmp, "truth.json"));
+  });
 }
 
 }  // namespace simucal
