@@ -48,6 +48,7 @@ add_library(simucal_core STATIC
   src/data/io/segments_csv.cc
   src/data/io/truth_json.cc
   src/data/io/unit_yaml.cc
+  src/data/io/yaml_reader.cc
   src/noise/allan.cc
   src/noise/noise_model.cc
   src/noise/static_check.cc
@@ -200,11 +201,14 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(joint_test tests/problems/joint_test.cc)
   simucal_test(dataset_test tests/tools/dataset_test.cc)
   simucal_test(units_test tests/data/units_test.cc)
+  simucal_test(strict_config_test tests/data/strict_config_test.cc)
+  simucal_test(imperfect_log_test tests/data/imperfect_log_test.cc)
   simucal_test(grade_test tests/data/grade_test.cc)
   simucal_test(handheld_test tests/problems/handheld_test.cc)
   simucal_test(cli_test tests/tools/cli_test.cc)
   simucal_test(report_test tests/tools/report_test.cc)
   simucal_test(export_test tests/tools/export_test.cc)
+  simucal_test(counts_test tests/tools/counts_test.cc)
   target_link_libraries(export_test PRIVATE yaml-cpp)
   simucal_test(plan_design_test tests/problems/plan_design_test.cc)
   simucal_test(bag_test tests/data/bag_test.cc)

@@ -125,6 +125,20 @@ std::string FormatPooled(const JointResult& pooled, const std::vector<RunReport>
   return text;
 }
 
+// The measurement options of a run: the gap limits and, with
+// Knock::kDownweight, the knocks inside the statics of segments left out of
+// their means (said in notes).
+MeasurementOptions RunMeasurementOptions(const RunData& run, const Segments& segments, const Plan* plan,
+                                         const CampaignCalibrationOptions& options, std::vector<std::string>* notes) {
+  MeasurementOptions m = options.measurement;
+  if (options.segmentation.knock != SegmentationOptions::Knock::kDownweight) return m;
+  for (const KnockFound& k : FindKnocks(run.log, segments, plan, options.segmentation, run.imu_path)) {
+    m.excluded.push_back({k.t0, k.t1});
+    notes->push_back(k.note);
+  }
+  return m;
+}
+
 // What one run gave, kept in run order.
 struct RunOutcome {
   RunReport report;
@@ -140,9 +154,12 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
                                 const CampaignCalibrationOptions& options,
                                 const std::function<void(const std::string&)>& progress) {
   RunOutcome out;
+  SegmentationSummary found;  // its notes: what the segmentation decided (knocks)
   const Segments segments =
-      run.segments ? *run.segments : FindSegments(run.log, nullptr, options.segmentation, run.imu_path);
-  const RunMeasurements m = ExtractHandheld(run.log, segments, run.imu_path);
+      run.segments ? *run.segments : FindSegments(run.log, nullptr, options.segmentation, run.imu_path, &found);
+  std::vector<std::string> notes = found.notes;
+  const MeasurementOptions mo = RunMeasurementOptions(run, segments, nullptr, options, &notes);
+  const RunMeasurements m = ExtractHandheld(run.log, segments, run.imu_path, mo);
   CheckPlausibleUnits(m, nullptr, campaign.site, run.imu_path);
   progress(run.name + ": handheld session, " + std::to_string(m.statics.size()) + " statics, " +
            std::to_string(m.turns.size()) + " motions between them, joint method ...");
@@ -153,6 +170,8 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
                           std::to_string(m.statics.size()) + " statics " +
                               (run.segments ? "from segments.csv" : "found in the samples") + ", " +
                               std::to_string(m.turns.size()) + " motions between them; attitudes free");
+  out.report.notes.insert(out.report.notes.end(), notes.begin(), notes.end());
+  out.report.notes.insert(out.report.notes.end(), m.notes.begin(), m.notes.end());
   out.report.fit = FitOf(jr);
   out.report.sample_rate_hz = SampleRateHz(run.log);
   out.text += "\nrun " + run.name + " (handheld session)\n";
@@ -171,16 +190,28 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   const Plan& plan = *campaign.plan;
   const std::string segments_path = JoinPath(JoinPath(campaign.dir, run.name), "segments.csv");
   Segments segments;
+  SegmentationSummary found;  // its notes: what the segmentation decided (knocks)
   if (run.segments) {
     segments = *run.segments;
   } else {
-    segments = FindSegments(run.log, &plan, options.segmentation, run.imu_path);
+    FoundSegments f = FindSegmentsOrDisagreement(run.log, &plan, options.segmentation, run.imu_path, &found);
+    if (!f.disagreement.empty()) {
+      throw InputError(f.disagreement + " (simucal segment writes what it found to " +
+                       JoinPath(run.name, "segments.found.csv") + ", marked where the log and the plan disagree, "
+                       "to edit into segments.csv)");
+    }
+    segments = std::move(f.segments);
     out.text += "\n" + run.name + ": no segments.csv, segments found in the samples (simucal segment writes them)";
   }
+  std::vector<std::string> notes = found.notes;
+  const MeasurementOptions mo = RunMeasurementOptions(run, segments, &plan, options, &notes);
   // Gaps and saturation first (their messages are the specific ones), then
   // motion inside the given statics; both stop before anything is used.
-  out.measurements = ExtractMeasurements(run.log, segments, plan, run.imu_path);
+  out.measurements = ExtractMeasurements(run.log, segments, plan, run.imu_path, mo);
   const RunMeasurements& m = out.measurements;
+  notes.insert(notes.end(), m.notes.begin(), m.notes.end());
+  std::string notes_text;
+  for (const std::string& note : notes) notes_text += "note: " + note + "\n";
   if (run.segments) CheckGivenSegments(run.log, *run.segments, plan, options.segmentation, segments_path);
   CheckPlausibleUnits(m, &plan, campaign.site, run.imu_path);
   progress(run.name + ": " + std::to_string(m.statics.size()) + " statics, " + std::to_string(m.turns.size()) +
@@ -197,20 +228,23 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
     rr.SetValues(r.parameters);
     rr.iterations = r.iterations;
     rr.sample_rate_hz = SampleRateHz(run.log);
+    rr.notes = notes;
     out.report = rr;
-    out.text += heading + "\niter k: the residual model found by iteration k; estimate: their composition\n" +
+    out.text += heading + "\n" + notes_text +
+                "iter k: the residual model found by iteration k; estimate: their composition\n" +
                 FormatRunTable(rr, truth);
     return out;
   }
   const JointRun jr = CalibrateJoint(m, &plan, campaign.config, campaign.site, options.joint);
   RunReport rr = MakeJointRunReport(run.name, jr.result);
+  rr.notes.insert(rr.notes.begin(), notes.begin(), notes.end());
   rr.fit = FitOf(jr);
   rr.sample_rate_hz = SampleRateHz(run.log);
   // The cross-check: both closed-form methods where the plan supports them.
   std::string why_seq, why_sca;
   const auto seq = TryClosedForm(ClosedFormMethod::kSequential, m, plan, campaign.site, options.closed_form, &why_seq);
   const auto sca = TryClosedForm(ClosedFormMethod::kScalar, m, plan, campaign.site, options.closed_form, &why_sca);
-  out.text += heading + "\n" + FormatRunTable(rr, truth);
+  out.text += heading + "\n" + notes_text + FormatRunTable(rr, truth);
   out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
   out.text += "\ncross-check (" + std::to_string(options.closed_form.iterations) +
               " closed-form iterations; d = closed-form minus joint):\n" +
@@ -257,11 +291,18 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
   Report& report = result.report;
   report.method = method_name;
   report.campaign = campaign.dir;
+  report.units = campaign.config.Units();  // what the parameters are deviations from
   std::string& text = result.text;
   char buf[512];
-  std::snprintf(buf, sizeof(buf), "campaign %s, method %s, g = %.8f m/s^2, latitude %.4f deg\n",
-                campaign.dir.c_str(), method_name.c_str(), campaign.site.gravity_mps2,
-                campaign.site.latitude_rad / kDegToRad);
+  if (campaign.config.HasLatitude()) {
+    std::snprintf(buf, sizeof(buf), "campaign %s, method %s, g = %.8f m/s^2, latitude %.4f deg\n",
+                  campaign.dir.c_str(), method_name.c_str(), campaign.site.gravity_mps2,
+                  campaign.site.latitude_rad / kDegToRad);
+  } else {
+    std::snprintf(buf, sizeof(buf),
+                  "campaign %s, method %s, g = %.8f m/s^2 (given), latitude not given: Earth rate left out\n",
+                  campaign.dir.c_str(), method_name.c_str(), campaign.site.gravity_mps2);
+  }
   text += buf;
 
   // Every run on its own, in parallel; results are kept in run order and

@@ -11,6 +11,7 @@
 
 #include "problems/joint_problem.h"
 #include "src/data/io/campaign_io.h"
+#include "src/data/measurements.h"
 #include "src/data/segmentation.h"
 #include "src/methods/closed_form.h"
 #include "src/report/report.h"
@@ -31,6 +32,9 @@ struct CampaignCalibrationOptions {
   // Finding the steps of a run without segments.csv, and checking a given
   // segments.csv for motion inside its statics.
   SegmentationOptions segmentation;
+  // Gaps tolerated or bridged inside the steps (with segmentation.knock
+  // kDownweight, the knocks FindKnocks finds are left out of the means).
+  MeasurementOptions measurement;
   std::string run;      // only this run (empty: every run of campaign.yaml)
   bool pooled = false;  // joint, two runs or more: also the pooled refit
   int threads = 2;      // runs calibrated in parallel; results do not depend on it

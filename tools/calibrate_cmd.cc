@@ -50,6 +50,7 @@ CampaignCalibrationOptions CampaignCalibrationOptionsFromFlags(CalibrationMethod
   if (FLAGS_robust_loss < 0.0) throw InputError("--robust_loss must not be negative");
   o.joint.robust_loss_scale = FLAGS_robust_loss;
   o.segmentation = SegmentationOptionsFromFlags();
+  o.measurement = MeasurementOptionsFromFlags();
   o.run = FLAGS_run;
   o.pooled = FLAGS_pooled;
   o.threads = FLAGS_threads;

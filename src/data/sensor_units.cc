@@ -26,33 +26,69 @@ std::string Fixed(double x, int decimals) {
 
 }  // namespace
 
-SiConversion::SiConversion(const CampaignConfig& config, OutputKind kind)
+const std::vector<UnitName>& GyroUnitNames() {
+  static const std::vector<UnitName> names = {
+      {"rad/s", "rad"}, {"deg/s", "deg"}, {"deg/h", nullptr}, {"counts", "counts*s"}};
+  return names;
+}
+
+const std::vector<UnitName>& AccUnitNames() {
+  static const std::vector<UnitName> names = {{"m/s^2", "m/s"}, {"g", "g*s"}, {"counts", "counts*s"}};
+  return names;
+}
+
+SiConversion::SiConversion(const SensorUnits& units, OutputKind kind)
     : increment_(kind == OutputKind::kIncrement),
-      gyro_counts_(config.gyro_unit == "counts"),
-      acc_counts_(config.acc_unit == "counts"),
-      gyro_factor_(UnitFactor(config.gyro_unit)),
-      acc_factor_(UnitFactor(config.acc_unit)),
-      nominal_(config.nominal.value_or(NominalConversion{})) {
+      gyro_counts_(units.gyro_unit == "counts"),
+      acc_counts_(units.acc_unit == "counts"),
+      gyro_factor_(UnitFactor(units.gyro_unit)),
+      acc_factor_(UnitFactor(units.acc_unit)),
+      nominal_(units.nominal.value_or(NominalConversion{})) {
   identity_ = !gyro_counts_ && !acc_counts_ && gyro_factor_ == 1.0 && acc_factor_ == 1.0;
 }
 
-void SiConversion::Apply(double dt_s, std::array<double, 6>* v) const {
+// Both directions in one place, so that each equation is written once:
+// raw = si scale + offset per <-> si = (raw - offset per) / scale, or a factor.
+void SiConversion::Convert(bool to_si, double dt_s, std::array<double, 6>* v) const {
   const double per = increment_ ? dt_s : 1.0;
+  auto convert = [to_si](double x, bool counts, double factor, double offset, double scale) {
+    if (!counts) return to_si ? x * factor : x / factor;
+    return to_si ? (x - offset) / scale : x * scale + offset;
+  };
   for (int j = 0; j < 3; ++j) {
-    (*v)[j] = gyro_counts_ ? ((*v)[j] - nominal_.gyro_offset[j] * per) / nominal_.gyro_scale[j] : (*v)[j] * gyro_factor_;
-    (*v)[3 + j] = acc_counts_ ? ((*v)[3 + j] - nominal_.acc_offset[j] * per) / nominal_.acc_scale[j]
-                              : (*v)[3 + j] * acc_factor_;
+    (*v)[j] = convert((*v)[j], gyro_counts_, gyro_factor_, nominal_.gyro_offset[j] * per, nominal_.gyro_scale[j]);
+    (*v)[3 + j] = convert((*v)[3 + j], acc_counts_, acc_factor_, nominal_.acc_offset[j] * per, nominal_.acc_scale[j]);
   }
 }
 
-void ConvertLogToSi(const CampaignConfig& config, ImuLog* log) {
-  const SiConversion si(config, log->kind);
+namespace {
+
+void ConvertLog(const SensorUnits& units, bool to_si, ImuLog* log) {
+  const SiConversion si(units, log->kind);
   if (si.identity()) return;
   for (size_t i = 0; i < log->size(); ++i) {
     // The first sample has no interval; its dt only matters for increments.
     const double dt = i > 0 ? log->t[i] - log->t[i - 1] : (log->size() > 1 ? log->t[1] - log->t[0] : 0.0);
-    si.Apply(dt, &log->v[i]);
+    to_si ? si.Apply(dt, &log->v[i]) : si.Unapply(dt, &log->v[i]);
   }
+}
+
+}  // namespace
+
+void ConvertLogToSi(const SensorUnits& units, ImuLog* log) { ConvertLog(units, true, log); }
+void ConvertLogFromSi(const SensorUnits& units, ImuLog* log) { ConvertLog(units, false, log); }
+
+AffineConversion AffineOf(const SensorUnits& units) {
+  AffineConversion a;
+  const NominalConversion nominal = units.nominal.value_or(NominalConversion{});
+  const bool gyro_counts = units.gyro_unit == "counts", acc_counts = units.acc_unit == "counts";
+  a.gyro_offset = gyro_counts ? nominal.gyro_offset : std::array<double, 3>{0, 0, 0};
+  a.acc_offset = acc_counts ? nominal.acc_offset : std::array<double, 3>{0, 0, 0};
+  a.gyro_scale = nominal.gyro_scale;
+  a.acc_scale = nominal.acc_scale;
+  if (!gyro_counts) a.gyro_scale.fill(1.0 / UnitFactor(units.gyro_unit));
+  if (!acc_counts) a.acc_scale.fill(1.0 / UnitFactor(units.acc_unit));
+  return a;
 }
 
 void CheckPlausibleUnits(const RunMeasurements& m, const Plan* plan, const Site& site,
