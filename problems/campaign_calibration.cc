@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <glog/logging.h>
+
 #include "problems/joint_calibration.h"
 #include "src/base/enum_names.h"
 #include "src/base/error.h"
@@ -49,7 +51,7 @@ FitStats FitOf(const JointRun& jr) {
   fit.chi_square = 2.0 * jr.result.final_cost;
   fit.degrees_of_freedom = jr.result.degrees_of_freedom;
   fit.residuals = jr.result.residuals;
-  fit.noise = jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise";
+  fit.noise = jr.noise.source;
   fit.arw_rad_sqrt_s = jr.noise.arw_rad_sqrt_s;
   fit.vrw_mps_sqrt_s = jr.noise.vrw_mps_sqrt_s;
   return fit;
@@ -66,13 +68,13 @@ double SampleRateHz(const ImuLog& log) {
 std::string FormatFit(const JointRun& jr, bool robust) {
   const JointResult& r = jr.result;
   const double chi2 = 2.0 * r.final_cost;
-  char buf[640];
+  char buf[1200];
   std::snprintf(buf, sizeof(buf),
                 "fit: chi-square %.1f for %d degrees of freedom (%.2f per dof; 1 expected), noise %s "
                 "(ARW %.4g deg/sqrt(h), VRW %.4g m/s/sqrt(h)); start: %s; %d solver iterations, "
                 "%d re-integration(s) of the turns\n",
                 chi2, r.degrees_of_freedom, chi2 / r.degrees_of_freedom,
-                jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise",
+                jr.noise.source.c_str(),
                 jr.noise.arw_rad_sqrt_s * 60.0 / kDegToRad, jr.noise.vrw_mps_sqrt_s * 60.0, jr.start_method.c_str(),
                 r.solver.iterations, r.solver.relinearizations);
   std::string out = buf;
@@ -278,6 +280,8 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
   const bool joint = options.method == CalibrationMethod::kJoint;
   const std::string method_name = CalibrationMethodName(options.method);
   // No plan.yaml: a handheld session (contract.md), joint method only.
+  CHECK(campaign.config.noise_json.empty() || !campaign.config.noise_source.empty())
+      << "imu.noise_json not resolved: call ResolveNoiseJson after LoadCampaign";
   const bool handheld = !campaign.plan;
   if (handheld && !joint) {
     throw InputError(campaign.dir, 0,

@@ -35,6 +35,7 @@ JointInput PrepareJoint(const RunMeasurements& m, const Plan* plan, const Campai
     }
   }
   run->noise = ResolveNoise(config.noise, m);
+  if (!config.noise_source.empty()) run->noise.source = config.noise_source;
   JointInput in;
   in.measurements = &m;
   in.plan = plan;
@@ -79,6 +80,7 @@ JointRun CalibrateHandheld(const RunMeasurements& m, const CampaignConfig& confi
   JointRun run;
   run.start_method = "nominal, gyro biases of the longest static";
   run.noise = ResolveNoise(config.noise, m);
+  if (!config.noise_source.empty()) run.noise.source = config.noise_source;
   std::vector<double> durations;
   size_t longest = 0;
   for (size_t s = 0; s < m.statics.size(); ++s) {

@@ -102,6 +102,7 @@ NoiseLevels ResolveNoise(const std::optional<NoiseSpec>& given, const RunMeasure
   if (given) {
     n.arw_rad_sqrt_s = given->arw_rad_sqrt_s();
     n.vrw_mps_sqrt_s = given->vrw_mps_sqrt_s();
+    n.source = "campaign.yaml imu.noise";
     return n;
   }
   std::vector<double> arw, vrw;
@@ -114,6 +115,7 @@ NoiseLevels ResolveNoise(const std::optional<NoiseSpec>& given, const RunMeasure
   n.arw_rad_sqrt_s = Median(arw);
   n.vrw_mps_sqrt_s = Median(vrw);
   n.measured = true;
+  n.source = "measured from the statics";
   return n;
 }
 

@@ -37,6 +37,9 @@ struct NoiseLevels {
   double arw_rad_sqrt_s = 0.0;
   double vrw_mps_sqrt_s = 0.0;
   bool measured = false;  // from the statics' scatter, not campaign.yaml
+  // Where the levels come from, for the report: "measured from the
+  // statics", "campaign.yaml imu.noise" or the NOISE.json of imu.noise_json.
+  std::string source;
 };
 
 // campaign.yaml's noise when given, otherwise the median over statics and

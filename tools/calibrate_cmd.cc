@@ -9,6 +9,7 @@
 #include "problems/campaign_calibration.h"
 #include "src/base/error.h"
 #include "src/data/io/file_util.h"
+#include "src/noise/noise_json.h"
 #include "src/report/report.h"
 #include "tools/commands.h"
 
@@ -61,7 +62,10 @@ CampaignCalibration CalibrateCampaignFromFlags(CalibrationMethod method) {
   if (FLAGS_campaign.empty()) throw InputError("--campaign is required (the campaign folder)");
   const CampaignCalibrationOptions options = CampaignCalibrationOptionsFromFlags(method);
   std::fprintf(stderr, "reading %s ...\n", FLAGS_campaign.c_str());
-  const Campaign campaign = LoadCampaignFromFlags();
+  Campaign campaign = LoadCampaignFromFlags();
+  // imu.noise_json: the noise and bias instability of a NOISE.json.
+  const std::string noise_notes = ResolveNoiseJson(campaign.dir, &campaign.config);
+  if (!noise_notes.empty()) std::fprintf(stderr, "%s", noise_notes.c_str());
   return CalibrateCampaign(campaign, options,
                            [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); });
 }

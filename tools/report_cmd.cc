@@ -23,6 +23,7 @@
 #include <gflags/gflags.h>
 
 #include "src/base/error.h"
+#include "src/data/io/campaign_io.h"
 #include "src/data/io/file_util.h"
 #include "src/report/report.h"
 #include "tools/commands.h"
@@ -123,6 +124,12 @@ int RunReportCommand() {
     // calibration): the report compares every estimate with it.
     const std::string truth = JoinPath(FLAGS_campaign, "truth.json");
     if (PathExists(truth)) WriteFileAtomic((tmp / "truth.json").string(), FileContents(truth).view());
+    // The unit's noise characterisation (imu.noise_json, already read by the
+    // calibration): the report draws its Allan deviation.
+    const CampaignConfig config = ReadCampaignYaml(JoinPath(FLAGS_campaign, "campaign.yaml"));
+    if (!config.noise_json.empty()) {
+      WriteFileAtomic((tmp / "noise.json").string(), FileContents(PathFrom(FLAGS_campaign, config.noise_json)).view());
+    }
     if (!FLAGS_study_csv.empty()) {
       CopyCsv(FLAGS_study_csv, "simucal study --csv", "roughness_deg,method,iteration,parameter", tmp / "study.csv");
     }

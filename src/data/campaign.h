@@ -95,6 +95,13 @@ struct CampaignConfig {
   std::optional<double> turn_angle_accuracy_deg;  // 1-sigma of each programmed turn angle, positive
   std::optional<BiasInstabilitySpec> bias_instability;
   std::optional<NoiseSpec> noise;
+  // imu.noise_json: a NOISE.json of simucal noise, as written (relative to
+  // the campaign folder unless absolute); it gives noise and bias_instability once resolved
+  // (ResolveNoiseJson, src/noise/noise_json.h), which then sets
+  // noise_source to say so.
+  std::string noise_json;
+  std::string noise_source;  // empty: campaign.yaml imu.noise (or none)
+  bool bias_instability_from_noise_json = false;
   std::optional<ExpectedMagnitudes> expected;
   std::string gyro_unit = "rad/s";
   std::string acc_unit = "m/s^2";

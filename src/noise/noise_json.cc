@@ -349,8 +349,8 @@ NoiseSummary ReadNoiseJson(const std::string& path) {
   return s;
 }
 
-std::string ApplyNoiseToUnit(const NoiseSummary& s, UnitSpec* unit) {
-  std::string out;
+NoiseFromJson MapNoiseJson(const NoiseSummary& s) {
+  NoiseFromJson out;
   const std::optional<double> arw = TriadValue(s, true, kWhite, false, nullptr);
   const std::optional<double> vrw = TriadValue(s, false, kWhite, false, nullptr);
   if (!arw || !vrw) {
@@ -358,33 +358,70 @@ std::string ApplyNoiseToUnit(const NoiseSummary& s, UnitSpec* unit) {
                      std::string("no resolved white noise of the ") + (arw ? "accelerometers" : "gyros") +
                          ": the unit's noise cannot come from this NOISE.json");
   }
-  unit->noise.arw_deg_sqrt_h = *arw * TermUnit(kWhite, true).per_si;
-  unit->noise.vrw_mps_sqrt_h = *vrw * TermUnit(kWhite, false).per_si;
-  out += "noise from " + s.path + " (largest axis): arw_deg_sqrt_h " + G(unit->noise.arw_deg_sqrt_h) +
-         ", vrw_mps_sqrt_h " + G(unit->noise.vrw_mps_sqrt_h) + "\n";
+  out.noise.arw_deg_sqrt_h = *arw * TermUnit(kWhite, true).per_si;
+  out.noise.vrw_mps_sqrt_h = *vrw * TermUnit(kWhite, false).per_si;
+  out.notes += "noise from " + s.path + " (largest axis): arw_deg_sqrt_h " + G(out.noise.arw_deg_sqrt_h) +
+               ", vrw_mps_sqrt_h " + G(out.noise.vrw_mps_sqrt_h) + "\n";
   double peak_x, peak_adev;
   GaussMarkovPeak(&peak_x, &peak_adev);
   const double per_b = std::sqrt(TermAvar(kBiasInstability, 1.0)) / peak_adev;
   const std::optional<double> bg = TriadValue(s, true, kBiasInstability, false, nullptr);
   const std::optional<double> ba = TriadValue(s, false, kBiasInstability, false, nullptr);
-  unit->bias_instability_gyro_radps = bg ? per_b * *bg : 0.0;
-  unit->bias_instability_acc_mps2 = ba ? per_b * *ba : 0.0;
+  if (!bg && !ba) {
+    out.notes += "no bias instability: NOISE.json resolves none\n";
+    return out;
+  }
+  BiasInstabilitySpec b;
+  b.gyro_deg_h = bg ? per_b * *bg * TermUnit(kBiasInstability, true).per_si : 0.0;
+  b.acc_ug = ba ? per_b * *ba * TermUnit(kBiasInstability, false).per_si : 0.0;
   double floor_tau = 0.0;
   for (int c = 0; c < kNoiseChannels; ++c) {
     if (s.terms[c][kBiasInstability].value) floor_tau = std::max(floor_tau, s.floor_tau_s[c]);
   }
-  if (bg || ba) {
-    if (floor_tau > 0.0) unit->bias_tau_s = floor_tau / peak_x;
-    out += "bias instability from the flicker floor B: Gauss-Markov 1-sigma " + G(per_b, 4) +
-           " B (the Gauss-Markov deviation peaks at " + G(peak_adev, 4) + " sigma, the floor is " +
-           G(std::sqrt(TermAvar(kBiasInstability, 1.0)), 4) + " B): gyro_deg_h " +
-           G(unit->bias_instability_gyro_radps * TermUnit(kBiasInstability, true).per_si) + ", acc_ug " +
-           G(unit->bias_instability_acc_mps2 * TermUnit(kBiasInstability, false).per_si) + ", tau_s " +
-           G(unit->bias_tau_s) + " (the floor's averaging time " + G(floor_tau) + " s / " + G(peak_x, 4) + ")\n";
-  } else {
-    out += "no bias instability: NOISE.json resolves none\n";
-  }
+  if (floor_tau > 0.0) b.tau_s = floor_tau / peak_x;
+  out.notes += "bias instability from the flicker floor B: Gauss-Markov 1-sigma " + G(per_b, 4) +
+               " B (the Gauss-Markov deviation peaks at " + G(peak_adev, 4) + " sigma, the floor is " +
+               G(std::sqrt(TermAvar(kBiasInstability, 1.0)), 4) + " B): gyro_deg_h " + G(b.gyro_deg_h) +
+               ", acc_ug " + G(b.acc_ug) + ", tau_s " + G(b.tau_s) + " (the floor's averaging time " +
+               G(floor_tau) + " s / " + G(peak_x, 4) + ")\n";
+  out.bias_instability = b;
   return out;
+}
+
+std::string ApplyNoiseToUnit(const NoiseSummary& s, UnitSpec* unit) {
+  const NoiseFromJson n = MapNoiseJson(s);
+  unit->noise = n.noise;
+  if (n.bias_instability) {
+    unit->bias_instability_gyro_radps = n.bias_instability->gyro_radps();
+    unit->bias_instability_acc_mps2 = n.bias_instability->acc_mps2();
+    unit->bias_tau_s = n.bias_instability->tau_s;
+  } else {
+    unit->bias_instability_gyro_radps = 0.0;
+    unit->bias_instability_acc_mps2 = 0.0;
+  }
+  return n.notes;
+}
+
+std::string ResolveNoiseJson(const std::string& campaign_dir, CampaignConfig* config) {
+  if (config->noise_json.empty() || !config->noise_source.empty()) return "";
+  const std::string path = PathFrom(campaign_dir, config->noise_json);
+  if (!PathExists(path)) {
+    throw InputError(JoinPath(campaign_dir, "campaign.yaml"), 0,
+                     "imu.noise_json: " + path + " does not exist (write it with simucal noise --out)");
+  }
+  const NoiseFromJson n = MapNoiseJson(ReadNoiseJson(path));
+  config->noise = n.noise;
+  if (n.bias_instability) {
+    if (config->bias_instability) {
+      throw InputError(JoinPath(campaign_dir, "campaign.yaml"), 0,
+                       "imu.bias_instability and imu.noise_json (" + path +
+                           ", which resolves a flicker floor) both give the bias instability: keep one");
+    }
+    config->bias_instability = n.bias_instability;
+    config->bias_instability_from_noise_json = true;
+  }
+  config->noise_source = "NOISE.json " + path + " (campaign.yaml imu.noise_json)";
+  return n.notes;
 }
 
 }  // namespace simucal

@@ -66,4 +66,23 @@ std::optional<double> TriadValue(const NoiseSummary& s, bool gyro, int term, boo
 // Returns a line per choice made, for the user.
 std::string ApplyNoiseToUnit(const NoiseSummary& s, UnitSpec* unit);
 
+// The same mapping in the files' units: the white noise (largest axis of
+// each triad) and, when NOISE.json resolves a flicker floor, the
+// Gauss-Markov bias instability. notes gets a line per choice made.
+struct NoiseFromJson {
+  NoiseSpec noise;
+  std::optional<BiasInstabilitySpec> bias_instability;
+  std::string notes;
+};
+NoiseFromJson MapNoiseJson(const NoiseSummary& s);
+
+// campaign.yaml imu.noise_json resolved (a no-op without it): reads the
+// NOISE.json (relative to campaign_dir) and sets config->noise from it, and
+// config->bias_instability unless NOISE.json resolves no floor (then an
+// imu.bias_instability of campaign.yaml is kept; one given beside a
+// resolved floor is an InputError: two sources of one number).
+// config->noise_source then names the file. Returns the notes of
+// MapNoiseJson. Call it once after LoadCampaign, before calibrating.
+std::string ResolveNoiseJson(const std::string& campaign_dir, CampaignConfig* config);
+
 }  // namespace simucal

@@ -7,6 +7,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -176,6 +177,65 @@ TEST(NoiseCliTest, PlanEvaluateTakesNoiseJson) {
   EXPECT_THAT(r.out, HasSubstr("noise from " + noise.string() + " (largest axis): arw_deg_sqrt_h 0.00"));
   EXPECT_THAT(r.out, HasSubstr("bias instability from the flicker floor B: Gauss-Markov 1-sigma 1.076 B"));
   EXPECT_THAT(r.out, HasSubstr("gyro_bias_x"));
+}
+
+// A campaign of run01 of the bundled dataset whose campaign.yaml has
+// `noise_yaml` in place of its imu.noise block (the rest as bundled).
+fs::path CampaignWithNoise(const std::string& name, const std::string& noise_yaml) {
+  const fs::path d = TempDir(name);
+  fs::create_directories(d / "run01");
+  fs::copy_file(kNav + "/plan.yaml", d / "plan.yaml");
+  fs::copy_file(kNav + "/run01/imu.csv.gz", d / "run01" / "imu.csv.gz");
+  fs::copy_file(kNav + "/run01/segments.csv", d / "run01" / "segments.csv");
+  std::ofstream o(d / "campaign.yaml");
+  o << "site:\n  latitude_deg: 56.84\n  height_m: 270\n  gravity_mps2: 9.815787887767936\n"
+       "imu:\n  output: increment\n  turntable_accuracy_deg: 1.5\n"
+    << noise_yaml << "runs: [run01]\n";
+  return d;
+}
+
+// campaign.yaml imu.noise_json: calibrate whitens with NOISE.json's white
+// noise (largest gyro axis: the same number, only unit conversions between)
+// and says so; report draws its Allan deviation; two sources of the noise,
+// or a missing file, are refused naming campaign.yaml.
+TEST(NoiseCliTest, CalibrateAndReportTakeNoiseJsonFromTheCampaign) {
+  const fs::path noise = TempDir("campaign_noise.json");
+  Result r = RunSimucal("noise --campaign " + StaticCampaign().string() + " --out " + noise.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json nj = nlohmann::json::parse(ReadText(noise));
+  double largest_n = 0.0;
+  for (const char* c : {"gx", "gy", "gz"}) largest_n = std::max(largest_n, nj["channels"][c]["fit"]["white"]["value"].get<double>());
+
+  const fs::path d = CampaignWithNoise("with_noise_json", "  noise_json: " + noise.string() + "\n");
+  const fs::path report = TempDir("noise_json_report.json");
+  r = RunSimucal("calibrate --quiet --campaign " + d.string() + " --out " + report.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("noise from " + noise.string() + " (largest axis)"));
+  EXPECT_THAT(r.out, HasSubstr("bias instability from the flicker floor B"));
+  const nlohmann::json rj = nlohmann::json::parse(ReadText(report));
+  const auto& fit = rj["runs"][0]["fit"];
+  EXPECT_THAT(fit["noise"].get<std::string>(), HasSubstr("NOISE.json " + noise.string()));
+  EXPECT_NEAR(fit["arw_rad_sqrt_s"].get<double>() / largest_n, 1.0, 1e-12);
+
+  const fs::path folder = TempDir("noise_json_report_folder");
+  r = RunSimucal("report --campaign " + d.string() + " --out " + folder.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(fs::exists(folder / "noise.json"));
+  EXPECT_TRUE(fs::exists(folder / "figures" / "allan_deviation.png"));
+  EXPECT_THAT(ReadText(folder / "report.html"), HasSubstr("<h2>Noise</h2>"));
+
+  const fs::path both = CampaignWithNoise(
+      "both_noises", "  noise:\n    arw_deg_sqrt_h: 0.005\n    vrw_mps_sqrt_h: 0.01\n  noise_json: " + noise.string() + "\n");
+  r = RunSimucal("calibrate --quiet --campaign " + both.string() + " --out " + report.string() + ".both");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("campaign.yaml:11: imu.noise_json and imu.noise both give the white noise: keep one"));
+  EXPECT_FALSE(fs::exists(report.string() + ".both"));
+
+  const fs::path missing = CampaignWithNoise("missing_noise", "  noise_json: NOISE.json\n");
+  r = RunSimucal("calibrate --quiet --campaign " + missing.string() + " --out " + report.string() + ".missing");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("imu.noise_json: " + (missing / "NOISE.json").string() + " does not exist"));
+  EXPECT_FALSE(fs::exists(report.string() + ".missing"));
 }
 
 }  // namespace

@@ -51,21 +51,26 @@ def fmt(v):
     return "%.4g" % v
 
 
-def main():
-    if len(sys.argv) != 3:
-        fail("usage: simucal_noise_plot.py NOISE.json OUT.png")
+def read(path):
+    """NOISE.json as a dict; exits 4 naming the file when it is unusable."""
     try:
-        with open(sys.argv[1]) as f:
+        with open(path) as f:
             noise = json.load(f)
-        channels = noise["channels"]
+        noise["channels"]
     except (OSError, ValueError, KeyError) as e:
-        fail("cannot read %s: %s" % (sys.argv[1], e))
+        fail("cannot read %s: %s" % (path, e))
+    return noise
+
+
+def draw(noise, path, out_png):
+    """The figure of NOISE.json (read from path) into out_png (also used by simucal_report.py)."""
+    channels = noise["channels"]
     fig, axes = plt.subplots(2, 3, figsize=(16, 10), dpi=100)
     for k, name in enumerate(CHANNELS):
         ax = axes[k // 3][k % 3]
         ch = channels.get(name)
         if ch is None:
-            fail("%s: no channel %s" % (sys.argv[1], name))
+            fail("%s: no channel %s" % (path, name))
         unit, per = ADEV_UNIT.get(ch.get("unit"), (ch.get("unit", ""), 1.0))
         tau = np.array(ch["tau_s"], dtype=float)
         adev = np.array(ch["adev"], dtype=float) * per
@@ -104,9 +109,16 @@ def main():
         ", band %.1f %%" % (100.0 * conf) if conf else ""))
     fig.tight_layout(rect=(0, 0, 1, 0.96))
     try:
-        fig.savefig(sys.argv[2], format="png")
+        fig.savefig(out_png, format="png", metadata={"Software": None})
     except OSError as e:
-        fail("cannot write %s: %s" % (sys.argv[2], e))
+        fail("cannot write %s: %s" % (out_png, e))
+    plt.close(fig)
+
+
+def main():
+    if len(sys.argv) != 3:
+        fail("usage: simucal_noise_plot.py NOISE.json OUT.png")
+    draw(read(sys.argv[1]), sys.argv[1], sys.argv[2])
 
 
 if __name__ == "__main__":

@@ -11,6 +11,8 @@ what the C++ tool wrote into REPORT_DIR:
   convergence.csv   (closed-form - joint) / joint sigma per iteration
   study.csv         optional, `simucal study --csv`
   consistency.csv   optional, `simucal consistency --csv`
+  noise.json        optional, the NOISE.json of campaign.yaml imu.noise_json
+                    (its Allan deviation figure, by simucal_noise_plot.py)
 
 Writes REPORT_DIR/figures/*.png and REPORT_DIR/report.html, one file with
 the figures embedded (base64) and no external links. Every number in the
@@ -336,6 +338,18 @@ def figure_normalized_errors(folder, units):
     return save(fig, folder, "normalized_errors.png")
 
 
+def figure_noise(folder):
+    path = os.path.join(folder, "noise.json")
+    if not os.path.exists(path):
+        return None
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import simucal_noise_plot  # the figure of `simucal noise --plot`, drawn once
+
+    out = os.path.join(folder, "figures", "allan_deviation.png")
+    simucal_noise_plot.draw(simucal_noise_plot.read(path), path, out)
+    return out
+
+
 # ---------------------------------------------------------------- HTML
 
 
@@ -527,6 +541,12 @@ def main():
     add("Consistency", figure_normalized_errors(folder, units),
         "Histogram of (joint estimate - truth) / joint sigma over simulated campaigns, against the standard "
         "normal density: a wider histogram means optimistic sigmas.")
+
+    add("Noise", figure_noise(folder),
+        "Allan deviation of each channel of the static log that characterised the unit (NOISE.json of "
+        "campaign.yaml imu.noise_json, simucal noise) with its confidence band, each fitted term as a line of "
+        "its slope and the fitted values in the legend. The calibration whitened with its white noise N and "
+        "took the bias instability from its flicker floor (docs/formats.md).")
 
     title = "simucal calibration report"
     parts = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>%s</title><style>%s</style></head><body>"

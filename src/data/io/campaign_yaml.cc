@@ -89,7 +89,7 @@ void ReadImu(const YamlReader& r, const YAML::Node& root, CampaignConfig* c) {
   const YAML::Node imu = r.RequireMap(root, "imu", "imu");
   r.RejectUnknownKeys(imu,
                       {"output", "turntable_accuracy_deg", "turn_angle_accuracy_deg", "noise", "gyro_unit",
-                       "acc_unit", "nominal", "expected", "bias_instability"},
+                       "acc_unit", "nominal", "expected", "bias_instability", "noise_json"},
                       "imu.");
   const YAML::Node output = r.Require(imu, "output", "imu.output");
   const std::string kind = r.String(output, "imu.output");
@@ -117,6 +117,14 @@ void ReadImu(const YamlReader& r, const YAML::Node& root, CampaignConfig* c) {
   }
   if (r.Get(imu, "noise").IsDefined()) {
     c->noise = ReadNoiseSpec(r, r.RequireMap(imu, "noise", "imu.noise"), "imu.noise.");
+  }
+  const YAML::Node noise_json = r.Get(imu, "noise_json");
+  if (noise_json.IsDefined()) {
+    c->noise_json = r.String(noise_json, "imu.noise_json");
+    if (c->noise_json.empty()) r.Fail(noise_json, "imu.noise_json: the path of a NOISE.json (simucal noise --out)");
+    if (c->noise) {
+      r.Fail(noise_json, "imu.noise_json and imu.noise both give the white noise: keep one");
+    }
   }
   const YAML::Node gyro_unit = r.Get(imu, "gyro_unit");
   if (gyro_unit.IsDefined()) {
@@ -293,19 +301,21 @@ void WriteCampaignYaml(const CampaignConfig& c, const std::string& path) {
   if (c.turn_angle_accuracy_deg) {
     number("turn_angle_accuracy_deg", *c.turn_angle_accuracy_deg, "imu.turn_angle_accuracy_deg");
   }
-  if (c.bias_instability) {
+  // What imu.noise_json gave is written as that key, not as numbers.
+  if (c.bias_instability && !c.bias_instability_from_noise_json) {
     out << YAML::Key << "bias_instability" << YAML::Value << YAML::BeginMap;
     number("acc_ug", c.bias_instability->acc_ug, "imu.bias_instability.acc_ug");
     number("gyro_deg_h", c.bias_instability->gyro_deg_h, "imu.bias_instability.gyro_deg_h");
     number("tau_s", c.bias_instability->tau_s, "imu.bias_instability.tau_s");
     out << YAML::EndMap;
   }
-  if (c.noise) {
+  if (c.noise && c.noise_json.empty()) {
     out << YAML::Key << "noise" << YAML::Value << YAML::BeginMap;
     number("arw_deg_sqrt_h", c.noise->arw_deg_sqrt_h, "imu.noise.arw_deg_sqrt_h");
     number("vrw_mps_sqrt_h", c.noise->vrw_mps_sqrt_h, "imu.noise.vrw_mps_sqrt_h");
     out << YAML::EndMap;
   }
+  if (!c.noise_json.empty()) out << YAML::Key << "noise_json" << YAML::Value << c.noise_json;
   out << YAML::Key << "gyro_unit" << YAML::Value << c.gyro_unit;
   out << YAML::Key << "acc_unit" << YAML::Value << c.acc_unit;
   if (c.nominal) {

@@ -128,6 +128,10 @@ std::string JoinPath(const std::string& dir, const std::string& name) {
   return dir + "/" + name;
 }
 
+std::string PathFrom(const std::string& dir, const std::string& path) {
+  return !path.empty() && path[0] == '/' ? path : JoinPath(dir, path);
+}
+
 FileContents::FileContents(const std::string& path) {
   if (EndsWith(path, ".gz")) {
     data_ = ReadGzip(path);

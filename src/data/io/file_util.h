@@ -14,6 +14,9 @@ bool PathExists(const std::string& path);
 bool IsDirectory(const std::string& path);
 // dir + "/" + name, without doubling a trailing slash of dir.
 std::string JoinPath(const std::string& dir, const std::string& name);
+// A path as written in a file of folder dir: absolute as it is, otherwise
+// relative to dir.
+std::string PathFrom(const std::string& dir, const std::string& path);
 
 // The bytes of a whole file, read-only: memory-mapped, or gunzipped into
 // memory when the name ends in ".gz". Throws InputError when the file
