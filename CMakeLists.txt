@@ -205,6 +205,7 @@ endif()
 
 if(SIMUCAL_BUILD_BENCH)
   find_package(benchmark REQUIRED)
-  add_executable(simucal_bench bench/joint_bench.cc)
+  add_executable(simucal_bench bench/joint_bench.cc bench/plan_bench.cc)
   target_link_libraries(simucal_bench PRIVATE simucal_problems simucal_core benchmark::benchmark)
+  target_compile_definitions(simucal_bench PRIVATE SIMUCAL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 endif()

@@ -288,10 +288,12 @@ RunMeasurements ApplyCalibration(const RunMeasurements& raw, const Params& c) {
     s.acc_mps2 = Correct(c.acc, s.acc_mps2);
     s.gyro_radps = Correct(c.gyro, s.gyro_radps);
   }
+  // A^-1 once per triad, not per sample (24 sines and cosines a sample).
+  const IncrementCorrection<double> gyro(c.gyro), acc(c.acc);
   for (TurnMeasurement& t : out.turns) {
     for (size_t k = 0; k < t.dtheta.size(); ++k) {
-      t.dtheta[k] = CorrectIncrement(c.gyro, t.dtheta[k], t.dt_s[k]);
-      t.dv[k] = CorrectIncrement(c.acc, t.dv[k], t.dt_s[k]);
+      t.dtheta[k] = gyro(t.dtheta[k], t.dt_s[k]);
+      t.dv[k] = acc(t.dv[k], t.dt_s[k]);
     }
   }
   return out;

@@ -66,10 +66,20 @@ Vec3<T> Correct(const TriadParams<T>& p, const Vec3<T>& y) {
   return SensorMatrix(p).inverse() * (y - p.bias);
 }
 
-// Inverse of MeasureIncrement: integral(x dt) = A^-1 (dy - b dt).
+// Inverse of MeasureIncrement: integral(x dt) = A^-1 (dy - b dt), with
+// A^-1 formed once for the many samples of a log (IncrementCorrection) or
+// per call (CorrectIncrement); the same numbers either way.
+template <typename T>
+struct IncrementCorrection {
+  explicit IncrementCorrection(const TriadParams<T>& p) : a_inverse(SensorMatrix(p).inverse()), bias(p.bias) {}
+  Vec3<T> operator()(const Vec3<T>& dy, const T& dt) const { return a_inverse * (dy - bias * dt); }
+  Mat3<T> a_inverse;
+  Vec3<T> bias;
+};
+
 template <typename T>
 Vec3<T> CorrectIncrement(const TriadParams<T>& p, const Vec3<T>& dy, const T& dt) {
-  return SensorMatrix(p).inverse() * (dy - p.bias * dt);
+  return IncrementCorrection<T>(p)(dy, dt);
 }
 
 // Reads (k, angles) back from a model matrix A and bias b (method.md 3):
