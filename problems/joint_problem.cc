@@ -541,6 +541,50 @@ Uncertainty Diagnose(const JacobianCovariance& jc, const Columns& columns, size_
   return u;
 }
 
+// JointResult::response of run `run`: for every static and turn of that
+// run, C J_k^T J_k[:, bias] with J_k the rows of its residual block.
+Eigen::MatrixXd ResponseToSummaries(const BuiltProblem& built, const Columns& columns, const JacobianCovariance& jc,
+                                    size_t run, const RunMeasurements& m) {
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = columns.blocks;
+  std::vector<int> first_column;  // of the summary's three columns in the response
+  std::vector<int> bias_column;   // of the bias block it adds to
+  int statics = 0, turns = 0;
+  const int n_statics = static_cast<int>(m.statics.size());
+  for (const ResidualRecord& r : built.records) {
+    if (r.run != run) continue;
+    if (r.type == Measurement::kStaticAcc) {
+      first_column.push_back(6 * statics);
+      bias_column.push_back(columns.Of(run, 0));
+    } else if (r.type == Measurement::kStaticGyro) {
+      first_column.push_back(6 * statics++ + 3);
+      bias_column.push_back(columns.Of(run, kAccBlockSize));
+    } else if (r.type == Measurement::kTurn) {
+      first_column.push_back(6 * n_statics + 3 * turns++);
+      bias_column.push_back(columns.Of(run, kAccBlockSize));
+    } else {
+      continue;
+    }
+    eo.residual_blocks.push_back(r.id);
+  }
+  CHECK_EQ(statics, n_statics);
+  CHECK_EQ(turns, static_cast<int>(m.turns.size()));
+  ceres::CRSMatrix crs;
+  built.problem->Evaluate(eo, nullptr, nullptr, nullptr, &crs);
+  Eigen::MatrixXd j = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+  for (int r = 0; r < crs.num_rows; ++r) {
+    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) j(r, crs.cols[k]) = crs.values[k];
+  }
+  Eigen::MatrixXd params_cov(kNumParams, jc.covariance.cols());  // the 21 rows of C
+  for (int i = 0; i < kNumParams; ++i) params_cov.row(i) = jc.covariance.row(columns.Of(run, i));
+  Eigen::MatrixXd out = Eigen::MatrixXd::Zero(kNumParams, 6 * n_statics + 3 * turns);
+  for (size_t k = 0; k < first_column.size(); ++k) {
+    const auto rows = j.middleRows<3>(3 * static_cast<int>(k));
+    out.middleCols<3>(first_column[k]) = params_cov * (rows.transpose() * rows.middleCols<3>(bias_column[k]));
+  }
+  return out;
+}
+
 }  // namespace
 
 std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOptions& opt) {
@@ -562,6 +606,9 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
     res.params.gyro = b.Gyro();
     const Uncertainty u = opt.covariance ? Diagnose(jc, columns, r, pin.runs[r].expected) : NoUncertainty();
     res.covariance = u.covariance;
+    if (opt.covariance && opt.response) {
+      res.response = ResponseToSummaries(solution.built, columns, jc, r, *pin.runs[r].measurements);
+    }
     res.sigma = u.sigma;
     res.observable = u.observable;
     res.reason = u.reason;

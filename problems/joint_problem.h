@@ -59,6 +59,9 @@ struct JointOptions {
   // no reason), for callers that need just the solution, e.g. the linear
   // response of plan evaluate; the covariance is half of a solve's time.
   bool covariance = true;
+  // With the covariance, also JointResult::response (plan evaluate's
+  // sandwich for the bias instability, problems/plan_evaluate.cc).
+  bool response = false;
   // Floors of the whitening sigmas, so that noise-free data still solve:
   // static means (m/s^2, rad/s), turns and priors (rad).
   double floor_acc_mps2 = 1e-9;
@@ -119,6 +122,13 @@ struct JointResult {
   Eigen::Matrix<double, kNumParams, kNumParams> covariance;
   std::vector<Mat3<double>> attitudes;      // one per static
   std::vector<Vec3<double>> attitude_sigma_rad;  // when requested (tangent space, n)
+  // With JointOptions::response: the first-order change of the 21
+  // parameters per unit change of a measurement summary, C J^T dr/dm (C the
+  // covariance of every free parameter, J the whitened Jacobian): columns
+  // per static its accelerometer mean x y z and gyro mean x y z, then per
+  // turn a constant rate x y z added to its gyro samples (its mean bias). A
+  // summary enters its residual as the bias it adds to, dr/dm = -dr/db.
+  Eigen::MatrixXd response;
   double final_cost = 0.0;                  // Ceres cost at the solution: half the chi-square
   int residuals = 0;
   int degrees_of_freedom = 0;

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <limits>
 
+#include <glog/logging.h>
 #include <nlohmann/json.hpp>
 
 #include "problems/joint_problem.h"
@@ -42,7 +43,8 @@ SimulatedCampaign NoiseFreeCampaign(const BenchSettings& bench, const UnitSpec& 
 // The joint solution of measurements m of the noise-free campaign c, from
 // its truth; at the unperturbed measurements its covariance is the CRB.
 JointResult JointAtTruth(const SimulatedCampaign& c, const RunMeasurements& m, const Site& site,
-                         const UnitSpec& unit, const BenchSettings& bench, bool covariance = true) {
+                         const UnitSpec& unit, const BenchSettings& bench, bool covariance = true,
+                         bool response = false) {
   const SimulatedRun& run = c.runs[0];
   JointInput in;
   in.measurements = &m;
@@ -56,6 +58,7 @@ JointResult JointAtTruth(const SimulatedCampaign& c, const RunMeasurements& m, c
   for (const StaticMeasurement& s : m.statics) in.initial_attitudes.push_back(run.truth.attitudes.at(s.id));
   JointOptions options;
   options.covariance = covariance;
+  options.response = response;
   return SolveJoint(in, options);
 }
 
@@ -99,57 +102,39 @@ Eigen::MatrixXd BiasSummaryCovariance(const std::vector<BiasSummary>& in, const 
 // The bias instability's part of the joint error variance. The joint
 // problem weights with white noise only, so under a Gauss-Markov bias its
 // error is H d: H = d(estimate) / d(measurement summaries), the linear
-// response of SolveJoint itself at the truth of the noise-free campaign
-// (one-sided differences: a static mean's accelerometer or gyro component,
+// response of the joint solution at the truth of the noise-free campaign
+// (JointResult::response: a static mean's accelerometer or gyro component,
 // or a constant gyro rate over a turn's samples, which is its mean bias to
 // first order), and d the summaries' bias errors: the bias mean over each
 // static or turn minus its mean over the run, which the truth holds. d's
 // covariance follows from the process (GaussMarkovMeanCovariance); axes
 // and sensors are independent. Returns diag(H cov(d) H^T).
 std::array<double, kNumParams> JointInstabilityVariance(const SimulatedCampaign& c, const RunMeasurements& m0,
-                                                        const JointResult& base, const Site& site,
-                                                        const UnitSpec& unit, const BenchSettings& bench,
-                                                        int threads) {
+                                                        const JointResult& base, const UnitSpec& unit) {
   const double sigma[2] = {unit.bias_instability_acc_mps2, unit.bias_instability_gyro_radps};
-  struct Summary {
-    BiasSummary bias;
-    int static_index, turn_index;
-  };
-  std::vector<Summary> inputs;
+  const int n_statics = static_cast<int>(m0.statics.size());
+  CHECK_EQ(base.response.cols(), 6 * n_statics + 3 * static_cast<int>(m0.turns.size()));
+  std::vector<BiasSummary> summaries;
+  std::vector<int> columns;  // of the response
   for (int sensor = 0; sensor < 2; ++sensor) {
     if (sigma[sensor] <= 0.0) continue;
     for (int axis = 0; axis < 3; ++axis) {
-      for (size_t s = 0; s < m0.statics.size(); ++s) {
-        inputs.push_back({{sensor, axis, m0.statics[s].t_start, m0.statics[s].t_end}, static_cast<int>(s), -1});
+      for (int s = 0; s < n_statics; ++s) {
+        summaries.push_back({sensor, axis, m0.statics[s].t_start, m0.statics[s].t_end});
+        columns.push_back(6 * s + 3 * sensor + axis);
       }
       // The joint problem uses only the gyros of a turn.
       for (size_t t = 0; sensor == 1 && t < m0.turns.size(); ++t) {
         const Segment* seg = c.runs[0].segments.Find(m0.turns[t].id);
         if (seg == nullptr) throw InputError("plan evaluate: no segment for turn '" + m0.turns[t].id + "'");
-        inputs.push_back({{sensor, axis, seg->t_start, seg->t_end}, -1, static_cast<int>(t)});
+        summaries.push_back({sensor, axis, seg->t_start, seg->t_end});
+        columns.push_back(6 * n_statics + 3 * static_cast<int>(t) + axis);
       }
     }
   }
-  const int n = static_cast<int>(inputs.size());
-  Eigen::MatrixXd h(kNumParams, n);
-  ParallelFor(n, threads, [&](int col) {
-    const Summary& in = inputs[col];
-    const int sensor = in.bias.sensor, axis = in.bias.axis;
-    const double step = sigma[sensor];  // the process's own scale: deep in the linear regime
-    RunMeasurements m = m0;
-    if (in.static_index >= 0) {
-      StaticMeasurement& s = m.statics[in.static_index];
-      (sensor == 0 ? s.acc_mps2 : s.gyro_radps)[axis] += step;
-    } else {
-      TurnMeasurement& t = m.turns[in.turn_index];
-      for (size_t j = 0; j < t.dtheta.size(); ++j) t.dtheta[j][axis] += step * t.dt_s[j];
-    }
-    const JointResult r = JointAtTruth(c, m, site, unit, bench, /*covariance=*/false);
-    for (int i = 0; i < kNumParams; ++i) h(i, col) = (ParamValue(r.params, i) - ParamValue(base.params, i)) / step;
-  });
+  Eigen::MatrixXd h(kNumParams, columns.size());
+  for (size_t k = 0; k < columns.size(); ++k) h.col(k) = base.response.col(columns[k]);
   const ImuLog& log = c.runs[0].log;
-  std::vector<BiasSummary> summaries;
-  for (const Summary& in : inputs) summaries.push_back(in.bias);
   const Eigen::MatrixXd cov = BiasSummaryCovariance(summaries, unit, log.t.front(), log.t.back());
   const Eigen::MatrixXd hch = h * cov * h.transpose();
   std::array<double, kNumParams> out;
@@ -214,11 +199,10 @@ MethodPrediction PredictJoint(const BenchSettings& bench, const UnitSpec& unit, 
   const Site site = unit.MakeSite();
   const SimulatedCampaign c = NoiseFreeCampaign(bench, unit, options, bench.static_s, site.gravity_mps2);
   const RunMeasurements m = MeasurementsOf(c);
-  const JointResult white = JointAtTruth(c, m, site, unit, bench);
+  const bool instability = unit.bias_instability_acc_mps2 > 0.0 || unit.bias_instability_gyro_radps > 0.0;
+  const JointResult white = JointAtTruth(c, m, site, unit, bench, /*covariance=*/true, /*response=*/instability);
   std::array<double, kNumParams> instability2{};
-  if (unit.bias_instability_acc_mps2 > 0.0 || unit.bias_instability_gyro_radps > 0.0) {
-    instability2 = JointInstabilityVariance(c, m, white, site, unit, bench, options.threads);
-  }
+  if (instability) instability2 = JointInstabilityVariance(c, m, white, unit);
   Params gravity_shift;
   if (unit.gravity_sigma_mps2 > 0.0) {
     const SimulatedCampaign shifted =
@@ -262,9 +246,12 @@ ClosedFormModel BuildClosedFormModel(ClosedFormMethod method, const BenchSetting
   model.pieces = pieces;
   model.turn_inputs = static_cast<int>(m0.turns.size()) * pieces * 3;
   const int columns = 6 * model.statics + model.turn_inputs;
-  // Steps of the central differences: small against the inputs, far above
-  // rounding (the closed-form solution is smooth in them).
-  const double h_acc = 1e-5, h_gyro = 1e-9, h_turn = 1e-6;
+  // One-sided differences from the unperturbed solution (half the solves of
+  // central ones), with steps small against the inputs' scales (g, Earth
+  // rate, a turn piece's angle) and far above rounding: against central
+  // differences with steps 1e-5, 1e-9, 1e-6 the nav unit's noise and
+  // instability parts moved by at most 6e-7 relative.
+  const double h_acc = 2e-6, h_gyro = 1e-9, h_turn = 1e-6;
   auto perturb = [&](int col, double sign, RunMeasurements* m) -> double {
     if (col < 6 * model.statics) {
       StaticMeasurement& s = m->statics[col / 6];
@@ -285,14 +272,14 @@ ClosedFormModel BuildClosedFormModel(ClosedFormMethod method, const BenchSetting
     return h_turn;
   };
   for (int k = 0; k < 2; ++k) model.jacobian[k] = Eigen::MatrixXd::Zero(kNumParams, columns);
+  const std::vector<Params> base = solve(m0);
   ParallelFor(columns, options.threads, [&](int col) {
-    RunMeasurements plus = m0, minus = m0;
+    RunMeasurements plus = m0;
     const double h = perturb(col, 1.0, &plus);
-    perturb(col, -1.0, &minus);
-    const std::vector<Params> a = solve(plus), b = solve(minus);
+    const std::vector<Params> a = solve(plus);
     for (int k = 0; k < 2; ++k) {
       for (int i = 0; i < kNumParams; ++i) {
-        model.jacobian[k](i, col) = (ParamValue(a[k], i) - ParamValue(b[k], i)) / (2.0 * h);
+        model.jacobian[k](i, col) = (ParamValue(a[k], i) - ParamValue(base[k], i)) / h;
       }
     }
   });

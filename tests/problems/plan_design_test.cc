@@ -12,10 +12,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "problems/joint_problem.h"
 #include "problems/joint_study.h"
 #include "problems/plan_evaluate.h"
 #include "problems/plan_require.h"
 #include "src/base/error.h"
+#include "src/data/measurements.h"
 #include "src/plan/plan_make.h"
 #include "src/sim/simulator.h"
 #include "src/data/unit_spec.h"
@@ -163,6 +165,69 @@ TEST(PlanEvaluate, JointInstabilityLimitsConstantBiasAndWhiteNoise) {
     if (name.rfind("acc_scale", 0) == 0) {
       EXPECT_NEAR(p.instability / p.noise, 1.0, 0.01) << name;
     }
+  }
+}
+
+// JointResult::response, the sandwich's H, is the first-order change of the
+// solution: against re-solving with one summary moved by a step (a static's
+// accelerometer and gyro mean, a constant rate over a turn), the largest
+// difference within 1e-3 of the column's largest entry. It is the
+// Gauss-Newton response, without the curvature of the residuals left at
+// the solution (the attitude priors: the realised set-ups are a prior
+// sigma from the programmed ones): 2e-7, 3e-5 and 3e-4 of it here, the same
+// with steps ten times smaller (not the solves' convergence).
+TEST(PlanEvaluate, JointResponseIsTheChangeOfTheSolution) {
+  const UnitSpec unit = NavUnit();
+  SimulatorOptions so;
+  so.rate_hz = 10.0;
+  so.static_s = 20.0;
+  so.turn_s = 10.0;
+  so.noise = NoiseSpec{};
+  const SimulatedCampaign c = Simulate(so);
+  const SimulatedRun& run = c.runs[0];
+  const RunMeasurements m0 = ExtractMeasurements(run.log, run.segments, c.plan, "test");
+  auto solve = [&](const RunMeasurements& m, bool response) {
+    JointInput in;
+    in.measurements = &m;
+    in.plan = &c.plan;
+    in.site = c.site;
+    in.noise.arw_rad_sqrt_s = unit.noise.arw_rad_sqrt_s();
+    in.noise.vrw_mps_sqrt_s = unit.noise.vrw_mps_sqrt_s();
+    in.turntable_accuracy_deg = so.roughness_deg;
+    in.initial = run.truth.params;
+    for (const StaticMeasurement& s : m.statics) in.initial_attitudes.push_back(run.truth.attitudes.at(s.id));
+    JointOptions o;
+    o.covariance = response;
+    o.response = response;
+    return SolveJoint(in, o);
+  };
+  const JointResult base = solve(m0, true);
+  const int n_statics = static_cast<int>(m0.statics.size());
+  ASSERT_EQ(base.response.cols(), 6 * n_statics + 3 * static_cast<int>(m0.turns.size()));
+  struct Column {
+    int static_index, turn_index, component;  // component: 0-2 acc, 3-5 gyro (statics); 0-2 gyro (turns)
+    double step;
+  };
+  for (const Column& col : {Column{3, -1, 1, 1e-5}, Column{5, -1, 3, 1e-7}, Column{-1, 2, 2, 1e-7}}) {
+    RunMeasurements m = m0;
+    int column;
+    if (col.static_index >= 0) {
+      StaticMeasurement& s = m.statics[col.static_index];
+      (col.component < 3 ? s.acc_mps2 : s.gyro_radps)[col.component % 3] += col.step;
+      column = 6 * col.static_index + col.component;
+    } else {
+      TurnMeasurement& t = m.turns[col.turn_index];
+      for (size_t j = 0; j < t.dtheta.size(); ++j) t.dtheta[j][col.component] += col.step * t.dt_s[j];
+      column = 6 * n_statics + 3 * col.turn_index + col.component;
+    }
+    const JointResult moved = solve(m, false);
+    const Eigen::VectorXd predicted = base.response.col(column);
+    double worst = 0.0;
+    for (int i = 0; i < kNumParams; ++i) {
+      const double solved = (ParamValue(moved.params, i) - ParamValue(base.params, i)) / col.step;
+      worst = std::max(worst, std::abs(solved - predicted[i]));
+    }
+    EXPECT_LT(worst, 1e-3 * predicted.cwiseAbs().maxCoeff()) << "column " << column;
   }
 }
 
