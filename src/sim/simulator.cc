@@ -221,11 +221,19 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
         {st.id, SampleTime(ranges[i].first, o.rate_hz), SampleTime(ranges[i].second, o.rate_hz), 0});
     if (st.is_static()) out.truth.attitudes[st.id] = tr.attitude[i];
   }
+  out.t_first_s = SampleTime(0, o.rate_hz);
+  out.t_last_s = SampleTime(n_samples - 1, o.rate_hz);
+  if (o.truth_only) {
+    out.truth.params = truth;
+    return out;
+  }
 
   NormalStream noise_rng(MixSeed(o.seed, run, kNoise));
   NormalStream walk_rng(MixSeed(o.seed, run, kBiasWalk));
   const double arw = noise.arw_rad_sqrt_s();
   const double vrw = noise.vrw_mps_sqrt_s();
+  // Noise-free: no draws (adding zeros), a fifth of a noise-free campaign's time.
+  const bool noisy = arw > 0.0 || vrw > 0.0;
   const bool walk = o.bias_instability_acc_mps2 > 0.0 || o.bias_instability_gyro_radps > 0.0;
   Vec3<double> walk_acc = Vec3<double>::Zero(), walk_gyro = Vec3<double>::Zero();
   Vec3<double> walk_acc_sum = Vec3<double>::Zero(), walk_gyro_sum = Vec3<double>::Zero();
@@ -273,10 +281,12 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
       }
     }
     if (k > 0) total_dt += dt;
-    const Vec3<double> meas_gyro = a_gyro * dtheta + (truth.gyro.bias + walk_gyro) * dt +
-                                   NormalVec3(noise_rng, arw * std::sqrt(dt));
-    const Vec3<double> meas_acc = a_acc * dv + (truth.acc.bias + walk_acc) * dt +
-                                  NormalVec3(noise_rng, vrw * std::sqrt(dt));
+    Vec3<double> meas_gyro = a_gyro * dtheta + (truth.gyro.bias + walk_gyro) * dt;
+    Vec3<double> meas_acc = a_acc * dv + (truth.acc.bias + walk_acc) * dt;
+    if (noisy) {
+      meas_gyro += NormalVec3(noise_rng, arw * std::sqrt(dt));
+      meas_acc += NormalVec3(noise_rng, vrw * std::sqrt(dt));
+    }
     const double div = o.output == OutputKind::kRate ? dt : 1.0;
     log.t[k] = tb;
     for (int j = 0; j < 3; ++j) {
@@ -320,6 +330,8 @@ void ValidateSimulatorOptions(const SimulatorOptions& o) {
             "noise levels must not be negative");
   }
   require(!o.plan.steps.empty(), "the plan has no steps");
+  require(!o.truth_only || (o.bias_instability_acc_mps2 == 0.0 && o.bias_instability_gyro_radps == 0.0),
+          "the truth without samples cannot hold the bias instability's in-run mean");
 }
 
 SimulatedCampaign Simulate(const SimulatorOptions& o) {

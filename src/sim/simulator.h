@@ -59,6 +59,12 @@ struct SimulatorOptions {
   Plan plan = DefaultPlan();
   // The unit's systematic parameters; drawn from the magnitudes when absent.
   std::optional<Params> systematic;
+  // The truth, the realised table and the segments only: no samples, the
+  // log stays empty (the same draws as with samples, which come from
+  // streams of their own). For what needs no samples: the analytic
+  // relations, a campaign's timeline. Not with bias instability, whose
+  // in-run mean is part of the truth.
+  bool truth_only = false;
 };
 
 struct SimulatedRun {
@@ -66,6 +72,7 @@ struct SimulatedRun {
   RunTruth truth;  // parameters (in-run means) and realised static attitudes
   ImuLog log;
   Segments segments;
+  double t_first_s = 0.0, t_last_s = 0.0;  // the log's first and last time stamps (also with truth_only)
 };
 
 struct SimulatedCampaign {

@@ -182,6 +182,32 @@ TEST(SimulatorTest, ZeroSpreadGivesIdenticalRunsAndZeroRoughnessTheProgrammedAtt
   EXPECT_EQ(d.runs[0].truth.params.acc.scale[0], d.runs[1].truth.params.acc.scale[0]);
 }
 
+TEST(SimulatorTest, TruthOnlyDrawsTheSameTruthTableAndTimelineWithoutSamples) {
+  SimulatorOptions o = ShortOptions();
+  o.runs = 2;
+  const SimulatedCampaign full = Simulate(o);
+  o.truth_only = true;
+  const SimulatedCampaign bare = Simulate(o);
+  ASSERT_EQ(bare.runs.size(), 2u);
+  for (size_t r = 0; r < 2; ++r) {
+    const SimulatedRun& a = full.runs[r];
+    const SimulatedRun& b = bare.runs[r];
+    EXPECT_EQ(b.log.size(), 0u);
+    for (int i = 0; i < kNumParams; ++i) EXPECT_EQ(ParamValue(b.truth.params, i), ParamValue(a.truth.params, i));
+    for (const auto& [id, l] : a.truth.attitudes) EXPECT_EQ(b.truth.attitudes.at(id), l) << id;
+    ASSERT_EQ(b.segments.rows.size(), a.segments.rows.size());
+    for (size_t k = 0; k < a.segments.rows.size(); ++k) {
+      EXPECT_EQ(b.segments.rows[k].t_start, a.segments.rows[k].t_start);
+      EXPECT_EQ(b.segments.rows[k].t_end, a.segments.rows[k].t_end);
+    }
+    EXPECT_EQ(b.t_first_s, a.log.t.front());
+    EXPECT_EQ(b.t_last_s, a.log.t.back());
+  }
+  // The in-run mean of a bias walk needs the samples.
+  o.bias_instability_gyro_radps = 1e-8;
+  EXPECT_THROW(Simulate(o), InputError);
+}
+
 TEST(SimulatorTest, RateAndIncrementOutputOfTheSameSeedAgree) {
   SimulatorOptions o = ShortOptions();
   o.output = OutputKind::kIncrement;
