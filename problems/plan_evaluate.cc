@@ -229,7 +229,10 @@ ClosedFormModel BuildClosedFormModel(ClosedFormMethod method, const BenchSetting
                                      const EvaluateOptions& options) {
   const Site site = unit.MakeSite();
   // Noise-free data: the static means do not depend on the static length.
-  const SimulatedCampaign c = NoiseFreeCampaign(bench, unit, options, 1.0, site.gravity_mps2);
+  // At least four samples a turn piece.
+  EvaluateOptions model_options = options;
+  model_options.model_rate_hz = std::max(options.cf_model_rate_hz, 4.0 * options.turn_pieces / bench.turn_s);
+  const SimulatedCampaign c = NoiseFreeCampaign(bench, unit, model_options, 1.0, site.gravity_mps2);
   const SimulatedRun& run = c.runs[0];
   const RunMeasurements m0 = ExtractMeasurements(run.log, run.segments, c.plan, "simulated");
   ClosedFormOptions co;
@@ -285,7 +288,7 @@ ClosedFormModel BuildClosedFormModel(ClosedFormMethod method, const BenchSetting
   });
   if (unit.gravity_sigma_mps2 > 0.0) {
     const SimulatedCampaign shifted =
-        NoiseFreeCampaign(bench, unit, options, 1.0, site.gravity_mps2 + unit.gravity_sigma_mps2);
+        NoiseFreeCampaign(bench, unit, model_options, 1.0, site.gravity_mps2 + unit.gravity_sigma_mps2);
     const RunMeasurements ms = ExtractMeasurements(shifted.runs[0].log, shifted.runs[0].segments, c.plan, "simulated");
     const std::vector<Params> a = solve(ms), b = solve(m0);
     for (int k = 0; k < 2; ++k) {
@@ -295,13 +298,24 @@ ClosedFormModel BuildClosedFormModel(ClosedFormMethod method, const BenchSetting
   return model;
 }
 
+int SimulatedTrials(const EvaluateOptions& options) {
+  if (options.cf_simulated_trials > 0) return std::min(options.cf_simulated_trials, options.cf_trials);
+  return std::max(options.cf_trials / 10, std::min(options.cf_trials, 10));
+}
+
 std::vector<RoughnessPart> ClosedFormRoughness(const BenchSettings& bench, const UnitSpec& unit,
                                                const std::vector<double>& roughness_deg,
                                                const EvaluateOptions& options) {
   AccuracyStudyOptions so;
   so.roughness_deg = roughness_deg;
-  so.methods = {StudyMethodByName("sequential"), StudyMethodByName("scalar")};
+  std::vector<int> slot;  // RoughnessPart's index of each study method
+  for (ClosedFormMethod m : options.closed_form) {
+    so.methods.push_back(StudyMethodByName(ClosedFormMethodName(m)));
+    slot.push_back(m == ClosedFormMethod::kSequential ? 0 : 1);
+  }
+  if (so.methods.empty()) throw InputError("plan evaluate: no closed-form method for the roughness part");
   so.trials = options.cf_trials;
+  so.simulated_trials = SimulatedTrials(options);
   so.seed = options.seed;
   so.threads = options.threads;
   so.plan = bench.plan;
@@ -314,18 +328,19 @@ std::vector<RoughnessPart> ClosedFormRoughness(const BenchSettings& bench, const
   for (const StudyRoughness& row : study.rows) {
     RoughnessPart part;
     part.roughness_deg = row.roughness_deg;
-    for (int j = 0; j < 2; ++j) {
-      const StudyMethodSums& s = row.methods[j];
+    for (size_t m = 0; m < slot.size(); ++m) {
+      const int j = slot[m];
+      const StudyMethodSums& s = row.methods[m];
       for (int k = 0; k < 2; ++k) {
         for (int i = 0; i < kNumParams; ++i) {
           // A bound on |error| is not its RMS (the scalar method's first
           // iteration: on the nav unit at 1.5 deg its bound on acc_bias_x
           // is 1.4 ug, the simulated error 0.025 ug): there, as where no
-          // relation exists, the simulated noise-free error of the same
-          // campaigns.
+          // relation exists, the simulated noise-free error of the first
+          // SimulatedTrials campaigns.
           const bool analytic = s.relation[k][i] == Relation::kFirstOrder;
-          const double sum = analytic ? s.predicted2[k][i] : s.simulated2[k][i];
-          part.rms[j][k][i] = std::sqrt(sum / so.trials);
+          part.rms[j][k][i] = analytic ? std::sqrt(s.predicted2[k][i] / so.trials)
+                                       : std::sqrt(s.simulated2[k][i] / std::max(1, s.simulated));
           part.source[j][k][i] = analytic ? "analytic" : "simulated";
         }
       }
@@ -414,7 +429,8 @@ PlanEvaluation EvaluatePlan(const BenchSettings& bench, const UnitSpec& unit, co
     ev.methods.push_back(PredictJoint(bench, unit, options));
   }
   if (!options.closed_form.empty()) {
-    say("closed form: roughness part by the analytic relations (" + std::to_string(options.cf_trials) + " campaigns)");
+    say("closed form: roughness part by the analytic relations on " + std::to_string(options.cf_trials) +
+        " table draws, simulated on " + std::to_string(SimulatedTrials(options)) + " where they are not first order");
     const RoughnessPart rough = ClosedFormRoughness(bench, unit, {bench.roughness_deg}, options)[0];
     for (ClosedFormMethod method : options.closed_form) {
       say(std::string("closed form: noise propagation through the ") + ClosedFormMethodName(method) + " method");

@@ -55,10 +55,19 @@ struct BenchSettings {
 };
 
 struct EvaluateOptions {
-  int cf_trials = 200;      // noise-free campaigns for the closed-form roughness part (1/sqrt(2N) sampling error)
+  // Table draws for the closed-form roughness part (1/sqrt(2N) sampling
+  // error): every draw evaluates the analytic relations on the truth and
+  // table alone (no samples); only the first cf_simulated_trials simulate
+  // a campaign and run the methods, for the parts no first-order relation
+  // gives (the scalar method's). 0: a tenth of cf_trials, at least 10.
+  int cf_trials = 200;
+  int cf_simulated_trials = 0;
   int threads = 2;
   uint64_t seed = 1;
-  double model_rate_hz = 20.0;  // sample rate of the noise-free campaigns (results do not depend on it)
+  double model_rate_hz = 20.0;  // sample rate of the joint's noise-free campaign (results do not depend on it)
+  // Of the closed-form noise model's campaign: its Jacobian at 5 Hz is
+  // that at 20 Hz within 1.6e-4 relative (nav unit), at a quarter of the cost.
+  double cf_model_rate_hz = 5.0;
   int turn_pieces = 6;      // pieces of a turn for the noise propagation
   bool joint = true;
   // The closed-form methods to predict (empty: none).
@@ -120,8 +129,14 @@ struct ClosedFormModel {
 ClosedFormModel BuildClosedFormModel(ClosedFormMethod method, const BenchSettings& bench, const UnitSpec& unit,
                                      const EvaluateOptions& options);
 
+// The table draws of the closed-form roughness part that simulate samples.
+int SimulatedTrials(const EvaluateOptions& options);
+
 // Per method (sequential, scalar) per iteration (0, 1) per parameter: the
-// RMS roughness error and its source, at each roughness of `roughness_deg`.
+// RMS roughness error and its source, at each roughness of `roughness_deg`,
+// for the methods of options.closed_form (the others stay zero): the RMS
+// of the analytic relation over cf_trials draws where it is first order,
+// else of the simulated error over SimulatedTrials draws.
 struct RoughnessPart {
   double roughness_deg = 0.0;
   std::array<std::array<std::array<double, kNumParams>, 2>, 2> rms{};

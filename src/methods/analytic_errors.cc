@@ -384,8 +384,12 @@ TurnKernel IntegrateTurn(const Step& step, const Mat3<double>& l0, const Mat3<do
   return k;
 }
 
+// kernels: the turns' kernels, which depend on the scene alone; filled on
+// the first call and reused by the next iterations (two thirds of a
+// sequential prediction's time was these integrals).
 void PredictStage4(const Params& model, const Triad& acc_est, const Vec3<double>& gyro_bias_est,
-                   const RunMeasurements& m, const AnalyticScene& s, Triad* est) {
+                   const RunMeasurements& m, const AnalyticScene& s, std::vector<TurnKernel>* kernels,
+                   Triad* est) {
   const double g = s.site.gravity_mps2;
   const Vec3<double> omega_n = s.site.EarthRate();
   const Vec3<double> bias_residual = model.gyro.bias - gyro_bias_est;
@@ -394,13 +398,15 @@ void PredictStage4(const Params& model, const Triad& acc_est, const Vec3<double>
   const int n = static_cast<int>(rotations.size());
   Eigen::MatrixXd h(2 * n, 9);
   Eigen::VectorXd z(2 * n);
+  const bool cached = !kernels->empty();
   for (int t = 0; t < n; ++t) {
     const int step = rotations[t];
     const StaticMeasurement& before = m.statics[m.StaticOfStep(step - 1)];
     const StaticMeasurement& after = m.statics[m.StaticOfStep(step + 1)];
     const Mat3<double>& l0 = s.attitude[before.step];
     const Mat3<double>& l1 = s.attitude[after.step];
-    const TurnKernel k = IntegrateTurn(s.plan.steps[step], l0, l1, s);
+    if (!cached) kernels->push_back(IntegrateTurn(s.plan.steps[step], l0, l1, s));
+    const TurnKernel& k = (*kernels)[t];
     const Leveling lev = LevelingError(l0, CorrectedAccError(acc_est, before, l0, s.site), g);
     const Vec3<double> domega = before.gyro_radps - gyro_bias_est - l0.transpose() * omega_n;
     const Vec3<double> phi0(lev.north, GyroAzimuthError(l0, domega, lev, omega_n), lev.east);
@@ -420,7 +426,8 @@ void PredictStage4(const Params& model, const Triad& acc_est, const Vec3<double>
 
 // One iteration on data whose sensors are `model`.
 PredictedIteration PredictIteration(ClosedFormMethod method, const Params& model, const AnalyticScene& s,
-                                    const ClosedFormOptions& options, int iteration) {
+                                    const ClosedFormOptions& options, int iteration,
+                                    std::vector<TurnKernel>* kernels) {
   const RunMeasurements m = ModelStatics(model, s);
   const StaticSelection sel = SelectStatics(m, s.plan, options);
   PredictedIteration it;
@@ -445,7 +452,7 @@ PredictedIteration PredictIteration(ClosedFormMethod method, const Params& model
   // of second order and unknown, and there they dominate stage 4's error.
   const bool acc_known = method == ClosedFormMethod::kSequential || options.scalar_programmed;
   if (gyro_north && acc_known) {
-    PredictStage4(model, it.estimate.acc, it.estimate.gyro.bias, m, s, &it.estimate.gyro);
+    PredictStage4(model, it.estimate.acc, it.estimate.gyro.bias, m, s, kernels, &it.estimate.gyro);
   } else {
     SetRelation(&it.relation, Sensor::kGyro, Field::kScale, Relation::kNone);
     SetRelation(&it.relation, Sensor::kGyro, Field::kMisalign, Relation::kNone);
@@ -490,9 +497,10 @@ AnalyticPrediction PredictClosedForm(ClosedFormMethod method, const Params& trut
   if (options.iterations < 1) throw InputError("--iterations must be at least 1");
   AnalyticPrediction out;
   Params composed;
+  std::vector<TurnKernel> kernels;
   for (int k = 1; k <= options.iterations; ++k) {
     const Params model = k == 1 ? truth : ResidualModel(truth, composed);
-    PredictedIteration it = PredictIteration(method, model, scene, options, k);
+    PredictedIteration it = PredictIteration(method, model, scene, options, k, &kernels);
     // The model of iteration k is known only when iteration k - 1 had a
     // first-order prediction of every parameter (every stage uses them all).
     if (k > 1 && !std::all_of(out.iterations.back().relation.begin(), out.iterations.back().relation.end(),

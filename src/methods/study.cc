@@ -2,9 +2,11 @@
 
 #include "src/base/parallel.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <optional>
 
 #include "src/base/error.h"
 #include "src/sim/random.h"
@@ -35,6 +37,7 @@ struct TrialOutcome {
     std::array<Params, 2> simulated_error, predicted_error;  // composed calibration - truth (or the bound)
     std::array<std::array<Relation, kNumParams>, 2> relation{};
     std::array<Params, 2> change, predicted_change;  // what iterations 1 and 2 found
+    bool simulated = true;  // simulated_error and change hold the method's run
   };
   std::vector<PerMethod> methods;
 };
@@ -45,20 +48,33 @@ Params Difference(const Params& a, const Params& b) {
   return d;
 }
 
+bool AllFirstOrder(const AnalyticPrediction& p) {
+  for (const PredictedIteration& it : p.iterations) {
+    for (Relation r : it.relation) {
+      if (r != Relation::kFirstOrder) return false;
+    }
+  }
+  return true;
+}
+
 TrialOutcome RunTrial(const AccuracyStudyOptions& options, double roughness_deg, int trial) {
-  const SimulatorOptions so = StudySimulatorOptions(options, roughness_deg, trial);
-  const SimulatedCampaign c = Simulate(so);
-  const SimulatedRun& run = c.runs[0];
-  const RunMeasurements m = ExtractMeasurements(run.log, run.segments, c.plan, "simulated");
-  const AnalyticScene scene = MakeAnalyticScene(c.plan, c.site, run.truth, so.turn_s);
+  SimulatorOptions so = StudySimulatorOptions(options, roughness_deg, trial);
+  const bool subset = options.simulated_trials > 0;
+  // With a subset the truth comes first, without samples; the samples
+  // only when some method needs them.
+  so.truth_only = subset;
+  SimulatedCampaign c = Simulate(so);
+  const AnalyticScene scene = MakeAnalyticScene(c.plan, c.site, c.runs[0].truth, so.turn_s);
   TrialOutcome out;
-  out.truth = run.truth.params;
+  out.truth = c.runs[0].truth.params;
+  std::vector<ClosedFormOptions> cfo;
+  std::vector<AnalyticPrediction> predictions;
+  std::vector<bool> run_method;
   for (const StudyMethod& method : options.methods) {
     ClosedFormOptions co;
     co.iterations = 2;
     co.scalar_programmed = method.scalar_programmed;
     co.skip_stages_without_input = options.skip_stages_without_input;
-    const ClosedFormResult r = CalibrateClosedForm(method.method, m, c.plan, c.site, co);
     AnalyticPrediction p;
     try {
       p = PredictClosedForm(method.method, out.truth, scene, co);
@@ -68,8 +84,27 @@ TrialOutcome RunTrial(const AccuracyStudyOptions& options, double roughness_deg,
       p.iterations.resize(2);
       p.composed.assign(2, out.truth);
     }
+    run_method.push_back(!subset || (trial < options.simulated_trials && !AllFirstOrder(p)));
+    cfo.push_back(co);
+    predictions.push_back(p);
+  }
+  if (subset && std::find(run_method.begin(), run_method.end(), true) != run_method.end()) {
+    so.truth_only = false;
+    c = Simulate(so);
+  }
+  std::optional<RunMeasurements> m;
+  for (size_t j = 0; j < options.methods.size(); ++j) {
+    const AnalyticPrediction& p = predictions[j];
     TrialOutcome::PerMethod pm;
-    const std::vector<Params> composed = ComposeIterations(r.iterations);
+    pm.simulated = run_method[j];
+    std::vector<Params> composed(2, out.truth);
+    ClosedFormResult r;
+    r.iterations.assign(2, Params{});
+    if (pm.simulated) {
+      if (!m) m = ExtractMeasurements(c.runs[0].log, c.runs[0].segments, c.plan, "simulated");
+      r = CalibrateClosedForm(options.methods[j].method, *m, c.plan, c.site, cfo[j]);
+      composed = ComposeIterations(r.iterations);
+    }
     for (int k = 0; k < 2; ++k) {
       pm.simulated_error[k] = Difference(composed[k], out.truth);
       pm.predicted_error[k] = Difference(p.composed[k], out.truth);
@@ -130,7 +165,9 @@ Ratio Relative(const StudyRoughness& row, int method, int k, const std::function
     pred += s.predicted2[k][i];
     truth += row.truth2[i];
   }
-  return {std::sqrt(sim / truth), std::sqrt(pred / truth), Common(s.relation[k], in)};
+  // The simulated sums may be over fewer trials (simulated_trials).
+  const double scale = s.simulated == row.trials ? 1.0 : static_cast<double>(row.trials) / s.simulated;
+  return {std::sqrt(sim * scale / truth), std::sqrt(pred / truth), Common(s.relation[k], in)};
 }
 
 // Orders of magnitude by which iteration 2 changes the parameters `in`
@@ -219,6 +256,7 @@ AccuracyStudy RunAccuracyStudy(const AccuracyStudyOptions& options,
     const std::vector<TrialOutcome> trials = RunTrials(options, roughness, progress);
     StudyRoughness row;
     row.roughness_deg = roughness;
+    row.trials = options.trials;
     row.methods.resize(options.methods.size());
     for (const TrialOutcome& t : trials) {
       for (int i = 0; i < kNumParams; ++i) row.truth2[i] += std::pow(ParamValue(t.truth, i), 2);
@@ -228,14 +266,17 @@ AccuracyStudy RunAccuracyStudy(const AccuracyStudyOptions& options,
         for (int k = 0; k < 2; ++k) {
           s.relation[k] = pm.relation[k];  // set by the method's options, the same in every campaign
           for (int i = 0; i < kNumParams; ++i) {
-            s.simulated2[k][i] += std::pow(ParamValue(pm.simulated_error[k], i), 2);
+            if (pm.simulated) {
+              s.simulated2[k][i] += std::pow(ParamValue(pm.simulated_error[k], i), 2);
+              s.change2[k][i] += std::pow(ParamValue(pm.change[k], i), 2);
+            }
             if (pm.relation[k][i] != Relation::kNone) {
               s.predicted2[k][i] += std::pow(ParamValue(pm.predicted_error[k], i), 2);
             }
-            s.change2[k][i] += std::pow(ParamValue(pm.change[k], i), 2);
             s.predicted_change2[k][i] += std::pow(ParamValue(pm.predicted_change[k], i), 2);
           }
         }
+        s.simulated += pm.simulated ? 1 : 0;
       }
     }
     study.rows.push_back(row);

@@ -49,6 +49,14 @@ struct AccuracyStudyOptions {
   std::optional<double> latitude_deg;
   double turn_s = 20.0;
   bool skip_stages_without_input = false;
+  // Plan evaluation: samples only where no relation gives the error. With
+  // simulated_trials > 0 a method whose relations are first order in every
+  // parameter of both iterations is never run (its simulated sums stay
+  // zero), the others only on the first simulated_trials trials, and a
+  // trial that runs no method draws its truth and table without samples
+  // (SimulatorOptions::truth_only: the same draws). 0: every method on
+  // every trial.
+  int simulated_trials = 0;
 };
 
 // Throws InputError for options out of range.
@@ -69,11 +77,13 @@ struct StudyMethodSums {
   // Squared change of each parameter by iteration 1 and by iteration 2,
   // simulated and predicted.
   std::array<std::array<double, kNumParams>, 2> change2{}, predicted_change2{};
+  int simulated = 0;  // trials in simulated2 and change2 (the others: predicted only)
 };
 
 struct StudyRoughness {
   double roughness_deg = 0.0;
-  std::array<double, kNumParams> truth2{};  // sum of squared true values
+  int trials = 0;
+  std::array<double, kNumParams> truth2{};  // sum of squared true values, over every trial
   std::vector<StudyMethodSums> methods;     // in options.methods order
 };
 

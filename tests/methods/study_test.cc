@@ -54,6 +54,37 @@ TEST(StudyTest, CsvHasOneRowPerRoughnessMethodIterationAndParameter) {
   EXPECT_EQ(rows, 2 * 3 * 2 * kNumParams);
 }
 
+TEST(StudyTest, RelationsNeedNoSamplesAndASubsetSimulatesOnlyWhatTheyLack) {
+  // The relations see only the truth and the table: drawn without samples
+  // they give the same sums. The sequential method's relations are all
+  // first order, so it is not run; the scalar method (a bound and no
+  // stage-4 relation with the measured direction) runs on the first three
+  // trials only, the same campaigns as a study of three trials.
+  AccuracyStudyOptions o = Small(2);
+  o.methods = {StudyMethodByName("sequential"), StudyMethodByName("scalar")};
+  const AccuracyStudy full = RunAccuracyStudy(o, nullptr);
+  o.simulated_trials = 3;
+  const AccuracyStudy subset = RunAccuracyStudy(o, nullptr);
+  o.simulated_trials = 0;
+  o.trials = 3;
+  const AccuracyStudy first3 = RunAccuracyStudy(o, nullptr);
+  for (size_t r = 0; r < full.rows.size(); ++r) {
+    const StudyMethodSums& seq = subset.rows[r].methods[0];
+    const StudyMethodSums& sca = subset.rows[r].methods[1];
+    EXPECT_EQ(seq.simulated, 0);
+    EXPECT_EQ(sca.simulated, 3);
+    EXPECT_EQ(full.rows[r].methods[1].simulated, 6);
+    for (int k = 0; k < 2; ++k) {
+      for (int i = 0; i < kNumParams; ++i) {
+        EXPECT_EQ(seq.predicted2[k][i], full.rows[r].methods[0].predicted2[k][i]);
+        EXPECT_EQ(sca.predicted2[k][i], full.rows[r].methods[1].predicted2[k][i]);
+        EXPECT_EQ(seq.simulated2[k][i], 0.0);
+        EXPECT_EQ(sca.simulated2[k][i], first3.rows[r].methods[1].simulated2[k][i]);
+      }
+    }
+  }
+}
+
 TEST(StudyTest, RejectsAnUnknownMethodAndABadRoughness) {
   EXPECT_THROW(StudyMethodByName("joint"), InputError);
   AccuracyStudyOptions o = Small(1);
