@@ -24,10 +24,16 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // A noise-free campaign of the bench with the unit's magnitudes; g_true is
-// the g the simulated unit senses.
+// the g the simulated unit senses. Its static means do not depend on the
+// static length, nor its turns on the moves between set-ups: the samples
+// are simulated with short ones and the measurements given the bench's
+// timeline (Timeline, OnTimeline).
 SimulatedCampaign NoiseFreeCampaign(const BenchSettings& bench, const UnitSpec& unit,
-                                    const EvaluateOptions& options, double static_s, double g_true) {
+                                    const EvaluateOptions& options, double static_s, double g_true,
+                                    bool truth_only = false) {
   SimulatorOptions so = SimulatorOptionsFor(bench, unit);
+  so.truth_only = truth_only;
+  if (!truth_only) so.move_s = std::max(1.0, 2.0 / options.model_rate_hz);
   const SimulatorOptions defaults;
   so.seed = options.seed;
   so.noise = NoiseSpec{};
@@ -38,6 +44,32 @@ SimulatedCampaign NoiseFreeCampaign(const BenchSettings& bench, const UnitSpec& 
   so.static_s = static_s;
   so.gravity_mps2 = g_true;
   return Simulate(so);
+}
+
+// The bench's timeline (segments, first and last sample; they depend on
+// neither the seed nor the truth) without samples: a campaign at the
+// bench's durations and the unit's rate.
+SimulatedCampaign Timeline(const BenchSettings& bench, const UnitSpec& unit) {
+  EvaluateOptions options;
+  options.model_rate_hz = unit.rate_hz;
+  return NoiseFreeCampaign(bench, unit, options, bench.static_s, unit.MakeSite().gravity_mps2, /*truth_only=*/true);
+}
+
+const Segment& SegmentOf(const SimulatedCampaign& timeline, const std::string& step) {
+  const Segment* seg = timeline.runs[0].segments.Find(step);
+  if (seg == nullptr) throw InputError("plan evaluate: no segment for step '" + step + "'");
+  return *seg;
+}
+
+// Measurements of a campaign with short statics, given the statics of the
+// timeline: their interval and duration (hence their whitening).
+void OnTimeline(const SimulatedCampaign& timeline, RunMeasurements* m) {
+  for (StaticMeasurement& s : m->statics) {
+    const Segment& seg = SegmentOf(timeline, s.id);
+    s.t_start = seg.t_start;
+    s.t_end = seg.t_end;
+    s.duration_s = seg.t_end - seg.t_start;
+  }
 }
 
 // The joint solution of measurements m of the noise-free campaign c, from
@@ -109,7 +141,7 @@ Eigen::MatrixXd BiasSummaryCovariance(const std::vector<BiasSummary>& in, const 
 // static or turn minus its mean over the run, which the truth holds. d's
 // covariance follows from the process (GaussMarkovMeanCovariance); axes
 // and sensors are independent. Returns diag(H cov(d) H^T).
-std::array<double, kNumParams> JointInstabilityVariance(const SimulatedCampaign& c, const RunMeasurements& m0,
+std::array<double, kNumParams> JointInstabilityVariance(const SimulatedCampaign& timeline, const RunMeasurements& m0,
                                                         const JointResult& base, const UnitSpec& unit) {
   const double sigma[2] = {unit.bias_instability_acc_mps2, unit.bias_instability_gyro_radps};
   const int n_statics = static_cast<int>(m0.statics.size());
@@ -125,17 +157,16 @@ std::array<double, kNumParams> JointInstabilityVariance(const SimulatedCampaign&
       }
       // The joint problem uses only the gyros of a turn.
       for (size_t t = 0; sensor == 1 && t < m0.turns.size(); ++t) {
-        const Segment* seg = c.runs[0].segments.Find(m0.turns[t].id);
-        if (seg == nullptr) throw InputError("plan evaluate: no segment for turn '" + m0.turns[t].id + "'");
-        summaries.push_back({sensor, axis, seg->t_start, seg->t_end});
+        const Segment& seg = SegmentOf(timeline, m0.turns[t].id);
+        summaries.push_back({sensor, axis, seg.t_start, seg.t_end});
         columns.push_back(6 * n_statics + 3 * static_cast<int>(t) + axis);
       }
     }
   }
   Eigen::MatrixXd h(kNumParams, columns.size());
   for (size_t k = 0; k < columns.size(); ++k) h.col(k) = base.response.col(columns[k]);
-  const ImuLog& log = c.runs[0].log;
-  const Eigen::MatrixXd cov = BiasSummaryCovariance(summaries, unit, log.t.front(), log.t.back());
+  const SimulatedRun& run = timeline.runs[0];
+  const Eigen::MatrixXd cov = BiasSummaryCovariance(summaries, unit, run.t_first_s, run.t_last_s);
   const Eigen::MatrixXd hch = h * cov * h.transpose();
   std::array<double, kNumParams> out;
   for (int i = 0; i < kNumParams; ++i) out[i] = std::max(0.0, hch(i, i));
@@ -197,18 +228,26 @@ const MethodPrediction* PlanEvaluation::Find(const std::string& method, int iter
 
 MethodPrediction PredictJoint(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options) {
   const Site site = unit.MakeSite();
-  const SimulatedCampaign c = NoiseFreeCampaign(bench, unit, options, bench.static_s, site.gravity_mps2);
-  const RunMeasurements m = MeasurementsOf(c);
+  const SimulatedCampaign c = NoiseFreeCampaign(bench, unit, options, 1.0, site.gravity_mps2);
+  const SimulatedCampaign timeline = Timeline(bench, unit);
+  RunMeasurements m = MeasurementsOf(c);
+  OnTimeline(timeline, &m);
   const bool instability = unit.bias_instability_acc_mps2 > 0.0 || unit.bias_instability_gyro_radps > 0.0;
-  const JointResult white = JointAtTruth(c, m, site, unit, bench, /*covariance=*/true, /*response=*/instability);
+  const bool gravity = unit.gravity_sigma_mps2 > 0.0;
+  const JointResult white = JointAtTruth(c, m, site, unit, bench, /*covariance=*/true, instability || gravity);
   std::array<double, kNumParams> instability2{};
-  if (instability) instability2 = JointInstabilityVariance(c, m, white, unit);
-  Params gravity_shift;
-  if (unit.gravity_sigma_mps2 > 0.0) {
-    const SimulatedCampaign shifted =
-        NoiseFreeCampaign(bench, unit, options, bench.static_s, site.gravity_mps2 + unit.gravity_sigma_mps2);
-    const JointResult r = JointAtTruth(shifted, MeasurementsOf(shifted), site, unit, bench, /*covariance=*/false);
-    for (int i = 0; i < kNumParams; ++i) ParamRef(gravity_shift, i) = ParamValue(r.params, i) - ParamValue(white.params, i);
+  if (instability) instability2 = JointInstabilityVariance(timeline, m, white, unit);
+  // Knowledge of g: a unit sensing g + sigma_g calibrated with g. Its static
+  // accelerometer means are those at g times (g + sigma_g) / g, bias
+  // excepted; the estimate's change is the joint solution's response to
+  // that (first order; the second, (sigma_g / g)^2, is 1e-13 of it).
+  Eigen::Matrix<double, kNumParams, 1> gravity_shift = Eigen::Matrix<double, kNumParams, 1>::Zero();
+  if (gravity) {
+    const Vec3<double> bias = c.runs[0].truth.params.acc.bias;
+    for (size_t s = 0; s < m.statics.size(); ++s) {
+      const Vec3<double> d = (m.statics[s].acc_mps2 - bias) * (unit.gravity_sigma_mps2 / site.gravity_mps2);
+      gravity_shift += white.response.middleCols<3>(6 * s) * d;
+    }
   }
   MethodPrediction out;
   out.method = "joint";
@@ -216,7 +255,7 @@ MethodPrediction PredictJoint(const BenchSettings& bench, const UnitSpec& unit, 
     ParamPrediction& p = out.params[i];
     p.noise = white.sigma[i];
     p.instability = std::sqrt(instability2[i]);
-    p.gravity = std::abs(ParamValue(gravity_shift, i));
+    p.gravity = std::abs(gravity_shift[i]);
     p.sigma = std::isfinite(white.sigma[i]) ? Hypot4(p.noise, p.instability, 0.0, p.gravity) : kNaN;
     p.observable = white.observable[i] && std::isfinite(p.sigma);
     p.reason = white.reason[i];
@@ -245,6 +284,8 @@ ClosedFormModel BuildClosedFormModel(ClosedFormMethod method, const BenchSetting
   model.method = method;
   model.gaps = ClosedFormGaps(method, m0, c.plan, site, co);
   model.statics = static_cast<int>(m0.statics.size());
+  for (const StaticMeasurement& st : m0.statics) model.static_ids.push_back(st.id);
+  for (const TurnMeasurement& t : m0.turns) model.turn_ids.push_back(t.id);
   const int pieces = options.turn_pieces;
   model.pieces = pieces;
   model.turn_inputs = static_cast<int>(m0.turns.size()) * pieces * 3;
@@ -366,33 +407,25 @@ MethodPrediction CombineClosedForm(const ClosedFormModel& model, const Roughness
       var_white[col] = arw * arw * bench.turn_s / model.pieces;
     }
   }
-  // The bias instability: J cov J^T over the bench's timeline (that of a
-  // noise-free campaign at these durations; only its segments are used).
+  // The bias instability: J cov J^T over the bench's timeline.
   Eigen::VectorXd var_instability = Eigen::VectorXd::Zero(kNumParams);
   if (unit.bias_instability_acc_mps2 > 0.0 || unit.bias_instability_gyro_radps > 0.0) {
-    EvaluateOptions timeline;
-    timeline.model_rate_hz = 5.0;
-    const SimulatedCampaign c = NoiseFreeCampaign(bench, unit, timeline, t, unit.MakeSite().gravity_mps2);
-    const RunMeasurements m = MeasurementsOf(c);
-    if (static_cast<int>(m.statics.size()) != model.statics ||
-        static_cast<int>(m.turns.size()) * 3 * model.pieces != model.turn_inputs) {
-      throw InputError("plan evaluate: the closed-form model was built for another plan");
-    }
+    const SimulatedCampaign timeline = Timeline(bench, unit);
     std::vector<BiasSummary> in;
     for (int col = 0; col < columns; ++col) {
       if (col < 6 * model.statics) {
-        const StaticMeasurement& s = m.statics[col / 6];
-        in.push_back({col % 6 < 3 ? 0 : 1, col % 3, s.t_start, s.t_end});
+        const Segment& seg = SegmentOf(timeline, model.static_ids[col / 6]);
+        in.push_back({col % 6 < 3 ? 0 : 1, col % 3, seg.t_start, seg.t_end});
       } else {
         const int j = col - 6 * model.statics;
-        const Segment* seg = c.runs[0].segments.Find(m.turns[j / (3 * model.pieces)].id);
-        if (seg == nullptr) throw InputError("plan evaluate: no segment for a turn");
-        const double piece_s = (seg->t_end - seg->t_start) / model.pieces;
-        const double t0 = seg->t_start + ((j / 3) % model.pieces) * piece_s;
+        const Segment& seg = SegmentOf(timeline, model.turn_ids[j / (3 * model.pieces)]);
+        const double piece_s = (seg.t_end - seg.t_start) / model.pieces;
+        const double t0 = seg.t_start + ((j / 3) % model.pieces) * piece_s;
         in.push_back({1, j % 3, t0, t0 + piece_s, piece_s});  // a piece's gyro angle: its bias times its duration
       }
     }
-    const Eigen::MatrixXd cov = BiasSummaryCovariance(in, unit, c.runs[0].log.t.front(), c.runs[0].log.t.back());
+    const SimulatedRun& run = timeline.runs[0];
+    const Eigen::MatrixXd cov = BiasSummaryCovariance(in, unit, run.t_first_s, run.t_last_s);
     var_instability = (model.jacobian[k] * cov * model.jacobian[k].transpose()).diagonal();
   }
   MethodPrediction out;

@@ -124,6 +124,7 @@ struct ClosedFormModel {
   // z, gyro x y z, then per turn piece gyro angle x y z.
   std::array<Eigen::MatrixXd, 2> jacobian;
   int statics = 0, turn_inputs = 0, pieces = 1;
+  std::vector<std::string> static_ids, turn_ids;  // the plan steps of the columns, in order
   std::array<Params, 2> gravity_shift;  // estimate change for g + sigma_g
 };
 ClosedFormModel BuildClosedFormModel(ClosedFormMethod method, const BenchSettings& bench, const UnitSpec& unit,

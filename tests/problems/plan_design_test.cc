@@ -231,6 +231,58 @@ TEST(PlanEvaluate, JointResponseIsTheChangeOfTheSolution) {
   }
 }
 
+// PredictJoint solves a campaign with short statics given the bench's
+// durations, and takes the knowledge of g from the solution's response:
+// the same as solving the campaign simulated at the bench (sigmas within
+// 1e-6) and a unit sensing g + sigma_g calibrated with g (its acc scale
+// factors move by sigma_g / g = 1.02e-6; the response gives that within
+// 1e-4 of it, the second order being (sigma_g / g)^2).
+TEST(PlanEvaluate, JointPredictionIsTheSolveOfTheCampaignAtTheBench) {
+  UnitSpec unit = NavUnit();
+  unit.gravity_sigma_mps2 = 1e-5;  // 1 mGal
+  unit.rate_hz = 10.0;
+  BenchSettings bench;
+  bench.static_s = 40.0;
+  bench.turn_s = 10.0;
+  EvaluateOptions o = Fast();
+  o.model_rate_hz = 10.0;
+  const MethodPrediction p = PredictJoint(bench, unit, o);
+  const Site site = unit.MakeSite();
+  auto solve = [&](double g_true, bool covariance) {
+    SimulatorOptions so = SimulatorOptionsFor(bench, unit);
+    so.noise = NoiseSpec{};
+    so.seed = o.seed;
+    so.gravity_mps2 = g_true;
+    const SimulatedCampaign c = Simulate(so);
+    const RunMeasurements m = ExtractMeasurements(c.runs[0].log, c.runs[0].segments, c.plan, "test");
+    JointInput in;
+    in.measurements = &m;
+    in.plan = &c.plan;
+    in.site = site;
+    in.noise.arw_rad_sqrt_s = unit.noise.arw_rad_sqrt_s();
+    in.noise.vrw_mps_sqrt_s = unit.noise.vrw_mps_sqrt_s();
+    in.turntable_accuracy_deg = bench.roughness_deg;
+    in.initial = c.runs[0].truth.params;
+    for (const StaticMeasurement& s : m.statics) in.initial_attitudes.push_back(c.runs[0].truth.attitudes.at(s.id));
+    JointOptions jo;
+    jo.covariance = covariance;
+    return SolveJoint(in, jo);
+  };
+  const JointResult at_g = solve(site.gravity_mps2, true);
+  const JointResult shifted = solve(site.gravity_mps2 + unit.gravity_sigma_mps2, false);
+  for (int i = 0; i < kNumParams; ++i) {
+    const std::string name = ParamTable()[i].name;
+    EXPECT_NEAR(p.params[i].noise, at_g.sigma[i], 1e-6 * at_g.sigma[i]) << name;
+    const double change = std::abs(ParamValue(shifted.params, i) - ParamValue(at_g.params, i));
+    if (name.rfind("acc_scale", 0) == 0) {
+      EXPECT_NEAR(change, unit.gravity_sigma_mps2 / site.gravity_mps2, 1e-8) << name;
+      EXPECT_NEAR(p.params[i].gravity, change, 1e-4 * change) << name;
+    } else {
+      EXPECT_LT(p.params[i].gravity, 1e-4 * p.params[i].noise) << name;
+    }
+  }
+}
+
 TEST(PlanEvaluate, WithoutSeries1GyroScaleXAndMisalignXyGrowTenfoldAndAreNamed) {
   const UnitSpec unit = NavUnit();
   BenchSettings paper, no_s1;
