@@ -57,7 +57,6 @@ void BM_PlanRequire(benchmark::State& state) {
   const TargetSpec target = ReadTargetYaml(SIMUCAL_SOURCE_DIR "/datasets/targets/nav.yaml");
   RequireOptions o;
   o.evaluate.threads = 1;
-  o.evaluate.cf_trials = 40;
   for (auto _ : state) {
     const std::vector<MethodRequirement> r = RequireBench(BenchSettings{}.plan, NavUnit(), target, 20.0, o);
     benchmark::DoNotOptimize(r.back().static_s);

@@ -350,6 +350,7 @@ std::vector<RoughnessPart> ClosedFormRoughness(const BenchSettings& bench, const
   AccuracyStudyOptions so;
   so.roughness_deg = roughness_deg;
   std::vector<int> slot;  // RoughnessPart's index of each study method
+  so.methods.clear();
   for (ClosedFormMethod m : options.closed_form) {
     so.methods.push_back(StudyMethodByName(ClosedFormMethodName(m)));
     slot.push_back(m == ClosedFormMethod::kSequential ? 0 : 1);
@@ -450,25 +451,34 @@ MethodPrediction CombineClosedForm(const ClosedFormModel& model, const Roughness
   return out;
 }
 
-PlanEvaluation EvaluatePlan(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options,
-                            const Progress& progress) {
+ClosedFormParts BuildClosedFormParts(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options,
+                                     const Progress& progress) {
   auto say = [&](const std::string& s) {
     if (progress) progress(s);
   };
+  ClosedFormParts parts;
+  say("closed form: roughness part by the analytic relations on " + std::to_string(options.cf_trials) +
+      " table draws, simulated on " + std::to_string(SimulatedTrials(options)) + " where they are not first order");
+  parts.roughness = ClosedFormRoughness(bench, unit, {bench.roughness_deg}, options)[0];
+  for (ClosedFormMethod method : options.closed_form) {
+    say(std::string("closed form: noise propagation through the ") + ClosedFormMethodName(method) + " method");
+    parts.models.push_back(BuildClosedFormModel(method, bench, unit, options));
+  }
+  return parts;
+}
+
+PlanEvaluation EvaluatePlan(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options,
+                            const Progress& progress) {
   PlanEvaluation ev;
   ev.bench = bench;
   if (options.joint) {
-    say("joint: Cramer-Rao bound of the joint problem");
+    if (progress) progress("joint: Cramer-Rao bound of the joint problem");
     ev.methods.push_back(PredictJoint(bench, unit, options));
   }
   if (!options.closed_form.empty()) {
-    say("closed form: roughness part by the analytic relations on " + std::to_string(options.cf_trials) +
-        " table draws, simulated on " + std::to_string(SimulatedTrials(options)) + " where they are not first order");
-    const RoughnessPart rough = ClosedFormRoughness(bench, unit, {bench.roughness_deg}, options)[0];
-    for (ClosedFormMethod method : options.closed_form) {
-      say(std::string("closed form: noise propagation through the ") + ClosedFormMethodName(method) + " method");
-      const ClosedFormModel model = BuildClosedFormModel(method, bench, unit, options);
-      for (int it = 1; it <= 2; ++it) ev.methods.push_back(CombineClosedForm(model, rough, it, bench, unit));
+    const ClosedFormParts parts = BuildClosedFormParts(bench, unit, options, progress);
+    for (const ClosedFormModel& model : parts.models) {
+      for (int it = 1; it <= 2; ++it) ev.methods.push_back(CombineClosedForm(model, parts.roughness, it, bench, unit));
     }
   }
   return ev;

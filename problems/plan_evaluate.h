@@ -151,6 +151,17 @@ std::vector<RoughnessPart> ClosedFormRoughness(const BenchSettings& bench, const
 MethodPrediction CombineClosedForm(const ClosedFormModel& model, const RoughnessPart& roughness, int iteration,
                                    const BenchSettings& bench, const UnitSpec& unit);
 
+// What EvaluatePlan combines for the methods of options.closed_form at a
+// bench (plan, roughness, turns): their noise models and the table part.
+// Neither depends on the static duration, so plan require combines them
+// at many and gets what plan evaluate prints at each.
+struct ClosedFormParts {
+  std::vector<ClosedFormModel> models;  // in options.closed_form order
+  RoughnessPart roughness;
+};
+ClosedFormParts BuildClosedFormParts(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options,
+                                     const Progress& progress = {});
+
 // The readable table in natural units, and JSON for scripts.
 std::string FormatPlanEvaluation(const PlanEvaluation& evaluation, const UnitSpec& unit);
 std::string PlanEvaluationJson(const PlanEvaluation& evaluation);

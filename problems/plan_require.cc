@@ -1,9 +1,12 @@
 #include "problems/plan_require.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <limits>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
@@ -16,10 +19,11 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Geometric bisection: the smallest x in [lo, hi] with ok(x) (ok monotone,
-// false below, true above), to 2 % in x; hi when even hi fails (caller checks).
-double SmallestThatMeets(double lo, double hi, const std::function<bool(double)>& ok) {
+// false below, true above), to `tol` relative in x; hi when even hi fails
+// (caller checks).
+double SmallestThatMeets(double lo, double hi, double tol, const std::function<bool(double)>& ok) {
   if (ok(lo)) return lo;
-  for (int k = 0; k < 40 && hi / lo > 1.02; ++k) {
+  for (int k = 0; k < 60 && hi / lo > 1.0 + tol; ++k) {
     const double mid = std::sqrt(lo * hi);
     (ok(mid) ? hi : lo) = mid;
   }
@@ -27,17 +31,36 @@ double SmallestThatMeets(double lo, double hi, const std::function<bool(double)>
 }
 
 // The largest x in [lo, hi] with ok(x) (true below, false above).
-double LargestThatMeets(double lo, double hi, const std::function<bool(double)>& ok) {
+double LargestThatMeets(double lo, double hi, double tol, const std::function<bool(double)>& ok) {
   if (ok(hi)) return hi;
-  for (int k = 0; k < 40 && hi / lo > 1.02; ++k) {
+  for (int k = 0; k < 60 && hi / lo > 1.0 + tol; ++k) {
     const double mid = std::sqrt(lo * hi);
     (ok(mid) ? lo : hi) = mid;
   }
   return lo;
 }
 
+// Seconds as printed: whole above 100, else three significant digits.
+std::string Seconds(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), s >= 100.0 ? "%.0f" : "%.3g", s);
+  return buf;
+}
+
+// x rounded up (down) to three significant digits, as the double the
+// printed text reads back as (what plan evaluate --static_s gets).
+double Round3(double x, bool up) {
+  const double unit = std::pow(10.0, std::floor(std::log10(x)) - 2.0);
+  const double n = up ? std::ceil(x / unit * (1.0 - 1e-12)) : std::floor(x / unit * (1.0 + 1e-12));
+  return std::strtod(Seconds(n * unit).c_str(), nullptr);
+}
+
 std::string Named(const TargetCheck& c) {
   return c.binding + " (" + ParamTable()[c.param].name + ")";
+}
+
+ClosedFormMethod ClosedFormOf(const std::string& method) {
+  return method == "sequential" ? ClosedFormMethod::kSequential : ClosedFormMethod::kScalar;
 }
 
 }  // namespace
@@ -71,55 +94,71 @@ std::vector<MethodRequirement> RequireBench(const Plan& plan, const UnitSpec& un
   auto say = [&](const std::string& s) {
     if (progress) progress(s);
   };
-  std::vector<MethodRequirement> out;
   const std::vector<double>& grid = options.roughness_grid_deg;
+  BenchSettings base;
+  base.plan = plan;
+  base.turn_s = turn_s;
+  base.move_s = options.move_s;
+  base.static_s = options.max_static_s;
+  base.roughness_deg = grid.back();
+  // The closed-form table parts on the grid, every closed-form method at
+  // once (the same draws serve them all).
+  EvaluateOptions grid_options = options.evaluate;
+  grid_options.cf_trials = options.grid_cf_trials;
+  grid_options.cf_simulated_trials = 0;
+  grid_options.closed_form.clear();
+  for (const std::string& method : target.methods) {
+    if (method == "joint") continue;
+    const ClosedFormMethod cf = ClosedFormOf(method);
+    if (std::find(grid_options.closed_form.begin(), grid_options.closed_form.end(), cf) ==
+        grid_options.closed_form.end()) {
+      grid_options.closed_form.push_back(cf);
+    }
+  }
+  std::vector<RoughnessPart> grid_rough;
+  if (!grid_options.closed_form.empty()) {
+    say("require: closed form: roughness part on " + std::to_string(grid.size()) + " roughnesses");
+    grid_rough = ClosedFormRoughness(base, unit, grid, grid_options);
+  }
+  std::vector<MethodRequirement> out;
   for (const std::string& method : target.methods) {
     MethodRequirement req;
     req.method = method;
-    req.iteration = method == "joint" ? 0 : target.iteration;
+    const bool joint = method == "joint";
+    req.iteration = joint ? 0 : target.iteration;
+    req.turn_s = turn_s;
     say("require: " + method);
-    BenchSettings bench;
-    bench.plan = plan;
-    bench.turn_s = turn_s;
-    bench.move_s = options.move_s;
-    bench.static_s = options.max_static_s;
-    // predict(bench): the method's forward prediction.
-    std::function<MethodPrediction(const BenchSettings&)> predict;
-    std::vector<RoughnessPart> rough;
-    const ClosedFormMethod cf = method == "sequential" ? ClosedFormMethod::kSequential : ClosedFormMethod::kScalar;
-    if (method == "joint") {
-      predict = [&](const BenchSettings& b) { return PredictJoint(b, unit, options.evaluate); };
-    } else {
-      bench.roughness_deg = 1.0;  // linearisation point of the noise propagation
-      auto model = std::make_shared<ClosedFormModel>(BuildClosedFormModel(cf, bench, unit, options.evaluate));
-      say("require: " + method + ": roughness part on " + std::to_string(grid.size()) + " roughnesses");
-      rough = ClosedFormRoughness(bench, unit, grid, options.evaluate);
-      predict = [&, model](const BenchSettings& b) {
-        size_t g = 0;
-        while (g + 1 < rough.size() && rough[g].roughness_deg < b.roughness_deg) ++g;
-        return CombineClosedForm(*model, rough[g], req.iteration, b, unit);
-      };
-    }
+    // The answer's evaluation: plan evaluate's, for this method alone.
+    EvaluateOptions eo = options.evaluate;
+    eo.joint = joint;
+    eo.closed_form.clear();
+    if (!joint) eo.closed_form = {ClosedFormOf(method)};
+    // The noise model at the grid's largest roughness (the roughness search
+    // uses only its g part, which hardly depends on it), reused for the
+    // statics when that is the answer.
+    std::optional<ClosedFormModel> grid_model;
+    if (!joint) grid_model = BuildClosedFormModel(eo.closed_form[0], base, unit, eo);
     // 1. Roughness: roughness and g alone within half of every target's variance.
-    auto table_ok = [&](double r) {
-      BenchSettings b = bench;
-      b.roughness_deg = r;
-      MethodPrediction p = predict(b);
+    auto table_ok = [&](size_t g) {
+      BenchSettings b = base;
+      b.roughness_deg = grid[g];
+      MethodPrediction p = joint ? PredictJoint(b, unit, eo)
+                                 : CombineClosedForm(*grid_model, grid_rough[g], req.iteration, b, unit);
       for (ParamPrediction& q : p.params) {
         if (std::isfinite(q.sigma)) q.sigma = std::hypot(q.roughness, q.gravity) * std::sqrt(2.0);
         // With the longest statics the noise still counts for the joint,
         // whose sigma has no roughness part: judge it whole.
-        if (method == "joint") q.sigma = std::hypot(q.noise, q.gravity) * std::sqrt(2.0);
+        if (joint) q.sigma = std::hypot(q.noise, q.gravity) * std::sqrt(2.0);
       }
       return CheckTargets(p, target);
     };
     int best = -1;
     for (size_t g = 0; g < grid.size(); ++g) {
-      if (table_ok(grid[g]).ratio <= 1.0) best = static_cast<int>(g);
+      if (table_ok(g).ratio <= 1.0) best = static_cast<int>(g);
       else break;
     }
     if (best < 0) {
-      const TargetCheck c = table_ok(grid[0]);
+      const TargetCheck c = table_ok(0);
       req.why_not = std::isfinite(c.ratio) ? Named(c) + " even at " + std::to_string(grid[0]) + " deg"
                                            : Named(c);
       out.push_back(req);
@@ -127,18 +166,30 @@ std::vector<MethodRequirement> RequireBench(const Plan& plan, const UnitSpec& un
     }
     req.roughness_deg = grid[best];
     req.roughness_binding = best + 1 < static_cast<int>(grid.size())
-                                ? Named(table_ok(grid[best + 1]))
+                                ? Named(table_ok(best + 1))
                                 : "not binding up to " + std::to_string(grid.back()).substr(0, 4) + " deg";
-    if (method == "joint" && best + 1 == static_cast<int>(grid.size())) {
+    if (joint && best + 1 == static_cast<int>(grid.size())) {
       req.roughness_binding += " (the joint method estimates the attitudes)";
     }
+    // 2. Statics, on what plan evaluate computes at that roughness and these
+    // turns (BuildClosedFormParts: the table part and the noise model do
+    // not depend on the static duration).
+    BenchSettings bench = base;
     bench.roughness_deg = req.roughness_deg;
-    // 2. Statics.
+    ClosedFormParts parts;
+    if (!joint) {
+      say("require: " + method + ": the closed-form parts at " + Seconds(req.roughness_deg) + " deg");
+      parts.roughness = ClosedFormRoughness(bench, unit, {bench.roughness_deg}, eo)[0];
+      parts.models = {bench.roughness_deg == base.roughness_deg ? *grid_model
+                                                                 : BuildClosedFormModel(eo.closed_form[0], bench, unit, eo)};
+    }
     auto at = [&](double static_s, double turn) {
       BenchSettings b = bench;
       b.static_s = static_s;
       b.turn_s = turn;
-      return CheckTargets(predict(b), target);
+      return CheckTargets(joint ? PredictJoint(b, unit, eo)
+                                : CombineClosedForm(parts.models[0], parts.roughness, req.iteration, b, unit),
+                          target);
     };
     const TargetCheck longest = at(options.max_static_s, turn_s);
     if (longest.ratio > 1.0) {
@@ -147,37 +198,37 @@ std::vector<MethodRequirement> RequireBench(const Plan& plan, const UnitSpec& un
       continue;
     }
     say("require: " + method + ": shortest statics");
-    const double t_min = SmallestThatMeets(options.min_static_s, options.max_static_s,
+    const double t_min = SmallestThatMeets(options.min_static_s, options.max_static_s, 1e-3,
                                            [&](double t) { return at(t, turn_s).ratio <= 1.0; });
-    req.static_s = std::min(options.max_static_s, std::ceil(options.margin * t_min));
-    req.static_binding = Named(at(t_min * 0.9, turn_s));
-    // 3. Turns.
-    say("require: " + method + ": longest turns");
-    req.turn_s = LargestThatMeets(options.min_turn_s, options.max_turn_s,
-                                  [&](double u) { return at(req.static_s, u).ratio <= 1.0; });
-    req.turn_s = std::floor(req.turn_s);
-    req.turn_binding = req.turn_s >= options.max_turn_s ? "not binding up to " +
-                                                              std::to_string(static_cast<int>(options.max_turn_s)) + " s"
-                                                        : Named(at(req.static_s, req.turn_s * 1.1));
-    req.feasible = true;
-    // Check: the full forward evaluation at the answer.
-    BenchSettings answer = bench;
-    answer.static_s = req.static_s;
-    answer.turn_s = std::max(options.min_turn_s, req.turn_s);
-    req.turn_s = answer.turn_s;
-    MethodPrediction check;
-    if (method == "joint") {
-      check = PredictJoint(answer, unit, options.evaluate);
-    } else {
-      EvaluateOptions eo = options.evaluate;
-      eo.joint = false;
-      eo.closed_form = {cf};  // the other closed-form method is not checked
-      const PlanEvaluation ev = EvaluatePlan(answer, unit, eo);
-      check = *ev.Find(method, req.iteration);
+    req.static_s = std::min(options.max_static_s, Round3(t_min, /*up=*/true));
+    req.shorter_static_s = Round3(0.95 * req.static_s, /*up=*/false);
+    const TargetCheck check = at(req.static_s, turn_s);
+    const TargetCheck shorter = at(req.shorter_static_s, turn_s);
+    req.check_ratio = check.ratio;
+    req.check_parameter = ParamTable()[check.param].name;
+    req.shorter_ratio = shorter.ratio;
+    req.shorter_parameter = ParamTable()[shorter.param].name;
+    req.static_binding = shorter.ratio > 1.0 ? Named(shorter)
+                                             : "not binding down to " + Seconds(options.min_static_s) + " s";
+    req.feasible = check.ratio <= 1.0;
+    if (!req.feasible) {  // only where the prediction is not monotone in the static duration
+      req.why_not = Named(check) + " with " + Seconds(req.static_s) + " s statics";
+      out.push_back(req);
+      continue;
     }
-    const TargetCheck c = CheckTargets(check, target);
-    req.check_ratio = c.ratio;
-    req.check_parameter = ParamTable()[c.param].name;
+    // 3. Turns, at those statics.
+    say("require: " + method + ": turns");
+    auto turn_ok = [&](double u) { return at(req.static_s, u).ratio <= 1.0; };
+    const double lo = SmallestThatMeets(std::min(options.min_turn_s, turn_s), turn_s, 0.02, turn_ok);
+    const double hi = LargestThatMeets(turn_s, std::max(options.max_turn_s, turn_s), 0.02, turn_ok);
+    req.turn_min_s = std::min(turn_s, std::ceil(lo));
+    req.turn_max_s = std::max(turn_s, std::floor(hi));
+    req.turn_min_binding = req.turn_min_s > options.min_turn_s
+                               ? Named(at(req.static_s, req.turn_min_s / 1.1))
+                               : "not binding down to " + Seconds(options.min_turn_s) + " s";
+    req.turn_max_binding = req.turn_max_s < options.max_turn_s
+                               ? Named(at(req.static_s, req.turn_max_s * 1.1))
+                               : "not binding up to " + Seconds(options.max_turn_s) + " s";
     out.push_back(req);
   }
   return out;
@@ -185,7 +236,7 @@ std::vector<MethodRequirement> RequireBench(const Plan& plan, const UnitSpec& un
 
 std::string FormatRequirements(const std::vector<MethodRequirement>& reqs, const TargetSpec& target) {
   std::string out = "Targets (1-sigma):";
-  char buf[512];
+  char buf[1024];
   for (int i = 0; i < kNumParams; ++i) {
     if (!target.sigma[i]) continue;
     const NaturalUnit u = NaturalUnitOf(ParamTable()[i]);
@@ -199,14 +250,20 @@ std::string FormatRequirements(const std::vector<MethodRequirement>& reqs, const
       out += label + ": cannot meet the targets: " + r.why_not + "\n\n";
       continue;
     }
+    const std::string statics = "statics at least " + Seconds(r.static_s) + " s (turns of " + Seconds(r.turn_s) + " s)";
+    const std::string turns = "turns " + Seconds(r.turn_min_s) + " to " + Seconds(r.turn_max_s) + " s (those statics)";
     std::snprintf(buf, sizeof(buf),
                   "%s:\n  table roughness at most %.3g deg per axis (1-sigma)   binding: %s\n"
-                  "  statics at least %.0f s                              binding: %s\n"
-                  "  turns at most %.0f s                                 binding: %s\n"
-                  "  check (plan evaluate at these): worst sigma/target %.3f (%s) %s\n\n",
-                  label.c_str(), r.roughness_deg, r.roughness_binding.c_str(), r.static_s, r.static_binding.c_str(),
-                  r.turn_s, r.turn_binding.c_str(), r.check_ratio, r.check_parameter.c_str(),
-                  r.check_ratio <= 1.0 ? "meets the targets" : "DOES NOT MEET the targets");
+                  "  %-50s binding: %s\n"
+                  "  %-50s binding: shorter: %s; longer: %s\n"
+                  "  check: plan evaluate --roughness_deg %.3g --static_s %s --turn_s %s: worst sigma/target %.4f (%s), "
+                  "%s;\n         at 5 %% shorter statics, %s s: %.4f (%s), %s\n\n",
+                  label.c_str(), r.roughness_deg, r.roughness_binding.c_str(), statics.c_str(),
+                  r.static_binding.c_str(), turns.c_str(), r.turn_min_binding.c_str(), r.turn_max_binding.c_str(),
+                  r.roughness_deg, Seconds(r.static_s).c_str(), Seconds(r.turn_s).c_str(), r.check_ratio,
+                  r.check_parameter.c_str(), r.check_ratio <= 1.0 ? "meets the targets" : "DOES NOT MEET the targets",
+                  Seconds(r.shorter_static_s).c_str(), r.shorter_ratio, r.shorter_parameter.c_str(),
+                  r.shorter_ratio > 1.0 ? "misses them" : "meets them too");
     out += buf;
   }
   return out;
@@ -221,12 +278,18 @@ std::string RequirementsJson(const std::vector<MethodRequirement>& reqs) {
     } else {
       e["roughness_deg"] = r.roughness_deg;
       e["roughness_binding"] = r.roughness_binding;
+      e["turn_s"] = r.turn_s;
       e["static_s"] = r.static_s;
       e["static_binding"] = r.static_binding;
-      e["turn_s"] = r.turn_s;
-      e["turn_binding"] = r.turn_binding;
+      e["turn_min_s"] = r.turn_min_s;
+      e["turn_min_binding"] = r.turn_min_binding;
+      e["turn_max_s"] = r.turn_max_s;
+      e["turn_max_binding"] = r.turn_max_binding;
       e["check_ratio"] = r.check_ratio;
       e["check_parameter"] = r.check_parameter;
+      e["shorter_static_s"] = r.shorter_static_s;
+      e["shorter_ratio"] = r.shorter_ratio;
+      e["shorter_parameter"] = r.shorter_parameter;
     }
     j.push_back(e);
   }

@@ -23,9 +23,10 @@ DEFINE_int32(monte_carlo, 0,
              "plan evaluate: also run N noisy simulated campaigns and compare the predicted sigmas with the "
              "RMS errors (0: no Monte Carlo)");
 DEFINE_int32(cf_trials, 0,
-             "plan evaluate/require: noise-free campaigns for the closed-form roughness part, an RMS over N "
-             "table draws with relative sampling error 1/sqrt(2N) (0: 200 for evaluate, 5 %; 40 for require, "
-             "11 %, which evaluates ten roughnesses)");
+             "plan evaluate/require: table draws for the closed-form roughness part, an RMS over N draws with "
+             "relative sampling error 1/sqrt(2N) (0: 200, 5 %); a tenth of them (at least 10) simulated where no "
+             "first-order relation exists. plan require answers with the same as plan evaluate, so that plan "
+             "evaluate prints at the answer what it found (its roughness search: 40 draws a roughness)");
 DEFINE_string(variant, "paper",
               "plan make: paper, no-pairs, no-series1, mirrored-pairs (A10-A12 added), double-attitudes (each set-up twice)");
 
@@ -102,7 +103,7 @@ int RunPlanRequire() {
   if (!(FLAGS_turn_s > 0.0)) throw InputError("--turn_s must be positive");
   if (!(FLAGS_move_s > 0.0)) throw InputError("--move_s must be positive");
   RequireOptions o;
-  o.evaluate = EvaluateOptionsFromFlags(40);
+  o.evaluate = EvaluateOptionsFromFlags(200);
   o.move_s = FLAGS_move_s;
   const std::vector<MethodRequirement> reqs = RequireBench(PlanFromFlags(), unit, target, FLAGS_turn_s, o, &Progress);
   std::fputs(FormatRequirements(reqs, target).c_str(), stdout);

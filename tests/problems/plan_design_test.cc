@@ -306,7 +306,33 @@ TEST(PlanEvaluate, WithoutSeries1GyroScaleXAndMisalignXyGrowTenfoldAndAreNamed) 
   }
 }
 
-TEST(PlanRequire, AnswerMeetsTargetsWhenEvaluated) {
+// plan require predicts one closed-form method at a time: its table part
+// must be the one plan evaluate, predicting both, prints.
+TEST(PlanEvaluate, ClosedFormTablePartOfOneMethodIsThatOfBoth) {
+  const UnitSpec unit = NavUnit();
+  const BenchSettings bench;
+  EvaluateOptions both = Fast();
+  const RoughnessPart b = ClosedFormRoughness(bench, unit, {bench.roughness_deg}, both)[0];
+  for (ClosedFormMethod m : {ClosedFormMethod::kSequential, ClosedFormMethod::kScalar}) {
+    EvaluateOptions one = both;
+    one.closed_form = {m};
+    const RoughnessPart a = ClosedFormRoughness(bench, unit, {bench.roughness_deg}, one)[0];
+    const int j = m == ClosedFormMethod::kSequential ? 0 : 1;
+    for (int k = 0; k < 2; ++k) {
+      for (int i = 0; i < kNumParams; ++i) {
+        EXPECT_EQ(a.rms[j][k][i], b.rms[j][k][i]) << ClosedFormMethodName(m) << " " << ParamTable()[i].name;
+        EXPECT_EQ(a.source[j][k][i], b.source[j][k][i]);
+        EXPECT_GT(b.rms[j][k][i], 0.0);
+      }
+    }
+  }
+}
+
+// The answer is the shortest: plan evaluate (EvaluatePlan, the full
+// forward computation, not the search's parts) meets the targets at the
+// answered statics and misses them at 5 % shorter, and the ratios are
+// those the answer prints.
+TEST(PlanRequire, AnswerIsTheShortestThatMeetsTheTargetsWhenEvaluated) {
   const UnitSpec unit = NavUnit();
   TargetSpec target;
   target.methods = {"joint", "sequential"};
@@ -315,14 +341,16 @@ TEST(PlanRequire, AnswerMeetsTargetsWhenEvaluated) {
   target.sigma[Index("acc_misalign_yx")] = 2.0 * 4.8481368e-6;  // 2 arcsec
   RequireOptions o;
   o.evaluate = Fast();
+  o.grid_cf_trials = 4;
   o.roughness_grid_deg = {0.25, 0.5, 1.0, 2.0};
   o.max_static_s = 300.0;  // the targets need about a minute; keeps the search short
-  o.max_turn_s = 60.0;     // likewise: the closed-form check's cost grows with the turn samples
+  o.max_turn_s = 60.0;
   o.evaluate.model_rate_hz = 10.0;
   const std::vector<MethodRequirement> reqs = RequireBench(DefaultPlan(), unit, target, 20.0, o);
   ASSERT_EQ(reqs.size(), 2u);
   for (const MethodRequirement& r : reqs) {
     ASSERT_TRUE(r.feasible) << r.method << ": " << r.why_not;
+    EXPECT_EQ(r.turn_s, 20.0);
     // make -> evaluate: the answer's own plan at the answer's bench.
     BenchSettings bench;
     bench.plan = StandardPlan(StandardPlanVariant("paper"));
@@ -334,10 +362,17 @@ TEST(PlanRequire, AnswerMeetsTargetsWhenEvaluated) {
     eo.joint = r.method == "joint";
     if (eo.joint) eo.closed_form.clear();
     else eo.closed_form = {ClosedFormMethod::kSequential};
-    const PlanEvaluation ev = EvaluatePlan(bench, unit, eo);
-    const TargetCheck c = CheckTargets(*ev.Find(r.method, r.iteration), target);
+    const TargetCheck c = CheckTargets(*EvaluatePlan(bench, unit, eo).Find(r.method, r.iteration), target);
     EXPECT_LE(c.ratio, 1.0) << r.method << " " << ParamTable()[c.param].name;
+    EXPECT_DOUBLE_EQ(c.ratio, r.check_ratio) << r.method;
+    EXPECT_LE(r.shorter_static_s, 0.95 * r.static_s);
+    bench.static_s = r.shorter_static_s;
+    const TargetCheck shorter = CheckTargets(*EvaluatePlan(bench, unit, eo).Find(r.method, r.iteration), target);
+    EXPECT_GT(shorter.ratio, 1.0) << r.method << " " << ParamTable()[shorter.param].name;
+    EXPECT_DOUBLE_EQ(shorter.ratio, r.shorter_ratio) << r.method;
     EXPECT_FALSE(r.static_binding.empty());
+    EXPECT_LE(r.turn_min_s, r.turn_s);
+    EXPECT_GE(r.turn_max_s, r.turn_s);
   }
 }
 
