@@ -29,7 +29,9 @@ BENCHMARK(BM_PlanEvaluate)->Unit(benchmark::kMillisecond)->Iterations(1)->Measur
 
 // Its parts: 0 the joint CRB with the instability sandwich and g, 1 the
 // closed-form roughness part (both methods), 2 and 3 the noise model of the
-// sequential and the scalar method.
+// sequential and the scalar method; 4 and 5 the roughness part of the
+// sequential method alone (analytic relations only) and of the scalar
+// method alone (its relations where first order, the rest simulated).
 void BM_PlanEvaluatePart(benchmark::State& state) {
   EvaluateOptions o;
   o.threads = 1;
@@ -40,8 +42,13 @@ void BM_PlanEvaluatePart(benchmark::State& state) {
         benchmark::DoNotOptimize(PredictJoint(bench, NavUnit(), o).params[0].sigma);
         break;
       case 1:
-        benchmark::DoNotOptimize(ClosedFormRoughness(bench, NavUnit(), {bench.roughness_deg}, o)[0].rms[0][0][0]);
+      case 4:
+      case 5: {
+        if (state.range(0) == 4) o.closed_form = {ClosedFormMethod::kSequential};
+        if (state.range(0) == 5) o.closed_form = {ClosedFormMethod::kScalar};
+        benchmark::DoNotOptimize(ClosedFormRoughness(bench, NavUnit(), {bench.roughness_deg}, o)[0].rms[1][0][0]);
         break;
+      }
       default: {
         const ClosedFormMethod m = state.range(0) == 2 ? ClosedFormMethod::kSequential : ClosedFormMethod::kScalar;
         benchmark::DoNotOptimize(BuildClosedFormModel(m, bench, NavUnit(), o).jacobian[0](0, 0));
@@ -49,7 +56,23 @@ void BM_PlanEvaluatePart(benchmark::State& state) {
     }
   }
 }
-BENCHMARK(BM_PlanEvaluatePart)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->Iterations(1)->MeasureProcessCPUTime();
+BENCHMARK(BM_PlanEvaluatePart)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->Iterations(1)->MeasureProcessCPUTime();
+
+// One method's prediction from its parts at another static length (what
+// plan require does at every step of its search): the noise and the bias
+// instability's covariance over that timeline.
+void BM_PlanCombine(benchmark::State& state) {
+  EvaluateOptions o;
+  o.threads = 1;
+  o.cf_trials = 2;
+  BenchSettings bench;
+  const ClosedFormParts parts = BuildClosedFormParts(bench, NavUnit(), o);
+  for (auto _ : state) {
+    bench.static_s = 300.0;
+    benchmark::DoNotOptimize(CombineClosedForm(parts.models[0], parts.roughness, 2, bench, NavUnit()).params[0].sigma);
+  }
+}
+BENCHMARK(BM_PlanCombine)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 // What `plan require --unit datasets/units/nav.yaml --target
 // datasets/targets/nav.yaml --threads 1` computes (three methods).

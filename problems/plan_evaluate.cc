@@ -72,11 +72,10 @@ void OnTimeline(const SimulatedCampaign& timeline, RunMeasurements* m) {
   }
 }
 
-// The joint solution of measurements m of the noise-free campaign c, from
-// its truth; at the unperturbed measurements its covariance is the CRB.
+}  // namespace
+
 JointResult JointAtTruth(const SimulatedCampaign& c, const RunMeasurements& m, const Site& site,
-                         const UnitSpec& unit, const BenchSettings& bench, bool covariance = true,
-                         bool response = false) {
+                         const UnitSpec& unit, const BenchSettings& bench, bool covariance, bool response) {
   const SimulatedRun& run = c.runs[0];
   JointInput in;
   in.measurements = &m;
@@ -93,6 +92,8 @@ JointResult JointAtTruth(const SimulatedCampaign& c, const RunMeasurements& m, c
   options.response = response;
   return SolveJoint(in, options);
 }
+
+namespace {
 
 RunMeasurements MeasurementsOf(const SimulatedCampaign& c) {
   return ExtractMeasurements(c.runs[0].log, c.runs[0].segments, c.plan, "simulated");

@@ -34,6 +34,7 @@
 
 #include <Eigen/Core>
 
+#include "problems/joint_problem.h"
 #include "src/methods/closed_form.h"
 #include "src/plan/plan.h"
 #include "src/plan/plan_make.h"
@@ -108,6 +109,14 @@ PlanEvaluation EvaluatePlan(const BenchSettings& bench, const UnitSpec& unit, co
 // The prediction's noise-free campaigns and its Monte Carlo check both
 // start from it, so they simulate the same bench.
 SimulatorOptions SimulatorOptionsFor(const BenchSettings& bench, const UnitSpec& unit);
+
+// The joint solution of measurements m of the noise-free campaign c from
+// its truth, calibrated at `site`, whitened with the unit's noise, the
+// table prior at the bench's roughness; at the unperturbed measurements
+// its covariance is the CRB.
+JointResult JointAtTruth(const SimulatedCampaign& c, const RunMeasurements& m, const Site& site,
+                         const UnitSpec& unit, const BenchSettings& bench, bool covariance = true,
+                         bool response = false);
 
 // The parts, for the inverse problem (problems/plan_require.h).
 // The joint CRB at one bench setting.

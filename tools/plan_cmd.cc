@@ -43,12 +43,11 @@ namespace simucal::tools {
 
 namespace {
 
-// default_cf_trials: when --cf_trials is 0.
-EvaluateOptions EvaluateOptionsFromFlags(int default_cf_trials) {
+EvaluateOptions EvaluateOptionsFromFlags() {
   if (FLAGS_cf_trials == 1 || FLAGS_cf_trials < 0) throw InputError("--cf_trials must be 0 (default) or at least 2");
   if (FLAGS_threads < 1) throw InputError("--threads must be at least 1");
   EvaluateOptions o;
-  o.cf_trials = FLAGS_cf_trials > 0 ? FLAGS_cf_trials : default_cf_trials;
+  if (FLAGS_cf_trials > 0) o.cf_trials = FLAGS_cf_trials;
   o.threads = FLAGS_threads;
   o.seed = FLAGS_seed;
   return o;
@@ -77,7 +76,7 @@ int RunPlanEvaluate() {
   if (!(bench.static_s > 0.0) || !(bench.turn_s > 0.0)) throw InputError("--static_s and --turn_s must be positive");
   if (FLAGS_monte_carlo < 0 || FLAGS_monte_carlo == 1) throw InputError("--monte_carlo must be 0 or at least 2");
   const auto start = std::chrono::steady_clock::now();
-  const PlanEvaluation ev = EvaluatePlan(bench, unit, EvaluateOptionsFromFlags(200), &Progress);
+  const PlanEvaluation ev = EvaluatePlan(bench, unit, EvaluateOptionsFromFlags(), &Progress);
   std::fputs(FormatPlanEvaluation(ev, unit).c_str(), stdout);
   std::printf("(%.1f s)\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   if (FLAGS_monte_carlo > 0) {
@@ -103,7 +102,7 @@ int RunPlanRequire() {
   if (!(FLAGS_turn_s > 0.0)) throw InputError("--turn_s must be positive");
   if (!(FLAGS_move_s > 0.0)) throw InputError("--move_s must be positive");
   RequireOptions o;
-  o.evaluate = EvaluateOptionsFromFlags(200);
+  o.evaluate = EvaluateOptionsFromFlags();
   o.move_s = FLAGS_move_s;
   const std::vector<MethodRequirement> reqs = RequireBench(PlanFromFlags(), unit, target, FLAGS_turn_s, o, &Progress);
   std::fputs(FormatRequirements(reqs, target).c_str(), stdout);
