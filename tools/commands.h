@@ -8,6 +8,7 @@
 #include "problems/campaign_calibration.h"
 #include "src/data/io/campaign_io.h"
 #include "src/report/report.h"
+#include "src/data/measurements.h"
 #include "src/data/segmentation.h"
 #include "src/sim/simulator.h"
 
@@ -34,6 +35,8 @@ int RunSimulate();
 int RunConsistency();
 int RunStudy();
 
+// --output (increment | rate) of the simulators.
+OutputKind OutputKindFromFlag();
 // The simulator options the simulate flags describe (shared by the studies).
 SimulatorOptions SimulatorOptionsFromFlags();
 int RunCalibrate();
@@ -58,10 +61,23 @@ int RunPlanMake();
 
 // The segmentation options the seg_* flags describe (tools/segment_cmd.cc).
 SegmentationOptions SegmentationOptionsFromFlags();
+// The gap limits the max_*_gap_samples flags describe (tools/segment_cmd.cc).
+MeasurementOptions MeasurementOptionsFromFlags();
 
 // LoadCampaign(--campaign) with the --cache_dir cache; prints the loader's
 // warnings (tools/common_flags.cc).
 Campaign LoadCampaignFromFlags();
+
+// The Python that draws figures: --python, else $SIMUCAL_PYTHON, else
+// /usr/bin/python3 (tools/report_cmd.cc).
+std::string PythonInterpreter();
+// Runs `python script args...`; throws InputError when it cannot start or
+// fails, ending the message with not_written (what was not written).
+void RunPythonScript(const std::string& python, const std::string& script, const std::vector<std::string>& args,
+                     const std::string& not_written);
+
+int RunNoise();
+int RunSimulateStatic();
 
 // Prints the usage of a command: its flags with type, default (a double in
 // its shortest form that reads back the same) and meaning.

@@ -4,16 +4,13 @@
 
 #include <glog/logging.h>
 
+#include "src/base/enum_names.h"
+
 namespace simucal {
 
 const char* OutputKindName(OutputKind kind) {
-  switch (kind) {
-    case OutputKind::kRate:
-      return "rate";
-    case OutputKind::kIncrement:
-      return "increment";
-  }
-  return "?";
+  static constexpr const char* kNames[] = {"rate", "increment"};  // OutputKind order
+  return EnumName(kind, kNames);
 }
 
 // deg/sqrt(h) -> rad/sqrt(s): deg -> rad, sqrt(3600 s) = 60 sqrt(s).
@@ -21,6 +18,9 @@ double NoiseSpec::arw_rad_sqrt_s() const { return arw_deg_sqrt_h * kDegToRad / 6
 
 // m/s/sqrt(h) -> m/s/sqrt(s).
 double NoiseSpec::vrw_mps_sqrt_s() const { return vrw_mps_sqrt_h / 60.0; }
+
+double BiasInstabilitySpec::acc_mps2() const { return acc_ug * 1e-6 * kStandardGravityMps2; }
+double BiasInstabilitySpec::gyro_radps() const { return gyro_deg_h * kDegToRad / 3600.0; }
 
 double ExpectedMagnitudes::ForParam(int i) const {
   const ParamInfo& info = ParamTable().at(i);
