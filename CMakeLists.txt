@@ -60,6 +60,7 @@ add_library(simucal_core STATIC
   src/methods/analytic_errors.cc
   src/methods/study.cc
   src/report/report.cc
+  src/report/apply.cc
   src/report/report_summary.cc
   src/report/export.cc
   src/report/run_stats.cc

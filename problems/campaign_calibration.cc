@@ -270,6 +270,16 @@ const char* CalibrationMethodName(CalibrationMethod method) {
   return EnumName(method, kNames);
 }
 
+bool ParseCalibrationMethod(const std::string& name, CalibrationMethod* method) {
+  for (CalibrationMethod m : {CalibrationMethod::kJoint, CalibrationMethod::kSequential, CalibrationMethod::kScalar}) {
+    if (name == CalibrationMethodName(m)) {
+      *method = m;
+      return true;
+    }
+  }
+  return false;
+}
+
 CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCalibrationOptions& options,
                                       const std::function<void(const std::string& line)>& progress_fn) {
   const auto progress = [&](const std::string& line) {

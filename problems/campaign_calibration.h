@@ -22,6 +22,8 @@ enum class CalibrationMethod { kJoint, kSequential, kScalar };
 
 // "joint", "sequential" or "scalar" (REPORT.json's "method").
 const char* CalibrationMethodName(CalibrationMethod method);
+// The method of that name; false (method untouched) for any other name.
+bool ParseCalibrationMethod(const std::string& name, CalibrationMethod* method);
 
 struct CampaignCalibrationOptions {
   CalibrationMethod method = CalibrationMethod::kJoint;

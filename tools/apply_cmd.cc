@@ -1,18 +1,18 @@
 // simucal apply: the reference way to correct raw samples with a
-// calibration, x = A^-1 (y - b) per triad (CorrectLog, src/data/sensor_units.h).
+// calibration, x = A^-1 (y - b) per triad (ApplyCalibration,
+// src/data/sensor_units.h; the Python module's apply calls the same).
 // Raw units (counts, deg/s, g ...) are first converted to SI by the nominal
 // conversion the calibration was made against (REPORT.json "units"), and
 // back when --out_units input asks.
 #include <cstdio>
-#include <optional>
 #include <string>
 
 #include <gflags/gflags.h>
 
 #include "src/base/error.h"
 #include "src/data/io/campaign_io.h"
-#include "src/data/io/file_util.h"
 #include "src/data/sensor_units.h"
+#include "src/report/apply.h"
 #include "src/report/report.h"
 #include "tools/commands.h"
 
@@ -44,35 +44,14 @@ int RunApply() {
   }
   const Report report = ReadReportJson(FLAGS_calibration);
   const RunReport* run = &SelectRun(report, FLAGS_calibration, FLAGS_run);
-  // The units of the samples: the parameters are deviations from their
-  // nominal conversion, so raw samples are converted to SI first.
-  SensorUnits units;
-  if (FLAGS_in_units.empty()) {
-    std::optional<SensorUnits> from_campaign;
-    const std::string campaign_yaml = JoinPath(FLAGS_campaign, "campaign.yaml");
-    if (!FLAGS_campaign.empty()) from_campaign = ReadCampaignYaml(campaign_yaml).Units();
-    if (report.units) {
-      units = *report.units;
-      if (from_campaign && !(*from_campaign == units)) {
-        throw InputError(campaign_yaml, 0,
-                         "its units (imu.output, gyro_unit, acc_unit, nominal) differ from those " +
-                             FLAGS_calibration + " was calibrated against; drop --campaign to use the report's");
-      }
-    } else if (from_campaign) {
-      units = *from_campaign;
-    } else {
-      throw InputError(FLAGS_calibration, 0,
-                       "records no units (\"units\"; an older simucal wrote none), so the units of --in are "
-                       "unknown: give the campaign it calibrated with --campaign DIR (its "
-                       "campaign.yaml says them), or --in_units si for a log in rad/s and m/s^2");
-    }
-  }
+  // The units of the samples (src/report/apply.h): the parameters are
+  // deviations from their nominal conversion.
+  const SensorUnits units = ApplyInputUnits(report, FLAGS_calibration, FLAGS_in_units == "si",
+                                            FLAGS_in_units.empty() ? FLAGS_campaign : "");
   const OutputKind kind = ImuCsvKind(FLAGS_in);  // from the header
   ImuLog log = ReadImuCsv(FLAGS_in, kind);
-  ConvertLogToSi(units, &log);
-  CorrectLog(run->Values(), kind, &log);
   const bool to_input = FLAGS_out_units == "input";
-  if (to_input) ConvertLogFromSi(units, &log);
+  ApplyCalibration(run->Values(), units, to_input, &log);
   WriteImuCsv(log, FLAGS_out);
   std::string how;
   if (!units.IsSi()) {

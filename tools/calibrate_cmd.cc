@@ -70,11 +70,7 @@ int RunCalibrate() {
   if (FLAGS_campaign.empty()) throw InputError("--campaign is required (the campaign folder)");
   if (FLAGS_out.empty()) throw InputError("--out is required (the REPORT.json to write)");
   CalibrationMethod method = CalibrationMethod::kJoint;
-  if (FLAGS_method == "sequential") {
-    method = CalibrationMethod::kSequential;
-  } else if (FLAGS_method == "scalar") {
-    method = CalibrationMethod::kScalar;
-  } else if (FLAGS_method != "joint") {
+  if (!ParseCalibrationMethod(FLAGS_method, &method)) {
     throw InputError("--method must be joint, sequential or scalar, not '" + FLAGS_method + "'");
   }
   const CampaignCalibration c = CalibrateCampaignFromFlags(method);

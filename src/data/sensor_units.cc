@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include <glog/logging.h>
+
 #include "src/base/error.h"
 #include "src/model/sensor_model.h"
 
@@ -142,6 +144,13 @@ void CorrectLog(const Params& calibration, OutputKind kind, ImuLog* log) {
     a = increment ? CorrectIncrement(calibration.acc, a, dt) : Correct(calibration.acc, a);
     v = {g[0], g[1], g[2], a[0], a[1], a[2]};
   }
+}
+
+void ApplyCalibration(const Params& calibration, const SensorUnits& units, bool to_input_units, ImuLog* log) {
+  CHECK_GE(log->size(), 2u) << "a log to correct needs 2 samples or more";
+  ConvertLogToSi(units, log);
+  CorrectLog(calibration, log->kind, log);
+  if (to_input_units) ConvertLogFromSi(units, log);
 }
 
 }  // namespace simucal

@@ -71,6 +71,12 @@ AffineConversion AffineOf(const SensorUnits& units);
 // (the first sample, which has no interval, uses the next sample's dt).
 void CorrectLog(const Params& calibration, OutputKind kind, ImuLog* log);
 
+// A calibration applied to a log in `units` (raw counts, deg/s, g ... or
+// SI), as simucal apply does it: to SI (ConvertLogToSi), corrected
+// (CorrectLog, by the log's kind), and with to_input_units back to the
+// units (ConvertLogFromSi). The log needs 2 samples or more.
+void ApplyCalibration(const Params& calibration, const SensorUnits& units, bool to_input_units, ImuLog* log);
+
 // Throws InputError with a hint when the statics' specific force is not
 // near g (g units? counts?) or a turn integrates to about 180/pi times its
 // programmed angle (degrees?). plan may be null (handheld session).

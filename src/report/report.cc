@@ -212,7 +212,22 @@ static OrderedJson RunJson(const RunReport& run) {
     return r;
 }
 
-void WriteReportJson(const Report& report, const std::string& path) {
+std::vector<double> RunReport::Covariance() const {
+  std::vector<double> cov;
+  if (correlation.empty()) return cov;
+  cov.assign(kNumParams * kNumParams, std::nan(""));
+  for (int i = 0; i < kNumParams; ++i) {
+    for (int k = 0; k < kNumParams; ++k) {
+      const std::optional<double>& si = parameters[i].sigma;
+      const std::optional<double>& sk = parameters[k].sigma;
+      const double c = correlation[i * kNumParams + k];
+      if (si && sk && std::isfinite(c)) cov[i * kNumParams + k] = c * *si * *sk;
+    }
+  }
+  return cov;
+}
+
+std::string ReportJsonText(const Report& report) {
   OrderedJson root;
   root["method"] = report.method;
   if (!report.campaign.empty()) root["campaign"] = report.campaign;
@@ -242,12 +257,19 @@ void WriteReportJson(const Report& report, const std::string& path) {
     }
     root["run_to_run"] = stats;
   }
-  WriteFileAtomic(path, root.dump(2) + "\n");
+  return root.dump(2) + "\n";
+}
+
+void WriteReportJson(const Report& report, const std::string& path) {
+  WriteFileAtomic(path, ReportJsonText(report));
 }
 
 Report ReadReportJson(const std::string& path) {
   const FileContents contents(path);
-  const std::string text(contents.view());
+  return ParseReportJson(std::string(contents.view()), path);
+}
+
+Report ParseReportJson(const std::string& text, const std::string& path) {
   nlohmann::json root;
   try {
     root = nlohmann::json::parse(text);

@@ -63,6 +63,10 @@ struct RunReport {
 
   Params Values() const;
   void SetValues(const Params& p);
+  // The covariance of the 21 parameters, row-major in ParamTable() order,
+  // from the correlation and the sigmas (sigma_i sigma_k rho_ik); NaN
+  // where a sigma is null. Empty when there is no correlation.
+  std::vector<double> Covariance() const;
 };
 
 // Run-to-run statistics of one parameter over a campaign's runs.
@@ -105,9 +109,14 @@ const RunReport& SelectRun(const Report& report, const std::string& path, const 
 // "parameter,sensor,field,unit,per_si,si_unit", a row per parameter.
 std::string NaturalUnitsCsv();
 
-// Atomic write: no partial file on failure.
+// REPORT.json's text; WriteReportJson writes it atomically (no partial
+// file on failure).
+std::string ReportJsonText(const Report& report);
 void WriteReportJson(const Report& report, const std::string& path);
+// ReadReportJson parses the file with ParseReportJson; path names the
+// text's origin in errors.
 Report ReadReportJson(const std::string& path);
+Report ParseReportJson(const std::string& text, const std::string& path);
 
 // The readable table of one run on stdout-ready text: natural units, the
 // iterations side by side, and the truth with the error when given.
