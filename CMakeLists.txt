@@ -13,6 +13,7 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
 option(SIMUCAL_BUILD_TESTS "Build the tests" ON)
 option(SIMUCAL_BUILD_BENCH "Build the benchmarks (bench/, Google Benchmark)" ON)
+option(SIMUCAL_BUILD_PYTHON "Build the Python module (python/; Debian's pybind11-dev, python3-dev, python3-numpy)" ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
@@ -147,6 +148,10 @@ add_library(simucal_problems STATIC
   problems/plan_require.cc
 )
 target_link_libraries(simucal_problems PUBLIC simucal_cost_functions simucal_core Ceres::ceres Threads::Threads)
+# The Python module (a shared object) links these static libraries, so
+# they are position independent, with or without the module, so that the
+# command line runs the same code either way.
+set_target_properties(simucal_core simucal_cost_functions simucal_problems PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # tools/: the command line; the only place that reads flags.
 add_executable(simucal
@@ -173,6 +178,41 @@ target_link_libraries(simucal PRIVATE simucal_problems simucal_bags simucal_core
 target_compile_definitions(simucal PRIVATE
   SIMUCAL_REPORT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/tools/report/simucal_report.py"
   SIMUCAL_NOISE_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/tools/report/simucal_noise_plot.py")
+
+# python/: the Python module, `import simucal` with build/python on
+# PYTHONPATH (README "Python"). A front end beside tools/: simucal/__init__.py
+# (the documented functions) over simucal._core (pybind11), which calls the
+# library as the command line does. Built for Debian's /usr/bin/python3 (a
+# pyenv python3 first on PATH has neither Debian's numpy nor its ABI);
+# -DPython_EXECUTABLE=... chooses another.
+if(SIMUCAL_BUILD_PYTHON)
+  set(_simucal_python_hint "the Python module needs pybind11-dev, python3-dev and python3-numpy (scripts/setup installs them); -DSIMUCAL_BUILD_PYTHON=OFF builds without it")
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the module is built for and tested with")
+  endif()
+  find_package(Python 3 COMPONENTS Interpreter Development.Module)
+  if(NOT Python_Interpreter_FOUND OR NOT Python_Development.Module_FOUND)
+    message(FATAL_ERROR "${_simucal_python_hint}: Python headers not found for ${Python_EXECUTABLE}")
+  endif()
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 2.6 CONFIG QUIET)
+  if(NOT pybind11_FOUND)
+    message(FATAL_ERROR "${_simucal_python_hint}: pybind11 not found")
+  endif()
+  execute_process(COMMAND ${Python_EXECUTABLE} -c "import numpy" RESULT_VARIABLE _simucal_numpy_rc
+                  OUTPUT_QUIET ERROR_QUIET)
+  if(NOT _simucal_numpy_rc EQUAL 0)
+    message(FATAL_ERROR "${_simucal_python_hint}: ${Python_EXECUTABLE} cannot import numpy")
+  endif()
+  # NO_EXTRAS: no link-time optimisation of the module (a minute of link
+  # time for the binding layer only).
+  pybind11_add_module(simucal_python MODULE NO_EXTRAS python/simucal_module.cc)
+  target_link_libraries(simucal_python PRIVATE simucal_problems simucal_core)
+  set_target_properties(simucal_python PROPERTIES OUTPUT_NAME _core
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/simucal)
+  configure_file(python/simucal/__init__.py ${CMAKE_BINARY_DIR}/python/simucal/__init__.py COPYONLY)
+  message(STATUS "Python module: ${CMAKE_BINARY_DIR}/python/simucal (for ${Python_EXECUTABLE})")
+endif()
 
 if(SIMUCAL_BUILD_TESTS)
   enable_testing()
@@ -217,6 +257,15 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(import_bag_test tests/tools/import_bag_test.cc)
   simucal_test(allan_test tests/noise/allan_test.cc)
   simucal_test(noise_cli_test tests/tools/noise_cli_test.cc)
+
+  # The Python module against the command line (unittest, Debian's python3).
+  if(SIMUCAL_BUILD_PYTHON)
+    add_test(NAME python_module_test
+             COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/python/simucal_test.py -v)
+    set_tests_properties(python_module_test PROPERTIES
+      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;SIMUCAL_BINARY=$<TARGET_FILE:simucal>;SIMUCAL_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}"
+      WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+  endif()
 endif()
 
 if(SIMUCAL_BUILD_BENCH)
