@@ -29,6 +29,7 @@
 #include "src/data/io/campaign_io.h"
 #include "src/data/sensor_units.h"
 #include "src/model/params.h"
+#include "src/noise/noise_json.h"
 #include "src/report/apply.h"
 #include "src/report/report.h"
 #include "src/sim/simulator.h"
@@ -252,6 +253,9 @@ PYBIND11_MODULE(_core, m) {
         {
           py::gil_scoped_release release;
           *campaign = LoadCampaign(dir, options, &warnings);
+          // imu.noise_json: as calibrate does (its notes among the warnings).
+          const std::string notes = ResolveNoiseJson(campaign->dir, &campaign->config);
+          if (!notes.empty()) warnings.push_back(notes);
         }
         return py::make_tuple(campaign, warnings);
       },
