@@ -30,6 +30,7 @@ add_library(simucal_core STATIC
   src/model/params.cc
   src/model/frames.cc
   src/model/earth.cc
+  src/model/gauss_markov.cc
   src/plan/plan.cc
   src/plan/plan_make.cc
   src/data/campaign.cc

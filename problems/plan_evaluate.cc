@@ -63,39 +63,6 @@ RunMeasurements MeasurementsOf(const SimulatedCampaign& c) {
   return ExtractMeasurements(c.runs[0].log, c.runs[0].segments, c.plan, "simulated");
 }
 
-// A measurement summary's bias content: `scale` times the mean of one
-// sensor's (0 accelerometers, 1 gyros) bias on one axis over (t0, t1].
-struct BiasSummary {
-  int sensor, axis;
-  double t0, t1;
-  double scale = 1.0;
-};
-
-// Covariance of the summaries' bias errors under the unit's Gauss-Markov
-// instability: each summary's bias minus its in-run mean over (run0, run1],
-// which the truth holds. Sensors and axes are independent.
-Eigen::MatrixXd BiasSummaryCovariance(const std::vector<BiasSummary>& in, const UnitSpec& unit, double run0,
-                                      double run1) {
-  const double sigma[2] = {unit.bias_instability_acc_mps2, unit.bias_instability_gyro_radps};
-  const double tau = unit.bias_tau_s;
-  const int n = static_cast<int>(in.size());
-  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(n, n);
-  for (int a = 0; a < n; ++a) {
-    const BiasSummary& p = in[a];
-    for (int b = 0; b < n; ++b) {
-      const BiasSummary& q = in[b];
-      if (p.sensor != q.sensor || p.axis != q.axis) continue;
-      const double s = sigma[p.sensor];
-      cov(a, b) = p.scale * q.scale *
-                  (GaussMarkovMeanCovariance(s, tau, p.t0, p.t1, q.t0, q.t1) -
-                   GaussMarkovMeanCovariance(s, tau, p.t0, p.t1, run0, run1) -
-                   GaussMarkovMeanCovariance(s, tau, run0, run1, q.t0, q.t1) +
-                   GaussMarkovMeanCovariance(s, tau, run0, run1, run0, run1));
-    }
-  }
-  return cov;
-}
-
 // The bias instability's part of the joint error variance. The joint
 // problem weights with white noise only, so under a Gauss-Markov bias its
 // error is H d: H = d(estimate) / d(measurement summaries), the linear
@@ -150,7 +117,7 @@ std::array<double, kNumParams> JointInstabilityVariance(const SimulatedCampaign&
   const ImuLog& log = c.runs[0].log;
   std::vector<BiasSummary> summaries;
   for (const Summary& in : inputs) summaries.push_back(in.bias);
-  const Eigen::MatrixXd cov = BiasSummaryCovariance(summaries, unit, log.t.front(), log.t.back());
+  const Eigen::MatrixXd cov = BiasSummaryCovariance(summaries, unit.BiasInstability(), log.t.front(), log.t.back());
   const Eigen::MatrixXd hch = h * cov * h.transpose();
   std::array<double, kNumParams> out;
   for (int i = 0; i < kNumParams; ++i) out[i] = std::max(0.0, hch(i, i));
@@ -390,7 +357,7 @@ MethodPrediction CombineClosedForm(const ClosedFormModel& model, const Roughness
         in.push_back({1, j % 3, t0, t0 + piece_s, piece_s});  // a piece's gyro angle: its bias times its duration
       }
     }
-    const Eigen::MatrixXd cov = BiasSummaryCovariance(in, unit, c.runs[0].log.t.front(), c.runs[0].log.t.back());
+    const Eigen::MatrixXd cov = BiasSummaryCovariance(in, unit.BiasInstability(), c.runs[0].log.t.front(), c.runs[0].log.t.back());
     var_instability = (model.jacobian[k] * cov * model.jacobian[k].transpose()).diagonal();
   }
   MethodPrediction out;

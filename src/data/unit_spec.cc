@@ -14,13 +14,8 @@ Site UnitSpec::MakeSite() const {
   return c.MakeSite();
 }
 
-double GaussMarkovMeanCovariance(double sigma, double tau_s, double a1, double b1, double a2, double b2) {
-  auto psi = [tau_s](double x) {
-    const double u = std::abs(x);
-    return tau_s * u + tau_s * tau_s * std::expm1(-u / tau_s);
-  };
-  const double integral = psi(b1 - a2) - psi(a1 - a2) - psi(b1 - b2) + psi(a1 - b2);
-  return sigma * sigma * integral / ((b1 - a1) * (b2 - a2));
+GaussMarkovBias UnitSpec::BiasInstability() const {
+  return {bias_instability_acc_mps2, bias_instability_gyro_radps, bias_tau_s};
 }
 
 std::string TargetUnitSuffix(int param) {

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "src/data/campaign.h"
+#include "src/model/gauss_markov.h"
 #include "src/model/params.h"
 
 namespace simucal {
@@ -28,16 +29,8 @@ struct UnitSpec {
   std::optional<double> gravity_mps2;  // default: WGS-84 normal gravity
 
   Site MakeSite() const;
+  GaussMarkovBias BiasInstability() const;
 };
-
-// Covariance of the means over (a1, b1] and (a2, b2] (s) of a stationary
-// first-order Gauss-Markov process of 1-sigma `sigma` and correlation time
-// tau_s:
-//   sigma^2 / (T1 T2) int_a1^b1 int_a2^b2 exp(-|t - s| / tau) ds dt
-//   = sigma^2 / (T1 T2) (psi(b1 - a2) - psi(a1 - a2) - psi(b1 - b2) + psi(a1 - b2)),
-//   psi(x) = tau |x| - tau^2 (1 - exp(-|x| / tau))   (psi'' = exp(-|x| / tau)).
-// With both intervals (0, T]: 2 s^2 (tau / T) (1 - (tau / T)(1 - exp(-T / tau))).
-double GaussMarkovMeanCovariance(double sigma, double tau_s, double a1, double b1, double a2, double b2);
 
 // Natural unit suffix of a parameter's key in target.yaml: ug, ppm,
 // arcsec, deg_h.
