@@ -22,6 +22,9 @@ double NoiseSpec::arw_rad_sqrt_s() const { return arw_deg_sqrt_h * kDegToRad / 6
 // m/s/sqrt(h) -> m/s/sqrt(s).
 double NoiseSpec::vrw_mps_sqrt_s() const { return vrw_mps_sqrt_h / 60.0; }
 
+double BiasInstabilitySpec::acc_mps2() const { return acc_ug * 1e-6 * kStandardGravityMps2; }
+double BiasInstabilitySpec::gyro_radps() const { return gyro_deg_h * kDegToRad / 3600.0; }
+
 double ExpectedMagnitudes::ForParam(int i) const {
   const ParamInfo& info = ParamTable().at(i);
   const bool acc = info.sensor == Sensor::kAcc;

@@ -50,6 +50,18 @@ struct NominalConversion {
   std::array<double, 3> acc_scale{{1, 1, 1}};
 };
 
+// First-order Gauss-Markov bias instability (contract.md "Extensions",
+// campaign.yaml imu.bias_instability, unit.yaml bias_instability), in the
+// files' units: stationary 1-sigma (0: none) and correlation time.
+struct BiasInstabilitySpec {
+  double acc_ug = 0.0;
+  double gyro_deg_h = 0.0;
+  double tau_s = 300.0;
+
+  double acc_mps2() const;
+  double gyro_radps() const;
+};
+
 struct CampaignConfig {
   // site:
   std::optional<double> latitude_deg;  // required for a turntable campaign
@@ -57,7 +69,9 @@ struct CampaignConfig {
   std::optional<double> gravity_mps2;  // default: WGS-84 normal gravity
   // imu:
   OutputKind output = OutputKind::kRate;
-  double turntable_accuracy_deg = 2.0;
+  double turntable_accuracy_deg = 2.0;  // positive
+  std::optional<double> turn_angle_accuracy_deg;  // 1-sigma of each programmed turn angle, positive
+  std::optional<BiasInstabilitySpec> bias_instability;
   std::optional<NoiseSpec> noise;
   std::optional<ExpectedMagnitudes> expected;
   std::string gyro_unit = "rad/s";

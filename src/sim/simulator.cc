@@ -343,6 +343,13 @@ SimulatedCampaign Simulate(const SimulatorOptions& o) {
   cfg.turntable_accuracy_deg = o.roughness_deg;
   cfg.noise = noise;
   cfg.expected = mag;
+  if (o.bias_instability_acc_mps2 > 0.0 || o.bias_instability_gyro_radps > 0.0) {
+    BiasInstabilitySpec b;
+    b.acc_ug = o.bias_instability_acc_mps2 / (1e-6 * kStandardGravityMps2);
+    b.gyro_deg_h = o.bias_instability_gyro_radps * 3600.0 / kDegToRad;
+    b.tau_s = o.bias_tau_s;
+    cfg.bias_instability = b;
+  }
 
   NormalStream unit_rng(MixSeed(o.seed, 0, kUnitStream));
   const Params systematic = o.systematic.value_or(DrawParams(mag, unit_rng));
@@ -383,7 +390,11 @@ Truth SimulatedCampaign::MakeTruth() const {
 
 void WriteSimulatedCampaign(const SimulatedCampaign& c, const std::string& dir, bool gzip) {
   WriteCampaignFolder(dir, [&](const std::string& tmp) {
-    WriteCampaignYaml(c.config, JoinPath(tmp, "campaign.yaml"));
+    // A perfect table (roughness 0) is stated as kPerfectTableAccuracyDeg:
+    // campaign.yaml needs a positive accuracy.
+    CampaignConfig config = c.config;
+    if (!(config.turntable_accuracy_deg > 0.0)) config.turntable_accuracy_deg = kPerfectTableAccuracyDeg;
+    WriteCampaignYaml(config, JoinPath(tmp, "campaign.yaml"));
     WritePlanYaml(c.plan, JoinPath(tmp, "plan.yaml"));
     for (const SimulatedRun& r : c.runs) {
       const std::string run_dir = JoinPath(tmp, r.name);

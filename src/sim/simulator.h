@@ -82,6 +82,11 @@ void ValidateSimulatorOptions(const SimulatorOptions& options);
 
 SimulatedCampaign Simulate(const SimulatorOptions& options);
 
+// The turntable accuracy a written campaign states for a perfect table
+// (roughness 0): campaign.yaml's imu.turntable_accuracy_deg must be
+// positive.
+constexpr double kPerfectTableAccuracyDeg = 0.01;
+
 // Writes campaign.yaml, plan.yaml, RUN/imu.csv (or imu.csv.gz), RUN/segments.csv
 // and truth.json into dir, which must not hold a campaign already. The
 // campaign is built in a sibling temporary folder and renamed into place,

@@ -86,6 +86,8 @@ CampaignConfig FullConfig() {
   c.gravity_mps2 = 9.8155;
   c.output = OutputKind::kIncrement;
   c.turntable_accuracy_deg = 1.5;
+  c.turn_angle_accuracy_deg = 0.001;
+  c.bias_instability = BiasInstabilitySpec{2.0, 0.005, 300.0};
   c.noise = NoiseSpec{0.005, 0.01};
   c.gyro_unit = "counts";
   c.acc_unit = "g";
@@ -249,6 +251,11 @@ TEST_F(IoTest, CampaignYamlRoundTripAllKeys) {
   EXPECT_EQ(r.gravity_mps2, c.gravity_mps2);
   EXPECT_EQ(r.output, c.output);
   EXPECT_EQ(r.turntable_accuracy_deg, c.turntable_accuracy_deg);
+  EXPECT_EQ(r.turn_angle_accuracy_deg, c.turn_angle_accuracy_deg);
+  ASSERT_TRUE(r.bias_instability);
+  EXPECT_EQ(r.bias_instability->acc_ug, 2.0);
+  EXPECT_EQ(r.bias_instability->gyro_deg_h, 0.005);
+  EXPECT_EQ(r.bias_instability->tau_s, 300.0);
   ASSERT_TRUE(r.noise);
   EXPECT_EQ(r.noise->arw_deg_sqrt_h, 0.005);
   EXPECT_EQ(r.noise->vrw_mps_sqrt_h, 0.01);
@@ -275,6 +282,8 @@ TEST_F(IoTest, CampaignYamlDefaults) {
   EXPECT_FALSE(c.gravity_mps2);
   EXPECT_EQ(c.output, OutputKind::kRate);
   EXPECT_EQ(c.turntable_accuracy_deg, 2.0);
+  EXPECT_FALSE(c.turn_angle_accuracy_deg);
+  EXPECT_FALSE(c.bias_instability);
   EXPECT_FALSE(c.noise);
   EXPECT_FALSE(c.expected);
   EXPECT_FALSE(c.nominal);
@@ -380,7 +389,24 @@ INSTANTIATE_TEST_SUITE_P(
         BadYaml{"NegativeAccuracy",
                 "site:\n  latitude_deg: 5\nimu:\n  output: rate\n  turntable_accuracy_deg: -1\n"
                 "runs: [r]\n",
-                5, "imu.turntable_accuracy_deg: must not be negative"},
+                5, "imu.turntable_accuracy_deg: must be positive (-1)"},
+        // Issue 13 case 4: a zero accuracy made every attitude prior a 1e-6 rad constraint.
+        BadYaml{"ZeroAccuracy",
+                "site:\n  latitude_deg: 5\nimu:\n  output: rate\n  turntable_accuracy_deg: 0\n"
+                "runs: [r]\n",
+                5, "imu.turntable_accuracy_deg: must be positive (0)"},
+        BadYaml{"ZeroTurnAngleAccuracy",
+                "site:\n  latitude_deg: 5\nimu:\n  output: rate\n  turn_angle_accuracy_deg: 0.0\n"
+                "runs: [r]\n",
+                5, "imu.turn_angle_accuracy_deg: must be positive"},
+        BadYaml{"BiasInstabilityWithoutTau",
+                "site:\n  latitude_deg: 5\nimu:\n  output: rate\n  bias_instability:\n    acc_ug: 2\n"
+                "runs: [r]\n",
+                6, "imu.bias_instability.tau_s"},
+        BadYaml{"NegativeBiasInstability",
+                "site:\n  latitude_deg: 5\nimu:\n  output: rate\n  bias_instability:\n"
+                "    gyro_deg_h: -0.005\n    tau_s: 300\nruns: [r]\n",
+                6, "imu.bias_instability.gyro_deg_h: must not be negative"},
         BadYaml{"NegativeNoise",
                 "site:\n  latitude_deg: 5\nimu:\n  output: rate\n  noise:\n"
                 "    arw_deg_sqrt_h: 0.1\n    vrw_mps_sqrt_h: -0.01\nruns: [r]\n",

@@ -250,6 +250,29 @@ TEST(SimulatorTest, WrittenCampaignReadsBackWithTheSameSamplesAndTruth) {
   for (int i = 0; i < kNumParams; ++i) EXPECT_EQ(ParamValue(p, i), ParamValue(c.runs[0].truth.params, i));
 }
 
+// The campaign states what was simulated: the bias instability (so that
+// calibrate's sigmas include it) and, for a perfect table, a small positive
+// accuracy (campaign.yaml refuses 0).
+TEST(SimulatorTest, WrittenCampaignStatesItsBiasInstabilityAndAPositiveAccuracy) {
+  SimulatorOptions o = ShortOptions();
+  o.static_s = 2.0;
+  o.turn_s = 2.0;
+  o.move_s = 1.0;
+  o.rate_hz = 20.0;
+  o.roughness_deg = 0.0;
+  o.bias_instability_acc_mps2 = 2e-6 * kStandardGravityMps2;
+  o.bias_instability_gyro_radps = 0.005 * kDegToRad / 3600.0;
+  o.bias_tau_s = 300.0;
+  const fs::path dir = TempDir("instability");
+  WriteSimulatedCampaign(Simulate(o), dir.string(), /*gzip=*/false);
+  const Campaign back = LoadCampaign(dir.string());
+  EXPECT_EQ(back.config.turntable_accuracy_deg, kPerfectTableAccuracyDeg);
+  ASSERT_TRUE(back.config.bias_instability.has_value());
+  EXPECT_NEAR(back.config.bias_instability->acc_ug, 2.0, 1e-12);
+  EXPECT_NEAR(back.config.bias_instability->gyro_deg_h, 0.005, 1e-15);
+  EXPECT_EQ(back.config.bias_instability->tau_s, 300.0);
+}
+
 }  // namespace
 }  // namespace simucal
 

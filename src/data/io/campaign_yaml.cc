@@ -49,6 +49,13 @@ std::string ReadUnit(const YamlReader& r, const YAML::Node& n, const std::string
                 " (allowed: " + allowed + ")");
 }
 
+// A positive number; what says what it is, after the error.
+double Positive(const YamlReader& r, const YAML::Node& n, const std::string& name, const std::string& what) {
+  const double v = r.Number(n, name);
+  if (!(v > 0.0)) r.Fail(n, name + ": must be positive (" + n.Scalar() + "): " + what);
+  return v;
+}
+
 void ReadSite(const YamlReader& r, const YAML::Node& root, CampaignConfig* c) {
   const YAML::Node site = r.RequireMap(root, "site", "site");
   c->latitude_deg = r.OptionalNumber(site, "latitude_deg", "site.latitude_deg");
@@ -104,7 +111,24 @@ void ReadImu(const YamlReader& r, const YAML::Node& root, CampaignConfig* c) {
   }
   const YAML::Node accuracy = r.Get(imu, "turntable_accuracy_deg");
   if (accuracy.IsDefined()) {
-    c->turntable_accuracy_deg = r.NonNegative(accuracy, "imu.turntable_accuracy_deg");
+    c->turntable_accuracy_deg = Positive(r, accuracy, "imu.turntable_accuracy_deg",
+                                         "the 1-sigma of a set-up attitude; even a precise table has one, e.g. 0.01");
+  }
+  const YAML::Node turn_accuracy = r.Get(imu, "turn_angle_accuracy_deg");
+  if (turn_accuracy.IsDefined()) {
+    c->turn_angle_accuracy_deg =
+        Positive(r, turn_accuracy, "imu.turn_angle_accuracy_deg", "the 1-sigma of a programmed turn angle");
+  }
+  if (r.Get(imu, "bias_instability").IsDefined()) {
+    const YAML::Node b = r.RequireMap(imu, "bias_instability", "imu.bias_instability");
+    BiasInstabilitySpec spec;
+    if (r.Get(b, "acc_ug").IsDefined()) spec.acc_ug = r.NonNegative(r.Get(b, "acc_ug"), "imu.bias_instability.acc_ug");
+    if (r.Get(b, "gyro_deg_h").IsDefined()) {
+      spec.gyro_deg_h = r.NonNegative(r.Get(b, "gyro_deg_h"), "imu.bias_instability.gyro_deg_h");
+    }
+    spec.tau_s = Positive(r, r.Require(b, "tau_s", "imu.bias_instability.tau_s"), "imu.bias_instability.tau_s",
+                          "the correlation time");
+    c->bias_instability = spec;
   }
   if (r.Get(imu, "noise").IsDefined()) {
     c->noise = ReadNoiseSpec(r, r.RequireMap(imu, "noise", "imu.noise"), "imu.noise.");
@@ -246,6 +270,16 @@ void WriteCampaignYaml(const CampaignConfig& c, const std::string& path) {
   out << YAML::Key << "imu" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "output" << YAML::Value << OutputKindName(c.output);
   number("turntable_accuracy_deg", c.turntable_accuracy_deg, "imu.turntable_accuracy_deg");
+  if (c.turn_angle_accuracy_deg) {
+    number("turn_angle_accuracy_deg", *c.turn_angle_accuracy_deg, "imu.turn_angle_accuracy_deg");
+  }
+  if (c.bias_instability) {
+    out << YAML::Key << "bias_instability" << YAML::Value << YAML::BeginMap;
+    number("acc_ug", c.bias_instability->acc_ug, "imu.bias_instability.acc_ug");
+    number("gyro_deg_h", c.bias_instability->gyro_deg_h, "imu.bias_instability.gyro_deg_h");
+    number("tau_s", c.bias_instability->tau_s, "imu.bias_instability.tau_s");
+    out << YAML::EndMap;
+  }
   if (c.noise) {
     out << YAML::Key << "noise" << YAML::Value << YAML::BeginMap;
     number("arw_deg_sqrt_h", c.noise->arw_deg_sqrt_h, "imu.noise.arw_deg_sqrt_h");
