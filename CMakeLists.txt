@@ -131,6 +131,7 @@ target_link_libraries(simucal_cost_functions PUBLIC simucal_core Ceres::ceres)
 # problems/: the Ceres problems built from a campaign, and their covariance.
 # One translation unit per heavy autodiff instantiation keeps builds parallel.
 add_library(simucal_problems STATIC
+  problems/jacobian_covariance.cc
   problems/joint_problem.cc
   problems/joint_calibration.cc
   problems/campaign_calibration.cc
@@ -168,6 +169,10 @@ if(SIMUCAL_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
+  # The shared real logs (the Xsens log of tests/problems); tests that need
+  # one skip when it is absent.
+  set(SIMUCAL_DATASETS_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/datasets" CACHE PATH
+    "folder of the shared real datasets (xsens-imutk)")
   # Every test binary built is registered: one helper for all of them. Each
   # may run the simucal binary (SIMUCAL_BINARY), so each is built after it.
   function(simucal_test name)
@@ -176,6 +181,7 @@ if(SIMUCAL_BUILD_TESTS)
       Ceres::ceres nlohmann_json::nlohmann_json)
     target_compile_definitions(${name} PRIVATE
       SIMUCAL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+      SIMUCAL_DATASETS_DIR="${SIMUCAL_DATASETS_DIR}"
       SIMUCAL_BINARY="$<TARGET_FILE:simucal>")
     add_dependencies(${name} simucal)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)

@@ -42,15 +42,23 @@ std::optional<ClosedFormResult> TryClosedForm(ClosedFormMethod method, const Run
   }
 }
 
+// Where the whitening noise came from.
+std::string NoiseSource(const NoiseLevels& noise) {
+  if (!noise.measured) return "campaign.yaml imu.noise";
+  return noise.arw_axes_rad_sqrt_s ? "measured from the statics (scatter of block means, per axis)"
+                                   : "measured from the statics";
+}
+
 // The fit statistics of a joint solve for REPORT.json.
 FitStats FitOf(const JointRun& jr) {
   FitStats fit;
   fit.chi_square = 2.0 * jr.result.final_cost;
   fit.degrees_of_freedom = jr.result.degrees_of_freedom;
   fit.residuals = jr.result.residuals;
-  fit.noise = jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise";
+  fit.noise = NoiseSource(jr.noise);
   fit.arw_rad_sqrt_s = jr.noise.arw_rad_sqrt_s;
   fit.vrw_mps_sqrt_s = jr.noise.vrw_mps_sqrt_s;
+  fit.sigma_model = jr.result.sigma_model;
   return fit;
 }
 
@@ -70,11 +78,11 @@ std::string FormatFit(const JointRun& jr, bool robust) {
                 "fit: chi-square %.1f for %d degrees of freedom (%.2f per dof; 1 expected), noise %s "
                 "(ARW %.4g deg/sqrt(h), VRW %.4g m/s/sqrt(h)); start: %s; %d solver iterations, "
                 "%d re-integration(s) of the turns\n",
-                chi2, r.degrees_of_freedom, chi2 / r.degrees_of_freedom,
-                jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise",
+                chi2, r.degrees_of_freedom, chi2 / r.degrees_of_freedom, NoiseSource(jr.noise).c_str(),
                 jr.noise.arw_rad_sqrt_s * 60.0 / kDegToRad, jr.noise.vrw_mps_sqrt_s * 60.0, jr.start_method.c_str(),
                 r.solver.iterations, r.solver.relinearizations);
   std::string out = buf;
+  if (r.sigma_model != kSigmaModelWhite) out += "sigmas: " + r.sigma_model + "\n";
   if (ChiSquareUpperTail(chi2, r.degrees_of_freedom) < 1e-3) {
     std::snprintf(buf, sizeof(buf),
                   "note: the residuals are %.2f times the white noise (RMS): errors the model lacks (bias drift, "
@@ -84,6 +92,10 @@ std::string FormatFit(const JointRun& jr, bool robust) {
     out += buf;
   }
   for (const std::string& o : r.outliers) {
+    if (o.find(" prior '") != std::string::npos) {  // a prior: no loss, the table's statement is wrong
+      out += "outlier: " + o + " (the table, or plan.yaml, is off by more than its stated accuracy)\n";
+      continue;
+    }
     out += "outlier: " + o + (robust ? " (down-weighted by the robust loss)\n" : " (consider --robust_loss=3)\n");
   }
   for (const JointResult::TypeFit& t : r.by_type) {
@@ -203,13 +215,16 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   }
   const JointRun jr = CalibrateJoint(m, &plan, campaign.config, campaign.site, options.joint);
   RunReport rr = MakeJointRunReport(run.name, jr.result);
+  rr.notes.insert(rr.notes.begin(), jr.notes.begin(), jr.notes.end());
   rr.fit = FitOf(jr);
   rr.sample_rate_hz = SampleRateHz(run.log);
   // The cross-check: both closed-form methods where the plan supports them.
   std::string why_seq, why_sca;
   const auto seq = TryClosedForm(ClosedFormMethod::kSequential, m, plan, campaign.site, options.closed_form, &why_seq);
   const auto sca = TryClosedForm(ClosedFormMethod::kScalar, m, plan, campaign.site, options.closed_form, &why_sca);
-  out.text += heading + "\n" + FormatRunTable(rr, truth);
+  out.text += heading + "\n";
+  for (const std::string& note : jr.notes) out.text += "note: " + note + "\n";
+  out.text += FormatRunTable(rr, truth);
   out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
   out.text += "\ncross-check (" + std::to_string(options.closed_form.iterations) +
               " closed-form iterations; d = closed-form minus joint):\n" +

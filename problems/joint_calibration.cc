@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
+#include "src/data/grade.h"
 #include "src/methods/closed_form.h"
 #include "src/base/error.h"
 #include "src/base/statistics.h"
@@ -14,10 +16,96 @@ namespace simucal {
 
 namespace {
 
-// The closed-form start and the joint problem's input for one run.
-JointInput PrepareJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
-                        const Site& site, JointRun* run) {
-  run->start_method = "zero";
+// The magnitudes that judge observability: imu.expected, else the typical
+// ones of the unit's grade (InferGrade of the whitening ARW).
+void SetExpected(const CampaignConfig& config, const NoiseLevels& noise, JointRun* run, JointInput* in) {
+  run->grade = InferGrade(noise.arw_rad_sqrt_s);
+  in->expected = config.expected;
+  if (!in->expected) {
+    in->expected = GradeDefaults(run->grade).magnitudes;
+    in->expected_source = std::string("typical of a ") + UnitGradeName(run->grade) + "-grade unit; no imu.expected";
+  }
+}
+
+// The first-order Gauss-Markov instability of campaign.yaml, SI.
+std::optional<GaussMarkovBias> BiasInstabilityOf(const CampaignConfig& config) {
+  if (!config.bias_instability) return std::nullopt;
+  const BiasInstabilitySpec& b = *config.bias_instability;
+  return GaussMarkovBias{b.acc_mps2(), b.gyro_radps(), b.tau_s};
+}
+
+// A start from the data, for plans the closed-form methods refuse (built as
+// a handheld session's): the nominal parameters with the gyro biases of the
+// statics, each static's mean rate minus the Earth rate in its levelled
+// programmed attitude (up from its accelerometers, north from the plan),
+// averaged over the statics. Set-up statics by TRIAD on the accelerometers
+// with north from the gyros (gyro_north) or the plan; a static reached by a
+// turn is the attitude before it carried through the integrated turn (Earth
+// rate compensated), re-levelled by its accelerometers. Unlike TRIAD with
+// the plan's north after a turn, this keeps what the gyros say the turn did:
+// a full turn ends where it started only if the gyros say so.
+Params DataStartParams(const RunMeasurements& m, const Plan& plan, const Site& site) {
+  Params start;
+  Vec3<double> sum = Vec3<double>::Zero();
+  for (const StaticMeasurement& s : m.statics) {
+    const Vec3<double> north = plan.steps[s.step].Attitude().row(0).transpose();
+    const Mat3<double> l = AttitudeFromUpNorth(s.acc_mps2, north);
+    sum += s.gyro_radps - l.transpose() * site.EarthRate();
+  }
+  if (!m.statics.empty()) start.gyro.bias = sum / static_cast<double>(m.statics.size());
+  return start;
+}
+
+std::vector<Mat3<double>> DataStartAttitudes(const RunMeasurements& m, const Plan& plan, const Site& site,
+                                             const Params& start, bool gyro_north) {
+  std::vector<Mat3<double>> out;
+  for (size_t s = 0; s < m.statics.size(); ++s) {
+    const StaticMeasurement& st = m.statics[s];
+    Vec3<double> north = plan.steps[st.step].Attitude().row(0).transpose();
+    for (const TurnMeasurement& t : m.turns) {
+      if (t.static_after != static_cast<int>(s)) continue;
+      StrapdownIntegrator<double> integ;
+      for (size_t k = 0; k < t.dtheta.size(); ++k) {
+        integ.Add(CorrectIncrement(start.gyro, t.dtheta[k], t.dt_s[k]), t.dt_s[k]);
+      }
+      north = integ.Attitude(out[t.static_before], site.EarthRate()).row(0).transpose();
+      gyro_north = false;  // the turn's, not this static's Earth-rate reading
+    }
+    if (gyro_north) {
+      const Vec3<double> omega = Correct(start.gyro, st.gyro_radps);
+      if (omega.cross(st.acc_mps2).norm() > 1e-12 * omega.norm() * st.acc_mps2.norm()) north = omega;
+    }
+    out.push_back(AttitudeFromUpNorth(st.acc_mps2, north));
+  }
+  return out;
+}
+
+// Whether the mean of the shortest static resolves Earth rate to 10 %.
+bool GyrosResolveEarthRate(const RunMeasurements& m, const NoiseLevels& noise, const Site& site) {
+  double min_duration = 1e300;
+  for (const StaticMeasurement& s : m.statics) min_duration = std::min(min_duration, s.duration_s);
+  return noise.arw_rad_sqrt_s / std::sqrt(min_duration) < 0.1 * site.EarthRate().norm();
+}
+
+// The joint problem's input for one run and its possible starts: the
+// closed-form one (scalar, one iteration, else sequential), else the starts
+// from the data, north from the gyros (when they resolve Earth rate) and
+// from the plan.
+struct Prepared {
+  JointInput input;  // initial and initial_attitudes: the first start
+  struct Start {
+    std::string method;
+    Params params;
+    std::vector<Mat3<double>> attitudes;
+  };
+  std::vector<Start> starts;
+};
+
+Prepared PrepareJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config, const Site& site,
+                      JointRun* run) {
+  Prepared out;
+  run->noise = ResolveNoise(config.noise, m);
+  const bool gyro_north = GyrosResolveEarthRate(m, run->noise, site);
   if (plan != nullptr) {
     for (ClosedFormMethod method : {ClosedFormMethod::kScalar, ClosedFormMethod::kSequential}) {
       try {
@@ -26,29 +114,38 @@ JointInput PrepareJoint(const RunMeasurements& m, const Plan* plan, const Campai
         // over the turn samples.
         ClosedFormOptions start_options;
         start_options.iterations = 1;
-        run->start = CalibrateClosedForm(method, m, *plan, site, start_options).parameters;
-        run->start_method = ClosedFormMethodName(method);
+        const Params p = CalibrateClosedForm(method, m, *plan, site, start_options).parameters;
+        // North from the gyros when the mean of a static resolves Earth rate well.
+        out.starts.push_back({ClosedFormMethodName(method), p, InitialAttitudes(m, plan, p, gyro_north)});
         break;
       } catch (const InputError&) {
         // The plan lacks what this method needs: try the next start.
       }
     }
+    if (out.starts.empty()) {
+      const Params p = DataStartParams(m, *plan, site);
+      if (gyro_north) {
+        out.starts.push_back({"from the data, north from the gyros", p, DataStartAttitudes(m, *plan, site, p, true)});
+      }
+      out.starts.push_back({"from the data, north from the plan", p, DataStartAttitudes(m, *plan, site, p, false)});
+    }
+  } else {
+    out.starts.push_back({"zero", Params{}, InitialAttitudes(m, plan, Params{}, gyro_north)});
   }
-  run->noise = ResolveNoise(config.noise, m);
-  JointInput in;
+  JointInput& in = out.input;
   in.measurements = &m;
   in.plan = plan;
   in.site = site;
   in.noise = run->noise;
   in.turntable_accuracy_deg = config.turntable_accuracy_deg;
-  in.expected = config.expected;
-  in.initial = run->start;
-  // North from the gyros when the mean of a static resolves Earth rate well.
-  double min_duration = 1e300;
-  for (const StaticMeasurement& s : m.statics) min_duration = std::min(min_duration, s.duration_s);
-  const bool gyro_north = run->noise.arw_rad_sqrt_s / std::sqrt(min_duration) < 0.1 * site.EarthRate().norm();
-  in.initial_attitudes = InitialAttitudes(m, plan, run->start, gyro_north);
-  return in;
+  in.turn_angle_accuracy_deg = config.turn_angle_accuracy_deg;
+  in.bias_instability = BiasInstabilityOf(config);
+  SetExpected(config, run->noise, run, &in);
+  run->start_method = out.starts[0].method;
+  run->start = out.starts[0].params;
+  in.initial = out.starts[0].params;
+  in.initial_attitudes = out.starts[0].attitudes;
+  return out;
 }
 
 }  // namespace
@@ -56,8 +153,46 @@ JointInput PrepareJoint(const RunMeasurements& m, const Plan* plan, const Campai
 JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
                         const Site& site, const JointOptions& options) {
   JointRun run;
-  const JointInput in = PrepareJoint(m, plan, config, site, &run);
-  run.result = SolveJoint(in, options);
+  Prepared prepared = PrepareJoint(m, plan, config, site, &run);
+  if (prepared.starts.size() == 1) {
+    run.result = SolveJoint(prepared.input, options);
+    if (prepared.starts[0].method.rfind("from the data", 0) == 0) {
+      run.notes.push_back("no closed-form start for this plan: started " + run.start_method);
+    }
+    return run;
+  }
+  // Several starts: each solved, the lower final cost kept (a turn's angle
+  // may reach the fit only weakly, and a start far from it can settle in
+  // another minimum). A start Ceres cannot use is said and skipped; when
+  // every start fails, the first one's error stands.
+  std::string costs;
+  std::optional<size_t> best;
+  std::optional<NumericalError> first_error;
+  for (size_t k = 0; k < prepared.starts.size(); ++k) {
+    JointInput in = prepared.input;
+    in.initial = prepared.starts[k].params;
+    in.initial_attitudes = prepared.starts[k].attitudes;
+    std::string outcome;
+    try {
+      JointResult r = SolveJoint(in, options);
+      char buf[64];
+      std::snprintf(buf, sizeof(buf), " (chi-square %.6g)", 2.0 * r.final_cost);
+      outcome = buf;
+      if (!best || r.final_cost < run.result.final_cost) {
+        run.result = std::move(r);
+        best = k;
+      }
+    } catch (const NumericalError& e) {
+      if (!first_error) first_error = e;
+      outcome = " (failed: " + std::string(e.what()) + ")";
+    }
+    costs += (k > 0 ? "; " : "") + prepared.starts[k].method + outcome;
+  }
+  if (!best) throw *first_error;
+  run.start_method = prepared.starts[*best].method;
+  run.start = prepared.starts[*best].params;
+  run.notes.push_back("no closed-form start for this plan: solved from " + std::to_string(prepared.starts.size()) +
+                      " starts, " + costs + "; kept the lower: " + run.start_method);
   return run;
 }
 
@@ -66,7 +201,9 @@ std::vector<JointResult> CalibratePooled(const std::vector<const RunMeasurements
                                          const JointOptions& options) {
   PooledInput pin;
   std::vector<JointRun> starts(runs.size());
-  for (size_t r = 0; r < runs.size(); ++r) pin.runs.push_back(PrepareJoint(*runs[r], plan, config, site, &starts[r]));
+  for (size_t r = 0; r < runs.size(); ++r) {
+    pin.runs.push_back(PrepareJoint(*runs[r], plan, config, site, &starts[r]).input);
+  }
   return SolveJointPooled(pin, options);
 }
 
@@ -91,7 +228,8 @@ JointRun CalibrateHandheld(const RunMeasurements& m, const CampaignConfig& confi
   in.measurements = &m;
   in.site = site;
   in.noise = run.noise;
-  in.expected = config.expected;
+  in.bias_instability = BiasInstabilityOf(config);
+  SetExpected(config, run.noise, &run, &in);
   in.model_earth_rate = sigma_mean_rate <= site.EarthRate().norm();
   char buf[256];
   std::snprintf(buf, sizeof(buf),
@@ -138,6 +276,7 @@ RunReport MakeJointRunReport(const std::string& name, const JointResult& r) {
     e.has_sigma = true;
     if (std::isfinite(r.sigma[i])) e.sigma = r.sigma[i];
     e.observable = r.observable[i];
+    e.weakly_observed = r.weakly_observed[i];
     e.reason = r.reason[i];
   }
   // Correlation from the covariance; NaN where a sigma is null or zero.

@@ -6,6 +6,7 @@
 
 #include "problems/joint_problem.h"
 #include "src/data/campaign.h"
+#include "src/data/grade.h"
 #include "src/data/measurements.h"
 #include "src/report/report.h"
 
@@ -13,15 +14,28 @@ namespace simucal {
 
 struct JointRun {
   JointResult result;
-  std::vector<std::string> notes;  // what the user should know (e.g. Earth rate left out)
-  Params start;             // the closed-form solution the solve started from
-  std::string start_method; // which one ("scalar", "sequential" or "zero")
+  // What the user should know (e.g. Earth rate left out, the starts tried);
+  // the report's notes.
+  std::vector<std::string> notes;
+  Params start;             // the parameters the kept solve started from
+  // Which start: "scalar", "sequential", "from the data, north from the
+  // gyros", "from the data, north from the plan", "zero" (no plan), or the
+  // handheld session's.
+  std::string start_method;
   NoiseLevels noise;
+  // The unit's grade, for the default magnitudes (and the verdict's limits):
+  // InferGrade of the whitening ARW.
+  UnitGrade grade = UnitGrade::kNavigation;
 };
 
-// plan null: a handheld session. The start is the scalar method (one
-// iteration), else the sequential one, else zero when the plan supports
-// neither (e.g. no turns).
+// The start is the scalar method (one iteration), else the sequential one;
+// when the plan supports neither (e.g. no turns, or only full turns), starts
+// from the data (nominal parameters, gyro biases from the statics, set-up
+// attitudes by TRIAD, the others carried through the integrated turns): with
+// north from the gyros and from the plan when the gyros resolve Earth rate,
+// both solved and the lower final cost kept (the notes say so). plan null:
+// zero (CalibrateHandheld is the handheld session's). Without imu.expected,
+// observability is judged against the magnitudes typical of the grade.
 JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
                         const Site& site, const JointOptions& options);
 

@@ -13,7 +13,9 @@
 #include "cost_functions/attitude_prior_cost.h"
 #include "cost_functions/rotation.h"
 #include "cost_functions/static_cost.h"
+#include "cost_functions/turn_angle_prior_cost.h"
 #include "cost_functions/turn_cost.h"
+#include "problems/jacobian_covariance.h"
 #include "src/base/error.h"
 #include "src/base/statistics.h"
 #include "src/model/frames.h"
@@ -41,58 +43,28 @@ std::string MissingMeasurement(const ParamInfo& info) {
   return "needs statics with this accelerometer up and down";
 }
 
-// Covariance and rank analysis from one SVD of the whitened Jacobian in the
-// tangent space, columns scaled to unit norm: C = D^-1 V S^-2 V^T D^-1 over
-// the singular values above 1e-9 of the largest, and a column (parameter)
-// is not observable when the null space (the values below) has a component
-// on it. One bidiagonal divide-and-conquer SVD instead of ceres::Covariance's
-// dense SVD plus a second one for the rank: 10 times faster for a pooled
-// fit of 7 runs (500 columns), the same numbers to rounding.
-struct JacobianCovariance {
-  Eigen::MatrixXd covariance;   // of all columns, tangent space
-  std::vector<bool> deficient;  // per column
-};
-
-JacobianCovariance CovarianceOfColumns(ceres::Problem& problem, const std::vector<double*>& blocks) {
+// The whitened Jacobian at the current blocks (tangent space), dense: the
+// rows of residual_blocks in that order, or (empty) of every residual block
+// in the order they were added.
+Eigen::MatrixXd JacobianOf(ceres::Problem& problem, const std::vector<double*>& blocks,
+                           const std::vector<ceres::ResidualBlockId>& residual_blocks = {}) {
   ceres::Problem::EvaluateOptions eo;
   eo.parameter_blocks = blocks;
+  eo.residual_blocks = residual_blocks;
   ceres::CRSMatrix crs;
   problem.Evaluate(eo, nullptr, nullptr, nullptr, &crs);
   Eigen::MatrixXd j = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
   for (int r = 0; r < crs.num_rows; ++r) {
     for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) j(r, crs.cols[k]) = crs.values[k];
   }
-  const Eigen::VectorXd scale = j.colwise().norm();
-  Eigen::VectorXd inv_scale = Eigen::VectorXd::Zero(scale.size());
-  for (int c = 0; c < scale.size(); ++c) {
-    if (scale[c] > 0.0) {
-      j.col(c) /= scale[c];
-      inv_scale[c] = 1.0 / scale[c];
-    }
-  }
-  Eigen::BDCSVD<Eigen::MatrixXd> svd(j, Eigen::ComputeThinV);
-  const Eigen::VectorXd& s = svd.singularValues();
-  const double limit = 1e-9 * (s.size() ? s[0] : 0.0);
-  const Eigen::MatrixXd& v = svd.matrixV();
-  const int n = static_cast<int>(j.cols());
-  JacobianCovariance out;
-  out.deficient.assign(n, false);
-  Eigen::VectorXd inv_s2 = Eigen::VectorXd::Zero(n);
-  for (int k = 0; k < n; ++k) {
-    if (k < s.size() && s[k] > limit) inv_s2[k] = 1.0 / (s[k] * s[k]);
-  }
-  for (int c = 0; c < n; ++c) {
-    // Fewer rows than columns: the missing singular values are zero.
-    double weight = scale[c] > 0.0 ? 0.0 : 1.0;
-    for (int k = 0; k < v.cols(); ++k) {
-      if (inv_s2[k] == 0.0) weight += v(c, k) * v(c, k);
-    }
-    if (v.cols() < n) weight += std::max(0.0, 1.0 - v.row(c).squaredNorm());
-    out.deficient[c] = weight > 1e-2;
-  }
-  const Eigen::MatrixXd w = v * inv_s2.head(v.cols()).cwiseSqrt().asDiagonal();
-  out.covariance = inv_scale.asDiagonal() * (w * w.transpose()) * inv_scale.asDiagonal();
-  return out;
+  return j;
+}
+
+// The median of chi-square(k) / k (Wilson-Hilferty): a variance estimate
+// with k degrees of freedom has this median over its true value.
+double ChiSquareMedianOverDof(int k) {
+  const double c = 1.0 - 2.0 / (9.0 * k);
+  return c * c * c;
 }
 
 }  // namespace
@@ -104,16 +76,36 @@ NoiseLevels ResolveNoise(const std::optional<NoiseSpec>& given, const RunMeasure
     n.vrw_mps_sqrt_s = given->vrw_mps_sqrt_s();
     return n;
   }
-  std::vector<double> arw, vrw;
-  for (const StaticMeasurement& s : m.statics) {
-    for (int j = 0; j < 3; ++j) {
-      arw.push_back(s.gyro_sample_sigma_radps[j] * std::sqrt(s.mean_dt_s));
-      vrw.push_back(s.acc_sample_sigma_mps2[j] * std::sqrt(s.mean_dt_s));
-    }
-  }
-  n.arw_rad_sqrt_s = Median(arw);
-  n.vrw_mps_sqrt_s = Median(vrw);
   n.measured = true;
+  Vec3<double> arw, vrw;
+  for (int j = 0; j < 3; ++j) {
+    std::vector<double> gyro2, acc2;
+    for (const StaticMeasurement& s : m.statics) {
+      if (s.noise_blocks < kMinNoiseBlocks) continue;
+      const double unbias = ChiSquareMedianOverDof(s.noise_blocks - 1);
+      gyro2.push_back(s.gyro_density_rad_sqrt_s[j] * s.gyro_density_rad_sqrt_s[j] / unbias);
+      acc2.push_back(s.acc_density_mps_sqrt_s[j] * s.acc_density_mps_sqrt_s[j] / unbias);
+    }
+    if (gyro2.empty()) {
+      // No static long enough for blocks: the single samples' scatter.
+      std::vector<double> a, v;
+      for (const StaticMeasurement& s : m.statics) {
+        for (int k = 0; k < 3; ++k) {
+          a.push_back(s.gyro_sample_sigma_radps[k] * std::sqrt(s.mean_dt_s));
+          v.push_back(s.acc_sample_sigma_mps2[k] * std::sqrt(s.mean_dt_s));
+        }
+      }
+      n.arw_rad_sqrt_s = Median(a);
+      n.vrw_mps_sqrt_s = Median(v);
+      return n;
+    }
+    arw[j] = std::sqrt(Median(gyro2));
+    vrw[j] = std::sqrt(Median(acc2));
+  }
+  n.arw_axes_rad_sqrt_s = arw;
+  n.vrw_axes_mps_sqrt_s = vrw;
+  n.arw_rad_sqrt_s = std::sqrt(arw.squaredNorm() / 3.0);
+  n.vrw_mps_sqrt_s = std::sqrt(vrw.squaredNorm() / 3.0);
   return n;
 }
 
@@ -276,10 +268,13 @@ Columns ColumnsOf(const BlockLayout& layout) {
 // Residuals.
 
 // The measurement types of the problem (the yaw gauge of a handheld session
-// is not a measurement and is none of them).
-enum class Measurement { kStaticAcc, kStaticGyro, kTurn, kAttitudePrior };
+// is not a measurement and is none of them). The attitude priors are the
+// table's stated accuracy (turntable_accuracy_deg), not a measurement of
+// this run: observability is also judged without them. The turn angle
+// priors are the table's encoder, a measurement.
+enum class Measurement { kStaticAcc, kStaticGyro, kTurn, kAttitudePrior, kTurnAnglePrior };
 constexpr Measurement kMeasurements[] = {Measurement::kStaticAcc, Measurement::kStaticGyro, Measurement::kTurn,
-                                         Measurement::kAttitudePrior};
+                                         Measurement::kAttitudePrior, Measurement::kTurnAnglePrior};
 
 // How a measurement type is named in the results.
 struct MeasurementNames {
@@ -295,6 +290,7 @@ const MeasurementNames& NamesOf(Measurement m) {
       {"static gyro means", "static gyros", "static", " gyros"},                             // kStaticGyro
       {"turns", "turn", "turn", ""},                                                        // kTurn
       {"attitude priors", "attitude prior", "attitude prior", ""},                          // kAttitudePrior
+      {"turn angle priors", "turn angle prior", "turn angle prior", ""},                    // kTurnAnglePrior
   };
   return kNames[static_cast<int>(m)];
 }
@@ -305,6 +301,11 @@ struct ResidualRecord {
   Measurement type;
   size_t run;
   std::string step;  // the plan step (or handheld static/motion)
+  int index = -1;      // of the static (static means, attitude prior) or turn (turn, turn angle prior)
+  int rows = 3;        // residuals
+  int first_row = 0;   // in the problem's Jacobian (every residual block in the order added)
+
+  bool IsPrior() const { return type == Measurement::kAttitudePrior || type == Measurement::kTurnAnglePrior; }
 
   // For the outlier note: "run 1 static 'A3' accelerometers", "run 1 turn 'S1R2'".
   std::string Label() const {
@@ -316,6 +317,7 @@ struct ResidualRecord {
 struct BuiltProblem {
   std::unique_ptr<ceres::Problem> problem;
   std::vector<ResidualRecord> records;  // every measurement, in the order of the measurements
+  std::vector<ceres::ResidualBlockId> gauges;  // the yaw gauges
   int residuals = 0;                    // every residual, the yaw gauge's included
 };
 
@@ -332,9 +334,10 @@ BuiltProblem BuildProblem(const PooledInput& pin, const JointOptions& opt, Block
   auto make_loss = [&]() -> ceres::LossFunction* {
     return opt.robust_loss_scale > 0.0 ? new ceres::HuberLoss(opt.robust_loss_scale) : nullptr;
   };
-  auto record = [&](ceres::ResidualBlockId id, Measurement type, size_t run, const std::string& step) {
-    out.records.push_back({id, type, run, step});
-    out.residuals += 3;
+  auto record = [&](ceres::ResidualBlockId id, Measurement type, size_t run, const std::string& step, size_t index,
+                    int rows = 3) {
+    out.records.push_back({id, type, run, step, static_cast<int>(index), rows, out.residuals});
+    out.residuals += rows;
   };
   for (size_t r = 0; r < pin.runs.size(); ++r) {
     const JointInput& in = pin.runs[r];
@@ -343,27 +346,27 @@ BuiltProblem BuildProblem(const PooledInput& pin, const JointOptions& opt, Block
     const double prior_sigma = std::max(in.turntable_accuracy_deg * kDegToRad, opt.floor_prior_rad);
     const Vec3<double> omega_n = in.model_earth_rate ? in.site.EarthRate() : Vec3<double>::Zero();
     if (!in.model_earth_rate && !m.statics.empty()) {
-      problem.AddResidualBlock(CreateYawGauge(in.initial_attitudes[0], 1e-3), nullptr, b.quat[0]);
+      out.gauges.push_back(
+          problem.AddResidualBlock(CreateYawGauge(in.initial_attitudes[0], 1e-3), nullptr, b.quat[0]));
       out.residuals += 1;
     }
+    const Vec3<double> arw = in.noise.ArwAxes(), vrw = in.noise.VrwAxes();
     for (size_t s = 0; s < m.statics.size(); ++s) {
       const StaticMeasurement& st = m.statics[s];
       const double t = st.duration_s;
-      const Vec3<double> sigma_acc =
-          Vec3<double>::Constant(std::max(in.noise.vrw_mps_sqrt_s / std::sqrt(t), opt.floor_acc_mps2));
-      const Vec3<double> sigma_gyro =
-          Vec3<double>::Constant(std::max(in.noise.arw_rad_sqrt_s / std::sqrt(t), opt.floor_gyro_radps));
+      const Vec3<double> sigma_acc = (vrw / std::sqrt(t)).cwiseMax(opt.floor_acc_mps2);
+      const Vec3<double> sigma_gyro = (arw / std::sqrt(t)).cwiseMax(opt.floor_gyro_radps);
       record(problem.AddResidualBlock(StaticAccCost::Create(st.acc_mps2, sigma_acc, f_n), make_loss(), b.acc_bias,
                                       b.acc_scale_misalign, b.quat[s]),
-             Measurement::kStaticAcc, r, st.id);
+             Measurement::kStaticAcc, r, st.id, s);
       record(problem.AddResidualBlock(StaticGyroCost::Create(st.gyro_radps, sigma_gyro, omega_n), make_loss(),
                                       b.gyro_bias, b.gyro_scale_misalign, b.quat[s]),
-             Measurement::kStaticGyro, r, st.id);
+             Measurement::kStaticGyro, r, st.id, s);
       problem.SetManifold(b.quat[s], kQuaternion);
       if (in.plan != nullptr && st.step >= 0 && in.plan->IsSetUp(st.step)) {
         record(problem.AddResidualBlock(CreateTablePrior(in.plan->steps[st.step].Attitude(), prior_sigma),
                                         nullptr, b.quat[s]),
-               Measurement::kAttitudePrior, r, st.id);
+               Measurement::kAttitudePrior, r, st.id, s);
       }
     }
     for (size_t t = 0; t < m.turns.size(); ++t) {
@@ -371,7 +374,14 @@ BuiltProblem BuildProblem(const PooledInput& pin, const JointOptions& opt, Block
       const double sigma = std::max(in.noise.arw_rad_sqrt_s * std::sqrt(b.turns[t].duration_s), opt.floor_turn_rad);
       record(problem.AddResidualBlock(TurnCost::Create(b.turns[t], omega_n, sigma), make_loss(), b.gyro_bias,
                                       b.gyro_scale_misalign, b.quat[tm.static_before], b.quat[tm.static_after]),
-             Measurement::kTurn, r, tm.id);
+             Measurement::kTurn, r, tm.id, t);
+      if (in.plan != nullptr && in.turn_angle_accuracy_deg && tm.step >= 0) {
+        const Step& step = in.plan->steps[tm.step];
+        const double angle_sigma = std::max(*in.turn_angle_accuracy_deg * kDegToRad, opt.floor_prior_rad);
+        record(problem.AddResidualBlock(TurnAnglePriorCost::Create(GeoUnit(step.axis), step.Turn(), angle_sigma),
+                                        nullptr, b.quat[tm.static_before], b.quat[tm.static_after]),
+               Measurement::kTurnAnglePrior, r, tm.id, t, 1);
+      }
     }
   }
   return out;
@@ -462,7 +472,8 @@ struct Fit {
 };
 
 // Chi-square by measurement type, every static and turn's whitened
-// residual, and those beyond 4 sigma (RMS per component).
+// residual, and the measurements and priors beyond 4 sigma (RMS per
+// component).
 Fit EvaluateFit(const BuiltProblem& built, size_t n_runs) {
   ceres::Problem& problem = *built.problem;
   Fit fit;
@@ -474,34 +485,144 @@ Fit EvaluateFit(const BuiltProblem& built, size_t n_runs) {
     if (eo.residual_blocks.empty()) continue;
     double cost = 0.0;
     problem.Evaluate(eo, &cost, nullptr, nullptr, nullptr);
-    fit.by_type.push_back({NamesOf(type).fit, 2.0 * cost, 3 * static_cast<int>(eo.residual_blocks.size())});
+    int rows = 0;
+    for (const ResidualRecord& r : built.records) rows += r.type == type ? r.rows : 0;
+    fit.by_type.push_back({NamesOf(type).fit, 2.0 * cost, rows});
   }
   fit.residuals.resize(n_runs);
   for (const ResidualRecord& r : built.records) {
-    if (r.type == Measurement::kAttitudePrior) continue;
     JointResult::MeasurementResidual what{r.step, NamesOf(r.type).residual};
     double* res = what.whitened;
     double cost = 0.0;
     problem.EvaluateResidualBlock(r.id, /*apply_loss_function=*/false, &cost, res, nullptr);
-    const double rms = std::sqrt((res[0] * res[0] + res[1] * res[1] + res[2] * res[2]) / 3.0);
+    double sum2 = 0.0;
+    for (int k = 0; k < r.rows; ++k) sum2 += res[k] * res[k];
+    const double rms = std::sqrt(sum2 / r.rows);
     if (rms > 4.0) {
       char buf[64];
-      std::snprintf(buf, sizeof(buf), ": residual %.1f sigma (RMS per component)", rms);
+      std::snprintf(buf, sizeof(buf), r.rows > 1 ? ": residual %.1f sigma (RMS per component)" : ": residual %.1f sigma",
+                    rms);
       fit.outliers.push_back(r.Label() + buf);
     }
-    fit.residuals[r.run].push_back(what);
+    if (!r.IsPrior()) fit.residuals[r.run].push_back(what);
   }
   return fit;
 }
 
 // ---------------------------------------------------------------------------
-// Covariance and observability of one run's 21 parameters.
+// Covariance: white noise, the measurements alone, the bias instability.
+
+struct Covariances {
+  JacobianCovariance white;  // every residual: the information of the whole problem
+  // Without the attitude priors (the yaw gauge kept: it fixes a gauge, it
+  // is not information). Absent when the problem has no attitude prior.
+  std::optional<JacobianCovariance> measurements;
+  // white.covariance plus the bias instability's part (the sandwich);
+  // absent without imu.bias_instability.
+  std::optional<Eigen::MatrixXd> with_instability;
+};
+
+// The bias instability's part of the covariance. The problem is whitened
+// for white noise only; a Gauss-Markov bias adds to every static mean and
+// every turn's mean gyro rate an error d_k (the process's mean over the
+// summary's interval minus its mean over the run, which the truth holds)
+// that enters the residuals exactly as the bias parameters of the same
+// residual blocks do: residual change B d, B's column k the Jacobian's bias
+// column of d_k's axis restricted to the rows of d_k's block. The
+// Gauss-Newton step then moves the estimate by -P J^T B d (P the white
+// covariance, J the whitened Jacobian), so the covariance is
+//   P + P J^T B C B^T J P,   C = cov(d) (BiasSummaryCovariance),
+// one matrix product and no re-solves. Runs are independent processes.
+Eigen::MatrixXd InstabilityCovariance(const Eigen::MatrixXd& j, const Eigen::MatrixXd& p, const BuiltProblem& built,
+                                      const PooledInput& pin, const Columns& columns) {
+  struct Entry {
+    size_t run;
+    BiasSummary summary;
+    int row0, column;
+  };
+  std::vector<Entry> entries;
+  for (const ResidualRecord& r : built.records) {
+    const JointInput& in = pin.runs[r.run];
+    if (!in.bias_instability) continue;
+    const RunMeasurements& m = *in.measurements;
+    int sensor = -1;
+    double t0 = 0.0, t1 = 0.0;
+    if (r.type == Measurement::kStaticAcc || r.type == Measurement::kStaticGyro) {
+      sensor = r.type == Measurement::kStaticAcc ? 0 : 1;
+      t0 = m.statics[r.index].t_start;
+      t1 = m.statics[r.index].t_end;
+    } else if (r.type == Measurement::kTurn) {
+      sensor = 1;
+      t0 = m.turns[r.index].t_start;
+      t1 = m.turns[r.index].t_end;
+    } else {
+      continue;  // priors hold no sensor output
+    }
+    for (int axis = 0; axis < 3; ++axis) {
+      const int param = (sensor == 0 ? 0 : kAccBlockSize) + axis;  // ParamTable(): acc_bias_*, gyro_bias_*
+      entries.push_back({r.run, {sensor, axis, t0, t1}, r.first_row, columns.Of(r.run, param)});
+    }
+  }
+  const int n = static_cast<int>(entries.size());
+  Eigen::MatrixXd jtb = Eigen::MatrixXd::Zero(j.cols(), n);
+  for (int k = 0; k < n; ++k) {
+    const Entry& e = entries[k];
+    const int rows = 3;  // static means and turns
+    jtb.col(k) = j.middleRows(e.row0, rows).transpose() * j.block(e.row0, e.column, rows, 1);
+  }
+  Eigen::MatrixXd c = Eigen::MatrixXd::Zero(n, n);
+  for (size_t r = 0; r < pin.runs.size(); ++r) {
+    const JointInput& in = pin.runs[r];
+    if (!in.bias_instability) continue;
+    std::vector<int> index;
+    std::vector<BiasSummary> summaries;
+    for (int k = 0; k < n; ++k) {
+      if (entries[k].run != r) continue;
+      index.push_back(k);
+      summaries.push_back(entries[k].summary);
+    }
+    const Eigen::MatrixXd cr = BiasSummaryCovariance(summaries, *in.bias_instability, in.measurements->t_begin_s,
+                                                     in.measurements->t_end_s);
+    for (size_t a = 0; a < index.size(); ++a) {
+      for (size_t b = 0; b < index.size(); ++b) c(index[a], index[b]) = cr(a, b);
+    }
+  }
+  const Eigen::MatrixXd g = p * jtb;
+  return p + g * c * g.transpose();
+}
+
+Covariances CovariancesOf(const BuiltProblem& built, const PooledInput& pin, const Columns& columns) {
+  ceres::Problem& problem = *built.problem;
+  Covariances out;
+  const Eigen::MatrixXd j = JacobianOf(problem, columns.blocks);
+  CHECK_EQ(j.rows(), built.residuals);
+  out.white = CovarianceOfJacobian(j);
+  std::vector<ceres::ResidualBlockId> measured = built.gauges;
+  bool priors = false;
+  for (const ResidualRecord& r : built.records) {
+    if (r.type == Measurement::kAttitudePrior) {
+      priors = true;
+    } else {
+      measured.push_back(r.id);
+    }
+  }
+  if (priors) out.measurements = CovarianceOfJacobian(JacobianOf(problem, columns.blocks, measured));
+  bool instability = false;
+  for (const JointInput& in : pin.runs) instability = instability || in.bias_instability.has_value();
+  if (instability) out.with_instability = InstabilityCovariance(j, out.white.covariance, built, pin, columns);
+  return out;
+}
+
+// ---------------------------------------------------------------------------
+// Observability and sigma of one run's 21 parameters.
 
 struct Uncertainty {
   Eigen::Matrix<double, kNumParams, kNumParams> covariance;
   std::array<double, kNumParams> sigma;
   std::array<bool, kNumParams> observable;
+  std::array<bool, kNumParams> weakly_observed{};
   std::array<std::string, kNumParams> reason;
+  std::array<double, kNumParams> sigma_measurements{};
 };
 
 // Without a covariance (JointOptions::covariance false): NaN, not observable.
@@ -509,31 +630,114 @@ Uncertainty NoUncertainty() {
   Uncertainty u;
   u.covariance.setConstant(std::numeric_limits<double>::quiet_NaN());
   u.sigma.fill(std::numeric_limits<double>::quiet_NaN());
+  u.sigma_measurements.fill(std::numeric_limits<double>::quiet_NaN());
   u.observable.fill(false);
   return u;
 }
 
-// A parameter is not observable when its column is rank-deficient (sigma
-// NaN), or, with expected magnitudes, when its sigma exceeds them; the
-// reason names the measurement that would observe it.
-Uncertainty Diagnose(const JacobianCovariance& jc, const Columns& columns, size_t run,
-                     const std::optional<ExpectedMagnitudes>& expected) {
+// An accelerometer's bias and scale factor are told apart by its readings
+// near +g and -g (method.md 5.1: up/down is optimal, the levelling errors
+// enter at second order). Without a static whose measured up lies within
+// 45 deg of the axis (cos 45 deg of the up/down lever arm), or of its
+// opposite, they are separated only through the tilts of the other statics,
+// which the other sensors' calibration and the motions between the statics
+// must supply: the sigma then says what the model believes about those, not
+// what this axis measured. Empty when both are there; else which is missing.
+std::string UpDownGap(const RunMeasurements& m, const Triad& acc, const ParamInfo& info) {
+  if (info.sensor != Sensor::kAcc || info.field == Field::kMisalign || m.statics.empty()) return "";
+  const int axis = info.index;
+  double highest = -1.0, lowest = 1.0;
+  for (const StaticMeasurement& s : m.statics) {
+    const Vec3<double> f = Correct(acc, s.acc_mps2);  // specific force in b: up
+    const double c = f[axis] / f.norm();             // cos of the angle from up
+    highest = std::max(highest, c);
+    lowest = std::min(lowest, c);
+  }
+  constexpr double kCos45 = 0.7071067811865476;
+  const char* name = "xyz" + axis;
+  char buf[160];
+  if (highest < kCos45) {
+    std::snprintf(buf, sizeof(buf), "no static has accelerometer %c within 45 deg of up (nearest %.0f deg)", *name,
+                  std::acos(highest) / kDegToRad);
+    return buf;
+  }
+  if (lowest > -kCos45) {
+    std::snprintf(buf, sizeof(buf), "no static has accelerometer %c within 45 deg of down (nearest %.0f deg)", *name,
+                  180.0 - std::acos(lowest) / kDegToRad);
+    return buf;
+  }
+  return "";
+}
+
+// Judged in this order, the reason naming the measurement that would
+// observe the parameter:
+// - rank-deficient with every residual: sigma NaN, not observable;
+// - rank-deficient without the attitude priors: the table's stated accuracy
+//   alone fixes it, which is no calibration: sigma NaN, not observable;
+// - the priors give most of its information: its white sigma with them is
+//   below 1/sqrt(2) of its sigma from the measurements alone, i.e. more than
+//   half its information (1 / sigma^2) is the priors': weakly observed (a
+//   numeric sigma, observable, flagged); likewise an accelerometer bias or
+//   scale factor without a static near its up or its down (UpDownGap: a
+//   handheld session has no priors, and there the motions between statics
+//   carry the tilts instead);
+// - a sigma above the expected magnitude (imu.expected, else the grade's
+//   typical magnitude): not observable with its numeric sigma.
+Uncertainty Diagnose(const Covariances& cov, const Columns& columns, size_t run, const JointInput& in,
+                     const Triad& acc) {
+  const Eigen::MatrixXd& full = cov.with_instability ? *cov.with_instability : cov.white.covariance;
   Uncertainty u;
   for (int i = 0; i < kNumParams; ++i) {
-    for (int k = 0; k < kNumParams; ++k) u.covariance(i, k) = jc.covariance(columns.Of(run, i), columns.Of(run, k));
+    for (int k = 0; k < kNumParams; ++k) u.covariance(i, k) = full(columns.Of(run, i), columns.Of(run, k));
   }
   for (int i = 0; i < kNumParams; ++i) {
     const ParamInfo& info = ParamTable()[i];
+    const int c = columns.Of(run, i);
     u.observable[i] = true;
     u.sigma[i] = std::sqrt(std::max(u.covariance(i, i), 0.0));
-    if (jc.deficient[columns.Of(run, i)]) {
+    const double white_sigma = std::sqrt(std::max(cov.white.covariance(c, c), 0.0));
+    u.sigma_measurements[i] = white_sigma;
+    if (cov.measurements) {
+      u.sigma_measurements[i] = cov.measurements->deficient[c]
+                                    ? std::numeric_limits<double>::quiet_NaN()
+                                    : std::sqrt(std::max(cov.measurements->covariance(c, c), 0.0));
+    }
+    char buf[256];
+    if (cov.white.deficient[c]) {
       u.sigma[i] = std::numeric_limits<double>::quiet_NaN();
       u.observable[i] = false;
       u.reason[i] = "rank-deficient: the campaign does not determine it; " + MissingMeasurement(info);
-    } else if (expected && u.sigma[i] > expected->ForParam(i)) {
-      char buf[160];
-      std::snprintf(buf, sizeof(buf), "sigma %.3g exceeds the expected magnitude %.3g (SI); ", u.sigma[i],
-                    expected->ForParam(i));
+      continue;
+    }
+    if (!std::isfinite(u.sigma_measurements[i])) {
+      u.sigma[i] = std::numeric_limits<double>::quiet_NaN();
+      u.observable[i] = false;
+      u.reason[i] = "determined only by the attitude priors (turntable_accuracy_deg); " + MissingMeasurement(info);
+      continue;
+    }
+    // Sigmas compare as information, 1 / sigma^2: below 1/sqrt(2) of the
+    // other, more than half of it comes from what the other leaves out.
+    constexpr double kMostInformation = 0.7071067811865476;  // 1 / sqrt(2)
+    if (white_sigma < kMostInformation * u.sigma_measurements[i]) {
+      u.weakly_observed[i] = true;
+      std::snprintf(buf, sizeof(buf),
+                    "weakly observed: the attitude priors (turntable_accuracy_deg) give most of its information "
+                    "(sigma %.3g with them, %.3g from the measurements alone, SI); ",
+                    white_sigma, u.sigma_measurements[i]);
+      u.reason[i] = buf + MissingMeasurement(info);
+    } else if (const std::string why = UpDownGap(*in.measurements, acc, info); !why.empty()) {
+      u.weakly_observed[i] = true;
+      u.reason[i] = "weakly observed: " + why + "; its bias and scale factor are told apart only through the "
+                    "attitudes of the other statics; " + MissingMeasurement(info);
+    }
+    if (in.expected && u.sigma[i] > in.expected->ForParam(i)) {
+      if (in.expected_source.empty()) {
+        std::snprintf(buf, sizeof(buf), "sigma %.3g exceeds the expected magnitude %.3g (SI); ", u.sigma[i],
+                      in.expected->ForParam(i));
+      } else {
+        std::snprintf(buf, sizeof(buf), "sigma %.3g exceeds the expected magnitude %.3g (SI, %s); ", u.sigma[i],
+                      in.expected->ForParam(i), in.expected_source.c_str());
+      }
       u.observable[i] = false;
       u.reason[i] = buf + MissingMeasurement(info);
     }
@@ -552,24 +756,28 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
 
   const auto cov_start = std::chrono::steady_clock::now();
   const Columns columns = ColumnsOf(layout);
-  const JacobianCovariance jc =
-      opt.covariance ? CovarianceOfColumns(*solution.built.problem, columns.blocks) : JacobianCovariance{};
+  const std::optional<Covariances> cov =
+      opt.covariance ? std::optional<Covariances>(CovariancesOf(solution.built, pin, columns)) : std::nullopt;
   std::vector<JointResult> results(n_runs);
   for (size_t r = 0; r < n_runs; ++r) {
     const RunBlocks& b = layout.runs[r];
     JointResult& res = results[r];
     res.params.acc = b.Acc();
     res.params.gyro = b.Gyro();
-    const Uncertainty u = opt.covariance ? Diagnose(jc, columns, r, pin.runs[r].expected) : NoUncertainty();
+    const Uncertainty u = cov ? Diagnose(*cov, columns, r, pin.runs[r], res.params.acc) : NoUncertainty();
     res.covariance = u.covariance;
     res.sigma = u.sigma;
     res.observable = u.observable;
+    res.weakly_observed = u.weakly_observed;
     res.reason = u.reason;
+    res.sigma_measurements = u.sigma_measurements;
+    res.sigma_model = pin.runs[r].bias_instability ? kSigmaModelInstability : kSigmaModelWhite;
     for (size_t a = 0; a < b.quat.size(); ++a) {
       res.attitudes.push_back(QuaternionToAttitude(b.quat[a]));
-      if (opt.covariance && opt.attitude_covariance) {
+      if (cov && opt.attitude_covariance) {
+        const Eigen::MatrixXd& full = cov->with_instability ? *cov->with_instability : cov->white.covariance;
         const int q = columns.quat_column[r] + 3 * static_cast<int>(a);  // tangent space, delta in n
-        res.attitude_sigma_rad.push_back(jc.covariance.block<3, 3>(q, q).diagonal().cwiseMax(0.0).cwiseSqrt());
+        res.attitude_sigma_rad.push_back(full.block<3, 3>(q, q).diagonal().cwiseMax(0.0).cwiseSqrt());
       }
     }
     // The fit of the whole problem.

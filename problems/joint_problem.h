@@ -27,6 +27,7 @@
 
 #include "src/data/campaign.h"
 #include "src/data/measurements.h"
+#include "src/model/gauss_markov.h"
 #include "src/model/params.h"
 #include "src/plan/plan.h"
 
@@ -34,14 +35,33 @@ namespace simucal {
 
 // White-noise levels used for whitening, SI.
 struct NoiseLevels {
+  // One level for all axes (given), or the RMS over the axes (measured): the
+  // report's figure and the turns' whitening (a turn's error rotates through
+  // the axes).
   double arw_rad_sqrt_s = 0.0;
   double vrw_mps_sqrt_s = 0.0;
+  // Measured: per axis, whitening each axis of the static means.
+  std::optional<Vec3<double>> arw_axes_rad_sqrt_s, vrw_axes_mps_sqrt_s;
   bool measured = false;  // from the statics' scatter, not campaign.yaml
+
+  Vec3<double> ArwAxes() const { return arw_axes_rad_sqrt_s.value_or(Vec3<double>::Constant(arw_rad_sqrt_s)); }
+  Vec3<double> VrwAxes() const { return vrw_axes_mps_sqrt_s.value_or(Vec3<double>::Constant(vrw_mps_sqrt_s)); }
 };
 
-// campaign.yaml's noise when given, otherwise the median over statics and
-// axes of the single-sample scatter times sqrt(dt).
+// campaign.yaml's noise when given. Otherwise per axis from the scatter of
+// the statics' block means (StaticMeasurement::*_density_*): the median over
+// the statics of each one's variance estimate, divided by the median of
+// chi-square(k) / k for its k = blocks - 1 degrees of freedom (Wilson-Hilferty,
+// (1 - 2 / (9 k))^3), so that the median of a few short statics is not biased
+// low, and robust against a static with a knock in it. Without a static long
+// enough for blocks, the median over statics of the single-sample scatter
+// times sqrt(dt), which understates a filtered output.
 NoiseLevels ResolveNoise(const std::optional<NoiseSpec>& given, const RunMeasurements& m);
+
+// What REPORT.json fit.sigma_model says the sigmas cover.
+constexpr const char* kSigmaModelWhite =
+    "white noise only: a lower bound when the biases drift (give imu.bias_instability)";
+constexpr const char* kSigmaModelInstability = "white noise and bias instability (imu.bias_instability)";
 
 struct JointOptions {
   // Huber loss on every residual, scale in whitened units (0: none).
@@ -73,7 +93,17 @@ struct JointInput {
   Site site;
   NoiseLevels noise;
   double turntable_accuracy_deg = 2.0;
+  // A prior on each programmed turn angle (campaign.yaml
+  // imu.turn_angle_accuracy_deg): the table's angle encoder.
+  std::optional<double> turn_angle_accuracy_deg;
+  // The biases' Gauss-Markov instability (campaign.yaml imu.bias_instability):
+  // the covariance then holds its effect (the sandwich, SolveJointPooled).
+  std::optional<GaussMarkovBias> bias_instability;
+  // Magnitudes of the parameters for the observability judgement: campaign.yaml
+  // imu.expected, or the defaults of the unit's grade; expected_source says
+  // which in the reasons (empty: imu.expected).
   std::optional<ExpectedMagnitudes> expected;
+  std::string expected_source;
   Params initial;                           // e.g. the closed-form solution
   std::vector<Mat3<double>> initial_attitudes;  // one per static
   // Earth rate in the statics and the turn compensation. A turntable
@@ -113,9 +143,20 @@ struct JointSolverSummary {
 
 struct JointResult {
   Params params;
-  std::array<double, kNumParams> sigma;     // NaN where rank-deficient
+  // NaN where rank-deficient, with or without the attitude priors.
+  std::array<double, kNumParams> sigma;
   std::array<bool, kNumParams> observable;
+  // Observable, but the attitude priors give most of its information: the
+  // sigma with them is below 1/sqrt(2) of the sigma from the measurements
+  // alone (reason says so and what would observe it).
+  std::array<bool, kNumParams> weakly_observed{};
   std::array<std::string, kNumParams> reason;
+  // The white-noise sigma from the measurements alone, without the attitude
+  // priors (NaN: they alone determine it, or no covariance).
+  std::array<double, kNumParams> sigma_measurements{};
+  // kSigmaModelWhite or kSigmaModelInstability: what `sigma` and
+  // `covariance` hold.
+  std::string sigma_model = kSigmaModelWhite;
   Eigen::Matrix<double, kNumParams, kNumParams> covariance;
   std::vector<Mat3<double>> attitudes;      // one per static
   std::vector<Vec3<double>> attitude_sigma_rad;  // when requested (tangent space, n)
@@ -125,16 +166,18 @@ struct JointResult {
   JointSolverSummary solver;
   // Residual statistics by measurement type: chi-square (twice the cost)
   // and number of residuals: static accelerometer means, static gyro means,
-  // turns (or handheld motions), attitude priors.
+  // turns (or handheld motions), attitude priors, turn angle priors.
   struct TypeFit {
     std::string type;
     double chi_square = 0.0;
     int residuals = 0;
   };
   std::vector<TypeFit> by_type;
-  // Measurements whose whitened residual is beyond 4 sigma (per component,
-  // RMS): with a robust loss they were down-weighted; without one they
-  // pull the solution (a knock on the bench during a static, say).
+  // Measurements and priors whose whitened residual is beyond 4 sigma (per
+  // component, RMS): with a robust loss the measurements were
+  // down-weighted; without one they pull the solution (a knock on the bench
+  // during a static, say). A prior beyond 4 sigma is a table (or plan.yaml)
+  // worse than its stated accuracy.
   std::vector<std::string> outliers;
   // Every static mean and turn with its whitened residual (residual over
   // its noise sigma, per component, before any robust loss), in the order

@@ -86,6 +86,8 @@ TurnMeasurement CollectMotion(const ImuLog& log, size_t b, size_t e, const std::
   t.dtheta.reserve(e - b);
   t.dv.reserve(e - b);
   t.dt_s.reserve(e - b);
+  t.t_start = log.t[b - 1];
+  t.t_end = log.t[e - 1];
   for (size_t i = b; i < e; ++i) {
     Vec3<double> dth, dv;
     log.Increment(i, &dth, &dv);
@@ -109,6 +111,46 @@ void ChannelExtremes(const ImuLog& log, std::array<double, 6>* lo, std::array<do
       (*hi)[c] = std::max((*hi)[c], log.v[i][c]);
     }
   }
+}
+
+// The white-noise densities of static m over samples [b, e) from the
+// scatter of its block means: blocks of kNoiseBlockS (at least
+// kMinNoiseBlocks of them; the remainder of samples joins no block).
+void MeasureNoiseByBlocks(const ImuLog& log, size_t b, size_t e, StaticMeasurement* m) {
+  const int samples = static_cast<int>(e - b);
+  if (samples < kMinNoiseBlocks) return;
+  const int per_block = std::clamp(static_cast<int>(std::lround(kNoiseBlockS / m->mean_dt_s)), 1,
+                                   samples / kMinNoiseBlocks);
+  const int blocks = samples / per_block;
+  std::vector<Vec3<double>> gyro(blocks), acc(blocks);
+  std::vector<double> duration(blocks, 0.0);
+  Vec3<double> sum_g = Vec3<double>::Zero(), sum_a = Vec3<double>::Zero();
+  double total = 0.0;
+  for (int k = 0; k < blocks; ++k) {
+    Vec3<double> g = Vec3<double>::Zero(), a = Vec3<double>::Zero();
+    for (size_t i = b + static_cast<size_t>(k) * per_block; i < b + static_cast<size_t>(k + 1) * per_block; ++i) {
+      Vec3<double> dth, dv;
+      log.Increment(i, &dth, &dv);
+      g += dth;
+      a += dv;
+      duration[k] += log.t[i] - log.t[i - 1];
+    }
+    sum_g += g;
+    sum_a += a;
+    total += duration[k];
+    gyro[k] = g / duration[k];
+    acc[k] = a / duration[k];
+  }
+  // A block mean of white noise of density N over T has variance N^2 / T.
+  const Vec3<double> mean_g = sum_g / total, mean_a = sum_a / total;
+  Vec3<double> ss_g = Vec3<double>::Zero(), ss_a = Vec3<double>::Zero();
+  for (int k = 0; k < blocks; ++k) {
+    ss_g += (gyro[k] - mean_g).cwiseAbs2() * duration[k];
+    ss_a += (acc[k] - mean_a).cwiseAbs2() * duration[k];
+  }
+  m->gyro_density_rad_sqrt_s = (ss_g / (blocks - 1)).cwiseSqrt();
+  m->acc_density_mps_sqrt_s = (ss_a / (blocks - 1)).cwiseSqrt();
+  m->noise_blocks = blocks;
 }
 
 }  // namespace
@@ -163,6 +205,7 @@ StaticMeasurement MeasureStatic(const ImuLog& log, double t_start, double t_end,
   }
   m.gyro_sample_sigma_radps = (ss_g / (m.samples - 1)).cwiseSqrt();
   m.acc_sample_sigma_mps2 = (ss_a / (m.samples - 1)).cwiseSqrt();
+  MeasureNoiseByBlocks(log, b, e, &m);
   return m;
 }
 
@@ -170,6 +213,10 @@ RunMeasurements ExtractMeasurements(const ImuLog& log, const Segments& segments,
                                     const std::string& imu_path) {
   RunMeasurements out;
   out.median_dt_s = MedianDt(log);
+  if (log.size() > 0) {
+    out.t_begin_s = log.t.front();
+    out.t_end_s = log.t.back();
+  }
   std::array<double, 6> lo, hi;
   ChannelExtremes(log, &lo, &hi);
   for (size_t s = 0; s < plan.steps.size(); ++s) {
@@ -203,6 +250,10 @@ RunMeasurements ExtractMeasurements(const ImuLog& log, const Segments& segments,
 RunMeasurements ExtractHandheld(const ImuLog& log, const Segments& segments, const std::string& imu_path) {
   RunMeasurements out;
   out.median_dt_s = MedianDt(log);
+  if (log.size() > 0) {
+    out.t_begin_s = log.t.front();
+    out.t_end_s = log.t.back();
+  }
   std::vector<Segment> rows = segments.rows;
   std::sort(rows.begin(), rows.end(), [](const Segment& a, const Segment& b) { return a.t_start < b.t_start; });
   std::array<double, 6> lo, hi;

@@ -28,7 +28,23 @@ struct StaticMeasurement {
   Vec3<double> gyro_sample_sigma_radps = Vec3<double>::Zero();
   Vec3<double> acc_sample_sigma_mps2 = Vec3<double>::Zero();
   double mean_dt_s = 0.0;
+  // White-noise densities per axis from the scatter of block means
+  // (kNoiseBlockS, at least kMinNoiseBlocks a static), rad/sqrt(s) and
+  // m/s/sqrt(s): sd(block means) sqrt(block duration), with noise_blocks - 1
+  // degrees of freedom. noise_blocks 0: fewer samples than blocks. Single
+  // samples would understate a filtered or oversampled output by the square
+  // root of its oversampling factor (its samples are correlated); means over
+  // 1 s are not, unless the output is filtered over a second or more.
+  Vec3<double> gyro_density_rad_sqrt_s = Vec3<double>::Zero();
+  Vec3<double> acc_density_mps_sqrt_s = Vec3<double>::Zero();
+  int noise_blocks = 0;
 };
+
+// The blocks of the noise measurement: about this long (s), ...
+constexpr double kNoiseBlockS = 1.0;
+// ... and at least this many a static (a shorter static is cut into this
+// many shorter blocks).
+constexpr int kMinNoiseBlocks = 10;
 
 struct TurnMeasurement {
   std::string id;
@@ -38,12 +54,16 @@ struct TurnMeasurement {
   std::vector<Vec3<double>> dv;      // raw accelerometer increments, m/s
   std::vector<double> dt_s;
   double duration_s = 0.0;
+  double t_start = 0.0, t_end = 0.0;  // the samples' span (t[first - 1], t[last]]
 };
 
 struct RunMeasurements {
   std::vector<StaticMeasurement> statics;  // in plan order
   std::vector<TurnMeasurement> turns;      // in plan order
   double median_dt_s = 0.0;
+  // The log's span (t[0], t[last]]: the truth of a run is the in-run mean
+  // over it, the reference of the bias instability's summaries.
+  double t_begin_s = 0.0, t_end_s = 0.0;
 
   // Index into statics of a plan step, or -1.
   int StaticOfStep(int step) const;

@@ -100,6 +100,10 @@ static OrderedJson RunJson(const RunReport& run) {
         p["observable"] = false;
         p["reason"] = e.reason;
       }
+      if (e.weakly_observed) {
+        p["weakly_observed"] = true;
+        if (e.observable) p["reason"] = e.reason;
+      }
       params[ParamTable()[i].name] = p;
     }
     r["parameters"] = params;
@@ -110,6 +114,7 @@ static OrderedJson RunJson(const RunReport& run) {
                   {"noise", run.fit->noise}};
       if (run.fit->arw_rad_sqrt_s > 0.0) r["fit"]["arw_rad_sqrt_s"] = run.fit->arw_rad_sqrt_s;
       if (run.fit->vrw_mps_sqrt_s > 0.0) r["fit"]["vrw_mps_sqrt_s"] = run.fit->vrw_mps_sqrt_s;
+      if (!run.fit->sigma_model.empty()) r["fit"]["sigma_model"] = run.fit->sigma_model;
     }
     if (!run.notes.empty()) r["notes"] = run.notes;
     if (!run.iterations.empty()) {
@@ -210,6 +215,7 @@ Report ReadReportJson(const std::string& path) {
       }
       if (p.contains("observable")) e.observable = p["observable"].get<bool>();
       if (p.contains("reason")) e.reason = p["reason"].get<std::string>();
+      if (p.contains("weakly_observed")) e.weakly_observed = p["weakly_observed"].get<bool>();
     }
     if (r.contains("fit") && r["fit"].is_object()) {
       FitStats f;
@@ -219,6 +225,7 @@ Report ReadReportJson(const std::string& path) {
       f.noise = r["fit"].value("noise", "");
       f.arw_rad_sqrt_s = r["fit"].value("arw_rad_sqrt_s", 0.0);
       f.vrw_mps_sqrt_s = r["fit"].value("vrw_mps_sqrt_s", 0.0);
+      f.sigma_model = r["fit"].value("sigma_model", "");
       run.fit = f;
     }
     if (r.contains("iterations")) {
@@ -311,7 +318,11 @@ std::string FormatRunTable(const RunReport& run, const Params* truth) {
       std::snprintf(buf, sizeof(buf), " %12.4f %12.4f", t * u.per_si, (e.value - t) * u.per_si);
       out += buf;
     }
-    if (!e.observable) out += "  not observable: " + e.reason;
+    if (!e.observable) {
+      out += "  not observable: " + e.reason;
+    } else if (e.weakly_observed) {
+      out += "  " + e.reason;
+    }
     out += "\n";
   }
   return out;

@@ -17,7 +17,10 @@ struct ParamEstimate {
   bool has_sigma = false;           // the method gives a sigma
   std::optional<double> sigma;      // null where rank-deficient
   bool observable = true;
-  std::string reason;               // why not observable
+  // Observable, but the attitude priors give most of its information
+  // (extension, REPORT.json "weakly_observed": true with the reason).
+  bool weakly_observed = false;
+  std::string reason;               // why not observable, or why weakly observed
 };
 
 // Goodness of fit of a least-squares method (extension of the contract).
@@ -29,6 +32,9 @@ struct FitStats {
   // The white-noise levels used for whitening, SI (0: not known).
   double arw_rad_sqrt_s = 0.0;
   double vrw_mps_sqrt_s = 0.0;
+  // What the sigmas cover: white noise only, or with the bias instability
+  // (REPORT.json fit.sigma_model; empty: not said).
+  std::string sigma_model;
 };
 
 // One static mean or turn of a joint fit and its residual over its noise

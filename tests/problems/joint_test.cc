@@ -13,6 +13,7 @@
 
 #include "cost_functions/attitude_prior_cost.h"
 #include "cost_functions/static_cost.h"
+#include "cost_functions/turn_angle_prior_cost.h"
 #include "cost_functions/turn_cost.h"
 #include "problems/joint_calibration.h"
 #include "src/base/error.h"
@@ -89,6 +90,15 @@ TEST(JointFunctorTest, JacobiansAgreeWithNumericDifferentiation) {
                          {q1}, {true});
     ExpectJacobiansMatch(CreateYawGauge(l1 * ExpSO3<double>(Vec3<double>(-0.02, 0.01, 0.03)), 1e-3), {q1},
                          {true});
+    // The turn angle prior about the turn's axis x, the table off the
+    // programmed turn by a small rotation (where it works: near a half-turn
+    // error the rotation vector flips and no derivative exists).
+    ExpectJacobiansMatch(
+        TurnAnglePriorCost::Create(Vec3<double>(1, 0, 0),
+                                   ExpSO3<double>(Vec3<double>(0.01, -0.02, 0.005)) *
+                                       RotationAbout<double>(Vec3<double>(1, 0, 0), 3.0),
+                                   1e-3),
+        {q1, q2}, {true, true});
     // A turn preintegrated at a point other than gyro.
     TurnMeasurement turn;
     for (int k = 0; k < 100; ++k) {
@@ -269,7 +279,8 @@ TEST(JointTest, WithoutTurnsGyroScalesAndAnglesAreMarkedNotObservable) {
   const Case c = Make(o);
   ASSERT_TRUE(c.campaign.config.expected.has_value());
   const JointRun r = SolveCase(c);
-  EXPECT_EQ(r.start_method, "zero");  // stage 4 has no turns: no closed-form start
+  // Stage 4 has no turns: no closed-form start, a start from the data.
+  EXPECT_THAT(r.start_method, ::testing::StartsWith("from the data"));
   for (int i = 0; i < kNumParams; ++i) {
     const ParamInfo& info = ParamTable()[i];
     const bool gyro_turn_param = info.sensor == Sensor::kGyro && info.field != Field::kBias;
