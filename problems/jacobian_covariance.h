@@ -22,8 +22,9 @@ namespace simucal {
 // largest is a null direction. The Jacobian is exact to rounding (autodiff,
 // relative 1e-16), and the SVD's error on a singular value is a few eps
 // times the largest: an exactly undetermined direction shows between 1e-16
-// and 1e-13 of it (measured: JacobianCovarianceTest in tests/problems/trust_test.cc and
-// the five-statics plan without its priors, 1e-15 to 3e-14). The weakest
+// and 1e-13 of it (measured: JacobianCovarianceTest in
+// tests/problems/trust_test.cc, 7e-15; the five-statics plan without its
+// priors, 1e-15 to 3e-14). The weakest
 // determined direction of a working campaign stays far above: 1e-5 of the
 // largest on the bundled runs, 5e-6 on a MEMS simulation, 2e-6 on the Xsens
 // handheld log (most of it attitude against bias: tilt is a bias divided by
