@@ -31,7 +31,8 @@ const Flags& SegmentationFlags() {
   static const Flags flags = {
       {"seg_window_s"},        {"seg_quiet_percentile"},    {"seg_scatter_factor"}, {"seg_mean_factor"},
       {"seg_rest_rate_allowance"}, {"seg_acc_floor_rel"},   {"seg_min_static_s"},   {"seg_settle_trim_s"},
-      {"seg_up_tolerance_deg"}, {"seg_turn_tolerance_deg"},
+      {"seg_up_tolerance_deg"}, {"seg_turn_tolerance_deg"}, {"seg_max_knock_s"}, {"knock"},
+      {"max_static_gap_samples"}, {"max_turn_gap_samples"},
   };
   return flags;
 }
@@ -72,7 +73,18 @@ const char kDefaultPlan[] = "plan.yaml to evaluate (default: the paper's nine at
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {
       {"simulate", "write a simulated calibration campaign (samples, segments, truth)",
-       Concat({{{"out", kNewCampaign}, {"runs"}, {"seed"}}, SimulatedCampaignFlags(), {{"gzip"}}}), &RunSimulate},
+       Concat({{{"out", kNewCampaign}, {"runs"}, {"seed"}},
+               SimulatedCampaignFlags(),
+               {{"gzip"},
+                {"gyro_unit",
+                 "unit of the gyro columns: rad/s | deg/s | deg/h | counts (through the nominal conversion; "
+                 "increments: the unit times seconds); campaign.yaml says it"},
+                {"acc_unit"},
+                {"nominal_gyro_offset"},
+                {"nominal_gyro_scale"},
+                {"nominal_acc_offset"},
+                {"nominal_acc_scale"}}}),
+       &RunSimulate},
       {"calibrate", "calibrate every run of a campaign; REPORT.json and a table",
        Concat({{{"campaign", kCalibrateCampaign},
                 {"out", "the REPORT.json to write (required; written only when every run succeeded)"},
@@ -102,7 +114,12 @@ const std::vector<Command>& Commands() {
        {{"calibration", "the REPORT.json whose run corrects the samples (required)"},
         {"run", kReportRun},
         {"in"},
-        {"out", "the corrected imu.csv to write (required; not --in)"}},
+        {"in_units"},
+        {"campaign",
+         "the campaign whose campaign.yaml gives the units of --in when --calibration records none (an older "
+         "REPORT.json)"},
+        {"out", "the corrected imu.csv to write (required; not --in)"},
+        {"out_units"}},
        &RunApply},
       {"report",
        "calibrate a campaign (joint) and write a self-contained report.html with figures into --out (a folder)",
@@ -132,7 +149,12 @@ const std::vector<Command>& Commands() {
         {"rostopic"},
         {"update_rate_hz"},
         {"acc_random_walk"},
-        {"gyro_random_walk"}},
+        {"gyro_random_walk"},
+        {"noise_json",
+         "kalibr: a NOISE.json of simucal noise whose white noise N and random walk K (each triad's largest axis; "
+         "an unresolved K its 2-sigma upper bound, said in a comment) fill Kalibr's four noise keys; "
+         "--acc/gyro_random_walk still win"},
+        {"report_noise_density"}},
        &RunExport},
       {"summarize", "one CSV of every REPORT.json under a folder (a batch of campaigns), a row per run",
        {{"reports_dir"}, {"out", "the summary CSV to write (required)"}}, &RunSummarize},
@@ -196,6 +218,10 @@ const std::vector<Command>& Commands() {
         {"monte_carlo"},
         {"out", "also write the prediction as JSON to this file"},
         {"seed", "random seed of the simulated campaigns (the closed-form roughness part, --monte_carlo)"},
+        {"noise_json",
+         "a NOISE.json of simucal noise in place of unit.yaml's noise and bias_instability: N as ARW/VRW, "
+         "the flicker floor B as a Gauss-Markov bias of 1.076 B with tau the floor's averaging time / 1.89 "
+         "(docs/formats.md); unit.yaml may then leave noise out"},
         {"threads", "worker threads; the results do not depend on it"}},
        &RunPlanEvaluate},
       {"plan require",
@@ -209,10 +235,59 @@ const std::vector<Command>& Commands() {
         {"cf_trials"},
         {"out", "also write the requirements as JSON to this file"},
         {"seed", "random seed of the simulated campaigns (the closed-form roughness part)"},
+        {"noise_json",
+         "a NOISE.json of simucal noise in place of unit.yaml's noise and bias_instability: N as ARW/VRW, "
+         "the flicker floor B as a Gauss-Markov bias of 1.076 B with tau the floor's averaging time / 1.89 "
+         "(docs/formats.md); unit.yaml may then leave noise out"},
         {"threads", "worker threads; the results do not depend on it"}},
        &RunPlanRequire},
       {"plan make", "write a standard plan.yaml (--variant)",
        {{"variant"}, {"out", "the plan.yaml to write (required)"}}, &RunPlanMake},
+      {"noise",
+       "Allan deviation of a static log (--campaign DIR --run NAME, or --imu FILE) with its confidence band and "
+       "the fit of quantization, white noise, bias instability, random walk, ramp; NOISE.json (--out), a table, "
+       "--plot PNG; one streaming pass",
+       {{"campaign", "the campaign folder whose run to analyse (or --imu)"},
+        {"run", "the run of --campaign (required with --campaign)"},
+        {"imu"},
+        {"gyro_unit", "--imu: the gyro unit, rad/s, deg/s or deg/h (times s for increments)"},
+        {"acc_unit", "--imu: the accelerometer unit, m/s^2 or g (times s for increments)"},
+        {"from_s"},
+        {"to_s"},
+        {"max_tau_s"},
+        {"taus_per_decade"},
+        {"check_static"},
+        {"static_window_s"},
+        {"confidence_sigma"},
+        {"out", "the NOISE.json to write (required)"},
+        {"plot"},
+        {"noise_plot_script"},
+        {"python"},
+        {"cache_dir"},
+        {"threads", "2 or more: the log is read ahead on a second thread; the results do not depend on it"}},
+       &RunNoise},
+      {"simulate-static",
+       "write a long static log with given noise terms (a campaign of one run, streamed to disk) for simucal noise",
+       {{"out", kNewCampaign},
+        {"duration_s"},
+        {"rate_hz", "sample rate, Hz"},
+        {"output"},
+        {"seed", "random seed: the same seed gives byte-identical files"},
+        {"gzip"},
+        {"arw_deg_sqrt_h", "gyro angle random walk (white rate noise), deg/sqrt(h)"},
+        {"vrw_mps_sqrt_h", "accelerometer velocity random walk (white noise), m/s/sqrt(h)"},
+        {"gyro_bias_instability_deg_h"},
+        {"acc_bias_instability_ug"},
+        {"gyro_random_walk_deg_h_sqrt_h"},
+        {"acc_random_walk_ug_sqrt_s"},
+        {"gyro_quantization_arcsec"},
+        {"acc_quantization_mm_s"},
+        {"gyro_ramp_deg_h_h"},
+        {"acc_ramp_ug_h"},
+        {"flicker_tc_min_s"},
+        {"flicker_tc_max_s"},
+        {"flicker_per_decade"}},
+       &RunSimulateStatic},
   };
   return commands;
 }

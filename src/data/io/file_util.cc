@@ -57,6 +57,23 @@ int OpenRegular(const std::string& path, struct stat* st) {
   return fd;
 }
 
+// zlib's error text without the name it gives a descriptor ("<fd:3>: ").
+std::string GzipErrorText(gzFile gz, int* err) {
+  std::string why = gzerror(gz, err);
+  if (why.rfind("<fd:", 0) == 0 && why.find(": ") != std::string::npos) why.erase(0, why.find(": ") + 2);
+  return why;
+}
+
+// The message for a gzip stream that failed after line `last_line` (the
+// last complete line of text it gave).
+std::string GzipFailure(const std::string& why, long last_line) {
+  const bool truncated = why.find("unexpected end of file") != std::string::npos;
+  return std::string(truncated ? "truncated gzip file: the compressed data ends unexpectedly"
+                               : "corrupt gzip file (" + why + ")") +
+         " after line " + std::to_string(last_line) + ", the last complete line read" +
+         (truncated ? " (the file was cut short: an interrupted copy or download?)" : "");
+}
+
 std::string ReadGzip(const std::string& path) {
   struct stat st;
   const int fd = OpenRegular(path, &st);
@@ -78,44 +95,15 @@ std::string ReadGzip(const std::string& path) {
     done += static_cast<size_t>(n);
   }
   int err = Z_OK;
-  const std::string why = gzerror(gz, &err);
+  const std::string why = GzipErrorText(gz, &err);
   gzclose_r(gz);
   if (err != Z_OK && err != Z_STREAM_END) {
-    throw InputError(path, 0, "corrupt gzip file: " + why);
+    const void* nl = ::memrchr(data.data(), '\n', done);
+    const size_t complete = nl == nullptr ? 0 : static_cast<size_t>(static_cast<const char*>(nl) - data.data()) + 1;
+    throw InputError(path, 0, GzipFailure(why, std::count(data.data(), data.data() + complete, '\n')));
   }
   data.resize(done);
   return data;
-}
-
-// Writes content to tmp; returns an error text, empty on success.
-std::string WritePlain(const std::string& tmp, std::string_view content) {
-  FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (f == nullptr) return ErrnoText();
-  const bool wrote = std::fwrite(content.data(), 1, content.size(), f) == content.size();
-  const std::string why = wrote ? "" : ErrnoText();
-  if (std::fclose(f) != 0 && wrote) return ErrnoText();
-  return why;
-}
-
-std::string WriteGzip(const std::string& tmp, std::string_view content) {
-  // zlib's gzip header carries no name and mtime 0: identical content gives
-  // identical bytes. Level 1: five times faster than 6 on sample logs, for
-  // 13 % more bytes.
-  gzFile gz = gzopen(tmp.c_str(), "wb1");
-  if (gz == nullptr) return ErrnoText();
-  size_t done = 0;
-  while (done < content.size()) {
-    const unsigned n = static_cast<unsigned>(std::min(content.size() - done, kChunkBytes));
-    if (gzwrite(gz, content.data() + done, n) != static_cast<int>(n)) {
-      int err = Z_OK;
-      const std::string why = gzerror(gz, &err);
-      gzclose_w(gz);
-      return why;
-    }
-    done += n;
-  }
-  if (gzclose_w(gz) != Z_OK) return "gzip close failed: " + ErrnoText();
-  return "";
 }
 
 }  // namespace
@@ -167,13 +155,71 @@ FileContents::~FileContents() {
 }
 
 void WriteFileAtomic(const std::string& path, std::string_view content) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  std::string why = EndsWith(path, ".gz") ? WriteGzip(tmp, content) : WritePlain(tmp, content);
-  if (why.empty() && std::rename(tmp.c_str(), path.c_str()) != 0) why = ErrnoText();
-  if (!why.empty()) {
-    std::remove(tmp.c_str());
-    throw InputError(path, 0, "cannot write: " + why);
+  AtomicFileWriter writer(path);
+  writer.Append(content);
+  writer.Commit();
+}
+
+AtomicFileWriter::AtomicFileWriter(const std::string& path)
+    : path_(path), tmp_(path + ".tmp." + std::to_string(::getpid())), gzip_(EndsWith(path, ".gz")) {
+  // zlib's gzip header carries no name and mtime 0: identical content gives
+  // identical bytes. Level 1: five times faster than 6 on sample logs, for
+  // 13 % more bytes.
+  file_ = gzip_ ? static_cast<void*>(gzopen(tmp_.c_str(), "wb1")) : static_cast<void*>(std::fopen(tmp_.c_str(), "wb"));
+  if (file_ == nullptr) throw InputError(path_, 0, "cannot write: " + ErrnoText());
+}
+
+AtomicFileWriter::~AtomicFileWriter() {
+  if (file_ == nullptr) return;
+  if (gzip_) {
+    gzclose_w(static_cast<gzFile>(file_));
+  } else {
+    std::fclose(static_cast<FILE*>(file_));
   }
+  std::remove(tmp_.c_str());
+}
+
+void AtomicFileWriter::Fail(const std::string& why) {
+  if (file_ != nullptr) {
+    if (gzip_) {
+      gzclose_w(static_cast<gzFile>(file_));
+    } else {
+      std::fclose(static_cast<FILE*>(file_));
+    }
+    file_ = nullptr;
+  }
+  std::remove(tmp_.c_str());
+  throw InputError(path_, 0, "cannot write: " + why);
+}
+
+void AtomicFileWriter::Append(std::string_view content) {
+  CHECK(file_ != nullptr) << "Append after Commit";
+  if (!gzip_) {
+    if (std::fwrite(content.data(), 1, content.size(), static_cast<FILE*>(file_)) != content.size()) {
+      Fail(ErrnoText());
+    }
+    return;
+  }
+  gzFile gz = static_cast<gzFile>(file_);
+  size_t done = 0;
+  while (done < content.size()) {
+    const unsigned n = static_cast<unsigned>(std::min(content.size() - done, kChunkBytes));
+    if (gzwrite(gz, content.data() + done, n) != static_cast<int>(n)) {
+      int err = Z_OK;
+      Fail(gzerror(gz, &err));
+    }
+    done += n;
+  }
+}
+
+void AtomicFileWriter::Commit() {
+  CHECK(file_ != nullptr) << "Commit twice";
+  void* f = file_;
+  file_ = nullptr;
+  const bool closed = gzip_ ? gzclose_w(static_cast<gzFile>(f)) == Z_OK : std::fclose(static_cast<FILE*>(f)) == 0;
+  std::string why = closed ? "" : (gzip_ ? "gzip close failed: " : "") + ErrnoText();
+  if (why.empty() && std::rename(tmp_.c_str(), path_.c_str()) != 0) why = ErrnoText();
+  if (!why.empty()) Fail(why);
 }
 
 void AdviseHugePages(const void* p, size_t bytes) {
@@ -275,7 +321,11 @@ StreamedLines::~StreamedLines() {
 }
 
 bool StreamedLines::Refill() {
-  if (at_end_) return false;
+  if (at_end_) {
+    // The complete lines before a gzip failure are handed over first.
+    if (!gzip_error_.empty()) throw InputError(path_, 0, GzipFailure(gzip_error_, line_number()));
+    return false;
+  }
   // Keep the partial line after the last line end; grow the buffer when a
   // single line fills it.
   const size_t consumed = filled_ - kept_;
@@ -289,8 +339,9 @@ bool StreamedLines::Refill() {
       n = gzread(static_cast<gzFile>(gz_), buffer_.data() + filled_, static_cast<unsigned>(room));
       if (n < 0) {
         int err = Z_OK;
-        const std::string why = gzerror(static_cast<gzFile>(gz_), &err);
-        throw InputError(path_, 0, "corrupt gzip file: " + why);
+        gzip_error_ = GzipErrorText(static_cast<gzFile>(gz_), &err);
+        at_end_ = true;
+        break;
       }
     } else {
       n = ::read(fd_, buffer_.data() + filled_, room);
@@ -305,14 +356,15 @@ bool StreamedLines::Refill() {
     }
     filled_ += static_cast<size_t>(n);
   }
-  if (gz_ != nullptr && at_end_) {
+  if (gz_ != nullptr && at_end_ && gzip_error_.empty()) {
     int err = Z_OK;
-    const std::string why = gzerror(static_cast<gzFile>(gz_), &err);
-    if (err != Z_OK && err != Z_STREAM_END) throw InputError(path_, 0, "corrupt gzip file: " + why);
+    const std::string why = GzipErrorText(static_cast<gzFile>(gz_), &err);
+    if (err != Z_OK && err != Z_STREAM_END) gzip_error_ = why;
   }
-  // Hand over the complete lines; at the end of the file, everything.
+  // Hand over the complete lines; at the end of the file, everything, but
+  // never the cut-off last line of a failed gzip stream.
   size_t complete = filled_;
-  if (!at_end_) {
+  if (!at_end_ || !gzip_error_.empty()) {
     const void* nl = ::memrchr(buffer_.data(), '\n', filled_);
     complete = nl == nullptr ? 0 : static_cast<size_t>(static_cast<const char*>(nl) - buffer_.data()) + 1;
   }
@@ -371,6 +423,18 @@ void AppendFixed(std::string* out, double v, int decimals) {
 
 void AppendGeneral(std::string* out, double v, int significant_digits) {
   AppendChars(out, v, std::chars_format::general, significant_digits);
+}
+
+std::string FormatFixed(double v, int decimals) {
+  std::string s;
+  AppendFixed(&s, v, decimals);
+  return s;
+}
+
+std::string FormatGeneral(double v, int significant_digits) {
+  std::string s;
+  AppendGeneral(&s, v, significant_digits);
+  return s;
 }
 
 std::string FormatShortest(double v) {
