@@ -8,6 +8,7 @@
 
 #include "src/data/campaign.h"
 #include "src/data/io/imutk_import.h"
+#include "src/data/segmentation.h"
 #include "src/data/sensor_units.h"
 
 namespace simucal {
@@ -15,6 +16,7 @@ namespace simucal {
 struct XsensLog {
   ImuLog log;             // SI
   CampaignConfig config;  // the authors' local g, the datasheet counts
+  Segments found;         // the statics FindSegments finds (no plan)
 };
 
 // nullopt when the dataset is absent (the test then skips).
@@ -31,6 +33,7 @@ inline std::optional<XsensLog> LoadXsensLog() {
   n.acc_scale = {414, 414, 414};
   x.config.nominal = n;
   ConvertLogToSi(x.config, &x.log);
+  x.found = FindSegments(x.log, nullptr, SegmentationOptions{}, "xsens");
   return x;
 }
 

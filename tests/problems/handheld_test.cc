@@ -117,7 +117,7 @@ TEST(HandheldTest, RealXsensLogCalibratesToPlausibleValues) {
   const ImuLog& log = xsens->log;
   const CampaignConfig& config = xsens->config;
   const Site site = config.MakeSite();
-  const Segments found = FindSegments(log, nullptr, SegmentationOptions{}, "xsens");
+  const Segments& found = xsens->found;
   EXPECT_GE(found.rows.size(), 30u);  // the README: about 38 can be found
   const RunMeasurements m = ExtractHandheld(log, found, "xsens");
   const JointRun r = CalibrateHandheld(m, config, site, JointOptions{});

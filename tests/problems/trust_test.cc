@@ -327,7 +327,7 @@ TEST(ObservabilityTest, ParametersThePriorsMostlyGiveAreFlaggedWeaklyObserved) {
 }
 
 // Issue 13 case 7: the real Xsens handheld log without the statics that
-// have +x up (within 45 deg). acc_bias_x is then told from acc_scale_x only
+// have +x up (x the axis nearest up). acc_bias_x is then told from acc_scale_x only
 // through the other statics' attitudes: flagged without imu.expected.
 TEST(ObservabilityTest, XsensLogWithoutItsXUpStaticsFlagsAccBiasX) {
   std::optional<XsensLog> xsens = LoadXsensLog();
@@ -335,7 +335,7 @@ TEST(ObservabilityTest, XsensLogWithoutItsXUpStaticsFlagsAccBiasX) {
   const ImuLog& log = xsens->log;
   const CampaignConfig& config = xsens->config;
   const Site site = config.MakeSite();
-  const Segments found = FindSegments(log, nullptr, SegmentationOptions{}, "xsens");
+  const Segments& found = xsens->found;
   const RunMeasurements all = ExtractHandheld(log, found, "xsens");
   Segments kept;
   for (size_t s = 0; s < all.statics.size(); ++s) {
