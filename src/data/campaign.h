@@ -91,7 +91,7 @@ struct CampaignConfig {
   // imu:
   OutputKind output = OutputKind::kRate;
   double turntable_accuracy_deg = 2.0;  // positive
-  // Extensions (contract.md), read and validated, not used yet:
+  // Extensions (contract.md): a prior on each turn angle, the sandwich covariance.
   std::optional<double> turn_angle_accuracy_deg;  // 1-sigma of each programmed turn angle, positive
   std::optional<BiasInstabilitySpec> bias_instability;
   std::optional<NoiseSpec> noise;

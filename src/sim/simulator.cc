@@ -372,6 +372,13 @@ SimulatedCampaign Simulate(const SimulatorOptions& o) {
   cfg.gyro_unit = o.gyro_unit;
   cfg.acc_unit = o.acc_unit;
   if (o.gyro_unit == "counts" || o.acc_unit == "counts") cfg.nominal = o.nominal;
+  if (o.bias_instability_acc_mps2 > 0.0 || o.bias_instability_gyro_radps > 0.0) {
+    BiasInstabilitySpec b;
+    b.acc_ug = o.bias_instability_acc_mps2 / (1e-6 * kStandardGravityMps2);
+    b.gyro_deg_h = o.bias_instability_gyro_radps * 3600.0 / kDegToRad;
+    b.tau_s = o.bias_tau_s;
+    cfg.bias_instability = b;
+  }
 
   NormalStream unit_rng(MixSeed(o.seed, 0, kUnitStream));
   const Params systematic = o.systematic.value_or(DrawParams(mag, unit_rng));
