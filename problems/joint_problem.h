@@ -64,7 +64,8 @@ NoiseLevels ResolveNoise(const std::optional<NoiseSpec>& given, const RunMeasure
 // What REPORT.json fit.sigma_model says the sigmas cover.
 constexpr const char* kSigmaModelWhite =
     "white noise only: a lower bound when the biases drift (give imu.bias_instability)";
-constexpr const char* kSigmaModelInstability = "white noise and bias instability (imu.bias_instability)";
+constexpr const char* kSigmaModelInstability =
+    "white noise and bias instability (imu.bias_instability, or the flicker floor of imu.noise_json)";
 
 struct JointOptions {
   // Huber loss on every residual, scale in whitened units (0: none).
