@@ -53,6 +53,8 @@ add_library(simucal_readers STATIC
   ${SIMUCAL_ROOT}/src/data/io/imu_csv.cc
   ${SIMUCAL_ROOT}/src/data/io/segments_csv.cc
   ${SIMUCAL_ROOT}/src/data/io/truth_json.cc
+  ${SIMUCAL_ROOT}/src/data/io/yaml_reader.cc
+  ${SIMUCAL_ROOT}/src/data/sensor_units.cc
   ${SIMUCAL_ROOT}/src/data/campaign.cc
   ${SIMUCAL_ROOT}/src/model/earth.cc
   ${SIMUCAL_ROOT}/src/model/frames.cc
