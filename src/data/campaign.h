@@ -50,6 +50,10 @@ struct NominalConversion {
   std::array<double, 3> acc_scale{{1, 1, 1}};
 };
 
+// Defined in src/data/grade.h (which needs the types above); declared here
+// so that campaign.yaml's imu.grade can be held without a cycle.
+enum class UnitGrade;
+
 struct CampaignConfig {
   // site:
   std::optional<double> latitude_deg;  // required for a turntable campaign
@@ -60,6 +64,10 @@ struct CampaignConfig {
   double turntable_accuracy_deg = 2.0;
   std::optional<NoiseSpec> noise;
   std::optional<ExpectedMagnitudes> expected;
+  // imu.grade (nav, mems, consumer): the unit's grade for the default
+  // expected magnitudes and the plausibility limits; absent: inferred from
+  // the white noise (InferGrade).
+  std::optional<UnitGrade> grade;
   std::string gyro_unit = "rad/s";
   std::string acc_unit = "m/s^2";
   std::optional<NominalConversion> nominal;

@@ -17,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include "src/data/campaign.h"
+#include "src/data/grade.h"
 #include "src/model/earth.h"
 #include "src/base/error.h"
 #include "src/data/io/campaign_io.h"
@@ -96,6 +97,7 @@ CampaignConfig FullConfig() {
   nom.acc_scale = {414, 414, 1.0 / 3.0};
   c.nominal = nom;
   c.expected = ExpectedMagnitudes{1.0e-3, 3.0e-4, 1.5e-4, 1.5e-6, 1.0e-4, 7.0e-5};
+  c.grade = UnitGrade::kMems;
   c.runs = {"run01", "run02", "03"};
   c.simulation = {{"seed", "42"}, {"roughness_deg", "1.0"}, {"note", "a: b # c"}, {"empty", ""}};
   return c;
@@ -261,6 +263,7 @@ TEST_F(IoTest, CampaignYamlRoundTripAllKeys) {
   EXPECT_EQ(r.nominal->acc_scale, c.nominal->acc_scale);
   ASSERT_TRUE(r.expected);
   for (int i = 0; i < kNumParams; ++i) EXPECT_EQ(r.expected->ForParam(i), c.expected->ForParam(i));
+  EXPECT_EQ(r.grade, UnitGrade::kMems);
   EXPECT_EQ(r.runs, c.runs);
   EXPECT_EQ(r.simulation, c.simulation);
 
@@ -278,6 +281,7 @@ TEST_F(IoTest, CampaignYamlDefaults) {
   EXPECT_FALSE(c.noise);
   EXPECT_FALSE(c.expected);
   EXPECT_FALSE(c.nominal);
+  EXPECT_FALSE(c.grade);  // inferred from the white noise where it is needed
   EXPECT_EQ(c.gyro_unit, "rad/s");
   EXPECT_EQ(c.acc_unit, "m/s^2");
   EXPECT_EQ(c.runs, std::vector<std::string>{"run01"});
@@ -349,6 +353,9 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         BadYaml{"SyntaxError", "site:\n  latitude_deg: 56\nimu: [rate\nruns: [r]\n", 4,
                 "YAML syntax error"},
+        BadYaml{"UnknownGrade",
+                "site:\n  latitude_deg: 56\nimu:\n  output: rate\n  grade: tactical\nruns: [r]\n", 5,
+                "imu.grade: unknown grade 'tactical' (known: nav, mems, consumer)"},
         BadYaml{"UnknownOutput",
                 "site:\n  latitude_deg: 56\nimu:\n  output: velocity\nruns: [r]\n", 4,
                 "imu.output: unknown output kind 'velocity' (allowed: rate, increment)"},

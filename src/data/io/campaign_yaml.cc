@@ -12,6 +12,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "src/base/error.h"
+#include "src/data/grade.h"
 #include "src/data/io/campaign_io.h"
 #include "src/data/io/file_util.h"
 #include "src/data/io/yaml_reader.h"
@@ -124,6 +125,14 @@ void ReadImu(const YamlReader& r, const YAML::Node& root, CampaignConfig* c) {
   }
   if (r.Get(imu, "expected").IsDefined()) {
     c->expected = ReadExpectedMagnitudes(r, r.RequireMap(imu, "expected", "imu.expected"), "imu.expected.");
+  }
+  const YAML::Node grade = r.Get(imu, "grade");
+  if (grade.IsDefined()) {
+    try {
+      c->grade = ParseUnitGrade(r.String(grade, "imu.grade"));
+    } catch (const InputError& e) {
+      r.Fail(grade, std::string("imu.grade: ") + e.what());
+    }
   }
 }
 
@@ -278,6 +287,7 @@ void WriteCampaignYaml(const CampaignConfig& c, const std::string& path) {
     number("gyro_misalign_rad", e.gyro_misalign_rad, "imu.expected.gyro_misalign_rad");
     out << YAML::EndMap;
   }
+  if (c.grade) out << YAML::Key << "grade" << YAML::Value << UnitGradeName(*c.grade);
   out << YAML::EndMap;
 
   out << YAML::Key << "runs" << YAML::Value << YAML::Flow << c.runs;
