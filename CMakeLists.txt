@@ -56,6 +56,7 @@ add_library(simucal_core STATIC
   src/report/report_summary.cc
   src/report/export.cc
   src/report/run_stats.cc
+  src/report/verdict.cc
 )
 target_include_directories(simucal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(simucal_core PUBLIC Eigen3::Eigen glog::glog Threads::Threads
@@ -198,6 +199,7 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(export_test tests/tools/export_test.cc)
   target_link_libraries(export_test PRIVATE yaml-cpp)
   simucal_test(plan_design_test tests/problems/plan_design_test.cc)
+  simucal_test(verdict_test tests/report/verdict_test.cc)
   simucal_test(bag_test tests/data/bag_test.cc)
   target_link_libraries(bag_test PRIVATE simucal_bags)
   simucal_test(import_bag_test tests/tools/import_bag_test.cc)

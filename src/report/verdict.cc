@@ -1,0 +1,144 @@
+#include "src/report/verdict.h"
+
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+
+#include "src/base/statistics.h"
+#include "src/model/units.h"
+
+namespace simucal {
+
+namespace {
+
+std::string Format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
+std::string Format(const char* fmt, ...) {
+  char buf[1024];
+  va_list args;
+  va_start(args, fmt);
+  std::vsnprintf(buf, sizeof(buf), fmt, args);
+  va_end(args);
+  return buf;
+}
+
+// "p = 0.52", or "p < 1e-16" where the tail underflows.
+std::string PValue(double p) { return p < 1e-16 ? std::string("p < 1e-16") : Format("p = %.2g", p); }
+
+}  // namespace
+
+const char* VerdictName(Verdict verdict) {
+  switch (verdict) {
+    case Verdict::kOk:
+      return "ok";
+    case Verdict::kMisfit:
+      return "misfit";
+    case Verdict::kFailed:
+      break;
+  }
+  return "failed";
+}
+
+std::optional<Verdict> VerdictFromName(const std::string& name) {
+  for (Verdict v : {Verdict::kOk, Verdict::kMisfit, Verdict::kFailed}) {
+    if (name == VerdictName(v)) return v;
+  }
+  return std::nullopt;
+}
+
+Verdict Worst(Verdict a, Verdict b) { return static_cast<int>(a) >= static_cast<int>(b) ? a : b; }
+
+VerdictResult DecideVerdict(const VerdictEvidence& e) {
+  VerdictResult r;
+  bool misfit = false;
+  std::vector<std::string> failures, fit;
+  // The diagnosis first: it names the cause of what follows.
+  for (const std::string& d : e.diagnosis) failures.push_back("diagnosis: " + d);
+  if (e.solve) {
+    const SolveEvidence& s = *e.solve;
+    if (!s.converged) {
+      failures.push_back(Format("the solve did not converge: the solver ended with %s after %d iterations "
+                                "(max gradient %.3g); fit.solver_report has its report",
+                                s.termination.c_str(), s.iterations, s.final_gradient));
+    }
+    if (s.relinearization_cap_hit) {
+      failures.push_back(Format("the turns were re-integrated %d times (the cap) and a turn's first-order "
+                                "correction is still beyond its threshold: the solution is not settled",
+                                s.relinearizations));
+    }
+    if (s.degrees_of_freedom > 0) {
+      const double per_dof = s.chi_square / s.degrees_of_freedom;
+      const double rms = std::sqrt(per_dof);
+      const double p = ChiSquareUpperTail(s.chi_square, s.degrees_of_freedom);
+      if (rms > kGrossRmsWhitened) {
+        failures.push_back(Format("gross mismatch: the residuals are %.4g times the white noise (RMS), beyond %g: "
+                                  "a wrong model or wrong input, not drift of a working unit",
+                                  rms, kGrossRmsWhitened));
+      }
+      if (p < kMisfitPValue) {
+        misfit = true;
+        r.sigma_scale = rms;
+        fit.push_back(Format("misfit: chi-square %.1f for %d degrees of freedom (%s, below %g): the "
+                             "residuals are %.2f times the white noise (RMS); errors the model lacks (bias drift, "
+                             "temperature, timing) dominate; the sigmas are scaled by %.2f (fit.sigma_scale)",
+                             s.chi_square, s.degrees_of_freedom, PValue(p).c_str(), kMisfitPValue, rms, rms));
+      } else {
+        fit.push_back(Format("chi-square %.1f for %d degrees of freedom (%s): the residuals are consistent "
+                             "with the white noise",
+                             s.chi_square, s.degrees_of_freedom, PValue(p).c_str()));
+      }
+    } else {
+      fit.push_back("no degrees of freedom left: the fit cannot be checked against the noise");
+    }
+    if (s.converged && !s.relinearization_cap_hit) {
+      fit.push_back(Format("the solve converged (%s, %d iterations, %d re-integration(s) of the turns)",
+                           s.termination.c_str(), s.iterations, s.relinearizations));
+    }
+  } else {
+    fit.push_back("closed-form method: no chi-square, so the verdict rests on the plausibility of the estimate and "
+                  "the diagnosis only");
+  }
+  std::string implausible;
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    const double value = ParamValue(e.estimate, i);
+    const double limit = PlausibleLimit(e.grade, i);
+    if (std::abs(value) <= limit) continue;  // NaN fails too
+    const NaturalUnit u = NaturalUnitOf(info);
+    // A parameter the campaign does not observe has whatever value the
+    // solve drifted to: say so, it is the cause to fix (the plan).
+    const std::string prefix = std::string(info.name) + ":";
+    bool observed = true;
+    for (const std::string& n : e.not_observed) observed = observed && n.compare(0, prefix.size(), prefix) != 0;
+    implausible += Format("%s%s = %.6g %s (limit %.4g%s)", implausible.empty() ? "" : ", ", info.name,
+                          value * u.per_si, u.name, limit * u.per_si, observed ? "" : "; not observed");
+  }
+  if (!implausible.empty()) {
+    failures.push_back(Format("implausible for a %s unit (grade %s; the limit is 30 times the grade's typical "
+                              "magnitude): ",
+                              UnitGradeName(e.grade), e.grade_source.c_str()) +
+                       implausible);
+  } else {
+    fit.push_back(Format("every estimate is plausible for a %s unit (grade %s)", UnitGradeName(e.grade),
+                         e.grade_source.c_str()));
+  }
+
+  if (!failures.empty()) {
+    r.verdict = Verdict::kFailed;
+  } else if (misfit) {
+    r.verdict = Verdict::kMisfit;
+  }
+  r.reasons = failures;
+  r.reasons.insert(r.reasons.end(), fit.begin(), fit.end());
+  for (const std::string& n : e.not_observed) r.reasons.push_back("not observed: " + n);
+  return r;
+}
+
+std::string FormatVerdict(const VerdictResult& result) {
+  std::string out = std::string("verdict: ") + VerdictName(result.verdict);
+  if (result.sigma_scale != 1.0) out += Format(" (sigmas scaled by %.2f)", result.sigma_scale);
+  out += "\n";
+  for (const std::string& reason : result.reasons) out += "  - " + reason + "\n";
+  return out;
+}
+
+}  // namespace simucal

@@ -1,0 +1,91 @@
+// One verdict per run and per campaign (issue 13): may the numbers be
+// trusted, and if not, why. Decided here once, from a plain record of the
+// evidence, for the console, REPORT.json and report.html alike:
+//
+//   failed  the solve did not converge (a termination other than
+//           CONVERGENCE, or the re-linearisation cap hit with a turn still
+//           beyond its threshold); a gross mismatch (RMS whitened residual
+//           above kGrossRmsWhitened); an estimate beyond PlausibleLimit of
+//           the unit's grade; any finding of the diagnosis of gross errors.
+//   misfit  the chi-square's upper tail below kMisfitPValue: the model is
+//           plausible but the residuals exceed the white noise; the sigmas
+//           are to be scaled by sigma_scale = sqrt(chi2 / dof).
+//   ok      otherwise. Only a converged solve is ok.
+//
+// The closed-form methods give no chi-square: their verdict rests on the
+// plausibility of the estimate and the diagnosis only (the reasons say so).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "src/data/grade.h"
+#include "src/model/params.h"
+
+namespace simucal {
+
+enum class Verdict { kOk, kMisfit, kFailed };  // from best to worst
+
+// "ok", "misfit", "failed" (REPORT.json fit.verdict and the top-level verdict).
+const char* VerdictName(Verdict verdict);
+// The verdict of that name, or nothing.
+std::optional<Verdict> VerdictFromName(const std::string& name);
+Verdict Worst(Verdict a, Verdict b);
+
+// A chi-square whose upper tail is below this is a misfit: at 1e-3 a run
+// consistent with its noise is called a misfit once in a thousand runs.
+constexpr double kMisfitPValue = 1e-3;
+// An RMS whitened residual (sqrt(chi2 / dof)) above this fails the run: an
+// order of magnitude beyond the noise is a wrong model or wrong input
+// (swapped axes, a typo in the plan, wrong units), not the drift of a
+// working unit, whose unmodelled errors give a few times the noise (the
+// Xsens log: 5.3).
+constexpr double kGrossRmsWhitened = 10.0;
+
+// What a least-squares solve reported (the joint method).
+struct SolveEvidence {
+  std::string termination;  // the solver's termination, e.g. "CONVERGENCE", "NO_CONVERGENCE"
+  bool converged = false;   // termination CONVERGENCE
+  int iterations = 0;
+  double final_gradient = 0.0;           // max-norm of the cost's gradient at the solution
+  int relinearizations = 0;              // re-integrations of the turns
+  bool relinearization_cap_hit = false;  // stopped at the cap with a turn still beyond the threshold
+  double chi_square = 0.0;               // of the whitened residuals
+  int degrees_of_freedom = 0;
+};
+
+struct VerdictEvidence {
+  std::optional<SolveEvidence> solve;  // none: a closed-form method
+  Params estimate;
+  UnitGrade grade = UnitGrade::kNavigation;  // for the plausibility limits
+  std::string grade_source;                  // "imu.grade", or how it was inferred
+  // Findings of the diagnosis of gross errors (src/methods/diagnosis.h),
+  // each naming the cause and the file and line to fix.
+  std::vector<std::string> diagnosis;
+  // Parameters the campaign does not observe or observes only weakly,
+  // "name: reason". Named among the reasons; they do not change the
+  // verdict, because their sigma (null, or large) already says what the
+  // value is worth.
+  std::vector<std::string> not_observed;
+};
+
+struct VerdictResult {
+  Verdict verdict = Verdict::kOk;
+  // Why, one statement each: the failures first (the diagnosis first of
+  // them), then the chi-square's (the misfit's), the solve's and the
+  // plausibility's statements, then what the campaign does not observe.
+  // The first reason is the one that decided the verdict.
+  std::vector<std::string> reasons;
+  // sqrt(chi2 / dof) when the chi-square fails the misfit test (the sigmas
+  // of REPORT.json are multiplied by it); 1 otherwise.
+  double sigma_scale = 1.0;
+};
+
+VerdictResult DecideVerdict(const VerdictEvidence& evidence);
+
+// "verdict: misfit (sigmas scaled by 5.29)" and a line per reason, for
+// the console.
+std::string FormatVerdict(const VerdictResult& result);
+
+}  // namespace simucal

@@ -1,0 +1,168 @@
+// The one verdict rule (src/report/verdict.h) on evidence built by hand:
+// each rule alone, its thresholds at their edges, and what the reasons say.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "src/base/statistics.h"
+#include "src/report/verdict.h"
+
+namespace simucal {
+namespace {
+
+using ::testing::AllOf;
+using ::testing::Contains;
+using ::testing::HasSubstr;
+
+// A converged joint solve whose chi-square is its degrees of freedom, a
+// nav unit's estimate at its typical magnitudes.
+VerdictEvidence Good() {
+  VerdictEvidence e;
+  SolveEvidence s;
+  s.termination = "CONVERGENCE";
+  s.converged = true;
+  s.iterations = 35;
+  s.chi_square = 105.0;
+  s.degrees_of_freedom = 105;
+  e.solve = s;
+  const ExpectedMagnitudes typical = GradeDefaults(UnitGrade::kNavigation).magnitudes;
+  for (int i = 0; i < kNumParams; ++i) ParamRef(e.estimate, i) = typical.ForParam(i);
+  e.grade = UnitGrade::kNavigation;
+  e.grade_source = "from imu.grade";
+  return e;
+}
+
+std::string All(const VerdictResult& r) {
+  std::string s;
+  for (const std::string& x : r.reasons) s += x + "\n";
+  return s;
+}
+
+TEST(VerdictTest, NamesOrderAndWorst) {
+  EXPECT_STREQ(VerdictName(Verdict::kOk), "ok");
+  EXPECT_STREQ(VerdictName(Verdict::kMisfit), "misfit");
+  EXPECT_STREQ(VerdictName(Verdict::kFailed), "failed");
+  for (Verdict v : {Verdict::kOk, Verdict::kMisfit, Verdict::kFailed}) EXPECT_EQ(VerdictFromName(VerdictName(v)), v);
+  EXPECT_FALSE(VerdictFromName("fine"));
+  EXPECT_EQ(Worst(Verdict::kOk, Verdict::kMisfit), Verdict::kMisfit);
+  EXPECT_EQ(Worst(Verdict::kFailed, Verdict::kMisfit), Verdict::kFailed);
+  EXPECT_EQ(Worst(Verdict::kOk, Verdict::kOk), Verdict::kOk);
+}
+
+TEST(VerdictTest, AConvergedPlausibleFitConsistentWithItsNoiseIsOk) {
+  const VerdictResult r = DecideVerdict(Good());
+  EXPECT_EQ(r.verdict, Verdict::kOk);
+  EXPECT_EQ(r.sigma_scale, 1.0);
+  EXPECT_THAT(All(r), HasSubstr("the solve converged (CONVERGENCE, 35 iterations"));
+  EXPECT_THAT(All(r), HasSubstr("consistent with the white noise"));
+  EXPECT_THAT(All(r), HasSubstr("every estimate is plausible for a nav unit (grade from imu.grade)"));
+  EXPECT_THAT(FormatVerdict(r), HasSubstr("verdict: ok\n  - "));
+}
+
+TEST(VerdictTest, OnlyAConvergedSolveIsOk) {
+  VerdictEvidence e = Good();
+  e.solve->converged = false;
+  e.solve->termination = "NO_CONVERGENCE";
+  e.solve->iterations = 201;
+  VerdictResult r = DecideVerdict(e);
+  EXPECT_EQ(r.verdict, Verdict::kFailed);
+  EXPECT_THAT(r.reasons[0], HasSubstr("the solve did not converge: the solver ended with NO_CONVERGENCE after 201 "
+                                      "iterations"));
+  e = Good();
+  e.solve->relinearization_cap_hit = true;
+  e.solve->relinearizations = 5;
+  r = DecideVerdict(e);
+  EXPECT_EQ(r.verdict, Verdict::kFailed);
+  EXPECT_THAT(r.reasons[0], HasSubstr("re-integrated 5 times (the cap)"));
+}
+
+// The misfit test is the chi-square's upper tail at 1e-3, the gross
+// mismatch an RMS whitened residual of 10 (chi2/dof 100).
+TEST(VerdictTest, MisfitAtPOneInAThousandGrossMismatchAtTenTimesTheNoise) {
+  VerdictEvidence e = Good();
+  const int dof = 105;
+  // The chi-square where the tail is 1e-3, by bisection on the library's tail.
+  double lo = dof, hi = 3.0 * dof;
+  for (int k = 0; k < 100; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (ChiSquareUpperTail(mid, dof) > kMisfitPValue ? lo : hi) = mid;
+  }
+  e.solve->chi_square = lo * (1.0 - 1e-9);
+  EXPECT_EQ(DecideVerdict(e).verdict, Verdict::kOk);
+  e.solve->chi_square = hi * (1.0 + 1e-9);
+  VerdictResult r = DecideVerdict(e);
+  EXPECT_EQ(r.verdict, Verdict::kMisfit);
+  EXPECT_NEAR(r.sigma_scale, std::sqrt(e.solve->chi_square / dof), 1e-12);
+
+  // The Xsens log: chi-square 5743.4 for 205 dof, sigmas scaled by 5.29.
+  e.solve->chi_square = 5743.4;
+  e.solve->degrees_of_freedom = 205;
+  r = DecideVerdict(e);
+  EXPECT_EQ(r.verdict, Verdict::kMisfit);
+  EXPECT_NEAR(r.sigma_scale, 5.293, 1e-3);
+  EXPECT_THAT(All(r), HasSubstr("the sigmas are scaled by 5.29 (fit.sigma_scale)"));
+  EXPECT_THAT(FormatVerdict(r), HasSubstr("verdict: misfit (sigmas scaled by 5.29)"));
+
+  e.solve->degrees_of_freedom = 100;
+  e.solve->chi_square = 100.0 * 99.9;
+  EXPECT_EQ(DecideVerdict(e).verdict, Verdict::kMisfit);
+  e.solve->chi_square = 100.0 * 100.1;
+  r = DecideVerdict(e);
+  EXPECT_EQ(r.verdict, Verdict::kFailed);
+  EXPECT_THAT(r.reasons[0], HasSubstr("gross mismatch: the residuals are 10 times the white noise (RMS), beyond 10"));
+}
+
+TEST(VerdictTest, AnEstimateBeyondTheGradesLimitFails) {
+  VerdictEvidence e = Good();
+  e.estimate.gyro.scale[0] = 1.086;  // the 360-degree session of issue 13: 2.086 read as 1 + k
+  VerdictResult r = DecideVerdict(e);
+  EXPECT_EQ(r.verdict, Verdict::kFailed);
+  EXPECT_THAT(r.reasons[0], AllOf(HasSubstr("implausible for a nav unit"),
+                                  HasSubstr("gyro_scale_x = 1.086e+06 ppm (limit 3000)")));
+  // A parameter the campaign does not observe is marked so: its value is
+  // whatever the solve drifted to, and the plan is what to fix.
+  e.not_observed.push_back("gyro_scale_x: needs turns of the rotation series");
+  EXPECT_THAT(DecideVerdict(e).reasons[0], HasSubstr("gyro_scale_x = 1.086e+06 ppm (limit 3000; not observed)"));
+  e.not_observed.clear();
+  // The same value is beyond any unit (the cap, 0.2); 0.15 is a consumer unit's.
+  e.grade = UnitGrade::kConsumer;
+  EXPECT_EQ(DecideVerdict(e).verdict, Verdict::kFailed);
+  e.estimate.gyro.scale[0] = 0.15;
+  EXPECT_EQ(DecideVerdict(e).verdict, Verdict::kOk);
+  e.estimate.acc.bias[1] = std::nan("");
+  EXPECT_EQ(DecideVerdict(e).verdict, Verdict::kFailed);
+}
+
+TEST(VerdictTest, AClosedFormMethodIsJudgedByPlausibilityAndTheDiagnosisOnly) {
+  VerdictEvidence e = Good();
+  e.solve.reset();
+  VerdictResult r = DecideVerdict(e);
+  EXPECT_EQ(r.verdict, Verdict::kOk);
+  EXPECT_THAT(r.reasons, Contains(HasSubstr("closed-form method: no chi-square")));
+  e.diagnosis.push_back("A5: measured heading 180 deg from plan.yaml:18 (up agrees within 1.2 deg)");
+  r = DecideVerdict(e);
+  EXPECT_EQ(r.verdict, Verdict::kFailed);
+  EXPECT_EQ(r.reasons[0], "diagnosis: A5: measured heading 180 deg from plan.yaml:18 (up agrees within 1.2 deg)");
+}
+
+TEST(VerdictTest, ADiagnosisFindingFailsAndComesFirst) {
+  VerdictEvidence e = Good();
+  e.solve->chi_square = 13762.4;  // the heading typo: misfit by the chi-square alone
+  e.diagnosis.push_back("A5: measured heading 178 deg from plan.yaml:18 (up agrees within 1.8 deg)");
+  const VerdictResult r = DecideVerdict(e);
+  EXPECT_EQ(r.verdict, Verdict::kFailed);
+  EXPECT_THAT(r.reasons[0], HasSubstr("diagnosis: A5: measured heading"));
+}
+
+TEST(VerdictTest, WhatTheCampaignDoesNotObserveIsNamedNotJudged) {
+  VerdictEvidence e = Good();
+  e.not_observed.push_back("gyro_scale_x: needs turns of the rotation series");
+  const VerdictResult r = DecideVerdict(e);
+  EXPECT_EQ(r.verdict, Verdict::kOk);
+  EXPECT_EQ(r.reasons.back(), "not observed: gyro_scale_x: needs turns of the rotation series");
+}
+
+}  // namespace
+}  // namespace simucal
