@@ -180,7 +180,7 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   // motion inside the given statics; both stop before anything is used.
   out.measurements = ExtractMeasurements(run.log, segments, plan, run.imu_path);
   const RunMeasurements& m = out.measurements;
-  if (run.segments) CheckGivenSegments(run.log, *run.segments, plan, options.segmentation, segments_path);
+  if (run.segments) CheckGivenSegments(run.log, *run.segments, &plan, options.segmentation, segments_path);
   CheckPlausibleUnits(m, &plan, campaign.site, run.imu_path);
   progress(run.name + ": " + std::to_string(m.statics.size()) + " statics, " + std::to_string(m.turns.size()) +
            " turns, " + CalibrationMethodName(options.method) + " method ...");

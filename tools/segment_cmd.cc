@@ -92,7 +92,7 @@ int RunSegment() {
     if (run->segments && plan != nullptr) {
       const std::string given_path = JoinPath(run_dir, "segments.csv");
       try {
-        CheckGivenSegments(run->log, *run->segments, *plan, options, given_path);
+        CheckGivenSegments(run->log, *run->segments, plan, options, given_path);
         r.given_check = "given segments.csv: no motion inside its statics";
       } catch (const InputError& e) {
         r.given_check = std::string("given ") + e.what();

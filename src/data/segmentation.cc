@@ -509,16 +509,25 @@ Segments FindSegments(const ImuLog& log, const Plan* plan, const SegmentationOpt
   return out;
 }
 
-void CheckGivenSegments(const ImuLog& log, const Segments& given, const Plan& plan,
+void CheckGivenSegments(const ImuLog& log, const Segments& given, const Plan* plan,
                         const SegmentationOptions& options, const std::string& segments_path) {
   const Analysis a = Analyze(log, options, segments_path);
   const Thresholds& thr = a.thr;
   std::vector<Window> windows;
   std::vector<double> buf;
-  for (const Step& st : plan.steps) {
-    if (!st.is_static()) continue;
-    const Segment* seg = given.Find(st.id);
-    if (seg == nullptr) throw InputError(segments_path, 0, "plan step '" + st.id + "' has no row");
+  // The static steps: the plan's, or (a handheld session) every row.
+  std::vector<const Segment*> statics;
+  if (plan == nullptr) {
+    for (const Segment& row : given.rows) statics.push_back(&row);
+  } else {
+    for (const Step& st : plan->steps) {
+      if (!st.is_static()) continue;
+      const Segment* seg = given.Find(st.id);
+      if (seg == nullptr) throw InputError(segments_path, 0, "plan step '" + st.id + "' has no row");
+      statics.push_back(seg);
+    }
+  }
+  for (const Segment* seg : statics) {
     const size_t b =
         static_cast<size_t>(std::upper_bound(log.t.begin(), log.t.end(), seg->t_start) - log.t.begin());
     const size_t e =
@@ -557,9 +566,10 @@ void CheckGivenSegments(const ImuLog& log, const Segments& given, const Plan& pl
         continue;
       }
       throw InputError(segments_path, seg->line,
-                       "static '" + st.id + "' (" + Times(seg->t_start, seg->t_end) + "): the unit moves at " +
+                       "static '" + seg->step + "' (" + Times(seg->t_start, seg->t_end) + "): the unit moves at " +
                            Times(log.t[w.i0 - 1], log.t[w.i1 - 1]) + ": " + why +
-                           "; a static's samples are averaged, so it must hold no motion");
+                           "; a static's samples are averaged, so it must hold no motion" +
+                           (plan == nullptr ? " (a turn mistaken for a static?)" : ""));
     }
   }
 }

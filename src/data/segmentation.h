@@ -88,8 +88,9 @@ Segments FindSegments(const ImuLog& log, const Plan* plan, const SegmentationOpt
 
 // Checks given segments against the samples: motion inside a static step's
 // interval throws InputError naming segments_path, the row's line, the step
-// and the time of the motion.
-void CheckGivenSegments(const ImuLog& log, const Segments& given, const Plan& plan,
+// and the time of the motion. Without a plan (a handheld session) every
+// row is a static, and a motion inside one is a turn mistaken for a static.
+void CheckGivenSegments(const ImuLog& log, const Segments& given, const Plan* plan,
                         const SegmentationOptions& options, const std::string& segments_path);
 
 }  // namespace simucal

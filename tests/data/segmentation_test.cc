@@ -143,8 +143,8 @@ TEST_P(FoundSegmentsTest, HoldOnlyTrueStaticsAndWholeTurnsAndGiveTheSameMeans) {
     }
   }
   // Neither the true nor the found segments hold motion inside a static.
-  EXPECT_EQ(ErrorOf([&] { CheckGivenSegments(run.log, run.segments, plan, options, "segments.csv"); }), "");
-  EXPECT_EQ(ErrorOf([&] { CheckGivenSegments(run.log, found, plan, options, "segments.csv"); }), "");
+  EXPECT_EQ(ErrorOf([&] { CheckGivenSegments(run.log, run.segments, &plan, options, "segments.csv"); }), "");
+  EXPECT_EQ(ErrorOf([&] { CheckGivenSegments(run.log, found, &plan, options, "segments.csv"); }), "");
 }
 
 INSTANTIATE_TEST_SUITE_P(Presets, FoundSegmentsTest,
@@ -306,7 +306,7 @@ TEST(SegmentationTest, MotionInsideAGivenStaticIsReported) {
   WriteSegmentsCsv(given, path);
   const Segments read = ReadSegmentsCsv(path);
   const std::string message =
-      ErrorOf([&] { CheckGivenSegments(run.log, read, c.plan, SegmentationOptions{}, path); });
+      ErrorOf([&] { CheckGivenSegments(run.log, read, &c.plan, SegmentationOptions{}, path); });
   fs::remove_all(dir);
   // Line 1 is the header, A3 the third row.
   EXPECT_THAT(message, HasSubstr(path + ":4: static 'A3'"));
@@ -315,6 +315,25 @@ TEST(SegmentationTest, MotionInsideAGivenStaticIsReported) {
   // The window named holds motion: it ends after the move began.
   EXPECT_GT(t1, true_end + 0.5);
   EXPECT_LE(t0, true_end + 3.0);
+}
+
+// A handheld session (no plan.yaml) whose segments.csv makes one static of
+// two rests and the turn between them: every row is a static, so the motion
+// inside it is refused as a turn mistaken for a static.
+TEST(SegmentationTest, ATurnMistakenForAStaticInAHandheldSegmentsCsvIsReported) {
+  const SimulatedCampaign c = Simulate(Short(DefaultPlan()));
+  const SimulatedRun& run = c.runs[0];
+  const Segments found = FindSegments(run.log, nullptr, SegmentationOptions{}, "imu.csv");
+  ASSERT_GE(found.rows.size(), 3u);
+  EXPECT_EQ(ErrorOf([&] { CheckGivenSegments(run.log, found, nullptr, SegmentationOptions{}, "segments.csv"); }), "");
+  Segments merged = found;
+  merged.rows[0].t_end = merged.rows[1].t_end;
+  merged.rows[0].line = 2;
+  merged.rows.erase(merged.rows.begin() + 1);
+  const std::string message =
+      ErrorOf([&] { CheckGivenSegments(run.log, merged, nullptr, SegmentationOptions{}, "segments.csv"); });
+  EXPECT_THAT(message, HasSubstr("segments.csv:2: static 'H01'"));
+  EXPECT_THAT(message, HasSubstr("(a turn mistaken for a static?)"));
 }
 
 }  // namespace
