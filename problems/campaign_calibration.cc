@@ -139,6 +139,7 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
                                 const CampaignCalibrationOptions& options,
                                 const std::function<void(const std::string&)>& progress) {
   RunOutcome out;
+  if (!run.segments) CheckPlausibleLogUnits(run.log, nullptr, campaign.site, run.imu_path);
   const Segments segments =
       run.segments ? *run.segments : FindSegments(run.log, nullptr, options.segmentation, run.imu_path);
   const RunMeasurements m = ExtractHandheld(run.log, segments, run.imu_path);
@@ -173,6 +174,7 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   if (run.segments) {
     segments = *run.segments;
   } else {
+    CheckPlausibleLogUnits(run.log, &plan, campaign.site, run.imu_path);
     segments = FindSegments(run.log, &plan, options.segmentation, run.imu_path);
     out.text += "\n" + run.name + ": no segments.csv, segments found in the samples (simucal segment writes them)";
   }

@@ -10,6 +10,7 @@
 #include "src/data/io/campaign_io.h"
 #include "src/data/io/file_util.h"
 #include "src/data/segmentation.h"
+#include "src/data/sensor_units.h"
 #include "tools/commands.h"
 
 DEFINE_double(seg_window_s, simucal::SegmentationOptions{}.window_s,
@@ -88,6 +89,7 @@ int RunSegment() {
     if (name == "segments.csv" && PathExists(r.out_path)) {
       throw InputError(r.out_path, 0, "exists: simucal segment does not overwrite a segments.csv (choose another --out)");
     }
+    CheckPlausibleLogUnits(run->log, plan, campaign.site, run->imu_path);  // the thresholds are in SI
     r.segments = FindSegments(run->log, plan, options, run->imu_path, &r.summary);
     if (run->segments && plan != nullptr) {
       const std::string given_path = JoinPath(run_dir, "segments.csv");

@@ -1,9 +1,12 @@
 #include "src/data/sensor_units.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include "src/base/error.h"
+#include "src/base/statistics.h"
 #include "src/model/sensor_model.h"
 
 namespace simucal {
@@ -22,6 +25,33 @@ std::string Fixed(double x, int decimals) {
   char buf[64];
   std::snprintf(buf, sizeof(buf), "%.*f", decimals, x);
   return buf;
+}
+
+// The hint for a specific force at rest of norm_si (SI as read) that is
+// not g: g units read as m/s^2 give about 1, raw counts hundreds or more.
+std::string AccUnitHint(double norm_si) {
+  if (std::abs(norm_si - 1.0) < 0.3) return "the accelerometers look like g units: set imu.acc_unit: g in campaign.yaml";
+  if (norm_si > 100.0) return "the accelerometers look like raw counts: set imu.acc_unit: counts and imu.nominal";
+  return "check imu.acc_unit, imu.nominal and site.gravity_mps2";
+}
+
+// The hint for gyros that integrate to `ratio` times the programmed turns,
+// where the samples may hold up to `allowance` times those turns in SI
+// (1 for a turn alone; a whole log adds the free moves between set-ups):
+// degrees read as radians give 180/pi times that, radians read as degrees
+// pi/180 times it, raw counts hundreds or more.
+std::string GyroUnitHint(double ratio, double allowance = 1.0) {
+  const double deg = 180.0 / kPi;
+  if (ratio > 0.75 * deg && ratio < 1.25 * deg * allowance) {
+    return "the gyros look like degrees: set imu.gyro_unit: deg/s (deg for increments)";
+  }
+  if (ratio > 0.75 / deg && ratio < 1.25 * allowance / deg) {
+    return "the gyros look like radians: set imu.gyro_unit: rad/s (rad for increments)";
+  }
+  if (ratio > std::max(100.0, 1.25 * deg * allowance)) {
+    return "the gyros look like raw counts: set imu.gyro_unit: counts and imu.nominal";
+  }
+  return "check imu.gyro_unit and imu.nominal";
 }
 
 }  // namespace
@@ -51,14 +81,7 @@ void CheckPlausibleUnits(const RunMeasurements& m, const Plan* plan, const Site&
   for (const StaticMeasurement& s : m.statics) {
     const double ratio = s.acc_mps2.norm() / g;
     if (ratio > 0.8 && ratio < 1.25) continue;
-    std::string hint;
-    if (std::abs(s.acc_mps2.norm() - 1.0) < 0.3) {
-      hint = "the accelerometers look like g units: set imu.acc_unit: g in campaign.yaml";
-    } else if (s.acc_mps2.norm() > 100.0) {
-      hint = "the accelerometers look like raw counts: set imu.acc_unit: counts and imu.nominal";
-    } else {
-      hint = "check imu.acc_unit, imu.nominal and site.gravity_mps2";
-    }
+    const std::string hint = AccUnitHint(s.acc_mps2.norm());
     throw InputError(imu_path, 0,
                      "static '" + s.id + "' (t " + Fixed(s.t_start, 3) + " to " + Fixed(s.t_end, 3) +
                          " s) measures a specific force of " + Fixed(s.acc_mps2.norm(), 4) +
@@ -74,15 +97,92 @@ void CheckPlausibleUnits(const RunMeasurements& m, const Plan* plan, const Site&
     const double programmed = std::abs(st.angle_rad);
     const double ratio = summed / programmed;
     if (ratio > 0.8 && ratio < 1.25) continue;
-    std::string hint = "check imu.gyro_unit and imu.nominal";
-    if (std::abs(ratio - 180.0 / kPi) < 0.25 * 180.0 / kPi) {
-      hint = "the gyros look like degrees: set imu.gyro_unit: deg/s (deg for increments)";
-    } else if (ratio > 100.0) {
-      hint = "the gyros look like raw counts: set imu.gyro_unit: counts and imu.nominal";
-    }
+    const std::string hint = GyroUnitHint(ratio);
     throw InputError(imu_path, 0,
                      "rotation '" + t.id + "' integrates to " + Fixed(summed / kDegToRad, 2) +
                          " deg of motion, the plan turns " + Fixed(programmed / kDegToRad, 2) + " deg: " + hint);
+  }
+}
+
+void CheckPlausibleLogUnits(const ImuLog& log, const Plan* plan, const Site& site, const std::string& imu_path) {
+  if (log.size() < 3) return;
+  std::vector<double> dts;
+  dts.reserve(log.size() - 1);
+  for (size_t i = 1; i < log.size(); ++i) dts.push_back(log.t[i] - log.t[i - 1]);
+  const double gap_s = 1.5 * Median(dts);
+  // Means over windows of about 1 s, none across a gap.
+  struct Window {
+    Vec3<double> dtheta = Vec3<double>::Zero(), dv = Vec3<double>::Zero();
+    double dt_s = 0.0;
+  };
+  std::vector<Window> windows(1);
+  for (size_t i = 1; i < log.size(); ++i) {
+    if (log.t[i] - log.t[i - 1] > gap_s) {
+      if (windows.back().dt_s > 0.0) windows.emplace_back();
+      continue;
+    }
+    Vec3<double> dtheta, dv;
+    log.Increment(i, &dtheta, &dv);
+    Window& w = windows.back();
+    w.dtheta += dtheta;
+    w.dv += dv;
+    w.dt_s += log.t[i] - log.t[i - 1];
+    if (w.dt_s >= 1.0) windows.emplace_back();
+  }
+  if (windows.back().dt_s <= 0.0) windows.pop_back();
+  if (windows.empty()) return;
+
+  // The specific force: the median over the windows is at rest or in a
+  // slow turn, |f| = g either way.
+  std::vector<double> buf;
+  for (const Window& w : windows) buf.push_back((w.dv / w.dt_s).norm());
+  const double f = Median(buf);
+  const double g = site.gravity_mps2;
+  if (!(f > 0.8 * g && f < 1.25 * g)) {
+    throw InputError(imu_path, 0,
+                     "the specific force over the log (median of 1 s means) is " + Fixed(f, 4) +
+                         " in SI, not g = " + Fixed(g, 4) + " m/s^2: " + AccUnitHint(f));
+  }
+
+  // The gyros: the motion beyond the rest level (per axis the median rate:
+  // bias and Earth rate, or a raw offset), the turns and moves.
+  Vec3<double> level;
+  for (int axis = 0; axis < 3; ++axis) {
+    buf.clear();
+    for (const Window& w : windows) buf.push_back(w.dtheta[axis] / w.dt_s);
+    level[axis] = Median(buf);
+  }
+  double motion_rad = 0.0;
+  buf.clear();
+  for (const Window& w : windows) {
+    const Vec3<double> turned = w.dtheta - level * w.dt_s;
+    motion_rad += turned.norm();
+    buf.push_back(turned.norm() / w.dt_s);
+  }
+  // With a plan that turns, against its turns first (the hint is sharper).
+  double programmed_rad = 0.0;
+  if (plan != nullptr) {
+    for (int k : plan->RotationIndices()) programmed_rad += std::abs(plan->steps[k].angle_rad);
+  }
+  // In SI the log holds the programmed turns and the free moves between
+  // set-ups, 1 to 5 times the turns; beyond 20 times, or below a twentieth,
+  // the unit is wrong.
+  const double ratio = programmed_rad > 0.0 ? motion_rad / programmed_rad : 0.0;
+  if (programmed_rad > 0.0 && (ratio > 20.0 || ratio < 0.05)) {
+    throw InputError(imu_path, 0,
+                     "the gyros integrate to " + Fixed(motion_rad / kDegToRad, 0) +
+                         " deg of motion over the log, " + Fixed(ratio, 3) + " times the " +
+                         Fixed(programmed_rad / kDegToRad, 0) + " deg the plan turns: " +
+                         GyroUnitHint(ratio, 5.0));
+  }
+  // Fast motion: 35 rad/s (2000 deg/s) is the widest range of common
+  // gyros; the 99th percentile of the 1 s means, so a glitch does not count.
+  const double fast = Quantile(&buf, 0.99);
+  if (fast > 35.0) {
+    throw InputError(imu_path, 0,
+                     "the gyros turn at " + Fixed(fast, 1) +
+                         " rad/s in SI (99th percentile of 1 s means), beyond the 35 rad/s (2000 deg/s) of any "
+                         "gyro's range: check imu.gyro_unit (degrees? raw counts?) and imu.nominal");
   }
 }
 

@@ -30,4 +30,13 @@ void CorrectLog(const Params& calibration, OutputKind kind, ImuLog* log);
 void CheckPlausibleUnits(const RunMeasurements& m, const Plan* plan, const Site& site,
                          const std::string& imu_path);
 
+// The same on the whole log, before any segmentation (whose thresholds are
+// in SI, so a log in other units finds no statics or none that match the
+// plan): the median specific force of 1 s means must be near g, the gyros'
+// fastest motion within any gyro's range, and, with a plan that turns, the
+// motion they integrate within 1/20 to 20 times the programmed turns (the
+// free moves between set-ups add up to a few times them). InputError with
+// the hint otherwise. plan may be null (handheld session).
+void CheckPlausibleLogUnits(const ImuLog& log, const Plan* plan, const Site& site, const std::string& imu_path);
+
 }  // namespace simucal

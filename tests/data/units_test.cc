@@ -17,6 +17,7 @@ namespace simucal {
 namespace {
 
 namespace fs = std::filesystem;
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 
 SimulatedCampaign Small(OutputKind kind) {
@@ -110,6 +111,38 @@ TEST(UnitsTest, AWrongUnitIsCaughtWithAHint) {
   // The SI log passes.
   const RunMeasurements ok = ExtractMeasurements(run.log, run.segments, c.plan, "imu.csv");
   EXPECT_NO_THROW(CheckPlausibleUnits(ok, &c.plan, c.site, "imu.csv"));
+}
+
+// The same hints from the whole log, before any segmentation (whose
+// thresholds are in SI: a log in degrees finds no statics at all), so they
+// fire without segments.csv too.
+TEST(UnitsTest, AWrongUnitIsCaughtOnTheLogBeforeSegmentation) {
+  for (OutputKind kind : {OutputKind::kRate, OutputKind::kIncrement}) {
+    const SimulatedCampaign c = Small(kind);
+    const ImuLog& si = c.runs[0].log;
+    auto error = [&](const ImuLog& log, const Plan* plan) {
+      try {
+        CheckPlausibleLogUnits(log, plan, c.site, "imu.csv");
+      } catch (const InputError& e) {
+        return std::string(e.what());
+      }
+      return std::string();
+    };
+    EXPECT_EQ(error(si, &c.plan), "");
+    EXPECT_EQ(error(si, nullptr), "");
+    // Degrees read as radians: the log turns 180/pi times the plan's turns
+    // (and its moves between set-ups).
+    EXPECT_THAT(error(ToRaw(si, 180.0 / kPi, 1.0, 0.0), &c.plan),
+                AllOf(HasSubstr("imu.csv: the gyros integrate to"), HasSubstr("the gyros look like degrees")));
+    EXPECT_THAT(error(ToRaw(si, kPi / 180.0, 1.0, 0.0), &c.plan), HasSubstr("the gyros look like radians"));
+    EXPECT_THAT(error(ToRaw(si, 4770.0, 1.0, 0.0), &c.plan), HasSubstr("the gyros look like raw counts"));
+    // Without a plan only rates beyond any gyro's range tell (a table turn
+    // in degrees, 9 deg/s, would read as a plausible 9 rad/s).
+    EXPECT_THAT(error(ToRaw(si, 4770.0, 1.0, 0.0), nullptr), HasSubstr("beyond the 35 rad/s"));
+    EXPECT_THAT(error(ToRaw(si, 1.0, 1.0 / kStandardGravityMps2, 0.0), nullptr),
+                AllOf(HasSubstr("imu.csv: the specific force over the log"), HasSubstr("look like g units")));
+    EXPECT_THAT(error(ToRaw(si, 1.0, 414.0, 32768.0), &c.plan), HasSubstr("look like raw counts"));
+  }
 }
 
 TEST(UnitsTest, CampaignInCountsLoadsAsSi) {
