@@ -52,6 +52,7 @@ add_library(simucal_core STATIC
   src/methods/closed_form.cc
   src/methods/analytic_errors.cc
   src/methods/study.cc
+  src/methods/diagnosis.cc
   src/report/report.cc
   src/report/report_summary.cc
   src/report/export.cc
@@ -199,6 +200,7 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(export_test tests/tools/export_test.cc)
   target_link_libraries(export_test PRIVATE yaml-cpp)
   simucal_test(plan_design_test tests/problems/plan_design_test.cc)
+  simucal_test(diagnosis_test tests/methods/diagnosis_test.cc)
   simucal_test(verdict_test tests/report/verdict_test.cc)
   simucal_test(bag_test tests/data/bag_test.cc)
   target_link_libraries(bag_test PRIVATE simucal_bags)
