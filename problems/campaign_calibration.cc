@@ -8,16 +8,21 @@
 #include <string>
 #include <vector>
 
+#include <ceres/types.h>
+
 #include "problems/joint_calibration.h"
 #include "src/base/error.h"
 #include "src/base/parallel.h"
 #include "src/base/statistics.h"
+#include "src/data/grade.h"
 #include "src/data/io/file_util.h"
 #include "src/data/measurements.h"
 #include "src/data/sensor_units.h"
+#include "src/methods/diagnosis.h"
 #include "src/model/sensor_model.h"
 #include "src/model/units.h"
 #include "src/report/run_stats.h"
+#include "src/report/verdict.h"
 
 namespace simucal {
 
@@ -51,7 +56,109 @@ FitStats FitOf(const JointRun& jr) {
   fit.noise = jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise";
   fit.arw_rad_sqrt_s = jr.noise.arw_rad_sqrt_s;
   fit.vrw_mps_sqrt_s = jr.noise.vrw_mps_sqrt_s;
+  const JointSolverSummary& solver = jr.result.solver;
+  fit.termination = ceres::TerminationTypeToString(solver.termination);
+  fit.iterations = solver.iterations;
+  fit.final_gradient = solver.gradient_max_norm;
+  fit.solver_report = solver.brief_report;
   return fit;
+}
+
+// What the solver of a joint run said, for the verdict.
+SolveEvidence SolveEvidenceOf(const JointResult& r) {
+  SolveEvidence s;
+  s.termination = ceres::TerminationTypeToString(r.solver.termination);
+  s.converged = r.solver.converged;
+  s.iterations = r.solver.iterations;
+  s.final_gradient = r.solver.gradient_max_norm;
+  s.relinearizations = r.solver.relinearizations;
+  s.relinearization_cap_hit = r.solver.relinearization_cap_hit;
+  s.chi_square = 2.0 * r.final_cost;
+  s.degrees_of_freedom = r.degrees_of_freedom;
+  return s;
+}
+
+// The evidence every method shares: the estimate, the unit's grade
+// (imu.grade, else inferred from the white noise the run whitens with, or
+// would: the closed-form methods do not whiten), the diagnosis of gross
+// errors and what the campaign does not observe.
+VerdictEvidence EvidenceOf(const RunReport& rr, const CampaignConfig& config, const NoiseLevels& noise,
+                           const DiagnosisInput& diagnosis) {
+  VerdictEvidence e;
+  e.estimate = rr.Values();
+  if (config.grade) {
+    e.grade = *config.grade;
+    e.grade_source = "from imu.grade";
+  } else {
+    e.grade = InferGrade(noise.arw_rad_sqrt_s);
+    char buf[160];
+    std::snprintf(buf, sizeof(buf), "inferred from the gyro white noise, ARW %.3g deg/sqrt(h); imu.grade sets it",
+                  noise.arw_rad_sqrt_s * 60.0 / kDegToRad);
+    e.grade_source = buf;
+  }
+  e.diagnosis = DiagnoseRun(diagnosis);
+  // Today from the observable flags; the weakly observed join them here.
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamEstimate& p = rr.parameters[i];
+    if (!p.observable) e.not_observed.push_back(std::string(ParamTable()[i].name) + ": " + p.reason);
+  }
+  return e;
+}
+
+// The verdict into the report entry: sigmas scaled by sigma_scale.
+void SetVerdict(const VerdictResult& verdict, RunReport* rr) {
+  rr->verdict = verdict;
+  for (ParamEstimate& p : rr->parameters) {
+    if (p.sigma) *p.sigma *= verdict.sigma_scale;
+  }
+}
+
+DiagnosisInput DiagnosisOf(const Campaign& campaign, const RunData& run, const RunMeasurements& m) {
+  DiagnosisInput d;
+  d.measurements = &m;
+  d.plan = campaign.plan ? &*campaign.plan : nullptr;
+  d.site = campaign.site;
+  d.turntable_accuracy_deg = campaign.config.turntable_accuracy_deg;
+  d.output = campaign.config.output;
+  d.imu_path = run.imu_path;
+  d.plan_path = JoinPath(campaign.dir, "plan.yaml");
+  return d;
+}
+
+// The steps of a run without segments.csv, found in the samples against
+// the plan. When the log does not match the plan, the cause is looked for
+// on the statics found without it: wrong units (CheckPlausibleUnits'
+// hints, an InputError) or swapped axes (with the columns mapped right the
+// log matches the plan: those segments are used, the original samples
+// calibrated, and the diagnosis of the fit names the map). Otherwise the
+// mismatch itself is thrown.
+Segments FindPlanSegments(const Campaign& campaign, const RunData& run, const SegmentationOptions& options,
+                          std::string* note) {
+  const Plan& plan = *campaign.plan;
+  try {
+    return FindSegments(run.log, &plan, options, run.imu_path);
+  } catch (const InputError& mismatch) {
+    RunMeasurements found;
+    try {
+      found = ExtractHandheld(run.log, FindSegments(run.log, nullptr, options, run.imu_path), run.imu_path);
+    } catch (const InputError&) {
+      throw mismatch;
+    }
+    CheckPlausibleUnits(found, nullptr, campaign.site, run.imu_path);
+    if (!MapOntoPlan(plan, &found)) throw mismatch;
+    CheckPlausibleUnits(found, &plan, campaign.site, run.imu_path);
+    const AxisDiagnosis axes = DiagnoseAxes(DiagnosisOf(campaign, run, found));
+    if (!axes.acc && !axes.gyro) throw mismatch;
+    Segments segments;
+    try {
+      segments = FindSegments(WithAxesMapped(run.log, axes), &plan, options, run.imu_path);
+    } catch (const InputError&) {
+      throw mismatch;
+    }
+    *note = "\n" + run.name + ": the samples do not match plan.yaml (" + mismatch.what() +
+            "); with the axes mapped as the diagnosis says they do, and the steps found so are used";
+    return segments;
+  }
 }
 
 // Samples per second of a log: its intervals over its span.
@@ -60,8 +167,8 @@ double SampleRateHz(const ImuLog& log) {
 }
 
 // The fit of a joint solve: chi-square against its degrees of freedom, by
-// measurement type, the noise used, the start and the solver's effort; a
-// note when the misfit is far beyond white noise, and the outliers.
+// measurement type, the noise used, the start and the solver's effort, and
+// the outliers (whether it is a misfit is the verdict's).
 std::string FormatFit(const JointRun& jr, bool robust) {
   const JointResult& r = jr.result;
   const double chi2 = 2.0 * r.final_cost;
@@ -75,14 +182,6 @@ std::string FormatFit(const JointRun& jr, bool robust) {
                 jr.noise.arw_rad_sqrt_s * 60.0 / kDegToRad, jr.noise.vrw_mps_sqrt_s * 60.0, jr.start_method.c_str(),
                 r.solver.iterations, r.solver.relinearizations);
   std::string out = buf;
-  if (ChiSquareUpperTail(chi2, r.degrees_of_freedom) < 1e-3) {
-    std::snprintf(buf, sizeof(buf),
-                  "note: the residuals are %.2f times the white noise (RMS): errors the model lacks (bias drift, "
-                  "temperature, timing) dominate; the sigmas above assume white noise, multiply them by %.2f for "
-                  "an uncertainty that covers the misfit\n",
-                  std::sqrt(chi2 / r.degrees_of_freedom), std::sqrt(chi2 / r.degrees_of_freedom));
-    out += buf;
-  }
   for (const std::string& o : r.outliers) {
     out += "outlier: " + o + (robust ? " (down-weighted by the robust loss)\n" : " (consider --robust_loss=3)\n");
   }
@@ -143,6 +242,11 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
   const Segments segments =
       run.segments ? *run.segments : FindSegments(run.log, nullptr, options.segmentation, run.imu_path);
   const RunMeasurements m = ExtractHandheld(run.log, segments, run.imu_path);
+  // A turn mistaken for a static in a given segments.csv.
+  if (run.segments) {
+    CheckGivenSegments(run.log, *run.segments, nullptr, options.segmentation,
+                       JoinPath(JoinPath(campaign.dir, run.name), "segments.csv"));
+  }
   CheckPlausibleUnits(m, nullptr, campaign.site, run.imu_path);
   progress(run.name + ": handheld session, " + std::to_string(m.statics.size()) + " statics, " +
            std::to_string(m.turns.size()) + " motions between them, joint method ...");
@@ -155,7 +259,10 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
                               std::to_string(m.turns.size()) + " motions between them; attitudes free");
   out.report.fit = FitOf(jr);
   out.report.sample_rate_hz = SampleRateHz(run.log);
-  out.text += "\nrun " + run.name + " (handheld session)\n";
+  VerdictEvidence evidence = EvidenceOf(out.report, campaign.config, jr.noise, DiagnosisOf(campaign, run, m));
+  evidence.solve = SolveEvidenceOf(jr.result);
+  SetVerdict(DecideVerdict(evidence), &out.report);
+  out.text += "\nrun " + run.name + " (handheld session)\n" + FormatVerdict(*out.report.verdict);
   for (const std::string& note : out.report.notes) out.text += "note: " + note + "\n";
   out.text += FormatRunTable(out.report, TruthOf(campaign, run.name));
   out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
@@ -175,8 +282,10 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
     segments = *run.segments;
   } else {
     CheckPlausibleLogUnits(run.log, &plan, campaign.site, run.imu_path);
-    segments = FindSegments(run.log, &plan, options.segmentation, run.imu_path);
-    out.text += "\n" + run.name + ": no segments.csv, segments found in the samples (simucal segment writes them)";
+    std::string mapped_note;
+    segments = FindPlanSegments(campaign, run, options.segmentation, &mapped_note);
+    out.text += "\n" + run.name + ": no segments.csv, segments found in the samples (simucal segment writes them)" +
+                mapped_note;
   }
   // Gaps and saturation first (their messages are the specific ones), then
   // motion inside the given statics; both stop before anything is used.
@@ -198,8 +307,12 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
     rr.SetValues(r.parameters);
     rr.iterations = r.iterations;
     rr.sample_rate_hz = SampleRateHz(run.log);
+    SetVerdict(DecideVerdict(EvidenceOf(rr, campaign.config, ResolveNoise(campaign.config.noise, m),
+                                        DiagnosisOf(campaign, run, m))),
+               &rr);
     out.report = rr;
-    out.text += heading + "\niter k: the residual model found by iteration k; estimate: their composition\n" +
+    out.text += heading + "\n" + FormatVerdict(*rr.verdict) +
+                "iter k: the residual model found by iteration k; estimate: their composition\n" +
                 FormatRunTable(rr, truth);
     return out;
   }
@@ -207,11 +320,14 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   RunReport rr = MakeJointRunReport(run.name, jr.result);
   rr.fit = FitOf(jr);
   rr.sample_rate_hz = SampleRateHz(run.log);
+  VerdictEvidence evidence = EvidenceOf(rr, campaign.config, jr.noise, DiagnosisOf(campaign, run, m));
+  evidence.solve = SolveEvidenceOf(jr.result);
+  SetVerdict(DecideVerdict(evidence), &rr);
   // The cross-check: both closed-form methods where the plan supports them.
   std::string why_seq, why_sca;
   const auto seq = TryClosedForm(ClosedFormMethod::kSequential, m, plan, campaign.site, options.closed_form, &why_seq);
   const auto sca = TryClosedForm(ClosedFormMethod::kScalar, m, plan, campaign.site, options.closed_form, &why_sca);
-  out.text += heading + "\n" + FormatRunTable(rr, truth);
+  out.text += heading + "\n" + FormatVerdict(*rr.verdict) + FormatRunTable(rr, truth);
   out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
   out.text += "\ncross-check (" + std::to_string(options.closed_form.iterations) +
               " closed-form iterations; d = closed-form minus joint):\n" +
@@ -287,6 +403,15 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
     if (o.error) std::rethrow_exception(o.error);
   }
   result.convergence_csv = "run,method,iteration,parameter,distance_sigma\n";
+  // The campaign's verdict, the worst of its runs', first.
+  std::string verdicts;
+  Verdict worst = Verdict::kOk;
+  for (const RunOutcome& o : outcomes) {
+    worst = Worst(worst, o.report.verdict->verdict);
+    verdicts += std::string(verdicts.empty() ? "" : ", ") + o.report.name + " " + VerdictName(o.report.verdict->verdict);
+  }
+  report.verdict = worst;
+  text += std::string("verdict: ") + VerdictName(worst) + " (" + verdicts + ")\n";
   for (const RunOutcome& o : outcomes) text += o.notes;
   for (const RunOutcome& o : outcomes) {
     report.runs.push_back(o.report);

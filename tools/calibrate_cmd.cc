@@ -26,6 +26,9 @@ DEFINE_string(convergence_csv, "",
 DEFINE_bool(pooled, false,
             "joint, two runs or more: also the pooled refit, scale factors and angles shared by all runs, "
             "biases per run");
+DEFINE_bool(strict, false,
+            "exit 5 when a run's verdict is misfit (residuals beyond the white noise); without it only a failed "
+            "verdict exits non-zero (4)");
 DEFINE_double(robust_loss, 0.0,
               "joint: Huber loss scale in sigmas on every residual, for outliers (0: plain least squares)");
 
@@ -65,6 +68,23 @@ CampaignCalibration CalibrateCampaignFromFlags(CalibrationMethod method) {
                            [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); });
 }
 
+int VerdictExitStatus(const Report& report, const char* command) {
+  if (!report.verdict || *report.verdict == Verdict::kOk) return 0;
+  if (*report.verdict == Verdict::kMisfit && !FLAGS_strict) return 0;
+  // The first reason of every run that made the verdict, one line (a batch
+  // log's last line).
+  std::string why;
+  for (const RunReport& run : report.runs) {
+    if (!run.verdict || run.verdict->verdict != *report.verdict) continue;
+    why += (why.empty() ? "" : "; ") + run.name + ": " +
+           (run.verdict->reasons.empty() ? std::string("?") : run.verdict->reasons.front());
+  }
+  const bool failed = *report.verdict == Verdict::kFailed;
+  std::fprintf(stderr, "simucal %s: verdict %s%s: %s\n", command, VerdictName(*report.verdict),
+               failed ? "" : " (--strict)", why.c_str());
+  return failed ? 4 : 5;
+}
+
 int RunCalibrate() {
   if (FLAGS_campaign.empty()) throw InputError("--campaign is required (the campaign folder)");
   if (FLAGS_out.empty()) throw InputError("--out is required (the REPORT.json to write)");
@@ -82,8 +102,9 @@ int RunCalibrate() {
     WriteFileAtomic(FLAGS_convergence_csv, c.convergence_csv);
   }
   if (!FLAGS_quiet) std::fputs(c.text.c_str(), stdout);
-  std::printf("\nwrote %s\n", FLAGS_out.c_str());
-  return 0;
+  std::printf("\nwrote %s (verdict %s)\n", FLAGS_out.c_str(), c.report.verdict ? VerdictName(*c.report.verdict) : "-");
+  std::fflush(stdout);
+  return VerdictExitStatus(c.report, "calibrate");
 }
 
 }  // namespace simucal::tools

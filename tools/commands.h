@@ -47,6 +47,10 @@ CampaignCalibrationOptions CampaignCalibrationOptionsFromFlags(CalibrationMethod
 // --campaign loaded (with --cache_dir) and calibrated with those options,
 // progress on stderr.
 CampaignCalibration CalibrateCampaignFromFlags(CalibrationMethod method);
+// The exit status of a calibration written (calibrate, report) by its
+// verdict: 0 ok (and misfit without --strict), 4 failed, 5 misfit with
+// --strict (tools/simucal_main.cc lists them all); the reason on stderr.
+int VerdictExitStatus(const Report& report, const char* command);
 int RunSegment();
 int RunImportImuTk();
 int RunImportBag();

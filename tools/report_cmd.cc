@@ -146,7 +146,8 @@ int RunReportCommand() {
   for (const auto& entry : fs::directory_iterator(target / "figures")) figures += entry.path().extension() == ".png";
   std::printf("wrote %s: %d figures embedded; REPORT.json and the CSVs the figures come from beside it\n",
               (target / "report.html").c_str(), figures);
-  return 0;
+  std::fflush(stdout);
+  return VerdictExitStatus(c.report, "report");
 }
 
 }  // namespace simucal::tools

@@ -110,6 +110,18 @@ static OrderedJson RunJson(const RunReport& run) {
                   {"noise", run.fit->noise}};
       if (run.fit->arw_rad_sqrt_s > 0.0) r["fit"]["arw_rad_sqrt_s"] = run.fit->arw_rad_sqrt_s;
       if (run.fit->vrw_mps_sqrt_s > 0.0) r["fit"]["vrw_mps_sqrt_s"] = run.fit->vrw_mps_sqrt_s;
+      if (!run.fit->termination.empty()) {
+        r["fit"]["termination"] = run.fit->termination;
+        r["fit"]["iterations"] = run.fit->iterations;
+        r["fit"]["final_gradient"] = run.fit->final_gradient;
+        r["fit"]["solver_report"] = run.fit->solver_report;
+      }
+    }
+    if (run.verdict) {
+      if (!r.contains("fit")) r["fit"] = OrderedJson::object();  // a closed-form method: the verdict only
+      r["fit"]["verdict"] = VerdictName(run.verdict->verdict);
+      r["fit"]["reasons"] = run.verdict->reasons;
+      r["fit"]["sigma_scale"] = run.verdict->sigma_scale;
     }
     if (!run.notes.empty()) r["notes"] = run.notes;
     if (!run.iterations.empty()) {
@@ -151,6 +163,7 @@ void WriteReportJson(const Report& report, const std::string& path) {
   OrderedJson root;
   root["method"] = report.method;
   if (!report.campaign.empty()) root["campaign"] = report.campaign;
+  if (report.verdict) root["verdict"] = VerdictName(*report.verdict);
   root["runs"] = OrderedJson::array();
   for (const RunReport& run : report.runs) root["runs"].push_back(RunJson(run));
   if (!report.pooled.empty()) {
@@ -194,6 +207,10 @@ Report ReadReportJson(const std::string& path) {
   }
   report.method = root.value("method", "");
   report.campaign = root.value("campaign", "");
+  if (root.contains("verdict")) {
+    report.verdict = VerdictFromName(root.value("verdict", ""));
+    if (!report.verdict) throw InputError(path, 0, "verdict must be ok, misfit or failed");
+  }
   for (const auto& r : root["runs"]) {
     RunReport run;
     run.name = r.value("name", "");
@@ -211,7 +228,20 @@ Report ReadReportJson(const std::string& path) {
       if (p.contains("observable")) e.observable = p["observable"].get<bool>();
       if (p.contains("reason")) e.reason = p["reason"].get<std::string>();
     }
-    if (r.contains("fit") && r["fit"].is_object()) {
+    if (r.contains("fit") && r["fit"].is_object() && r["fit"].contains("verdict")) {
+      const std::optional<Verdict> v = VerdictFromName(r["fit"].value("verdict", ""));
+      if (!v) throw InputError(path, 0, where + ": fit.verdict must be ok, misfit or failed");
+      VerdictResult verdict;
+      verdict.verdict = *v;
+      if (r["fit"].contains("reasons") && r["fit"]["reasons"].is_array()) {
+        for (const auto& reason : r["fit"]["reasons"]) {
+          if (reason.is_string()) verdict.reasons.push_back(reason.get<std::string>());
+        }
+      }
+      verdict.sigma_scale = r["fit"].value("sigma_scale", 1.0);
+      run.verdict = verdict;
+    }
+    if (r.contains("fit") && r["fit"].is_object() && r["fit"].contains("chi_square")) {
       FitStats f;
       f.chi_square = r["fit"].value("chi_square", 0.0);
       f.degrees_of_freedom = r["fit"].value("degrees_of_freedom", 0);
@@ -219,6 +249,10 @@ Report ReadReportJson(const std::string& path) {
       f.noise = r["fit"].value("noise", "");
       f.arw_rad_sqrt_s = r["fit"].value("arw_rad_sqrt_s", 0.0);
       f.vrw_mps_sqrt_s = r["fit"].value("vrw_mps_sqrt_s", 0.0);
+      f.termination = r["fit"].value("termination", "");
+      f.iterations = r["fit"].value("iterations", 0);
+      f.final_gradient = r["fit"].value("final_gradient", 0.0);
+      f.solver_report = r["fit"].value("solver_report", "");
       run.fit = f;
     }
     if (r.contains("iterations")) {

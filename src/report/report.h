@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "src/model/params.h"
+#include "src/report/verdict.h"
 
 namespace simucal {
 
@@ -29,6 +30,13 @@ struct FitStats {
   // The white-noise levels used for whitening, SI (0: not known).
   double arw_rad_sqrt_s = 0.0;
   double vrw_mps_sqrt_s = 0.0;
+  // What the solver said (empty termination: not recorded): its
+  // termination ("CONVERGENCE", "NO_CONVERGENCE", ...), iterations, the
+  // max-norm of the gradient at the solution, its brief report.
+  std::string termination;
+  int iterations = 0;
+  double final_gradient = 0.0;
+  std::string solver_report;
 };
 
 // One static mean or turn of a joint fit and its residual over its noise
@@ -48,6 +56,10 @@ struct IterationTrack {
 struct RunReport {
   std::string name;
   std::optional<FitStats> fit;
+  // May the run be trusted (src/report/verdict.h); REPORT.json fit.verdict,
+  // fit.reasons, fit.sigma_scale. The sigmas of `parameters` are already
+  // multiplied by sigma_scale.
+  std::optional<VerdictResult> verdict;
   std::vector<std::string> notes;  // extension: what the method decided and why
   std::array<ParamEstimate, kNumParams> parameters;
   std::vector<Params> iterations;  // iterative methods only
@@ -82,6 +94,8 @@ struct ParamRunStats {
 struct Report {
   std::string method;
   std::string campaign;  // extension: the campaign folder
+  // Extension: the worst of the runs' verdicts (REPORT.json "verdict").
+  std::optional<Verdict> verdict;
   std::vector<RunReport> runs;
   // Extension: with two runs or more, the spread of the estimates.
   std::optional<std::array<ParamRunStats, kNumParams>> run_to_run;
