@@ -24,7 +24,7 @@ std::string SummaryCsvHeader() {
     std::string u = unit == "deg/h" ? "deg_h" : unit;
     h += std::string(",") + info.name + "_" + u + "," + info.name + "_sigma_" + u;
   }
-  return h + "\n";
+  return h + ",verdict,sigma_scale\n";
 }
 
 void AppendSummaryRows(const Report& report, const std::string& report_path, std::string* csv) {
@@ -44,6 +44,13 @@ void AppendSummaryRows(const Report& report, const std::string& report_path, std
       AppendGeneral(csv, e.value * per_si, 10);
       *csv += ",";
       if (e.sigma && e.observable) AppendGeneral(csv, *e.sigma * per_si, 6);
+    }
+    *csv += ",";
+    if (run.verdict) {
+      *csv += std::string(VerdictName(run.verdict->verdict)) + ",";
+      AppendGeneral(csv, run.verdict->sigma_scale, 6);
+    } else {
+      *csv += ",";
     }
     *csv += "\n";
   }

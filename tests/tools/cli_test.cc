@@ -545,10 +545,11 @@ std::vector<std::string> SplitComma(const std::string& line) {
 }
 
 // scripts/batch: every campaign its own process under GNU parallel, a
-// failed campaign named with its reason and the exit status 1, the others
-// calibrated, and summary.csv holding each run's values and sigmas in
-// natural units as in its REPORT.json. The Slurm array step, run as Slurm
-// runs it (SLURM_ARRAY_TASK_ID), writes the same report as the batch.
+// failed campaign (bad input, or a REPORT.json whose verdict is failed)
+// named with its reason and the exit status 1, the others calibrated, and
+// summary.csv holding each run's values, sigmas (natural units) and
+// verdict as in its REPORT.json. The Slurm array step, run as Slurm runs it
+// (SLURM_ARRAY_TASK_ID), writes the same report as the batch.
 TEST(CliTest, BatchOverCampaignsAndTheSlurmArrayStep) {
   const fs::path base = TempDir("batch");
   for (const char* unit : {"unit1", "unit2"}) {
@@ -559,31 +560,54 @@ TEST(CliTest, BatchOverCampaignsAndTheSlurmArrayStep) {
   }
   fs::create_directories(base / "2026-01" / "broken");
   std::ofstream(base / "2026-01" / "broken" / "campaign.yaml") << "site: [\n";
+  // A campaign whose gyro columns gx and gy were swapped by its converter:
+  // calibrated, REPORT.json written, verdict failed.
+  const fs::path swapped = base / "2026-01" / "swapped";
+  ASSERT_EQ(RunSimucal("simulate --out " + swapped.string() +
+                       " --runs 1 --seed 6 --rate_hz 20 --static_s 10 --turn_s 5 --move_s 2 --output rate")
+                .code,
+            0);
+  const std::string imu = (swapped / "run01" / "imu.csv").string();
+  ASSERT_EQ(RunShell("awk -F, 'BEGIN{OFS=\",\"} /^[#t]/{print;next} {t=$2;$2=$3;$3=t;print}' " + imu + " > " + imu +
+                     ".new && mv " + imu + ".new " + imu)
+                .code,
+            0);
   const std::string batch = std::string(SIMUCAL_SOURCE_DIR) + "/scripts/batch";
   const std::string env = "SIMUCAL=" + std::string(SIMUCAL_BINARY) + " ";
   const fs::path out = base / "out";
   const Result r = RunShell("cd " + base.string() + " && " + env + batch +
-                            " --jobs 2 out 2026-01/unit1 2026-01/unit2 2026-01/broken");
+                            " --jobs 2 out 2026-01/unit1 2026-01/unit2 2026-01/broken 2026-01/swapped");
   EXPECT_EQ(r.code, 1) << r.out;
   EXPECT_THAT(r.out, HasSubstr("FAILED 2026-01/broken: simucal calibrate: error: 2026-01/broken/campaign.yaml:2:"));
-  EXPECT_THAT(r.out, HasSubstr("2 of 3 campaigns calibrated"));
+  EXPECT_THAT(r.out, HasSubstr("FAILED 2026-01/swapped: simucal calibrate: verdict failed: run01: diagnosis: "));
+  EXPECT_THAT(r.out, HasSubstr("gyro axes x and y look swapped"));
+  EXPECT_THAT(r.out, HasSubstr("2 of 4 campaigns calibrated (3 reports written)"));
   EXPECT_FALSE(fs::exists(out / "2026-01_broken" / "REPORT.json"));
+  EXPECT_TRUE(fs::exists(out / "2026-01_swapped" / "REPORT.json"));  // it says why
   EXPECT_TRUE(fs::exists(out / "joblog.tsv"));
 
   std::ifstream in(out / "summary.csv");
   std::string line;
   ASSERT_TRUE(std::getline(in, line));
   const std::vector<std::string> header = SplitComma(line);
-  ASSERT_EQ(header.size(), 6u + 2u * kNumParams);
+  ASSERT_EQ(header.size(), 6u + 2u * kNumParams + 2u);
   EXPECT_EQ(header[6], "acc_bias_x_ug");
   EXPECT_EQ(header[7], "acc_bias_x_sigma_ug");
+  EXPECT_EQ(header[6 + 2 * kNumParams], "verdict");
+  EXPECT_EQ(header[7 + 2 * kNumParams], "sigma_scale");
   int rows = 0;
+  std::map<std::string, std::string> verdicts;
   while (std::getline(in, line)) {
     const std::vector<std::string> f = SplitComma(line);
     ASSERT_EQ(f.size(), header.size()) << line;
     const Report rep = ReadReportJson(f[0].front() == '/' ? f[0] : (base / f[0]).string());
     const RunReport* run = rep.FindRun(f[3]);
     ASSERT_NE(run, nullptr) << line;
+    ASSERT_TRUE(run->verdict) << line;
+    EXPECT_EQ(f[6 + 2 * kNumParams], VerdictName(run->verdict->verdict));
+    verdicts[f[1] + "/" + f[3]] = f[6 + 2 * kNumParams];
+    ++rows;
+    if (run->verdict->verdict == Verdict::kFailed) continue;  // its sigmas are scaled by thousands
     EXPECT_NEAR(std::stod(f[4]), run->fit->chi_square, 1e-6 * run->fit->chi_square);
     for (int i = 0; i < kNumParams; ++i) {
       const double per_si = NaturalUnitOf(ParamTable()[i]).per_si;
@@ -592,9 +616,10 @@ TEST(CliTest, BatchOverCampaignsAndTheSlurmArrayStep) {
       EXPECT_NEAR(std::stod(f[6 + 2 * i]), e.value * per_si, 1e-9 * std::abs(e.value * per_si) + 1e-12);
       EXPECT_NEAR(std::stod(f[7 + 2 * i]), *e.sigma * per_si, 1e-5 * *e.sigma * per_si);
     }
-    ++rows;
   }
-  EXPECT_EQ(rows, 4);  // 2 campaigns of 2 runs
+  EXPECT_EQ(rows, 5);  // 2 campaigns of 2 runs and the swapped one
+  EXPECT_EQ(verdicts["2026-01/unit1/run01"], "ok");
+  EXPECT_EQ(verdicts["2026-01/swapped/run01"], "failed");
 
   // The Slurm array step: task 2 of the list is unit2.
   std::ofstream(base / "campaigns.txt") << "2026-01/unit1\n2026-01/unit2\n";

@@ -230,7 +230,80 @@ void ExpectReportJsonExtensionsConsistent(const fs::path& dir) {
     EXPECT_LE(chi2, run["fit"]["chi_square"].get<double>() * (1 + 1e-9));
     EXPECT_GT(run["fit"]["arw_rad_sqrt_s"].get<double>(), 0.0);
     EXPECT_NEAR(run["sample_rate_hz"].get<double>(), 50.0, 1e-6);  // datasets/README.md
+    // The bundled dataset fits its model: converged, ok, sigmas unscaled,
+    // no diagnosis finding.
+    EXPECT_EQ(run["fit"]["verdict"], "ok");
+    EXPECT_EQ(run["fit"]["sigma_scale"], 1.0);
+    EXPECT_EQ(run["fit"]["termination"], "CONVERGENCE");
+    EXPECT_GT(run["fit"]["iterations"].get<int>(), 0);
+    EXPECT_THAT(run["fit"]["solver_report"].get<std::string>(), HasSubstr("Termination: CONVERGENCE"));
+    for (const auto& reason : run["fit"]["reasons"]) {
+      EXPECT_EQ(reason.get<std::string>().find("diagnosis"), std::string::npos) << reason;
+    }
   }
+  EXPECT_EQ(report["verdict"], "ok");
+  EXPECT_THAT(ReadAll(dir / "report.html"), HasSubstr("<div class='banner ok'><span data-key='verdict'>verdict: ok</span>"));
+}
+
+// Case 8 of issue 13: one misfit rule. A campaign whose imu.noise states a
+// third of the simulated noise (residuals about 3 times the stated noise):
+// misfit in the console (calibrate.txt), REPORT.json and report.html alike,
+// the sigmas scaled by the same factor in all three; exit 0, 5 with --strict.
+TEST(ReportTest, OneVerdictRuleConsoleReportJsonAndHtmlAgree) {
+  const fs::path campaign = TempDir("misfit_campaign");
+  Result r = RunSimucal("simulate --out " + campaign.string() +
+                        " --runs 1 --seed 31 --rate_hz 20 --static_s 10 --turn_s 5 --move_s 2");
+  ASSERT_EQ(r.code, 0) << r.out;
+  {
+    std::ifstream in(campaign / "campaign.yaml");
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    in.close();
+    for (const auto& [from, to] : {std::pair<std::string, std::string>{"arw_deg_sqrt_h: 0.005", "arw_deg_sqrt_h: 0.00166667"},
+                                   {"vrw_mps_sqrt_h: 0.01", "vrw_mps_sqrt_h: 0.00333333"}}) {
+      const size_t at = text.find(from);
+      ASSERT_NE(at, std::string::npos) << from;
+      text.replace(at, from.size(), to);
+    }
+    std::ofstream(campaign / "campaign.yaml") << text;
+  }
+  const fs::path out = TempDir("misfit_report");
+  r = RunSimucal("report --campaign " + campaign.string() + " --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.out;  // misfit without --strict
+  const nlohmann::json report = nlohmann::json::parse(ReadAll(out / "REPORT.json"));
+  const auto& fit = report["runs"][0]["fit"];
+  EXPECT_EQ(report["verdict"], "misfit");
+  ASSERT_EQ(fit["verdict"], "misfit");
+  const double scale = fit["sigma_scale"];
+  EXPECT_NEAR(scale, std::sqrt(fit["chi_square"].get<double>() / fit["degrees_of_freedom"].get<double>()), 1e-12);
+  EXPECT_GT(scale, 2.0);  // about 3: the static residuals are 3 times the stated noise
+  EXPECT_LT(scale, 10.0);
+
+  char scaled[32];
+  std::snprintf(scaled, sizeof(scaled), "%.2f", scale);
+  const std::string console = ReadAll(out / "calibrate.txt");
+  EXPECT_THAT(console, HasSubstr("verdict: misfit (run01 misfit)\n"));
+  EXPECT_THAT(console, HasSubstr("\nverdict: misfit (sigmas scaled by " + std::string(scaled) + ")\n"));
+  const std::string html = ReadAll(out / "report.html");
+  EXPECT_THAT(html, HasSubstr("<div class='banner misfit'><span data-key='verdict'>verdict: misfit</span>"));
+  EXPECT_THAT(html, HasSubstr("<span data-run='run01' data-key='verdict'>misfit</span>"));
+  EXPECT_THAT(html, HasSubstr("<span data-run='run01' data-key='sigma_scale'>" + std::string(scaled) + "</span>"));
+  // The sigmas shown: REPORT.json's (already scaled) in the HTML and on the console.
+  const std::map<std::string, double> cells = Cells(html);
+  const std::regex row(R"re(\nacc_bias_x\s+ug\s+(\S+) \+-\s+(\S+))re");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(console, m, row)) << console;
+  const double sigma_ug = report["runs"][0]["parameters"]["acc_bias_x"]["sigma"].get<double>() *
+                          NaturalUnitOf(ParamTable()[0]).per_si;
+  EXPECT_NEAR(std::stod(m[2]), sigma_ug, 0.5e-4);
+  EXPECT_NEAR(cells.at("run01|acc_bias_x|sigma"), sigma_ug, 0.5e-4);
+
+  const fs::path strict = TempDir("misfit_strict");
+  r = RunSimucal("report --strict --campaign " + campaign.string() + " --out " + strict.string());
+  EXPECT_EQ(r.code, 5) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("simucal report: verdict misfit (--strict): run01: misfit: chi-square"));
+  EXPECT_TRUE(fs::exists(strict / "report.html"));  // written, and it says why
+  r = RunSimucal("calibrate --strict --campaign " + campaign.string() + " --out " + (strict / "c.json").string());
+  EXPECT_EQ(r.code, 5) << r.out;
 }
 
 TEST(ReportTest, WithoutMatplotlibItFailsClearlyAndWritesNothing) {

@@ -404,9 +404,32 @@ def table_cross_check(run, units):
     return "<table class='num'>%s%s</table>" % (head, "".join(body))
 
 
+def banner(report):
+    """The verdict first: the campaign's (the worst of its runs'), then each run's with its reasons.
+
+    The verdict is decided once, by the library (src/report/verdict.h), and read here from REPORT.json, so the
+    console, REPORT.json and this page cannot disagree."""
+    verdict = report.get("verdict")
+    if verdict is None:
+        return "<div class='banner none'>no verdict in REPORT.json (written by an older simucal)</div>"
+    out = ["<div class='banner %s'><span data-key='verdict'>verdict: %s</span>" % (verdict, html.escape(verdict))]
+    for run in report["runs"]:
+        fit = run.get("fit") or {}
+        v = fit.get("verdict", "")
+        scale = fit.get("sigma_scale", 1.0)
+        out.append("<p><b>run %s: <span data-run='%s' data-key='verdict'>%s</span></b>%s</p><ul>"
+                   % (html.escape(run["name"]), html.escape(run["name"]), html.escape(v),
+                      " (sigmas scaled by <span data-run='%s' data-key='sigma_scale'>%.2f</span>)"
+                      % (html.escape(run["name"]), scale) if scale != 1.0 else ""))
+        out.extend("<li>%s</li>" % html.escape(r) for r in fit.get("reasons", []))
+        out.append("</ul>")
+    out.append("</div>")
+    return "".join(out)
+
+
 def table_fit(report):
     """One row a run: chi-square against its degrees of freedom, the noise, notes."""
-    head = ("<tr><th>run</th><th>chi-square</th><th>degrees of freedom</th><th>chi-square / dof "
+    head = ("<tr><th>run</th><th>verdict</th><th>chi-square</th><th>degrees of freedom</th><th>chi-square / dof "
             "(1 expected)</th><th>residuals</th><th>white noise used</th><th>ARW, deg/sqrt(h)</th>"
             "<th>VRW, m/s/sqrt(h)</th><th>sample rate, Hz</th><th>notes</th></tr>")
     body = []
@@ -414,18 +437,15 @@ def table_fit(report):
         fit = run.get("fit") or {}
         dof = fit.get("degrees_of_freedom", 0)
         notes = list(run.get("notes", []))
-        if dof and fit["chi_square"] / dof > 1.0 + 3.0 * math.sqrt(2.0 / dof):
-            notes.append("the residuals are %.2f times the white noise (RMS): errors the model lacks dominate; "
-                         "the sigmas assume white noise, multiply them by %.2f to cover the misfit"
-                         % ((fit["chi_square"] / dof) ** 0.5, (fit["chi_square"] / dof) ** 0.5))
         for k, p in run["parameters"].items():
             if p.get("observable") is False:
                 notes.append("not observable: %s: %s" % (k, p.get("reason", "")))
         arw = fit.get("arw_rad_sqrt_s")
         vrw = fit.get("vrw_mps_sqrt_s")
-        body.append("<tr><th>%s</th><td>%s</td><td>%s</td><td>%s</td><td>%s</td><td class='text'>%s</td>"
-                    "<td>%s</td><td>%s</td><td>%s</td><td class='text'>%s</td></tr>" % (
-                        html.escape(run["name"]), fmt(fit.get("chi_square"), 1), dof or "",
+        body.append("<tr><th>%s</th><td class='text'>%s</td><td>%s</td><td>%s</td><td>%s</td><td>%s</td>"
+                    "<td class='text'>%s</td><td>%s</td><td>%s</td><td>%s</td><td class='text'>%s</td></tr>" % (
+                        html.escape(run["name"]), html.escape(fit.get("verdict", "")), fmt(fit.get("chi_square"), 1),
+                        dof or "",
                         fmt(fit["chi_square"] / dof, 2) if dof else "", fit.get("residuals", ""),
                         html.escape(fit.get("noise", "")),
                         "%.4g" % (arw * 60.0 * 180.0 / math.pi) if arw else "", "%.4g" % (vrw * 60.0) if vrw else "",
@@ -481,6 +501,13 @@ div.side { display: flex; flex-wrap: wrap; gap: 0 28px; }
 p.cap, figcaption { font-size: 13px; color: #444; max-width: 1100px; }
 img { max-width: 100%; border: 1px solid #ddd; }
 figure { margin: 12px 0 28px 0; }
+div.banner { padding: 8px 16px; margin: 12px 0 20px 0; border: 2px solid; font-size: 14px; }
+div.banner > span { font-size: 20px; font-weight: bold; }
+div.banner ul { margin: 2px 0 8px 0; font-size: 13px; }
+div.banner.ok { border-color: #2a7; background: #effaf3; }
+div.banner.misfit { border-color: #d90; background: #fff8e6; }
+div.banner.failed { border-color: #c00; background: #fdecec; }
+div.banner.none { border-color: #999; }
 """
 
 
@@ -532,6 +559,7 @@ def main():
     parts = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>%s</title><style>%s</style></head><body>"
              % (title, STYLE)]
     parts.append("<h1>%s</h1>" % title)
+    parts.append(banner(report))
     parts.append("<p>campaign <b>%s</b>, method <b>%s</b>, %d run(s). Natural units: accelerometer biases in ug "
                  "(micro-g, 9.80665e-6 m/s^2), gyro biases in deg/h, scale factors in ppm, axis angles in arcsec. "
                  "REPORT.json beside this file holds the same values in SI units.</p>"
@@ -539,7 +567,7 @@ def main():
                     len(report["runs"])))
     parts.append("<h2>Calibration</h2>")
     parts.append("<p class='cap'>The 21 parameters of every run with their 1-sigma uncertainty (joint "
-                 "covariance, white noise assumed)%s.</p>"
+                 "covariance, white noise assumed; a misfit run's sigmas scaled by its sigma_scale)%s.</p>"
                  % ("; mean and standard deviation over the runs" if report.get("run_to_run") else ""))
     parts.append(table_calibration(report, units))
     parts.append("<h2>Fit</h2>")
