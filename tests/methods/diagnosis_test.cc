@@ -18,6 +18,7 @@
 #include "src/data/sensor_units.h"
 #include "src/methods/diagnosis.h"
 #include "src/sim/simulator.h"
+#include "tests/xsens_log.h"
 
 namespace simucal {
 namespace {
@@ -225,25 +226,15 @@ TEST(DiagnosisTest, StaticsFoundWithoutThePlanMapOntoIt) {
   EXPECT_FALSE(MapOntoPlan(plan, &fewer));
 }
 
-// The real Xsens handheld log (../shared/datasets, as handheld_test finds
-// it; also two levels up, from a worktree): its gyros integrate the hand
+// The real Xsens handheld log (tests/xsens_log.h): its gyros integrate the hand
 // motions within 26 deg (raw nominal conversion), far inside the 45 deg a
 // map must fit within, and no wrong map fits; with gx and gy swapped the
 // swap is found.
 TEST(DiagnosisTest, RealXsensLogSilentAndItsSwappedGyrosFound) {
-  fs::path data = fs::path(SIMUCAL_SOURCE_DIR) / ".." / "shared" / "datasets" / "xsens-imutk";
-  if (!fs::exists(data)) data = fs::path(SIMUCAL_SOURCE_DIR) / ".." / ".." / "shared" / "datasets" / "xsens-imutk";
-  if (!fs::exists(data / "xsens_acc.mat")) GTEST_SKIP() << "no " << data;
-  ImuLog log = ReadImuTk((data / "xsens_acc.mat").string(), (data / "xsens_gyro.mat").string());
-  CampaignConfig config;
-  config.gravity_mps2 = 9.81744;
-  config.gyro_unit = config.acc_unit = "counts";
-  NominalConversion n;
-  n.gyro_offset = n.acc_offset = {32768, 32768, 32768};
-  n.gyro_scale = {4770, 4770, 4770};
-  n.acc_scale = {414, 414, 414};
-  config.nominal = n;
-  ConvertLogToSi(config, &log);
+  const std::optional<XsensLog> xsens = ReadXsensLog();
+  if (!xsens) GTEST_SKIP() << "no ../shared/datasets/xsens-imutk";
+  const ImuLog& log = xsens->log;
+  const CampaignConfig& config = xsens->config;
   const Segments found = FindSegments(log, nullptr, SegmentationOptions{}, "xsens");
   auto diagnose = [&](const ImuLog& l) {
     const RunMeasurements m = ExtractHandheld(l, found, "xsens");

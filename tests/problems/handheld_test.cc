@@ -14,6 +14,7 @@
 #include "src/data/segmentation.h"
 #include "src/data/sensor_units.h"
 #include "src/sim/simulator.h"
+#include "tests/xsens_log.h"
 
 namespace simucal {
 namespace {
@@ -93,18 +94,10 @@ TEST(HandheldTest, ImuTkImportReadsBothFilesAndNamesBadLines) {
 }
 
 TEST(HandheldTest, RealXsensLogCalibratesToPlausibleValues) {
-  const fs::path data = fs::path(SIMUCAL_SOURCE_DIR) / ".." / "shared" / "datasets" / "xsens-imutk";
-  if (!fs::exists(data / "xsens_acc.mat")) GTEST_SKIP() << "no " << data;
-  ImuLog log = ReadImuTk((data / "xsens_acc.mat").string(), (data / "xsens_gyro.mat").string());
-  CampaignConfig config;
-  config.gravity_mps2 = 9.81744;  // the authors' local g (README)
-  config.gyro_unit = config.acc_unit = "counts";
-  NominalConversion n;
-  n.gyro_offset = n.acc_offset = {32768, 32768, 32768};
-  n.gyro_scale = {4770, 4770, 4770};
-  n.acc_scale = {414, 414, 414};
-  config.nominal = n;
-  ConvertLogToSi(config, &log);
+  const std::optional<XsensLog> xsens = ReadXsensLog();
+  if (!xsens) GTEST_SKIP() << "no ../shared/datasets/xsens-imutk";
+  const ImuLog& log = xsens->log;
+  const CampaignConfig& config = xsens->config;
   const Site site = config.MakeSite();
   const Segments found = FindSegments(log, nullptr, SegmentationOptions{}, "xsens");
   EXPECT_GE(found.rows.size(), 30u);  // the README: about 38 can be found
