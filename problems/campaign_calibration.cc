@@ -11,6 +11,7 @@
 #include <ceres/types.h>
 
 #include "problems/joint_calibration.h"
+#include "src/base/enum_names.h"
 #include "src/base/error.h"
 #include "src/base/parallel.h"
 #include "src/base/statistics.h"
@@ -349,15 +350,8 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
 }  // namespace
 
 const char* CalibrationMethodName(CalibrationMethod method) {
-  switch (method) {
-    case CalibrationMethod::kJoint:
-      return "joint";
-    case CalibrationMethod::kSequential:
-      return "sequential";
-    case CalibrationMethod::kScalar:
-      break;
-  }
-  return "scalar";
+  static constexpr const char* kNames[] = {"joint", "sequential", "scalar"};  // CalibrationMethod order
+  return EnumName(method, kNames);
 }
 
 CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCalibrationOptions& options,

@@ -17,6 +17,7 @@ DEFINE_string(run, "", "one run, by its name in campaign.yaml");
 DEFINE_int32(trials, 500, "Monte Carlo studies: number of simulated campaigns");
 DEFINE_string(csv, "", "studies: also write the tables as CSV to this file");
 DEFINE_string(calibration, "", "REPORT.json whose run's parameters to use");
+DEFINE_string(noise_json, "", "a NOISE.json of simucal noise (docs/formats.md)");
 DEFINE_string(cache_dir, "",
               "keep a binary copy of each parsed imu.csv here (about half the text's size), read instead of "
               "the text while the log is unchanged (same size, mtime, inode): a refit of a large log skips "

@@ -4,6 +4,7 @@
 // failure never leaves a partial file.
 #pragma once
 
+#include <array>
 #include <functional>
 #include <string>
 #include <vector>
@@ -30,6 +31,37 @@ void WritePlanYaml(const Plan& plan, const std::string& path);
 OutputKind ImuCsvKind(const std::string& path);
 ImuLog ReadImuCsv(const std::string& path, OutputKind kind);
 void WriteImuCsv(const ImuLog& log, const std::string& path);  // gzip if path ends in .gz
+// WriteImuCsv's pieces, for writers that stream: the header line of a
+// kind, and a sample line (t with 6 decimals, values with 12 digits).
+std::string ImuCsvHeader(OutputKind kind);
+void AppendImuCsvLine(std::string* out, double t, const std::array<double, 6>& v);
+
+// A block of consecutive samples of a log, in file order, for the streaming
+// readers: memory independent of the log's length.
+struct ImuBlock {
+  const double* t;
+  const std::array<double, 6>* v;
+  const int* line;  // file line of each sample (for messages)
+  size_t size;
+};
+// Receives each block in turn; returns false to stop reading (the rest of
+// the file is then neither read nor checked).
+using ImuBlockSink = std::function<bool(const ImuBlock&)>;
+
+// The storage of one block.
+struct ImuBlockBuffer {
+  static constexpr size_t kCapacity = 4096;
+  std::vector<double> t = std::vector<double>(kCapacity);
+  std::vector<std::array<double, 6>> v = std::vector<std::array<double, 6>>(kCapacity);
+  std::vector<int> line = std::vector<int>(kCapacity);
+  size_t size = 0;
+  ImuBlock View() const { return {t.data(), v.data(), line.data(), size}; }
+};
+
+// ReadImuCsv's samples (the same parser and checks) handed to sink a block
+// at a time instead of kept: one pass, the text through StreamedLines'
+// buffer. The sample count check (at least 2) comes before the last block.
+void StreamImuCsv(const std::string& path, OutputKind kind, const ImuBlockSink& sink);
 
 // ReadImuCsv through a binary cache in cache_dir (src/data/io/imu_cache.cc):
 // a cache made from the same file (same size, mtime and inode) is read
@@ -40,6 +72,21 @@ ImuLog ReadImuCsvCached(const std::string& path, OutputKind kind, const std::str
                         std::string* warning);
 // The cache file of source in cache_dir.
 std::string ImuCachePath(const std::string& cache_dir, const std::string& source);
+// Runs stream(s) (one of the streaming readers above, s its sink) on a
+// second thread that reads up to `depth` blocks ahead of sink, which runs
+// on this one: parsing and the sink's work overlap on two cores. Blocks
+// reach sink in order; sink returning false stops the reader; an error of
+// either is rethrown here, the reader's only after sink has had every block
+// before it (so the first error in file order wins, as without the thread).
+void StreamReadAhead(const std::function<void(const ImuBlockSink&)>& stream, const ImuBlockSink& sink,
+                     size_t depth = 4);
+
+// StreamImuCsv through the cache: a valid cache of path in cache_dir is
+// streamed (read a block at a time, never whole), else the text; no cache is
+// written (that needs the whole log: ReadImuCsvCached). *from_cache (may be
+// null) says which was read.
+void StreamImuCsvCached(const std::string& path, OutputKind kind, const std::string& cache_dir,
+                        const ImuBlockSink& sink, bool* from_cache);
 
 // segments.csv; CheckSegments against the plan: a row whose step the plan
 // lacks, a plan step missing, t_end <= t_start.
@@ -92,5 +139,15 @@ void WriteCampaignFolder(const std::string& dir, const std::function<void(const 
 // The run called `name` (empty: every run, in campaign.yaml's order);
 // InputError naming the runs there are when the campaign has no such run.
 std::vector<const RunData*> SelectRuns(const Campaign& campaign, const std::string& name);
+// The log of run `name` of the campaign in dir whose campaign.yaml is
+// config_path: DIR/NAME/imu.csv or imu.csv.gz; throws InputError when the
+// folder or the log is missing or both files exist.
+std::string RunImuPath(const std::string& dir, const std::string& config_path, const std::string& name);
+
+// A log streamed in SI: StreamImuCsvCached with every sample converted by
+// the campaign's units and nominal conversions (SiConversion,
+// src/data/sensor_units.h, as LoadCampaign converts whole logs).
+void StreamImuSi(const std::string& path, const CampaignConfig& config, const std::string& cache_dir,
+                 const ImuBlockSink& sink, bool* from_cache = nullptr);
 
 }  // namespace simucal
