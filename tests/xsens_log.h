@@ -22,7 +22,7 @@ struct XsensLog {
 // from a worktree (/work/wt/NAME), two levels up; nothing when absent.
 inline std::optional<std::filesystem::path> XsensDataDir() {
   namespace fs = std::filesystem;
-  for (const fs::path up : {fs::path(".."), fs::path("..") / ".."}) {
+  for (const fs::path& up : {fs::path(".."), fs::path("..") / ".."}) {
     const fs::path d = fs::path(SIMUCAL_SOURCE_DIR) / up / "shared" / "datasets" / "xsens-imutk";
     if (fs::exists(d / "xsens_acc.mat")) return d;
   }

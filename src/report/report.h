@@ -31,8 +31,9 @@ struct FitStats {
   double arw_rad_sqrt_s = 0.0;
   double vrw_mps_sqrt_s = 0.0;
   // What the solver said (empty termination: not recorded): its
-  // termination ("CONVERGENCE", "NO_CONVERGENCE", ...), iterations, the
-  // max-norm of the gradient at the solution, its brief report.
+  // termination ("CONVERGENCE", "NO_CONVERGENCE", ...), iterations (summed
+  // over the solves between re-integrations of the turns), the max-norm of
+  // the gradient at the solution, the brief report of the last solve.
   std::string termination;
   int iterations = 0;
   double final_gradient = 0.0;

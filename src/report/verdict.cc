@@ -4,6 +4,7 @@
 #include <cstdarg>
 #include <cstdio>
 
+#include "src/base/enum_names.h"
 #include "src/base/statistics.h"
 #include "src/model/units.h"
 
@@ -26,23 +27,16 @@ std::string PValue(double p) { return p < 1e-16 ? std::string("p < 1e-16") : For
 
 }  // namespace
 
-const char* VerdictName(Verdict verdict) {
-  switch (verdict) {
-    case Verdict::kOk:
-      return "ok";
-    case Verdict::kMisfit:
-      return "misfit";
-    case Verdict::kFailed:
-      break;
-  }
-  return "failed";
-}
+namespace {
+constexpr const char* kVerdictNames[] = {"ok", "misfit", "failed"};  // Verdict order
+}  // namespace
+
+const char* VerdictName(Verdict verdict) { return EnumName(verdict, kVerdictNames); }
 
 std::optional<Verdict> VerdictFromName(const std::string& name) {
-  for (Verdict v : {Verdict::kOk, Verdict::kMisfit, Verdict::kFailed}) {
-    if (name == VerdictName(v)) return v;
-  }
-  return std::nullopt;
+  Verdict v;
+  if (!EnumFromName(name, kVerdictNames, &v)) return std::nullopt;
+  return v;
 }
 
 Verdict Worst(Verdict a, Verdict b) { return static_cast<int>(a) >= static_cast<int>(b) ? a : b; }
@@ -56,9 +50,11 @@ VerdictResult DecideVerdict(const VerdictEvidence& e) {
   if (e.solve) {
     const SolveEvidence& s = *e.solve;
     if (!s.converged) {
-      failures.push_back(Format("the solve did not converge: the solver ended with %s after %d iterations "
+      // Ceres ends NO_CONVERGENCE at its iteration (or time) limit.
+      const char* why = s.termination == "NO_CONVERGENCE" ? ", its iteration limit" : "";
+      failures.push_back(Format("the solve did not converge: the solver ended with %s after %d iterations%s "
                                 "(max gradient %.3g); fit.solver_report has its report",
-                                s.termination.c_str(), s.iterations, s.final_gradient));
+                                s.termination.c_str(), s.iterations, why, s.final_gradient));
     }
     if (s.relinearization_cap_hit) {
       failures.push_back(Format("the turns were re-integrated %d times (the cap) and a turn's first-order "

@@ -69,7 +69,7 @@ TEST(VerdictTest, OnlyAConvergedSolveIsOk) {
   VerdictResult r = DecideVerdict(e);
   EXPECT_EQ(r.verdict, Verdict::kFailed);
   EXPECT_THAT(r.reasons[0], HasSubstr("the solve did not converge: the solver ended with NO_CONVERGENCE after 201 "
-                                      "iterations"));
+                                      "iterations, its iteration limit"));
   e = Good();
   e.solve->relinearization_cap_hit = true;
   e.solve->relinearizations = 5;
