@@ -127,39 +127,37 @@ DiagnosisInput DiagnosisOf(const Campaign& campaign, const RunData& run, const R
 }
 
 // The steps of a run without segments.csv, found in the samples against
-// the plan. When the log does not match the plan, the cause is looked for
-// on the statics found without it: wrong units (CheckPlausibleUnits'
-// hints, an InputError) or swapped axes (with the columns mapped right the
-// log matches the plan: those segments are used, the original samples
-// calibrated, and the diagnosis of the fit names the map). Otherwise the
-// mismatch itself is thrown.
+// the plan (summary: what the segmentation decided). When the log does not
+// match the plan, the cause is looked for on the statics found without it:
+// wrong units (CheckPlausibleUnits' hints, an InputError) or swapped axes
+// (with the columns mapped right the log matches the plan: those segments
+// are used, the original samples calibrated, and the diagnosis of the fit
+// names the map). Otherwise the disagreement itself is thrown.
 Segments FindPlanSegments(const Campaign& campaign, const RunData& run, const SegmentationOptions& options,
-                          std::string* note) {
+                          SegmentationSummary* summary, std::string* note) {
   const Plan& plan = *campaign.plan;
+  FoundSegments f = FindSegmentsOrDisagreement(run.log, &plan, options, run.imu_path, summary);
+  if (f.disagreement.empty()) return std::move(f.segments);
+  const InputError mismatch(f.disagreement + " (simucal segment writes what it found to " +
+                            JoinPath(run.name, "segments.found.csv") +
+                            ", marked where the log and the plan disagree, to edit into segments.csv)");
+  RunMeasurements found;
   try {
-    return FindSegments(run.log, &plan, options, run.imu_path);
-  } catch (const InputError& mismatch) {
-    RunMeasurements found;
-    try {
-      found = ExtractHandheld(run.log, FindSegments(run.log, nullptr, options, run.imu_path), run.imu_path);
-    } catch (const InputError&) {
-      throw mismatch;
-    }
-    CheckPlausibleUnits(found, nullptr, campaign.site, run.imu_path);
-    if (!MapOntoPlan(plan, &found)) throw mismatch;
-    CheckPlausibleUnits(found, &plan, campaign.site, run.imu_path);
-    const AxisDiagnosis axes = DiagnoseAxes(DiagnosisOf(campaign, run, found));
-    if (!axes.acc && !axes.gyro) throw mismatch;
-    Segments segments;
-    try {
-      segments = FindSegments(WithAxesMapped(run.log, axes), &plan, options, run.imu_path);
-    } catch (const InputError&) {
-      throw mismatch;
-    }
-    *note = "\n" + run.name + ": the samples do not match plan.yaml (" + mismatch.what() +
-            "); with the axes mapped as the diagnosis says they do, and the steps found so are used";
-    return segments;
+    found = ExtractHandheld(run.log, FindSegments(run.log, nullptr, options, run.imu_path), run.imu_path);
+  } catch (const InputError&) {
+    throw mismatch;
   }
+  CheckPlausibleUnits(found, nullptr, campaign.site, run.imu_path);
+  if (!MapOntoPlan(plan, &found)) throw mismatch;
+  CheckPlausibleUnits(found, &plan, campaign.site, run.imu_path);
+  const AxisDiagnosis axes = DiagnoseAxes(DiagnosisOf(campaign, run, found));
+  if (!axes.acc && !axes.gyro) throw mismatch;
+  const ImuLog mapped = WithAxesMapped(run.log, axes);
+  f = FindSegmentsOrDisagreement(mapped, &plan, options, run.imu_path, summary);
+  if (!f.disagreement.empty()) throw mismatch;
+  *note = "\n" + run.name + ": the samples do not match plan.yaml (" + mismatch.what() +
+          "); with the axes mapped as the diagnosis says they do, and the steps found so are used";
+  return std::move(f.segments);
 }
 
 // Samples per second of a log: its intervals over its span.
@@ -224,6 +222,20 @@ std::string FormatPooled(const JointResult& pooled, const std::vector<RunReport>
   return text;
 }
 
+// The measurement options of a run: the gap limits and, with
+// Knock::kDownweight, the knocks inside the statics of segments left out of
+// their means (said in notes).
+MeasurementOptions RunMeasurementOptions(const RunData& run, const Segments& segments, const Plan* plan,
+                                         const CampaignCalibrationOptions& options, std::vector<std::string>* notes) {
+  MeasurementOptions m = options.measurement;
+  if (options.segmentation.knock != SegmentationOptions::Knock::kDownweight) return m;
+  for (const KnockFound& k : FindKnocks(run.log, segments, plan, options.segmentation, run.imu_path)) {
+    m.excluded.push_back({k.t0, k.t1});
+    notes->push_back(k.note);
+  }
+  return m;
+}
+
 // What one run gave, kept in run order.
 struct RunOutcome {
   RunReport report;
@@ -240,9 +252,12 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
                                 const std::function<void(const std::string&)>& progress) {
   RunOutcome out;
   if (!run.segments) CheckPlausibleLogUnits(run.log, nullptr, campaign.site, run.imu_path);
+  SegmentationSummary found;  // its notes: what the segmentation decided (knocks)
   const Segments segments =
-      run.segments ? *run.segments : FindSegments(run.log, nullptr, options.segmentation, run.imu_path);
-  const RunMeasurements m = ExtractHandheld(run.log, segments, run.imu_path);
+      run.segments ? *run.segments : FindSegments(run.log, nullptr, options.segmentation, run.imu_path, &found);
+  std::vector<std::string> notes = found.notes;
+  const MeasurementOptions mo = RunMeasurementOptions(run, segments, nullptr, options, &notes);
+  const RunMeasurements m = ExtractHandheld(run.log, segments, run.imu_path, mo);
   // A turn mistaken for a static in a given segments.csv.
   if (run.segments) {
     CheckGivenSegments(run.log, *run.segments, nullptr, options.segmentation,
@@ -258,6 +273,8 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
                           std::to_string(m.statics.size()) + " statics " +
                               (run.segments ? "from segments.csv" : "found in the samples") + ", " +
                               std::to_string(m.turns.size()) + " motions between them; attitudes free");
+  out.report.notes.insert(out.report.notes.end(), notes.begin(), notes.end());
+  out.report.notes.insert(out.report.notes.end(), m.notes.begin(), m.notes.end());
   out.report.fit = FitOf(jr);
   out.report.sample_rate_hz = SampleRateHz(run.log);
   VerdictEvidence evidence = EvidenceOf(out.report, campaign.config, jr.noise, DiagnosisOf(campaign, run, m));
@@ -279,19 +296,25 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   const Plan& plan = *campaign.plan;
   const std::string segments_path = JoinPath(JoinPath(campaign.dir, run.name), "segments.csv");
   Segments segments;
+  SegmentationSummary found;  // its notes: what the segmentation decided (knocks)
   if (run.segments) {
     segments = *run.segments;
   } else {
     CheckPlausibleLogUnits(run.log, &plan, campaign.site, run.imu_path);
     std::string mapped_note;
-    segments = FindPlanSegments(campaign, run, options.segmentation, &mapped_note);
+    segments = FindPlanSegments(campaign, run, options.segmentation, &found, &mapped_note);
     out.text += "\n" + run.name + ": no segments.csv, segments found in the samples (simucal segment writes them)" +
                 mapped_note;
   }
+  std::vector<std::string> notes = found.notes;
+  const MeasurementOptions mo = RunMeasurementOptions(run, segments, &plan, options, &notes);
   // Gaps and saturation first (their messages are the specific ones), then
   // motion inside the given statics; both stop before anything is used.
-  out.measurements = ExtractMeasurements(run.log, segments, plan, run.imu_path);
+  out.measurements = ExtractMeasurements(run.log, segments, plan, run.imu_path, mo);
   const RunMeasurements& m = out.measurements;
+  notes.insert(notes.end(), m.notes.begin(), m.notes.end());
+  std::string notes_text;
+  for (const std::string& note : notes) notes_text += "note: " + note + "\n";
   if (run.segments) CheckGivenSegments(run.log, *run.segments, &plan, options.segmentation, segments_path);
   CheckPlausibleUnits(m, &plan, campaign.site, run.imu_path);
   progress(run.name + ": " + std::to_string(m.statics.size()) + " statics, " + std::to_string(m.turns.size()) +
@@ -308,17 +331,19 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
     rr.SetValues(r.parameters);
     rr.iterations = r.iterations;
     rr.sample_rate_hz = SampleRateHz(run.log);
+    rr.notes = notes;
     SetVerdict(DecideVerdict(EvidenceOf(rr, campaign.config, ResolveNoise(campaign.config.noise, m),
                                         DiagnosisOf(campaign, run, m))),
                &rr);
     out.report = rr;
-    out.text += heading + "\n" + FormatVerdict(*rr.verdict) +
+    out.text += heading + "\n" + FormatVerdict(*rr.verdict) + notes_text +
                 "iter k: the residual model found by iteration k; estimate: their composition\n" +
                 FormatRunTable(rr, truth);
     return out;
   }
   const JointRun jr = CalibrateJoint(m, &plan, campaign.config, campaign.site, options.joint);
   RunReport rr = MakeJointRunReport(run.name, jr.result);
+  rr.notes.insert(rr.notes.begin(), notes.begin(), notes.end());
   rr.fit = FitOf(jr);
   rr.sample_rate_hz = SampleRateHz(run.log);
   VerdictEvidence evidence = EvidenceOf(rr, campaign.config, jr.noise, DiagnosisOf(campaign, run, m));
@@ -328,7 +353,7 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   std::string why_seq, why_sca;
   const auto seq = TryClosedForm(ClosedFormMethod::kSequential, m, plan, campaign.site, options.closed_form, &why_seq);
   const auto sca = TryClosedForm(ClosedFormMethod::kScalar, m, plan, campaign.site, options.closed_form, &why_sca);
-  out.text += heading + "\n" + FormatVerdict(*rr.verdict) + FormatRunTable(rr, truth);
+  out.text += heading + "\n" + FormatVerdict(*rr.verdict) + notes_text + FormatRunTable(rr, truth);
   out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
   out.text += "\ncross-check (" + std::to_string(options.closed_form.iterations) +
               " closed-form iterations; d = closed-form minus joint):\n" +
@@ -375,11 +400,18 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
   Report& report = result.report;
   report.method = method_name;
   report.campaign = campaign.dir;
+  report.units = campaign.config.Units();  // what the parameters are deviations from
   std::string& text = result.text;
   char buf[512];
-  std::snprintf(buf, sizeof(buf), "campaign %s, method %s, g = %.8f m/s^2, latitude %.4f deg\n",
-                campaign.dir.c_str(), method_name.c_str(), campaign.site.gravity_mps2,
-                campaign.site.latitude_rad / kDegToRad);
+  if (campaign.config.HasLatitude()) {
+    std::snprintf(buf, sizeof(buf), "campaign %s, method %s, g = %.8f m/s^2, latitude %.4f deg\n",
+                  campaign.dir.c_str(), method_name.c_str(), campaign.site.gravity_mps2,
+                  campaign.site.latitude_rad / kDegToRad);
+  } else {
+    std::snprintf(buf, sizeof(buf),
+                  "campaign %s, method %s, g = %.8f m/s^2 (given), latitude not given: Earth rate left out\n",
+                  campaign.dir.c_str(), method_name.c_str(), campaign.site.gravity_mps2);
+  }
   text += buf;
 
   // Every run on its own, in parallel; results are kept in run order and

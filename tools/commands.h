@@ -8,6 +8,7 @@
 #include "problems/campaign_calibration.h"
 #include "src/data/io/campaign_io.h"
 #include "src/report/report.h"
+#include "src/data/measurements.h"
 #include "src/data/segmentation.h"
 #include "src/sim/simulator.h"
 
@@ -64,6 +65,8 @@ int RunPlanMake();
 
 // The segmentation options the seg_* flags describe (tools/segment_cmd.cc).
 SegmentationOptions SegmentationOptionsFromFlags();
+// The gap limits the max_*_gap_samples flags describe (tools/segment_cmd.cc).
+MeasurementOptions MeasurementOptionsFromFlags();
 
 // LoadCampaign(--campaign) with the --cache_dir cache; prints the loader's
 // warnings (tools/common_flags.cc).

@@ -31,7 +31,8 @@ const Flags& SegmentationFlags() {
   static const Flags flags = {
       {"seg_window_s"},        {"seg_quiet_percentile"},    {"seg_scatter_factor"}, {"seg_mean_factor"},
       {"seg_rest_rate_allowance"}, {"seg_acc_floor_rel"},   {"seg_min_static_s"},   {"seg_settle_trim_s"},
-      {"seg_up_tolerance_deg"}, {"seg_turn_tolerance_deg"},
+      {"seg_up_tolerance_deg"}, {"seg_turn_tolerance_deg"}, {"seg_max_knock_s"}, {"knock"},
+      {"max_static_gap_samples"}, {"max_turn_gap_samples"},
   };
   return flags;
 }
@@ -72,7 +73,18 @@ const char kDefaultPlan[] = "plan.yaml to evaluate (default: the paper's nine at
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {
       {"simulate", "write a simulated calibration campaign (samples, segments, truth)",
-       Concat({{{"out", kNewCampaign}, {"runs"}, {"seed"}}, SimulatedCampaignFlags(), {{"gzip"}}}), &RunSimulate},
+       Concat({{{"out", kNewCampaign}, {"runs"}, {"seed"}},
+               SimulatedCampaignFlags(),
+               {{"gzip"},
+                {"gyro_unit",
+                 "unit of the gyro columns: rad/s | deg/s | deg/h | counts (through the nominal conversion; "
+                 "increments: the unit times seconds); campaign.yaml says it"},
+                {"acc_unit"},
+                {"nominal_gyro_offset"},
+                {"nominal_gyro_scale"},
+                {"nominal_acc_offset"},
+                {"nominal_acc_scale"}}}),
+       &RunSimulate},
       {"calibrate", "calibrate every run of a campaign; REPORT.json and a table",
        Concat({{{"campaign", kCalibrateCampaign},
                 {"out", "the REPORT.json to write (required; written only when every run succeeded)"},
@@ -103,7 +115,12 @@ const std::vector<Command>& Commands() {
        {{"calibration", "the REPORT.json whose run corrects the samples (required)"},
         {"run", kReportRun},
         {"in"},
-        {"out", "the corrected imu.csv to write (required; not --in)"}},
+        {"in_units"},
+        {"campaign",
+         "the campaign whose campaign.yaml gives the units of --in when --calibration records none (an older "
+         "REPORT.json)"},
+        {"out", "the corrected imu.csv to write (required; not --in)"},
+        {"out_units"}},
        &RunApply},
       {"report",
        "calibrate a campaign (joint) and write a self-contained report.html with figures into --out (a folder)",
@@ -235,8 +252,8 @@ const std::vector<Command>& Commands() {
        {{"campaign", "the campaign folder whose run to analyse (or --imu)"},
         {"run", "the run of --campaign (required with --campaign)"},
         {"imu"},
-        {"gyro_unit"},
-        {"acc_unit"},
+        {"gyro_unit", "--imu: the gyro unit, rad/s, deg/s or deg/h (times s for increments)"},
+        {"acc_unit", "--imu: the accelerometer unit, m/s^2 or g (times s for increments)"},
         {"from_s"},
         {"to_s"},
         {"max_tau_s"},

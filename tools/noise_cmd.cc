@@ -26,8 +26,6 @@
 DEFINE_string(imu, "",
               "noise: a log alone (imu.csv[.gz], rate or increment by its header) instead of --campaign/--run; "
               "its units by --gyro_unit and --acc_unit (raw counts need a campaign.yaml: use --campaign)");
-DEFINE_string(gyro_unit, "rad/s", "noise --imu: the gyro unit, rad/s, deg/s or deg/h (times s for increments)");
-DEFINE_string(acc_unit, "m/s^2", "noise --imu: the accelerometer unit, m/s^2 or g (times s for increments)");
 DEFINE_double(from_s, -std::numeric_limits<double>::infinity(),
               "noise: use the samples whose interval starts at or after this time, s (default: the log's start)");
 DEFINE_double(to_s, std::numeric_limits<double>::infinity(),
@@ -44,6 +42,8 @@ DEFINE_string(plot, "", "noise: also draw the Allan deviation per channel with t
 DEFINE_string(noise_plot_script, SIMUCAL_NOISE_PLOT_SCRIPT,
               "noise --plot: the plotting script (tools/report/simucal_noise_plot.py)");
 DECLARE_string(campaign);
+DECLARE_string(gyro_unit);
+DECLARE_string(acc_unit);
 DECLARE_string(run);
 DECLARE_string(out);
 DECLARE_string(cache_dir);

@@ -1,13 +1,17 @@
 // simucal simulate: writes a complete simulated campaign with truth.json.
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include <gflags/gflags.h>
 
 #include "src/model/earth.h"
 #include "src/base/error.h"
 #include "src/data/io/campaign_io.h"
+#include "src/data/io/file_util.h"
 #include "src/sim/simulator.h"
 #include "tools/commands.h"
 
@@ -17,7 +21,9 @@ DEFINE_string(preset, "nav", "unit grade: nav (FOG, navigation grade) or mems");
 DEFINE_string(plan, "",
               "plan.yaml to simulate (default: the paper's nine attitudes and three series); import-bag: the "
               "plan the bench ran, copied into the campaign (default: none, a handheld session)");
-DEFINE_double(roughness_deg, 1.5, "table roughness: per-axis 1-sigma of each set-up attitude, deg");
+DEFINE_double(roughness_deg, 1.5,
+              "table roughness: per-axis 1-sigma of each set-up attitude, deg; campaign.yaml states it as "
+              "imu.turntable_accuracy_deg (0, a perfect table, is stated as 0.01: the accuracy must be positive)");
 DEFINE_double(turn_axis_roughness_deg, -1.0,
               "per-axis 1-sigma of each turn axis, deg (negative: a third of --roughness_deg)");
 DEFINE_double(turn_angle_rel, 0.002, "1-sigma relative error of each turn angle (0.002 = 0.2 %)");
@@ -43,8 +49,15 @@ DEFINE_double(latitude_deg, 56.84, "site latitude, deg");
 DEFINE_double(height_m, 270.0, "site height, m");
 DEFINE_double(gravity_mps2, 0.0, "local g, m/s^2 (0: WGS-84 normal gravity at the site)");
 DEFINE_bool(gzip, false, "write imu.csv.gz instead of imu.csv");
+DEFINE_string(nominal_gyro_offset, "32768,32768,32768",
+              "counts: the gyro counts at zero rate, x,y,z (raw = si scale + offset; counts are not rounded)");
+DEFINE_string(nominal_gyro_scale, "4770,4770,4770", "counts: gyro counts per rad/s, x,y,z");
+DEFINE_string(nominal_acc_offset, "32768,32768,32768", "counts: the accelerometer counts at zero, x,y,z");
+DEFINE_string(nominal_acc_scale, "414,414,414", "counts: accelerometer counts per m/s^2, x,y,z");
 
 DECLARE_string(out);
+DECLARE_string(gyro_unit);
+DECLARE_string(acc_unit);
 
 namespace simucal::tools {
 
@@ -53,6 +66,23 @@ OutputKind OutputKindFromFlag() {
   if (FLAGS_output == "rate") return OutputKind::kRate;
   throw InputError("--output must be increment or rate, not '" + FLAGS_output + "'");
 }
+
+namespace {
+
+// "a,b,c" as three numbers; flag names the flag in the message.
+std::array<double, 3> Triple(const std::string& text, const std::string& flag) {
+  std::vector<std::string_view> fields;
+  SplitCsvLine(text, &fields);
+  std::array<double, 3> v{};
+  if (fields.size() != 3) throw InputError("--" + flag + ": expected three numbers x,y,z, not '" + text + "'");
+  for (int i = 0; i < 3; ++i) {
+    const NumberStatus status = ParseNumber(fields[i], &v[i]);
+    if (status != NumberStatus::kOk) throw InputError("--" + flag + ": " + DescribeNumberError(fields[i], status));
+  }
+  return v;
+}
+
+}  // namespace
 
 SimulatorOptions SimulatorOptionsFromFlags() {
   SimulatorOptions o;
@@ -87,7 +117,20 @@ SimulatorOptions SimulatorOptionsFromFlags() {
 
 int RunSimulate() {
   if (FLAGS_out.empty()) throw InputError("--out is required (the campaign folder to write)");
-  const SimulatorOptions o = SimulatorOptionsFromFlags();
+  SimulatorOptions o = SimulatorOptionsFromFlags();
+  // The units of the written logs (simulate only: the studies simulate SI).
+  o.gyro_unit = FLAGS_gyro_unit;
+  o.acc_unit = FLAGS_acc_unit;
+  if (o.gyro_unit == "counts" || o.acc_unit == "counts") {
+    NominalConversion n;
+    n.gyro_offset = Triple(FLAGS_nominal_gyro_offset, "nominal_gyro_offset");
+    n.gyro_scale = Triple(FLAGS_nominal_gyro_scale, "nominal_gyro_scale");
+    n.acc_offset = Triple(FLAGS_nominal_acc_offset, "nominal_acc_offset");
+    n.acc_scale = Triple(FLAGS_nominal_acc_scale, "nominal_acc_scale");
+    if (o.gyro_unit != "counts") n.gyro_offset = {0, 0, 0}, n.gyro_scale = {1, 1, 1};
+    if (o.acc_unit != "counts") n.acc_offset = {0, 0, 0}, n.acc_scale = {1, 1, 1};
+    o.nominal = n;
+  }
 
   const auto start = std::chrono::steady_clock::now();
   std::fprintf(stderr, "simulating %d run(s) of the %s unit at %.6g Hz, table roughness %.6g deg...\n",

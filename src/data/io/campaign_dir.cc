@@ -22,7 +22,7 @@ std::string RunImuPath(const std::string& dir, const std::string& config_path, c
 
 void StreamImuSi(const std::string& path, const CampaignConfig& config, const std::string& cache_dir,
                  const ImuBlockSink& sink, bool* from_cache) {
-  const SiConversion si(config, config.output);
+  const SiConversion si(config.Units(), config.output);
   if (si.identity()) return StreamImuCsvCached(path, config.output, cache_dir, sink, from_cache);
   bool first = true;
   double t_before = 0.0;  // the time of the sample before the block
