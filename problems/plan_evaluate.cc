@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <limits>
 
+#include <glog/logging.h>
 #include <nlohmann/json.hpp>
 
 #include "problems/joint_problem.h"
@@ -23,10 +24,16 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // A noise-free campaign of the bench with the unit's magnitudes; g_true is
-// the g the simulated unit senses.
+// the g the simulated unit senses. Its static means do not depend on the
+// static length, nor its turns on the moves between set-ups: the samples
+// are simulated with short ones and the measurements given the bench's
+// timeline (Timeline, OnTimeline).
 SimulatedCampaign NoiseFreeCampaign(const BenchSettings& bench, const UnitSpec& unit,
-                                    const EvaluateOptions& options, double static_s, double g_true) {
+                                    const EvaluateOptions& options, double static_s, double g_true,
+                                    bool truth_only = false) {
   SimulatorOptions so = SimulatorOptionsFor(bench, unit);
+  so.truth_only = truth_only;
+  if (!truth_only) so.move_s = std::max(1.0, 2.0 / options.model_rate_hz);
   const SimulatorOptions defaults;
   so.seed = options.seed;
   so.noise = NoiseSpec{};
@@ -39,10 +46,36 @@ SimulatedCampaign NoiseFreeCampaign(const BenchSettings& bench, const UnitSpec& 
   return Simulate(so);
 }
 
-// The joint solution of measurements m of the noise-free campaign c, from
-// its truth; at the unperturbed measurements its covariance is the CRB.
+// The bench's timeline (segments, first and last sample; they depend on
+// neither the seed nor the truth) without samples: a campaign at the
+// bench's durations and the unit's rate.
+SimulatedCampaign Timeline(const BenchSettings& bench, const UnitSpec& unit) {
+  EvaluateOptions options;
+  options.model_rate_hz = unit.rate_hz;
+  return NoiseFreeCampaign(bench, unit, options, bench.static_s, unit.MakeSite().gravity_mps2, /*truth_only=*/true);
+}
+
+const Segment& SegmentOf(const SimulatedCampaign& timeline, const std::string& step) {
+  const Segment* seg = timeline.runs[0].segments.Find(step);
+  if (seg == nullptr) throw InputError("plan evaluate: no segment for step '" + step + "'");
+  return *seg;
+}
+
+// Measurements of a campaign with short statics, given the statics of the
+// timeline: their interval and duration (hence their whitening).
+void OnTimeline(const SimulatedCampaign& timeline, RunMeasurements* m) {
+  for (StaticMeasurement& s : m->statics) {
+    const Segment& seg = SegmentOf(timeline, s.id);
+    s.t_start = seg.t_start;
+    s.t_end = seg.t_end;
+    s.duration_s = seg.t_end - seg.t_start;
+  }
+}
+
+}  // namespace
+
 JointResult JointAtTruth(const SimulatedCampaign& c, const RunMeasurements& m, const Site& site,
-                         const UnitSpec& unit, const BenchSettings& bench, bool covariance = true) {
+                         const UnitSpec& unit, const BenchSettings& bench, bool covariance, bool response) {
   const SimulatedRun& run = c.runs[0];
   JointInput in;
   in.measurements = &m;
@@ -56,101 +89,52 @@ JointResult JointAtTruth(const SimulatedCampaign& c, const RunMeasurements& m, c
   for (const StaticMeasurement& s : m.statics) in.initial_attitudes.push_back(run.truth.attitudes.at(s.id));
   JointOptions options;
   options.covariance = covariance;
+  options.response = response;
   return SolveJoint(in, options);
 }
+
+namespace {
 
 RunMeasurements MeasurementsOf(const SimulatedCampaign& c) {
   return ExtractMeasurements(c.runs[0].log, c.runs[0].segments, c.plan, "simulated");
 }
 
-// A measurement summary's bias content: `scale` times the mean of one
-// sensor's (0 accelerometers, 1 gyros) bias on one axis over (t0, t1].
-struct BiasSummary {
-  int sensor, axis;
-  double t0, t1;
-  double scale = 1.0;
-};
-
-// Covariance of the summaries' bias errors under the unit's Gauss-Markov
-// instability: each summary's bias minus its in-run mean over (run0, run1],
-// which the truth holds. Sensors and axes are independent.
-Eigen::MatrixXd BiasSummaryCovariance(const std::vector<BiasSummary>& in, const UnitSpec& unit, double run0,
-                                      double run1) {
-  const double sigma[2] = {unit.bias_instability_acc_mps2, unit.bias_instability_gyro_radps};
-  const double tau = unit.bias_tau_s;
-  const int n = static_cast<int>(in.size());
-  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(n, n);
-  for (int a = 0; a < n; ++a) {
-    const BiasSummary& p = in[a];
-    for (int b = 0; b < n; ++b) {
-      const BiasSummary& q = in[b];
-      if (p.sensor != q.sensor || p.axis != q.axis) continue;
-      const double s = sigma[p.sensor];
-      cov(a, b) = p.scale * q.scale *
-                  (GaussMarkovMeanCovariance(s, tau, p.t0, p.t1, q.t0, q.t1) -
-                   GaussMarkovMeanCovariance(s, tau, p.t0, p.t1, run0, run1) -
-                   GaussMarkovMeanCovariance(s, tau, run0, run1, q.t0, q.t1) +
-                   GaussMarkovMeanCovariance(s, tau, run0, run1, run0, run1));
-    }
-  }
-  return cov;
-}
-
 // The bias instability's part of the joint error variance. The joint
 // problem weights with white noise only, so under a Gauss-Markov bias its
 // error is H d: H = d(estimate) / d(measurement summaries), the linear
-// response of SolveJoint itself at the truth of the noise-free campaign
-// (one-sided differences: a static mean's accelerometer or gyro component,
+// response of the joint solution at the truth of the noise-free campaign
+// (JointResult::response: a static mean's accelerometer or gyro component,
 // or a constant gyro rate over a turn's samples, which is its mean bias to
 // first order), and d the summaries' bias errors: the bias mean over each
 // static or turn minus its mean over the run, which the truth holds. d's
 // covariance follows from the process (GaussMarkovMeanCovariance); axes
 // and sensors are independent. Returns diag(H cov(d) H^T).
-std::array<double, kNumParams> JointInstabilityVariance(const SimulatedCampaign& c, const RunMeasurements& m0,
-                                                        const JointResult& base, const Site& site,
-                                                        const UnitSpec& unit, const BenchSettings& bench,
-                                                        int threads) {
+std::array<double, kNumParams> JointInstabilityVariance(const SimulatedCampaign& timeline, const RunMeasurements& m0,
+                                                        const JointResult& base, const UnitSpec& unit) {
   const double sigma[2] = {unit.bias_instability_acc_mps2, unit.bias_instability_gyro_radps};
-  struct Summary {
-    BiasSummary bias;
-    int static_index, turn_index;
-  };
-  std::vector<Summary> inputs;
+  const int n_statics = static_cast<int>(m0.statics.size());
+  CHECK_EQ(base.response.cols(), 6 * n_statics + 3 * static_cast<int>(m0.turns.size()));
+  std::vector<BiasSummary> summaries;
+  std::vector<int> columns;  // of the response
   for (int sensor = 0; sensor < 2; ++sensor) {
     if (sigma[sensor] <= 0.0) continue;
     for (int axis = 0; axis < 3; ++axis) {
-      for (size_t s = 0; s < m0.statics.size(); ++s) {
-        inputs.push_back({{sensor, axis, m0.statics[s].t_start, m0.statics[s].t_end}, static_cast<int>(s), -1});
+      for (int s = 0; s < n_statics; ++s) {
+        summaries.push_back({sensor, axis, m0.statics[s].t_start, m0.statics[s].t_end});
+        columns.push_back(6 * s + 3 * sensor + axis);
       }
       // The joint problem uses only the gyros of a turn.
       for (size_t t = 0; sensor == 1 && t < m0.turns.size(); ++t) {
-        const Segment* seg = c.runs[0].segments.Find(m0.turns[t].id);
-        if (seg == nullptr) throw InputError("plan evaluate: no segment for turn '" + m0.turns[t].id + "'");
-        inputs.push_back({{sensor, axis, seg->t_start, seg->t_end}, -1, static_cast<int>(t)});
+        const Segment& seg = SegmentOf(timeline, m0.turns[t].id);
+        summaries.push_back({sensor, axis, seg.t_start, seg.t_end});
+        columns.push_back(6 * n_statics + 3 * static_cast<int>(t) + axis);
       }
     }
   }
-  const int n = static_cast<int>(inputs.size());
-  Eigen::MatrixXd h(kNumParams, n);
-  ParallelFor(n, threads, [&](int col) {
-    const Summary& in = inputs[col];
-    const int sensor = in.bias.sensor, axis = in.bias.axis;
-    const double step = sigma[sensor];  // the process's own scale: deep in the linear regime
-    RunMeasurements m = m0;
-    if (in.static_index >= 0) {
-      StaticMeasurement& s = m.statics[in.static_index];
-      (sensor == 0 ? s.acc_mps2 : s.gyro_radps)[axis] += step;
-    } else {
-      TurnMeasurement& t = m.turns[in.turn_index];
-      for (size_t j = 0; j < t.dtheta.size(); ++j) t.dtheta[j][axis] += step * t.dt_s[j];
-    }
-    const JointResult r = JointAtTruth(c, m, site, unit, bench, /*covariance=*/false);
-    for (int i = 0; i < kNumParams; ++i) h(i, col) = (ParamValue(r.params, i) - ParamValue(base.params, i)) / step;
-  });
-  const ImuLog& log = c.runs[0].log;
-  std::vector<BiasSummary> summaries;
-  for (const Summary& in : inputs) summaries.push_back(in.bias);
-  const Eigen::MatrixXd cov = BiasSummaryCovariance(summaries, unit, log.t.front(), log.t.back());
+  Eigen::MatrixXd h(kNumParams, columns.size());
+  for (size_t k = 0; k < columns.size(); ++k) h.col(k) = base.response.col(columns[k]);
+  const SimulatedRun& run = timeline.runs[0];
+  const Eigen::MatrixXd cov = BiasSummaryCovariance(summaries, unit.BiasInstability(), run.t_first_s, run.t_last_s);
   const Eigen::MatrixXd hch = h * cov * h.transpose();
   std::array<double, kNumParams> out;
   for (int i = 0; i < kNumParams; ++i) out[i] = std::max(0.0, hch(i, i));
@@ -212,19 +196,26 @@ const MethodPrediction* PlanEvaluation::Find(const std::string& method, int iter
 
 MethodPrediction PredictJoint(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options) {
   const Site site = unit.MakeSite();
-  const SimulatedCampaign c = NoiseFreeCampaign(bench, unit, options, bench.static_s, site.gravity_mps2);
-  const RunMeasurements m = MeasurementsOf(c);
-  const JointResult white = JointAtTruth(c, m, site, unit, bench);
+  const SimulatedCampaign c = NoiseFreeCampaign(bench, unit, options, 1.0, site.gravity_mps2);
+  const SimulatedCampaign timeline = Timeline(bench, unit);
+  RunMeasurements m = MeasurementsOf(c);
+  OnTimeline(timeline, &m);
+  const bool instability = unit.bias_instability_acc_mps2 > 0.0 || unit.bias_instability_gyro_radps > 0.0;
+  const bool gravity = unit.gravity_sigma_mps2 > 0.0;
+  const JointResult white = JointAtTruth(c, m, site, unit, bench, /*covariance=*/true, instability || gravity);
   std::array<double, kNumParams> instability2{};
-  if (unit.bias_instability_acc_mps2 > 0.0 || unit.bias_instability_gyro_radps > 0.0) {
-    instability2 = JointInstabilityVariance(c, m, white, site, unit, bench, options.threads);
-  }
-  Params gravity_shift;
-  if (unit.gravity_sigma_mps2 > 0.0) {
-    const SimulatedCampaign shifted =
-        NoiseFreeCampaign(bench, unit, options, bench.static_s, site.gravity_mps2 + unit.gravity_sigma_mps2);
-    const JointResult r = JointAtTruth(shifted, MeasurementsOf(shifted), site, unit, bench, /*covariance=*/false);
-    for (int i = 0; i < kNumParams; ++i) ParamRef(gravity_shift, i) = ParamValue(r.params, i) - ParamValue(white.params, i);
+  if (instability) instability2 = JointInstabilityVariance(timeline, m, white, unit);
+  // Knowledge of g: a unit sensing g + sigma_g calibrated with g. Its static
+  // accelerometer means are those at g times (g + sigma_g) / g, bias
+  // excepted; the estimate's change is the joint solution's response to
+  // that (first order; the second, (sigma_g / g)^2, is 1e-13 of it).
+  Eigen::Matrix<double, kNumParams, 1> gravity_shift = Eigen::Matrix<double, kNumParams, 1>::Zero();
+  if (gravity) {
+    const Vec3<double> bias = c.runs[0].truth.params.acc.bias;
+    for (size_t s = 0; s < m.statics.size(); ++s) {
+      const Vec3<double> d = (m.statics[s].acc_mps2 - bias) * (unit.gravity_sigma_mps2 / site.gravity_mps2);
+      gravity_shift += white.response.middleCols<3>(6 * s) * d;
+    }
   }
   MethodPrediction out;
   out.method = "joint";
@@ -232,7 +223,7 @@ MethodPrediction PredictJoint(const BenchSettings& bench, const UnitSpec& unit, 
     ParamPrediction& p = out.params[i];
     p.noise = white.sigma[i];
     p.instability = std::sqrt(instability2[i]);
-    p.gravity = std::abs(ParamValue(gravity_shift, i));
+    p.gravity = std::abs(gravity_shift[i]);
     p.sigma = std::isfinite(white.sigma[i]) ? Hypot4(p.noise, p.instability, 0.0, p.gravity) : kNaN;
     p.observable = white.observable[i] && std::isfinite(p.sigma);
     p.reason = white.reason[i];
@@ -245,7 +236,10 @@ ClosedFormModel BuildClosedFormModel(ClosedFormMethod method, const BenchSetting
                                      const EvaluateOptions& options) {
   const Site site = unit.MakeSite();
   // Noise-free data: the static means do not depend on the static length.
-  const SimulatedCampaign c = NoiseFreeCampaign(bench, unit, options, 1.0, site.gravity_mps2);
+  // At least four samples a turn piece.
+  EvaluateOptions model_options = options;
+  model_options.model_rate_hz = std::max(options.cf_model_rate_hz, 4.0 * options.turn_pieces / bench.turn_s);
+  const SimulatedCampaign c = NoiseFreeCampaign(bench, unit, model_options, 1.0, site.gravity_mps2);
   const SimulatedRun& run = c.runs[0];
   const RunMeasurements m0 = ExtractMeasurements(run.log, run.segments, c.plan, "simulated");
   ClosedFormOptions co;
@@ -258,13 +252,18 @@ ClosedFormModel BuildClosedFormModel(ClosedFormMethod method, const BenchSetting
   model.method = method;
   model.gaps = ClosedFormGaps(method, m0, c.plan, site, co);
   model.statics = static_cast<int>(m0.statics.size());
+  for (const StaticMeasurement& st : m0.statics) model.static_ids.push_back(st.id);
+  for (const TurnMeasurement& t : m0.turns) model.turn_ids.push_back(t.id);
   const int pieces = options.turn_pieces;
   model.pieces = pieces;
   model.turn_inputs = static_cast<int>(m0.turns.size()) * pieces * 3;
   const int columns = 6 * model.statics + model.turn_inputs;
-  // Steps of the central differences: small against the inputs, far above
-  // rounding (the closed-form solution is smooth in them).
-  const double h_acc = 1e-5, h_gyro = 1e-9, h_turn = 1e-6;
+  // One-sided differences from the unperturbed solution (half the solves of
+  // central ones), with steps small against the inputs' scales (g, Earth
+  // rate, a turn piece's angle) and far above rounding: against central
+  // differences with steps 1e-5, 1e-9, 1e-6 the nav unit's noise and
+  // instability parts moved by at most 6e-7 relative.
+  const double h_acc = 2e-6, h_gyro = 1e-9, h_turn = 1e-6;
   auto perturb = [&](int col, double sign, RunMeasurements* m) -> double {
     if (col < 6 * model.statics) {
       StaticMeasurement& s = m->statics[col / 6];
@@ -285,20 +284,20 @@ ClosedFormModel BuildClosedFormModel(ClosedFormMethod method, const BenchSetting
     return h_turn;
   };
   for (int k = 0; k < 2; ++k) model.jacobian[k] = Eigen::MatrixXd::Zero(kNumParams, columns);
+  const std::vector<Params> base = solve(m0);
   ParallelFor(columns, options.threads, [&](int col) {
-    RunMeasurements plus = m0, minus = m0;
+    RunMeasurements plus = m0;
     const double h = perturb(col, 1.0, &plus);
-    perturb(col, -1.0, &minus);
-    const std::vector<Params> a = solve(plus), b = solve(minus);
+    const std::vector<Params> a = solve(plus);
     for (int k = 0; k < 2; ++k) {
       for (int i = 0; i < kNumParams; ++i) {
-        model.jacobian[k](i, col) = (ParamValue(a[k], i) - ParamValue(b[k], i)) / (2.0 * h);
+        model.jacobian[k](i, col) = (ParamValue(a[k], i) - ParamValue(base[k], i)) / h;
       }
     }
   });
   if (unit.gravity_sigma_mps2 > 0.0) {
     const SimulatedCampaign shifted =
-        NoiseFreeCampaign(bench, unit, options, 1.0, site.gravity_mps2 + unit.gravity_sigma_mps2);
+        NoiseFreeCampaign(bench, unit, model_options, 1.0, site.gravity_mps2 + unit.gravity_sigma_mps2);
     const RunMeasurements ms = ExtractMeasurements(shifted.runs[0].log, shifted.runs[0].segments, c.plan, "simulated");
     const std::vector<Params> a = solve(ms), b = solve(m0);
     for (int k = 0; k < 2; ++k) {
@@ -308,13 +307,25 @@ ClosedFormModel BuildClosedFormModel(ClosedFormMethod method, const BenchSetting
   return model;
 }
 
+int SimulatedTrials(const EvaluateOptions& options) {
+  if (options.cf_simulated_trials > 0) return std::min(options.cf_simulated_trials, options.cf_trials);
+  return std::max(options.cf_trials / 10, std::min(options.cf_trials, 10));
+}
+
 std::vector<RoughnessPart> ClosedFormRoughness(const BenchSettings& bench, const UnitSpec& unit,
                                                const std::vector<double>& roughness_deg,
                                                const EvaluateOptions& options) {
   AccuracyStudyOptions so;
   so.roughness_deg = roughness_deg;
-  so.methods = {StudyMethodByName("sequential"), StudyMethodByName("scalar")};
+  std::vector<int> slot;  // RoughnessPart's index of each study method
+  so.methods.clear();
+  for (ClosedFormMethod m : options.closed_form) {
+    so.methods.push_back(StudyMethodByName(ClosedFormMethodName(m)));
+    slot.push_back(m == ClosedFormMethod::kSequential ? 0 : 1);
+  }
+  if (so.methods.empty()) throw InputError("plan evaluate: no closed-form method for the roughness part");
   so.trials = options.cf_trials;
+  so.simulated_trials = SimulatedTrials(options);
   so.seed = options.seed;
   so.threads = options.threads;
   so.plan = bench.plan;
@@ -327,18 +338,19 @@ std::vector<RoughnessPart> ClosedFormRoughness(const BenchSettings& bench, const
   for (const StudyRoughness& row : study.rows) {
     RoughnessPart part;
     part.roughness_deg = row.roughness_deg;
-    for (int j = 0; j < 2; ++j) {
-      const StudyMethodSums& s = row.methods[j];
+    for (size_t m = 0; m < slot.size(); ++m) {
+      const int j = slot[m];
+      const StudyMethodSums& s = row.methods[m];
       for (int k = 0; k < 2; ++k) {
         for (int i = 0; i < kNumParams; ++i) {
           // A bound on |error| is not its RMS (the scalar method's first
           // iteration: on the nav unit at 1.5 deg its bound on acc_bias_x
           // is 1.4 ug, the simulated error 0.025 ug): there, as where no
-          // relation exists, the simulated noise-free error of the same
-          // campaigns.
+          // relation exists, the simulated noise-free error of the first
+          // SimulatedTrials campaigns.
           const bool analytic = s.relation[k][i] == Relation::kFirstOrder;
-          const double sum = analytic ? s.predicted2[k][i] : s.simulated2[k][i];
-          part.rms[j][k][i] = std::sqrt(sum / so.trials);
+          part.rms[j][k][i] = analytic ? std::sqrt(s.predicted2[k][i] / so.trials)
+                                       : std::sqrt(s.simulated2[k][i] / std::max(1, s.simulated));
           part.source[j][k][i] = analytic ? "analytic" : "simulated";
         }
       }
@@ -364,33 +376,25 @@ MethodPrediction CombineClosedForm(const ClosedFormModel& model, const Roughness
       var_white[col] = arw * arw * bench.turn_s / model.pieces;
     }
   }
-  // The bias instability: J cov J^T over the bench's timeline (that of a
-  // noise-free campaign at these durations; only its segments are used).
+  // The bias instability: J cov J^T over the bench's timeline.
   Eigen::VectorXd var_instability = Eigen::VectorXd::Zero(kNumParams);
   if (unit.bias_instability_acc_mps2 > 0.0 || unit.bias_instability_gyro_radps > 0.0) {
-    EvaluateOptions timeline;
-    timeline.model_rate_hz = 5.0;
-    const SimulatedCampaign c = NoiseFreeCampaign(bench, unit, timeline, t, unit.MakeSite().gravity_mps2);
-    const RunMeasurements m = MeasurementsOf(c);
-    if (static_cast<int>(m.statics.size()) != model.statics ||
-        static_cast<int>(m.turns.size()) * 3 * model.pieces != model.turn_inputs) {
-      throw InputError("plan evaluate: the closed-form model was built for another plan");
-    }
+    const SimulatedCampaign timeline = Timeline(bench, unit);
     std::vector<BiasSummary> in;
     for (int col = 0; col < columns; ++col) {
       if (col < 6 * model.statics) {
-        const StaticMeasurement& s = m.statics[col / 6];
-        in.push_back({col % 6 < 3 ? 0 : 1, col % 3, s.t_start, s.t_end});
+        const Segment& seg = SegmentOf(timeline, model.static_ids[col / 6]);
+        in.push_back({col % 6 < 3 ? 0 : 1, col % 3, seg.t_start, seg.t_end});
       } else {
         const int j = col - 6 * model.statics;
-        const Segment* seg = c.runs[0].segments.Find(m.turns[j / (3 * model.pieces)].id);
-        if (seg == nullptr) throw InputError("plan evaluate: no segment for a turn");
-        const double piece_s = (seg->t_end - seg->t_start) / model.pieces;
-        const double t0 = seg->t_start + ((j / 3) % model.pieces) * piece_s;
+        const Segment& seg = SegmentOf(timeline, model.turn_ids[j / (3 * model.pieces)]);
+        const double piece_s = (seg.t_end - seg.t_start) / model.pieces;
+        const double t0 = seg.t_start + ((j / 3) % model.pieces) * piece_s;
         in.push_back({1, j % 3, t0, t0 + piece_s, piece_s});  // a piece's gyro angle: its bias times its duration
       }
     }
-    const Eigen::MatrixXd cov = BiasSummaryCovariance(in, unit, c.runs[0].log.t.front(), c.runs[0].log.t.back());
+    const SimulatedRun& run = timeline.runs[0];
+    const Eigen::MatrixXd cov = BiasSummaryCovariance(in, unit.BiasInstability(), run.t_first_s, run.t_last_s);
     var_instability = (model.jacobian[k] * cov * model.jacobian[k].transpose()).diagonal();
   }
   MethodPrediction out;
@@ -415,24 +419,34 @@ MethodPrediction CombineClosedForm(const ClosedFormModel& model, const Roughness
   return out;
 }
 
-PlanEvaluation EvaluatePlan(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options,
-                            const Progress& progress) {
+ClosedFormParts BuildClosedFormParts(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options,
+                                     const Progress& progress) {
   auto say = [&](const std::string& s) {
     if (progress) progress(s);
   };
+  ClosedFormParts parts;
+  say("closed form: roughness part by the analytic relations on " + std::to_string(options.cf_trials) +
+      " table draws, simulated on " + std::to_string(SimulatedTrials(options)) + " where they are not first order");
+  parts.roughness = ClosedFormRoughness(bench, unit, {bench.roughness_deg}, options)[0];
+  for (ClosedFormMethod method : options.closed_form) {
+    say(std::string("closed form: noise propagation through the ") + ClosedFormMethodName(method) + " method");
+    parts.models.push_back(BuildClosedFormModel(method, bench, unit, options));
+  }
+  return parts;
+}
+
+PlanEvaluation EvaluatePlan(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options,
+                            const Progress& progress) {
   PlanEvaluation ev;
   ev.bench = bench;
   if (options.joint) {
-    say("joint: Cramer-Rao bound of the joint problem");
+    if (progress) progress("joint: Cramer-Rao bound of the joint problem");
     ev.methods.push_back(PredictJoint(bench, unit, options));
   }
   if (!options.closed_form.empty()) {
-    say("closed form: roughness part by the analytic relations (" + std::to_string(options.cf_trials) + " campaigns)");
-    const RoughnessPart rough = ClosedFormRoughness(bench, unit, {bench.roughness_deg}, options)[0];
-    for (ClosedFormMethod method : options.closed_form) {
-      say(std::string("closed form: noise propagation through the ") + ClosedFormMethodName(method) + " method");
-      const ClosedFormModel model = BuildClosedFormModel(method, bench, unit, options);
-      for (int it = 1; it <= 2; ++it) ev.methods.push_back(CombineClosedForm(model, rough, it, bench, unit));
+    const ClosedFormParts parts = BuildClosedFormParts(bench, unit, options, progress);
+    for (const ClosedFormModel& model : parts.models) {
+      for (int it = 1; it <= 2; ++it) ev.methods.push_back(CombineClosedForm(model, parts.roughness, it, bench, unit));
     }
   }
   return ev;

@@ -1,7 +1,6 @@
-// The real Xsens handheld log of imu_tk (../shared/datasets/xsens-imutk),
-// read and converted to SI as its campaign.yaml would (raw counts, the
-// datasheet's nominal conversion, the authors' local g), for the tests
-// that check a method against real data and skip without it.
+// The real Xsens log of the shared datasets (SIMUCAL_DATASETS_DIR/xsens-imutk,
+// imu_tk's MATLAB text files), converted to SI with its datasheet counts,
+// for the tests that use it.
 #pragma once
 
 #include <filesystem>
@@ -9,31 +8,23 @@
 
 #include "src/data/campaign.h"
 #include "src/data/io/imutk_import.h"
+#include "src/data/segmentation.h"
 #include "src/data/sensor_units.h"
 
 namespace simucal {
 
 struct XsensLog {
   ImuLog log;             // SI
-  CampaignConfig config;  // counts, nominal conversion, gravity
+  CampaignConfig config;  // the authors' local g, the datasheet counts
+  Segments found;         // the statics FindSegments finds (no plan)
 };
 
-// The folder holding xsens_acc.mat beside the source tree (../shared) or,
-// from a worktree (/work/wt/NAME), two levels up; nothing when absent.
-inline std::optional<std::filesystem::path> XsensDataDir() {
-  namespace fs = std::filesystem;
-  for (const fs::path& up : {fs::path(".."), fs::path("..") / ".."}) {
-    const fs::path d = fs::path(SIMUCAL_SOURCE_DIR) / up / "shared" / "datasets" / "xsens-imutk";
-    if (fs::exists(d / "xsens_acc.mat")) return d;
-  }
-  return std::nullopt;
-}
-
-inline std::optional<XsensLog> ReadXsensLog() {
-  const std::optional<std::filesystem::path> dir = XsensDataDir();
-  if (!dir) return std::nullopt;
+// nullopt when the dataset is absent (the test then skips).
+inline std::optional<XsensLog> LoadXsensLog() {
+  const std::filesystem::path data = std::filesystem::path(SIMUCAL_DATASETS_DIR) / "xsens-imutk";
+  if (!std::filesystem::exists(data / "xsens_acc.mat")) return std::nullopt;
   XsensLog x;
-  x.log = ReadImuTk((*dir / "xsens_acc.mat").string(), (*dir / "xsens_gyro.mat").string());
+  x.log = ReadImuTk((data / "xsens_acc.mat").string(), (data / "xsens_gyro.mat").string());
   x.config.gravity_mps2 = 9.81744;  // the authors' local g (README)
   x.config.gyro_unit = x.config.acc_unit = "counts";
   NominalConversion n;
@@ -42,6 +33,7 @@ inline std::optional<XsensLog> ReadXsensLog() {
   n.acc_scale = {414, 414, 414};
   x.config.nominal = n;
   ConvertLogToSi(x.config, &x.log);
+  x.found = FindSegments(x.log, nullptr, SegmentationOptions{}, "xsens");
   return x;
 }
 

@@ -95,10 +95,17 @@ struct CampaignConfig {
   // imu:
   OutputKind output = OutputKind::kRate;
   double turntable_accuracy_deg = 2.0;  // positive
-  // Extensions (contract.md), read and validated, not used yet:
+  // Extensions (contract.md): a prior on each turn angle, the sandwich covariance.
   std::optional<double> turn_angle_accuracy_deg;  // 1-sigma of each programmed turn angle, positive
   std::optional<BiasInstabilitySpec> bias_instability;
   std::optional<NoiseSpec> noise;
+  // imu.noise_json: a NOISE.json of simucal noise, as written (relative to
+  // the campaign folder unless absolute); it gives noise and bias_instability once resolved
+  // (ResolveNoiseJson, src/noise/noise_json.h), which then sets
+  // noise_source to say so.
+  std::string noise_json;
+  std::string noise_source;  // empty: campaign.yaml imu.noise (or none)
+  bool bias_instability_from_noise_json = false;
   std::optional<ExpectedMagnitudes> expected;
   // imu.grade (nav, mems, consumer): the unit's grade for the default
   // expected magnitudes and the plausibility limits; absent: inferred from

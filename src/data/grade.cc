@@ -1,6 +1,7 @@
 #include "src/data/grade.h"
 
 #include <algorithm>
+#include <cstdio>
 
 #include "src/base/enum_names.h"
 #include "src/base/error.h"
@@ -56,6 +57,20 @@ UnitGrade InferGrade(double arw_rad_sqrt_s) {
   if (arw_deg_sqrt_h <= 0.05) return UnitGrade::kNavigation;
   if (arw_deg_sqrt_h <= 1.0) return UnitGrade::kMems;
   return UnitGrade::kConsumer;
+}
+
+UnitGrade GradeOf(const CampaignConfig& config, double arw_rad_sqrt_s, std::string* source) {
+  if (config.grade) {
+    if (source != nullptr) *source = "from imu.grade";
+    return *config.grade;
+  }
+  if (source != nullptr) {
+    char buf[160];
+    std::snprintf(buf, sizeof(buf), "inferred from the gyro white noise, ARW %.3g deg/sqrt(h); imu.grade sets it",
+                  arw_rad_sqrt_s * 60.0 / kDegToRad);
+    *source = buf;
+  }
+  return InferGrade(arw_rad_sqrt_s);
 }
 
 double PlausibleLimit(UnitGrade grade, int param_index) {

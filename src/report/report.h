@@ -19,7 +19,10 @@ struct ParamEstimate {
   bool has_sigma = false;           // the method gives a sigma
   std::optional<double> sigma;      // null where rank-deficient
   bool observable = true;
-  std::string reason;               // why not observable
+  // Observable, but the attitude priors give most of its information
+  // (extension, REPORT.json "weakly_observed": true with the reason).
+  bool weakly_observed = false;
+  std::string reason;               // why not observable, or why weakly observed
 };
 
 // Goodness of fit of a least-squares method (extension of the contract).
@@ -31,6 +34,9 @@ struct FitStats {
   // The white-noise levels used for whitening, SI (0: not known).
   double arw_rad_sqrt_s = 0.0;
   double vrw_mps_sqrt_s = 0.0;
+  // What the sigmas cover: white noise only, or with the bias instability
+  // (REPORT.json fit.sigma_model; empty: not said).
+  std::string sigma_model;
   // What the solver said (empty termination: not recorded): its
   // termination ("CONVERGENCE", "NO_CONVERGENCE", ...), iterations (summed
   // over the solves between re-integrations of the turns), the max-norm of
@@ -76,6 +82,10 @@ struct RunReport {
 
   Params Values() const;
   void SetValues(const Params& p);
+  // The covariance of the 21 parameters, row-major in ParamTable() order,
+  // from the correlation and the sigmas (sigma_i sigma_k rho_ik); NaN
+  // where a sigma is null. Empty when there is no correlation.
+  std::vector<double> Covariance() const;
 };
 
 // Run-to-run statistics of one parameter over a campaign's runs.
@@ -120,9 +130,14 @@ const RunReport& SelectRun(const Report& report, const std::string& path, const 
 // "parameter,sensor,field,unit,per_si,si_unit", a row per parameter.
 std::string NaturalUnitsCsv();
 
-// Atomic write: no partial file on failure.
+// REPORT.json's text; WriteReportJson writes it atomically (no partial
+// file on failure).
+std::string ReportJsonText(const Report& report);
 void WriteReportJson(const Report& report, const std::string& path);
+// ReadReportJson parses the file with ParseReportJson; path names the
+// text's origin in errors.
 Report ReadReportJson(const std::string& path);
+Report ParseReportJson(const std::string& text, const std::string& path);
 
 // The readable table of one run on stdout-ready text: natural units, the
 // iterations side by side, and the truth with the error when given.

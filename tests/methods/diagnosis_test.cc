@@ -231,11 +231,11 @@ TEST(DiagnosisTest, StaticsFoundWithoutThePlanMapOntoIt) {
 // map must fit within, and no wrong map fits; with gx and gy swapped the
 // swap is found.
 TEST(DiagnosisTest, RealXsensLogSilentAndItsSwappedGyrosFound) {
-  const std::optional<XsensLog> xsens = ReadXsensLog();
-  if (!xsens) GTEST_SKIP() << "no ../shared/datasets/xsens-imutk";
+  const std::optional<XsensLog> xsens = LoadXsensLog();
+  if (!xsens) GTEST_SKIP() << "no " << SIMUCAL_DATASETS_DIR << "/xsens-imutk";
   const ImuLog& log = xsens->log;
   const CampaignConfig& config = xsens->config;
-  const Segments found = FindSegments(log, nullptr, SegmentationOptions{}, "xsens");
+  const Segments& found = xsens->found;
   auto diagnose = [&](const ImuLog& l) {
     const RunMeasurements m = ExtractHandheld(l, found, "xsens");
     DiagnosisInput in;

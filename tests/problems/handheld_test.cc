@@ -1,6 +1,6 @@
 // Handheld sessions: no plan, statics found in the samples, free attitudes,
 // Earth rate left out for MEMS gyros; the imu_tk import and the real
-// xsens log of ../shared/datasets.
+// xsens log of the shared datasets (tests/xsens_log.h).
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -112,12 +112,12 @@ TEST(HandheldTest, WithoutLatitudeEarthRateIsLeftOutAndTheReportSaysSo) {
 }
 
 TEST(HandheldTest, RealXsensLogCalibratesToPlausibleValues) {
-  const std::optional<XsensLog> xsens = ReadXsensLog();
-  if (!xsens) GTEST_SKIP() << "no ../shared/datasets/xsens-imutk";
+  std::optional<XsensLog> xsens = LoadXsensLog();
+  if (!xsens) GTEST_SKIP() << "no " << SIMUCAL_DATASETS_DIR << "/xsens-imutk";
   const ImuLog& log = xsens->log;
   const CampaignConfig& config = xsens->config;
   const Site site = config.MakeSite();
-  const Segments found = FindSegments(log, nullptr, SegmentationOptions{}, "xsens");
+  const Segments& found = xsens->found;
   EXPECT_GE(found.rows.size(), 30u);  // the README: about 38 can be found
   const RunMeasurements m = ExtractHandheld(log, found, "xsens");
   const JointRun r = CalibrateHandheld(m, config, site, JointOptions{});

@@ -12,10 +12,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "problems/joint_problem.h"
 #include "problems/joint_study.h"
 #include "problems/plan_evaluate.h"
 #include "problems/plan_require.h"
 #include "src/base/error.h"
+#include "src/data/measurements.h"
 #include "src/plan/plan_make.h"
 #include "src/sim/simulator.h"
 #include "src/data/unit_spec.h"
@@ -166,6 +168,100 @@ TEST(PlanEvaluate, JointInstabilityLimitsConstantBiasAndWhiteNoise) {
   }
 }
 
+// JointResult::response, the sandwich's H, is the first-order change of the
+// solution: against re-solving with one summary moved by a step (a static's
+// accelerometer and gyro mean, a constant rate over a turn), the largest
+// difference within 1e-3 of the column's largest entry. It is the
+// Gauss-Newton response, without the curvature of the residuals left at
+// the solution (the attitude priors: the realised set-ups are a prior
+// sigma from the programmed ones): 2e-7, 3e-5 and 3e-4 of it here, the same
+// with steps ten times smaller (not the solves' convergence).
+TEST(PlanEvaluate, JointResponseIsTheChangeOfTheSolution) {
+  const UnitSpec unit = NavUnit();
+  SimulatorOptions so;
+  so.rate_hz = 10.0;
+  so.static_s = 20.0;
+  so.turn_s = 10.0;
+  so.noise = NoiseSpec{};
+  const SimulatedCampaign c = Simulate(so);
+  const SimulatedRun& run = c.runs[0];
+  const RunMeasurements m0 = ExtractMeasurements(run.log, run.segments, c.plan, "test");
+  BenchSettings bench;
+  bench.roughness_deg = so.roughness_deg;
+  auto solve = [&](const RunMeasurements& m, bool response) {
+    return JointAtTruth(c, m, c.site, unit, bench, /*covariance=*/response, response);
+  };
+  const JointResult base = solve(m0, true);
+  const int n_statics = static_cast<int>(m0.statics.size());
+  ASSERT_EQ(base.response.cols(), 6 * n_statics + 3 * static_cast<int>(m0.turns.size()));
+  struct Column {
+    int static_index, turn_index, component;  // component: 0-2 acc, 3-5 gyro (statics); 0-2 gyro (turns)
+    double step;
+  };
+  for (const Column& col : {Column{3, -1, 1, 1e-5}, Column{5, -1, 3, 1e-7}, Column{-1, 2, 2, 1e-7}}) {
+    RunMeasurements m = m0;
+    int column;
+    if (col.static_index >= 0) {
+      StaticMeasurement& s = m.statics[col.static_index];
+      (col.component < 3 ? s.acc_mps2 : s.gyro_radps)[col.component % 3] += col.step;
+      column = 6 * col.static_index + col.component;
+    } else {
+      TurnMeasurement& t = m.turns[col.turn_index];
+      for (size_t j = 0; j < t.dtheta.size(); ++j) t.dtheta[j][col.component] += col.step * t.dt_s[j];
+      column = 6 * n_statics + 3 * col.turn_index + col.component;
+    }
+    const JointResult moved = solve(m, false);
+    const Eigen::VectorXd predicted = base.response.col(column);
+    double worst = 0.0;
+    for (int i = 0; i < kNumParams; ++i) {
+      const double solved = (ParamValue(moved.params, i) - ParamValue(base.params, i)) / col.step;
+      worst = std::max(worst, std::abs(solved - predicted[i]));
+    }
+    EXPECT_LT(worst, 1e-3 * predicted.cwiseAbs().maxCoeff()) << "column " << column;
+  }
+}
+
+// PredictJoint solves a campaign with short statics given the bench's
+// durations, and takes the knowledge of g from the solution's response:
+// the same as solving the campaign simulated at the bench (sigmas within
+// 1e-6) and a unit sensing g + sigma_g calibrated with g (its acc scale
+// factors move by sigma_g / g = 1.02e-6; the response gives that within
+// 1e-4 of it, the second order being (sigma_g / g)^2).
+TEST(PlanEvaluate, JointPredictionIsTheSolveOfTheCampaignAtTheBench) {
+  UnitSpec unit = NavUnit();
+  unit.gravity_sigma_mps2 = 1e-5;  // 1 mGal
+  unit.rate_hz = 10.0;
+  BenchSettings bench;
+  bench.static_s = 40.0;
+  bench.turn_s = 10.0;
+  EvaluateOptions o = Fast();
+  o.model_rate_hz = 10.0;
+  const MethodPrediction p = PredictJoint(bench, unit, o);
+  const Site site = unit.MakeSite();
+  auto solve = [&](double g_true, bool covariance) {
+    SimulatorOptions so = SimulatorOptionsFor(bench, unit);
+    so.noise = NoiseSpec{};
+    so.seed = o.seed;
+    so.gravity_mps2 = g_true;
+    const SimulatedCampaign c = Simulate(so);
+    const RunMeasurements m = ExtractMeasurements(c.runs[0].log, c.runs[0].segments, c.plan, "test");
+    return JointAtTruth(c, m, site, unit, bench, covariance);
+  };
+  const JointResult at_g = solve(site.gravity_mps2, true);
+  const JointResult shifted = solve(site.gravity_mps2 + unit.gravity_sigma_mps2, false);
+  for (int i = 0; i < kNumParams; ++i) {
+    const std::string name = ParamTable()[i].name;
+    EXPECT_NEAR(p.params[i].noise, at_g.sigma[i], 1e-6 * at_g.sigma[i]) << name;
+    const double change = std::abs(ParamValue(shifted.params, i) - ParamValue(at_g.params, i));
+    if (name.rfind("acc_scale", 0) == 0) {
+      EXPECT_NEAR(change, unit.gravity_sigma_mps2 / site.gravity_mps2, 1e-8) << name;
+      EXPECT_NEAR(p.params[i].gravity, change, 1e-4 * change) << name;
+    } else {
+      EXPECT_LT(p.params[i].gravity, 1e-4 * p.params[i].noise) << name;
+    }
+  }
+}
+
 TEST(PlanEvaluate, WithoutSeries1GyroScaleXAndMisalignXyGrowTenfoldAndAreNamed) {
   const UnitSpec unit = NavUnit();
   BenchSettings paper, no_s1;
@@ -189,7 +285,33 @@ TEST(PlanEvaluate, WithoutSeries1GyroScaleXAndMisalignXyGrowTenfoldAndAreNamed) 
   }
 }
 
-TEST(PlanRequire, AnswerMeetsTargetsWhenEvaluated) {
+// plan require predicts one closed-form method at a time: its table part
+// must be the one plan evaluate, predicting both, prints.
+TEST(PlanEvaluate, ClosedFormTablePartOfOneMethodIsThatOfBoth) {
+  const UnitSpec unit = NavUnit();
+  const BenchSettings bench;
+  EvaluateOptions both = Fast();
+  const RoughnessPart b = ClosedFormRoughness(bench, unit, {bench.roughness_deg}, both)[0];
+  for (ClosedFormMethod m : {ClosedFormMethod::kSequential, ClosedFormMethod::kScalar}) {
+    EvaluateOptions one = both;
+    one.closed_form = {m};
+    const RoughnessPart a = ClosedFormRoughness(bench, unit, {bench.roughness_deg}, one)[0];
+    const int j = m == ClosedFormMethod::kSequential ? 0 : 1;
+    for (int k = 0; k < 2; ++k) {
+      for (int i = 0; i < kNumParams; ++i) {
+        EXPECT_EQ(a.rms[j][k][i], b.rms[j][k][i]) << ClosedFormMethodName(m) << " " << ParamTable()[i].name;
+        EXPECT_EQ(a.source[j][k][i], b.source[j][k][i]);
+        EXPECT_GT(b.rms[j][k][i], 0.0);
+      }
+    }
+  }
+}
+
+// The answer is the shortest: plan evaluate (EvaluatePlan, the full
+// forward computation, not the search's parts) meets the targets at the
+// answered statics and misses them at 5 % shorter, and the ratios are
+// those the answer prints.
+TEST(PlanRequire, AnswerIsTheShortestThatMeetsTheTargetsWhenEvaluated) {
   const UnitSpec unit = NavUnit();
   TargetSpec target;
   target.methods = {"joint", "sequential"};
@@ -198,14 +320,16 @@ TEST(PlanRequire, AnswerMeetsTargetsWhenEvaluated) {
   target.sigma[Index("acc_misalign_yx")] = 2.0 * 4.8481368e-6;  // 2 arcsec
   RequireOptions o;
   o.evaluate = Fast();
+  o.grid_cf_trials = 4;
   o.roughness_grid_deg = {0.25, 0.5, 1.0, 2.0};
   o.max_static_s = 300.0;  // the targets need about a minute; keeps the search short
-  o.max_turn_s = 60.0;     // likewise: the closed-form check's cost grows with the turn samples
+  o.max_turn_s = 60.0;
   o.evaluate.model_rate_hz = 10.0;
   const std::vector<MethodRequirement> reqs = RequireBench(DefaultPlan(), unit, target, 20.0, o);
   ASSERT_EQ(reqs.size(), 2u);
   for (const MethodRequirement& r : reqs) {
     ASSERT_TRUE(r.feasible) << r.method << ": " << r.why_not;
+    EXPECT_EQ(r.turn_s, 20.0);
     // make -> evaluate: the answer's own plan at the answer's bench.
     BenchSettings bench;
     bench.plan = StandardPlan(StandardPlanVariant("paper"));
@@ -217,10 +341,17 @@ TEST(PlanRequire, AnswerMeetsTargetsWhenEvaluated) {
     eo.joint = r.method == "joint";
     if (eo.joint) eo.closed_form.clear();
     else eo.closed_form = {ClosedFormMethod::kSequential};
-    const PlanEvaluation ev = EvaluatePlan(bench, unit, eo);
-    const TargetCheck c = CheckTargets(*ev.Find(r.method, r.iteration), target);
+    const TargetCheck c = CheckTargets(*EvaluatePlan(bench, unit, eo).Find(r.method, r.iteration), target);
     EXPECT_LE(c.ratio, 1.0) << r.method << " " << ParamTable()[c.param].name;
+    EXPECT_DOUBLE_EQ(c.ratio, r.check_ratio) << r.method;
+    EXPECT_LE(r.shorter_static_s, 0.95 * r.static_s);
+    bench.static_s = r.shorter_static_s;
+    const TargetCheck shorter = CheckTargets(*EvaluatePlan(bench, unit, eo).Find(r.method, r.iteration), target);
+    EXPECT_GT(shorter.ratio, 1.0) << r.method << " " << ParamTable()[shorter.param].name;
+    EXPECT_DOUBLE_EQ(shorter.ratio, r.shorter_ratio) << r.method;
     EXPECT_FALSE(r.static_binding.empty());
+    EXPECT_LE(r.turn_min_s, r.turn_s);
+    EXPECT_GE(r.turn_max_s, r.turn_s);
   }
 }
 
