@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 
 #include "src/data/measurements.h"
 #include "src/sim/simulator.h"
@@ -19,6 +20,21 @@ inline SimulatorOptions NoiseFreeShort(double roughness_deg, uint64_t seed) {
   o.move_s = 1.0;
   o.noise = NoiseSpec{};
   o.roughness_deg = roughness_deg;
+  return o;
+}
+
+// Short noisy campaigns where the physics allows: rate output at 20 Hz,
+// 10 s statics (a nav static's mean rate to 2e-7 rad/s per axis, 0.5 % of
+// the horizontal Earth rate), 5 s turns, 2 s moves, one run.
+inline SimulatorOptions ShortRate(uint64_t seed, const std::string& preset = "nav") {
+  SimulatorOptions o;
+  o.preset = preset;
+  o.seed = seed;
+  o.rate_hz = 20.0;
+  o.static_s = 10.0;
+  o.turn_s = 5.0;
+  o.move_s = 2.0;
+  o.output = OutputKind::kRate;
   return o;
 }
 

@@ -18,6 +18,7 @@
 #include "src/data/sensor_units.h"
 #include "src/methods/diagnosis.h"
 #include "src/sim/simulator.h"
+#include "tests/test_campaigns.h"
 #include "tests/xsens_log.h"
 
 namespace simucal {
@@ -29,20 +30,9 @@ using ::testing::HasSubstr;
 using ::testing::IsEmpty;
 using ::testing::MatchesRegex;
 
-// Short campaigns: the diagnosis looks at directions of degrees, which 10 s
-// statics and 5 s turns at 20 Hz resolve (a nav static's mean rate to
-// 2e-7 rad/s per axis, 0.5 % of the horizontal Earth rate).
-SimulatorOptions Short(const std::string& preset, uint64_t seed) {
-  SimulatorOptions o;
-  o.preset = preset;
-  o.seed = seed;
-  o.rate_hz = 20.0;
-  o.static_s = 10.0;
-  o.turn_s = 5.0;
-  o.move_s = 2.0;
-  o.output = OutputKind::kRate;
-  return o;
-}
+// Short campaigns (tests/test_campaigns.h): the diagnosis looks at
+// directions of degrees, which they resolve.
+SimulatorOptions Short(const std::string& preset, uint64_t seed) { return ShortRate(seed, preset); }
 
 struct SimRun {
   SimulatedCampaign campaign;

@@ -21,6 +21,7 @@
 #include "src/report/report.h"
 #include "src/sim/simulator.h"
 #include "tests/cli_helpers.h"
+#include "tests/test_campaigns.h"
 
 namespace simucal {
 namespace {
@@ -32,17 +33,8 @@ using testing_cli::RunSimucal;
 
 fs::path TempDir(const std::string& name) { return testing_cli::TempPath("simucal_counts_test", name); }
 
-// A short rate campaign (20 Hz, 10 s statics), one run, seed 41.
-SimulatorOptions Short() {
-  SimulatorOptions o;
-  o.seed = 41;
-  o.rate_hz = 20.0;
-  o.static_s = 10.0;
-  o.turn_s = 5.0;
-  o.move_s = 2.0;
-  o.output = OutputKind::kRate;
-  return o;
-}
+// A short rate campaign (tests/test_campaigns.h), one run, seed 41.
+SimulatorOptions Short() { return ShortRate(41); }
 
 NominalConversion Nominal() {
   NominalConversion n;
