@@ -17,9 +17,9 @@ namespace simucal {
 namespace {
 
 // The magnitudes that judge observability: imu.expected, else the typical
-// ones of the unit's grade (InferGrade of the whitening ARW).
+// ones of the unit's grade (imu.grade, else InferGrade of the whitening ARW).
 void SetExpected(const CampaignConfig& config, const NoiseLevels& noise, JointRun* run, JointInput* in) {
-  run->grade = InferGrade(noise.arw_rad_sqrt_s);
+  run->grade = GradeOf(config, noise.arw_rad_sqrt_s);
   in->expected = config.expected;
   if (!in->expected) {
     in->expected = GradeDefaults(run->grade).magnitudes;

@@ -24,7 +24,7 @@ struct JointRun {
   std::string start_method;
   NoiseLevels noise;
   // The unit's grade, for the default magnitudes (and the verdict's limits):
-  // InferGrade of the whitening ARW.
+  // GradeOf (imu.grade, else InferGrade of the whitening ARW).
   UnitGrade grade = UnitGrade::kNavigation;
 };
 

@@ -83,6 +83,10 @@ struct BiasInstabilitySpec {
   double gyro_radps() const;
 };
 
+// Defined in src/data/grade.h (which needs the types above); declared here
+// so that campaign.yaml's imu.grade can be held without a cycle.
+enum class UnitGrade;
+
 struct CampaignConfig {
   // site:
   std::optional<double> latitude_deg;  // required for a turntable campaign
@@ -103,6 +107,10 @@ struct CampaignConfig {
   std::string noise_source;  // empty: campaign.yaml imu.noise (or none)
   bool bias_instability_from_noise_json = false;
   std::optional<ExpectedMagnitudes> expected;
+  // imu.grade (nav, mems, consumer): the unit's grade for the default
+  // expected magnitudes and the plausibility limits; absent: inferred from
+  // the white noise (InferGrade).
+  std::optional<UnitGrade> grade;
   std::string gyro_unit = "rad/s";
   std::string acc_unit = "m/s^2";
   std::optional<NominalConversion> nominal;

@@ -43,6 +43,12 @@ GradePreset Preset(const std::string& name);
 // MEMS, above it consumer.
 UnitGrade InferGrade(double arw_rad_sqrt_s);
 
+// The unit's grade, one rule for the default magnitudes and the verdict:
+// campaign.yaml imu.grade, else InferGrade of the white noise used for
+// whitening (arw_rad_sqrt_s); source (optional) says which, for the
+// reasons: "from imu.grade" or "inferred from the gyro white noise, ...".
+UnitGrade GradeOf(const CampaignConfig& config, double arw_rad_sqrt_s, std::string* source = nullptr);
+
 // The largest |value| of parameter i (ParamTable() order) a working unit of
 // this grade can have: 30 times its typical magnitude (a 30-sigma value of
 // a unit the grade describes), capped where no sensor of any grade goes
