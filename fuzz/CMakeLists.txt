@@ -55,7 +55,9 @@ add_library(simucal_readers STATIC
   ${SIMUCAL_ROOT}/src/data/io/truth_json.cc
   ${SIMUCAL_ROOT}/src/data/io/yaml_reader.cc
   ${SIMUCAL_ROOT}/src/data/sensor_units.cc
+  ${SIMUCAL_ROOT}/src/base/statistics.cc
   ${SIMUCAL_ROOT}/src/data/campaign.cc
+  ${SIMUCAL_ROOT}/src/data/grade.cc
   ${SIMUCAL_ROOT}/src/model/earth.cc
   ${SIMUCAL_ROOT}/src/model/frames.cc
   ${SIMUCAL_ROOT}/src/model/params.cc
