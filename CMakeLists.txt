@@ -271,6 +271,22 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(allan_test tests/noise/allan_test.cc)
   simucal_test(noise_cli_test tests/tools/noise_cli_test.cc)
 
+  # The fuzz targets without libFuzzer (fuzz/replay_main.cc), linked against
+  # the reader sources alone, each replaying its seeds: a reader dependency
+  # missing from fuzz/readers_sources.cmake fails this build's link, and a
+  # seed that breaks a target's checks fails ctest, on every build.
+  include(fuzz/readers_sources.cmake)
+  add_library(simucal_readers_only STATIC ${SIMUCAL_READER_SOURCES})
+  target_include_directories(simucal_readers_only PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(simucal_readers_only PUBLIC Eigen3::Eigen glog::glog
+    PRIVATE yaml-cpp nlohmann_json::nlohmann_json ZLIB::ZLIB)
+  foreach(name IN LISTS SIMUCAL_FUZZ_TARGETS)
+    add_executable(${name}_replay fuzz/${name}_fuzz.cc fuzz/replay_main.cc)
+    target_link_libraries(${name}_replay PRIVATE simucal_readers_only)
+    file(GLOB seeds CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${name}/*)
+    add_test(NAME fuzz_seeds_${name} COMMAND ${name}_replay ${seeds})
+  endforeach()
+
   # The Python module against the command line (unittest, Debian's python3).
   if(SIMUCAL_BUILD_PYTHON)
     add_test(NAME python_module_test

@@ -44,33 +44,17 @@ set(sanitize -fsanitize=address,undefined -fno-sanitize-recover=undefined)
 add_compile_options(-O1 -g -fno-omit-frame-pointer ${sanitize} -Wall -Wextra -Wno-unused-parameter)
 add_link_options(${sanitize})
 
-# The readers and what they link against, with coverage for the fuzzer.
-# Not campaign_dir.cc: LoadCampaign only combines these readers.
-add_library(simucal_readers STATIC
-  ${SIMUCAL_ROOT}/src/data/io/campaign_yaml.cc
-  ${SIMUCAL_ROOT}/src/data/io/cdr_imu.cc
-  ${SIMUCAL_ROOT}/src/data/io/file_util.cc
-  ${SIMUCAL_ROOT}/src/data/io/imu_csv.cc
-  ${SIMUCAL_ROOT}/src/data/io/segments_csv.cc
-  ${SIMUCAL_ROOT}/src/data/io/truth_json.cc
-  ${SIMUCAL_ROOT}/src/data/io/yaml_reader.cc
-  ${SIMUCAL_ROOT}/src/data/sensor_units.cc
-  ${SIMUCAL_ROOT}/src/base/statistics.cc
-  ${SIMUCAL_ROOT}/src/data/campaign.cc
-  ${SIMUCAL_ROOT}/src/data/grade.cc
-  ${SIMUCAL_ROOT}/src/model/earth.cc
-  ${SIMUCAL_ROOT}/src/model/frames.cc
-  ${SIMUCAL_ROOT}/src/model/params.cc
-  ${SIMUCAL_ROOT}/src/plan/plan.cc
-  ${SIMUCAL_ROOT}/src/plan/plan_make.cc
-)
+# The readers and what they link against (fuzz/readers_sources.cmake, the
+# list the main build's seed replays link too), with coverage for the fuzzer.
+include(${CMAKE_CURRENT_SOURCE_DIR}/readers_sources.cmake)
+list(TRANSFORM SIMUCAL_READER_SOURCES PREPEND ${SIMUCAL_ROOT}/)
+add_library(simucal_readers STATIC ${SIMUCAL_READER_SOURCES})
 target_compile_options(simucal_readers PRIVATE -fsanitize=fuzzer-no-link)
 target_include_directories(simucal_readers PUBLIC ${SIMUCAL_ROOT})
 target_link_libraries(simucal_readers PUBLIC Eigen3::Eigen glog::glog
   PRIVATE yaml-cpp nlohmann_json::nlohmann_json ZLIB::ZLIB)
 
 enable_testing()
-set(SIMUCAL_FUZZ_TARGETS imu_csv segments_csv campaign_yaml plan_yaml truth_json cdr_imu)
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
 foreach(name IN LISTS SIMUCAL_FUZZ_TARGETS)
   set(target ${name}_fuzz)
