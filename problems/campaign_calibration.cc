@@ -10,6 +10,7 @@
 
 #include "problems/joint_calibration.h"
 #include "src/base/enum_names.h"
+#include "src/base/cpu_time.h"
 #include "src/base/error.h"
 #include "src/base/parallel.h"
 #include "src/base/statistics.h"
@@ -146,7 +147,20 @@ struct RunOutcome {
   std::string notes;             // printed after the campaign's header line
   std::string text, csv;
   std::exception_ptr error;
+  StageProfile profile;          // CPU time by stage
 };
+
+// The joint solve's share of the profile: the start, the passes over the
+// turns, the Ceres solves, the covariance, and what else it did (the fit,
+// the residuals) as "joint: fit".
+void AddJointProfile(const JointRun& jr, double total_s, StageProfile* profile) {
+  const JointResult& r = jr.result;
+  profile->Add("closed form: joint start", jr.start_s);
+  profile->Add("preintegration", r.preintegration_s);
+  profile->Add("solve", r.solve_s);
+  profile->Add("covariance", r.covariance_s);
+  profile->Add("joint: fit, residuals", total_s - jr.start_s - r.preintegration_s - r.solve_s - r.covariance_s);
+}
 
 // A handheld session (no plan.yaml): statics given or found in the
 // samples, the joint method with free attitudes.
@@ -154,16 +168,25 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
                                 const CampaignCalibrationOptions& options,
                                 const std::function<void(const std::string&)>& progress) {
   RunOutcome out;
+  auto clock = ThreadCpuClock::now();
+  const auto lap = [&](const char* stage) {
+    out.profile.Add(stage, CpuSecondsSince(clock));
+    clock = ThreadCpuClock::now();
+  };
   SegmentationSummary found;  // its notes: what the segmentation decided (knocks)
   const Segments segments =
       run.segments ? *run.segments : FindSegments(run.log, nullptr, options.segmentation, run.imu_path, &found);
   std::vector<std::string> notes = found.notes;
   const MeasurementOptions mo = RunMeasurementOptions(run, segments, nullptr, options, &notes);
+  lap("segmentation");
   const RunMeasurements m = ExtractHandheld(run.log, segments, run.imu_path, mo);
   CheckPlausibleUnits(m, nullptr, campaign.site, run.imu_path);
+  lap("measurements");
   progress(run.name + ": handheld session, " + std::to_string(m.statics.size()) + " statics, " +
            std::to_string(m.turns.size()) + " motions between them, joint method ...");
   const JointRun jr = CalibrateHandheld(m, campaign.config, campaign.site, options.joint);
+  AddJointProfile(jr, CpuSecondsSince(clock), &out.profile);
+  clock = ThreadCpuClock::now();
   out.report = MakeJointRunReport(run.name, jr.result);
   out.report.notes = jr.notes;
   out.report.notes.insert(out.report.notes.begin(),
@@ -178,6 +201,7 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
   for (const std::string& note : out.report.notes) out.text += "note: " + note + "\n";
   out.text += FormatRunTable(out.report, TruthOf(campaign, run.name));
   out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
+  lap("report entry, text");
   return out;
 }
 
@@ -187,6 +211,11 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
                                  const CampaignCalibrationOptions& options,
                                  const std::function<void(const std::string&)>& progress) {
   RunOutcome out;
+  auto clock = ThreadCpuClock::now();
+  const auto lap = [&](const char* stage) {
+    out.profile.Add(stage, CpuSecondsSince(clock));
+    clock = ThreadCpuClock::now();
+  };
   const Plan& plan = *campaign.plan;
   const std::string segments_path = JoinPath(JoinPath(campaign.dir, run.name), "segments.csv");
   Segments segments;
@@ -205,6 +234,7 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   }
   std::vector<std::string> notes = found.notes;
   const MeasurementOptions mo = RunMeasurementOptions(run, segments, &plan, options, &notes);
+  lap("segmentation");
   // Gaps and saturation first (their messages are the specific ones), then
   // motion inside the given statics; both stop before anything is used.
   out.measurements = ExtractMeasurements(run.log, segments, plan, run.imu_path, mo);
@@ -212,8 +242,11 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   notes.insert(notes.end(), m.notes.begin(), m.notes.end());
   std::string notes_text;
   for (const std::string& note : notes) notes_text += "note: " + note + "\n";
+  lap("measurements");
   if (run.segments) CheckGivenSegments(run.log, *run.segments, plan, options.segmentation, segments_path);
+  lap("segmentation");
   CheckPlausibleUnits(m, &plan, campaign.site, run.imu_path);
+  lap("measurements");
   progress(run.name + ": " + std::to_string(m.statics.size()) + " statics, " + std::to_string(m.turns.size()) +
            " turns, " + CalibrationMethodName(options.method) + " method ...");
   const Params* truth = TruthOf(campaign, run.name);
@@ -223,6 +256,7 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
     const ClosedFormMethod method =
         options.method == CalibrationMethod::kScalar ? ClosedFormMethod::kScalar : ClosedFormMethod::kSequential;
     const ClosedFormResult r = CalibrateClosedForm(method, m, plan, campaign.site, options.closed_form);
+    lap("closed form");
     RunReport rr;
     rr.name = run.name;
     rr.SetValues(r.parameters);
@@ -233,9 +267,12 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
     out.text += heading + "\n" + notes_text +
                 "iter k: the residual model found by iteration k; estimate: their composition\n" +
                 FormatRunTable(rr, truth);
+    lap("report entry, text");
     return out;
   }
   const JointRun jr = CalibrateJoint(m, &plan, campaign.config, campaign.site, options.joint);
+  AddJointProfile(jr, CpuSecondsSince(clock), &out.profile);
+  clock = ThreadCpuClock::now();
   RunReport rr = MakeJointRunReport(run.name, jr.result);
   rr.notes.insert(rr.notes.begin(), notes.begin(), notes.end());
   rr.fit = FitOf(jr);
@@ -244,6 +281,7 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   std::string why_seq, why_sca;
   const auto seq = TryClosedForm(ClosedFormMethod::kSequential, m, plan, campaign.site, options.closed_form, &why_seq);
   const auto sca = TryClosedForm(ClosedFormMethod::kScalar, m, plan, campaign.site, options.closed_form, &why_sca);
+  lap("closed form: cross-check");
   out.text += heading + "\n" + notes_text + FormatRunTable(rr, truth);
   out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
   out.text += "\ncross-check (" + std::to_string(options.closed_form.iterations) +
@@ -260,6 +298,7 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
     out.text += "\nclosed-form iterations against the joint solution, (closed-form - joint) / joint sigma:\n" +
                 FormatConvergence(rr, tracks, &out.csv);
   }
+  lap("report entry, text");
   return out;
 }
 
@@ -322,6 +361,7 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
   result.convergence_csv = "run,method,iteration,parameter,distance_sigma\n";
   for (const RunOutcome& o : outcomes) text += o.notes;
   for (const RunOutcome& o : outcomes) {
+    result.profile.Merge(o.profile);
     report.runs.push_back(o.report);
     text += o.text;
     result.convergence_csv += o.csv;
@@ -335,6 +375,7 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
     progress("pooled refit of " + std::to_string(report.runs.size()) + " runs ...");
     std::vector<const RunMeasurements*> ptrs;
     for (const RunOutcome& o : outcomes) ptrs.push_back(&o.measurements);
+    const StageTimer timer(&result.profile, "pooled refit");
     const std::vector<JointResult> pooled =
         CalibratePooled(ptrs, &*campaign.plan, campaign.config, campaign.site, options.joint);
     for (size_t r = 0; r < pooled.size(); ++r) report.pooled.push_back(MakeJointRunReport(selected[r]->name, pooled[r]));

@@ -49,6 +49,9 @@ struct CampaignCalibration {
   // "run,method,iteration,parameter,distance_sigma" (the header only for
   // the closed-form methods).
   std::string convergence_csv;
+  // Where the CPU time went, by stage, summed over the runs (each timed on
+  // the thread that calibrated it): `calibrate --profile`.
+  StageProfile profile;
 };
 
 // Calibrates the runs of a loaded campaign (LoadCampaign) independently in

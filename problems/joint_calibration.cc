@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "src/methods/closed_form.h"
+#include "src/base/cpu_time.h"
 #include "src/base/error.h"
 #include "src/base/statistics.h"
 #include "src/model/sensor_model.h"
@@ -56,7 +57,9 @@ JointInput PrepareJoint(const RunMeasurements& m, const Plan* plan, const Campai
 JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
                         const Site& site, const JointOptions& options) {
   JointRun run;
+  const auto start = ThreadCpuClock::now();
   const JointInput in = PrepareJoint(m, plan, config, site, &run);
+  run.start_s = CpuSecondsSince(start);
   run.result = SolveJoint(in, options);
   return run;
 }

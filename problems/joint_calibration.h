@@ -17,6 +17,7 @@ struct JointRun {
   Params start;             // the closed-form solution the solve started from
   std::string start_method; // which one ("scalar", "sequential" or "zero")
   NoiseLevels noise;
+  double start_s = 0.0;     // CPU time of the start (closed form, attitudes)
 };
 
 // plan null: a handheld session. The start is the scalar method (one

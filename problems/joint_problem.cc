@@ -14,6 +14,7 @@
 #include "cost_functions/rotation.h"
 #include "cost_functions/static_cost.h"
 #include "cost_functions/turn_cost.h"
+#include "src/base/cpu_time.h"
 #include "src/base/error.h"
 #include "src/base/statistics.h"
 #include "src/model/frames.h"
@@ -24,9 +25,8 @@ namespace simucal {
 
 namespace {
 
-double SecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
+// CPU time of the thread (the stage profile's clock).
+double SecondsSince(ThreadCpuClock::time_point start) { return CpuSecondsSince(start); }
 
 // What a campaign must add to observe a parameter, by group.
 std::string MissingMeasurement(const ParamInfo& info) {
@@ -421,7 +421,7 @@ struct Solution {
 Solution SolveRelinearizing(const PooledInput& pin, const JointOptions& opt, BlockLayout& layout) {
   Solution out;
   for (int pass = 0;; ++pass) {
-    const auto pre_start = std::chrono::steady_clock::now();
+    const auto pre_start = ThreadCpuClock::now();
     for (size_t r = 0; r < layout.runs.size(); ++r) {
       RunBlocks& b = layout.runs[r];
       const Triad gyro_now = b.Gyro();
@@ -429,7 +429,7 @@ Solution SolveRelinearizing(const PooledInput& pin, const JointOptions& opt, Blo
       for (size_t t = 0; t < turns.size(); ++t) b.turns[t] = Preintegrate(turns[t], gyro_now);
     }
     out.preintegration_s += SecondsSince(pre_start);
-    const auto solve_start = std::chrono::steady_clock::now();
+    const auto solve_start = ThreadCpuClock::now();
     out.built = BuildProblem(pin, opt, layout);
     const ceres::Solver::Summary summary = RunCeres(*out.built.problem, opt, layout.runs.size());
     out.solve_s += SecondsSince(solve_start);
@@ -550,7 +550,7 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
   Solution solution = SolveRelinearizing(pin, opt, layout);
   Fit fit = EvaluateFit(solution.built, n_runs);
 
-  const auto cov_start = std::chrono::steady_clock::now();
+  const auto cov_start = ThreadCpuClock::now();
   const Columns columns = ColumnsOf(layout);
   const JacobianCovariance jc =
       opt.covariance ? CovarianceOfColumns(*solution.built.problem, columns.blocks) : JacobianCovariance{};

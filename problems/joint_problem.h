@@ -145,8 +145,8 @@ struct JointResult {
     double whitened[3] = {0.0, 0.0, 0.0};
   };
   std::vector<MeasurementResidual> residual_list;
-  // Where the time went (s): passes over the turn samples, Ceres solves,
-  // covariance and rank analysis.
+  // Where the time went (s, CPU of the solving thread): passes over the
+  // turn samples, Ceres solves, covariance and rank analysis.
   double preintegration_s = 0.0;
   double solve_s = 0.0;
   double covariance_s = 0.0;

@@ -1,12 +1,14 @@
 // simucal calibrate: one calibration per run of a campaign, REPORT.json and
 // a readable table on stdout. The pipeline is CalibrateCampaign
 // (problems/campaign_calibration.h); here its options come from the flags.
+#include <chrono>
 #include <cstdio>
 #include <string>
 
 #include <gflags/gflags.h>
 
 #include "problems/campaign_calibration.h"
+#include "src/base/cpu_time.h"
 #include "src/base/error.h"
 #include "src/data/io/file_util.h"
 #include "src/report/report.h"
@@ -26,6 +28,9 @@ DEFINE_string(convergence_csv, "",
 DEFINE_bool(pooled, false,
             "joint, two runs or more: also the pooled refit, scale factors and angles shared by all runs, "
             "biases per run");
+DEFINE_bool(profile, false,
+            "print to stderr where the CPU time went, by stage (start-up, parsing, segmentation, measurements, "
+            "closed forms, preintegration, solve, covariance, report)");
 DEFINE_double(robust_loss, 0.0,
               "joint: Huber loss scale in sigmas on every residual, for outliers (0: plain least squares)");
 
@@ -57,14 +62,31 @@ CampaignCalibrationOptions CampaignCalibrationOptionsFromFlags(CalibrationMethod
   return o;
 }
 
-CampaignCalibration CalibrateCampaignFromFlags(CalibrationMethod method) {
+CampaignCalibration CalibrateCampaignFromFlags(CalibrationMethod method, StageProfile* profile) {
   if (FLAGS_campaign.empty()) throw InputError("--campaign is required (the campaign folder)");
   const CampaignCalibrationOptions options = CampaignCalibrationOptionsFromFlags(method);
   std::fprintf(stderr, "reading %s ...\n", FLAGS_campaign.c_str());
-  const Campaign campaign = LoadCampaignFromFlags();
-  return CalibrateCampaign(campaign, options,
-                           [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); });
+  const Campaign campaign = LoadCampaignFromFlags(profile);
+  CampaignCalibration c = CalibrateCampaign(campaign, options, [](const std::string& line) {
+    std::fprintf(stderr, "%s\n", line.c_str());
+  });
+  if (profile != nullptr) profile->Merge(c.profile);
+  return c;
 }
+
+namespace {
+
+// The profile of --profile on stderr: CPU ms by stage, then the process's
+// CPU time (every thread, the loader's before main included) and wall time.
+void PrintProfile(const StageProfile& profile, double process_cpu_s, double wall_s) {
+  std::fprintf(stderr, "\nprofile (CPU ms, each stage on the thread that ran it):\n");
+  for (const auto& [name, s] : profile.stages) std::fprintf(stderr, "  %-34s %8.2f\n", name.c_str(), 1e3 * s);
+  std::fprintf(stderr, "  %-34s %8.2f\n", "sum of the stages", 1e3 * profile.Total());
+  std::fprintf(stderr, "  %-34s %8.2f  (wall %.2f ms from main)\n", "process CPU (all threads)", 1e3 * process_cpu_s,
+               1e3 * wall_s);
+}
+
+}  // namespace
 
 int RunCalibrate() {
   if (FLAGS_campaign.empty()) throw InputError("--campaign is required (the campaign folder)");
@@ -77,13 +99,25 @@ int RunCalibrate() {
   } else if (FLAGS_method != "joint") {
     throw InputError("--method must be joint, sequential or scalar, not '" + FLAGS_method + "'");
   }
-  const CampaignCalibration c = CalibrateCampaignFromFlags(method);
-  WriteReportJson(c.report, FLAGS_out);
-  if (method == CalibrationMethod::kJoint && !FLAGS_convergence_csv.empty()) {
-    WriteFileAtomic(FLAGS_convergence_csv, c.convergence_csv);
+  StageProfile profile;
+  const auto wall_start = std::chrono::steady_clock::now();
+  // Before main: the dynamic loader, static initialisers, the flags.
+  profile.Add("start-up (loader, flags)", ProcessCpuSeconds());
+  const CampaignCalibration c = CalibrateCampaignFromFlags(method, FLAGS_profile ? &profile : nullptr);
+  {
+    const StageTimer timer(&profile, "write REPORT.json, print");
+    WriteReportJson(c.report, FLAGS_out);
+    if (method == CalibrationMethod::kJoint && !FLAGS_convergence_csv.empty()) {
+      WriteFileAtomic(FLAGS_convergence_csv, c.convergence_csv);
+    }
+    if (!FLAGS_quiet) std::fputs(c.text.c_str(), stdout);
+    std::printf("\nwrote %s\n", FLAGS_out.c_str());
+    std::fflush(stdout);
   }
-  if (!FLAGS_quiet) std::fputs(c.text.c_str(), stdout);
-  std::printf("\nwrote %s\n", FLAGS_out.c_str());
+  if (FLAGS_profile) {
+    PrintProfile(profile, ProcessCpuSeconds(),
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count());
+  }
   return 0;
 }
 

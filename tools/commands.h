@@ -48,8 +48,8 @@ int RunExport();
 // flags), checked; `report` uses it too.
 CampaignCalibrationOptions CampaignCalibrationOptionsFromFlags(CalibrationMethod method);
 // --campaign loaded (with --cache_dir) and calibrated with those options,
-// progress on stderr.
-CampaignCalibration CalibrateCampaignFromFlags(CalibrationMethod method);
+// progress on stderr; with a profile, the CPU time of every stage added to it.
+CampaignCalibration CalibrateCampaignFromFlags(CalibrationMethod method, StageProfile* profile = nullptr);
 int RunSegment();
 int RunImportImuTk();
 int RunImportBag();
@@ -65,8 +65,8 @@ SegmentationOptions SegmentationOptionsFromFlags();
 MeasurementOptions MeasurementOptionsFromFlags();
 
 // LoadCampaign(--campaign) with the --cache_dir cache; prints the loader's
-// warnings (tools/common_flags.cc).
-Campaign LoadCampaignFromFlags();
+// warnings (tools/common_flags.cc); profile as LoadOptions::profile.
+Campaign LoadCampaignFromFlags(StageProfile* profile = nullptr);
 
 // The Python that draws figures: --python, else $SIMUCAL_PYTHON, else
 // /usr/bin/python3 (tools/report_cmd.cc).

@@ -28,9 +28,10 @@ DEFINE_string(cache_dir, "",
 
 namespace simucal::tools {
 
-Campaign LoadCampaignFromFlags() {
+Campaign LoadCampaignFromFlags(StageProfile* profile) {
   LoadOptions options;
   options.cache_dir = FLAGS_cache_dir;
+  options.profile = profile;
   std::vector<std::string> warnings;
   Campaign campaign = LoadCampaign(FLAGS_campaign, options, &warnings);
   for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());

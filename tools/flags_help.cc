@@ -95,6 +95,7 @@ const std::vector<Command>& Commands() {
                 {"robust_loss"},
                 {"convergence_csv"},
                 {"quiet"},
+                {"profile"},
                 {"threads", kCalibrateThreads},
                 {"cache_dir"}},
                ClosedFormFlags(),

@@ -45,6 +45,8 @@ void StreamImuSi(const std::string& path, const CampaignConfig& config, const st
 
 Campaign LoadCampaign(const std::string& dir, const LoadOptions& options,
                       std::vector<std::string>* warnings) {
+  const auto start = ThreadCpuClock::now();
+  double logs_s = 0.0;  // of the logs; the rest is the other files
   Campaign campaign;
   campaign.dir = dir;
   const std::string config_path = JoinPath(dir, "campaign.yaml");
@@ -68,9 +70,11 @@ Campaign LoadCampaign(const std::string& dir, const LoadOptions& options,
     run.name = name;
     run.imu_path = RunImuPath(dir, config_path, name);
     std::string warning;
+    const auto log_start = ThreadCpuClock::now();
     run.log = ReadImuCsvCached(run.imu_path, config.output, options.cache_dir, &warning);
     if (!warning.empty() && warnings != nullptr) warnings->push_back(warning);
     ConvertLogToSi(config, &run.log);  // the campaign's units and nominal conversions
+    logs_s += CpuSecondsSince(log_start);
     const std::string segments_path = JoinPath(run_dir, "segments.csv");
     if (PathExists(segments_path)) {
       run.segments = ReadSegmentsCsv(segments_path);
@@ -82,6 +86,10 @@ Campaign LoadCampaign(const std::string& dir, const LoadOptions& options,
   const std::string truth_path = JoinPath(dir, "truth.json");
   if (PathExists(truth_path)) campaign.truth = ReadTruthJson(truth_path);
   campaign.site = config.MakeSite();
+  if (options.profile != nullptr) {
+    options.profile->Add(options.cache_dir.empty() ? "parse imu.csv" : "read imu.csv or its cache", logs_s);
+    options.profile->Add("read the other files", CpuSecondsSince(start) - logs_s);
+  }
   return campaign;
 }
 

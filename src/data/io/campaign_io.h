@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "src/base/cpu_time.h"
 #include "src/data/campaign.h"
 
 namespace simucal {
@@ -122,6 +123,9 @@ struct Campaign {
 
 struct LoadOptions {
   std::string cache_dir;  // the binary cache of the parsed logs; empty: none
+  // When set, the CPU time of reading the logs ("parse imu.csv", or "read
+  // the binary cache") and of the other files goes there.
+  StageProfile* profile = nullptr;
 };
 // warnings: what the loader could not do that the result does not need
 // (e.g. a cache it could not write); may be null.
