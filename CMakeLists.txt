@@ -22,10 +22,16 @@ find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
+# fast_float (libfast-float-dev, header-only): the number parser of imu.csv.
+find_path(FAST_FLOAT_INCLUDE_DIR fast_float/fast_float.h)
+if(NOT FAST_FLOAT_INCLUDE_DIR)
+  message(FATAL_ERROR "fast_float/fast_float.h not found: install libfast-float-dev (scripts/setup installs it)")
+endif()
 
 # src/: the library, one folder a layer (docs/design.md "Layers"): base,
 # model, plan, data (with io/), noise, sim, methods, report. No Ceres problems here.
 add_library(simucal_core STATIC
+  src/base/huge_page_allocator.cc
   src/base/statistics.cc
   src/model/params.cc
   src/model/frames.cc
@@ -65,6 +71,7 @@ add_library(simucal_core STATIC
   src/report/run_stats.cc
 )
 target_include_directories(simucal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(simucal_core SYSTEM PRIVATE ${FAST_FLOAT_INCLUDE_DIR})
 target_link_libraries(simucal_core PUBLIC Eigen3::Eigen glog::glog Threads::Threads
   PRIVATE yaml-cpp nlohmann_json::nlohmann_json ZLIB::ZLIB)
 
@@ -194,6 +201,7 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(plan_test tests/plan/plan_test.cc)
   simucal_test(simulator_test tests/sim/simulator_test.cc)
   simucal_test(io_test tests/data/io_test.cc)
+  simucal_test(imu_csv_parallel_test tests/data/imu_csv_parallel_test.cc)
   simucal_test(closed_form_test tests/methods/closed_form_test.cc)
   simucal_test(segmentation_test tests/data/segmentation_test.cc)
   simucal_test(analytic_errors_test tests/methods/analytic_errors_test.cc)

@@ -1,4 +1,5 @@
 // Flags that several subcommands share (gflags names are global).
+#include <algorithm>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -32,6 +33,7 @@ Campaign LoadCampaignFromFlags(StageProfile* profile) {
   LoadOptions options;
   options.cache_dir = FLAGS_cache_dir;
   options.profile = profile;
+  options.read_threads = std::max(1, FLAGS_threads);
   std::vector<std::string> warnings;
   Campaign campaign = LoadCampaign(FLAGS_campaign, options, &warnings);
   for (const std::string& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());

@@ -61,7 +61,7 @@ const char kCalibrateCampaign[] =
     "the campaign folder (required): campaign.yaml, plan.yaml (none: a handheld session), RUN/imu.csv[.gz], "
     "RUN/segments.csv (none: found in the samples)";
 const char kCalibrateRun[] = "only this run of the campaign (default: every run of campaign.yaml)";
-const char kCalibrateThreads[] = "runs calibrated in parallel; the results do not depend on it";
+const char kCalibrateThreads[] = "runs calibrated in parallel, and threads parsing each imu.csv; the results do not depend on it";
 const char kStudyThreads[] = "simulated campaigns calibrated in parallel; the results do not depend on it";
 const char kReportRun[] =
     "the run of --calibration to use (required when it holds several runs; the only run otherwise)";

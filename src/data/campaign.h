@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "src/base/huge_page_allocator.h"
 #include "src/model/earth.h"
 #include "src/model/params.h"
 #include "src/plan/plan.h"
@@ -117,11 +118,16 @@ struct CampaignConfig {
 // One run's samples as read from imu.csv. Column order gx gy gz ax ay az
 // (rate: rad/s, m/s^2) or dthx dthy dthz dvx dvy dvz (increment: rad, m/s).
 // Sample i > 0 stands for the interval (t[i-1], t[i]]; sample 0 is unused.
+// The storage of a log's samples: on huge pages when large (a page fault
+// per 2 MiB instead of per 4 KiB, src/base/huge_page_allocator.h).
+template <class T>
+using SampleVector = std::vector<T, HugePageAllocator<T>>;
+
 struct ImuLog {
   OutputKind kind = OutputKind::kRate;
-  std::vector<double> t;                   // s, strictly ascending
-  std::vector<std::array<double, 6>> v;    // values as in the file
-  std::vector<int> line;                   // file line of each sample (for messages)
+  SampleVector<double> t;                  // s, strictly ascending
+  SampleVector<std::array<double, 6>> v;   // values as in the file
+  SampleVector<int> line;                  // file line of each sample (for messages)
 
   size_t size() const { return t.size(); }
   // Gyro and accelerometer increments of sample i > 0 over (t[i-1], t[i]].

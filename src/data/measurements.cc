@@ -1,8 +1,13 @@
 #include "src/data/measurements.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
+#include <utility>
+#include <vector>
 
 #include "src/base/error.h"
 #include "src/base/statistics.h"
@@ -194,8 +199,43 @@ int RunMeasurements::StaticOfStep(int step) const {
 
 double MedianDt(const ImuLog& log) {
   if (log.t.size() < 2) return 0.0;
-  std::vector<double> dt(log.t.size() - 1);
-  for (size_t i = 1; i < log.t.size(); ++i) dt[i - 1] = log.t[i] - log.t[i - 1];
+  const size_t n = log.t.size() - 1;
+  // The intervals of a log take few distinct values (its rate, rounding of
+  // the printed times, the odd gap): counted in a small open-addressing
+  // table, the median is the value whose cumulative count passes n / 2 in
+  // sorted order, the same element nth_element finds, in one pass and
+  // without an array of n intervals. Too many distinct values: nth_element.
+  constexpr size_t kSlots = 512, kMaxDistinct = 256;
+  std::array<double, kSlots> value;
+  std::array<size_t, kSlots> count{};
+  size_t distinct = 0;
+  bool few = true;
+  for (size_t i = 1; i <= n && few; ++i) {
+    const double dt = log.t[i] - log.t[i - 1];
+    uint64_t bits;
+    std::memcpy(&bits, &dt, sizeof(bits));
+    size_t slot = static_cast<size_t>((bits * 0x9E3779B97F4A7C15ull) >> 55);  // 9 bits: kSlots
+    while (count[slot] != 0 && value[slot] != dt) slot = (slot + 1) % kSlots;
+    if (count[slot] == 0) {
+      value[slot] = dt;
+      few = ++distinct <= kMaxDistinct;
+    }
+    ++count[slot];
+  }
+  if (few) {
+    std::vector<std::pair<double, size_t>> sorted;
+    for (size_t k = 0; k < kSlots; ++k) {
+      if (count[k] != 0) sorted.emplace_back(value[k], count[k]);
+    }
+    std::sort(sorted.begin(), sorted.end());
+    size_t below = 0;  // intervals smaller than sorted[k]
+    for (const auto& [dt, c] : sorted) {
+      if (below + c > n / 2) return dt;
+      below += c;
+    }
+  }
+  std::vector<double> dt(n);
+  for (size_t i = 1; i <= n; ++i) dt[i - 1] = log.t[i] - log.t[i - 1];
   return Median(std::move(dt));
 }
 

@@ -239,7 +239,7 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
 
   ImuLog& log = out.log;
   log.kind = o.output;
-  ReserveLarge(&log.t, n_samples);  // huge pages: see AdviseHugePages
+  ReserveLarge(&log.t, n_samples);
   ReserveLarge(&log.v, n_samples);
   ReserveLarge(&log.line, n_samples);
   log.t.resize(n_samples);

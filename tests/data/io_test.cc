@@ -840,7 +840,7 @@ TEST_F(IoTest, ImuCsvFlexibleLayout) {
   EXPECT_EQ(log.v[1][3], 0.1);
   EXPECT_EQ(log.v[1][4], 9.8);
   EXPECT_EQ(log.v[1][5], -0.2);
-  EXPECT_EQ(log.line, (std::vector<int>{4, 6}));
+  EXPECT_THAT(log.line, ::testing::ElementsAre(4, 6));
 }
 
 struct BadCsv {

@@ -71,7 +71,7 @@ Campaign LoadCampaign(const std::string& dir, const LoadOptions& options,
     run.imu_path = RunImuPath(dir, config_path, name);
     std::string warning;
     const auto log_start = ThreadCpuClock::now();
-    run.log = ReadImuCsvCached(run.imu_path, config.output, options.cache_dir, &warning);
+    run.log = ReadImuCsvCached(run.imu_path, config.output, options.cache_dir, &warning, options.read_threads);
     if (!warning.empty() && warnings != nullptr) warnings->push_back(warning);
     ConvertLogToSi(config, &run.log);  // the campaign's units and nominal conversions
     logs_s += CpuSecondsSince(log_start);

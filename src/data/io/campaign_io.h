@@ -30,7 +30,9 @@ void WritePlanYaml(const Plan& plan, const std::string& path);
 // The output kind an imu.csv[.gz] holds, from its header (dthx: increment,
 // gx: rate); throws InputError when it names neither.
 OutputKind ImuCsvKind(const std::string& path);
-ImuLog ReadImuCsv(const std::string& path, OutputKind kind);
+// threads: a plain file's text is parsed by that many threads in chunks
+// (the same samples and messages as one).
+ImuLog ReadImuCsv(const std::string& path, OutputKind kind, int threads = 1);
 void WriteImuCsv(const ImuLog& log, const std::string& path);  // gzip if path ends in .gz
 // WriteImuCsv's pieces, for writers that stream: the header line of a
 // kind, and a sample line (t with 6 decimals, values with 12 digits).
@@ -70,7 +72,7 @@ void StreamImuCsv(const std::string& path, OutputKind kind, const ImuBlockSink& 
 // empty cache_dir reads the text. A cache that cannot be written sets
 // *warning and the samples are returned all the same.
 ImuLog ReadImuCsvCached(const std::string& path, OutputKind kind, const std::string& cache_dir,
-                        std::string* warning);
+                        std::string* warning, int threads = 1);
 // The cache file of source in cache_dir.
 std::string ImuCachePath(const std::string& cache_dir, const std::string& source);
 // Runs stream(s) (one of the streaming readers above, s its sink) on a
@@ -126,6 +128,7 @@ struct LoadOptions {
   // When set, the CPU time of reading the logs ("parse imu.csv", or "read
   // the binary cache") and of the other files goes there.
   StageProfile* profile = nullptr;
+  int read_threads = 1;  // threads parsing each imu.csv (ReadImuCsv)
 };
 // warnings: what the loader could not do that the result does not need
 // (e.g. a cache it could not write); may be null.

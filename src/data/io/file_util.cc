@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <cstring>
 
+#include <fast_float/fast_float.h>
 #include <glog/logging.h>
 
 #include "src/base/error.h"
@@ -222,13 +223,6 @@ void AtomicFileWriter::Commit() {
   if (!why.empty()) Fail(why);
 }
 
-void AdviseHugePages(const void* p, size_t bytes) {
-  constexpr uintptr_t kHuge = uintptr_t{2} << 20;
-  const uintptr_t begin = (reinterpret_cast<uintptr_t>(p) + kHuge - 1) & ~(kHuge - 1);
-  const uintptr_t end = (reinterpret_cast<uintptr_t>(p) + bytes) & ~(kHuge - 1);
-  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-}
-
 NumberStatus ParseNumber(std::string_view text, double* value) {
   const char* begin = text.data();
   const char* end = begin + text.size();
@@ -236,6 +230,12 @@ NumberStatus ParseNumber(std::string_view text, double* value) {
       (std::isdigit(static_cast<unsigned char>(text[1])) || text[1] == '.')) {
     ++begin;
   }
+  // fast_float first (faster than libstdc++'s from_chars, and rounding the
+  // same, both exactly); text it reads as zero or not finite, or does not
+  // read whole, gets the standard parser's verdict (fast_float 3 turns
+  // values beyond a double's range into 0 or inf, from_chars says so).
+  const fast_float::from_chars_result f = fast_float::from_chars(begin, end, *value);
+  if (f.ec == std::errc() && f.ptr == end && std::isfinite(*value) && *value != 0.0) return NumberStatus::kOk;
   const std::from_chars_result r = std::from_chars(begin, end, *value);
   if (r.ptr != end || r.ec == std::errc::invalid_argument) return NumberStatus::kNotANumber;
   if (r.ec == std::errc::result_out_of_range) return NumberStatus::kOutOfRange;

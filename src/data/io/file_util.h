@@ -7,6 +7,8 @@
 #include <string_view>
 #include <vector>
 
+#include "src/base/huge_page_allocator.h"
+
 namespace simucal {
 
 bool EndsWith(std::string_view s, std::string_view suffix);
@@ -132,7 +134,7 @@ class StreamedLines {
   void* gz_ = nullptr;  // gzFile when the name ends in ".gz"
   size_t size_hint_ = 0;
   double first_lines_per_byte_ = 0.0;
-  std::vector<char> buffer_;
+  std::vector<char, HugePageAllocator<char>> buffer_;  // 4 MiB: two page faults, not 1024
   size_t kept_ = 0;      // bytes of a partial line kept at the front of buffer_
   size_t filled_ = 0;    // bytes of buffer_ holding text
   bool at_end_ = false;  // the file is read to its end
@@ -142,18 +144,12 @@ class StreamedLines {
   CsvLines lines_{std::string_view()};
 };
 
-// Asks the kernel to back the untouched memory [p, p + bytes) with huge
-// pages (madvise MADV_HUGEPAGE on its 2 MiB-aligned interior): for the
-// storage of a large log, reserved and then filled, this saves a page
-// fault per 4 KiB, which dominated reading a log on virtual machines
-// (1.6 s per 400 MB). A hint only: nothing changes where it is refused.
-void AdviseHugePages(const void* p, size_t bytes);
-
-// reserve(n) on v with huge pages advised for what it will hold.
+// reserve(n) on the storage of a large log (a SampleVector, whose
+// allocator maps huge pages: a page fault per 2 MiB instead of per 4 KiB,
+// which dominated reading a log on virtual machines, 1.6 s per 400 MB).
 template <class Vector>
 void ReserveLarge(Vector* v, size_t n) {
   v->reserve(n);
-  AdviseHugePages(v->data(), v->capacity() * sizeof(*v->data()));
 }
 
 // Appends v in fixed notation with the given number of decimals.

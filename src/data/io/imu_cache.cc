@@ -180,17 +180,17 @@ std::string ImuCachePath(const std::string& cache_dir, const std::string& source
 }
 
 ImuLog ReadImuCsvCached(const std::string& path, OutputKind kind, const std::string& cache_dir,
-                        std::string* warning) {
+                        std::string* warning, int threads) {
   if (warning != nullptr) warning->clear();
   struct stat st;
   if (cache_dir.empty() || ::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) {
-    return ReadImuCsv(path, kind);  // the reader says what is wrong with path
+    return ReadImuCsv(path, kind, threads);  // the reader says what is wrong with path
   }
   const CacheHeader want = WantedHeader(st, kind);
   const std::string cache = ImuCachePath(cache_dir, path);
   ImuLog log;
   if (TryRead(cache, want, &log)) return log;
-  log = ReadImuCsv(path, kind);
+  log = ReadImuCsv(path, kind, threads);
   std::error_code ec;
   std::filesystem::create_directories(cache_dir, ec);
   const std::string why = ec ? ec.message() : TryWrite(cache, want, log);

@@ -1,17 +1,26 @@
 // RUN/imu.csv[.gz] (contract.md): streamed through a fixed buffer and parsed
 // with std::from_chars, one reused vector of field views, no per-field
 // allocation; peak memory is the parsed samples (60 bytes each).
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <condition_variable>
 #include <exception>
 #include <mutex>
 #include <string>
 #include <string_view>
+#include <system_error>
 #include <thread>
 #include <vector>
 
+#include <fast_float/fast_float.h>
 #include <glog/logging.h>
 
 #include "src/base/error.h"
@@ -188,9 +197,292 @@ void CheckTimeUnit(const ImuLog& log, const std::string& path) {
                        FormatShortest(factor) + ")");
 }
 
+// ---------------------------------------------------------------------------
+// The parallel reader of a plain imu.csv (issue 18): the text after the
+// header is cut into chunks of a few MiB, each read with pread and parsed by
+// one of `threads` threads into its own arrays, which are appended to the
+// log in file order. A line belongs to the chunk its first byte lies in.
+// Only the common case is parsed here: data lines of numbers separated by
+// single commas, comment and blank lines. Anything else (blanks inside a
+// line, a field that is not a plain finite number, a wrong field count,
+// times not ascending, a file that changes while read) gives up, and the
+// sequential parser above reads the whole file again: it gives the same
+// samples for a clean file and the one message for a faulty one.
+
+constexpr size_t kHeaderProbeBytes = size_t{64} << 10;
+constexpr size_t kMaxChunkBytes = size_t{4} << 20;
+constexpr size_t kMinChunkBytes = size_t{256} << 10;
+constexpr size_t kChunkOverhangBytes = size_t{64} << 10;  // read past the chunk for its last line
+
+// What ReadImuCsvParallel needs of the header.
+struct CsvLayout {
+  int header_line = 0;      // its line number
+  uint64_t data_begin = 0;  // offset of the first byte after the header line
+  std::vector<int> slot;    // per field, which of the seven values (-1: an extra column)
+  double lines_per_byte = 0.0;  // in the probe, for reserving
+};
+
+// Reads exactly bytes at offset; false on a short read or an error.
+bool PreadExactly(int fd, char* p, size_t bytes, uint64_t offset) {
+  while (bytes > 0) {
+    const ssize_t n = ::pread(fd, p, bytes, static_cast<off_t>(offset));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    p += n;
+    offset += static_cast<uint64_t>(n);
+    bytes -= static_cast<size_t>(n);
+  }
+  return true;
+}
+
+// The header of the file open as fd, of file_bytes: false when the
+// sequential parser should read the file (it gives the message of an empty
+// file, a header without data, a header too long for the probe). Throws
+// the sequential parser's error for a header without the kind's columns.
+bool ReadLayout(int fd, uint64_t file_bytes, const std::string& path, OutputKind kind, CsvLayout* layout) {
+  std::vector<char> probe(static_cast<size_t>(std::min<uint64_t>(file_bytes, kHeaderProbeBytes)));
+  if (probe.empty() || !PreadExactly(fd, probe.data(), probe.size(), 0)) return false;
+  const std::string_view text(probe.data(), probe.size());
+  CsvLines lines(text);
+  std::string_view header;
+  if (!lines.Next(&header)) return false;
+  const size_t header_end = static_cast<size_t>(header.data() - probe.data()) + header.size();
+  const size_t nl = text.find('\n', header_end);
+  if (nl == std::string_view::npos || nl + 1 >= text.size()) return false;
+  layout->header_line = lines.line_number();
+  layout->data_begin = nl + 1;
+  std::vector<std::string_view> fields;
+  SplitCsvLine(header, &fields);
+  layout->slot.assign(fields.size(), -1);
+  const std::array<size_t, kNumColumns> index = FindColumns(fields, kind, path, layout->header_line);
+  for (int k = 0; k < kNumColumns; ++k) layout->slot[index[k]] = k;
+  layout->lines_per_byte = static_cast<double>(std::count(text.begin(), text.end(), '\n')) / text.size();
+  return true;
+}
+
+// The samples of one chunk; line numbers counted from the chunk's first
+// line (1-based), made absolute when the chunk is appended.
+struct ChunkSamples {
+  SampleVector<double> t;
+  SampleVector<std::array<double, 6>> v;
+  SampleVector<int> line;
+  int lines = 0;       // lines starting in the chunk (data, comments, blanks)
+  bool clean = false;  // parsed in full; false: the sequential parser decides
+  bool done = false;   // parsed (clean or not)
+};
+
+inline bool IsNumberStart(char c) { return (c >= '0' && c <= '9') || c == '-' || c == '.'; }
+
+// One field's number at p (text up to end): false unless it is a plain
+// finite number ParseNumber reads as the same value. fast_float and
+// std::from_chars round alike (both exactly); they differ on text beyond a
+// double's range (fast_float gives 0 or inf), so a zero is read again by
+// ParseNumber, and a non-finite value is left to the sequential parser.
+inline bool ParseField(const char** p, const char* end, double* value) {
+  const char* begin = *p;
+  if (begin == end || !IsNumberStart(*begin)) return false;
+  const fast_float::from_chars_result r = fast_float::from_chars(begin, end, *value);
+  if (r.ec != std::errc() || !std::isfinite(*value)) return false;
+  if (*value == 0.0 && ParseNumber(std::string_view(begin, static_cast<size_t>(r.ptr - begin)), value) != NumberStatus::kOk) {
+    return false;
+  }
+  *p = r.ptr;
+  return true;
+}
+
+// Parses the lines starting in [begin, stop) of text (which holds each such
+// line whole, up to end) into out. *out stays unclean on anything the fast
+// path does not handle.
+void ParseChunk(const char* begin, const char* stop, const char* end, const std::vector<int>& slot,
+                ChunkSamples* out) {
+  const size_t num_fields = slot.size();
+  const char* p = begin;
+  double row[kNumColumns] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  while (p < stop) {
+    ++out->lines;
+    const char c = *p;
+    if (c == '#' || c == ' ' || c == '\t' || c == '\r' || c == '\n') {
+      // A comment or blank line is skipped (CsvLines' rules); a data line
+      // with blanks before it is not the fast path's.
+      const char* nl = static_cast<const char*>(std::memchr(p, '\n', static_cast<size_t>(end - p)));
+      const char* line_end = nl != nullptr ? nl : end;
+      const char* content_end = line_end > p && line_end[-1] == '\r' ? line_end - 1 : line_end;
+      const char* q = p;
+      while (q < content_end && (*q == ' ' || *q == '\t')) ++q;
+      if (q != content_end && *q != '#') return;
+      p = nl != nullptr ? nl + 1 : end;
+      continue;
+    }
+    for (size_t f = 0; f < num_fields; ++f) {
+      const int k = slot[f];
+      if (k >= 0) {
+        if (!ParseField(&p, end, &row[k])) return;
+      } else {
+        while (p < end && *p != ',' && *p != '\n' && *p != '\r') ++p;  // an extra column, not read
+      }
+      if (f + 1 < num_fields) {
+        if (p == end || *p != ',') return;
+        ++p;
+      }
+    }
+    if (p < end && *p == '\r') ++p;
+    if (p < end) {
+      if (*p != '\n') return;
+      ++p;
+    }
+    if (!out->t.empty() && !(row[0] > out->t.back())) return;
+    out->t.push_back(row[0]);
+    out->v.push_back({row[1], row[2], row[3], row[4], row[5], row[6]});
+    out->line.push_back(out->lines);
+  }
+  out->clean = true;
+}
+
+// The samples of the file open as fd, or false for the sequential parser.
+bool ReadImuCsvParallel(int fd, uint64_t file_bytes, const CsvLayout& layout, int threads, ImuLog* log) {
+  const uint64_t data_bytes = file_bytes - layout.data_begin;
+  const uint64_t chunk_bytes =
+      std::clamp<uint64_t>(data_bytes / (4 * static_cast<uint64_t>(threads)), kMinChunkBytes, kMaxChunkBytes);
+  const size_t chunks = static_cast<size_t>((data_bytes + chunk_bytes - 1) / chunk_bytes);
+  const auto estimate = static_cast<size_t>(1.1 * static_cast<double>(data_bytes) * layout.lines_per_byte) + 2;
+  ReserveLarge(&log->t, estimate);
+  ReserveLarge(&log->v, estimate);
+  ReserveLarge(&log->line, estimate);
+
+  std::vector<ChunkSamples> parsed(chunks);
+  std::mutex m;
+  size_t next = 0;       // the next chunk to parse
+  size_t appended = 0;   // chunks appended to the log, in order
+  int line_base = layout.header_line;  // lines before the next chunk to append
+  bool failed = false;
+  // Appends the parsed chunks from `appended` on while they are clean and
+  // in time order (under m).
+  const auto append_ready = [&] {
+    while (!failed && appended < chunks && parsed[appended].done) {
+      ChunkSamples& c = parsed[appended];
+      if (!c.t.empty() && !log->t.empty() && !(c.t.front() > log->t.back())) {
+        failed = true;
+        break;
+      }
+      log->t.insert(log->t.end(), c.t.begin(), c.t.end());
+      log->v.insert(log->v.end(), c.v.begin(), c.v.end());
+      for (int l : c.line) log->line.push_back(line_base + l);
+      line_base += c.lines;
+      c = ChunkSamples();
+      ++appended;
+    }
+  };
+  const auto work = [&] {
+    std::vector<char, HugePageAllocator<char>> text;
+    for (;;) {
+      size_t k;
+      {
+        std::lock_guard<std::mutex> lock(m);
+        if (failed || next == chunks) return;
+        k = next++;
+      }
+      ChunkSamples c;
+      try {
+        // The chunk's line starts lie in [a, b); its text is read from a - 1
+        // (to see whether a line starts at a) to the end of the line that
+        // starts last before b.
+        const uint64_t a = layout.data_begin + k * chunk_bytes;
+        const uint64_t b = std::min(file_bytes, a + chunk_bytes);
+        const uint64_t from = k == 0 ? a : a - 1;
+        uint64_t to = std::min(file_bytes, b + kChunkOverhangBytes);
+        bool ok = true;
+        for (;;) {
+          text.resize(static_cast<size_t>(to - from));
+          if (!PreadExactly(fd, text.data(), text.size(), from)) {
+            ok = false;
+            break;
+          }
+          const char* last = text.data() + (b - 1 - from);  // the line starting last before b ends at a '\n' from here
+          if (to == file_bytes ||
+              std::memchr(last, '\n', static_cast<size_t>(text.data() + text.size() - last)) != nullptr) {
+            break;
+          }
+          to = std::min(file_bytes, to + (to - from));  // a long line: read more
+        }
+        if (ok) {
+          const char* base = text.data();
+          const char* begin = base;
+          if (k > 0) {
+            const void* nl = std::memchr(base, '\n', static_cast<size_t>(b - from));
+            begin = nl == nullptr ? base + (b - from) : static_cast<const char*>(nl) + 1;
+          }
+          const char* stop = base + (b - from);
+          const char* end = base + text.size();
+          if (begin < stop) {
+            const char* nl_end = static_cast<const char*>(std::memchr(stop - 1, '\n', static_cast<size_t>(end - (stop - 1))));
+            if (nl_end != nullptr) end = nl_end + 1;
+            const size_t expect = static_cast<size_t>(static_cast<double>(end - begin) * layout.lines_per_byte * 1.1) + 16;
+            c.t.reserve(expect);
+            c.v.reserve(expect);
+            c.line.reserve(expect);
+            ParseChunk(begin, stop, end, layout.slot, &c);
+          } else {
+            c.clean = true;  // no line starts in this chunk
+          }
+        }
+      } catch (...) {
+        c.clean = false;  // out of memory, say: the sequential parser decides
+      }
+      c.done = true;
+      std::lock_guard<std::mutex> lock(m);
+      if (!c.clean) failed = true;
+      parsed[k] = std::move(c);
+      append_ready();
+    }
+  };
+  std::vector<std::thread> helpers;
+  for (int i = 1; i < threads && static_cast<size_t>(i) < chunks; ++i) {
+    try {
+      helpers.emplace_back(work);
+    } catch (const std::system_error&) {
+      break;  // no thread to be had: fewer helpers
+    }
+  }
+  work();
+  for (std::thread& h : helpers) h.join();
+  return !failed && appended == chunks;
+}
+
+// ReadImuCsv's parallel route for a plain file: false when the sequential
+// parser must read it (a .gz, a small file, anything the fast path leaves).
+bool TryReadImuCsvParallel(const std::string& path, OutputKind kind, int threads, ImuLog* log) {
+  if (EndsWith(path, ".gz")) return false;
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  struct stat st;
+  CsvLayout layout;
+  bool ok = ::fstat(fd, &st) == 0 && S_ISREG(st.st_mode);
+  try {
+    ok = ok && ReadLayout(fd, static_cast<uint64_t>(st.st_size), path, kind, &layout);
+  } catch (...) {
+    ::close(fd);
+    throw;  // the header's error, as the sequential parser gives it
+  }
+  if (ok) {
+    ::posix_fadvise(fd, 0, 0, POSIX_FADV_SEQUENTIAL);
+    log->kind = kind;
+    ok = ReadImuCsvParallel(fd, static_cast<uint64_t>(st.st_size), layout, threads, log);
+  }
+  ::close(fd);
+  if (!ok) *log = ImuLog();
+  return ok && log->size() >= 2;
+}
+
 }  // namespace
 
-ImuLog ReadImuCsv(const std::string& path, OutputKind kind) {
+ImuLog ReadImuCsv(const std::string& path, OutputKind kind, int threads) {
+  {
+    ImuLog log;
+    if (TryReadImuCsvParallel(path, kind, std::max(1, threads), &log)) {
+      CheckTimeUnit(log, path);
+      return log;
+    }
+  }
   ImuCsvParser parser(path, kind);
   ImuLog log;
   log.kind = kind;

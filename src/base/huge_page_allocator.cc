@@ -1,0 +1,42 @@
+#include "src/base/huge_page_allocator.h"
+
+#include <sys/mman.h>
+
+#include <cstdint>
+
+namespace simucal {
+
+namespace {
+
+size_t RoundUp(size_t bytes) { return (bytes + kHugePageBytes - 1) & ~(kHugePageBytes - 1); }
+
+}  // namespace
+
+void* AllocateLarge(size_t bytes) {
+  if (bytes < kHugePageMinBytes) return ::operator new(bytes);
+  // Map one huge page more than needed, then unmap the unaligned head and
+  // the tail: the block is exactly the 2 MiB-aligned rounded size.
+  const size_t size = RoundUp(bytes);
+  if (size < bytes || size + kHugePageBytes < size) throw std::bad_alloc();
+  void* raw = ::mmap(nullptr, size + kHugePageBytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (raw == MAP_FAILED) throw std::bad_alloc();
+  const uintptr_t begin = reinterpret_cast<uintptr_t>(raw);
+  const uintptr_t aligned = (begin + kHugePageBytes - 1) & ~(uintptr_t{kHugePageBytes} - 1);
+  if (aligned > begin) ::munmap(raw, aligned - begin);
+  const uintptr_t tail = aligned + size, end = begin + size + kHugePageBytes;
+  if (end > tail) ::munmap(reinterpret_cast<void*>(tail), end - tail);
+  void* p = reinterpret_cast<void*>(aligned);
+  ::madvise(p, size, MADV_HUGEPAGE);  // a hint: refused, the pages are ordinary
+  return p;
+}
+
+void FreeLarge(void* p, size_t bytes) noexcept {
+  if (p == nullptr) return;
+  if (bytes < kHugePageMinBytes) {
+    ::operator delete(p);
+    return;
+  }
+  ::munmap(p, RoundUp(bytes));
+}
+
+}  // namespace simucal
