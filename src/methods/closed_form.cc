@@ -146,18 +146,25 @@ Eigen::Matrix<double, 6, 1> AccAnglesFromPairAngles(const Vec3<double>& theta_ra
   return angles;
 }
 
+namespace {
+
+// Column c of D(v) (GyroSensitivity) has one entry: v[kSensitivity[c][1]]
+// in row kSensitivity[c][0]. Order of theta: kG_x, kG_y, kG_z, gam_xy,
+// gam_xz, gam_yx, gam_yz, gam_zx, gam_zy.
+constexpr int kSensitivity[9][2] = {{0, 0}, {1, 1}, {2, 2}, {0, 1}, {0, 2}, {1, 0}, {1, 2}, {2, 0}, {2, 1}};
+
+}  // namespace
+
 Eigen::Matrix<double, 3, 9> GyroSensitivity(const Vec3<double>& v) {
   Eigen::Matrix<double, 3, 9> d = Eigen::Matrix<double, 3, 9>::Zero();
-  d(0, 0) = v[0];
-  d(1, 1) = v[1];
-  d(2, 2) = v[2];
-  d(0, 3) = v[1];  // gam_xy
-  d(0, 4) = v[2];  // gam_xz
-  d(1, 5) = v[0];  // gam_yx
-  d(1, 6) = v[2];  // gam_yz
-  d(2, 7) = v[0];  // gam_zx
-  d(2, 8) = v[1];  // gam_zy
+  for (int c = 0; c < 9; ++c) d(kSensitivity[c][0], c) = v[kSensitivity[c][1]];
   return d;
+}
+
+void AddTimesGyroSensitivity(const Mat3<double>& m, const Vec3<double>& v, Eigen::Matrix<double, 3, 9>* sum) {
+  // The product's other terms are products with zeros: left out, the sums
+  // are the same.
+  for (int c = 0; c < 9; ++c) sum->col(c) += m.col(kSensitivity[c][0]) * v[kSensitivity[c][1]];
 }
 
 Eigen::Matrix<double, 1, 9> ScalarRow(const Vec3<double>& u, double g) {
@@ -261,7 +268,7 @@ void Stage4GyroIndirect(const RunMeasurements& data, const Plan& plan, const Sit
       const Vec3<double> v = turn.dtheta[k] - gyro->bias * turn.dt_s[k];
       const Mat3<double> mid = integ.body() * ExpSO3<double>(0.5 * v);
       integ.Add(v, turn.dt_s[k]);
-      body_sum += mid * GyroSensitivity(v);
+      AddTimesGyroSensitivity(mid, v, &body_sum);
     }
     const Eigen::Matrix<double, 3, 9> sens =
         -(ExpSO3<double>(-omega_n * integ.elapsed_s()) * l0) * body_sum;
@@ -288,10 +295,11 @@ RunMeasurements ApplyCalibration(const RunMeasurements& raw, const Params& c) {
     s.acc_mps2 = Correct(c.acc, s.acc_mps2);
     s.gyro_radps = Correct(c.gyro, s.gyro_radps);
   }
+  const TriadCorrection<double> gyro(c.gyro), acc(c.acc);
   for (TurnMeasurement& t : out.turns) {
     for (size_t k = 0; k < t.dtheta.size(); ++k) {
-      t.dtheta[k] = CorrectIncrement(c.gyro, t.dtheta[k], t.dt_s[k]);
-      t.dv[k] = CorrectIncrement(c.acc, t.dv[k], t.dt_s[k]);
+      t.dtheta[k] = gyro.Increment(t.dtheta[k], t.dt_s[k]);
+      t.dv[k] = acc.Increment(t.dv[k], t.dt_s[k]);
     }
   }
   return out;
@@ -369,6 +377,11 @@ std::array<std::string, kNumParams> ClosedFormGaps(ClosedFormMethod method, cons
   }
   return out;
 }
+
+// A new field of ClosedFormOptions (now an int and five bools) belongs in
+// SameIterationOptions too.
+static_assert(sizeof(ClosedFormOptions) == 12,
+              "ClosedFormOptions changed: update SameIterationOptions (closed_form.h)");
 
 ClosedFormResult CalibrateClosedForm(ClosedFormMethod method, const RunMeasurements& raw,
                                      const Plan& plan, const Site& site,

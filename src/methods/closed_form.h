@@ -48,6 +48,15 @@ struct ClosedFormOptions {
   bool skip_stages_without_input = false;
 };
 
+// Whether two options run the same stages on the same statics, i.e. agree
+// in everything but the number of iterations (so that the first iteration
+// of one is the first of the other). Keep it in step with the fields above.
+inline bool SameIterationOptions(const ClosedFormOptions& a, const ClosedFormOptions& b) {
+  return a.scalar_all_statics == b.scalar_all_statics && a.scalar_programmed == b.scalar_programmed &&
+         a.programmed_azimuth == b.programmed_azimuth && a.series_in_direct == b.series_in_direct &&
+         a.skip_stages_without_input == b.skip_stages_without_input;
+}
+
 struct ClosedFormResult {
   Params parameters;             // composition of all iterations
   std::vector<Params> iterations;  // residual model found by each iteration
@@ -120,6 +129,9 @@ Triad TriadFromScalar(const Eigen::Matrix<double, 9, 1>& x);
 // gam_yz, gam_zx, gam_zy) and the first-order change of the gyro reading of
 // a body rate (or increment) v: D(v) theta (method.md (P1)).
 Eigen::Matrix<double, 3, 9> GyroSensitivity(const Vec3<double>& v);
+// *sum += m D(v), the same numbers as m * GyroSensitivity(v) without the
+// products with its zeros (stage 4 does this once per turn sample).
+void AddTimesGyroSensitivity(const Mat3<double>& m, const Vec3<double>& v, Eigen::Matrix<double, 3, 9>* sum);
 
 // Scalar method (P12)-(P13): all nine accelerometer parameters.
 void ScalarAcc(const RunMeasurements& data, const StaticSelection& sel, const Plan& plan,

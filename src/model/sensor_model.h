@@ -60,16 +60,33 @@ Vec3<T> MeasureIncrement(const TriadParams<T>& p, const Vec3<T>& x_int, const T&
   return SensorMatrix(p) * x_int + p.bias * dt;
 }
 
+// The inverse of the model for many readings of one triad: A^-1 formed once
+// (A costs twelve sines and cosines), the same numbers as Correct and
+// CorrectIncrement, which use it.
+template <typename T>
+class TriadCorrection {
+ public:
+  explicit TriadCorrection(const TriadParams<T>& p) : a_inv_(SensorMatrix(p).inverse()), bias_(p.bias) {}
+  // x = A^-1 (y - b).
+  Vec3<T> Reading(const Vec3<T>& y) const { return a_inv_ * (y - bias_); }
+  // integral(x dt) = A^-1 (dy - b dt).
+  Vec3<T> Increment(const Vec3<T>& dy, const T& dt) const { return a_inv_ * (dy - bias_ * dt); }
+
+ private:
+  Mat3<T> a_inv_;
+  Vec3<T> bias_;
+};
+
 // Inverse of Measure: x = A^-1 (y - b).
 template <typename T>
 Vec3<T> Correct(const TriadParams<T>& p, const Vec3<T>& y) {
-  return SensorMatrix(p).inverse() * (y - p.bias);
+  return TriadCorrection<T>(p).Reading(y);
 }
 
 // Inverse of MeasureIncrement: integral(x dt) = A^-1 (dy - b dt).
 template <typename T>
 Vec3<T> CorrectIncrement(const TriadParams<T>& p, const Vec3<T>& dy, const T& dt) {
-  return SensorMatrix(p).inverse() * (dy - p.bias * dt);
+  return TriadCorrection<T>(p).Increment(dy, dt);
 }
 
 // Reads (k, angles) back from a model matrix A and bias b (method.md 3):
