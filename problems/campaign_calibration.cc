@@ -270,18 +270,22 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
     lap("report entry, text");
     return out;
   }
-  const JointRun jr = CalibrateJoint(m, &plan, campaign.config, campaign.site, options.joint);
+  // The cross-check: both closed-form methods where the plan supports them.
+  // The scalar one first: with the default stages its first iteration is
+  // the joint solve's start (CalibrateJoint would compute it again).
+  std::string why_seq, why_sca;
+  const auto sca = TryClosedForm(ClosedFormMethod::kScalar, m, plan, campaign.site, options.closed_form, &why_sca);
+  const auto seq = TryClosedForm(ClosedFormMethod::kSequential, m, plan, campaign.site, options.closed_form, &why_seq);
+  lap("closed form: cross-check");
+  const bool start_given = sca && SameIterationOptions(options.closed_form, ClosedFormOptions{});
+  const JointRun jr = CalibrateJoint(m, &plan, campaign.config, campaign.site, options.joint,
+                                     start_given ? &sca->iterations[0] : nullptr);
   AddJointProfile(jr, CpuSecondsSince(clock), &out.profile);
   clock = ThreadCpuClock::now();
   RunReport rr = MakeJointRunReport(run.name, jr.result);
   rr.notes.insert(rr.notes.begin(), notes.begin(), notes.end());
   rr.fit = FitOf(jr);
   rr.sample_rate_hz = SampleRateHz(run.log);
-  // The cross-check: both closed-form methods where the plan supports them.
-  std::string why_seq, why_sca;
-  const auto seq = TryClosedForm(ClosedFormMethod::kSequential, m, plan, campaign.site, options.closed_form, &why_seq);
-  const auto sca = TryClosedForm(ClosedFormMethod::kScalar, m, plan, campaign.site, options.closed_form, &why_sca);
-  lap("closed form: cross-check");
   out.text += heading + "\n" + notes_text + FormatRunTable(rr, truth);
   out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
   out.text += "\ncross-check (" + std::to_string(options.closed_form.iterations) +

@@ -17,9 +17,12 @@ namespace {
 
 // The closed-form start and the joint problem's input for one run.
 JointInput PrepareJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
-                        const Site& site, JointRun* run) {
+                        const Site& site, JointRun* run, const Params* scalar_start = nullptr) {
   run->start_method = "zero";
-  if (plan != nullptr) {
+  if (scalar_start != nullptr) {
+    run->start = *scalar_start;
+    run->start_method = ClosedFormMethodName(ClosedFormMethod::kScalar);
+  } else if (plan != nullptr) {
     for (ClosedFormMethod method : {ClosedFormMethod::kScalar, ClosedFormMethod::kSequential}) {
       try {
         // One iteration is start enough: its errors (~1 % of the parameters)
@@ -55,10 +58,10 @@ JointInput PrepareJoint(const RunMeasurements& m, const Plan* plan, const Campai
 }  // namespace
 
 JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
-                        const Site& site, const JointOptions& options) {
+                        const Site& site, const JointOptions& options, const Params* scalar_start) {
   JointRun run;
   const auto start = ThreadCpuClock::now();
-  const JointInput in = PrepareJoint(m, plan, config, site, &run);
+  const JointInput in = PrepareJoint(m, plan, config, site, &run, scalar_start);
   run.start_s = CpuSecondsSince(start);
   run.result = SolveJoint(in, options);
   return run;

@@ -23,8 +23,11 @@ struct JointRun {
 // plan null: a handheld session. The start is the scalar method (one
 // iteration), else the sequential one, else zero when the plan supports
 // neither (e.g. no turns).
+// scalar_start: the scalar method's first iteration with default options
+// when the caller has it already (the cross-check's), so that it is not
+// computed twice; it is the start then.
 JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
-                        const Site& site, const JointOptions& options);
+                        const Site& site, const JointOptions& options, const Params* scalar_start = nullptr);
 
 // The pooled refit of several runs of one unit: scale factors and axis
 // angles shared by all runs, biases and attitudes per run. Each entry of
