@@ -113,6 +113,8 @@ endforeach()
 if(NOT SQLite3_FOUND)
   message(FATAL_ERROR "${_simucal_ros_hint}: sqlite3 not found")
 endif()
+include(cmake/static_deps.cmake)
+
 set(_simucal_ros_includes)
 foreach(_var ${_simucal_ros_include_vars})
   list(APPEND _simucal_ros_includes ${${_var}})
@@ -125,14 +127,31 @@ endforeach()
 
 add_library(simucal_bags STATIC
   src/data/io/imu_bag.cc
+  src/data/io/bag_topics.cc
   src/data/io/cdr_imu.cc
-  src/data/io/ros1_bag.cc
+  src/data/io/ros1_bag_loader.cc
   src/data/io/ros2_bag.cc
   src/data/io/bag_campaign.cc
 )
-target_link_libraries(simucal_bags PUBLIC simucal_core PRIVATE yaml-cpp SQLite::SQLite3 ${_simucal_ros_libraries})
+target_link_libraries(simucal_bags PUBLIC simucal_core PRIVATE yaml-cpp SQLite::SQLite3 ${CMAKE_DL_LIBS})
+target_compile_definitions(simucal_bags PRIVATE SIMUCAL_MODULE_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+# The ROS 1 reader is a module of its own, loaded by simucal only for a ROS 1
+# bag (src/data/io/ros1_bag_loader.cc): linked into simucal, the ROS
+# libraries (and roslib, rospack, boost, Python behind them) cost every
+# command 15 ms of start-up.
+add_library(simucal_ros1 MODULE
+  src/data/io/ros1_bag.cc
+  src/data/io/ros1_bag_module.cc
+  src/data/io/bag_topics.cc
+)
+target_include_directories(simucal_ros1 PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # ROS headers are not ours: system includes, so their warnings stay theirs.
-target_include_directories(simucal_bags SYSTEM PRIVATE ${_simucal_ros_includes})
+target_include_directories(simucal_ros1 SYSTEM PRIVATE ${_simucal_ros_includes})
+target_include_directories(simucal_ros1 SYSTEM PRIVATE $<TARGET_PROPERTY:glog::glog,INTERFACE_INCLUDE_DIRECTORIES>)
+target_compile_definitions(simucal_ros1 PRIVATE $<TARGET_PROPERTY:glog::glog,INTERFACE_COMPILE_DEFINITIONS>)
+target_link_libraries(simucal_ros1 PRIVATE ${SIMUCAL_GLOG_SHARED} ${SIMUCAL_GFLAGS_SHARED} ${_simucal_ros_libraries})
+set_target_properties(simucal_ros1 PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
+  VISIBILITY_INLINES_HIDDEN ON)
 
 # cost_functions/: one autodiff functor per measurement type (headers) and
 # the preintegration of a turn they consume.
@@ -175,6 +194,7 @@ add_executable(simucal
   tools/simulate_static_cmd.cc
 )
 target_link_libraries(simucal PRIVATE simucal_problems simucal_bags simucal_core gflags glog::glog)
+add_dependencies(simucal simucal_ros1)  # import-bag loads it for ROS 1 bags
 # simucal report runs this script (matplotlib) on the folder it writes.
 target_compile_definitions(simucal PRIVATE
   SIMUCAL_REPORT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/tools/report/simucal_report.py"

@@ -137,16 +137,6 @@ std::string Short(double s) {
 
 }  // namespace
 
-std::string DescribeBagTopics(const std::vector<BagTopicInfo>& topics) {
-  if (topics.empty()) return "the bag has no topics";
-  std::string s = "topics in the bag:";
-  for (size_t i = 0; i < topics.size(); ++i) {
-    s += (i ? ", " : " ") + topics[i].name + " (" + topics[i].type + ", " + std::to_string(topics[i].messages) +
-         " messages)";
-  }
-  return s;
-}
-
 BagImu ReadImuBag(const std::string& path, const std::string& topic) {
   if (!fs::exists(path)) throw InputError(path, 0, "no such bag");
   if (fs::is_directory(path)) return ReadRos2ImuBag(path, Ros2FilesOfFolder(path), topic);
