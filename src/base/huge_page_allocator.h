@@ -12,6 +12,8 @@
 
 #include <cstddef>
 #include <new>
+#include <type_traits>
+#include <utility>
 
 namespace simucal {
 
@@ -39,6 +41,17 @@ struct HugePageAllocator {
     return static_cast<T*>(AllocateLarge(n * sizeof(T)));
   }
   void deallocate(T* p, size_t n) noexcept { FreeLarge(p, n * sizeof(T)); }
+  // resize(n) and vector(n) leave elements of trivial types uninitialised
+  // (default-initialised): a log's arrays are filled right after they are
+  // sized, and zeroing them first was one more pass over all of them.
+  template <class U>
+  void construct(U* p) noexcept(std::is_nothrow_default_constructible<U>::value) {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
 };
 template <class T, class U>
 bool operator==(const HugePageAllocator<T>&, const HugePageAllocator<U>&) noexcept {

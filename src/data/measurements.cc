@@ -56,28 +56,36 @@ void CheckSaturation(const ImuLog& log, size_t b, size_t e, const std::array<dou
   static const char* const kChannel[6] = {"gyro x", "gyro y", "gyro z", "accelerometer x", "accelerometer y",
                                           "accelerometer z"};
   constexpr size_t kMinRun = 5;
-  for (int c = 0; c < 6; ++c) {
-    if (lo[c] == hi[c]) continue;
-    size_t run = 0;
-    bool others_move = false;
-    for (size_t i = b; i < e; ++i) {
-      const double v = log.v[i][c];
-      const bool flat_at_limit = (v == hi[c] || v == lo[c]) && i > b && v == log.v[i - 1][c];
+  constexpr size_t kNone = static_cast<size_t>(-1);
+  // One pass over the step for the six channels (a pass per channel read
+  // the samples six times over); the error is the first channel's, in
+  // channel order, at its first saturated sample, as channel by channel.
+  std::array<size_t, 6> run{}, found;
+  std::array<bool, 6> others_move{};
+  found.fill(kNone);
+  for (size_t i = b; i < e; ++i) {
+    const std::array<double, 6>& v = log.v[i];
+    for (int c = 0; c < 6; ++c) {
+      if (lo[c] == hi[c] || found[c] != kNone) continue;
+      const bool flat_at_limit = (v[c] == hi[c] || v[c] == lo[c]) && i > b && v[c] == log.v[i - 1][c];
       if (!flat_at_limit) {
-        run = 0;
-        others_move = false;
+        run[c] = 0;
+        others_move[c] = false;
         continue;
       }
-      ++run;
-      for (int o = 0; o < 6; ++o) others_move = others_move || (o != c && log.v[i][o] != log.v[i - 1][o]);
-      if (run + 1 >= kMinRun && others_move) {
-        char buf[96];
-        std::snprintf(buf, sizeof(buf), "%.6f", log.t[i]);
-        throw InputError(imu_path, log.line.empty() ? 0 : log.line[i],
-                         std::string("saturated samples in step '") + id + "': " + kChannel[c] + " flat at " +
-                             std::to_string(v) + " (its limit in this log) up to t = " + buf + " s");
-      }
+      ++run[c];
+      for (int o = 0; o < 6; ++o) others_move[c] = others_move[c] || (o != c && v[o] != log.v[i - 1][o]);
+      if (run[c] + 1 >= kMinRun && others_move[c]) found[c] = i;
     }
+  }
+  for (int c = 0; c < 6; ++c) {
+    const size_t i = found[c];
+    if (i == kNone) continue;
+    char buf[96];
+    std::snprintf(buf, sizeof(buf), "%.6f", log.t[i]);
+    throw InputError(imu_path, log.line.empty() ? 0 : log.line[i],
+                     std::string("saturated samples in step '") + id + "': " + kChannel[c] + " flat at " +
+                         std::to_string(log.v[i][c]) + " (its limit in this log) up to t = " + buf + " s");
   }
 }
 

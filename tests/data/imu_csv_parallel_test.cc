@@ -6,6 +6,8 @@
 #include <unistd.h>
 
 #include <charconv>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -15,6 +17,7 @@
 #include <random>
 #include <string>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -24,6 +27,7 @@
 #include "src/data/io/campaign_io.h"
 #include "src/data/io/file_util.h"
 #include "src/data/measurements.h"
+#include "src/sim/simulator.h"
 #include "tests/input_error.h"
 
 namespace simucal {
@@ -205,14 +209,17 @@ TEST(MedianDtTest, SameAsTheMedianOfAllIntervals) {
   }
 }
 
+// ParseNumber's fast_float against std::from_chars over numbers in the
+// forms logs use, of every magnitude.
 TEST(ParseNumberTest, FastFloatAgreesWithFromChars) {
   std::mt19937_64 rng(13);
   std::uniform_real_distribution<double> mantissa(-10.0, 10.0);
-  std::uniform_int_distribution<int> exponent(-320, 308);
-  char buf[64];
-  for (int i = 0; i < 20000; ++i) {
-    const double x = mantissa(rng) * std::pow(10.0, exponent(rng));
-    std::snprintf(buf, sizeof(buf), i % 2 ? "%.17g" : "%.6e", x);
+  std::uniform_int_distribution<int> exponent(-320, 308), near(-30, 30);
+  const char* formats[] = {"%.17g", "%.6e", "%.12g", "%.3f", "%.9f", "%g", "%.0f", "%.19g", "%.20e"};
+  char buf[400];
+  for (int i = 0; i < 90000; ++i) {
+    const double x = mantissa(rng) * std::pow(10.0, i % 3 ? near(rng) : exponent(rng));
+    std::snprintf(buf, sizeof(buf), formats[i % 9], x);
     double fast = 0.0, want = 0.0;
     const NumberStatus status = ParseNumber(buf, &fast);
     const std::from_chars_result r = std::from_chars(buf, buf + std::strlen(buf), want);
@@ -228,6 +235,45 @@ TEST(ParseNumberTest, FastFloatAgreesWithFromChars) {
   EXPECT_EQ(ParseNumber("1e-400", &v), NumberStatus::kOutOfRange);  // fast_float says 0
   EXPECT_EQ(ParseNumber("-0", &v), NumberStatus::kOk);
   EXPECT_TRUE(std::signbit(v));
+}
+
+// CheckSaturation reads a step once for the six channels: the message is
+// still the first channel's (in channel order) at its first saturated
+// sample, also when a later channel saturates earlier in time.
+TEST(SaturationTest, TheFirstChannelIsNamed) {
+  SimulatorOptions o;
+  o.static_s = 5.0;
+  o.turn_s = 5.0;
+  o.move_s = 2.0;
+  o.rate_hz = 50.0;
+  const SimulatedCampaign c = Simulate(o);
+  const SimulatedRun& run = c.runs[0];
+  const Segment* a5 = run.segments.Find("A5");
+  ImuLog clipped = run.log;
+  std::array<double, 6> top{};
+  for (const auto& v : clipped.v) {
+    for (int k = 0; k < 6; ++k) top[k] = std::max(top[k], v[k]);
+  }
+  // The y accelerometer (channel 4) flat at a new extreme from 1 s into A5,
+  // the y gyro (channel 1) from 3 s: both for eight samples.
+  for (const auto& [channel, from_s] : {std::pair<int, double>{4, 1.0}, {1, 3.0}}) {
+    int n = 0;
+    for (size_t i = 1; i < clipped.size() && n < 8; ++i) {
+      if (clipped.t[i] > a5->t_start + from_s) clipped.v[i][channel] = top[channel] + 1.0, ++n;
+    }
+  }
+  const std::string error = ErrorOf([&] { ExtractMeasurements(clipped, run.segments, c.plan, "imu.csv"); });
+  EXPECT_NE(error.find("saturated samples in step 'A5': gyro y flat at"), std::string::npos) << error;
+  const double t_expected = [&] {
+    int n = 0;
+    for (size_t i = 1; i < clipped.size(); ++i) {
+      if (clipped.t[i] > a5->t_start + 3.0 && ++n == 5) return clipped.t[i];  // the 5th flat sample ends the run
+    }
+    return 0.0;
+  }();
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "up to t = %.6f s", t_expected);
+  EXPECT_NE(error.find(buf), std::string::npos) << error;
 }
 
 TEST(HugePageAllocatorTest, SmallAndLargeBlocks) {
