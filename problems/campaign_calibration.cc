@@ -207,9 +207,12 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
 
 // A turntable run: segments.csv when given (checked: motion inside a
 // static is an error), otherwise found in the samples; then the method.
+// threads: 2 runs the independent stages of the run two at a time (the
+// measurements beside the check of segments.csv, the sequential cross-check
+// beside the scalar one and the joint solve); the results are the same.
 RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
                                  const CampaignCalibrationOptions& options,
-                                 const std::function<void(const std::string&)>& progress) {
+                                 const std::function<void(const std::string&)>& progress, int threads) {
   RunOutcome out;
   auto clock = ThreadCpuClock::now();
   const auto lap = [&](const char* stage) {
@@ -237,14 +240,20 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   lap("segmentation");
   // Gaps and saturation first (their messages are the specific ones), then
   // motion inside the given statics; both stop before anything is used.
-  out.measurements = ExtractMeasurements(run.log, segments, plan, run.imu_path, mo);
+  StageProfile other;  // of the second thread
+  RunBoth(
+      threads, [&] { out.measurements = ExtractMeasurements(run.log, segments, plan, run.imu_path, mo); },
+      [&] {
+        const StageTimer timer(&other, "segmentation");
+        if (run.segments) CheckGivenSegments(run.log, *run.segments, plan, options.segmentation, segments_path);
+      });
+  lap("measurements");
+  out.profile.Merge(other);
+  other = StageProfile();
   const RunMeasurements& m = out.measurements;
   notes.insert(notes.end(), m.notes.begin(), m.notes.end());
   std::string notes_text;
   for (const std::string& note : notes) notes_text += "note: " + note + "\n";
-  lap("measurements");
-  if (run.segments) CheckGivenSegments(run.log, *run.segments, plan, options.segmentation, segments_path);
-  lap("segmentation");
   CheckPlausibleUnits(m, &plan, campaign.site, run.imu_path);
   lap("measurements");
   progress(run.name + ": " + std::to_string(m.statics.size()) + " statics, " + std::to_string(m.turns.size()) +
@@ -272,15 +281,26 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   }
   // The cross-check: both closed-form methods where the plan supports them.
   // The scalar one first: with the default stages its first iteration is
-  // the joint solve's start (CalibrateJoint would compute it again).
+  // the joint solve's start (CalibrateJoint would compute it again); the
+  // sequential one beside them.
   std::string why_seq, why_sca;
-  const auto sca = TryClosedForm(ClosedFormMethod::kScalar, m, plan, campaign.site, options.closed_form, &why_sca);
-  const auto seq = TryClosedForm(ClosedFormMethod::kSequential, m, plan, campaign.site, options.closed_form, &why_seq);
-  lap("closed form: cross-check");
-  const bool start_given = sca && SameIterationOptions(options.closed_form, ClosedFormOptions{});
-  const JointRun jr = CalibrateJoint(m, &plan, campaign.config, campaign.site, options.joint,
-                                     start_given ? &sca->iterations[0] : nullptr);
-  AddJointProfile(jr, CpuSecondsSince(clock), &out.profile);
+  std::optional<ClosedFormResult> sca, seq;
+  JointRun jr;
+  RunBoth(
+      threads,
+      [&] {
+        sca = TryClosedForm(ClosedFormMethod::kScalar, m, plan, campaign.site, options.closed_form, &why_sca);
+        lap("closed form: cross-check");
+        const bool start_given = sca && SameIterationOptions(options.closed_form, ClosedFormOptions{});
+        jr = CalibrateJoint(m, &plan, campaign.config, campaign.site, options.joint,
+                            start_given ? &sca->iterations[0] : nullptr);
+        AddJointProfile(jr, CpuSecondsSince(clock), &out.profile);
+      },
+      [&] {
+        const StageTimer timer(&other, "closed form: cross-check");
+        seq = TryClosedForm(ClosedFormMethod::kSequential, m, plan, campaign.site, options.closed_form, &why_seq);
+      });
+  out.profile.Merge(other);
   clock = ThreadCpuClock::now();
   RunReport rr = MakeJointRunReport(run.name, jr.result);
   rr.notes.insert(rr.notes.begin(), notes.begin(), notes.end());
@@ -351,10 +371,12 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
   // Every run on its own, in parallel; results are kept in run order and
   // the first failure (in run order) stops the calibration.
   std::vector<RunOutcome> outcomes(selected.size());
+  // Threads beyond the runs' go inside the runs.
+  const int inner_threads = static_cast<int>(selected.size()) < options.threads ? 2 : 1;
   ParallelFor(static_cast<int>(selected.size()), options.threads, [&](int i) {
     try {
       outcomes[i] = handheld ? CalibrateHandheldRun(campaign, *selected[i], options, progress)
-                             : CalibrateTurntableRun(campaign, *selected[i], options, progress);
+                             : CalibrateTurntableRun(campaign, *selected[i], options, progress, inner_threads);
     } catch (...) {
       outcomes[i].error = std::current_exception();  // reported in run order below
     }

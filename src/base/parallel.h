@@ -1,5 +1,5 @@
 // Independent work items on a few threads (runs of a campaign, Monte Carlo
-// trials). Items are handed out in index order and each writes only its own
+// trials, two stages of one run). Items are handed out in index order and each writes only its own
 // result slot, so what the caller collects does not depend on the thread
 // count. The first failure stops further items and is rethrown.
 #pragma once
@@ -42,6 +42,34 @@ inline void ParallelFor(int n, int threads, const std::function<void(int)>& item
   for (int k = 0; k < std::max(1, std::min(threads, n)); ++k) pool.emplace_back(worker);
   for (std::thread& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
+}
+
+// a() and b() at once, a on this thread and b on one more, when threads is
+// 2 or more; otherwise a() then b(). Both run to their end, and a's failure
+// is rethrown before b's: what the caller sees does not depend on threads.
+inline void RunBoth(int threads, const std::function<void()>& a, const std::function<void()>& b) {
+  if (threads < 2) {
+    a();
+    b();
+    return;
+  }
+  std::exception_ptr failure_b;
+  std::thread other([&] {
+    try {
+      b();
+    } catch (...) {
+      failure_b = std::current_exception();
+    }
+  });
+  std::exception_ptr failure_a;
+  try {
+    a();
+  } catch (...) {
+    failure_a = std::current_exception();
+  }
+  other.join();
+  if (failure_a) std::rethrow_exception(failure_a);
+  if (failure_b) std::rethrow_exception(failure_b);
 }
 
 }  // namespace simucal

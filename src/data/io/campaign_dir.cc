@@ -45,7 +45,8 @@ void StreamImuSi(const std::string& path, const CampaignConfig& config, const st
 
 Campaign LoadCampaign(const std::string& dir, const LoadOptions& options,
                       std::vector<std::string>* warnings) {
-  const auto start = ThreadCpuClock::now();
+  // Process CPU: the reader parses on several threads.
+  const double start_s = ProcessCpuSeconds();
   double logs_s = 0.0;  // of the logs; the rest is the other files
   Campaign campaign;
   campaign.dir = dir;
@@ -70,11 +71,11 @@ Campaign LoadCampaign(const std::string& dir, const LoadOptions& options,
     run.name = name;
     run.imu_path = RunImuPath(dir, config_path, name);
     std::string warning;
-    const auto log_start = ThreadCpuClock::now();
+    const double log_start_s = ProcessCpuSeconds();
     run.log = ReadImuCsvCached(run.imu_path, config.output, options.cache_dir, &warning, options.read_threads);
     if (!warning.empty() && warnings != nullptr) warnings->push_back(warning);
     ConvertLogToSi(config, &run.log);  // the campaign's units and nominal conversions
-    logs_s += CpuSecondsSince(log_start);
+    logs_s += ProcessCpuSeconds() - log_start_s;
     const std::string segments_path = JoinPath(run_dir, "segments.csv");
     if (PathExists(segments_path)) {
       run.segments = ReadSegmentsCsv(segments_path);
@@ -88,7 +89,7 @@ Campaign LoadCampaign(const std::string& dir, const LoadOptions& options,
   campaign.site = config.MakeSite();
   if (options.profile != nullptr) {
     options.profile->Add(options.cache_dir.empty() ? "parse imu.csv" : "read imu.csv or its cache", logs_s);
-    options.profile->Add("read the other files", CpuSecondsSince(start) - logs_s);
+    options.profile->Add("read the other files", ProcessCpuSeconds() - start_s - logs_s);
   }
   return campaign;
 }

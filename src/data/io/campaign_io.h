@@ -125,8 +125,9 @@ struct Campaign {
 
 struct LoadOptions {
   std::string cache_dir;  // the binary cache of the parsed logs; empty: none
-  // When set, the CPU time of reading the logs ("parse imu.csv", or "read
-  // the binary cache") and of the other files goes there.
+  // When set, the CPU time (of the process: the reader's threads too) of
+  // reading the logs ("parse imu.csv", or with a cache_dir "read imu.csv or
+  // its cache") and of the other files goes there.
   StageProfile* profile = nullptr;
   int read_threads = 1;  // threads parsing each imu.csv (ReadImuCsv)
 };
