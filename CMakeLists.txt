@@ -63,6 +63,7 @@ add_library(simucal_core STATIC
   src/sim/simulator.cc
   src/sim/static_log.cc
   src/methods/closed_form.cc
+  src/methods/handheld_start.cc
   src/methods/analytic_errors.cc
   src/methods/study.cc
   src/report/report.cc

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "src/methods/closed_form.h"
+#include "src/methods/handheld_start.h"
 #include "src/base/cpu_time.h"
 #include "src/base/error.h"
 #include "src/base/statistics.h"
@@ -83,14 +84,10 @@ JointRun CalibrateHandheld(const RunMeasurements& m, const CampaignConfig& confi
                      " statics found; at least 9 different attitudes are needed (12 or more recommended)");
   }
   JointRun run;
-  run.start_method = "nominal, gyro biases of the longest static";
+  run.start_method = "closed form (accelerometers from |f| = g, gyros from the motions)";
   run.noise = ResolveNoise(config.noise, m);
   std::vector<double> durations;
-  size_t longest = 0;
-  for (size_t s = 0; s < m.statics.size(); ++s) {
-    durations.push_back(m.statics[s].duration_s);
-    if (m.statics[s].duration_s > m.statics[longest].duration_s) longest = s;
-  }
+  for (const StaticMeasurement& s : m.statics) durations.push_back(s.duration_s);
   const double median_static_s = Median(durations);
   const double sigma_mean_rate = run.noise.arw_rad_sqrt_s / std::sqrt(median_static_s);
   JointInput in;
@@ -112,30 +109,23 @@ JointRun CalibrateHandheld(const RunMeasurements& m, const CampaignConfig& confi
     run.notes.push_back(std::string("Earth rate left out of the gyro model: campaign.yaml gives no site.latitude_deg "
                                     "(give it to model Earth rate); ") + buf);
   }
-  // The start: nominal conversion, gyro biases from the longest static.
-  run.start.gyro.bias = m.statics[longest].gyro_radps;
-  if (in.model_earth_rate) run.start.gyro.bias.setZero();
+  // The start: closed-form guesses of both triads, attitudes from gravity
+  // and the motions (src/methods/handheld_start.h).
+  const auto start = ThreadCpuClock::now();
+  HandheldStart hs = StartHandheld(m, site, in.model_earth_rate);
+  run.start = hs.params;
   in.initial = run.start;
-  // Attitudes: the first levelled with an arbitrary azimuth, each next one
-  // the previous carried through the motion by the gyros, then levelled.
-  for (size_t s = 0; s < m.statics.size(); ++s) {
-    const Vec3<double> up = m.statics[s].acc_mps2;
-    Vec3<double> north = up.unitOrthogonal();
-    if (s > 0) {
-      Mat3<double> l = in.initial_attitudes.back();
-      for (const TurnMeasurement& t : m.turns) {
-        if (t.static_after != static_cast<int>(s)) continue;
-        StrapdownIntegrator<double> integ;
-        for (size_t k = 0; k < t.dtheta.size(); ++k) {
-          integ.Add(CorrectIncrement(run.start.gyro, t.dtheta[k], t.dt_s[k]), t.dt_s[k]);
-        }
-        l = l * integ.body();
-      }
-      north = l.row(0).transpose();
-    }
-    in.initial_attitudes.push_back(AttitudeFromUpNorth(up, north));
-  }
-  run.result = SolveJoint(in, options);
+  in.initial_attitudes = std::move(hs.attitudes);
+  run.start_s = CpuSecondsSince(start);
+  // Near its minimum the cost of a handheld session changes by its own
+  // rounding (about 1e-13 of it over a few hundred residuals, measured on the
+  // Xsens log): below 1e-12 Levenberg-Marquardt only takes steps it refuses
+  // (26 of 38 iterations there). The estimates then differ from the
+  // tightest ones by 5e-6 of their sigma (the Xsens log), less than the
+  // choice of start changes them (2e-5).
+  JointOptions solve_options = options;
+  solve_options.function_tolerance = std::max(options.function_tolerance, 1e-12);
+  run.result = SolveJoint(in, solve_options);
   return run;
 }
 

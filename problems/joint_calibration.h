@@ -39,8 +39,8 @@ std::vector<JointResult> CalibratePooled(const std::vector<const RunMeasurements
 // A handheld session (no plan, contract.md): statics found in the samples,
 // free attitudes, the motions between statics as links; Earth rate left
 // out of the gyro model when the sigma of a static's mean rate exceeds it.
-// Starts from the nominal conversion with the gyro biases of the longest
-// static, attitudes chained through the motions.
+// Starts from closed-form guesses of both triads and attitudes chained
+// through the motions (StartHandheld, src/methods/handheld_start.h).
 JointRun CalibrateHandheld(const RunMeasurements& m, const CampaignConfig& config, const Site& site,
                            const JointOptions& options);
 

@@ -384,9 +384,9 @@ ceres::Solver::Summary RunCeres(ceres::Problem& problem, const JointOptions& opt
   ceres::Solver::Options so;
   so.linear_solver_type = n_runs > 1 ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
   so.max_num_iterations = opt.max_iterations;
-  so.function_tolerance = 1e-16;
+  so.function_tolerance = opt.function_tolerance;
   so.gradient_tolerance = 1e-16;
-  so.parameter_tolerance = 1e-15;
+  so.parameter_tolerance = opt.parameter_tolerance;
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;

@@ -47,6 +47,9 @@ struct JointOptions {
   // Huber loss on every residual, scale in whitened units (0: none).
   double robust_loss_scale = 0.0;
   int max_iterations = 200;
+  // Ceres' relative stopping tolerances on the cost and the step.
+  double function_tolerance = 1e-16;
+  double parameter_tolerance = 1e-15;
   // Re-integrate the turns at the current parameters when the first-order
   // correction of some turn exceeds this angle (issue 4: re-integrate only
   // when far). The correction's error is then at most about 20 step^2 =
