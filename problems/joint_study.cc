@@ -13,11 +13,11 @@ namespace simucal {
 
 namespace {
 
-std::vector<Params> ComposedIterations(ClosedFormMethod method, const RunMeasurements& m, const Plan& plan,
-                                       const Site& site, int iterations) {
+ClosedFormResult ClosedFormOf(ClosedFormMethod method, const RunMeasurements& m, const Plan& plan, const Site& site,
+                              int iterations) {
   ClosedFormOptions o;
   o.iterations = iterations;
-  return ComposeIterations(CalibrateClosedForm(method, m, plan, site, o).iterations);
+  return CalibrateClosedForm(method, m, plan, site, o);
 }
 
 JointTrial RunTrial(const JointStudyOptions& options, int trial) {
@@ -29,7 +29,11 @@ JointTrial RunTrial(const JointStudyOptions& options, int trial) {
   const RunMeasurements m = ExtractMeasurements(run.log, run.segments, c.plan, "simulated");
   JointTrial t;
   t.truth = run.truth.params;
-  const JointRun jr = CalibrateJoint(m, &c.plan, c.config, c.site, options.joint);
+  // The scalar method's first iteration is the joint solve's start: computed
+  // once (default stages, as CalibrateJoint's start).
+  const ClosedFormResult scalar =
+      ClosedFormOf(ClosedFormMethod::kScalar, m, c.plan, c.site, options.closed_form_iterations);
+  const JointRun jr = CalibrateJoint(m, &c.plan, c.config, c.site, options.joint, &scalar.iterations[0]);
   t.joint = jr.result.params;
   t.sigma = jr.result.sigma;
   t.covariance = jr.result.covariance;
@@ -38,9 +42,9 @@ JointTrial RunTrial(const JointStudyOptions& options, int trial) {
   Eigen::Matrix<double, kNumParams, 1> e;
   for (int i = 0; i < kNumParams; ++i) e[i] = ParamValue(t.joint, i) - ParamValue(t.truth, i);
   t.nees = e.dot(t.covariance.ldlt().solve(e));
-  t.sequential = ComposedIterations(ClosedFormMethod::kSequential, m, c.plan, c.site,
-                                    options.closed_form_iterations);
-  t.scalar = ComposedIterations(ClosedFormMethod::kScalar, m, c.plan, c.site, options.closed_form_iterations);
+  t.sequential = ComposeIterations(
+      ClosedFormOf(ClosedFormMethod::kSequential, m, c.plan, c.site, options.closed_form_iterations).iterations);
+  t.scalar = ComposeIterations(scalar.iterations);
   return t;
 }
 
