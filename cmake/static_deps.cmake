@@ -7,7 +7,20 @@
 # libm, libgfortran, libgomp, libmetis and libunwind: 7.6 ms. Off
 # (-DSIMUCAL_STATIC_DEPS=OFF) links the shared libraries as before; the
 # results are the same either way.
-option(SIMUCAL_STATIC_DEPS "Link the dependencies Debian ships as static archives statically (faster start-up)" ON)
+# Debian's archives are not position-independent, so the Python module (a
+# shared object) cannot take them: with SIMUCAL_BUILD_PYTHON on (the
+# default) the shared libraries are linked, as before issue 18 (3 ms more
+# start-up a command).
+if(SIMUCAL_BUILD_PYTHON)
+  set(_simucal_static_default OFF)
+else()
+  set(_simucal_static_default ON)
+endif()
+option(SIMUCAL_STATIC_DEPS "Link the dependencies Debian ships as static archives statically (faster start-up; not with SIMUCAL_BUILD_PYTHON)" ${_simucal_static_default})
+if(SIMUCAL_STATIC_DEPS AND SIMUCAL_BUILD_PYTHON)
+  message(FATAL_ERROR "SIMUCAL_STATIC_DEPS needs -DSIMUCAL_BUILD_PYTHON=OFF: the Python module cannot link Debian's "
+                      "static archives (not built with -fPIC)")
+endif()
 
 # The shared glog and gflags for the ROS 1 module, which must not take a
 # static archive (built for executables) into a shared object.

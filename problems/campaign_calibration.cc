@@ -8,18 +8,24 @@
 #include <string>
 #include <vector>
 
+#include <ceres/types.h>
+#include <glog/logging.h>
+
 #include "problems/joint_calibration.h"
 #include "src/base/enum_names.h"
 #include "src/base/cpu_time.h"
 #include "src/base/error.h"
 #include "src/base/parallel.h"
 #include "src/base/statistics.h"
+#include "src/data/grade.h"
 #include "src/data/io/file_util.h"
 #include "src/data/measurements.h"
 #include "src/data/sensor_units.h"
+#include "src/methods/diagnosis.h"
 #include "src/model/sensor_model.h"
 #include "src/model/units.h"
 #include "src/report/run_stats.h"
+#include "src/report/verdict.h"
 
 namespace simucal {
 
@@ -44,16 +50,118 @@ std::optional<ClosedFormResult> TryClosedForm(ClosedFormMethod method, const Run
   }
 }
 
+// Where the whitening noise came from.
+std::string NoiseSource(const NoiseLevels& noise) {
+  if (!noise.source.empty()) return noise.source;
+  if (!noise.measured) return "campaign.yaml imu.noise";
+  return noise.arw_axes_rad_sqrt_s ? "measured from the statics (scatter of block means, per axis)"
+                                   : "measured from the statics";
+}
+
 // The fit statistics of a joint solve for REPORT.json.
 FitStats FitOf(const JointRun& jr) {
   FitStats fit;
   fit.chi_square = 2.0 * jr.result.final_cost;
   fit.degrees_of_freedom = jr.result.degrees_of_freedom;
   fit.residuals = jr.result.residuals;
-  fit.noise = jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise";
+  fit.noise = NoiseSource(jr.noise);
   fit.arw_rad_sqrt_s = jr.noise.arw_rad_sqrt_s;
   fit.vrw_mps_sqrt_s = jr.noise.vrw_mps_sqrt_s;
+  fit.sigma_model = jr.result.sigma_model;
+  const JointSolverSummary& solver = jr.result.solver;
+  fit.termination = ceres::TerminationTypeToString(solver.termination);
+  fit.iterations = solver.iterations;
+  fit.final_gradient = solver.gradient_max_norm;
+  fit.solver_report = solver.brief_report;
   return fit;
+}
+
+// What the solver of a joint run said, for the verdict.
+SolveEvidence SolveEvidenceOf(const JointResult& r) {
+  SolveEvidence s;
+  s.termination = ceres::TerminationTypeToString(r.solver.termination);
+  s.converged = r.solver.converged;
+  s.iterations = r.solver.iterations;
+  s.final_gradient = r.solver.gradient_max_norm;
+  s.relinearizations = r.solver.relinearizations;
+  s.relinearization_cap_hit = r.solver.relinearization_cap_hit;
+  s.chi_square = 2.0 * r.final_cost;
+  s.degrees_of_freedom = r.degrees_of_freedom;
+  return s;
+}
+
+// The evidence every method shares: the estimate, the unit's grade
+// (imu.grade, else inferred from the white noise the run whitens with, or
+// would: the closed-form methods do not whiten), the diagnosis of gross
+// errors and what the campaign does not observe.
+VerdictEvidence EvidenceOf(const RunReport& rr, const CampaignConfig& config, const NoiseLevels& noise,
+                           const DiagnosisInput& diagnosis) {
+  VerdictEvidence e;
+  e.estimate = rr.Values();
+  e.grade = GradeOf(config, noise.arw_rad_sqrt_s, &e.grade_source);
+  e.diagnosis = DiagnoseRun(diagnosis);
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamEstimate& p = rr.parameters[i];
+    if (!p.observable || p.weakly_observed) {
+      e.not_observed.push_back(std::string(ParamTable()[i].name) + (p.observable ? " (weakly observed): " : ": ") +
+                               p.reason);
+    }
+  }
+  return e;
+}
+
+// The verdict into the report entry: sigmas scaled by sigma_scale.
+void SetVerdict(const VerdictResult& verdict, RunReport* rr) {
+  rr->verdict = verdict;
+  for (ParamEstimate& p : rr->parameters) {
+    if (p.sigma) *p.sigma *= verdict.sigma_scale;
+  }
+}
+
+DiagnosisInput DiagnosisOf(const Campaign& campaign, const RunData& run, const RunMeasurements& m) {
+  DiagnosisInput d;
+  d.measurements = &m;
+  d.plan = campaign.plan ? &*campaign.plan : nullptr;
+  d.site = campaign.site;
+  d.turntable_accuracy_deg = campaign.config.turntable_accuracy_deg;
+  d.output = campaign.config.output;
+  d.imu_path = run.imu_path;
+  d.plan_path = JoinPath(campaign.dir, "plan.yaml");
+  return d;
+}
+
+// The steps of a run without segments.csv, found in the samples against
+// the plan (summary: what the segmentation decided). When the log does not
+// match the plan, the cause is looked for on the statics found without it:
+// wrong units (CheckPlausibleUnits' hints, an InputError) or swapped axes
+// (with the columns mapped right the log matches the plan: those segments
+// are used, the original samples calibrated, and the diagnosis of the fit
+// names the map). Otherwise the disagreement itself is thrown.
+Segments FindPlanSegments(const Campaign& campaign, const RunData& run, const SegmentationOptions& options,
+                          SegmentationSummary* summary, std::string* note) {
+  const Plan& plan = *campaign.plan;
+  FoundSegments f = FindSegmentsOrDisagreement(run.log, &plan, options, run.imu_path, summary);
+  if (f.disagreement.empty()) return std::move(f.segments);
+  const InputError mismatch(f.disagreement + " (simucal segment writes what it found to " +
+                            JoinPath(run.name, "segments.found.csv") +
+                            ", marked where the log and the plan disagree, to edit into segments.csv)");
+  RunMeasurements found;
+  try {
+    found = ExtractHandheld(run.log, FindSegments(run.log, nullptr, options, run.imu_path), run.imu_path);
+  } catch (const InputError&) {
+    throw mismatch;
+  }
+  CheckPlausibleUnits(found, nullptr, campaign.site, run.imu_path);
+  if (!MapOntoPlan(plan, &found)) throw mismatch;
+  CheckPlausibleUnits(found, &plan, campaign.site, run.imu_path);
+  const AxisDiagnosis axes = DiagnoseAxes(DiagnosisOf(campaign, run, found));
+  if (!axes.acc && !axes.gyro) throw mismatch;
+  const ImuLog mapped = WithAxesMapped(run.log, axes);
+  f = FindSegmentsOrDisagreement(mapped, &plan, options, run.imu_path, summary);
+  if (!f.disagreement.empty()) throw mismatch;
+  *note = "\n" + run.name + ": the samples do not match plan.yaml (" + mismatch.what() +
+          "); with the axes mapped as the diagnosis says they do, and the steps found so are used";
+  return std::move(f.segments);
 }
 
 // Samples per second of a log: its intervals over its span.
@@ -62,30 +170,26 @@ double SampleRateHz(const ImuLog& log) {
 }
 
 // The fit of a joint solve: chi-square against its degrees of freedom, by
-// measurement type, the noise used, the start and the solver's effort; a
-// note when the misfit is far beyond white noise, and the outliers.
+// measurement type, the noise used, the start and the solver's effort, and
+// the outliers (whether it is a misfit is the verdict's).
 std::string FormatFit(const JointRun& jr, bool robust) {
   const JointResult& r = jr.result;
   const double chi2 = 2.0 * r.final_cost;
-  char buf[640];
+  char buf[1200];
   std::snprintf(buf, sizeof(buf),
                 "fit: chi-square %.1f for %d degrees of freedom (%.2f per dof; 1 expected), noise %s "
                 "(ARW %.4g deg/sqrt(h), VRW %.4g m/s/sqrt(h)); start: %s; %d solver iterations, "
                 "%d re-integration(s) of the turns\n",
-                chi2, r.degrees_of_freedom, chi2 / r.degrees_of_freedom,
-                jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise",
+                chi2, r.degrees_of_freedom, chi2 / r.degrees_of_freedom, NoiseSource(jr.noise).c_str(),
                 jr.noise.arw_rad_sqrt_s * 60.0 / kDegToRad, jr.noise.vrw_mps_sqrt_s * 60.0, jr.start_method.c_str(),
                 r.solver.iterations, r.solver.relinearizations);
   std::string out = buf;
-  if (ChiSquareUpperTail(chi2, r.degrees_of_freedom) < 1e-3) {
-    std::snprintf(buf, sizeof(buf),
-                  "note: the residuals are %.2f times the white noise (RMS): errors the model lacks (bias drift, "
-                  "temperature, timing) dominate; the sigmas above assume white noise, multiply them by %.2f for "
-                  "an uncertainty that covers the misfit\n",
-                  std::sqrt(chi2 / r.degrees_of_freedom), std::sqrt(chi2 / r.degrees_of_freedom));
-    out += buf;
-  }
+  if (r.sigma_model != kSigmaModelWhite) out += "sigmas: " + r.sigma_model + "\n";
   for (const std::string& o : r.outliers) {
+    if (o.find(" prior '") != std::string::npos) {  // a prior: no loss, the table's statement is wrong
+      out += "outlier: " + o + " (the table, or plan.yaml, is off by more than its stated accuracy)\n";
+      continue;
+    }
     out += "outlier: " + o + (robust ? " (down-weighted by the robust loss)\n" : " (consider --robust_loss=3)\n");
   }
   for (const JointResult::TypeFit& t : r.by_type) {
@@ -173,6 +277,7 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
     out.profile.Add(stage, CpuSecondsSince(clock));
     clock = ThreadCpuClock::now();
   };
+  if (!run.segments) CheckPlausibleLogUnits(run.log, nullptr, campaign.site, run.imu_path);
   SegmentationSummary found;  // its notes: what the segmentation decided (knocks)
   const Segments segments =
       run.segments ? *run.segments : FindSegments(run.log, nullptr, options.segmentation, run.imu_path, &found);
@@ -180,6 +285,11 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
   const MeasurementOptions mo = RunMeasurementOptions(run, segments, nullptr, options, &notes);
   lap("segmentation");
   const RunMeasurements m = ExtractHandheld(run.log, segments, run.imu_path, mo);
+  // A turn mistaken for a static in a given segments.csv.
+  if (run.segments) {
+    CheckGivenSegments(run.log, *run.segments, nullptr, options.segmentation,
+                       JoinPath(JoinPath(campaign.dir, run.name), "segments.csv"));
+  }
   CheckPlausibleUnits(m, nullptr, campaign.site, run.imu_path);
   lap("measurements");
   progress(run.name + ": handheld session, " + std::to_string(m.statics.size()) + " statics, " +
@@ -197,7 +307,12 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
   out.report.notes.insert(out.report.notes.end(), m.notes.begin(), m.notes.end());
   out.report.fit = FitOf(jr);
   out.report.sample_rate_hz = SampleRateHz(run.log);
-  out.text += "\nrun " + run.name + " (handheld session)\n";
+  lap("report entry, text");
+  VerdictEvidence evidence = EvidenceOf(out.report, campaign.config, jr.noise, DiagnosisOf(campaign, run, m));
+  evidence.solve = SolveEvidenceOf(jr.result);
+  SetVerdict(DecideVerdict(evidence), &out.report);
+  lap("verdict (diagnosis)");
+  out.text += "\nrun " + run.name + " (handheld session)\n" + FormatVerdict(*out.report.verdict);
   for (const std::string& note : out.report.notes) out.text += "note: " + note + "\n";
   out.text += FormatRunTable(out.report, TruthOf(campaign, run.name));
   out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
@@ -226,14 +341,11 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   if (run.segments) {
     segments = *run.segments;
   } else {
-    FoundSegments f = FindSegmentsOrDisagreement(run.log, &plan, options.segmentation, run.imu_path, &found);
-    if (!f.disagreement.empty()) {
-      throw InputError(f.disagreement + " (simucal segment writes what it found to " +
-                       JoinPath(run.name, "segments.found.csv") + ", marked where the log and the plan disagree, "
-                       "to edit into segments.csv)");
-    }
-    segments = std::move(f.segments);
-    out.text += "\n" + run.name + ": no segments.csv, segments found in the samples (simucal segment writes them)";
+    CheckPlausibleLogUnits(run.log, &plan, campaign.site, run.imu_path);
+    std::string mapped_note;
+    segments = FindPlanSegments(campaign, run, options.segmentation, &found, &mapped_note);
+    out.text += "\n" + run.name + ": no segments.csv, segments found in the samples (simucal segment writes them)" +
+                mapped_note;
   }
   std::vector<std::string> notes = found.notes;
   const MeasurementOptions mo = RunMeasurementOptions(run, segments, &plan, options, &notes);
@@ -245,7 +357,7 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
       threads, [&] { out.measurements = ExtractMeasurements(run.log, segments, plan, run.imu_path, mo); },
       [&] {
         const StageTimer timer(&other, "segmentation");
-        if (run.segments) CheckGivenSegments(run.log, *run.segments, plan, options.segmentation, segments_path);
+        if (run.segments) CheckGivenSegments(run.log, *run.segments, &plan, options.segmentation, segments_path);
       });
   lap("measurements");
   out.profile.Merge(other);
@@ -272,8 +384,12 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
     rr.iterations = r.iterations;
     rr.sample_rate_hz = SampleRateHz(run.log);
     rr.notes = notes;
+    SetVerdict(DecideVerdict(EvidenceOf(rr, campaign.config, ResolveNoise(campaign.config.noise, m),
+                                        DiagnosisOf(campaign, run, m))),
+               &rr);
+    lap("verdict (diagnosis)");
     out.report = rr;
-    out.text += heading + "\n" + notes_text +
+    out.text += heading + "\n" + FormatVerdict(*rr.verdict) + notes_text +
                 "iter k: the residual model found by iteration k; estimate: their composition\n" +
                 FormatRunTable(rr, truth);
     lap("report entry, text");
@@ -303,10 +419,18 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   out.profile.Merge(other);
   clock = ThreadCpuClock::now();
   RunReport rr = MakeJointRunReport(run.name, jr.result);
+  // The measurements' notes, then the solve's (e.g. the starts tried).
+  notes.insert(notes.end(), jr.notes.begin(), jr.notes.end());
+  for (const std::string& note : jr.notes) notes_text += "note: " + note + "\n";
   rr.notes.insert(rr.notes.begin(), notes.begin(), notes.end());
   rr.fit = FitOf(jr);
   rr.sample_rate_hz = SampleRateHz(run.log);
-  out.text += heading + "\n" + notes_text + FormatRunTable(rr, truth);
+  lap("report entry, text");
+  VerdictEvidence evidence = EvidenceOf(rr, campaign.config, jr.noise, DiagnosisOf(campaign, run, m));
+  evidence.solve = SolveEvidenceOf(jr.result);
+  SetVerdict(DecideVerdict(evidence), &rr);
+  lap("verdict (diagnosis)");
+  out.text += heading + "\n" + FormatVerdict(*rr.verdict) + notes_text + FormatRunTable(rr, truth);
   out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
   out.text += "\ncross-check (" + std::to_string(options.closed_form.iterations) +
               " closed-form iterations; d = closed-form minus joint):\n" +
@@ -333,6 +457,16 @@ const char* CalibrationMethodName(CalibrationMethod method) {
   return EnumName(method, kNames);
 }
 
+bool ParseCalibrationMethod(const std::string& name, CalibrationMethod* method) {
+  for (CalibrationMethod m : {CalibrationMethod::kJoint, CalibrationMethod::kSequential, CalibrationMethod::kScalar}) {
+    if (name == CalibrationMethodName(m)) {
+      *method = m;
+      return true;
+    }
+  }
+  return false;
+}
+
 CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCalibrationOptions& options,
                                       const std::function<void(const std::string& line)>& progress_fn) {
   const auto progress = [&](const std::string& line) {
@@ -341,6 +475,8 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
   const bool joint = options.method == CalibrationMethod::kJoint;
   const std::string method_name = CalibrationMethodName(options.method);
   // No plan.yaml: a handheld session (contract.md), joint method only.
+  CHECK(campaign.config.noise_json.empty() || !campaign.config.noise_source.empty())
+      << "imu.noise_json not resolved: call ResolveNoiseJson after LoadCampaign";
   const bool handheld = !campaign.plan;
   if (handheld && !joint) {
     throw InputError(campaign.dir, 0,
@@ -385,6 +521,15 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
     if (o.error) std::rethrow_exception(o.error);
   }
   result.convergence_csv = "run,method,iteration,parameter,distance_sigma\n";
+  // The campaign's verdict, the worst of its runs', first.
+  std::string verdicts;
+  Verdict worst = Verdict::kOk;
+  for (const RunOutcome& o : outcomes) {
+    worst = Worst(worst, o.report.verdict->verdict);
+    verdicts += std::string(verdicts.empty() ? "" : ", ") + o.report.name + " " + VerdictName(o.report.verdict->verdict);
+  }
+  report.verdict = worst;
+  text += std::string("verdict: ") + VerdictName(worst) + " (" + verdicts + ")\n";
   for (const RunOutcome& o : outcomes) text += o.notes;
   for (const RunOutcome& o : outcomes) {
     result.profile.Merge(o.profile);

@@ -27,6 +27,7 @@
 
 #include "src/data/campaign.h"
 #include "src/data/measurements.h"
+#include "src/model/gauss_markov.h"
 #include "src/model/params.h"
 #include "src/plan/plan.h"
 
@@ -34,14 +35,37 @@ namespace simucal {
 
 // White-noise levels used for whitening, SI.
 struct NoiseLevels {
+  // One level for all axes (given), or the RMS over the axes (measured): the
+  // report's figure and the turns' whitening (a turn's error rotates through
+  // the axes).
   double arw_rad_sqrt_s = 0.0;
   double vrw_mps_sqrt_s = 0.0;
+  // Measured: per axis, whitening each axis of the static means.
+  std::optional<Vec3<double>> arw_axes_rad_sqrt_s, vrw_axes_mps_sqrt_s;
   bool measured = false;  // from the statics' scatter, not campaign.yaml
+  // Set when the given levels come from elsewhere than campaign.yaml
+  // imu.noise (the NOISE.json of imu.noise_json), for the report.
+  std::string source;
+
+  Vec3<double> ArwAxes() const { return arw_axes_rad_sqrt_s.value_or(Vec3<double>::Constant(arw_rad_sqrt_s)); }
+  Vec3<double> VrwAxes() const { return vrw_axes_mps_sqrt_s.value_or(Vec3<double>::Constant(vrw_mps_sqrt_s)); }
 };
 
-// campaign.yaml's noise when given, otherwise the median over statics and
-// axes of the single-sample scatter times sqrt(dt).
+// campaign.yaml's noise when given. Otherwise per axis from the scatter of
+// the statics' block means (StaticMeasurement::*_density_*): the median over
+// the statics of each one's variance estimate, divided by the median of
+// chi-square(k) / k for its k = blocks - 1 degrees of freedom (Wilson-Hilferty,
+// (1 - 2 / (9 k))^3), so that the median of a few short statics is not biased
+// low, and robust against a static with a knock in it. Without a static long
+// enough for blocks, the median over statics of the single-sample scatter
+// times sqrt(dt), which understates a filtered output.
 NoiseLevels ResolveNoise(const std::optional<NoiseSpec>& given, const RunMeasurements& m);
+
+// What REPORT.json fit.sigma_model says the sigmas cover.
+constexpr const char* kSigmaModelWhite =
+    "white noise only: a lower bound when the biases drift (give imu.bias_instability)";
+constexpr const char* kSigmaModelInstability =
+    "white noise and bias instability (imu.bias_instability, or the flicker floor of imu.noise_json)";
 
 struct JointOptions {
   // Huber loss on every residual, scale in whitened units (0: none).
@@ -62,6 +86,9 @@ struct JointOptions {
   // no reason), for callers that need just the solution, e.g. the linear
   // response of plan evaluate; the covariance is half of a solve's time.
   bool covariance = true;
+  // With the covariance, also JointResult::response (plan evaluate's
+  // sandwich for the bias instability, problems/plan_evaluate.cc).
+  bool response = false;
   // Floors of the whitening sigmas, so that noise-free data still solve:
   // static means (m/s^2, rad/s), turns and priors (rad).
   double floor_acc_mps2 = 1e-9;
@@ -76,7 +103,17 @@ struct JointInput {
   Site site;
   NoiseLevels noise;
   double turntable_accuracy_deg = 2.0;
+  // A prior on each programmed turn angle (campaign.yaml
+  // imu.turn_angle_accuracy_deg): the table's angle encoder.
+  std::optional<double> turn_angle_accuracy_deg;
+  // The biases' Gauss-Markov instability (campaign.yaml imu.bias_instability):
+  // the covariance then holds its effect (the sandwich, SolveJointPooled).
+  std::optional<GaussMarkovBias> bias_instability;
+  // Magnitudes of the parameters for the observability judgement: campaign.yaml
+  // imu.expected, or the defaults of the unit's grade; expected_source says
+  // which in the reasons (empty: imu.expected).
   std::optional<ExpectedMagnitudes> expected;
+  std::string expected_source;
   Params initial;                           // e.g. the closed-form solution
   std::vector<Mat3<double>> initial_attitudes;  // one per static
   // Earth rate in the statics and the turn compensation. A turntable
@@ -116,28 +153,48 @@ struct JointSolverSummary {
 
 struct JointResult {
   Params params;
-  std::array<double, kNumParams> sigma;     // NaN where rank-deficient
+  // NaN where rank-deficient, with or without the attitude priors.
+  std::array<double, kNumParams> sigma;
   std::array<bool, kNumParams> observable;
+  // Observable, but the attitude priors give most of its information: the
+  // sigma with them is below 1/sqrt(2) of the sigma from the measurements
+  // alone (reason says so and what would observe it).
+  std::array<bool, kNumParams> weakly_observed{};
   std::array<std::string, kNumParams> reason;
+  // The white-noise sigma from the measurements alone, without the attitude
+  // priors (NaN: they alone determine it, or no covariance).
+  std::array<double, kNumParams> sigma_measurements{};
+  // kSigmaModelWhite or kSigmaModelInstability: what `sigma` and
+  // `covariance` hold.
+  std::string sigma_model = kSigmaModelWhite;
   Eigen::Matrix<double, kNumParams, kNumParams> covariance;
   std::vector<Mat3<double>> attitudes;      // one per static
   std::vector<Vec3<double>> attitude_sigma_rad;  // when requested (tangent space, n)
+  // With JointOptions::response: the first-order change of the 21
+  // parameters per unit change of a measurement summary, C J^T dr/dm (C the
+  // covariance of every free parameter, J the whitened Jacobian): columns
+  // per static its accelerometer mean x y z and gyro mean x y z, then per
+  // turn a constant rate x y z added to its gyro samples (its mean bias). A
+  // summary enters its residual as the bias it adds to, dr/dm = -dr/db.
+  Eigen::MatrixXd response;
   double final_cost = 0.0;                  // Ceres cost at the solution: half the chi-square
   int residuals = 0;
   int degrees_of_freedom = 0;
   JointSolverSummary solver;
   // Residual statistics by measurement type: chi-square (twice the cost)
   // and number of residuals: static accelerometer means, static gyro means,
-  // turns (or handheld motions), attitude priors.
+  // turns (or handheld motions), attitude priors, turn angle priors.
   struct TypeFit {
     std::string type;
     double chi_square = 0.0;
     int residuals = 0;
   };
   std::vector<TypeFit> by_type;
-  // Measurements whose whitened residual is beyond 4 sigma (per component,
-  // RMS): with a robust loss they were down-weighted; without one they
-  // pull the solution (a knock on the bench during a static, say).
+  // Measurements and priors whose whitened residual is beyond 4 sigma (per
+  // component, RMS): with a robust loss the measurements were
+  // down-weighted; without one they pull the solution (a knock on the bench
+  // during a static, say). A prior beyond 4 sigma is a table (or plan.yaml)
+  // worse than its stated accuracy.
   std::vector<std::string> outliers;
   // Every static mean and turn with its whitened residual (residual over
   // its noise sigma, per component, before any robust loss), in the order

@@ -11,6 +11,7 @@
 #include "src/base/cpu_time.h"
 #include "src/base/error.h"
 #include "src/data/io/file_util.h"
+#include "src/noise/noise_json.h"
 #include "src/report/report.h"
 #include "tools/commands.h"
 
@@ -31,6 +32,9 @@ DEFINE_bool(pooled, false,
 DEFINE_bool(profile, false,
             "print to stderr where the CPU time went, by stage (start-up, parsing, segmentation, measurements, "
             "closed forms, preintegration, solve, covariance, report)");
+DEFINE_bool(strict, false,
+            "exit 5 when a run's verdict is misfit (residuals beyond the white noise); without it only a failed "
+            "verdict exits non-zero (4)");
 DEFINE_double(robust_loss, 0.0,
               "joint: Huber loss scale in sigmas on every residual, for outliers (0: plain least squares)");
 
@@ -66,7 +70,10 @@ CampaignCalibration CalibrateCampaignFromFlags(CalibrationMethod method, StagePr
   if (FLAGS_campaign.empty()) throw InputError("--campaign is required (the campaign folder)");
   const CampaignCalibrationOptions options = CampaignCalibrationOptionsFromFlags(method);
   std::fprintf(stderr, "reading %s ...\n", FLAGS_campaign.c_str());
-  const Campaign campaign = LoadCampaignFromFlags(profile);
+  Campaign campaign = LoadCampaignFromFlags(profile);
+  // imu.noise_json: the noise and bias instability of a NOISE.json.
+  const std::string noise_notes = ResolveNoiseJson(campaign.dir, &campaign.config);
+  if (!noise_notes.empty()) std::fprintf(stderr, "%s", noise_notes.c_str());
   CampaignCalibration c = CalibrateCampaign(campaign, options, [](const std::string& line) {
     std::fprintf(stderr, "%s\n", line.c_str());
   });
@@ -88,15 +95,28 @@ void PrintProfile(const StageProfile& profile, double process_cpu_s, double wall
 
 }  // namespace
 
+int VerdictExitStatus(const Report& report, const char* command) {
+  if (!report.verdict || *report.verdict == Verdict::kOk) return 0;
+  if (*report.verdict == Verdict::kMisfit && !FLAGS_strict) return 0;
+  // The first reason of every run that made the verdict, one line (a batch
+  // log's last line).
+  std::string why;
+  for (const RunReport& run : report.runs) {
+    if (!run.verdict || run.verdict->verdict != *report.verdict) continue;
+    why += (why.empty() ? "" : "; ") + run.name + ": " +
+           (run.verdict->reasons.empty() ? std::string("?") : run.verdict->reasons.front());
+  }
+  const bool failed = *report.verdict == Verdict::kFailed;
+  std::fprintf(stderr, "simucal %s: verdict %s%s: %s\n", command, VerdictName(*report.verdict),
+               failed ? "" : " (--strict)", why.c_str());
+  return failed ? 4 : 5;
+}
+
 int RunCalibrate() {
   if (FLAGS_campaign.empty()) throw InputError("--campaign is required (the campaign folder)");
   if (FLAGS_out.empty()) throw InputError("--out is required (the REPORT.json to write)");
   CalibrationMethod method = CalibrationMethod::kJoint;
-  if (FLAGS_method == "sequential") {
-    method = CalibrationMethod::kSequential;
-  } else if (FLAGS_method == "scalar") {
-    method = CalibrationMethod::kScalar;
-  } else if (FLAGS_method != "joint") {
+  if (!ParseCalibrationMethod(FLAGS_method, &method)) {
     throw InputError("--method must be joint, sequential or scalar, not '" + FLAGS_method + "'");
   }
   StageProfile profile;
@@ -111,14 +131,15 @@ int RunCalibrate() {
       WriteFileAtomic(FLAGS_convergence_csv, c.convergence_csv);
     }
     if (!FLAGS_quiet) std::fputs(c.text.c_str(), stdout);
-    std::printf("\nwrote %s\n", FLAGS_out.c_str());
+    std::printf("\nwrote %s (verdict %s)\n", FLAGS_out.c_str(),
+                c.report.verdict ? VerdictName(*c.report.verdict) : "-");
     std::fflush(stdout);
   }
   if (FLAGS_profile) {
     PrintProfile(profile, ProcessCpuSeconds(),
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count());
   }
-  return 0;
+  return VerdictExitStatus(c.report, "calibrate");
 }
 
 }  // namespace simucal::tools

@@ -71,10 +71,25 @@ AffineConversion AffineOf(const SensorUnits& units);
 // (the first sample, which has no interval, uses the next sample's dt).
 void CorrectLog(const Params& calibration, OutputKind kind, ImuLog* log);
 
+// A calibration applied to a log in `units` (raw counts, deg/s, g ... or
+// SI), as simucal apply does it: to SI (ConvertLogToSi), corrected
+// (CorrectLog, by the log's kind), and with to_input_units back to the
+// units (ConvertLogFromSi). The log needs 2 samples or more.
+void ApplyCalibration(const Params& calibration, const SensorUnits& units, bool to_input_units, ImuLog* log);
+
 // Throws InputError with a hint when the statics' specific force is not
 // near g (g units? counts?) or a turn integrates to about 180/pi times its
 // programmed angle (degrees?). plan may be null (handheld session).
 void CheckPlausibleUnits(const RunMeasurements& m, const Plan* plan, const Site& site,
                          const std::string& imu_path);
+
+// The same on the whole log, before any segmentation (whose thresholds are
+// in SI, so a log in other units finds no statics or none that match the
+// plan): the median specific force of 1 s means must be near g, the gyros'
+// fastest motion within any gyro's range, and, with a plan that turns, the
+// motion they integrate within 1/20 to 20 times the programmed turns (the
+// free moves between set-ups add up to a few times them). InputError with
+// the hint otherwise. plan may be null (handheld session).
+void CheckPlausibleLogUnits(const ImuLog& log, const Plan* plan, const Site& site, const std::string& imu_path);
 
 }  // namespace simucal

@@ -165,6 +165,10 @@ static OrderedJson RunJson(const RunReport& run) {
         p["observable"] = false;
         p["reason"] = e.reason;
       }
+      if (e.weakly_observed) {
+        p["weakly_observed"] = true;
+        if (e.observable) p["reason"] = e.reason;
+      }
       params[ParamTable()[i].name] = p;
     }
     r["parameters"] = params;
@@ -175,6 +179,19 @@ static OrderedJson RunJson(const RunReport& run) {
                   {"noise", run.fit->noise}};
       if (run.fit->arw_rad_sqrt_s > 0.0) r["fit"]["arw_rad_sqrt_s"] = run.fit->arw_rad_sqrt_s;
       if (run.fit->vrw_mps_sqrt_s > 0.0) r["fit"]["vrw_mps_sqrt_s"] = run.fit->vrw_mps_sqrt_s;
+      if (!run.fit->sigma_model.empty()) r["fit"]["sigma_model"] = run.fit->sigma_model;
+      if (!run.fit->termination.empty()) {
+        r["fit"]["termination"] = run.fit->termination;
+        r["fit"]["iterations"] = run.fit->iterations;
+        r["fit"]["final_gradient"] = run.fit->final_gradient;
+        r["fit"]["solver_report"] = run.fit->solver_report;
+      }
+    }
+    if (run.verdict) {
+      if (!r.contains("fit")) r["fit"] = OrderedJson::object();  // a closed-form method: the verdict only
+      r["fit"]["verdict"] = VerdictName(run.verdict->verdict);
+      r["fit"]["reasons"] = run.verdict->reasons;
+      r["fit"]["sigma_scale"] = run.verdict->sigma_scale;
     }
     if (!run.notes.empty()) r["notes"] = run.notes;
     if (!run.iterations.empty()) {
@@ -212,10 +229,26 @@ static OrderedJson RunJson(const RunReport& run) {
     return r;
 }
 
-void WriteReportJson(const Report& report, const std::string& path) {
+std::vector<double> RunReport::Covariance() const {
+  std::vector<double> cov;
+  if (correlation.empty()) return cov;
+  cov.assign(kNumParams * kNumParams, std::nan(""));
+  for (int i = 0; i < kNumParams; ++i) {
+    for (int k = 0; k < kNumParams; ++k) {
+      const std::optional<double>& si = parameters[i].sigma;
+      const std::optional<double>& sk = parameters[k].sigma;
+      const double c = correlation[i * kNumParams + k];
+      if (si && sk && std::isfinite(c)) cov[i * kNumParams + k] = c * *si * *sk;
+    }
+  }
+  return cov;
+}
+
+std::string ReportJsonText(const Report& report) {
   OrderedJson root;
   root["method"] = report.method;
   if (!report.campaign.empty()) root["campaign"] = report.campaign;
+  if (report.verdict) root["verdict"] = VerdictName(*report.verdict);
   if (report.units) root["units"] = UnitsJson(*report.units);
   root["runs"] = OrderedJson::array();
   for (const RunReport& run : report.runs) root["runs"].push_back(RunJson(run));
@@ -242,12 +275,19 @@ void WriteReportJson(const Report& report, const std::string& path) {
     }
     root["run_to_run"] = stats;
   }
-  WriteFileAtomic(path, root.dump(2) + "\n");
+  return root.dump(2) + "\n";
+}
+
+void WriteReportJson(const Report& report, const std::string& path) {
+  WriteFileAtomic(path, ReportJsonText(report));
 }
 
 Report ReadReportJson(const std::string& path) {
   const FileContents contents(path);
-  const std::string text(contents.view());
+  return ParseReportJson(std::string(contents.view()), path);
+}
+
+Report ParseReportJson(const std::string& text, const std::string& path) {
   nlohmann::json root;
   try {
     root = nlohmann::json::parse(text);
@@ -260,6 +300,10 @@ Report ReadReportJson(const std::string& path) {
   }
   report.method = root.value("method", "");
   report.campaign = root.value("campaign", "");
+  if (root.contains("verdict")) {
+    report.verdict = VerdictFromName(root.value("verdict", ""));
+    if (!report.verdict) throw InputError(path, 0, "verdict must be ok, misfit or failed");
+  }
   if (root.contains("units")) report.units = ReadUnits(root["units"], path);
   for (const auto& r : root["runs"]) {
     RunReport run;
@@ -277,8 +321,22 @@ Report ReadReportJson(const std::string& path) {
       }
       if (p.contains("observable")) e.observable = p["observable"].get<bool>();
       if (p.contains("reason")) e.reason = p["reason"].get<std::string>();
+      if (p.contains("weakly_observed")) e.weakly_observed = p["weakly_observed"].get<bool>();
     }
-    if (r.contains("fit") && r["fit"].is_object()) {
+    if (r.contains("fit") && r["fit"].is_object() && r["fit"].contains("verdict")) {
+      const std::optional<Verdict> v = VerdictFromName(r["fit"].value("verdict", ""));
+      if (!v) throw InputError(path, 0, where + ": fit.verdict must be ok, misfit or failed");
+      VerdictResult verdict;
+      verdict.verdict = *v;
+      if (r["fit"].contains("reasons") && r["fit"]["reasons"].is_array()) {
+        for (const auto& reason : r["fit"]["reasons"]) {
+          if (reason.is_string()) verdict.reasons.push_back(reason.get<std::string>());
+        }
+      }
+      verdict.sigma_scale = r["fit"].value("sigma_scale", 1.0);
+      run.verdict = verdict;
+    }
+    if (r.contains("fit") && r["fit"].is_object() && r["fit"].contains("chi_square")) {
       FitStats f;
       f.chi_square = r["fit"].value("chi_square", 0.0);
       f.degrees_of_freedom = r["fit"].value("degrees_of_freedom", 0);
@@ -286,6 +344,11 @@ Report ReadReportJson(const std::string& path) {
       f.noise = r["fit"].value("noise", "");
       f.arw_rad_sqrt_s = r["fit"].value("arw_rad_sqrt_s", 0.0);
       f.vrw_mps_sqrt_s = r["fit"].value("vrw_mps_sqrt_s", 0.0);
+      f.sigma_model = r["fit"].value("sigma_model", "");
+      f.termination = r["fit"].value("termination", "");
+      f.iterations = r["fit"].value("iterations", 0);
+      f.final_gradient = r["fit"].value("final_gradient", 0.0);
+      f.solver_report = r["fit"].value("solver_report", "");
       run.fit = f;
     }
     if (r.contains("iterations")) {
@@ -378,7 +441,11 @@ std::string FormatRunTable(const RunReport& run, const Params* truth) {
       std::snprintf(buf, sizeof(buf), " %12.4f %12.4f", t * u.per_si, (e.value - t) * u.per_si);
       out += buf;
     }
-    if (!e.observable) out += "  not observable: " + e.reason;
+    if (!e.observable) {
+      out += "  not observable: " + e.reason;
+    } else if (e.weakly_observed) {
+      out += "  " + e.reason;
+    }
     out += "\n";
   }
   return out;

@@ -10,6 +10,7 @@
 
 #include "src/data/campaign.h"
 #include "src/model/params.h"
+#include "src/report/verdict.h"
 
 namespace simucal {
 
@@ -18,7 +19,10 @@ struct ParamEstimate {
   bool has_sigma = false;           // the method gives a sigma
   std::optional<double> sigma;      // null where rank-deficient
   bool observable = true;
-  std::string reason;               // why not observable
+  // Observable, but the attitude priors give most of its information
+  // (extension, REPORT.json "weakly_observed": true with the reason).
+  bool weakly_observed = false;
+  std::string reason;               // why not observable, or why weakly observed
 };
 
 // Goodness of fit of a least-squares method (extension of the contract).
@@ -30,6 +34,17 @@ struct FitStats {
   // The white-noise levels used for whitening, SI (0: not known).
   double arw_rad_sqrt_s = 0.0;
   double vrw_mps_sqrt_s = 0.0;
+  // What the sigmas cover: white noise only, or with the bias instability
+  // (REPORT.json fit.sigma_model; empty: not said).
+  std::string sigma_model;
+  // What the solver said (empty termination: not recorded): its
+  // termination ("CONVERGENCE", "NO_CONVERGENCE", ...), iterations (summed
+  // over the solves between re-integrations of the turns), the max-norm of
+  // the gradient at the solution, the brief report of the last solve.
+  std::string termination;
+  int iterations = 0;
+  double final_gradient = 0.0;
+  std::string solver_report;
 };
 
 // One static mean or turn of a joint fit and its residual over its noise
@@ -49,6 +64,10 @@ struct IterationTrack {
 struct RunReport {
   std::string name;
   std::optional<FitStats> fit;
+  // May the run be trusted (src/report/verdict.h); REPORT.json fit.verdict,
+  // fit.reasons, fit.sigma_scale. The sigmas of `parameters` are already
+  // multiplied by sigma_scale.
+  std::optional<VerdictResult> verdict;
   std::vector<std::string> notes;  // extension: what the method decided and why
   std::array<ParamEstimate, kNumParams> parameters;
   std::vector<Params> iterations;  // iterative methods only
@@ -63,6 +82,10 @@ struct RunReport {
 
   Params Values() const;
   void SetValues(const Params& p);
+  // The covariance of the 21 parameters, row-major in ParamTable() order,
+  // from the correlation and the sigmas (sigma_i sigma_k rho_ik); NaN
+  // where a sigma is null. Empty when there is no correlation.
+  std::vector<double> Covariance() const;
 };
 
 // Run-to-run statistics of one parameter over a campaign's runs.
@@ -83,6 +106,8 @@ struct ParamRunStats {
 struct Report {
   std::string method;
   std::string campaign;  // extension: the campaign folder
+  // Extension: the worst of the runs' verdicts (REPORT.json "verdict").
+  std::optional<Verdict> verdict;
   // Extension: the units of the campaign's samples the calibration was made
   // against ("units": output, gyro_unit, acc_unit and, when given, the
   // nominal conversion); absent in reports written before it was recorded.
@@ -105,9 +130,14 @@ const RunReport& SelectRun(const Report& report, const std::string& path, const 
 // "parameter,sensor,field,unit,per_si,si_unit", a row per parameter.
 std::string NaturalUnitsCsv();
 
-// Atomic write: no partial file on failure.
+// REPORT.json's text; WriteReportJson writes it atomically (no partial
+// file on failure).
+std::string ReportJsonText(const Report& report);
 void WriteReportJson(const Report& report, const std::string& path);
+// ReadReportJson parses the file with ParseReportJson; path names the
+// text's origin in errors.
 Report ReadReportJson(const std::string& path);
+Report ParseReportJson(const std::string& text, const std::string& path);
 
 // The readable table of one run on stdout-ready text: natural units, the
 // iterations side by side, and the truth with the error when given.

@@ -17,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include "src/data/campaign.h"
+#include "src/data/grade.h"
 #include "src/model/earth.h"
 #include "src/base/error.h"
 #include "src/data/io/campaign_io.h"
@@ -78,6 +79,8 @@ CampaignConfig FullConfig() {
   c.gravity_mps2 = 9.8155;
   c.output = OutputKind::kIncrement;
   c.turntable_accuracy_deg = 1.5;
+  c.turn_angle_accuracy_deg = 0.001;
+  c.bias_instability = BiasInstabilitySpec{2.0, 0.005, 300.0};
   c.noise = NoiseSpec{0.005, 0.01};
   c.gyro_unit = "counts";
   c.acc_unit = "g";
@@ -88,6 +91,7 @@ CampaignConfig FullConfig() {
   nom.acc_scale = {414, 414, 1.0 / 3.0};
   c.nominal = nom;
   c.expected = ExpectedMagnitudes{1.0e-3, 3.0e-4, 1.5e-4, 1.5e-6, 1.0e-4, 7.0e-5};
+  c.grade = UnitGrade::kMems;
   c.runs = {"run01", "run02", "03"};
   c.simulation = {{"seed", "42"}, {"roughness_deg", "1.0"}, {"note", "a: b # c"}, {"empty", ""}};
   return c;
@@ -241,6 +245,11 @@ TEST_F(IoTest, CampaignYamlRoundTripAllKeys) {
   EXPECT_EQ(r.gravity_mps2, c.gravity_mps2);
   EXPECT_EQ(r.output, c.output);
   EXPECT_EQ(r.turntable_accuracy_deg, c.turntable_accuracy_deg);
+  EXPECT_EQ(r.turn_angle_accuracy_deg, c.turn_angle_accuracy_deg);
+  ASSERT_TRUE(r.bias_instability);
+  EXPECT_EQ(r.bias_instability->acc_ug, 2.0);
+  EXPECT_EQ(r.bias_instability->gyro_deg_h, 0.005);
+  EXPECT_EQ(r.bias_instability->tau_s, 300.0);
   ASSERT_TRUE(r.noise);
   EXPECT_EQ(r.noise->arw_deg_sqrt_h, 0.005);
   EXPECT_EQ(r.noise->vrw_mps_sqrt_h, 0.01);
@@ -253,6 +262,7 @@ TEST_F(IoTest, CampaignYamlRoundTripAllKeys) {
   EXPECT_EQ(r.nominal->acc_scale, c.nominal->acc_scale);
   ASSERT_TRUE(r.expected);
   for (int i = 0; i < kNumParams; ++i) EXPECT_EQ(r.expected->ForParam(i), c.expected->ForParam(i));
+  EXPECT_EQ(r.grade, UnitGrade::kMems);
   EXPECT_EQ(r.runs, c.runs);
   EXPECT_EQ(r.simulation, c.simulation);
 
@@ -270,6 +280,7 @@ TEST_F(IoTest, CampaignYamlDefaults) {
   EXPECT_FALSE(c.noise);
   EXPECT_FALSE(c.expected);
   EXPECT_FALSE(c.nominal);
+  EXPECT_FALSE(c.grade);  // inferred from the white noise where it is needed
   EXPECT_EQ(c.gyro_unit, "rad/s");
   EXPECT_EQ(c.acc_unit, "m/s^2");
   EXPECT_EQ(c.runs, std::vector<std::string>{"run01"});
@@ -340,6 +351,9 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         BadYaml{"SyntaxError", "site:\n  latitude_deg: 56\nimu: [rate\nruns: [r]\n", 4,
                 "YAML syntax error"},
+        BadYaml{"UnknownGrade",
+                "site:\n  latitude_deg: 56\nimu:\n  output: rate\n  grade: tactical\nruns: [r]\n", 5,
+                "imu.grade: unknown grade 'tactical' (known: nav, mems, consumer)"},
         BadYaml{"UnknownOutput",
                 "site:\n  latitude_deg: 56\nimu:\n  output: velocity\nruns: [r]\n", 4,
                 "imu.output: unknown output kind 'velocity' (allowed: rate, increment)"},
@@ -372,6 +386,23 @@ INSTANTIATE_TEST_SUITE_P(
                 "site:\n  latitude_deg: 5\nimu:\n  output: rate\n  turntable_accuracy_deg: -1\n"
                 "runs: [r]\n",
                 5, "imu.turntable_accuracy_deg: must be positive"},
+        // Issue 13 case 4: a zero accuracy made every attitude prior a 1e-6 rad constraint.
+        BadYaml{"ZeroAccuracy",
+                "site:\n  latitude_deg: 5\nimu:\n  output: rate\n  turntable_accuracy_deg: 0\n"
+                "runs: [r]\n",
+                5, "imu.turntable_accuracy_deg: must be positive"},
+        BadYaml{"ZeroTurnAngleAccuracy",
+                "site:\n  latitude_deg: 5\nimu:\n  output: rate\n  turn_angle_accuracy_deg: 0.0\n"
+                "runs: [r]\n",
+                5, "imu.turn_angle_accuracy_deg: must be positive"},
+        BadYaml{"BiasInstabilityWithoutTau",
+                "site:\n  latitude_deg: 5\nimu:\n  output: rate\n  bias_instability:\n    acc_ug: 2\n"
+                "runs: [r]\n",
+                6, "imu.bias_instability.tau_s"},
+        BadYaml{"NegativeBiasInstability",
+                "site:\n  latitude_deg: 5\nimu:\n  output: rate\n  bias_instability:\n"
+                "    gyro_deg_h: -0.005\n    tau_s: 300\nruns: [r]\n",
+                6, "imu.bias_instability.gyro_deg_h: must not be negative"},
         BadYaml{"NegativeNoise",
                 "site:\n  latitude_deg: 5\nimu:\n  output: rate\n  noise:\n"
                 "    arw_deg_sqrt_h: 0.1\n    vrw_mps_sqrt_h: -0.01\nruns: [r]\n",

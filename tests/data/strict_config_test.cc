@@ -123,6 +123,7 @@ INSTANTIATE_TEST_SUITE_P(
                    "unknown key 'imu.turntable_acuracy_deg' (did you mean imu.turntable_accuracy_deg?)"},
         UnknownKey{"ImuUnit", "  gyro_units: deg/s\n", 3,
                    "unknown key 'imu.gyro_units' (did you mean imu.gyro_unit?)"},
+        UnknownKey{"ImuGrade", "  grades: nav\n", 3, "unknown key 'imu.grades' (did you mean imu.grade?)"},
         UnknownKey{"ImuNoiseTypo", "  noise_:\n    arw_deg_sqrt_h: 1\n", 3,
                    "unknown key 'imu.noise_' (did you mean imu.noise?)"},
         UnknownKey{"Noise", "    arw_deg_sqrt_hr: 0.1\n", 5,
