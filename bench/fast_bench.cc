@@ -1,5 +1,6 @@
 // Benchmarks of issue 18 (close to the limit): a campaign's refit at
-// parsing speed, the handheld refit, large logs, the Monte Carlo trial.
+// parsing speed, the handheld refit, large logs (the Monte Carlo trial is
+// BM_MonteCarlo in joint_bench.cc).
 // CPU time is what they report besides wall time (the machine is shared):
 // Google Benchmark's "CPU" column is the main thread's, the counters
 // *_cpu_ms are of the stages (calibrate --profile's clock). Run e.g.
@@ -10,7 +11,6 @@
 #include <unistd.h>
 
 #include <cctype>
-#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -19,7 +19,6 @@
 #include <benchmark/benchmark.h>
 
 #include "problems/campaign_calibration.h"
-#include "problems/joint_study.h"
 #include "src/base/cpu_time.h"
 #include "src/data/io/campaign_io.h"
 #include "src/sim/simulator.h"
@@ -74,6 +73,20 @@ void ReportStages(benchmark::State& state, const StageProfile& p, int64_t iterat
   }
 }
 
+// CalibrateCampaign of campaign on `threads` threads, its stages' CPU
+// time in counters.
+void CalibrateLoop(benchmark::State& state, const Campaign& campaign, int threads) {
+  CampaignCalibrationOptions o;
+  o.threads = threads;
+  StageProfile profile;
+  for (auto _ : state) {
+    const CampaignCalibration c = CalibrateCampaign(campaign, o);
+    profile.Merge(c.profile);
+    benchmark::DoNotOptimize(c.text.size());
+  }
+  ReportStages(state, profile, state.iterations());
+}
+
 // Parsing imu.csv of the 100 Hz campaign (11 MB) on 1 and 2 threads.
 void BM_Issue18_ParseCampaign(benchmark::State& state) {
   const std::string path = ImuPath(Campaign100Hz());
@@ -91,15 +104,7 @@ BENCHMARK(BM_Issue18_ParseCampaign)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchma
 // report text) of the 100 Hz campaign, one thread; the stages in counters.
 void BM_Issue18_CalibrateCampaign(benchmark::State& state) {
   const Campaign campaign = LoadCampaign(Campaign100Hz());
-  CampaignCalibrationOptions o;
-  o.threads = 1;
-  StageProfile profile;
-  for (auto _ : state) {
-    const CampaignCalibration c = CalibrateCampaign(campaign, o);
-    profile.Merge(c.profile);
-    benchmark::DoNotOptimize(c.text.size());
-  }
-  ReportStages(state, profile, state.iterations());
+  CalibrateLoop(state, campaign, 1);
 }
 BENCHMARK(BM_Issue18_CalibrateCampaign)->Unit(benchmark::kMillisecond);
 
@@ -126,15 +131,7 @@ void BM_Issue18_HandheldXsens(benchmark::State& state) {
     dirs.emplace("xsens", dir);
   }
   const Campaign campaign = LoadCampaign(dir);
-  CampaignCalibrationOptions o;
-  o.threads = 1;
-  StageProfile profile;
-  for (auto _ : state) {
-    const CampaignCalibration c = CalibrateCampaign(campaign, o);
-    profile.Merge(c.profile);
-    benchmark::DoNotOptimize(c.text.size());
-  }
-  ReportStages(state, profile, state.iterations());
+  CalibrateLoop(state, campaign, 1);
 }
 BENCHMARK(BM_Issue18_HandheldXsens)->Unit(benchmark::kMillisecond);
 
@@ -168,36 +165,11 @@ BENCHMARK(BM_Issue18_ReadLargeCache)->UseRealTime()->Unit(benchmark::kMillisecon
 // calibrate's work on the large log after loading it (from the cache).
 void BM_Issue18_CalibrateLarge(benchmark::State& state) {
   const Campaign campaign = LoadCampaign(CampaignLarge());
-  CampaignCalibrationOptions o;
-  o.threads = 2;
-  StageProfile profile;
-  for (auto _ : state) {
-    const CampaignCalibration c = CalibrateCampaign(campaign, o);
-    profile.Merge(c.profile);
-    benchmark::DoNotOptimize(c.text.size());
-  }
-  ReportStages(state, profile, state.iterations());
+  CalibrateLoop(state, campaign, 2);
 }
 BENCHMARK(BM_Issue18_CalibrateLarge)->UseRealTime()->Unit(benchmark::kMillisecond);
 
-// One trial of `simucal consistency` (its defaults: simulate one run into
-// memory, both closed-form methods with 4 iterations, joint solve and
-// covariance), 20 trials on 1 and 2 threads; trial_ms is wall per trial.
-void BM_Issue18_ConsistencyTrial(benchmark::State& state) {
-  JointStudyOptions o;
-  o.trials = 20;
-  o.threads = static_cast<int>(state.range(0));
-  o.seed = 5;
-  double wall_s = 0.0;
-  for (auto _ : state) {
-    const auto start = std::chrono::steady_clock::now();
-    const std::vector<JointTrial> t = RunJointStudy(o, [](int, int) {});
-    benchmark::DoNotOptimize(t.back().nees);
-    wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  }
-  state.counters["trial_ms"] = 1e3 * wall_s / static_cast<double>(state.iterations() * o.trials);
-}
-BENCHMARK(BM_Issue18_ConsistencyTrial)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+// One trial of `simucal consistency`: BM_MonteCarlo/20/2 (joint_bench.cc).
 
 }  // namespace
 }  // namespace simucal

@@ -75,6 +75,23 @@ void ExpectSameLog(const ImuLog& a, const ImuLog& b) {
   }
 }
 
+// The chunked parser on `threads` threads gives the sequential parser's log,
+// or its error message.
+void ExpectSameAsSequential(const std::string& path, int threads) {
+  std::string want_error;
+  ImuLog want;
+  try {
+    want = Sequential(path, OutputKind::kIncrement);
+  } catch (const InputError& e) {
+    want_error = e.what();
+  }
+  if (want_error.empty()) {
+    ExpectSameLog(ReadImuCsv(path, OutputKind::kIncrement, threads), want);
+  } else {
+    EXPECT_EQ(ErrorOf([&] { ReadImuCsv(path, OutputKind::kIncrement, threads); }), want_error);
+  }
+}
+
 // A log of n samples with what real files hold: numbers of every length
 // and exponent, negative zero, comment and blank lines, CRLF line ends and
 // an extra column; long enough for several 256 KiB chunks.
@@ -142,20 +159,7 @@ TEST_F(ImuCsvParallelTest, SameMessageForAFaultDeepInTheFile) {
   for (const std::string& fault : faults) {
     SCOPED_TRACE(fault);
     const std::string path = Write("fault.csv", clean.substr(0, at) + fault + clean.substr(at));
-    std::string want_error;
-    ImuLog want;
-    try {
-      want = Sequential(path, OutputKind::kIncrement);
-    } catch (const InputError& e) {
-      want_error = e.what();
-    }
-    for (int threads : {1, 2, 4}) {
-      if (want_error.empty()) {
-        ExpectSameLog(ReadImuCsv(path, OutputKind::kIncrement, threads), want);
-      } else {
-        EXPECT_EQ(ErrorOf([&] { ReadImuCsv(path, OutputKind::kIncrement, threads); }), want_error);
-      }
-    }
+    for (int threads : {1, 2, 4}) ExpectSameAsSequential(path, threads);
   }
 }
 
@@ -169,18 +173,7 @@ TEST_F(ImuCsvParallelTest, SmallAndDegenerateFiles) {
         std::string("t;dthx;dthy\n0;1;2\n")}) {
     SCOPED_TRACE(text);
     const std::string path = Write("small.csv", text);
-    std::string want_error;
-    ImuLog want;
-    try {
-      want = Sequential(path, OutputKind::kIncrement);
-    } catch (const InputError& e) {
-      want_error = e.what();
-    }
-    if (want_error.empty()) {
-      ExpectSameLog(ReadImuCsv(path, OutputKind::kIncrement, 2), want);
-    } else {
-      EXPECT_EQ(ErrorOf([&] { ReadImuCsv(path, OutputKind::kIncrement, 2); }), want_error);
-    }
+    ExpectSameAsSequential(path, 2);
   }
 }
 
