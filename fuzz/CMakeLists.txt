@@ -54,6 +54,8 @@ add_link_options(${sanitize})
 # Not campaign_dir.cc: LoadCampaign only combines these readers.
 add_library(simucal_readers STATIC
   ${SIMUCAL_ROOT}/src/base/huge_page_allocator.cc
+  ${SIMUCAL_ROOT}/src/base/statistics.cc
+  ${SIMUCAL_ROOT}/src/data/grade.cc
   ${SIMUCAL_ROOT}/src/data/io/campaign_yaml.cc
   ${SIMUCAL_ROOT}/src/data/io/cdr_imu.cc
   ${SIMUCAL_ROOT}/src/data/io/file_util.cc
