@@ -23,10 +23,16 @@ find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
+# fast_float (libfast-float-dev, header-only): the number parser of imu.csv.
+find_path(FAST_FLOAT_INCLUDE_DIR fast_float/fast_float.h)
+if(NOT FAST_FLOAT_INCLUDE_DIR)
+  message(FATAL_ERROR "fast_float/fast_float.h not found: install libfast-float-dev (scripts/setup installs it)")
+endif()
 
 # src/: the library, one folder a layer (docs/design.md "Layers"): base,
 # model, plan, data (with io/), noise, sim, methods, report. No Ceres problems here.
 add_library(simucal_core STATIC
+  src/base/huge_page_allocator.cc
   src/base/statistics.cc
   src/model/params.cc
   src/model/frames.cc
@@ -59,6 +65,7 @@ add_library(simucal_core STATIC
   src/sim/simulator.cc
   src/sim/static_log.cc
   src/methods/closed_form.cc
+  src/methods/handheld_start.cc
   src/methods/analytic_errors.cc
   src/methods/study.cc
   src/methods/diagnosis.cc
@@ -70,6 +77,7 @@ add_library(simucal_core STATIC
   src/report/verdict.cc
 )
 target_include_directories(simucal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(simucal_core SYSTEM PRIVATE ${FAST_FLOAT_INCLUDE_DIR})
 target_link_libraries(simucal_core PUBLIC Eigen3::Eigen glog::glog Threads::Threads
   PRIVATE yaml-cpp nlohmann_json::nlohmann_json ZLIB::ZLIB)
 
@@ -111,6 +119,8 @@ endforeach()
 if(NOT SQLite3_FOUND)
   message(FATAL_ERROR "${_simucal_ros_hint}: sqlite3 not found")
 endif()
+include(cmake/static_deps.cmake)
+
 set(_simucal_ros_includes)
 foreach(_var ${_simucal_ros_include_vars})
   list(APPEND _simucal_ros_includes ${${_var}})
@@ -123,14 +133,31 @@ endforeach()
 
 add_library(simucal_bags STATIC
   src/data/io/imu_bag.cc
+  src/data/io/bag_topics.cc
   src/data/io/cdr_imu.cc
-  src/data/io/ros1_bag.cc
+  src/data/io/ros1_bag_loader.cc
   src/data/io/ros2_bag.cc
   src/data/io/bag_campaign.cc
 )
-target_link_libraries(simucal_bags PUBLIC simucal_core PRIVATE yaml-cpp SQLite::SQLite3 ${_simucal_ros_libraries})
+target_link_libraries(simucal_bags PUBLIC simucal_core PRIVATE yaml-cpp SQLite::SQLite3 ${CMAKE_DL_LIBS})
+target_compile_definitions(simucal_bags PRIVATE SIMUCAL_MODULE_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+# The ROS 1 reader is a module of its own, loaded by simucal only for a ROS 1
+# bag (src/data/io/ros1_bag_loader.cc): linked into simucal, the ROS
+# libraries (and roslib, rospack, boost, Python behind them) cost every
+# command 15 ms of start-up.
+add_library(simucal_ros1 MODULE
+  src/data/io/ros1_bag.cc
+  src/data/io/ros1_bag_module.cc
+  src/data/io/bag_topics.cc
+)
+target_include_directories(simucal_ros1 PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # ROS headers are not ours: system includes, so their warnings stay theirs.
-target_include_directories(simucal_bags SYSTEM PRIVATE ${_simucal_ros_includes})
+target_include_directories(simucal_ros1 SYSTEM PRIVATE ${_simucal_ros_includes})
+target_include_directories(simucal_ros1 SYSTEM PRIVATE $<TARGET_PROPERTY:glog::glog,INTERFACE_INCLUDE_DIRECTORIES>)
+target_compile_definitions(simucal_ros1 PRIVATE $<TARGET_PROPERTY:glog::glog,INTERFACE_COMPILE_DEFINITIONS>)
+target_link_libraries(simucal_ros1 PRIVATE ${SIMUCAL_GLOG_SHARED} ${SIMUCAL_GFLAGS_SHARED} ${_simucal_ros_libraries})
+set_target_properties(simucal_ros1 PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
+  VISIBILITY_INLINES_HIDDEN ON)
 
 # cost_functions/: one autodiff functor per measurement type (headers) and
 # the preintegration of a turn they consume.
@@ -178,6 +205,7 @@ add_executable(simucal
   tools/simulate_static_cmd.cc
 )
 target_link_libraries(simucal PRIVATE simucal_problems simucal_bags simucal_core gflags glog::glog)
+add_dependencies(simucal simucal_ros1)  # import-bag loads it for ROS 1 bags
 # simucal report runs this script (matplotlib) on the folder it writes.
 target_compile_definitions(simucal PRIVATE
   SIMUCAL_REPORT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/tools/report/simucal_report.py"
@@ -244,7 +272,9 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(plan_test tests/plan/plan_test.cc)
   simucal_test(simulator_test tests/sim/simulator_test.cc)
   simucal_test(io_test tests/data/io_test.cc)
+  simucal_test(imu_csv_parallel_test tests/data/imu_csv_parallel_test.cc)
   simucal_test(closed_form_test tests/methods/closed_form_test.cc)
+  simucal_test(exact_shortcuts_test tests/methods/exact_shortcuts_test.cc)
   simucal_test(segmentation_test tests/data/segmentation_test.cc)
   simucal_test(analytic_errors_test tests/methods/analytic_errors_test.cc)
   simucal_test(study_test tests/methods/study_test.cc)
@@ -278,7 +308,8 @@ if(SIMUCAL_BUILD_TESTS)
   include(fuzz/readers_sources.cmake)
   add_library(simucal_readers_only STATIC ${SIMUCAL_READER_SOURCES})
   target_include_directories(simucal_readers_only PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(simucal_readers_only PUBLIC Eigen3::Eigen glog::glog
+  target_include_directories(simucal_readers_only SYSTEM PRIVATE ${FAST_FLOAT_INCLUDE_DIR})
+  target_link_libraries(simucal_readers_only PUBLIC Eigen3::Eigen glog::glog Threads::Threads
     PRIVATE yaml-cpp nlohmann_json::nlohmann_json ZLIB::ZLIB)
   foreach(name IN LISTS SIMUCAL_FUZZ_TARGETS)
     add_executable(${name}_replay fuzz/${name}_fuzz.cc fuzz/replay_main.cc)
@@ -299,7 +330,9 @@ endif()
 
 if(SIMUCAL_BUILD_BENCH)
   find_package(benchmark REQUIRED)
-  add_executable(simucal_bench bench/joint_bench.cc bench/noise_bench.cc bench/plan_bench.cc)
+  add_executable(simucal_bench bench/joint_bench.cc bench/noise_bench.cc bench/plan_bench.cc bench/fast_bench.cc)
   target_link_libraries(simucal_bench PRIVATE simucal_problems simucal_core benchmark::benchmark)
-  target_compile_definitions(simucal_bench PRIVATE SIMUCAL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  target_compile_definitions(simucal_bench PRIVATE SIMUCAL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+                                                   SIMUCAL_BINARY="$<TARGET_FILE:simucal>")
+  add_dependencies(simucal_bench simucal)
 endif()

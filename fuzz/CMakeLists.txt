@@ -39,6 +39,12 @@ find_package(glog REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(Threads REQUIRED)
+# fast_float (libfast-float-dev, header-only): imu_csv.cc's number parser.
+find_path(FAST_FLOAT_INCLUDE_DIR fast_float/fast_float.h)
+if(NOT FAST_FLOAT_INCLUDE_DIR)
+  message(FATAL_ERROR "fast_float/fast_float.h not found: install libfast-float-dev (scripts/fuzz installs it)")
+endif()
 
 set(sanitize -fsanitize=address,undefined -fno-sanitize-recover=undefined)
 add_compile_options(-O1 -g -fno-omit-frame-pointer ${sanitize} -Wall -Wextra -Wno-unused-parameter)
@@ -51,7 +57,8 @@ list(TRANSFORM SIMUCAL_READER_SOURCES PREPEND ${SIMUCAL_ROOT}/)
 add_library(simucal_readers STATIC ${SIMUCAL_READER_SOURCES})
 target_compile_options(simucal_readers PRIVATE -fsanitize=fuzzer-no-link)
 target_include_directories(simucal_readers PUBLIC ${SIMUCAL_ROOT})
-target_link_libraries(simucal_readers PUBLIC Eigen3::Eigen glog::glog
+target_include_directories(simucal_readers SYSTEM PRIVATE ${FAST_FLOAT_INCLUDE_DIR})
+target_link_libraries(simucal_readers PUBLIC Eigen3::Eigen glog::glog Threads::Threads
   PRIVATE yaml-cpp nlohmann_json::nlohmann_json ZLIB::ZLIB)
 
 enable_testing()

@@ -5,6 +5,7 @@
 # listed here fails the main build's link at once, not only scripts/fuzz.
 # Not campaign_dir.cc: LoadCampaign only combines these readers.
 set(SIMUCAL_READER_SOURCES
+  src/base/huge_page_allocator.cc
   src/data/io/campaign_yaml.cc
   src/data/io/cdr_imu.cc
   src/data/io/file_util.cc

@@ -13,6 +13,7 @@
 
 #include "problems/joint_calibration.h"
 #include "src/base/enum_names.h"
+#include "src/base/cpu_time.h"
 #include "src/base/error.h"
 #include "src/base/parallel.h"
 #include "src/base/statistics.h"
@@ -250,7 +251,20 @@ struct RunOutcome {
   std::string notes;             // printed after the campaign's header line
   std::string text, csv;
   std::exception_ptr error;
+  StageProfile profile;          // CPU time by stage
 };
+
+// The joint solve's share of the profile: the start, the passes over the
+// turns, the Ceres solves, the covariance, and what else it did (the fit,
+// the residuals) as "joint: fit".
+void AddJointProfile(const JointRun& jr, double total_s, StageProfile* profile) {
+  const JointResult& r = jr.result;
+  profile->Add("closed form: joint start", jr.start_s);
+  profile->Add("preintegration", r.preintegration_s);
+  profile->Add("solve", r.solve_s);
+  profile->Add("covariance", r.covariance_s);
+  profile->Add("joint: fit, residuals", total_s - jr.start_s - r.preintegration_s - r.solve_s - r.covariance_s);
+}
 
 // A handheld session (no plan.yaml): statics given or found in the
 // samples, the joint method with free attitudes.
@@ -258,12 +272,18 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
                                 const CampaignCalibrationOptions& options,
                                 const std::function<void(const std::string&)>& progress) {
   RunOutcome out;
+  auto clock = ThreadCpuClock::now();
+  const auto lap = [&](const char* stage) {
+    out.profile.Add(stage, CpuSecondsSince(clock));
+    clock = ThreadCpuClock::now();
+  };
   if (!run.segments) CheckPlausibleLogUnits(run.log, nullptr, campaign.site, run.imu_path);
   SegmentationSummary found;  // its notes: what the segmentation decided (knocks)
   const Segments segments =
       run.segments ? *run.segments : FindSegments(run.log, nullptr, options.segmentation, run.imu_path, &found);
   std::vector<std::string> notes = found.notes;
   const MeasurementOptions mo = RunMeasurementOptions(run, segments, nullptr, options, &notes);
+  lap("segmentation");
   const RunMeasurements m = ExtractHandheld(run.log, segments, run.imu_path, mo);
   // A turn mistaken for a static in a given segments.csv.
   if (run.segments) {
@@ -271,9 +291,12 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
                        JoinPath(JoinPath(campaign.dir, run.name), "segments.csv"));
   }
   CheckPlausibleUnits(m, nullptr, campaign.site, run.imu_path);
+  lap("measurements");
   progress(run.name + ": handheld session, " + std::to_string(m.statics.size()) + " statics, " +
            std::to_string(m.turns.size()) + " motions between them, joint method ...");
   const JointRun jr = CalibrateHandheld(m, campaign.config, campaign.site, options.joint);
+  AddJointProfile(jr, CpuSecondsSince(clock), &out.profile);
+  clock = ThreadCpuClock::now();
   out.report = MakeJointRunReport(run.name, jr.result);
   out.report.notes = jr.notes;
   out.report.notes.insert(out.report.notes.begin(),
@@ -284,22 +307,33 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
   out.report.notes.insert(out.report.notes.end(), m.notes.begin(), m.notes.end());
   out.report.fit = FitOf(jr);
   out.report.sample_rate_hz = SampleRateHz(run.log);
+  lap("report entry, text");
   VerdictEvidence evidence = EvidenceOf(out.report, campaign.config, jr.noise, DiagnosisOf(campaign, run, m));
   evidence.solve = SolveEvidenceOf(jr.result);
   SetVerdict(DecideVerdict(evidence), &out.report);
+  lap("verdict (diagnosis)");
   out.text += "\nrun " + run.name + " (handheld session)\n" + FormatVerdict(*out.report.verdict);
   for (const std::string& note : out.report.notes) out.text += "note: " + note + "\n";
   out.text += FormatRunTable(out.report, TruthOf(campaign, run.name));
   out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
+  lap("report entry, text");
   return out;
 }
 
 // A turntable run: segments.csv when given (checked: motion inside a
 // static is an error), otherwise found in the samples; then the method.
+// threads: 2 runs the independent stages of the run two at a time (the
+// measurements beside the check of segments.csv, the sequential cross-check
+// beside the scalar one and the joint solve); the results are the same.
 RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
                                  const CampaignCalibrationOptions& options,
-                                 const std::function<void(const std::string&)>& progress) {
+                                 const std::function<void(const std::string&)>& progress, int threads) {
   RunOutcome out;
+  auto clock = ThreadCpuClock::now();
+  const auto lap = [&](const char* stage) {
+    out.profile.Add(stage, CpuSecondsSince(clock));
+    clock = ThreadCpuClock::now();
+  };
   const Plan& plan = *campaign.plan;
   const std::string segments_path = JoinPath(JoinPath(campaign.dir, run.name), "segments.csv");
   Segments segments;
@@ -315,15 +349,25 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   }
   std::vector<std::string> notes = found.notes;
   const MeasurementOptions mo = RunMeasurementOptions(run, segments, &plan, options, &notes);
+  lap("segmentation");
   // Gaps and saturation first (their messages are the specific ones), then
   // motion inside the given statics; both stop before anything is used.
-  out.measurements = ExtractMeasurements(run.log, segments, plan, run.imu_path, mo);
+  StageProfile other;  // of the second thread
+  RunBoth(
+      threads, [&] { out.measurements = ExtractMeasurements(run.log, segments, plan, run.imu_path, mo); },
+      [&] {
+        const StageTimer timer(&other, "segmentation");
+        if (run.segments) CheckGivenSegments(run.log, *run.segments, &plan, options.segmentation, segments_path);
+      });
+  lap("measurements");
+  out.profile.Merge(other);
+  other = StageProfile();
   const RunMeasurements& m = out.measurements;
   notes.insert(notes.end(), m.notes.begin(), m.notes.end());
   std::string notes_text;
   for (const std::string& note : notes) notes_text += "note: " + note + "\n";
-  if (run.segments) CheckGivenSegments(run.log, *run.segments, &plan, options.segmentation, segments_path);
   CheckPlausibleUnits(m, &plan, campaign.site, run.imu_path);
+  lap("measurements");
   progress(run.name + ": " + std::to_string(m.statics.size()) + " statics, " + std::to_string(m.turns.size()) +
            " turns, " + CalibrationMethodName(options.method) + " method ...");
   const Params* truth = TruthOf(campaign, run.name);
@@ -333,6 +377,7 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
     const ClosedFormMethod method =
         options.method == CalibrationMethod::kScalar ? ClosedFormMethod::kScalar : ClosedFormMethod::kSequential;
     const ClosedFormResult r = CalibrateClosedForm(method, m, plan, campaign.site, options.closed_form);
+    lap("closed form");
     RunReport rr;
     rr.name = run.name;
     rr.SetValues(r.parameters);
@@ -342,13 +387,37 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
     SetVerdict(DecideVerdict(EvidenceOf(rr, campaign.config, ResolveNoise(campaign.config.noise, m),
                                         DiagnosisOf(campaign, run, m))),
                &rr);
+    lap("verdict (diagnosis)");
     out.report = rr;
     out.text += heading + "\n" + FormatVerdict(*rr.verdict) + notes_text +
                 "iter k: the residual model found by iteration k; estimate: their composition\n" +
                 FormatRunTable(rr, truth);
+    lap("report entry, text");
     return out;
   }
-  const JointRun jr = CalibrateJoint(m, &plan, campaign.config, campaign.site, options.joint);
+  // The cross-check: both closed-form methods where the plan supports them.
+  // The scalar one first: with the default stages its first iteration is
+  // the joint solve's start (CalibrateJoint would compute it again); the
+  // sequential one beside them.
+  std::string why_seq, why_sca;
+  std::optional<ClosedFormResult> sca, seq;
+  JointRun jr;
+  RunBoth(
+      threads,
+      [&] {
+        sca = TryClosedForm(ClosedFormMethod::kScalar, m, plan, campaign.site, options.closed_form, &why_sca);
+        lap("closed form: cross-check");
+        const bool start_given = sca && SameIterationOptions(options.closed_form, ClosedFormOptions{});
+        jr = CalibrateJoint(m, &plan, campaign.config, campaign.site, options.joint,
+                            start_given ? &sca->iterations[0] : nullptr);
+        AddJointProfile(jr, CpuSecondsSince(clock), &out.profile);
+      },
+      [&] {
+        const StageTimer timer(&other, "closed form: cross-check");
+        seq = TryClosedForm(ClosedFormMethod::kSequential, m, plan, campaign.site, options.closed_form, &why_seq);
+      });
+  out.profile.Merge(other);
+  clock = ThreadCpuClock::now();
   RunReport rr = MakeJointRunReport(run.name, jr.result);
   // The measurements' notes, then the solve's (e.g. the starts tried).
   notes.insert(notes.end(), jr.notes.begin(), jr.notes.end());
@@ -356,13 +425,11 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   rr.notes.insert(rr.notes.begin(), notes.begin(), notes.end());
   rr.fit = FitOf(jr);
   rr.sample_rate_hz = SampleRateHz(run.log);
+  lap("report entry, text");
   VerdictEvidence evidence = EvidenceOf(rr, campaign.config, jr.noise, DiagnosisOf(campaign, run, m));
   evidence.solve = SolveEvidenceOf(jr.result);
   SetVerdict(DecideVerdict(evidence), &rr);
-  // The cross-check: both closed-form methods where the plan supports them.
-  std::string why_seq, why_sca;
-  const auto seq = TryClosedForm(ClosedFormMethod::kSequential, m, plan, campaign.site, options.closed_form, &why_seq);
-  const auto sca = TryClosedForm(ClosedFormMethod::kScalar, m, plan, campaign.site, options.closed_form, &why_sca);
+  lap("verdict (diagnosis)");
   out.text += heading + "\n" + FormatVerdict(*rr.verdict) + notes_text + FormatRunTable(rr, truth);
   out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
   out.text += "\ncross-check (" + std::to_string(options.closed_form.iterations) +
@@ -379,6 +446,7 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
     out.text += "\nclosed-form iterations against the joint solution, (closed-form - joint) / joint sigma:\n" +
                 FormatConvergence(rr, tracks, &out.csv);
   }
+  lap("report entry, text");
   return out;
 }
 
@@ -439,10 +507,12 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
   // Every run on its own, in parallel; results are kept in run order and
   // the first failure (in run order) stops the calibration.
   std::vector<RunOutcome> outcomes(selected.size());
+  // Threads beyond the runs' go inside the runs.
+  const int inner_threads = static_cast<int>(selected.size()) < options.threads ? 2 : 1;
   ParallelFor(static_cast<int>(selected.size()), options.threads, [&](int i) {
     try {
       outcomes[i] = handheld ? CalibrateHandheldRun(campaign, *selected[i], options, progress)
-                             : CalibrateTurntableRun(campaign, *selected[i], options, progress);
+                             : CalibrateTurntableRun(campaign, *selected[i], options, progress, inner_threads);
     } catch (...) {
       outcomes[i].error = std::current_exception();  // reported in run order below
     }
@@ -462,6 +532,7 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
   text += std::string("verdict: ") + VerdictName(worst) + " (" + verdicts + ")\n";
   for (const RunOutcome& o : outcomes) text += o.notes;
   for (const RunOutcome& o : outcomes) {
+    result.profile.Merge(o.profile);
     report.runs.push_back(o.report);
     text += o.text;
     result.convergence_csv += o.csv;
@@ -475,6 +546,7 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
     progress("pooled refit of " + std::to_string(report.runs.size()) + " runs ...");
     std::vector<const RunMeasurements*> ptrs;
     for (const RunOutcome& o : outcomes) ptrs.push_back(&o.measurements);
+    const StageTimer timer(&result.profile, "pooled refit");
     const std::vector<JointResult> pooled =
         CalibratePooled(ptrs, &*campaign.plan, campaign.config, campaign.site, options.joint);
     for (size_t r = 0; r < pooled.size(); ++r) report.pooled.push_back(MakeJointRunReport(selected[r]->name, pooled[r]));

@@ -26,6 +26,7 @@ struct JointRun {
   // The unit's grade, for the default magnitudes (and the verdict's limits):
   // GradeOf (imu.grade, else InferGrade of the whitening ARW).
   UnitGrade grade = UnitGrade::kNavigation;
+  double start_s = 0.0;     // CPU time of the start (closed form, attitudes)
 };
 
 // The start is the scalar method (one iteration), else the sequential one;
@@ -36,8 +37,11 @@ struct JointRun {
 // both solved and the lower final cost kept (the notes say so). plan null:
 // zero (CalibrateHandheld is the handheld session's). Without imu.expected,
 // observability is judged against the magnitudes typical of the grade.
+// scalar_start: the scalar method's first iteration with default options
+// when the caller has it already (the cross-check's), so that it is not
+// computed twice; it is the start then.
 JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
-                        const Site& site, const JointOptions& options);
+                        const Site& site, const JointOptions& options, const Params* scalar_start = nullptr);
 
 // The pooled refit of several runs of one unit: scale factors and axis
 // angles shared by all runs, biases and attitudes per run. Each entry of
@@ -49,8 +53,8 @@ std::vector<JointResult> CalibratePooled(const std::vector<const RunMeasurements
 // A handheld session (no plan, contract.md): statics found in the samples,
 // free attitudes, the motions between statics as links; Earth rate left
 // out of the gyro model when the sigma of a static's mean rate exceeds it.
-// Starts from the nominal conversion with the gyro biases of the longest
-// static, attitudes chained through the motions.
+// Starts from closed-form guesses of both triads and attitudes chained
+// through the motions (StartHandheld, src/methods/handheld_start.h).
 JointRun CalibrateHandheld(const RunMeasurements& m, const CampaignConfig& config, const Site& site,
                            const JointOptions& options);
 

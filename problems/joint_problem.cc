@@ -16,6 +16,7 @@
 #include "cost_functions/turn_angle_prior_cost.h"
 #include "cost_functions/turn_cost.h"
 #include "problems/jacobian_covariance.h"
+#include "src/base/cpu_time.h"
 #include "src/base/error.h"
 #include "src/base/statistics.h"
 #include "src/model/frames.h"
@@ -26,9 +27,8 @@ namespace simucal {
 
 namespace {
 
-double SecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
+// CPU time of the thread (the stage profile's clock).
+double SecondsSince(ThreadCpuClock::time_point start) { return CpuSecondsSince(start); }
 
 // What a campaign must add to observe a parameter, by group.
 std::string MissingMeasurement(const ParamInfo& info) {
@@ -394,9 +394,9 @@ ceres::Solver::Summary RunCeres(ceres::Problem& problem, const JointOptions& opt
   ceres::Solver::Options so;
   so.linear_solver_type = n_runs > 1 ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
   so.max_num_iterations = opt.max_iterations;
-  so.function_tolerance = 1e-16;
+  so.function_tolerance = opt.function_tolerance;
   so.gradient_tolerance = 1e-16;
-  so.parameter_tolerance = 1e-15;
+  so.parameter_tolerance = opt.parameter_tolerance;
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
@@ -431,7 +431,7 @@ struct Solution {
 Solution SolveRelinearizing(const PooledInput& pin, const JointOptions& opt, BlockLayout& layout) {
   Solution out;
   for (int pass = 0;; ++pass) {
-    const auto pre_start = std::chrono::steady_clock::now();
+    const auto pre_start = ThreadCpuClock::now();
     for (size_t r = 0; r < layout.runs.size(); ++r) {
       RunBlocks& b = layout.runs[r];
       const Triad gyro_now = b.Gyro();
@@ -439,7 +439,7 @@ Solution SolveRelinearizing(const PooledInput& pin, const JointOptions& opt, Blo
       for (size_t t = 0; t < turns.size(); ++t) b.turns[t] = Preintegrate(turns[t], gyro_now);
     }
     out.preintegration_s += SecondsSince(pre_start);
-    const auto solve_start = std::chrono::steady_clock::now();
+    const auto solve_start = ThreadCpuClock::now();
     out.built = BuildProblem(pin, opt, layout);
     const ceres::Solver::Summary summary = RunCeres(*out.built.problem, opt, layout.runs.size());
     out.solve_s += SecondsSince(solve_start);
@@ -798,7 +798,7 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
   Solution solution = SolveRelinearizing(pin, opt, layout);
   Fit fit = EvaluateFit(solution.built, n_runs);
 
-  const auto cov_start = std::chrono::steady_clock::now();
+  const auto cov_start = ThreadCpuClock::now();
   const Columns columns = ColumnsOf(layout);
   const std::optional<Covariances> cov =
       opt.covariance ? std::optional<Covariances>(CovariancesOf(solution.built, pin, columns)) : std::nullopt;

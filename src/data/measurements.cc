@@ -1,8 +1,13 @@
 #include "src/data/measurements.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
+#include <utility>
+#include <vector>
 
 #include "src/base/error.h"
 #include "src/base/statistics.h"
@@ -51,28 +56,36 @@ void CheckSaturation(const ImuLog& log, size_t b, size_t e, const std::array<dou
   static const char* const kChannel[6] = {"gyro x", "gyro y", "gyro z", "accelerometer x", "accelerometer y",
                                           "accelerometer z"};
   constexpr size_t kMinRun = 5;
-  for (int c = 0; c < 6; ++c) {
-    if (lo[c] == hi[c]) continue;
-    size_t run = 0;
-    bool others_move = false;
-    for (size_t i = b; i < e; ++i) {
-      const double v = log.v[i][c];
-      const bool flat_at_limit = (v == hi[c] || v == lo[c]) && i > b && v == log.v[i - 1][c];
+  constexpr size_t kNone = static_cast<size_t>(-1);
+  // One pass over the step for the six channels (a pass per channel read
+  // the samples six times over); the error is the first channel's, in
+  // channel order, at its first saturated sample, as channel by channel.
+  std::array<size_t, 6> run{}, found;
+  std::array<bool, 6> others_move{};
+  found.fill(kNone);
+  for (size_t i = b; i < e; ++i) {
+    const std::array<double, 6>& v = log.v[i];
+    for (int c = 0; c < 6; ++c) {
+      if (lo[c] == hi[c] || found[c] != kNone) continue;
+      const bool flat_at_limit = (v[c] == hi[c] || v[c] == lo[c]) && i > b && v[c] == log.v[i - 1][c];
       if (!flat_at_limit) {
-        run = 0;
-        others_move = false;
+        run[c] = 0;
+        others_move[c] = false;
         continue;
       }
-      ++run;
-      for (int o = 0; o < 6; ++o) others_move = others_move || (o != c && log.v[i][o] != log.v[i - 1][o]);
-      if (run + 1 >= kMinRun && others_move) {
-        char buf[96];
-        std::snprintf(buf, sizeof(buf), "%.6f", log.t[i]);
-        throw InputError(imu_path, log.line.empty() ? 0 : log.line[i],
-                         std::string("saturated samples in step '") + id + "': " + kChannel[c] + " flat at " +
-                             std::to_string(v) + " (its limit in this log) up to t = " + buf + " s");
-      }
+      ++run[c];
+      for (int o = 0; o < 6; ++o) others_move[c] = others_move[c] || (o != c && v[o] != log.v[i - 1][o]);
+      if (run[c] + 1 >= kMinRun && others_move[c]) found[c] = i;
     }
+  }
+  for (int c = 0; c < 6; ++c) {
+    const size_t i = found[c];
+    if (i == kNone) continue;
+    char buf[96];
+    std::snprintf(buf, sizeof(buf), "%.6f", log.t[i]);
+    throw InputError(imu_path, log.line.empty() ? 0 : log.line[i],
+                     std::string("saturated samples in step '") + id + "': " + kChannel[c] + " flat at " +
+                         std::to_string(log.v[i][c]) + " (its limit in this log) up to t = " + buf + " s");
   }
 }
 
@@ -242,8 +255,43 @@ int RunMeasurements::StaticOfStep(int step) const {
 
 double MedianDt(const ImuLog& log) {
   if (log.t.size() < 2) return 0.0;
-  std::vector<double> dt(log.t.size() - 1);
-  for (size_t i = 1; i < log.t.size(); ++i) dt[i - 1] = log.t[i] - log.t[i - 1];
+  const size_t n = log.t.size() - 1;
+  // The intervals of a log take few distinct values (its rate, rounding of
+  // the printed times, the odd gap): counted in a small open-addressing
+  // table, the median is the value whose cumulative count passes n / 2 in
+  // sorted order, the same element nth_element finds, in one pass and
+  // without an array of n intervals. Too many distinct values: nth_element.
+  constexpr size_t kSlots = 512, kMaxDistinct = 256;
+  std::array<double, kSlots> value;
+  std::array<size_t, kSlots> count{};
+  size_t distinct = 0;
+  bool few = true;
+  for (size_t i = 1; i <= n && few; ++i) {
+    const double dt = log.t[i] - log.t[i - 1];
+    uint64_t bits;
+    std::memcpy(&bits, &dt, sizeof(bits));
+    size_t slot = static_cast<size_t>((bits * 0x9E3779B97F4A7C15ull) >> 55);  // 9 bits: kSlots
+    while (count[slot] != 0 && value[slot] != dt) slot = (slot + 1) % kSlots;
+    if (count[slot] == 0) {
+      value[slot] = dt;
+      few = ++distinct <= kMaxDistinct;
+    }
+    ++count[slot];
+  }
+  if (few) {
+    std::vector<std::pair<double, size_t>> sorted;
+    for (size_t k = 0; k < kSlots; ++k) {
+      if (count[k] != 0) sorted.emplace_back(value[k], count[k]);
+    }
+    std::sort(sorted.begin(), sorted.end());
+    size_t below = 0;  // intervals smaller than sorted[k]
+    for (const auto& [dt, c] : sorted) {
+      if (below + c > n / 2) return dt;
+      below += c;
+    }
+  }
+  std::vector<double> dt(n);
+  for (size_t i = 1; i <= n; ++i) dt[i - 1] = log.t[i] - log.t[i - 1];
   return Median(std::move(dt));
 }
 
