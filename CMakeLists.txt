@@ -32,6 +32,7 @@ add_library(simucal_core STATIC
   src/model/frames.cc
   src/model/earth.cc
   src/model/gauss_markov.cc
+  src/model/thermal.cc
   src/plan/plan.cc
   src/plan/plan_make.cc
   src/data/campaign.cc
@@ -150,6 +151,7 @@ add_library(simucal_problems STATIC
   problems/joint_study_summary.cc
   problems/plan_evaluate.cc
   problems/plan_require.cc
+  problems/thermal_calibration.cc
 )
 target_link_libraries(simucal_problems PUBLIC simucal_cost_functions simucal_core Ceres::ceres Threads::Threads)
 # The Python module (a shared object) links these static libraries, so
@@ -244,11 +246,13 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(plan_test tests/plan/plan_test.cc)
   simucal_test(simulator_test tests/sim/simulator_test.cc)
   simucal_test(io_test tests/data/io_test.cc)
+  simucal_test(thermal_data_test tests/data/thermal_data_test.cc)
   simucal_test(closed_form_test tests/methods/closed_form_test.cc)
   simucal_test(segmentation_test tests/data/segmentation_test.cc)
   simucal_test(analytic_errors_test tests/methods/analytic_errors_test.cc)
   simucal_test(study_test tests/methods/study_test.cc)
   simucal_test(joint_test tests/problems/joint_test.cc)
+  simucal_test(thermal_test tests/problems/thermal_test.cc)
   simucal_test(trust_test tests/problems/trust_test.cc)
   simucal_test(dataset_test tests/tools/dataset_test.cc)
   simucal_test(units_test tests/data/units_test.cc)

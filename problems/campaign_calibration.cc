@@ -417,6 +417,13 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
   }
   if (handheld && options.pooled) throw InputError("--pooled needs a turntable campaign (plan.yaml)");
   const std::vector<const RunData*> selected = SelectRuns(campaign, options.run);
+  // The thermal model's refusals come before any run is calibrated.
+  const bool thermal = options.thermal.degree > 0 || options.thermal.auto_degree;
+  if (thermal && !joint) {
+    throw InputError(options.thermal.flag + " needs --method joint: the thermal fit weighs each run's estimates "
+                     "by their covariance");
+  }
+  const int thermal_max_degree = thermal ? CheckThermalSupport(campaign, selected, options.thermal) : 0;
 
   CampaignCalibration result;
   Report& report = result.report;
@@ -479,6 +486,16 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
         CalibratePooled(ptrs, &*campaign.plan, campaign.config, campaign.site, options.joint);
     for (size_t r = 0; r < pooled.size(); ++r) report.pooled.push_back(MakeJointRunReport(selected[r]->name, pooled[r]));
     text += FormatPooled(pooled[0], report.runs);
+  }
+  if (thermal) {
+    progress("thermal fit over " + std::to_string(report.runs.size()) + " runs ...");
+    std::vector<ThermalRunTemperature> temps;
+    for (size_t r = 0; r < outcomes.size(); ++r) {
+      temps.push_back(RunTemperatureOf(campaign, *selected[r], outcomes[r].measurements));
+    }
+    report.thermal = CalibrateThermal(report.runs, temps, options.thermal, thermal_max_degree);
+    const ThermalParams* truth = campaign.truth && campaign.truth->thermal ? &*campaign.truth->thermal : nullptr;
+    text += FormatThermal(*report.thermal, truth);
   }
   return result;
 }

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "problems/joint_problem.h"
+#include "problems/thermal_calibration.h"
 #include "src/data/io/campaign_io.h"
 #include "src/data/measurements.h"
 #include "src/data/segmentation.h"
@@ -39,6 +40,9 @@ struct CampaignCalibrationOptions {
   MeasurementOptions measurement;
   std::string run;      // only this run (empty: every run of campaign.yaml)
   bool pooled = false;  // joint, two runs or more: also the pooled refit
+  // Joint: the thermal model over the runs (problems/thermal_calibration.h);
+  // degree 0 and not auto_degree: none.
+  ThermalOptions thermal;
   int threads = 2;      // runs calibrated in parallel; results do not depend on it
 };
 

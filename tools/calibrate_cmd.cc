@@ -33,6 +33,10 @@ DEFINE_bool(strict, false,
 DEFINE_double(robust_loss, 0.0,
               "joint: Huber loss scale in sigmas on every residual, for outliers (0: plain least squares)");
 
+DEFINE_string(thermal_degree, "0",
+              "joint: every parameter a polynomial in temperature of this degree, 1 | 2 | 3, shared by the runs "
+              "(their temperatures from imu.csv temp_c or campaign.yaml temperature_c); auto: the degree the "
+              "likelihood-ratio tests support; 0: no thermal model");
 DECLARE_string(campaign);
 DECLARE_string(out);
 DECLARE_int32(threads);
@@ -58,6 +62,13 @@ CampaignCalibrationOptions CampaignCalibrationOptionsFromFlags(CalibrationMethod
   o.run = FLAGS_run;
   o.pooled = FLAGS_pooled;
   o.threads = FLAGS_threads;
+  if (FLAGS_thermal_degree == "auto") {
+    o.thermal.auto_degree = true;
+  } else if (FLAGS_thermal_degree.size() == 1 && FLAGS_thermal_degree[0] >= '0' && FLAGS_thermal_degree[0] <= '3') {
+    o.thermal.degree = FLAGS_thermal_degree[0] - '0';
+  } else {
+    throw InputError("--thermal_degree must be 0, 1, 2, 3 or auto, not '" + FLAGS_thermal_degree + "'");
+  }
   return o;
 }
 

@@ -76,6 +76,10 @@ const std::vector<Command>& Commands() {
        Concat({{{"out", kNewCampaign}, {"runs"}, {"seed"}},
                SimulatedCampaignFlags(),
                {{"gzip"},
+                {"temperatures_c"},
+                {"thermal_true_degree"},
+                {"thermal_magnitude"},
+                {"thermometer_noise_c"},
                 {"gyro_unit",
                  "unit of the gyro columns: rad/s | deg/s | deg/h | counts (through the nominal conversion; "
                  "increments: the unit times seconds); campaign.yaml says it"},
@@ -92,6 +96,7 @@ const std::vector<Command>& Commands() {
                 {"iterations"},
                 {"run", kCalibrateRun},
                 {"pooled"},
+                {"thermal_degree"},
                 {"robust_loss"},
                 {"strict"},
                 {"convergence_csv"},

@@ -49,6 +49,14 @@ DEFINE_double(latitude_deg, 56.84, "site latitude, deg");
 DEFINE_double(height_m, 270.0, "site height, m");
 DEFINE_double(gravity_mps2, 0.0, "local g, m/s^2 (0: WGS-84 normal gravity at the site)");
 DEFINE_bool(gzip, false, "write imu.csv.gz instead of imu.csv");
+DEFINE_string(temperatures_c, "",
+              "thermal campaign: each run's soak temperature, degC, comma-separated, one a run (--runs defaults "
+              "to their count); imu.csv gets a temp_c column and truth.json the thermal polynomials");
+DEFINE_int32(thermal_true_degree, 3, "degree of the parameters' true polynomials in temperature (0 to 3)");
+DEFINE_double(thermal_magnitude, 1.0,
+              "size of the true thermal terms: each term moves a parameter by about this many times its "
+              "group's magnitude at 50 degC from the reference temperature");
+DEFINE_double(thermometer_noise_c, 0.05, "1-sigma white noise of each thermometer sample, degC");
 DEFINE_string(nominal_gyro_offset, "32768,32768,32768",
               "counts: the gyro counts at zero rate, x,y,z (raw = si scale + offset; counts are not rounded)");
 DEFINE_string(nominal_gyro_scale, "4770,4770,4770", "counts: gyro counts per rad/s, x,y,z");
@@ -68,6 +76,18 @@ OutputKind OutputKindFromFlag() {
 }
 
 namespace {
+
+// "a,b,..." as numbers; flag names the flag in the message.
+std::vector<double> Numbers(const std::string& text, const std::string& flag) {
+  std::vector<std::string_view> fields;
+  SplitCsvLine(text, &fields);
+  std::vector<double> v(fields.size());
+  for (size_t i = 0; i < fields.size(); ++i) {
+    const NumberStatus status = ParseNumber(fields[i], &v[i]);
+    if (status != NumberStatus::kOk) throw InputError("--" + flag + ": " + DescribeNumberError(fields[i], status));
+  }
+  return v;
+}
 
 // "a,b,c" as three numbers; flag names the flag in the message.
 std::array<double, 3> Triple(const std::string& text, const std::string& flag) {
@@ -115,9 +135,20 @@ SimulatorOptions SimulatorOptionsFromFlags() {
   return o;
 }
 
+// The thermal campaign's flags (simulate only).
+void ThermalFromFlags(SimulatorOptions* o) {
+  if (FLAGS_temperatures_c.empty()) return;
+  o->temperatures_c = Numbers(FLAGS_temperatures_c, "temperatures_c");
+  if (gflags::GetCommandLineFlagInfoOrDie("runs").is_default) o->runs = static_cast<int>(o->temperatures_c.size());
+  o->thermal_degree = FLAGS_thermal_true_degree;
+  o->thermal_magnitude = FLAGS_thermal_magnitude;
+  o->thermometer_noise_c = FLAGS_thermometer_noise_c;
+}
+
 int RunSimulate() {
   if (FLAGS_out.empty()) throw InputError("--out is required (the campaign folder to write)");
   SimulatorOptions o = SimulatorOptionsFromFlags();
+  ThermalFromFlags(&o);
   // The units of the written logs (simulate only: the studies simulate SI).
   o.gyro_unit = FLAGS_gyro_unit;
   o.acc_unit = FLAGS_acc_unit;

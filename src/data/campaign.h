@@ -11,6 +11,7 @@
 
 #include "src/model/earth.h"
 #include "src/model/params.h"
+#include "src/model/thermal.h"
 #include "src/plan/plan.h"
 
 namespace simucal {
@@ -137,6 +138,17 @@ struct ImuLog {
   std::vector<double> t;                   // s, strictly ascending
   std::vector<std::array<double, 6>> v;    // values as in the file
   std::vector<int> line;                   // file line of each sample (for messages)
+  // The unit's thermometers (contract "Extensions"), degC, one value a
+  // sample; empty when the file has none. temp_gyro_c holds the column
+  // temp_c (one thermometer for both triads) or temp_gyro_c; temp_acc_c
+  // holds temp_acc_c and is empty when there is one thermometer.
+  std::vector<double> temp_gyro_c;
+  std::vector<double> temp_acc_c;
+
+  bool HasTemperature() const { return !temp_gyro_c.empty(); }
+  // The temperature of each triad at sample i (HasTemperature()).
+  double GyroTempC(size_t i) const { return temp_gyro_c[i]; }
+  double AccTempC(size_t i) const { return temp_acc_c.empty() ? temp_gyro_c[i] : temp_acc_c[i]; }
 
   size_t size() const { return t.size(); }
   // Gyro and accelerometer increments of sample i > 0 over (t[i-1], t[i]].
@@ -173,6 +185,10 @@ struct RunTruth {
 };
 struct Truth {
   std::map<std::string, RunTruth> runs;
+  // Extension (issue 17): the unit's thermal polynomials (truth.json
+  // "thermal": reference_c, degree, parameters P, P_tc1, ...); each run's
+  // params are then these at its temperature plus its run-to-run spread.
+  std::optional<ThermalParams> thermal;
 };
 
 }  // namespace simucal

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include <glog/logging.h>
+
 #include "src/base/error.h"
 #include "src/base/statistics.h"
 
@@ -76,6 +78,31 @@ void CheckSaturation(const ImuLog& log, size_t b, size_t e, const std::array<dou
   }
 }
 
+// The dt-weighted mean temperature of each triad over some samples.
+class TemperatureMean {
+ public:
+  explicit TemperatureMean(const ImuLog& log) : log_(log) {
+    CHECK(!log.HasTemperature() || log.temp_gyro_c.size() == log.size());
+    CHECK(log.temp_acc_c.empty() || log.temp_acc_c.size() == log.size());
+  }
+  void Add(size_t i) {
+    if (!log_.HasTemperature()) return;
+    const double dt = log_.t[i] - log_.t[i - 1];
+    gyro_ += log_.GyroTempC(i) * dt;
+    acc_ += log_.AccTempC(i) * dt;
+    dt_ += dt;
+  }
+  void Set(std::optional<double>* gyro_c, std::optional<double>* acc_c) const {
+    if (!(dt_ > 0.0)) return;
+    *gyro_c = gyro_ / dt_;
+    *acc_c = acc_ / dt_;
+  }
+
+ private:
+  const ImuLog& log_;
+  double gyro_ = 0.0, acc_ = 0.0, dt_ = 0.0;
+};
+
 // The raw increments of samples [b, e) as a turn (no gap inside).
 // Sample i's increments appended to a turn.
 void AddSample(const ImuLog& log, size_t i, TurnMeasurement* t) {
@@ -95,7 +122,12 @@ TurnMeasurement CollectMotion(const ImuLog& log, size_t b, size_t e, const std::
   t.dt_s.reserve(e - b);
   t.t_start = log.t[b - 1];
   t.t_end = log.t[e - 1];
-  for (size_t i = b; i < e; ++i) AddSample(log, i, &t);
+  TemperatureMean temp(log);
+  for (size_t i = b; i < e; ++i) {
+    AddSample(log, i, &t);
+    temp.Add(i);
+  }
+  temp.Set(&t.temp_gyro_c, &t.temp_acc_c);
   return t;
 }
 
@@ -133,6 +165,9 @@ TurnMeasurement CollectTurn(const ImuLog& log, size_t b, size_t e, const std::st
   t.t_start = log.t[b - 1];
   t.t_end = log.t[e - 1];
   size_t next_gap = 0;
+  TemperatureMean temp(log);
+  for (size_t i = b; i < e; ++i) temp.Add(i);
+  temp.Set(&t.temp_gyro_c, &t.temp_acc_c);
   std::string bridged;
   double bound_rad = 0.0;
   int missing = 0;
@@ -292,8 +327,10 @@ StaticMeasurement MeasureStatic(const ImuLog& log, double t_start, double t_end,
   m.t_end = t_end;
   Vec3<double> sum_g = Vec3<double>::Zero(), sum_a = Vec3<double>::Zero();
   std::vector<size_t> used_samples;
+  TemperatureMean temp(log);
   for (size_t i = b; i < e; ++i) {
     if (!used(i)) continue;
+    temp.Add(i);
     Vec3<double> dth, dv;
     log.Increment(i, &dth, &dv);
     sum_g += dth;
@@ -307,6 +344,7 @@ StaticMeasurement MeasureStatic(const ImuLog& log, double t_start, double t_end,
                      "static '" + id + "' (" + Seconds(t_start) + " to " + Seconds(t_end) +
                          " s) holds fewer than two usable samples");
   }
+  temp.Set(&m.temp_gyro_c, &m.temp_acc_c);
   m.gyro_radps = sum_g / m.duration_s;
   m.acc_mps2 = sum_a / m.duration_s;
   m.mean_dt_s = m.duration_s / m.samples;

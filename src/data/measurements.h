@@ -17,6 +17,7 @@
 // RunMeasurements::notes.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,9 @@ struct StaticMeasurement {
   Vec3<double> gyro_density_rad_sqrt_s = Vec3<double>::Zero();
   Vec3<double> acc_density_mps_sqrt_s = Vec3<double>::Zero();
   int noise_blocks = 0;
+  // Mean temperature of each triad over the used samples (weighted by dt),
+  // degC; absent when the log has no thermometer column.
+  std::optional<double> temp_gyro_c, temp_acc_c;
 };
 
 // The blocks of the noise measurement: about this long (s), ...
@@ -65,6 +69,9 @@ struct TurnMeasurement {
   std::vector<double> dt_s;
   double duration_s = 0.0;
   double t_start = 0.0, t_end = 0.0;  // the samples' span (t[first - 1], t[last]]
+  // Mean temperature of each triad over the turn's samples (weighted by
+  // dt), degC; absent when the log has no thermometer column.
+  std::optional<double> temp_gyro_c, temp_acc_c;
 };
 
 struct RunMeasurements {

@@ -153,6 +153,62 @@ const RunReport& SelectRun(const Report& report, const std::string& path, const 
   return *run;
 }
 
+ThermalParams ThermalReport::Values() const {
+  ThermalParams th;
+  th.reference_c = reference_c;
+  th.degree = degree;
+  for (int i = 0; i < kNumParams; ++i) {
+    for (int k = 0; k <= degree; ++k) ParamRef(k == 0 ? th.p0 : th.tc[k - 1], i) = coefficients[Index(i, k)].value;
+  }
+  return th;
+}
+
+static OrderedJson ThermalJson(const ThermalReport& th) {
+  OrderedJson j;
+  j["reference_c"] = th.reference_c;
+  j["degree"] = th.degree;
+  j["degree_chosen_by"] = th.auto_degree ? "likelihood-ratio tests (--thermal_degree auto)" : "--thermal_degree";
+  OrderedJson params = OrderedJson::object();
+  std::vector<std::string> names;
+  for (int i = 0; i < kNumParams; ++i) {
+    for (int k = 0; k <= th.degree; ++k) {
+      const ParamEstimate& e = th.coefficients[th.Index(i, k)];
+      OrderedJson p = {{"value", e.value}, {"sigma", e.sigma ? OrderedJson(*e.sigma) : OrderedJson(nullptr)}};
+      if (!e.observable) {
+        p["observable"] = false;
+        p["reason"] = e.reason;
+      }
+      names.push_back(ThermalCoefficientName(i, k));
+      params[names.back()] = p;
+    }
+  }
+  j["parameters"] = params;
+  OrderedJson runs = OrderedJson::object();
+  for (const ThermalRunTemperature& r : th.runs) {
+    runs[r.run] = {{"temperature_gyro_c", r.gyro_c}, {"temperature_acc_c", r.acc_c}, {"source", r.source}};
+  }
+  j["runs"] = runs;
+  j["fit"] = {{"chi_square", th.chi_square}, {"degrees_of_freedom", th.degrees_of_freedom}, {"p_value", th.p_value}};
+  if (!th.degree_tests.empty()) {
+    OrderedJson tests = OrderedJson::array();
+    for (const ThermalDegreeTest& t : th.degree_tests) {
+      OrderedJson e = {{"degree", t.degree}, {"chi_square", t.chi_square}, {"degrees_of_freedom", t.degrees_of_freedom}};
+      if (t.degree > 0) {
+        e["delta_chi_square"] = t.delta_chi_square;
+        e["delta_degrees_of_freedom"] = t.delta_degrees_of_freedom;
+        e["p_value"] = t.p_value;
+      }
+      tests.push_back(e);
+    }
+    j["degree_tests"] = tests;
+  }
+  OrderedJson matrix = OrderedJson::array();
+  for (double x : th.correlation) matrix.push_back(std::isfinite(x) ? OrderedJson(x) : OrderedJson(nullptr));
+  j["correlation"] = {{"parameters", names}, {"matrix", matrix}};
+  if (!th.notes.empty()) j["notes"] = th.notes;
+  return j;
+}
+
 static OrderedJson RunJson(const RunReport& run) {
     OrderedJson r;
     r["name"] = run.name;
@@ -275,6 +331,7 @@ std::string ReportJsonText(const Report& report) {
     }
     root["run_to_run"] = stats;
   }
+  if (report.thermal) root["thermal"] = ThermalJson(*report.thermal);
   return root.dump(2) + "\n";
 }
 

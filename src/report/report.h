@@ -103,6 +103,44 @@ struct ParamRunStats {
   bool differs = false;
 };
 
+// Extension (issue 17): the thermal model fitted over a campaign's runs
+// (problems/thermal_calibration.h), REPORT.json "thermal".
+struct ThermalRunTemperature {
+  std::string run;
+  double gyro_c = 0.0, acc_c = 0.0;  // the temperature each triad's parameters are taken at
+  std::string source;                // where it came from
+  double statics_span_c = 0.0;       // the range of its statics' temperatures (drift inside the run)
+};
+// The likelihood-ratio test of a degree against the one below it.
+struct ThermalDegreeTest {
+  int degree = 0;
+  double chi_square = 0.0;  // of the fit at this degree
+  int degrees_of_freedom = 0;
+  double delta_chi_square = 0.0;  // against degree - 1 (degree >= 1)
+  int delta_degrees_of_freedom = 0;
+  double p_value = 1.0;  // upper tail of delta_chi_square
+};
+struct ThermalReport {
+  double reference_c = 0.0;  // T0, degC
+  int degree = 0;
+  bool auto_degree = false;  // chosen by the tests (--thermal_degree auto)
+  // Parameter i of ParamTable() and power k (0: the value at T0) at
+  // Index(i, k): the coefficient with its sigma (SI per degC^k).
+  std::vector<ParamEstimate> coefficients;
+  // Correlation of the coefficients, row-major in Index order; NaN where
+  // a sigma is null.
+  std::vector<double> correlation;
+  std::vector<ThermalRunTemperature> runs;
+  double chi_square = 0.0;  // the runs' estimates about the polynomials
+  int degrees_of_freedom = 0;
+  double p_value = 1.0;
+  std::vector<ThermalDegreeTest> degree_tests;  // with auto_degree
+  std::vector<std::string> notes;
+
+  int Index(int param, int k) const { return param * (degree + 1) + k; }
+  ThermalParams Values() const;
+};
+
 struct Report {
   std::string method;
   std::string campaign;  // extension: the campaign folder
@@ -118,6 +156,8 @@ struct Report {
   // Extension: the pooled refit (scale factors and angles shared by all
   // runs, biases per run), one entry per run.
   std::vector<RunReport> pooled;
+  // Extension (issue 17): with calibrate --thermal_degree.
+  std::optional<ThermalReport> thermal;
 
   const RunReport* FindRun(const std::string& name) const;
 };

@@ -22,7 +22,7 @@ namespace fs = std::filesystem;
 namespace {
 
 // Independent streams of one campaign (OpenVINS-style seeding).
-enum Stream : uint64_t { kUnitStream = 1, kRunParams, kTable, kNoise, kBiasWalk };
+enum Stream : uint64_t { kUnitStream = 1, kRunParams, kTable, kNoise, kBiasWalk, kThermal, kThermometer };
 
 // A stretch of the timeline: rest (angle 0) or a smooth turn about a fixed
 // geographic axis, starting from attitude l0. Covers the sample intervals
@@ -194,8 +194,26 @@ Params DrawParams(const ExpectedMagnitudes& mag, NormalStream& rng) {
   return p;
 }
 
+// The unit's thermal polynomials about T0, p0 = systematic (issue 17).
+ThermalParams DrawThermal(const SimulatorOptions& o, const ExpectedMagnitudes& mag, const Params& systematic) {
+  ThermalParams th;
+  th.reference_c = ThermalReferenceC(o.temperatures_c);
+  th.degree = o.thermal_degree;
+  th.p0 = systematic;
+  NormalStream rng(MixSeed(o.seed, 0, kThermal));
+  for (int k = 1; k <= o.thermal_degree; ++k) {
+    const double per_c_k = o.thermal_magnitude / std::pow(kThermalSpanC, k);
+    for (int i = 0; i < kNumParams; ++i) {
+      const double x = rng.Normal();
+      if (IsFreeParam(ParamTable()[i])) ParamRef(th.tc[k - 1], i) = per_c_k * mag.ForParam(i) * x;
+    }
+  }
+  return th;
+}
+
 SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const NoiseSpec& noise,
-                         const ExpectedMagnitudes& mag, const Params& systematic, int run) {
+                         const ExpectedMagnitudes& mag, const Params& systematic,
+                         const std::optional<ThermalParams>& thermal, int run) {
   SimulatedRun out;
   char name[32];
   std::snprintf(name, sizeof(name), "run%02d", run + 1);
@@ -203,7 +221,7 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
 
   // Run-to-run: each parameter around the unit's systematic value.
   NormalStream param_rng(MixSeed(o.seed, run, kRunParams));
-  Params truth = systematic;
+  Params truth = thermal ? thermal->At(o.temperatures_c[run]) : systematic;
   for (int i = 0; i < kNumParams; ++i) {
     const ParamInfo& info = ParamTable()[i];
     const double x = param_rng.Normal();
@@ -296,6 +314,14 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
     }
     log.line[k] = static_cast<int>(k + 2);  // line 1 is the header
   }
+  if (thermal) {
+    NormalStream thermometer_rng(MixSeed(o.seed, run, kThermometer));
+    ReserveLarge(&log.temp_gyro_c, n_samples);
+    log.temp_gyro_c.resize(n_samples);
+    for (int64_t k = 0; k < n_samples; ++k) {
+      log.temp_gyro_c[k] = o.temperatures_c[run] + o.thermometer_noise_c * thermometer_rng.Normal();
+    }
+  }
   // The truth is the in-run mean of each parameter (method.md section 1).
   if (walk) {
     truth.acc.bias += walk_acc_sum / total_dt;
@@ -326,6 +352,15 @@ void ValidateSimulatorOptions(const SimulatorOptions& o) {
           "bias instability must not be negative");
   require(o.bias_tau_s > 0.0, "--bias_tau_s must be positive");
   require(std::abs(o.latitude_deg) <= 90.0, "--latitude_deg must be in [-90, 90]");
+  require(o.temperatures_c.empty() || o.temperatures_c.size() == static_cast<size_t>(o.runs),
+          "--temperatures_c must give one temperature a run (" + std::to_string(o.runs) + " runs, " +
+              std::to_string(o.temperatures_c.size()) + " temperatures)");
+  require(std::all_of(o.temperatures_c.begin(), o.temperatures_c.end(),
+                      [](double t) { return std::isfinite(t) && t > -273.15 && t < 1000.0; }),
+          "--temperatures_c must be in (-273.15, 1000) degC");
+  require(o.thermal_degree >= 0 && o.thermal_degree <= kMaxThermalDegree, "--thermal_true_degree must be 0 to 3");
+  require(o.thermal_magnitude >= 0.0 && o.thermometer_noise_c >= 0.0,
+          "--thermal_magnitude and --thermometer_noise_c must not be negative");
   if (o.noise) {
     require(o.noise->arw_deg_sqrt_h >= 0.0 && o.noise->vrw_mps_sqrt_h >= 0.0,
             "noise levels must not be negative");
@@ -382,8 +417,9 @@ SimulatedCampaign Simulate(const SimulatorOptions& o) {
 
   NormalStream unit_rng(MixSeed(o.seed, 0, kUnitStream));
   const Params systematic = o.systematic.value_or(DrawParams(mag, unit_rng));
+  if (!o.temperatures_c.empty()) c.thermal = DrawThermal(o, mag, systematic);
   for (int r = 0; r < o.runs; ++r) {
-    c.runs.push_back(SimulateRun(o, c.site, noise, mag, systematic, r));
+    c.runs.push_back(SimulateRun(o, c.site, noise, mag, systematic, c.thermal, r));
     ConvertLogFromSi(cfg.Units(), &c.runs.back().log);
     cfg.runs.push_back(c.runs.back().name);
   }
@@ -409,12 +445,21 @@ SimulatedCampaign Simulate(const SimulatorOptions& o) {
   cfg.simulation["bias_instability_acc_mps2"] = num(o.bias_instability_acc_mps2);
   cfg.simulation["bias_instability_gyro_radps"] = num(o.bias_instability_gyro_radps);
   cfg.simulation["bias_tau_s"] = num(o.bias_tau_s);
+  if (c.thermal) {
+    std::string temps;
+    for (double t : o.temperatures_c) temps += (temps.empty() ? "" : ",") + num(t);
+    cfg.simulation["temperatures_c"] = temps;
+    cfg.simulation["thermal_degree"] = std::to_string(o.thermal_degree);
+    cfg.simulation["thermal_magnitude"] = num(o.thermal_magnitude);
+    cfg.simulation["thermometer_noise_c"] = num(o.thermometer_noise_c);
+  }
   return c;
 }
 
 Truth SimulatedCampaign::MakeTruth() const {
   Truth t;
   for (const SimulatedRun& r : runs) t.runs[r.name] = r.truth;
+  t.thermal = thermal;
   return t;
 }
 

@@ -64,6 +64,19 @@ struct SimulatorOptions {
   double height_m = 270.0;
   std::optional<double> gravity_mps2;
   Plan plan = DefaultPlan();
+  // Thermal (issue 17): each run's soak temperature, degC, one a run
+  // (empty: no thermal model and no thermometer column). The unit's
+  // systematic parameters are then its values at T0 = ThermalReferenceC of
+  // these, and each parameter moves with temperature by a true polynomial
+  // of thermal_degree whose coefficient c_k is drawn normal with 1-sigma
+  // thermal_magnitude * (its group's magnitude) / kThermalSpanC^k: each
+  // term moves it by about thermal_magnitude times its magnitude at
+  // kThermalSpanC from T0. The thermometer (imu.csv temp_c) reads the soak
+  // temperature with white noise of thermometer_noise_c.
+  std::vector<double> temperatures_c;
+  double thermal_magnitude = 1.0;
+  int thermal_degree = 3;
+  double thermometer_noise_c = 0.05;
   // The unit's systematic parameters; drawn from the magnitudes when absent.
   std::optional<Params> systematic;
   // The truth, the realised table and the segments only: no samples, the
@@ -87,9 +100,13 @@ struct SimulatedCampaign {
   Plan plan;
   std::vector<SimulatedRun> runs;
   Site site;
+  std::optional<ThermalParams> thermal;  // with SimulatorOptions::temperatures_c
 
   Truth MakeTruth() const;
 };
+
+// The temperature span of SimulatorOptions::thermal_magnitude, degC.
+constexpr double kThermalSpanC = 50.0;
 
 // Checks the options (positive rate and durations, etc.): InputError.
 void ValidateSimulatorOptions(const SimulatorOptions& options);

@@ -25,16 +25,23 @@ Plan ReadPlanYaml(const std::string& path);
 void WritePlanYaml(const Plan& plan, const std::string& path);
 
 // imu.csv or imu.csv.gz (by the name's ending): header on the first
-// non-comment line, columns by name, extra columns ignored.
+// non-comment line, columns by name, extra columns ignored, except the
+// thermometers' (contract "Extensions": temp_c, or temp_gyro_c and
+// temp_acc_c, after the six sensor columns, degC), read into ImuLog's
+// temp_gyro_c and temp_acc_c. The streaming readers check them and leave
+// them out.
 // The output kind an imu.csv[.gz] holds, from its header (dthx: increment,
 // gx: rate); throws InputError when it names neither.
 OutputKind ImuCsvKind(const std::string& path);
 ImuLog ReadImuCsv(const std::string& path, OutputKind kind);
 void WriteImuCsv(const ImuLog& log, const std::string& path);  // gzip if path ends in .gz
 // WriteImuCsv's pieces, for writers that stream: the header line of a
-// kind, and a sample line (t with 6 decimals, values with 12 digits).
-std::string ImuCsvHeader(OutputKind kind);
-void AppendImuCsvLine(std::string* out, double t, const std::array<double, 6>& v);
+// kind with 0, 1 (temp_c) or 2 (temp_gyro_c, temp_acc_c) thermometer
+// columns, and a sample line (t with 6 decimals, values with 12 digits,
+// temperatures, when given, with 4 decimals).
+std::string ImuCsvHeader(OutputKind kind, int thermometers = 0);
+void AppendImuCsvLine(std::string* out, double t, const std::array<double, 6>& v,
+                      const double* temp_gyro_c = nullptr, const double* temp_acc_c = nullptr);
 
 // A block of consecutive samples of a log, in file order, for the streaming
 // readers: memory independent of the log's length.

@@ -3,8 +3,10 @@
 //
 // File CACHE_DIR/imu-<16 hex digits>.bin: a 64-byte header (magic, format
 // version, output kind, sample count, and the source's size, mtime and
-// inode, which must all match), then t[n], v[n][6] (little-endian doubles as
-// in memory) and line[n] (int32). The key hashes the source's absolute path.
+// inode, which must all match, and the number k of thermometer columns),
+// then t[n], v[n][6] (little-endian doubles as in memory), line[n] (int32)
+// and, per thermometer, its n temperatures (doubles; gyro or the one, then
+// accelerometer). The key hashes the source's absolute path.
 // A cache that is missing, stale or unreadable is rebuilt; failing to write
 // one only warns: the cache is never needed for a correct result.
 #include <fcntl.h>
@@ -27,7 +29,7 @@ namespace simucal {
 namespace {
 
 constexpr char kMagic[8] = {'S', 'M', 'C', 'L', 'I', 'M', 'U', '\0'};
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 2;  // 2: the thermometer columns
 
 struct CacheHeader {
   char magic[8];
@@ -37,7 +39,8 @@ struct CacheHeader {
   uint64_t source_bytes;
   int64_t source_mtime_ns;
   uint64_t source_inode;
-  uint64_t reserved[2];
+  uint64_t thermometers;  // 0, 1 or 2 columns of temperatures after the lines
+  uint64_t reserved;
 };
 static_assert(sizeof(CacheHeader) == 64, "the cache header is 64 bytes");
 
@@ -65,7 +68,7 @@ bool ReadAll(int fd, void* p, size_t bytes) {
 
 // Opens cache when it is a complete cache made from the source want
 // describes: its descriptor (the caller closes it) and sample count, or -1.
-int OpenValid(const std::string& cache, const CacheHeader& want, size_t* samples) {
+int OpenValid(const std::string& cache, const CacheHeader& want, size_t* samples, int* thermometers) {
   const int fd = ::open(cache.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) return -1;
   CacheHeader h;
@@ -74,19 +77,23 @@ int OpenValid(const std::string& cache, const CacheHeader& want, size_t* samples
             h.source_mtime_ns == want.source_mtime_ns && h.source_inode == want.source_inode;
   struct stat st;
   const size_t n = ok ? static_cast<size_t>(h.samples) : 0;
+  ok = ok && h.thermometers <= 2;
+  const size_t k = ok ? static_cast<size_t>(h.thermometers) : 0;
   ok = ok && ::fstat(fd, &st) == 0 &&
-       static_cast<uint64_t>(st.st_size) == sizeof(h) + n * (7 * sizeof(double) + sizeof(int32_t));
+       static_cast<uint64_t>(st.st_size) == sizeof(h) + n * ((7 + k) * sizeof(double) + sizeof(int32_t));
   if (!ok) {
     ::close(fd);
     return -1;
   }
   *samples = n;
+  *thermometers = static_cast<int>(k);
   return fd;
 }
 
 bool TryRead(const std::string& cache, const CacheHeader& want, ImuLog* log) {
   size_t n = 0;
-  const int fd = OpenValid(cache, want, &n);
+  int thermometers = 0;
+  const int fd = OpenValid(cache, want, &n, &thermometers);
   if (fd < 0) return false;
   log->kind = static_cast<OutputKind>(want.kind);
   ReserveLarge(&log->t, n);
@@ -97,8 +104,12 @@ bool TryRead(const std::string& cache, const CacheHeader& want, ImuLog* log) {
   log->line.resize(n);
   static_assert(sizeof(log->v[0]) == 6 * sizeof(double), "samples are packed");
   static_assert(sizeof(log->line[0]) == sizeof(int32_t), "lines are int32");
+  if (thermometers > 0) log->temp_gyro_c.resize(n);
+  if (thermometers > 1) log->temp_acc_c.resize(n);
   const bool ok = ReadAll(fd, log->t.data(), n * sizeof(double)) && ReadAll(fd, log->v.data(), n * 6 * sizeof(double)) &&
-                  ReadAll(fd, log->line.data(), n * sizeof(int32_t));
+                  ReadAll(fd, log->line.data(), n * sizeof(int32_t)) &&
+                  ReadAll(fd, log->temp_gyro_c.data(), log->temp_gyro_c.size() * sizeof(double)) &&
+                  ReadAll(fd, log->temp_acc_c.data(), log->temp_acc_c.size() * sizeof(double));
   ::close(fd);
   if (!ok) *log = ImuLog();
   return ok;
@@ -154,13 +165,16 @@ CacheHeader WantedHeader(const struct stat& st, OutputKind kind) {
 // on success.
 std::string TryWrite(const std::string& cache, CacheHeader h, const ImuLog& log) {
   h.samples = log.size();
+  h.thermometers = log.temp_acc_c.empty() ? (log.temp_gyro_c.empty() ? 0 : 1) : 2;
   const std::string tmp = cache + ".tmp." + std::to_string(::getpid());
   FILE* f = std::fopen(tmp.c_str(), "wb");
   if (f == nullptr) return std::strerror(errno);
   const size_t n = log.size();
   bool ok = std::fwrite(&h, sizeof(h), 1, f) == 1 && std::fwrite(log.t.data(), sizeof(double), n, f) == n &&
             std::fwrite(log.v.data(), 6 * sizeof(double), n, f) == n &&
-            std::fwrite(log.line.data(), sizeof(int32_t), n, f) == n;
+            std::fwrite(log.line.data(), sizeof(int32_t), n, f) == n &&
+            std::fwrite(log.temp_gyro_c.data(), sizeof(double), log.temp_gyro_c.size(), f) == log.temp_gyro_c.size() &&
+            std::fwrite(log.temp_acc_c.data(), sizeof(double), log.temp_acc_c.size(), f) == log.temp_acc_c.size();
   std::string why = ok ? "" : std::strerror(errno);
   if (std::fclose(f) != 0 && ok) why = std::strerror(errno);
   if (why.empty() && std::rename(tmp.c_str(), cache.c_str()) != 0) why = std::strerror(errno);
@@ -205,7 +219,8 @@ void StreamImuCsvCached(const std::string& path, OutputKind kind, const std::str
   if (!cache_dir.empty() && ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode)) {
     const std::string cache = ImuCachePath(cache_dir, path);
     size_t n = 0;
-    const int fd = OpenValid(cache, WantedHeader(st, kind), &n);
+    int thermometers = 0;  // after the three columns streamed: not read
+    const int fd = OpenValid(cache, WantedHeader(st, kind), &n, &thermometers);
     if (fd >= 0) {
       bool done = false;
       try {

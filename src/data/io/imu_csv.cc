@@ -7,6 +7,7 @@
 #include <condition_variable>
 #include <exception>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <thread>
@@ -23,6 +24,7 @@ namespace simucal {
 namespace {
 
 constexpr int kNumColumns = 7;  // t and six values
+constexpr double kAbsoluteZeroC = -273.15;
 using ColumnNames = std::array<const char*, kNumColumns>;
 constexpr ColumnNames kRateColumns = {"t", "gx", "gy", "gz", "ax", "ay", "az"};
 constexpr ColumnNames kIncrementColumns = {"t", "dthx", "dthy", "dthz", "dvx", "dvy", "dvz"};
@@ -101,7 +103,11 @@ class ImuCsvParser {
     slot_.assign(num_fields_, -1);
     const std::array<size_t, kNumColumns> index = FindColumns(fields_, kind, path, header_line_);
     for (int k = 0; k < kNumColumns; ++k) slot_[index[k]] = k;
+    FindTemperatureColumns(*std::max_element(index.begin() + 1, index.end()));
   }
+
+  // The number of thermometer columns (0, 1: temp_c, 2: temp_gyro_c and temp_acc_c).
+  int temperature_columns() const { return static_cast<int>(temp_names_.size()); }
 
   // The storage a whole log will need, from the line density of the first
   // buffer (+10 % for longer numbers later; more grows the vectors); a
@@ -114,19 +120,28 @@ class ImuCsvParser {
   }
 
   // The next sample; false at the end of the file.
-  bool Next(double* t, std::array<double, 6>* v, int* line_number) {
+  // temp (may be null) receives the thermometer columns' values, in the
+  // order gyro (or the one), accelerometer.
+  bool Next(double* t, std::array<double, 6>* v, int* line_number, std::array<double, 2>* temp = nullptr) {
     std::string_view line;
     if (!lines_.Next(&line)) return false;
     const int n = lines_.line_number();
     SplitCsvRow(line, num_fields_, path_, n, header_line_, &fields_);
-    double row[kNumColumns];
+    double row[kNumColumns + 2];
     for (size_t c = 0; c < num_fields_; ++c) {
       const int k = slot_[c];
       if (k < 0) continue;
       const NumberStatus status = ParseNumber(fields_[c], &row[k]);
       if (status != NumberStatus::kOk) {
-        throw InputError(path_, n, std::string("column '") + names_[k] + "': " + DescribeNumberError(fields_[c], status));
+        throw InputError(path_, n, "column '" + ColumnName(k) + "': " + DescribeNumberError(fields_[c], status));
       }
+      if (k >= kNumColumns && !(row[k] >= kAbsoluteZeroC)) {
+        throw InputError(path_, n, "column '" + ColumnName(k) + "': " + FormatShortest(row[k]) +
+                                       " degC is below absolute zero (-273.15 degC): temperatures are in degC");
+      }
+    }
+    if (temp != nullptr) {
+      for (int j = 0; j < temperature_columns(); ++j) (*temp)[j] = row[kNumColumns + j];
     }
     if (count_ > 0 && !(row[0] > last_t_)) {
       const std::string where = " (line " + std::to_string(last_line_) + ")";
@@ -147,6 +162,48 @@ class ImuCsvParser {
   }
 
   // Throws unless the file held at least two samples (call at its end).
+  // The name of value slot k (the seven columns, then the thermometers).
+  std::string ColumnName(int k) const { return k < kNumColumns ? names_[k] : temp_names_[k - kNumColumns]; }
+
+  // The thermometer columns (contract "Extensions"): temp_c, or both of
+  // temp_gyro_c and temp_acc_c, each after the six sensor columns (the
+  // last of which is column last_sensor).
+  void FindTemperatureColumns(size_t last_sensor) {
+    auto find = [&](const char* name) -> std::optional<size_t> {
+      const auto it = std::find(fields_.begin(), fields_.end(), name);
+      if (it == fields_.end()) return std::nullopt;
+      if (std::find(it + 1, fields_.end(), name) != fields_.end()) {
+        throw InputError(path_, header_line_, std::string("column '") + name + "' appears twice");
+      }
+      return static_cast<size_t>(it - fields_.begin());
+    };
+    const std::optional<size_t> one = find("temp_c"), gyro = find("temp_gyro_c"), acc = find("temp_acc_c");
+    if (one && (gyro || acc)) {
+      throw InputError(path_, header_line_,
+                       std::string("columns 'temp_c' and '") + (gyro ? "temp_gyro_c" : "temp_acc_c") +
+                           "' both: give temp_c (one thermometer) or temp_gyro_c and temp_acc_c (one a triad)");
+    }
+    if (gyro.has_value() != acc.has_value()) {
+      throw InputError(path_, header_line_,
+                       std::string("column '") + (gyro ? "temp_gyro_c" : "temp_acc_c") + "' without '" +
+                           (gyro ? "temp_acc_c" : "temp_gyro_c") +
+                           "': a unit with one thermometer a triad gives both, one thermometer is temp_c");
+    }
+    std::vector<std::pair<std::string, size_t>> columns;
+    if (one) columns.push_back({"temp_c", *one});
+    if (gyro) columns = {{"temp_gyro_c", *gyro}, {"temp_acc_c", *acc}};
+    for (const auto& [name, index] : columns) {
+      if (index < last_sensor) {
+        throw InputError(path_, header_line_,
+                         "column '" + name + "' is column " + std::to_string(index + 1) + ", before the sensor column '" +
+                             std::string(fields_[last_sensor]) + "' (column " + std::to_string(last_sensor + 1) +
+                             "): the temperature columns come after the six sensor columns");
+      }
+      slot_[index] = kNumColumns + static_cast<int>(temp_names_.size());
+      temp_names_.push_back(name);
+    }
+  }
+
   void CheckCount() const {
     if (count_ < 2) {
       throw InputError(path_, 0,
@@ -161,6 +218,7 @@ class ImuCsvParser {
   int header_line_ = 0;
   size_t num_fields_ = 0;
   std::vector<int> slot_;
+  std::vector<std::string> temp_names_;  // the thermometer columns, in ImuLog's order (gyro, acc)
   std::vector<std::string_view> fields_;  // reused: no allocation per line
   size_t count_ = 0;
   double last_t_ = 0.0;
@@ -199,13 +257,19 @@ ImuLog ReadImuCsv(const std::string& path, OutputKind kind) {
   ReserveLarge(&log.t, estimate);
   ReserveLarge(&log.v, estimate);
   ReserveLarge(&log.line, estimate);
+  const int thermometers = parser.temperature_columns();
+  if (thermometers > 0) ReserveLarge(&log.temp_gyro_c, estimate);
+  if (thermometers > 1) ReserveLarge(&log.temp_acc_c, estimate);
   double t;
   std::array<double, 6> v;
+  std::array<double, 2> temp;
   int line;
-  while (parser.Next(&t, &v, &line)) {
+  while (parser.Next(&t, &v, &line, &temp)) {
     log.t.push_back(t);
     log.v.push_back(v);
     log.line.push_back(line);
+    if (thermometers > 0) log.temp_gyro_c.push_back(temp[0]);
+    if (thermometers > 1) log.temp_acc_c.push_back(temp[1]);
   }
   parser.CheckCount();
   CheckTimeUnit(log, path);
@@ -309,25 +373,40 @@ void StreamReadAhead(const std::function<void(const ImuBlockSink&)>& stream, con
   if (failure) std::rethrow_exception(failure);
 }
 
-std::string ImuCsvHeader(OutputKind kind) { return JoinNames(ColumnsOf(kind)) + "\n"; }
+std::string ImuCsvHeader(OutputKind kind, int thermometers) {
+  CHECK(thermometers >= 0 && thermometers <= 2);
+  const char* temps[] = {"", ",temp_c", ",temp_gyro_c,temp_acc_c"};
+  return JoinNames(ColumnsOf(kind)) + temps[thermometers] + "\n";
+}
 
-void AppendImuCsvLine(std::string* out, double t, const std::array<double, 6>& v) {
+void AppendImuCsvLine(std::string* out, double t, const std::array<double, 6>& v, const double* temp_gyro_c,
+                      const double* temp_acc_c) {
   AppendFixed(out, t, 6);
   for (double x : v) {
     *out += ',';
     AppendGeneral(out, x, 12);
+  }
+  for (const double* temp : {temp_gyro_c, temp_acc_c}) {
+    if (temp == nullptr) continue;
+    *out += ',';
+    AppendFixed(out, *temp, 4);
   }
   *out += '\n';
 }
 
 void WriteImuCsv(const ImuLog& log, const std::string& path) {
   CHECK_EQ(log.t.size(), log.v.size());
-  std::string out = ImuCsvHeader(log.kind);
+  const int thermometers = log.temp_acc_c.empty() ? (log.temp_gyro_c.empty() ? 0 : 1) : 2;
+  CHECK(thermometers == 0 || log.temp_gyro_c.size() == log.size());
+  CHECK(thermometers < 2 || log.temp_acc_c.size() == log.size());
+  std::string out = ImuCsvHeader(log.kind, thermometers);
   out.reserve(out.size() + log.size() * 128);
   for (size_t i = 0; i < log.size(); ++i) {
     const bool finite = std::isfinite(log.t[i]) &&
                         std::all_of(log.v[i].begin(), log.v[i].end(),
-                                    [](double x) { return std::isfinite(x); });
+                                    [](double x) { return std::isfinite(x); }) &&
+                        (thermometers < 1 || std::isfinite(log.temp_gyro_c[i])) &&
+                        (thermometers < 2 || std::isfinite(log.temp_acc_c[i]));
     if (!finite) {
       throw InputError(path, 0, "cannot write sample " + std::to_string(i) + ": not finite");
     }
@@ -336,7 +415,8 @@ void WriteImuCsv(const ImuLog& log, const std::string& path) {
                        "cannot write sample " + std::to_string(i) +
                            ": time not after the previous sample's");
     }
-    AppendImuCsvLine(&out, log.t[i], log.v[i]);
+    AppendImuCsvLine(&out, log.t[i], log.v[i], thermometers > 0 ? &log.temp_gyro_c[i] : nullptr,
+                     thermometers > 1 ? &log.temp_acc_c[i] : nullptr);
   }
   WriteFileAtomic(path, out);
 }

@@ -1,6 +1,8 @@
 // truth.json (contract.md): {"runs": {RUN: {NAME: value, ...}}} with the 21
 // names in SI units, plus the extension {"attitudes": {RUN: {STEP: L}}}
-// with L as three rows.
+// with L as three rows, and (issue 17) {"thermal": {"reference_c": T0,
+// "degree": d, "parameters": {P: p0, P_tc1: c1, ...}}}: the unit's thermal
+// polynomials (src/model/thermal.h), every name up to the degree.
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -78,6 +80,32 @@ Truth ReadTruthJson(const std::string& path) {
       ParamRef(p, i) = it->get<double>();
     }
   }
+  const auto thermal = root.find("thermal");
+  if (thermal != root.end()) {
+    ExpectObject(*thermal, path, "'thermal'");
+    auto number = [&](const Json& j, const std::string& key, const std::string& where) {
+      const auto it = j.find(key);
+      if (it == j.end()) throw InputError(path, 0, where + "missing '" + key + "'");
+      if (!it->is_number()) throw InputError(path, 0, where + "'" + key + "' is not a number");
+      return it->get<double>();
+    };
+    ThermalParams th;
+    th.reference_c = number(*thermal, "reference_c", "thermal: ");
+    const double degree = number(*thermal, "degree", "thermal: ");
+    if (!(degree >= 0 && degree <= kMaxThermalDegree && degree == std::floor(degree))) {
+      throw InputError(path, 0, "thermal: 'degree' must be 0, 1, 2 or 3");
+    }
+    th.degree = static_cast<int>(degree);
+    const auto params = thermal->find("parameters");
+    if (params == thermal->end()) throw InputError(path, 0, "thermal: missing 'parameters'");
+    ExpectObject(*params, path, "thermal: 'parameters'");
+    for (int i = 0; i < kNumParams; ++i) {
+      for (int k = 0; k <= th.degree; ++k) {
+        ParamRef(k == 0 ? th.p0 : th.tc[k - 1], i) = number(*params, ThermalCoefficientName(i, k), "thermal: ");
+      }
+    }
+    truth.thermal = th;
+  }
   const auto attitudes = root.find("attitudes");
   if (attitudes != root.end()) {
     ExpectObject(*attitudes, path, "'attitudes'");
@@ -123,6 +151,18 @@ void WriteTruthJson(const Truth& truth, const std::string& path) {
   OrderedJson root = OrderedJson::object();
   root["runs"] = runs;
   if (!attitudes.empty()) root["attitudes"] = attitudes;
+  if (truth.thermal) {
+    const ThermalParams& th = *truth.thermal;
+    OrderedJson params = OrderedJson::object();
+    for (int i = 0; i < kNumParams; ++i) {
+      for (int k = 0; k <= th.degree; ++k) {
+        const double value = ParamValue(k == 0 ? th.p0 : th.tc[k - 1], i);
+        if (!std::isfinite(value)) throw InputError(path, 0, "cannot write thermal: " + ThermalCoefficientName(i, k) + " is not finite");
+        params[ThermalCoefficientName(i, k)] = value;
+      }
+    }
+    root["thermal"] = {{"reference_c", th.reference_c}, {"degree", th.degree}, {"parameters", params}};
+  }
   std::string text;
   try {
     text = root.dump(2) + "\n";

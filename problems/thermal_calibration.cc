@@ -1,0 +1,336 @@
+#include "problems/thermal_calibration.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <optional>
+
+#include <Eigen/Eigenvalues>
+#include <glog/logging.h>
+
+#include "problems/jacobian_covariance.h"
+#include "src/base/error.h"
+#include "src/base/statistics.h"
+#include "src/model/units.h"
+
+namespace simucal {
+
+namespace {
+
+std::string Num(const char* format, double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), format, x);
+  return buf;
+}
+
+// What the user asked, for the messages: "--thermal_degree 3".
+std::string Request(const ThermalOptions& o) {
+  return o.flag + " " + (o.auto_degree ? std::string("auto") : std::to_string(o.degree));
+}
+
+// The mean temperature of a log's samples 1 .. n-1 (sample 0 stands for no
+// interval), both triads.
+double LogMeanTempC(const ImuLog& log) {
+  double sum = 0.0;
+  for (size_t i = 1; i < log.size(); ++i) sum += 0.5 * (log.GyroTempC(i) + log.AccTempC(i));
+  return sum / static_cast<double>(log.size() - 1);
+}
+
+double MedianAbsDiffNoise(const std::vector<double>& temp) {
+  constexpr size_t kMaxDiffs = 200000;  // the start of a long log is enough
+  const size_t n = std::min(temp.size() > 1 ? temp.size() - 1 : 0, kMaxDiffs);
+  if (n == 0) return 0.0;
+  std::vector<double> d(n);
+  for (size_t i = 0; i < n; ++i) d[i] = std::abs(temp[i + 1] - temp[i]);
+  std::nth_element(d.begin(), d.begin() + n / 2, d.end());
+  return 1.4826 * d[n / 2] / std::sqrt(2.0);
+}
+
+}  // namespace
+
+double ThermometerNoiseC(const ImuLog& log) {
+  if (!log.HasTemperature()) return 0.0;
+  return std::max(MedianAbsDiffNoise(log.temp_gyro_c), MedianAbsDiffNoise(log.temp_acc_c));
+}
+
+int CheckThermalSupport(const Campaign& campaign, const std::vector<const RunData*>& runs,
+                        const ThermalOptions& options) {
+  CHECK(options.auto_degree || (options.degree >= 1 && options.degree <= kMaxThermalDegree));
+  std::vector<std::pair<double, std::string>> temps;
+  double noise_c = 0.0;
+  for (const RunData* run : runs) {
+    if (run->log.HasTemperature() && run->log.size() >= 2) {
+      temps.push_back({LogMeanTempC(run->log), run->name});
+      noise_c = std::max(noise_c, ThermometerNoiseC(run->log));
+      continue;
+    }
+    const auto yaml = campaign.config.run_temperature_c.find(run->name);
+    if (yaml == campaign.config.run_temperature_c.end()) {
+      throw InputError(run->imu_path, 0,
+                       Request(options) + ": run '" + run->name +
+                           "' has no temperature: its log has no temp_c column (nor temp_gyro_c and temp_acc_c) "
+                           "and campaign.yaml gives it no temperature_c (runs: - {name: " + run->name +
+                           ", temperature_c: 25.0})");
+    }
+    temps.push_back({yaml->second, run->name});
+  }
+  std::sort(temps.begin(), temps.end());
+  const double resolution_c = std::max(kThermalResolutionNoise * noise_c, kThermalResolutionFloorC);
+  int distinct = temps.empty() ? 0 : 1;
+  for (size_t i = 1, first = 0; i < temps.size(); ++i) {
+    if (temps[i].first - temps[first].first > resolution_c) {
+      ++distinct;
+      first = i;
+    }
+  }
+  std::string listed;
+  for (const auto& [t, name] : temps) listed += (listed.empty() ? "" : ", ") + name + " " + Num("%.2f", t);
+  listed += " degC";
+  const std::string resolution_text =
+      "runs within " + Num("%.3g", resolution_c) + " degC count as one temperature: " +
+      Num("%g", kThermalResolutionNoise) + " times the thermometer noise, " + Num("%.3g", noise_c) +
+      " degC, or " + Num("%g", kThermalResolutionFloorC) + " degC";
+  if (distinct < 2) {
+    throw InputError(campaign.dir, 0,
+                     Request(options) + ": the temperature is constant over the runs (" + listed + "; " +
+                         resolution_text +
+                         "): no thermal coefficient can be estimated; the campaign supports degree 0 only "
+                         "(calibrate without --thermal_degree, or add runs at other temperatures)");
+  }
+  const int supported = std::min(kMaxThermalDegree, distinct - 1);
+  if (!options.auto_degree && options.degree > supported) {
+    throw InputError(campaign.dir, 0,
+                     Request(options) + ": a polynomial of degree " + std::to_string(options.degree) + " needs " +
+                         std::to_string(options.degree + 1) + " distinct temperatures, the runs have " +
+                         std::to_string(distinct) + " (" + listed + "; " + resolution_text +
+                         "): the campaign supports degree " + std::to_string(supported) + " at most");
+  }
+  return supported;
+}
+
+ThermalRunTemperature RunTemperatureOf(const Campaign& campaign, const RunData& run, const RunMeasurements& m) {
+  ThermalRunTemperature out;
+  out.run = run.name;
+  double gyro = 0.0, acc = 0.0, duration = 0.0, lo = 0.0, hi = 0.0;
+  for (const StaticMeasurement& s : m.statics) {
+    if (!s.temp_gyro_c) continue;
+    const double mid = 0.5 * (*s.temp_gyro_c + *s.temp_acc_c);
+    lo = duration == 0.0 ? mid : std::min(lo, mid);
+    hi = duration == 0.0 ? mid : std::max(hi, mid);
+    gyro += *s.temp_gyro_c * s.duration_s;
+    acc += *s.temp_acc_c * s.duration_s;
+    duration += s.duration_s;
+  }
+  if (duration > 0.0) {
+    out.gyro_c = gyro / duration;
+    out.acc_c = acc / duration;
+    out.statics_span_c = hi - lo;
+    out.source = run.log.temp_acc_c.empty() ? "imu.csv temp_c, the statics' mean"
+                                            : "imu.csv temp_gyro_c and temp_acc_c, the statics' mean";
+    return out;
+  }
+  if (run.log.HasTemperature() && run.log.size() >= 2) {
+    out.gyro_c = out.acc_c = LogMeanTempC(run.log);
+    out.source = "imu.csv, the log's mean";
+    return out;
+  }
+  const auto yaml = campaign.config.run_temperature_c.find(run.name);
+  if (yaml == campaign.config.run_temperature_c.end()) {
+    throw InputError(run.imu_path, 0, "run '" + run.name + "' has no temperature for the thermal fit");
+  }
+  out.gyro_c = out.acc_c = yaml->second;
+  out.source = "campaign.yaml temperature_c";
+  return out;
+}
+
+ThermalReport FitThermal(const std::vector<RunReport>& runs, const std::vector<ThermalRunTemperature>& temps,
+                         int degree) {
+  CHECK_EQ(runs.size(), temps.size());
+  CHECK(degree >= 0 && degree <= kMaxThermalDegree);
+  ThermalReport out;
+  out.degree = degree;
+  out.runs = temps;
+  std::vector<double> mid;
+  for (const ThermalRunTemperature& t : temps) mid.push_back(0.5 * (t.gyro_c + t.acc_c));
+  out.reference_c = ThermalReferenceC(mid);
+  const int cols = kNumParams * (degree + 1);
+
+  // Per run, its estimates whitened by the inverse square root of their
+  // covariance over the parameters it determines (sigma not null).
+  std::vector<Eigen::MatrixXd> blocks;
+  std::vector<Eigen::VectorXd> ys;
+  int rows = 0;
+  for (size_t r = 0; r < runs.size(); ++r) {
+    const RunReport& run = runs[r];
+    if (run.correlation.size() != static_cast<size_t>(kNumParams * kNumParams)) {
+      throw InputError("thermal fit: run '" + run.name +
+                       "' has no covariance of its parameters (the thermal fit needs --method joint)");
+    }
+    std::vector<int> valid;
+    for (int i = 0; i < kNumParams; ++i) {
+      const ParamEstimate& e = run.parameters[i];
+      if (e.sigma && std::isfinite(*e.sigma) && *e.sigma > 0.0) valid.push_back(i);
+    }
+    const int nv = static_cast<int>(valid.size());
+    Eigen::MatrixXd corr(nv, nv);
+    Eigen::VectorXd sigma(nv), p(nv);
+    for (int a = 0; a < nv; ++a) {
+      sigma[a] = *run.parameters[valid[a]].sigma;
+      p[a] = run.parameters[valid[a]].value;
+      for (int b = 0; b < nv; ++b) corr(a, b) = run.correlation[valid[a] * kNumParams + valid[b]];
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(corr);
+    const Eigen::VectorXd& lambda = eig.eigenvalues();
+    const double floor = kSingularValueFloor * (nv > 0 ? lambda.maxCoeff() : 0.0);
+    std::vector<int> keep;
+    for (int k = 0; k < nv; ++k) {
+      if (lambda[k] > floor) keep.push_back(k);
+    }
+    // L = Lambda^-1/2 U^T D^-1 over the kept directions: L^T L = C^+.
+    Eigen::MatrixXd l(keep.size(), nv);
+    for (size_t k = 0; k < keep.size(); ++k) {
+      l.row(k) = eig.eigenvectors().col(keep[k]).transpose() / std::sqrt(lambda[keep[k]]);
+    }
+    l = l * sigma.cwiseInverse().asDiagonal();
+    // The design: parameter valid[a] of this run is sum_k dT^k c_k.
+    const auto gyro_powers = ThermalPowers(temps[r].gyro_c - out.reference_c, degree);
+    const auto acc_powers = ThermalPowers(temps[r].acc_c - out.reference_c, degree);
+    Eigen::MatrixXd h = Eigen::MatrixXd::Zero(nv, cols);
+    for (int a = 0; a < nv; ++a) {
+      const auto& powers = ParamTable()[valid[a]].sensor == Sensor::kAcc ? acc_powers : gyro_powers;
+      for (int k = 0; k <= degree; ++k) h(a, out.Index(valid[a], k)) = powers[k];
+    }
+    blocks.push_back(l * h);
+    ys.push_back(l * p);
+    rows += static_cast<int>(keep.size());
+  }
+  Eigen::MatrixXd j(rows, cols);
+  Eigen::VectorXd y(rows);
+  for (size_t b = 0, row = 0; b < blocks.size(); row += blocks[b].rows(), ++b) {
+    j.middleRows(row, blocks[b].rows()) = blocks[b];
+    y.segment(row, blocks[b].rows()) = ys[b];
+  }
+  const JacobianCovariance jc = CovarianceOfJacobian(j);
+  const Eigen::VectorXd x = jc.covariance * (j.transpose() * y);
+  out.chi_square = (j * x - y).squaredNorm();
+  const int determined = static_cast<int>(std::count(jc.deficient.begin(), jc.deficient.end(), false));
+  out.degrees_of_freedom = rows - determined;
+  out.p_value = out.degrees_of_freedom > 0 ? ChiSquareUpperTail(out.chi_square, out.degrees_of_freedom) : 1.0;
+  out.coefficients.resize(cols);
+  for (int c = 0; c < cols; ++c) {
+    ParamEstimate& e = out.coefficients[c];
+    e.value = x[c];
+    e.has_sigma = true;
+    if (jc.deficient[c]) {
+      e.observable = false;
+      e.reason = "not determined by the runs' estimates at their temperatures (too few runs observe it)";
+    } else {
+      e.sigma = std::sqrt(jc.covariance(c, c));
+    }
+  }
+  out.correlation.assign(static_cast<size_t>(cols) * cols, std::nan(""));
+  for (int a = 0; a < cols; ++a) {
+    for (int b = 0; b < cols; ++b) {
+      if (out.coefficients[a].sigma && out.coefficients[b].sigma) {
+        out.correlation[a * cols + b] = jc.covariance(a, b) / (*out.coefficients[a].sigma * *out.coefficients[b].sigma);
+      }
+    }
+  }
+  if (out.degrees_of_freedom > 0 && out.p_value < kThermalDegreeTestP) {
+    out.notes.push_back("the runs' estimates scatter about the polynomials beyond their sigmas (chi-square " +
+                        Num("%.1f", out.chi_square) + " for " + std::to_string(out.degrees_of_freedom) +
+                        " degrees of freedom, p = " + Num("%.2g", out.p_value) +
+                        "): structure left over, from a higher degree, run-to-run changes beyond the thermal "
+                        "model, or drift inside the runs");
+  }
+  for (const ThermalRunTemperature& t : temps) {
+    if (t.statics_span_c > 1.0) {
+      out.notes.push_back("run " + t.run + ": its statics span " + Num("%.2f", t.statics_span_c) +
+                          " degC; its parameters are taken at their mean (drift inside a run is not modelled)");
+    }
+  }
+  return out;
+}
+
+ThermalReport CalibrateThermal(const std::vector<RunReport>& runs, const std::vector<ThermalRunTemperature>& temps,
+                               const ThermalOptions& options, int max_degree) {
+  if (!options.auto_degree) return FitThermal(runs, temps, options.degree);
+  std::vector<ThermalReport> fits;
+  std::vector<ThermalDegreeTest> tests;
+  int chosen = 0;
+  for (int d = 0; d <= max_degree; ++d) {
+    fits.push_back(FitThermal(runs, temps, d));
+    ThermalDegreeTest t;
+    t.degree = d;
+    t.chi_square = fits[d].chi_square;
+    t.degrees_of_freedom = fits[d].degrees_of_freedom;
+    if (d > 0) {
+      t.delta_chi_square = fits[d - 1].chi_square - t.chi_square;
+      t.delta_degrees_of_freedom = fits[d - 1].degrees_of_freedom - t.degrees_of_freedom;
+      t.p_value = t.delta_degrees_of_freedom > 0 ? ChiSquareUpperTail(t.delta_chi_square, t.delta_degrees_of_freedom) : 1.0;
+      if (t.p_value < kThermalDegreeTestP) chosen = d;
+    }
+    tests.push_back(t);
+  }
+  ThermalReport out = fits[chosen];
+  out.auto_degree = true;
+  out.degree_tests = tests;
+  return out;
+}
+
+std::string FormatThermal(const ThermalReport& th, const ThermalParams* truth_given) {
+  // The truth's polynomials about the fit's T0 (the same polynomials).
+  std::optional<ThermalParams> about;
+  if (truth_given) about = truth_given->About(th.reference_c);
+  const ThermalParams* truth = about ? &*about : nullptr;
+  std::string text = "\nthermal model over " + std::to_string(th.runs.size()) +
+                     " runs: p(T) = p0 + c1 dT + c2 dT^2 + c3 dT^3 to degree " + std::to_string(th.degree) +
+                     ", dT = T - T0, T0 = " + Num("%.2f", th.reference_c) + " degC" +
+                     (th.auto_degree ? " (degree by likelihood-ratio tests)" : "") + "\n";
+  text += "run temperatures (gyro/acc, degC):";
+  for (const ThermalRunTemperature& t : th.runs) {
+    text += " " + t.run + " " + Num("%.2f", t.gyro_c) + (t.acc_c != t.gyro_c ? "/" + Num("%.2f", t.acc_c) : "");
+  }
+  text += "\n";
+  for (const ThermalDegreeTest& t : th.degree_tests) {
+    text += "  degree " + std::to_string(t.degree) + ": chi-square " + Num("%.1f", t.chi_square) + " (" +
+            std::to_string(t.degrees_of_freedom) + " dof)";
+    if (t.degree > 0) {
+      text += ", against degree " + std::to_string(t.degree - 1) + " " + Num("%.1f", t.delta_chi_square) + " for " +
+              std::to_string(t.delta_degrees_of_freedom) + " dof, p = " + Num("%.2g", t.p_value);
+    }
+    text += "\n";
+  }
+  text += "fit: chi-square " + Num("%.1f", th.chi_square) + " for " + std::to_string(th.degrees_of_freedom) +
+          " degrees of freedom" + (th.degrees_of_freedom > 0 ? ", p = " + Num("%.2g", th.p_value) : "") + "\n";
+  char buf[256];
+  std::snprintf(buf, sizeof(buf), "%-18s %-7s", "parameter", "unit");
+  text += buf;
+  for (int k = 0; k <= th.degree; ++k) {
+    std::snprintf(buf, sizeof(buf), " %12s %10s", k == 0 ? "at T0" : ("tc" + std::to_string(k) + "/degC^" + std::to_string(k)).c_str(),
+                  "+- sigma");
+    text += buf;
+  }
+  text += truth ? "   (est - truth) / sigma\n" : "\n";
+  for (int i = 0; i < kNumParams; ++i) {
+    const NaturalUnit u = NaturalUnitOf(ParamTable()[i]);
+    std::snprintf(buf, sizeof(buf), "%-18s %-7s", ParamTable()[i].name, u.name);
+    text += buf;
+    std::string z;
+    for (int k = 0; k <= th.degree; ++k) {
+      const ParamEstimate& e = th.coefficients[th.Index(i, k)];
+      const std::string sigma = e.sigma ? Num("%10.4g", *e.sigma * u.per_si) : std::string("      null");
+      std::snprintf(buf, sizeof(buf), " %12.4g %s", e.value * u.per_si, sigma.c_str());
+      text += buf;
+      if (truth && e.sigma) {
+        const double t = k == 0 ? ParamValue(truth->p0, i) : (k <= truth->degree ? ParamValue(truth->tc[k - 1], i) : 0.0);
+        z += Num(" %6.2f", (e.value - t) / *e.sigma);
+      }
+    }
+    text += (truth ? "  " + z : "") + "\n";
+  }
+  for (const std::string& note : th.notes) text += "note: " + note + "\n";
+  return text;
+}
+
+}  // namespace simucal

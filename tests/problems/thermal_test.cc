@@ -1,0 +1,218 @@
+// The thermal calibration (issue 17): the model's polynomials, the fit over
+// a campaign's runs against simulated truth, and its refusals.
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "problems/campaign_calibration.h"
+#include "problems/thermal_calibration.h"
+#include "src/model/thermal.h"
+#include "src/sim/simulator.h"
+#include "tests/input_error.h"
+#include "tests/test_campaigns.h"
+
+namespace simucal {
+namespace {
+
+using ::testing::HasSubstr;
+using testing_errors::ErrorOf;
+
+// A simulated campaign as LoadCampaign would give it (no files).
+Campaign InMemory(const SimulatedCampaign& sim) {
+  Campaign c;
+  c.dir = "sim";
+  c.config = sim.config;
+  c.plan = sim.plan;
+  c.site = sim.site;
+  c.truth = sim.MakeTruth();
+  for (const SimulatedRun& r : sim.runs) c.runs.push_back({r.name, "sim/" + r.name + "/imu.csv", r.log, r.segments});
+  return c;
+}
+
+// Short soaks (tests/test_campaigns.h ShortRate: 20 Hz, 10 s statics, 5 s
+// turns), one run a temperature, no run-to-run spread: each run's truth is
+// then the unit's polynomials at its temperature.
+SimulatorOptions Soaks(const std::vector<double>& temps_c, const std::string& preset, uint64_t seed) {
+  SimulatorOptions o = ShortRate(seed, preset);
+  o.runs = static_cast<int>(temps_c.size());
+  o.temperatures_c = temps_c;
+  o.spread_bias = 0.0;
+  o.spread_other = 0.0;
+  return o;
+}
+
+CampaignCalibrationOptions Thermal(int degree, bool auto_degree = false) {
+  CampaignCalibrationOptions o;
+  o.thermal.degree = degree;
+  o.thermal.auto_degree = auto_degree;
+  return o;
+}
+
+TEST(ThermalModelTest, PolynomialAndItsReExpansion) {
+  ThermalParams th;
+  th.reference_c = 20.0;
+  th.degree = 3;
+  th.p0.acc.bias[0] = 1e-3;
+  th.tc[0].acc.bias[0] = 2e-5;
+  th.tc[1].acc.bias[0] = -3e-7;
+  th.tc[2].acc.bias[0] = 4e-9;
+  th.tc[0].gyro.scale[2] = 1e-6;
+  const double dt = -45.0;  // at -25 degC
+  EXPECT_DOUBLE_EQ(th.At(-25.0).acc.bias[0], 1e-3 + 2e-5 * dt - 3e-7 * dt * dt + 4e-9 * dt * dt * dt);
+  EXPECT_DOUBLE_EQ(th.At(-25.0).gyro.scale[2], 1e-6 * dt);
+  // About another T0 the same polynomials: equal values everywhere (to rounding).
+  const ThermalParams moved = th.About(-7.0);
+  EXPECT_EQ(moved.reference_c, -7.0);
+  for (double t : {-40.0, -7.0, 0.0, 33.0, 60.0}) {
+    EXPECT_NEAR(moved.At(t).acc.bias[0], th.At(t).acc.bias[0], 1e-17);
+    EXPECT_NEAR(moved.At(t).gyro.scale[2], th.At(t).gyro.scale[2], 1e-19);
+  }
+  EXPECT_EQ(ThermalCoefficientName(0, 0), "acc_bias_x");
+  EXPECT_EQ(ThermalCoefficientName(20, 3), "gyro_misalign_zy_tc3");
+  EXPECT_EQ(ThermalReferenceC({-40, -15, 10, 35, 61}), 10.0);  // the mean 10.2, rounded
+}
+
+// Reports whose estimates lie on known lines: the fit gives the lines
+// exactly and a chi-square of zero; the sigma of a slope from n runs of
+// sigma s at dT_r is s / sqrt(sum dT_r^2) (about the mean temperature T0).
+TEST(ThermalFitTest, RecoversExactPolynomialsWithTheirSigmas) {
+  std::vector<RunReport> runs;
+  std::vector<ThermalRunTemperature> temps;
+  const std::vector<double> t_c = {-20.0, 0.0, 20.0, 40.0};  // T0 = 10
+  for (size_t r = 0; r < t_c.size(); ++r) {
+    RunReport rr;
+    rr.name = "run" + std::to_string(r);
+    rr.correlation.assign(kNumParams * kNumParams, 0.0);
+    for (int i = 0; i < kNumParams; ++i) {
+      rr.correlation[i * kNumParams + i] = 1.0;
+      rr.parameters[i].value = 1e-4 * (i + 1) + 1e-6 * (i - 10) * (t_c[r] - 10.0);
+      rr.parameters[i].has_sigma = true;
+      rr.parameters[i].sigma = 1e-5;
+    }
+    runs.push_back(rr);
+    temps.push_back({rr.name, t_c[r], t_c[r], "test", 0.0});
+  }
+  const ThermalReport th = FitThermal(runs, temps, 1);
+  EXPECT_EQ(th.reference_c, 10.0);
+  EXPECT_NEAR(th.chi_square, 0.0, 1e-12);
+  EXPECT_EQ(th.degrees_of_freedom, kNumParams * (4 - 2));
+  const double sum_dt2 = 30.0 * 30.0 + 10.0 * 10.0 + 10.0 * 10.0 + 30.0 * 30.0;
+  for (int i = 0; i < kNumParams; ++i) {
+    EXPECT_NEAR(th.coefficients[th.Index(i, 0)].value, 1e-4 * (i + 1), 1e-15);
+    EXPECT_NEAR(th.coefficients[th.Index(i, 1)].value, 1e-6 * (i - 10), 1e-16);
+    EXPECT_NEAR(*th.coefficients[th.Index(i, 0)].sigma, 1e-5 / 2.0, 1e-15);
+    EXPECT_NEAR(*th.coefficients[th.Index(i, 1)].sigma, 1e-5 / std::sqrt(sum_dt2), 1e-16);
+  }
+}
+
+// The issue's claim: a five-temperature campaign, -40 to +60 degC, every
+// coefficient of a cubic in every parameter within 4.5 sigma of the truth.
+// With 84 coefficients a 4.5-sigma excursion has probability 6e-4 for the
+// whole set if the sigmas are right; the RMS of the z-scores is that of 84
+// (correlated) unit normals, within [0.6, 1.4] unless the sigmas are off.
+void ExpectCoefficientsWithinTheirSigmas(const std::string& preset, uint64_t seed) {
+  const SimulatedCampaign sim = Simulate(Soaks({-40.0, -15.0, 10.0, 35.0, 60.0}, preset, seed));
+  ASSERT_TRUE(sim.thermal);
+  const CampaignCalibration c = CalibrateCampaign(InMemory(sim), Thermal(3));
+  ASSERT_TRUE(c.report.thermal);
+  const ThermalReport& th = *c.report.thermal;
+  EXPECT_EQ(th.reference_c, 10.0);
+  ASSERT_EQ(th.degree, 3);
+  const ThermalParams truth = sim.thermal->About(th.reference_c);
+  double max_z = 0.0, sum_z2 = 0.0;
+  int n = 0;
+  for (int i = 0; i < kNumParams; ++i) {
+    for (int k = 0; k <= 3; ++k) {
+      const ParamEstimate& e = th.coefficients[th.Index(i, k)];
+      ASSERT_TRUE(e.sigma) << ThermalCoefficientName(i, k);
+      const double t = ParamValue(k == 0 ? truth.p0 : truth.tc[k - 1], i);
+      const double z = (e.value - t) / *e.sigma;
+      EXPECT_LT(std::abs(z), 4.5) << preset << " " << ThermalCoefficientName(i, k) << " " << e.value << " truth " << t
+                                  << " sigma " << *e.sigma;
+      max_z = std::max(max_z, std::abs(z));
+      sum_z2 += z * z;
+      ++n;
+    }
+  }
+  const double rms_z = std::sqrt(sum_z2 / n);
+  std::printf("%s: %d coefficients, max |z| %.2f, RMS z %.2f, chi-square %.1f for %d dof\n", preset.c_str(), n, max_z,
+              rms_z, th.chi_square, th.degrees_of_freedom);
+  EXPECT_GT(rms_z, 0.6);
+  EXPECT_LT(rms_z, 1.4);
+  EXPECT_GT(th.p_value, 1e-3);  // no structure left over: the model is the truth's
+}
+
+TEST(ThermalCampaignTest, NavFiveTemperaturesWithinTheirSigmas) { ExpectCoefficientsWithinTheirSigmas("nav", 17); }
+
+TEST(ThermalCampaignTest, MemsFiveTemperaturesWithinTheirSigmas) { ExpectCoefficientsWithinTheirSigmas("mems", 17); }
+
+// --thermal_degree auto on a unit whose polynomials are linear: the
+// likelihood-ratio tests keep degree 1 (the quadratic and cubic add
+// nothing beyond the noise); REPORT.json carries the block of the contract.
+TEST(ThermalCampaignTest, AutoDegreeFindsTheTrueDegreeAndReportsIt) {
+  SimulatorOptions o = Soaks({-40.0, -15.0, 10.0, 35.0, 60.0}, "mems", 5);
+  o.thermal_degree = 1;
+  const CampaignCalibration c = CalibrateCampaign(InMemory(Simulate(o)), Thermal(0, true));
+  ASSERT_TRUE(c.report.thermal);
+  EXPECT_EQ(c.report.thermal->degree, 1);
+  ASSERT_EQ(c.report.thermal->degree_tests.size(), 4u);
+  EXPECT_LT(c.report.thermal->degree_tests[1].p_value, 1e-10);  // the slopes, many sigmas each
+  const nlohmann::json j = nlohmann::json::parse(ReportJsonText(c.report));
+  ASSERT_TRUE(j.contains("thermal"));
+  EXPECT_EQ(j["thermal"]["reference_c"].get<double>(), 10.0);
+  EXPECT_TRUE(j["thermal"]["parameters"]["acc_bias_x"]["sigma"].is_number());
+  EXPECT_TRUE(j["thermal"]["parameters"]["gyro_scale_z_tc1"]["value"].is_number());
+  EXPECT_FALSE(j["thermal"]["parameters"].contains("acc_bias_x_tc2"));
+  EXPECT_EQ(j["thermal"]["correlation"]["matrix"].size(), 42u * 42u);
+  EXPECT_THAT(c.text, HasSubstr("thermal model over 5 runs"));
+}
+
+// The refusals come before any run is calibrated, each naming what is
+// missing and the degree the campaign supports.
+TEST(ThermalRefusalTest, CubicFromTwoTemperatures) {
+  const Campaign c = InMemory(Simulate(Soaks({20.0, 40.0}, "nav", 3)));
+  const std::string msg = ErrorOf([&] { CalibrateCampaign(c, Thermal(3)); });
+  std::printf("%s\n", msg.c_str());
+  EXPECT_THAT(msg, HasSubstr("sim: --thermal_degree 3: a polynomial of degree 3 needs 4 distinct temperatures, the "
+                             "runs have 2 (run01 20.00, run02 40.00 degC; runs within "));
+  EXPECT_THAT(msg, HasSubstr("): the campaign supports degree 1 at most"));
+  EXPECT_EQ(CheckThermalSupport(c, {&c.runs[0], &c.runs[1]}, Thermal(1).thermal), 1);
+}
+
+TEST(ThermalRefusalTest, ConstantTemperatureColumn) {
+  SimulatorOptions o = Soaks({25.0, 25.0, 25.0}, "nav", 4);
+  o.thermometer_noise_c = 0.1;
+  const Campaign c = InMemory(Simulate(o));
+  const std::string msg = ErrorOf([&] { CalibrateCampaign(c, Thermal(1)); });
+  std::printf("%s\n", msg.c_str());
+  EXPECT_THAT(msg, HasSubstr("sim: --thermal_degree 1: the temperature is constant over the runs (run"));
+  EXPECT_THAT(msg, HasSubstr("): no thermal coefficient can be estimated; the campaign supports degree 0 only"));
+  // auto asks for a thermal fit too.
+  EXPECT_THAT(ErrorOf([&] { CalibrateCampaign(c, Thermal(0, true)); }), HasSubstr("--thermal_degree auto: the temperature is constant"));
+}
+
+TEST(ThermalRefusalTest, MissingTemperatureAndCampaignYamlTemperatures) {
+  SimulatorOptions o = ShortRate(6);
+  o.runs = 2;
+  Campaign c = InMemory(Simulate(o));  // no thermometer column
+  EXPECT_EQ(ErrorOf([&] { CalibrateCampaign(c, Thermal(1)); }),
+            "sim/run01/imu.csv: --thermal_degree 1: run 'run01' has no temperature: its log has no temp_c column (nor "
+            "temp_gyro_c and temp_acc_c) and campaign.yaml gives it no temperature_c (runs: - {name: run01, "
+            "temperature_c: 25.0})");
+  c.config.run_temperature_c = {{"run01", 0.0}, {"run02", 30.0}};
+  const ThermalOptions linear = Thermal(1).thermal;
+  EXPECT_EQ(CheckThermalSupport(c, {&c.runs[0], &c.runs[1]}, linear), 1);
+  EXPECT_THAT(ErrorOf([&] { CheckThermalSupport(c, {&c.runs[0], &c.runs[1]}, Thermal(2).thermal); }),
+              HasSubstr("needs 3 distinct temperatures, the runs have 2"));
+  CampaignCalibrationOptions closed = Thermal(1);
+  closed.method = CalibrationMethod::kSequential;
+  EXPECT_THAT(ErrorOf([&] { CalibrateCampaign(c, closed); }), HasSubstr("--thermal_degree needs --method joint"));
+}
+
+}  // namespace
+}  // namespace simucal
