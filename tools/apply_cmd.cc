@@ -24,6 +24,9 @@ DEFINE_string(in_units, "",
 DEFINE_string(out_units, "si",
               "units of --out: si (rad/s and m/s^2; increments rad, m/s) | input (the units of --in: raw counts "
               "through the nominal conversion, deg/s, g ...)");
+DEFINE_bool(thermal, false,
+            "correct each sample with the thermal calibration of --calibration (REPORT.json \"thermal\") at the "
+            "sample's temperature (imu.csv temp_c, or temp_gyro_c and temp_acc_c) instead of one run's parameters");
 DECLARE_string(calibration);
 DECLARE_string(campaign);
 DECLARE_string(out);
@@ -43,7 +46,10 @@ int RunApply() {
     throw InputError("--in_units must be empty (the calibration's units) or si, not '" + FLAGS_in_units + "'");
   }
   const Report report = ReadReportJson(FLAGS_calibration);
-  const RunReport* run = &SelectRun(report, FLAGS_calibration, FLAGS_run);
+  if (FLAGS_thermal && !report.thermal) {
+    throw InputError(FLAGS_calibration, 0, "--thermal: no thermal calibration in this report (calibrate --thermal_degree)");
+  }
+  const RunReport* run = FLAGS_thermal ? nullptr : &SelectRun(report, FLAGS_calibration, FLAGS_run);
   // The units of the samples (src/report/apply.h): the parameters are
   // deviations from their nominal conversion.
   const SensorUnits units = ApplyInputUnits(report, FLAGS_calibration, FLAGS_in_units == "si",
@@ -51,6 +57,18 @@ int RunApply() {
   const OutputKind kind = ImuCsvKind(FLAGS_in);  // from the header
   ImuLog log = ReadImuCsv(FLAGS_in, kind);
   const bool to_input = FLAGS_out_units == "input";
+  if (FLAGS_thermal) {
+    if (!log.HasTemperature()) {
+      throw InputError(FLAGS_in, 0, "--thermal: no temperature column (temp_c, or temp_gyro_c and temp_acc_c)");
+    }
+    ApplyThermalCalibration(report.thermal->Values(), units, to_input, &log);
+    WriteImuCsv(log, FLAGS_out);
+    std::printf("wrote %s: %zu %s samples corrected with the thermal calibration of %s at each sample's "
+                "temperature (degree %d, T0 = %g degC)\n",
+                FLAGS_out.c_str(), log.size(), OutputKindName(kind), FLAGS_calibration.c_str(), report.thermal->degree,
+                report.thermal->reference_c);
+    return 0;
+  }
   ApplyCalibration(run->Values(), units, to_input, &log);
   WriteImuCsv(log, FLAGS_out);
   std::string how;

@@ -3,6 +3,8 @@
 // or a plain matrix-and-vector file.
 #include <cstdio>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include <gflags/gflags.h>
 
@@ -13,7 +15,9 @@
 #include "src/report/report.h"
 #include "tools/commands.h"
 
-DEFINE_string(format, "", "kalibr (Kalibr-style imu.yaml) | matrix (A, A^-1 and b per triad, plain text) (required)");
+DEFINE_string(format, "",
+              "kalibr (Kalibr-style imu.yaml) | matrix (A, A^-1 and b per triad, plain text) | thermal_table (the "
+              "parameters at --temperatures_c from a thermal calibration, CSV) (required)");
 DEFINE_string(rostopic, "/imu0", "kalibr: the rostopic key");
 DEFINE_double(update_rate_hz, 0.0, "kalibr: update_rate, Hz (0: the run's sample rate from REPORT.json)");
 DEFINE_double(acc_random_walk, -1.0,
@@ -26,6 +30,7 @@ DECLARE_string(calibration);
 DECLARE_string(out);
 DECLARE_string(noise_json);
 DECLARE_string(run);
+DECLARE_string(temperatures_c);
 
 namespace simucal::tools {
 
@@ -33,11 +38,34 @@ int RunExport() {
   if (FLAGS_calibration.empty() || FLAGS_out.empty() || FLAGS_format.empty()) {
     throw InputError("--calibration, --format and --out are required");
   }
-  if (FLAGS_format != "kalibr" && FLAGS_format != "matrix") {
-    throw InputError("--format must be kalibr or matrix, not '" + FLAGS_format + "'");
+  if (FLAGS_format != "kalibr" && FLAGS_format != "matrix" && FLAGS_format != "thermal_table") {
+    throw InputError("--format must be kalibr, matrix or thermal_table, not '" + FLAGS_format + "'");
   }
   if (FLAGS_out == FLAGS_calibration) throw InputError("--out must not be --calibration: inputs are never modified");
   const Report report = ReadReportJson(FLAGS_calibration);
+  if (FLAGS_format == "thermal_table") {
+    if (!report.thermal) {
+      throw InputError(FLAGS_calibration, 0, "no thermal calibration in this report (calibrate --thermal_degree)");
+    }
+    std::vector<double> temps;
+    if (!FLAGS_temperatures_c.empty()) {
+      std::vector<std::string_view> fields;
+      SplitCsvLine(FLAGS_temperatures_c, &fields);
+      for (std::string_view f : fields) {
+        double t = 0.0;
+        const NumberStatus status = ParseNumber(f, &t);
+        if (status != NumberStatus::kOk) throw InputError("--temperatures_c: " + DescribeNumberError(f, status));
+        temps.push_back(t);
+      }
+    }
+    if (temps.empty()) {
+      for (const ThermalRunTemperature& r : report.thermal->runs) temps.push_back(0.5 * (r.gyro_c + r.acc_c));
+    }
+    WriteFileAtomic(FLAGS_out, ThermalCompensationCsv(*report.thermal, temps, FLAGS_calibration));
+    std::printf("wrote %s: the parameters of %s at %zu temperatures\n", FLAGS_out.c_str(), FLAGS_calibration.c_str(),
+                temps.size());
+    return 0;
+  }
   const RunReport& run = SelectRun(report, FLAGS_calibration, FLAGS_run);
   std::string text;
   if (FLAGS_format == "kalibr") {

@@ -234,10 +234,15 @@ void CheckPlausibleLogUnits(const ImuLog& log, const Plan* plan, const Site& sit
   }
 }
 
-void CorrectLog(const Params& calibration, OutputKind kind, ImuLog* log) {
+namespace {
+
+// Every sample corrected with the parameters params_of(i) gives for it.
+template <typename ParamsOf>
+void CorrectSamples(OutputKind kind, ImuLog* log, const ParamsOf& params_of) {
   const bool increment = kind == OutputKind::kIncrement;
   for (size_t i = 0; i < log->size(); ++i) {
     const double dt = i > 0 ? log->t[i] - log->t[i - 1] : log->t[1] - log->t[0];
+    const Params& calibration = params_of(i);
     std::array<double, 6>& v = log->v[i];
     Vec3<double> g(v[0], v[1], v[2]), a(v[3], v[4], v[5]);
     g = increment ? CorrectIncrement(calibration.gyro, g, dt) : Correct(calibration.gyro, g);
@@ -246,10 +251,34 @@ void CorrectLog(const Params& calibration, OutputKind kind, ImuLog* log) {
   }
 }
 
+}  // namespace
+
+void CorrectLog(const Params& calibration, OutputKind kind, ImuLog* log) {
+  CorrectSamples(kind, log, [&](size_t) -> const Params& { return calibration; });
+}
+
+void CorrectLogThermal(const ThermalParams& calibration, OutputKind kind, ImuLog* log) {
+  CHECK(log->HasTemperature() && log->temp_gyro_c.size() == log->size());
+  Params at;
+  CorrectSamples(kind, log, [&](size_t i) -> const Params& {
+    at.gyro = calibration.At(log->GyroTempC(i)).gyro;
+    at.acc = calibration.At(log->AccTempC(i)).acc;
+    return at;
+  });
+}
+
 void ApplyCalibration(const Params& calibration, const SensorUnits& units, bool to_input_units, ImuLog* log) {
   CHECK_GE(log->size(), 2u) << "a log to correct needs 2 samples or more";
   ConvertLogToSi(units, log);
   CorrectLog(calibration, log->kind, log);
+  if (to_input_units) ConvertLogFromSi(units, log);
+}
+
+void ApplyThermalCalibration(const ThermalParams& calibration, const SensorUnits& units, bool to_input_units,
+                             ImuLog* log) {
+  CHECK_GE(log->size(), 2u) << "a log to correct needs 2 samples or more";
+  ConvertLogToSi(units, log);
+  CorrectLogThermal(calibration, log->kind, log);
   if (to_input_units) ConvertLogFromSi(units, log);
 }
 

@@ -77,6 +77,14 @@ void CorrectLog(const Params& calibration, OutputKind kind, ImuLog* log);
 // units (ConvertLogFromSi). The log needs 2 samples or more.
 void ApplyCalibration(const Params& calibration, const SensorUnits& units, bool to_input_units, ImuLog* log);
 
+// The same with a thermal calibration (issue 17): each sample corrected
+// with the parameters at its own temperature, the gyros' at temp_gyro_c,
+// the accelerometers' at temp_acc_c (one thermometer: temp_c for both).
+// The log must have its temperature column.
+void CorrectLogThermal(const ThermalParams& calibration, OutputKind kind, ImuLog* log);
+void ApplyThermalCalibration(const ThermalParams& calibration, const SensorUnits& units, bool to_input_units,
+                             ImuLog* log);
+
 // Throws InputError with a hint when the statics' specific force is not
 // near g (g units? counts?) or a turn integrates to about 180/pi times its
 // programmed angle (degrees?). plan may be null (handheld session).

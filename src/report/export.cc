@@ -1,9 +1,11 @@
 #include "src/report/export.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
 #include <Eigen/Dense>
+#include <glog/logging.h>
 
 #include "src/base/error.h"
 #include "src/data/sensor_units.h"
@@ -183,6 +185,46 @@ std::string CalibrationMatrixText(const RunReport& run, const std::string& sourc
   out += "gyro_nominal_scale\n" + row(a.gyro_scale);
   out += "acc_nominal_offset\n" + row(a.acc_offset);
   out += "acc_nominal_scale\n" + row(a.acc_scale);
+  return out;
+}
+
+std::string ThermalCompensationCsv(const ThermalReport& th, const std::vector<double>& temps_c,
+                                   const std::string& source) {
+  const int n = kNumParams * (th.degree + 1);
+  CHECK_EQ(th.coefficients.size(), static_cast<size_t>(n));
+  char buf[128];
+  std::snprintf(buf, sizeof(buf), "%.17g", th.reference_c);
+  std::string out = "# simucal thermal compensation table from " + source + ": p(T) = sum_k (T - T0)^k c_k, T0 = " +
+                    buf + " degC, degree " + std::to_string(th.degree) + "; SI, sigma 1-sigma\ntemperature_c";
+  for (int i = 0; i < kNumParams; ++i) out += std::string(",") + ParamTable()[i].name + "," + ParamTable()[i].name + "_sigma";
+  out += "\n";
+  const ThermalParams poly = th.Values();
+  for (double t : temps_c) {
+    std::snprintf(buf, sizeof(buf), "%.17g", t);
+    out += buf;
+    const Params p = poly.At(t);
+    const auto g = ThermalPowers(t - th.reference_c, th.degree);
+    for (int i = 0; i < kNumParams; ++i) {
+      std::snprintf(buf, sizeof(buf), ",%.17g,", ParamValue(p, i));
+      out += buf;
+      double var = 0.0;
+      bool known = true;
+      for (int a = 0; a <= th.degree && known; ++a) {
+        for (int b = 0; b <= th.degree && known; ++b) {
+          const ParamEstimate& ea = th.coefficients[th.Index(i, a)];
+          const ParamEstimate& eb = th.coefficients[th.Index(i, b)];
+          const double rho = th.correlation[th.Index(i, a) * n + th.Index(i, b)];
+          known = ea.sigma && eb.sigma && std::isfinite(rho);
+          if (known) var += g[a] * g[b] * rho * *ea.sigma * *eb.sigma;
+        }
+      }
+      if (known) {
+        std::snprintf(buf, sizeof(buf), "%.17g", std::sqrt(std::max(var, 0.0)));
+        out += buf;
+      }
+    }
+    out += "\n";
+  }
   return out;
 }
 

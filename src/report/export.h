@@ -6,6 +6,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "src/model/params.h"
 #include "src/report/report.h"
@@ -52,5 +53,14 @@ std::string KalibrImuYaml(const RunReport& run, const std::string& source, const
 // acc_nominal_scale: si = (raw - offset) / scale). units may be null
 // (a report that records none).
 std::string CalibrationMatrixText(const RunReport& run, const std::string& source, const SensorUnits* units);
+
+// The compensation table of a thermal calibration (REPORT.json "thermal",
+// issue 17): a CSV row per temperature with the 21 parameters at it,
+// p(T) = sum_k dT^k c_k (src/model/thermal.h), each with its 1-sigma from
+// the coefficients' covariance, sqrt(g^T C g), g the powers of dT (empty
+// where a coefficient's sigma is null); 17 significant digits, SI. The
+// header comment names the source, T0 and the degree.
+std::string ThermalCompensationCsv(const ThermalReport& thermal, const std::vector<double>& temps_c,
+                                   const std::string& source);
 
 }  // namespace simucal

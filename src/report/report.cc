@@ -202,8 +202,16 @@ static OrderedJson ThermalJson(const ThermalReport& th) {
     }
     j["degree_tests"] = tests;
   }
-  OrderedJson matrix = OrderedJson::array();
-  for (double x : th.correlation) matrix.push_back(std::isfinite(x) ? OrderedJson(x) : OrderedJson(nullptr));
+  OrderedJson matrix = OrderedJson::array();  // rows, as the runs' correlation
+  const size_t n = names.size();
+  for (size_t a = 0; a < n; ++a) {
+    OrderedJson row = OrderedJson::array();
+    for (size_t b = 0; b < n; ++b) {
+      const double x = th.correlation[a * n + b];
+      row.push_back(std::isfinite(x) ? OrderedJson(x) : OrderedJson(nullptr));
+    }
+    matrix.push_back(row);
+  }
   j["correlation"] = {{"parameters", names}, {"matrix", matrix}};
   if (!th.notes.empty()) j["notes"] = th.notes;
   return j;
@@ -344,6 +352,65 @@ Report ReadReportJson(const std::string& path) {
   return ParseReportJson(std::string(contents.view()), path);
 }
 
+// REPORT.json "thermal" (ThermalJson's keys; degree_tests and notes are not read back).
+static ThermalReport ReadThermal(const nlohmann::json& j, const std::string& path) {
+  if (!j.is_object()) throw InputError(path, 0, "thermal must be an object");
+  ThermalReport th;
+  th.reference_c = NumberAt(j, "reference_c", path, "thermal");
+  const double degree = NumberAt(j, "degree", path, "thermal");
+  if (!(degree >= 0 && degree <= kMaxThermalDegree && degree == std::floor(degree))) {
+    throw InputError(path, 0, "thermal: degree must be 0, 1, 2 or 3");
+  }
+  th.degree = static_cast<int>(degree);
+  if (!j.contains("parameters") || !j["parameters"].is_object()) throw InputError(path, 0, "thermal: no parameters");
+  const int n = kNumParams * (th.degree + 1);
+  th.coefficients.resize(n);
+  for (int i = 0; i < kNumParams; ++i) {
+    for (int k = 0; k <= th.degree; ++k) {
+      const std::string name = ThermalCoefficientName(i, k);
+      if (!j["parameters"].contains(name)) throw InputError(path, 0, "thermal: missing parameter '" + name + "'");
+      const auto& p = j["parameters"][name];
+      ParamEstimate& e = th.coefficients[th.Index(i, k)];
+      e.value = NumberAt(p, "value", path, "thermal." + name);
+      e.has_sigma = true;
+      if (p.contains("sigma") && p["sigma"].is_number()) e.sigma = p["sigma"].get<double>();
+      if (p.contains("observable") && p["observable"].is_boolean()) e.observable = p["observable"].get<bool>();
+      if (p.contains("reason") && p["reason"].is_string()) e.reason = p["reason"].get<std::string>();
+    }
+  }
+  if (j.contains("runs") && j["runs"].is_object()) {
+    for (const auto& [name, r] : j["runs"].items()) {
+      ThermalRunTemperature t;
+      t.run = name;
+      t.gyro_c = NumberAt(r, "temperature_gyro_c", path, "thermal.runs." + name);
+      t.acc_c = NumberAt(r, "temperature_acc_c", path, "thermal.runs." + name);
+      if (r.contains("source") && r["source"].is_string()) t.source = r["source"].get<std::string>();
+      th.runs.push_back(t);
+    }
+  }
+  if (j.contains("fit") && j["fit"].is_object()) {
+    th.chi_square = j["fit"].value("chi_square", 0.0);
+    th.degrees_of_freedom = j["fit"].value("degrees_of_freedom", 0);
+    th.p_value = j["fit"].value("p_value", 1.0);
+  }
+  th.correlation.assign(static_cast<size_t>(n) * n, std::nan(""));
+  if (j.contains("correlation") && j["correlation"].is_object() && j["correlation"].contains("matrix")) {
+    const auto& matrix = j["correlation"]["matrix"];
+    if (!matrix.is_array() || matrix.size() != static_cast<size_t>(n)) {
+      throw InputError(path, 0, "thermal: correlation.matrix must be " + std::to_string(n) + " rows");
+    }
+    for (int a = 0; a < n; ++a) {
+      if (!matrix[a].is_array() || matrix[a].size() != static_cast<size_t>(n)) {
+        throw InputError(path, 0, "thermal: correlation.matrix rows must hold " + std::to_string(n) + " numbers");
+      }
+      for (int b = 0; b < n; ++b) {
+        if (matrix[a][b].is_number()) th.correlation[a * n + b] = matrix[a][b].get<double>();
+      }
+    }
+  }
+  return th;
+}
+
 Report ParseReportJson(const std::string& text, const std::string& path) {
   nlohmann::json root;
   try {
@@ -454,6 +521,7 @@ Report ParseReportJson(const std::string& text, const std::string& path) {
     }
     report.runs.push_back(std::move(run));
   }
+  if (root.contains("thermal")) report.thermal = ReadThermal(root["thermal"], path);
   return report;
 }
 

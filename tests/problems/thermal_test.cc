@@ -1,5 +1,6 @@
 // The thermal calibration (issue 17): the model's polynomials, the fit over
 // a campaign's runs against simulated truth, and its refusals.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -11,6 +12,8 @@
 
 #include "problems/campaign_calibration.h"
 #include "problems/thermal_calibration.h"
+#include "src/data/sensor_units.h"
+#include "src/report/export.h"
 #include "src/model/thermal.h"
 #include "src/sim/simulator.h"
 #include "tests/input_error.h"
@@ -21,6 +24,26 @@ namespace {
 
 using ::testing::HasSubstr;
 using testing_errors::ErrorOf;
+
+std::vector<std::string> Lines(const std::string& text) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  for (size_t end; (end = text.find('\n', start)) != std::string::npos; start = end + 1) {
+    out.push_back(text.substr(start, end - start));
+  }
+  return out;
+}
+
+std::vector<double> Numbers(const std::string& csv_line) {
+  std::vector<double> out;
+  size_t start = 0;
+  while (start <= csv_line.size()) {
+    const size_t end = std::min(csv_line.find(',', start), csv_line.size());
+    out.push_back(std::stod(csv_line.substr(start, end - start)));
+    start = end + 1;
+  }
+  return out;
+}
 
 // A simulated campaign as LoadCampaign would give it (no files).
 Campaign InMemory(const SimulatedCampaign& sim) {
@@ -151,6 +174,41 @@ TEST(ThermalCampaignTest, NavFiveTemperaturesWithinTheirSigmas) { ExpectCoeffici
 
 TEST(ThermalCampaignTest, MemsFiveTemperaturesWithinTheirSigmas) { ExpectCoefficientsWithinTheirSigmas("mems", 17); }
 
+// A held-out run of the same unit at an intermediate temperature (22
+// degC, between the soaks), corrected sample by sample with the fitted
+// polynomials at its thermometer's reading (CorrectLogThermal, what apply
+// --thermal does), then calibrated: what is left of each parameter is the
+// fit's error at 22 degC plus the run's own noise, so within 4.5 times
+// sqrt(sigma_fit(22)^2 + sigma_run^2) (first order: the residual
+// parameters of a corrected log are the truth minus the correction).
+TEST(ThermalCampaignTest, HeldOutRunCorrectedAtItsTemperature) {
+  const SimulatedCampaign sim = Simulate(Soaks({-40.0, -15.0, 10.0, 35.0, 60.0}, "mems", 23));
+  const CampaignCalibration c = CalibrateCampaign(InMemory(sim), Thermal(3));
+  const ThermalReport& th = *c.report.thermal;
+  const double held_c = 22.0;
+  SimulatorOptions o = ShortRate(24, "mems");
+  o.spread_bias = o.spread_other = 0.0;
+  o.systematic = sim.thermal->At(held_c);
+  SimulatedCampaign held = Simulate(o);
+  ImuLog& log = held.runs[0].log;
+  log.temp_gyro_c.assign(log.size(), held_c);  // a perfect thermometer: the fit's error alone
+  CorrectLogThermal(th.Values(), log.kind, &log);
+  held.runs[0].truth.params = Params{};  // after the correction the truth is zero
+  CampaignCalibrationOptions plain;
+  const CampaignCalibration after = CalibrateCampaign(InMemory(held), plain);
+  const std::string csv = ThermalCompensationCsv(th, {held_c}, "fit");
+  const std::vector<double> at = Numbers(Lines(csv)[2]);
+  double max_z = 0.0;
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamEstimate& e = after.report.runs[0].parameters[i];
+    ASSERT_TRUE(e.sigma);
+    const double sigma = std::hypot(at[2 + 2 * i], *e.sigma);
+    EXPECT_LT(std::abs(e.value), 4.5 * sigma) << ParamTable()[i].name;
+    max_z = std::max(max_z, std::abs(e.value) / sigma);
+  }
+  std::printf("held-out run at %.0f degC corrected: max |residual| / sigma %.2f over the 21 parameters\n", held_c, max_z);
+}
+
 // --thermal_degree auto on a unit whose polynomials are linear: the
 // likelihood-ratio tests keep degree 1 (the quadratic and cubic add
 // nothing beyond the noise); REPORT.json carries the block of the contract.
@@ -168,8 +226,38 @@ TEST(ThermalCampaignTest, AutoDegreeFindsTheTrueDegreeAndReportsIt) {
   EXPECT_TRUE(j["thermal"]["parameters"]["acc_bias_x"]["sigma"].is_number());
   EXPECT_TRUE(j["thermal"]["parameters"]["gyro_scale_z_tc1"]["value"].is_number());
   EXPECT_FALSE(j["thermal"]["parameters"].contains("acc_bias_x_tc2"));
-  EXPECT_EQ(j["thermal"]["correlation"]["matrix"].size(), 42u * 42u);
+  ASSERT_EQ(j["thermal"]["correlation"]["matrix"].size(), 42u);
+  EXPECT_EQ(j["thermal"]["correlation"]["matrix"][0].size(), 42u);
   EXPECT_THAT(c.text, HasSubstr("thermal model over 5 runs"));
+  // Read back as written (export reads it so).
+  const Report back = ParseReportJson(ReportJsonText(c.report), "REPORT.json");
+  ASSERT_TRUE(back.thermal);
+  EXPECT_EQ(back.thermal->degree, 1);
+  for (size_t k = 0; k < back.thermal->coefficients.size(); ++k) {
+    EXPECT_EQ(back.thermal->coefficients[k].value, c.report.thermal->coefficients[k].value);
+    EXPECT_EQ(*back.thermal->coefficients[k].sigma, *c.report.thermal->coefficients[k].sigma);
+  }
+  EXPECT_EQ(back.thermal->correlation, c.report.thermal->correlation);
+
+  // The compensation table: at T0 the values and sigmas of the c_0; at any
+  // T the polynomial, its sigma sqrt(g^T C g) of the two coefficients.
+  const ThermalReport& th = *c.report.thermal;
+  const std::string csv = ThermalCompensationCsv(th, {10.0, 35.0}, "REPORT.json");
+  const std::vector<std::string> lines = Lines(csv);
+  ASSERT_EQ(lines.size(), 4u);
+  EXPECT_THAT(lines[1], HasSubstr("temperature_c,acc_bias_x,acc_bias_x_sigma,acc_bias_y"));
+  const std::vector<double> at_t0 = Numbers(lines[2]), at_35 = Numbers(lines[3]);
+  ASSERT_EQ(at_t0.size(), 1u + 2u * kNumParams);
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamEstimate& c0 = th.coefficients[th.Index(i, 0)];
+    const ParamEstimate& c1 = th.coefficients[th.Index(i, 1)];
+    EXPECT_DOUBLE_EQ(at_t0[1 + 2 * i], c0.value);
+    EXPECT_DOUBLE_EQ(at_t0[2 + 2 * i], *c0.sigma);
+    EXPECT_DOUBLE_EQ(at_35[1 + 2 * i], c0.value + 25.0 * c1.value);
+    const double rho = th.correlation[th.Index(i, 0) * 42 + th.Index(i, 1)];
+    const double var = *c0.sigma * *c0.sigma + 625.0 * *c1.sigma * *c1.sigma + 50.0 * rho * *c0.sigma * *c1.sigma;
+    EXPECT_NEAR(at_35[2 + 2 * i], std::sqrt(var), 1e-12 * std::sqrt(var));
+  }
 }
 
 // The refusals come before any run is calibrated, each naming what is

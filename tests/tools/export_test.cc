@@ -183,7 +183,7 @@ TEST(ExportTest, BadArgumentsNameTheProblemAndWriteNothing) {
   const std::string report = (Calibrated() / "report.json").string();
   Result r = RunSimucal("export --calibration " + report + " --run run01 --format ros --out " + out.string());
   EXPECT_EQ(r.code, 2);
-  EXPECT_THAT(r.out, HasSubstr("--format must be kalibr or matrix"));
+  EXPECT_THAT(r.out, HasSubstr("--format must be kalibr, matrix or thermal_table"));
   r = RunSimucal("export --calibration " + report + " --format kalibr --out " + out.string());
   EXPECT_EQ(r.code, 2);
   EXPECT_THAT(r.out, HasSubstr("holds 2 runs (run01, run02): choose one with --run"));
