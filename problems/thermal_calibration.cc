@@ -48,6 +48,18 @@ double MedianAbsDiffNoise(const std::vector<double>& temp) {
 
 }  // namespace
 
+void ParseThermalDegree(const std::string& text, const std::string& flag, ThermalOptions* options) {
+  options->flag = flag;
+  if (text == "auto") {
+    options->auto_degree = true;
+    return;
+  }
+  if (text.size() != 1 || text[0] < '0' || text[0] > '0' + kMaxThermalDegree) {
+    throw InputError(flag + " must be 0, 1, 2, 3 or auto, not '" + text + "'");
+  }
+  options->degree = text[0] - '0';
+}
+
 double ThermometerNoiseC(const ImuLog& log) {
   if (!log.HasTemperature()) return 0.0;
   return std::max(MedianAbsDiffNoise(log.temp_gyro_c), MedianAbsDiffNoise(log.temp_acc_c));

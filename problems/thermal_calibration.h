@@ -38,6 +38,10 @@ struct ThermalOptions {
   std::string flag = "--thermal_degree";  // names the request in messages
 };
 
+// "0", "1", "2", "3" or "auto" (calibrate --thermal_degree, the Python
+// module's thermal_degree) into options; InputError naming `flag` otherwise.
+void ParseThermalDegree(const std::string& text, const std::string& flag, ThermalOptions* options);
+
 // Two run temperatures closer than this many times the thermometer's
 // sample noise (or 0.01 degC) are one temperature; a campaign whose runs
 // span no more is at a constant temperature.

@@ -265,8 +265,9 @@ PYBIND11_MODULE(_core, m) {
       "calibrate",
       [](const Campaign& campaign, const std::string& method_name, const std::string& run, int iterations,
          bool pooled, double robust_loss, int threads, bool scalar_all_statics, bool scalar_programmed,
-         bool programmed_azimuth, bool series_in_direct) {
+         bool programmed_azimuth, bool series_in_direct, const std::string& thermal_degree) {
         CampaignCalibrationOptions o;
+        ParseThermalDegree(thermal_degree, "thermal_degree", &o.thermal);
         if (!ParseCalibrationMethod(method_name, &o.method)) {
           throw InputError("method must be joint, sequential or scalar, not '" + method_name + "'");
         }
@@ -291,7 +292,7 @@ PYBIND11_MODULE(_core, m) {
       },
       py::arg("campaign"), py::arg("method"), py::arg("run"), py::arg("iterations"), py::arg("pooled"),
       py::arg("robust_loss"), py::arg("threads"), py::arg("scalar_all_statics"), py::arg("scalar_programmed"),
-      py::arg("programmed_azimuth"), py::arg("series_in_direct"));
+      py::arg("programmed_azimuth"), py::arg("series_in_direct"), py::arg("thermal_degree"));
 
   m.def(
       "report_arrays",

@@ -62,13 +62,7 @@ CampaignCalibrationOptions CampaignCalibrationOptionsFromFlags(CalibrationMethod
   o.run = FLAGS_run;
   o.pooled = FLAGS_pooled;
   o.threads = FLAGS_threads;
-  if (FLAGS_thermal_degree == "auto") {
-    o.thermal.auto_degree = true;
-  } else if (FLAGS_thermal_degree.size() == 1 && FLAGS_thermal_degree[0] >= '0' && FLAGS_thermal_degree[0] <= '3') {
-    o.thermal.degree = FLAGS_thermal_degree[0] - '0';
-  } else {
-    throw InputError("--thermal_degree must be 0, 1, 2, 3 or auto, not '" + FLAGS_thermal_degree + "'");
-  }
+  ParseThermalDegree(FLAGS_thermal_degree, "--thermal_degree", &o.thermal);
   return o;
 }
 

@@ -72,20 +72,23 @@ def _with_arrays(report, arrays):
 
 def calibrate(campaign, method="joint", *, run="", iterations=2, pooled=False, robust_loss=0.0, threads=2,
               scalar_all_statics=False, scalar_programmed=False, programmed_azimuth=False,
-              series_in_direct=False, cache_dir=""):
+              series_in_direct=False, cache_dir="", thermal_degree=0):
     """Calibrates a campaign as `simucal calibrate` does; returns the report dict.
 
     campaign: a folder (str or path) or a Campaign from load_campaign or
     simulate. method: "joint", "sequential" or "scalar". The keyword
     arguments are the calibrate flags of the same names (--run,
     --iterations, --pooled, --robust_loss, --threads, ...); the
-    segmentation and gap options keep their defaults.
+    segmentation and gap options keep their defaults. thermal_degree: 0
+    (none), 1, 2, 3 or "auto", the thermal model over the runs (the
+    report's "thermal"; the runs' temperatures come from the logs' temp_c
+    columns or campaign.yaml, as for the command line).
     """
     if not isinstance(campaign, Campaign):
         campaign = load_campaign(campaign, cache_dir)
     text, _tables, arrays = _core.calibrate(campaign, method, run, iterations, pooled, robust_loss, threads,
                                             scalar_all_statics, scalar_programmed, programmed_azimuth,
-                                            series_in_direct)
+                                            series_in_direct, str(thermal_degree))
     return _with_arrays(json.loads(text), arrays)
 
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include <glog/logging.h>
 #include <nlohmann/json.hpp>
 
 #include "src/base/error.h"
@@ -153,6 +154,22 @@ const RunReport& SelectRun(const Report& report, const std::string& path, const 
   return *run;
 }
 
+// {"parameters": names, "matrix": rows} of a row-major correlation; NaN as null.
+static OrderedJson CorrelationJson(const std::vector<std::string>& names, const std::vector<double>& correlation) {
+  const size_t n = names.size();
+  CHECK_EQ(correlation.size(), n * n);
+  OrderedJson matrix = OrderedJson::array();
+  for (size_t a = 0; a < n; ++a) {
+    OrderedJson row = OrderedJson::array();
+    for (size_t b = 0; b < n; ++b) {
+      const double c = correlation[a * n + b];
+      row.push_back(std::isfinite(c) ? OrderedJson(c) : OrderedJson(nullptr));
+    }
+    matrix.push_back(row);
+  }
+  return {{"parameters", names}, {"matrix", matrix}};
+}
+
 ThermalParams ThermalReport::Values() const {
   ThermalParams th;
   th.reference_c = reference_c;
@@ -202,17 +219,7 @@ static OrderedJson ThermalJson(const ThermalReport& th) {
     }
     j["degree_tests"] = tests;
   }
-  OrderedJson matrix = OrderedJson::array();  // rows, as the runs' correlation
-  const size_t n = names.size();
-  for (size_t a = 0; a < n; ++a) {
-    OrderedJson row = OrderedJson::array();
-    for (size_t b = 0; b < n; ++b) {
-      const double x = th.correlation[a * n + b];
-      row.push_back(std::isfinite(x) ? OrderedJson(x) : OrderedJson(nullptr));
-    }
-    matrix.push_back(row);
-  }
-  j["correlation"] = {{"parameters", names}, {"matrix", matrix}};
+  j["correlation"] = CorrelationJson(names, th.correlation);
   if (!th.notes.empty()) j["notes"] = th.notes;
   return j;
 }
@@ -264,17 +271,9 @@ static OrderedJson RunJson(const RunReport& run) {
     }
     if (run.sample_rate_hz > 0.0) r["sample_rate_hz"] = run.sample_rate_hz;
     if (!run.correlation.empty()) {
-      OrderedJson names = OrderedJson::array(), matrix = OrderedJson::array();
-      for (int i = 0; i < kNumParams; ++i) {
-        names.push_back(ParamTable()[i].name);
-        OrderedJson row = OrderedJson::array();
-        for (int k = 0; k < kNumParams; ++k) {
-          const double c = run.correlation[i * kNumParams + k];
-          row.push_back(std::isfinite(c) ? OrderedJson(c) : OrderedJson(nullptr));
-        }
-        matrix.push_back(row);
-      }
-      r["correlation"] = {{"parameters", names}, {"matrix", matrix}};
+      std::vector<std::string> names;
+      for (int i = 0; i < kNumParams; ++i) names.push_back(ParamTable()[i].name);
+      r["correlation"] = CorrelationJson(names, run.correlation);
     }
     if (!run.residuals.empty()) {
       r["residuals"] = OrderedJson::array();

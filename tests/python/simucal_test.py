@@ -222,5 +222,26 @@ class CountsCampaign(unittest.TestCase):
             simucal.apply(self.report, self.raw, run="run7")
 
 
+class ThermalCampaign(unittest.TestCase):
+    """A simulated three-soak campaign (temp_c columns): thermal_degree gives the CLI's REPORT.json "thermal"."""
+
+    def test_thermal_degree_matches_cli(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            folder = os.path.join(tmp, "soaks")
+            cli("simulate", "--out", folder, "--temperatures_c", "-20,10,40", "--thermal_true_degree", "1",
+                "--rate_hz", "20", "--static_s", "10", "--turn_s", "5", "--move_s", "2", "--output", "rate",
+                "--spread_bias", "0", "--spread_other", "0")
+            path = os.path.join(tmp, "REPORT.json")
+            cli("calibrate", "--campaign", folder, "--thermal_degree", "1", "--out", path, "--quiet")
+            with open(path, encoding="utf-8") as f:
+                expected = json.load(f)
+            report = simucal.calibrate(folder, thermal_degree=1)
+            self.assertEqual(report["thermal"], expected["thermal"])
+            self.assertEqual(report["thermal"]["reference_c"], 10)
+            self.assertIn("acc_bias_x_tc1", report["thermal"]["parameters"])
+            with self.assertRaisesRegex(simucal.InputError, "a polynomial of degree 3 needs 4 distinct temperatures"):
+                simucal.calibrate(folder, thermal_degree=3)
+
+
 if __name__ == "__main__":
     unittest.main()
