@@ -116,11 +116,16 @@ OutputKind ParseKind(const std::string& kind) {
 }
 
 // An N x 7 array (t and the six sample columns) as a log of `kind`, checked
-// as imu.csv is read: 2 samples or more, finite, t strictly ascending.
-ImuLog LogFromArray(const Array& samples, OutputKind kind) {
-  if (samples.ndim() != 2 || samples.shape(1) != 7) {
-    throw InputError("samples: an N x 7 array is needed (t and the six sample columns), not a " +
-                     std::to_string(samples.ndim()) + "-dimensional one" +
+// as imu.csv is read: 2 samples or more, finite, t strictly ascending. With
+// thermal, N x 8 (then temp_c) or N x 9 (temp_gyro_c, temp_acc_c).
+ImuLog LogFromArray(const Array& samples, OutputKind kind, bool thermal = false) {
+  const py::ssize_t cols = samples.ndim() == 2 ? samples.shape(1) : 0;
+  if (samples.ndim() != 2 || (thermal ? cols != 8 && cols != 9 : cols != 7)) {
+    throw InputError(std::string("samples: an N x ") +
+                     (thermal ? "8 array is needed (t, the six sample columns and temp_c; or N x 9 with temp_gyro_c "
+                                "and temp_acc_c)"
+                              : "7 array is needed (t and the six sample columns)") +
+                     ", not a " + std::to_string(samples.ndim()) + "-dimensional one" +
                      (samples.ndim() == 2 ? " of " + std::to_string(samples.shape(1)) + " columns" : ""));
   }
   const py::ssize_t n = samples.shape(0);
@@ -130,11 +135,15 @@ ImuLog LogFromArray(const Array& samples, OutputKind kind) {
   log.t.resize(n);
   log.v.resize(n);
   log.line.resize(n);
+  if (cols > 7) log.temp_gyro_c.resize(n);
+  if (cols > 8) log.temp_acc_c.resize(n);
   const double* p = samples.data();
-  for (py::ssize_t i = 0; i < n; ++i, p += 7) {
-    for (int k = 0; k < 7; ++k) {
+  for (py::ssize_t i = 0; i < n; ++i, p += cols) {
+    for (int k = 0; k < cols; ++k) {
       if (!std::isfinite(p[k])) throw InputError("samples: row " + std::to_string(i) + ": a value is not finite");
     }
+    if (cols > 7) log.temp_gyro_c[i] = p[7];
+    if (cols > 8) log.temp_acc_c[i] = p[8];
     if (i > 0 && !(p[0] > log.t[i - 1])) {
       throw InputError("samples: row " + std::to_string(i) + ": t is not after the row before");
     }
@@ -302,20 +311,26 @@ PYBIND11_MODULE(_core, m) {
   m.def(
       "apply",
       [](const std::string& report_text, const std::string& origin, const Array& samples, const std::string& run,
-         const std::string& kind, bool in_si, const std::string& campaign_dir, bool to_input_units) {
+         const std::string& kind, bool in_si, const std::string& campaign_dir, bool to_input_units, bool thermal) {
         if (kind.empty() && in_si) {
           throw InputError("kind (rate or increment) is needed with in_units='si': the report's units say it "
                            "only for the samples it was calibrated with");
         }
         const Report report = ParseReportJson(report_text, origin);
-        const RunReport& r = SelectRun(report, origin, run);
+        if (thermal && !report.thermal) {
+          throw InputError(origin, 0, "thermal: no thermal calibration in this report (calibrate thermal_degree)");
+        }
         const SensorUnits units = ApplyInputUnits(report, origin, in_si, campaign_dir);
-        ImuLog log = LogFromArray(samples, kind.empty() ? units.output : ParseKind(kind));
-        ApplyCalibration(r.Values(), units, to_input_units, &log);
+        ImuLog log = LogFromArray(samples, kind.empty() ? units.output : ParseKind(kind), thermal);
+        if (thermal) {
+          ApplyThermalCalibration(report.thermal->Values(), units, to_input_units, &log);
+        } else {
+          ApplyCalibration(SelectRun(report, origin, run).Values(), units, to_input_units, &log);
+        }
         return Samples(log);
       },
       py::arg("report_text"), py::arg("origin"), py::arg("samples"), py::arg("run"), py::arg("kind"),
-      py::arg("in_si"), py::arg("campaign_dir"), py::arg("to_input_units"));
+      py::arg("in_si"), py::arg("campaign_dir"), py::arg("to_input_units"), py::arg("thermal"));
 
   const SimulatorOptions d;
   m.def(

@@ -111,7 +111,7 @@ def _report_text(report):
     return json.dumps(out)
 
 
-def apply(report, samples, *, run="", kind=None, in_units=None, out_units="si", campaign=""):
+def apply(report, samples, *, run="", kind=None, in_units=None, out_units="si", campaign="", thermal=False):
     """Corrects samples with a calibration, as `simucal apply` does.
 
     report: a report dict (calibrate, read_report) or a REPORT.json path.
@@ -123,6 +123,9 @@ def apply(report, samples, *, run="", kind=None, in_units=None, out_units="si", 
     "increment" (default: the report's units.output). out_units: "si" or
     "input" (back in the units read). campaign: a campaign folder whose
     campaign.yaml gives the units of a report that records none.
+    thermal: correct each sample with the report's thermal calibration at
+    its own temperature (`simucal apply --thermal`); samples are then
+    N x 8 (temp_c last) or N x 9 (temp_gyro_c, temp_acc_c).
     Returns a new N x 7 numpy array (t unchanged).
     """
     if out_units not in ("si", "input"):
@@ -137,7 +140,7 @@ def apply(report, samples, *, run="", kind=None, in_units=None, out_units="si", 
             text = f.read()
     in_si = in_units == "si"
     return _core.apply(text, origin, np.asarray(samples, dtype=np.float64), run, kind or "", in_si,
-                       "" if in_si else os.fspath(campaign), out_units == "input")
+                       "" if in_si else os.fspath(campaign), out_units == "input", bool(thermal))
 
 
 def simulate(out, **options):

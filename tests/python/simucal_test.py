@@ -241,6 +241,18 @@ class ThermalCampaign(unittest.TestCase):
             self.assertIn("acc_bias_x_tc1", report["thermal"]["parameters"])
             with self.assertRaisesRegex(simucal.InputError, "a polynomial of degree 3 needs 4 distinct temperatures"):
                 simucal.calibrate(folder, thermal_degree=3)
+            # apply at each sample's temperature: the CLI's numbers to every printed digit.
+            imu = os.path.join(folder, "run02", "imu.csv")
+            out = os.path.join(tmp, "corrected.csv")
+            cli("apply", "--calibration", path, "--thermal", "--in", imu, "--out", out)
+            header, expected = imu_csv_lines(out)
+            self.assertTrue(header.endswith(",temp_c"))
+            _, raw = read_imu_csv(imu)
+            self.assertEqual(raw.shape[1], 8)
+            corrected = simucal.apply(path, raw, thermal=True)
+            self.assertEqual(csv_lines(corrected), [",".join(line.split(",")[:7]) for line in expected])
+            with self.assertRaisesRegex(simucal.InputError, "an N x 8 array is needed"):
+                simucal.apply(path, raw[:, :7], thermal=True)
 
 
 if __name__ == "__main__":
