@@ -38,6 +38,10 @@ DEFINE_bool(strict, false,
 DEFINE_double(robust_loss, 0.0,
               "joint: Huber loss scale in sigmas on every residual, for outliers (0: plain least squares)");
 
+DEFINE_string(thermal_degree, "0",
+              "joint: every parameter a polynomial in temperature of this degree, 1 | 2 | 3, shared by the runs "
+              "(their temperatures from imu.csv temp_c or campaign.yaml temperature_c); auto: the degree the "
+              "likelihood-ratio tests support; 0: no thermal model");
 DECLARE_string(campaign);
 DECLARE_string(out);
 DECLARE_int32(threads);
@@ -63,6 +67,7 @@ CampaignCalibrationOptions CampaignCalibrationOptionsFromFlags(CalibrationMethod
   o.run = FLAGS_run;
   o.pooled = FLAGS_pooled;
   o.threads = FLAGS_threads;
+  ParseThermalDegree(FLAGS_thermal_degree, "--thermal_degree", &o.thermal);
   return o;
 }
 

@@ -72,20 +72,23 @@ def _with_arrays(report, arrays):
 
 def calibrate(campaign, method="joint", *, run="", iterations=2, pooled=False, robust_loss=0.0, threads=2,
               scalar_all_statics=False, scalar_programmed=False, programmed_azimuth=False,
-              series_in_direct=False, cache_dir=""):
+              series_in_direct=False, cache_dir="", thermal_degree=0):
     """Calibrates a campaign as `simucal calibrate` does; returns the report dict.
 
     campaign: a folder (str or path) or a Campaign from load_campaign or
     simulate. method: "joint", "sequential" or "scalar". The keyword
     arguments are the calibrate flags of the same names (--run,
     --iterations, --pooled, --robust_loss, --threads, ...); the
-    segmentation and gap options keep their defaults.
+    segmentation and gap options keep their defaults. thermal_degree: 0
+    (none), 1, 2, 3 or "auto", the thermal model over the runs (the
+    report's "thermal"; the runs' temperatures come from the logs' temp_c
+    columns or campaign.yaml, as for the command line).
     """
     if not isinstance(campaign, Campaign):
         campaign = load_campaign(campaign, cache_dir)
     text, _tables, arrays = _core.calibrate(campaign, method, run, iterations, pooled, robust_loss, threads,
                                             scalar_all_statics, scalar_programmed, programmed_azimuth,
-                                            series_in_direct)
+                                            series_in_direct, str(thermal_degree))
     return _with_arrays(json.loads(text), arrays)
 
 
@@ -108,7 +111,7 @@ def _report_text(report):
     return json.dumps(out)
 
 
-def apply(report, samples, *, run="", kind=None, in_units=None, out_units="si", campaign=""):
+def apply(report, samples, *, run="", kind=None, in_units=None, out_units="si", campaign="", thermal=False):
     """Corrects samples with a calibration, as `simucal apply` does.
 
     report: a report dict (calibrate, read_report) or a REPORT.json path.
@@ -120,6 +123,9 @@ def apply(report, samples, *, run="", kind=None, in_units=None, out_units="si", 
     "increment" (default: the report's units.output). out_units: "si" or
     "input" (back in the units read). campaign: a campaign folder whose
     campaign.yaml gives the units of a report that records none.
+    thermal: correct each sample with the report's thermal calibration at
+    its own temperature (`simucal apply --thermal`); samples are then
+    N x 8 (temp_c last) or N x 9 (temp_gyro_c, temp_acc_c).
     Returns a new N x 7 numpy array (t unchanged).
     """
     if out_units not in ("si", "input"):
@@ -134,7 +140,7 @@ def apply(report, samples, *, run="", kind=None, in_units=None, out_units="si", 
             text = f.read()
     in_si = in_units == "si"
     return _core.apply(text, origin, np.asarray(samples, dtype=np.float64), run, kind or "", in_si,
-                       "" if in_si else os.fspath(campaign), out_units == "input")
+                       "" if in_si else os.fspath(campaign), out_units == "input", bool(thermal))
 
 
 def simulate(out, **options):

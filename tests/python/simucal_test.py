@@ -222,5 +222,38 @@ class CountsCampaign(unittest.TestCase):
             simucal.apply(self.report, self.raw, run="run7")
 
 
+class ThermalCampaign(unittest.TestCase):
+    """A simulated three-soak campaign (temp_c columns): thermal_degree gives the CLI's REPORT.json "thermal"."""
+
+    def test_thermal_degree_matches_cli(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            folder = os.path.join(tmp, "soaks")
+            cli("simulate", "--out", folder, "--temperatures_c", "-20,10,40", "--thermal_true_degree", "1",
+                "--rate_hz", "20", "--static_s", "10", "--turn_s", "5", "--move_s", "2", "--output", "rate",
+                "--spread_bias", "0", "--spread_other", "0")
+            path = os.path.join(tmp, "REPORT.json")
+            cli("calibrate", "--campaign", folder, "--thermal_degree", "1", "--out", path, "--quiet")
+            with open(path, encoding="utf-8") as f:
+                expected = json.load(f)
+            report = simucal.calibrate(folder, thermal_degree=1)
+            self.assertEqual(report["thermal"], expected["thermal"])
+            self.assertEqual(report["thermal"]["reference_c"], 10)
+            self.assertIn("acc_bias_x_tc1", report["thermal"]["parameters"])
+            with self.assertRaisesRegex(simucal.InputError, "a polynomial of degree 3 needs 4 distinct temperatures"):
+                simucal.calibrate(folder, thermal_degree=3)
+            # apply at each sample's temperature: the CLI's numbers to every printed digit.
+            imu = os.path.join(folder, "run02", "imu.csv")
+            out = os.path.join(tmp, "corrected.csv")
+            cli("apply", "--calibration", path, "--thermal", "--in", imu, "--out", out)
+            header, expected = imu_csv_lines(out)
+            self.assertTrue(header.endswith(",temp_c"))
+            _, raw = read_imu_csv(imu)
+            self.assertEqual(raw.shape[1], 8)
+            corrected = simucal.apply(path, raw, thermal=True)
+            self.assertEqual(csv_lines(corrected), [",".join(line.split(",")[:7]) for line in expected])
+            with self.assertRaisesRegex(simucal.InputError, "an N x 8 array is needed"):
+                simucal.apply(path, raw[:, :7], thermal=True)
+
+
 if __name__ == "__main__":
     unittest.main()
