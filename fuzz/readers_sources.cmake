@@ -20,6 +20,7 @@ set(SIMUCAL_READER_SOURCES
   src/model/earth.cc
   src/model/frames.cc
   src/model/params.cc
+  src/model/thermal.cc
   src/plan/plan.cc
   src/plan/plan_make.cc
 )
