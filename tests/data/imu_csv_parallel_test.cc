@@ -100,7 +100,7 @@ std::string MessyLog(size_t n, unsigned seed, bool extra_column) {
   std::normal_distribution<double> normal;
   std::uniform_int_distribution<int> pick(0, 99);
   std::string s = "# a comment before the header\n\n";
-  s += extra_column ? "t,dthx,dthy,dthz,temp_c,dvx,dvy,dvz\r\n" : "t,dthx,dthy,dthz,dvx,dvy,dvz\n";
+  s += extra_column ? "t,dthx,dthy,dthz,status,dvx,dvy,dvz\r\n" : "t,dthx,dthy,dthz,dvx,dvy,dvz\n";
   char buf[64];
   for (size_t i = 0; i < n; ++i) {
     const int r = pick(rng);
