@@ -138,6 +138,9 @@ const std::vector<Command>& Commands() {
                 {"run", kCalibrateRun},
                 {"iterations", "closed-form iterations of the cross-check (the paper uses 2)"},
                 {"pooled"},
+                {"thermal_degree",
+                 "as calibrate's: every parameter a polynomial in temperature (1 | 2 | 3 | auto; 0: none); the "
+                 "report then draws each parameter against temperature"},
                 {"robust_loss"},
                 {"strict"},
                 {"study_csv"},

@@ -5,7 +5,8 @@
 //
 // The C++ side writes everything the figures need into the report folder
 // (REPORT.json with its extensions, units.csv, convergence.csv, the
-// campaign's truth.json and the study CSVs when present); tools/report/simucal_report.py reads only those files
+// campaign's truth.json, the study CSVs when present and, with a thermal
+// model, thermal_curve.csv and thermal_truth.csv); tools/report/simucal_report.py reads only those files
 // and writes figures/*.png and report.html with the figures embedded.
 // The folder is built beside --out and renamed into place: no partial
 // report is left behind.
@@ -13,7 +14,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
+#include <limits>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -25,6 +29,7 @@
 #include "src/base/error.h"
 #include "src/data/io/campaign_io.h"
 #include "src/data/io/file_util.h"
+#include "src/report/export.h"
 #include "src/report/report.h"
 #include "tools/commands.h"
 
@@ -60,6 +65,43 @@ void CopyCsv(const std::string& path, const std::string& flag, const std::string
     throw InputError(path, 1, "not the CSV of " + flag + ": the header must start with '" + header + "'");
   }
   WriteFileAtomic(to.string(), text);
+}
+
+// The temperatures the thermal figures draw the polynomials at: the runs'
+// range and a twentieth of it either side, 121 points, and the runs' own
+// temperatures (where the figures compare each run with the polynomial).
+std::vector<double> ThermalCurveTemperatures(const ThermalReport& th) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const ThermalRunTemperature& r : th.runs) {
+    lo = std::min({lo, r.gyro_c, r.acc_c});
+    hi = std::max({hi, r.gyro_c, r.acc_c});
+  }
+  if (!(lo <= hi)) lo = hi = th.reference_c;
+  const double pad = std::max(0.05 * (hi - lo), 0.5);
+  constexpr int kPoints = 121;
+  std::vector<double> temps_c;
+  for (int i = 0; i < kPoints; ++i) temps_c.push_back(lo - pad + (hi - lo + 2.0 * pad) * i / (kPoints - 1));
+  for (const ThermalRunTemperature& r : th.runs) temps_c.insert(temps_c.end(), {r.gyro_c, r.acc_c});
+  std::sort(temps_c.begin(), temps_c.end());
+  temps_c.erase(std::unique(temps_c.begin(), temps_c.end()), temps_c.end());
+  return temps_c;
+}
+
+// The true polynomials of truth.json as a ThermalReport without sigmas, so
+// that one table writer (ThermalCompensationCsv) evaluates fit and truth.
+ThermalReport ThermalReportOfTruth(const ThermalParams& truth) {
+  ThermalReport th;
+  th.reference_c = truth.reference_c;
+  th.degree = truth.degree;
+  const int n = kNumParams * (truth.degree + 1);
+  th.coefficients.resize(n);
+  th.correlation.assign(static_cast<size_t>(n) * n, std::numeric_limits<double>::quiet_NaN());
+  for (int i = 0; i < kNumParams; ++i) {
+    for (int k = 0; k <= truth.degree; ++k) {
+      th.coefficients[th.Index(i, k)].value = ParamValue(k == 0 ? truth.p0 : truth.tc[k - 1], i);
+    }
+  }
+  return th;
 }
 
 }  // namespace
@@ -124,6 +166,20 @@ int RunReportCommand() {
     // calibration): the report compares every estimate with it.
     const std::string truth = JoinPath(FLAGS_campaign, "truth.json");
     if (PathExists(truth)) WriteFileAtomic((tmp / "truth.json").string(), FileContents(truth).view());
+    // A thermal model (--thermal_degree): its polynomials with their 1-sigma
+    // over the runs' temperatures, and the true ones of a simulated unit.
+    if (c.report.thermal) {
+      const std::vector<double> temps_c = ThermalCurveTemperatures(*c.report.thermal);
+      WriteFileAtomic((tmp / "thermal_curve.csv").string(),
+                      ThermalCompensationCsv(*c.report.thermal, temps_c, "REPORT.json"));
+      if (PathExists(truth)) {
+        const Truth t = ReadTruthJson(truth);
+        if (t.thermal) {
+          WriteFileAtomic((tmp / "thermal_truth.csv").string(),
+                          ThermalCompensationCsv(ThermalReportOfTruth(*t.thermal), temps_c, "truth.json"));
+        }
+      }
+    }
     // The unit's noise characterisation (imu.noise_json, already read by the
     // calibration): the report draws its Allan deviation.
     const CampaignConfig config = ReadCampaignYaml(JoinPath(FLAGS_campaign, "campaign.yaml"));

@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -151,6 +152,12 @@ void ExpectFiguresEmbeddedInOneSelfContainedHtml(const fs::path& dir) {
     EXPECT_THAT(html, HasSubstr("data-figure='" + f + "' src='data:image/png;base64," +
                                 Base64(ReadAll(dir / "figures" / f)) + "'"))
         << f << " is not embedded";
+  }
+  // No thermal model: no thermal section, figures or curves.
+  EXPECT_EQ(html.find("Thermal model"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "thermal_curve.csv"));
+  for (const auto& e : fs::directory_iterator(dir / "figures")) {
+    EXPECT_EQ(e.path().filename().string().rfind("thermal_", 0), std::string::npos) << e.path();
   }
   // Self-contained: nothing is fetched from elsewhere.
   EXPECT_EQ(html.find("src='http"), std::string::npos);
@@ -304,6 +311,82 @@ TEST(ReportTest, OneVerdictRuleConsoleReportJsonAndHtmlAgree) {
   EXPECT_TRUE(fs::exists(strict / "report.html"));  // written, and it says why
   r = RunSimucal("calibrate --strict --campaign " + campaign.string() + " --out " + (strict / "c.json").string());
   EXPECT_EQ(r.code, 5) << r.out;
+}
+
+// A thermal_curve.csv / thermal_truth.csv (ThermalCompensationCsv): column -> values, empty cells NaN.
+std::map<std::string, std::vector<double>> ReadThermalTable(const fs::path& p) {
+  std::ifstream in(p);
+  std::string line;
+  std::vector<std::string> header;
+  std::map<std::string, std::vector<double>> out;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<std::string> cells;
+    size_t from = 0;
+    for (size_t at; (at = line.find(',', from)) != std::string::npos; from = at + 1) cells.push_back(line.substr(from, at - from));
+    cells.push_back(line.substr(from));
+    if (header.empty()) {
+      header = cells;
+      continue;
+    }
+    EXPECT_EQ(cells.size(), header.size()) << p;
+    for (size_t i = 0; i < cells.size() && i < header.size(); ++i) {
+      out[header[i]].push_back(cells[i].empty() ? std::nan("") : std::stod(cells[i]));
+    }
+  }
+  return out;
+}
+
+// Issue 17, outputs: a simulated five-soak MEMS campaign reported with a
+// cubic thermal model draws each group of parameters against temperature,
+// embedded in report.html; the curves drawn agree with the truth within
+// their own bands.
+TEST(ReportTest, ThermalModelFiguresAgainstTemperature) {
+  const fs::path campaign = TempDir("soaks");
+  Result r = RunSimucal("simulate --out " + campaign.string() +
+                        " --preset mems --temperatures_c -40,-15,10,35,60 --seed 17 --rate_hz 20 --static_s 10 "
+                        "--turn_s 5 --move_s 2 --spread_bias 0 --spread_other 0");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const fs::path dir = TempDir("soaks_report");
+  r = RunSimucal("report --campaign " + campaign.string() + " --thermal_degree 3 --out " + dir.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::string html = ReadAll(dir / "report.html");
+  EXPECT_THAT(html, HasSubstr("<h2>Thermal model</h2>"));
+  for (const char* f : {"thermal_acc_bias.png", "thermal_acc_scale.png", "thermal_acc_misalign.png",
+                        "thermal_gyro_bias.png", "thermal_gyro_scale.png", "thermal_gyro_misalign.png"}) {
+    ExpectRealPng(dir / "figures" / f);
+    EXPECT_THAT(html, HasSubstr("data-figure='" + std::string(f) + "' src='data:image/png;base64," +
+                                Base64(ReadAll(dir / "figures" / f)) + "'"))
+        << f << " is not embedded";
+  }
+  const nlohmann::json report = nlohmann::json::parse(ReadAll(dir / "REPORT.json"));
+  ASSERT_TRUE(report.contains("thermal"));
+  const auto fit = ReadThermalTable(dir / "thermal_curve.csv");
+  const auto truth = ReadThermalTable(dir / "thermal_truth.csv");
+  const std::vector<double>& temps = fit.at("temperature_c");
+  ASSERT_GE(temps.size(), 121u + 5u);  // the grid and the runs' own temperatures
+  EXPECT_EQ(truth.at("temperature_c"), temps);
+  // The curves span the soaks (-40 .. 60 degC, thermometer noise 0.05 degC) and 5 % either side.
+  EXPECT_NEAR(temps.front(), -45.0, 0.1);
+  EXPECT_NEAR(temps.back(), 65.0, 0.1);
+  for (int i = 0; i < kNumParams; ++i) {
+    const std::string name = ParamTable()[i].name;
+    const std::vector<double>& v = fit.at(name);
+    const std::vector<double>& s = fit.at(name + "_sigma");
+    const std::vector<double>& t = truth.at(name);
+    double worst = 0.0, smallest = s[0];
+    for (size_t k = 0; k < temps.size(); ++k) {
+      ASSERT_TRUE(std::isfinite(s[k]) && s[k] > 0.0) << name << " at " << temps[k];
+      smallest = std::min(smallest, s[k]);
+      // Inside the soaks the cubic is estimated: within 4.5 of its sigmas of
+      // the truth, the bound the issue sets for the coefficients.
+      if (temps[k] >= -40.0 && temps[k] <= 60.0) worst = std::max(worst, std::abs(v[k] - t[k]) / s[k]);
+    }
+    EXPECT_LT(worst, 4.5) << name;
+    // Extrapolated beyond the last soak the band widens.
+    EXPECT_GT(s.front(), smallest) << name;
+    EXPECT_GT(s.back(), smallest) << name;
+  }
 }
 
 TEST(ReportTest, WithoutMatplotlibItFailsClearlyAndWritesNothing) {

@@ -13,6 +13,10 @@ what the C++ tool wrote into REPORT_DIR:
   consistency.csv   optional, `simucal consistency --csv`
   noise.json        optional, the NOISE.json of campaign.yaml imu.noise_json
                     (its Allan deviation figure, by simucal_noise_plot.py)
+  thermal_curve.csv optional (report --thermal_degree): the fitted
+                    polynomials and their 1-sigma on a grid of temperatures
+                    (the table of export --format thermal_table)
+  thermal_truth.csv optional: the same of truth.json's true polynomials
 
 Writes REPORT_DIR/figures/*.png and REPORT_DIR/report.html, one file with
 the figures embedded (base64) and no external links. Every number in the
@@ -338,6 +342,82 @@ def figure_normalized_errors(folder, units):
     return save(fig, folder, "normalized_errors.png")
 
 
+def read_thermal_table(path):
+    """The table of ThermalCompensationCsv: {"temperature_c": array, name: array, name_sigma: array (nan: none)}."""
+    if not os.path.exists(path):
+        return None
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
+    if not rows:
+        fail("%s holds no rows" % path)
+    return {k: np.array([float(r[k]) if r[k] not in ("", None) else np.nan for r in rows]) for k in rows[0]}
+
+
+def figures_thermal(report, units, folder):
+    """Per group, each parameter against temperature: the fitted polynomial with its 1-sigma band, each run's own
+    estimate with its error bar at its temperature, and the truth's polynomial of a simulated unit."""
+    thermal = report.get("thermal")
+    curve = read_thermal_table(os.path.join(folder, "thermal_curve.csv"))
+    if not thermal or curve is None:
+        return []
+    truth = read_thermal_table(os.path.join(folder, "thermal_truth.csv"))
+    temps = thermal.get("runs", {})
+    runs = [r for r in report["runs"] if r["name"] in temps]
+    t = curve["temperature_c"]
+    out = []
+    for sensor, field, title in GROUPS:
+        names = units.group(sensor, field)
+        cols = 3
+        rows = (len(names) + cols - 1) // cols
+        # Per parameter two panels: the polynomial itself, and everything less the fitted polynomial, where the
+        # band and the error bars (small beside the thermal swing) can be read.
+        fig, axes = plt.subplots(2 * rows, cols, figsize=(15, 6.4 * rows), squeeze=False,
+                                 gridspec_kw={"height_ratios": [3, 2] * rows})
+        for n_i, name in enumerate(names):
+            top = axes[2 * (n_i // cols)][n_i % cols]
+            low = axes[2 * (n_i // cols) + 1][n_i % cols]
+            low.sharex(top)
+            u = units.per_si(name)
+            v = curve[name] * u
+            s = curve[name + "_sigma"] * u
+            key = "temperature_gyro_c" if sensor == "gyro" else "temperature_acc_c"
+            x = np.array([temps[r["name"]][key] for r in runs])
+            y = np.array([r["parameters"][name]["value"] * u for r in runs])
+            e = np.array([r["parameters"][name]["sigma"] * u
+                          if isinstance(r["parameters"][name].get("sigma"), (int, float)) else 0.0 for r in runs])
+            at_runs = np.interp(x, t, v)  # the fitted polynomial at the runs' temperatures (points of the grid)
+            top.plot(t, v, color="tab:blue", lw=1.5, label="fitted polynomial")
+            low.fill_between(t, -s, s, color="tab:blue", alpha=0.25, lw=0, label="fit +- 1 sigma")
+            low.axhline(0.0, color="tab:blue", lw=1.0)
+            if truth is not None and name in truth:
+                top.plot(t, truth[name] * u, "--", color="tab:green", lw=1.3, label="truth")
+                low.plot(t, truth[name] * u - v, "--", color="tab:green", lw=1.3, label="truth")
+            for ax, off in ((top, 0.0 * y), (low, at_runs)):
+                ax.errorbar(x, y - off, yerr=e, fmt="o", ms=4, capsize=4, color="tab:red", zorder=3,
+                            label="each run's own estimate +- 1 sigma")
+                ax.grid(alpha=0.3)
+                ax.ticklabel_format(axis="y", useOffset=False, style="plain")
+                ax.tick_params(labelsize=8)
+            top.set_title("%s [%s]" % (name, units.unit(name)), fontsize=10)
+            top.tick_params(labelbottom=False)
+            low.set_ylabel("less the fit [%s]" % units.unit(name), fontsize=8)
+            low.set_xlabel("temperature, degC", fontsize=9)
+        for n_i in range(len(names), rows * cols):
+            axes[2 * (n_i // cols)][n_i % cols].set_visible(False)
+            axes[2 * (n_i // cols) + 1][n_i % cols].set_visible(False)
+        handles, labels = {}, {}
+        for ax in (axes[0][0], axes[1][0]):
+            for h, label in zip(*ax.get_legend_handles_labels()):
+                handles.setdefault(label, h)
+        fig.legend(list(handles.values()), list(handles.keys()), loc="lower center", ncol=4, fontsize=9)
+        fig.suptitle("%s against temperature: degree-%d polynomial about T0 = %g degC (natural units; lower panels: "
+                     "less the fitted polynomial)" % (title[0].upper() + title[1:], thermal["degree"],
+                                                      thermal["reference_c"]), fontsize=11)
+        fig.tight_layout(rect=(0, 0.5 / (6.4 * rows), 1, 1 - 0.35 / (6.4 * rows)))
+        out.append((title, save(fig, folder, "thermal_%s_%s.png" % (sensor, field))))
+    return out
+
+
 def figure_noise(folder):
     path = os.path.join(folder, "noise.json")
     if not os.path.exists(path):
@@ -568,6 +648,22 @@ def main():
     add("Consistency", figure_normalized_errors(folder, units),
         "Histogram of (joint estimate - truth) / joint sigma over simulated campaigns, against the standard "
         "normal density: a wider histogram means optimistic sigmas.")
+
+    thermal = report.get("thermal")
+    for title, path in figures_thermal(report, units, folder):
+        fit = thermal.get("fit", {})
+        dof = fit.get("degrees_of_freedom", 0)
+        add("Thermal model", path,
+            "The %s as polynomials in temperature of degree %d about T0 = %g degC, fitted jointly over the runs' "
+            "estimates and their full covariances (REPORT.json \"thermal\"); the band is the 1-sigma of the "
+            "polynomial at each temperature, from the covariance of its coefficients, drawn in the lower panel of "
+            "each parameter, which shows everything less the fitted polynomial. Points: each run's own estimate "
+            "with its 1-sigma error bar at the run's temperature%s%s."
+            % (title, thermal["degree"], thermal["reference_c"],
+               "; dashed: the true polynomial of the simulated unit (truth.json)"
+               if os.path.exists(os.path.join(folder, "thermal_truth.csv")) else "",
+               "; the runs about the polynomials: chi-square %.1f for %d degrees of freedom (%s)"
+               % (fit["chi_square"], dof, p_text(fit["p_value"])) if dof else ""))
 
     add("Noise", figure_noise(folder),
         "Allan deviation of each channel of the static log that characterised the unit (NOISE.json of "
