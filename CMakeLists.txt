@@ -28,6 +28,7 @@ find_package(Threads REQUIRED)
 add_library(simucal_core STATIC
   src/base/statistics.cc
   src/model/params.cc
+  src/model/extended_params.cc
   src/model/frames.cc
   src/model/earth.cc
   src/plan/plan.cc
@@ -181,6 +182,7 @@ if(SIMUCAL_BUILD_TESTS)
   endfunction()
 
   simucal_test(model_test tests/model/model_test.cc)
+  simucal_test(extended_model_test tests/model/extended_model_test.cc)
   simucal_test(plan_test tests/plan/plan_test.cc)
   simucal_test(simulator_test tests/sim/simulator_test.cc)
   simucal_test(io_test tests/data/io_test.cc)

@@ -10,20 +10,6 @@
 
 namespace simucal {
 
-namespace {
-
-// Right Jacobian of SO(3): Exp(phi + d) ~= Exp(phi) Exp(J_r(phi) d).
-Mat3<double> RightJacobian(const Vec3<double>& phi) {
-  const double theta2 = phi.squaredNorm();
-  const Mat3<double> k = Skew(phi);
-  if (theta2 < 1e-12) return Mat3<double>::Identity() - 0.5 * k + (1.0 / 6.0) * k * k;
-  const double theta = std::sqrt(theta2);
-  return Mat3<double>::Identity() - ((1.0 - std::cos(theta)) / theta2) * k +
-         ((theta - std::sin(theta)) / (theta2 * theta)) * k * k;
-}
-
-}  // namespace
-
 PreintegratedTurn Preintegrate(const TurnMeasurement& turn, const Triad& gyro_at) {
   PreintegratedTurn out;
   TriadToBlock<Sensor::kGyro>(gyro_at, out.p0.data());
@@ -54,7 +40,7 @@ PreintegratedTurn Preintegrate(const TurnMeasurement& turn, const Triad& gyro_at
     for (int j = 3; j < kGyroBlockSize; ++j) g.col(j) = d_a_inv[j] * v;
     const Vec3<double> phi = k == 0 ? c : ConingRotationVector(prev, c);
     body = body * ExpSO3<double>(phi);
-    sum += body * RightJacobian(phi) * g;
+    sum += body * RightJacobianSO3(phi) * g;
     prev = c;
     out.duration_s += dt;
   }

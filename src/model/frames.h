@@ -50,6 +50,21 @@ Mat3<T> ExpSO3(const Vec3<T>& phi) {
   return Mat3<T>::Identity() + k + T(0.5) * (k * k);
 }
 
+// Right Jacobian of SO(3): Exp(phi + d) ~= Exp(phi) Exp(J_r(phi) d); the
+// left one is J_r(-phi) (the integral of Exp(s phi) over s in [0, 1]).
+// Templated so that the velocity link's preintegration differentiates it.
+template <typename T>
+Mat3<T> RightJacobianSO3(const Vec3<T>& phi) {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  const T theta2 = phi.squaredNorm();
+  const Mat3<T> k = Skew(phi);
+  if (theta2 < T(1e-12)) return Mat3<T>::Identity() - T(0.5) * k + T(1.0 / 6.0) * k * k;
+  const T theta = sqrt(theta2);
+  return Mat3<T>::Identity() - ((T(1.0) - cos(theta)) / theta2) * k + ((theta - sin(theta)) / (theta2 * theta)) * k * k;
+}
+
 // Rotation vector of a rotation matrix (double only: used by the simulator
 // and by diagnostics, not inside autodiff). Correct up to and at pi.
 Vec3<double> LogSO3(const Mat3<double>& r);

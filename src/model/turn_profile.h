@@ -4,6 +4,7 @@
 // A motion by angle A over duration T about a fixed axis follows
 //   theta(tau) = A (tau - sin(2 pi tau) / (2 pi)),   tau = t / T in [0, 1],
 //   theta'(t)  = A / T (1 - cos(2 pi tau)),
+//   theta''(t) = 2 pi A / T^2 sin(2 pi tau),
 // rate and acceleration zero at both ends. The simulator moves the table
 // this way (src/sim/simulator.cc), and the analytic error relation of stage
 // 4 (src/methods/analytic_errors.cc) integrates along the same profile: a
@@ -24,6 +25,12 @@ inline double TurnProfileAngle(double angle_rad, double tau) {
 // theta'(t) at tau of a motion by angle_rad over duration_s.
 inline double TurnProfileRate(double angle_rad, double duration_s, double tau) {
   return angle_rad / duration_s * (1.0 - std::cos(2.0 * kPi * tau));
+}
+
+// theta''(t) at tau of a motion by angle_rad over duration_s (the size
+// effect's tangential part, src/model/extended_model.h).
+inline double TurnProfileAcceleration(double angle_rad, double duration_s, double tau) {
+  return 2.0 * kPi * angle_rad / (duration_s * duration_s) * std::sin(2.0 * kPi * tau);
 }
 
 // The 5-point Gauss-Legendre rule on [-1, 1]: integral f ~= sum_q w_q f(x_q),
