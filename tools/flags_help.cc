@@ -52,6 +52,7 @@ const Flags& SimulatedCampaignFlags() {
       {"vrw_mps_sqrt_h"},  {"noise_free"},     {"spread_bias"},   {"spread_other"},
       {"bias_instability_acc_ug"}, {"bias_instability_gyro_deg_h"}, {"bias_tau_s"},
       {"latitude_deg"},    {"height_m"},       {"gravity_mps2"},
+      {"gsens_radps_per_mps2"}, {"acc_k2_per_mps2"}, {"acc_lever_m"}, {"time_offset_s"},
   };
   return flags;
 }

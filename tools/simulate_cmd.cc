@@ -43,6 +43,18 @@ DEFINE_double(latitude_deg, 56.84, "site latitude, deg");
 DEFINE_double(height_m, 270.0, "site height, m");
 DEFINE_double(gravity_mps2, 0.0, "local g, m/s^2 (0: WGS-84 normal gravity at the site)");
 DEFINE_bool(gzip, false, "write imu.csv.gz instead of imu.csv");
+// The extended model's terms (src/model/extended_model.h), off by default.
+DEFINE_double(gsens_radps_per_mps2, 0.0,
+              "1-sigma of each gyro g-sensitivity entry G_ij, rad/s per m/s^2, drawn once per campaign "
+              "(0: none)");
+DEFINE_double(acc_k2_per_mps2, 0.0,
+              "1-sigma of each accelerometer second-order scale k2_i, 1/(m/s^2), drawn once per campaign "
+              "(0: none)");
+DEFINE_double(acc_lever_m, 0.0,
+              "1-sigma of each component of each accelerometer's position from the instrument origin (size "
+              "effect), m, drawn once per campaign (0: none)");
+DEFINE_double(time_offset_s, 0.0,
+              "1-sigma of the gyro samples' time minus the accelerometers', s, drawn once per campaign (0: none)");
 
 DECLARE_string(out);
 
@@ -82,6 +94,10 @@ SimulatorOptions SimulatorOptionsFromFlags() {
   o.height_m = FLAGS_height_m;
   if (FLAGS_gravity_mps2 > 0.0) o.gravity_mps2 = FLAGS_gravity_mps2;
   if (!FLAGS_plan.empty()) o.plan = ReadPlanYaml(FLAGS_plan);
+  o.extended_magnitudes.gsens_radps_per_mps2 = FLAGS_gsens_radps_per_mps2;
+  o.extended_magnitudes.acc_k2_per_mps2 = FLAGS_acc_k2_per_mps2;
+  o.extended_magnitudes.acc_lever_m = FLAGS_acc_lever_m;
+  o.extended_magnitudes.time_offset_s = FLAGS_time_offset_s;
   return o;
 }
 

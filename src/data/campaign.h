@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "src/model/earth.h"
+#include "src/model/extended_params.h"
 #include "src/model/params.h"
 #include "src/plan/plan.h"
 
@@ -103,6 +104,7 @@ struct Segments {
 // attitude of every static for scoring attitude estimates.
 struct RunTruth {
   Params params;
+  Extended extended;  // the extended terms simulated (none modelled: the paper's model)
   std::map<std::string, Mat3<double>> attitudes;  // step id -> realised L
 };
 struct Truth {

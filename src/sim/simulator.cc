@@ -11,6 +11,7 @@
 #include "src/data/io/campaign_io.h"
 #include "src/data/io/file_util.h"
 #include "src/sim/random.h"
+#include "src/model/extended_model.h"
 #include "src/model/sensor_model.h"
 #include "src/model/turn_profile.h"
 
@@ -21,7 +22,7 @@ namespace fs = std::filesystem;
 namespace {
 
 // Independent streams of one campaign (OpenVINS-style seeding).
-enum Stream : uint64_t { kUnitStream = 1, kRunParams, kTable, kNoise, kBiasWalk };
+enum Stream : uint64_t { kUnitStream = 1, kRunParams, kTable, kNoise, kBiasWalk, kExtendedStream };
 
 // A stretch of the timeline: rest (angle 0) or a smooth turn about a fixed
 // geographic axis, starting from attitude l0. Covers the sample intervals
@@ -79,6 +80,92 @@ void IntegrateInterval(const Phase& ph, double t0, double t1, double ta, double 
   *dtheta_b = ph.l0.transpose() * (a * (th_b - th_a) + rotated_integral(omega_n));
   *dv_b = ph.l0.transpose() * rotated_integral(f_n);
 }
+
+// The extended model's path: what the unit undergoes at any instant of the
+// timeline, and the integral of a reading over any interval of it.
+class Timeline {
+ public:
+  Timeline(const std::vector<Phase>& phases, double rate_hz, const Site& site)
+      : phases_(phases), rate_hz_(rate_hz), omega_n_(site.EarthRate()), f_n_(site.SpecificForce()) {}
+
+  // The integral over (a, b] of reading(Kinematics at t): a rest piece is
+  // constant, a motion is integrated by 5-point Gauss-Legendre on panels of
+  // at most 0.02 rad of table angle, split at the phase bounds. Before the
+  // first phase and after the last the unit rests at their attitudes.
+  template <typename Reading>
+  Vec3<double> Integrate(double a, double b, const Reading& reading) {
+    Vec3<double> sum = Vec3<double>::Zero();
+    const double start = Time(phases_.front().k0), end = Time(phases_.back().k1);
+    if (a < start) {
+      const double to = std::min(b, start);
+      sum += reading(RestAt(phases_.front().l0)) * (to - a);
+      a = to;
+    }
+    if (b > end && a < b) {
+      const double from = std::max(a, end);
+      const Phase& last = phases_.back();
+      sum += reading(RestAt(RotationAbout<double>(last.axis_n, last.angle_rad) * last.l0)) * (b - from);
+      b = from;
+    }
+    if (a >= b) return sum;
+    // The first phase that overlaps (a, b].
+    while (hint_ > 0 && Time(phases_[hint_].k0) > a) --hint_;
+    while (hint_ + 1 < phases_.size() && Time(phases_[hint_].k1) <= a) ++hint_;
+    for (size_t i = hint_; i < phases_.size(); ++i) {
+      const Phase& ph = phases_[i];
+      const double t0 = Time(ph.k0), t1 = Time(ph.k1);
+      if (t0 >= b) break;
+      const double lo = std::max(a, t0), hi = std::min(b, t1);
+      if (hi <= lo) continue;
+      if (!ph.moving()) {
+        sum += reading(RestAt(ph.l0)) * (hi - lo);
+        continue;
+      }
+      using GL = GaussLegendre5;
+      const double span = t1 - t0;
+      const double swept = TurnProfileAngle(ph.angle_rad, (hi - t0) / span) -
+                           TurnProfileAngle(ph.angle_rad, (lo - t0) / span);
+      const int sub = std::max(1, static_cast<int>(std::ceil(std::abs(swept) / 0.02)));
+      const double h = (hi - lo) / sub;
+      for (int j = 0; j < sub; ++j) {
+        const double mid = lo + (j + 0.5) * h;
+        for (int q = 0; q < GL::kPoints; ++q) {
+          sum += reading(Moving(ph, t0, span, mid + 0.5 * h * GL::kNodes[q])) * (0.5 * h * GL::kWeights[q]);
+        }
+      }
+    }
+    return sum;
+  }
+
+ private:
+  double Time(int64_t k) const { return SampleTime(k, rate_hz_); }
+
+  Kinematics<double> RestAt(const Mat3<double>& l) const {
+    Kinematics<double> x;
+    x.omega_b = l.transpose() * omega_n_;
+    x.f_b = l.transpose() * f_n_;
+    return x;  // alpha zero: the table is Earth-fixed
+  }
+
+  // A motion about the fixed axis a: L = R(a, theta) L0, omega_n = a theta'
+  // + Omega_n, and omega_b = L^T omega_n gives alpha_b = L^T (a theta'' -
+  // theta' a x Omega_n).
+  Kinematics<double> Moving(const Phase& ph, double t0, double span, double t) const {
+    const double tau = (t - t0) / span;
+    const double rate = TurnProfileRate(ph.angle_rad, span, tau);
+    const Mat3<double> lt = (RotationAbout<double>(ph.axis_n, TurnProfileAngle(ph.angle_rad, tau)) * ph.l0).transpose();
+    Kinematics<double> x;
+    x.omega_b = lt * (ph.axis_n * rate + omega_n_);
+    x.alpha_b = lt * (ph.axis_n * TurnProfileAcceleration(ph.angle_rad, span, tau) - rate * ph.axis_n.cross(omega_n_));
+    x.f_b = lt * f_n_;
+    return x;
+  }
+
+  const std::vector<Phase>& phases_;
+  double rate_hz_;
+  Vec3<double> omega_n_, f_n_;
+  size_t hint_ = 0;
+};
 
 double GroupSpread(const SimulatorOptions& o, const ParamInfo& info) {
   return info.field == Field::kBias ? o.spread_bias : o.spread_other;
@@ -193,8 +280,25 @@ Params DrawParams(const ExpectedMagnitudes& mag, NormalStream& rng) {
   return p;
 }
 
+// The extended terms of the unit: given, or drawn entry by entry (all 22
+// draws always made, so that a group's values do not depend on which others
+// are simulated).
+Extended DrawExtended(const SimulatorOptions& o) {
+  if (o.extended) return *o.extended;
+  const ExtendedTermMagnitudes& m = o.extended_magnitudes;
+  const double sigma[kNumExtGroups] = {m.gsens_radps_per_mps2, m.acc_k2_per_mps2, m.acc_lever_m, m.time_offset_s};
+  NormalStream rng(MixSeed(o.seed, 0, kExtendedStream));
+  Extended e;
+  for (ExtGroup g : kExtGroups) {
+    const double s = sigma[static_cast<int>(g)];
+    for (int i = ExtGroupOffset(g); i < ExtGroupOffset(g) + ExtGroupSize(g); ++i) e.At(i) = s * rng.Normal();
+    if (s > 0.0) e.modelled |= ExtGroupBit(g);
+  }
+  return e;
+}
+
 SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const NoiseSpec& noise,
-                         const ExpectedMagnitudes& mag, const Params& systematic, int run) {
+                         const ExpectedMagnitudes& mag, const Params& systematic, const Extended& ext, int run) {
   SimulatedRun out;
   char name[32];
   std::snprintf(name, sizeof(name), "run%02d", run + 1);
@@ -214,6 +318,7 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
   std::vector<std::pair<int64_t, int64_t>> ranges;
   const std::vector<Phase> phases = BuildTimeline(o, tr, &ranges);
   const int64_t n_samples = phases.back().k1 + 1;
+  Timeline timeline(phases, o.rate_hz, site);
 
   for (size_t i = 0; i < o.plan.steps.size(); ++i) {
     const Step& st = o.plan.steps[i];
@@ -251,8 +356,17 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
     // Sample 0 stands for (-1/rate, 0], at rest at the first attitude.
     const double ta = k == 0 ? -1.0 / o.rate_hz : SampleTime(k - 1, o.rate_hz);
     const double dt = tb - ta;
-    Vec3<double> dtheta, dv;
-    if (k == 0) {
+    Vec3<double> dtheta, dv;              // the true increments (the paper's path)
+    Vec3<double> read_gyro, read_acc;     // the extended model's readings
+    if (ext.Any()) {
+      // The extended model's readings integrated over the sample (the
+      // gyros' over their own, shifted interval); bias walk and noise below.
+      read_gyro = timeline.Integrate(GyroTime(ta, ext), GyroTime(tb, ext), [&](const Kinematics<double>& x) {
+        return MeasureGyroExtended(truth.gyro, ext, x.omega_b, x.f_b);
+      });
+      read_acc =
+          timeline.Integrate(ta, tb, [&](const Kinematics<double>& x) { return MeasureAccExtended(truth.acc, ext, x); });
+    } else if (k == 0) {
       Phase first = phases.front();
       first.angle_rad = 0.0;
       IntegrateInterval(first, ta, tb, ta, tb, site, &dtheta, &dv);
@@ -273,10 +387,15 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
       }
     }
     if (k > 0) total_dt += dt;
-    const Vec3<double> meas_gyro = a_gyro * dtheta + (truth.gyro.bias + walk_gyro) * dt +
-                                   NormalVec3(noise_rng, arw * std::sqrt(dt));
-    const Vec3<double> meas_acc = a_acc * dv + (truth.acc.bias + walk_acc) * dt +
-                                  NormalVec3(noise_rng, vrw * std::sqrt(dt));
+    // The same noise draws, in the same order, on either path.
+    Vec3<double> meas_gyro, meas_acc;
+    if (ext.Any()) {
+      meas_gyro = read_gyro + walk_gyro * dt + NormalVec3(noise_rng, arw * std::sqrt(dt));
+      meas_acc = read_acc + walk_acc * dt + NormalVec3(noise_rng, vrw * std::sqrt(dt));
+    } else {
+      meas_gyro = a_gyro * dtheta + (truth.gyro.bias + walk_gyro) * dt + NormalVec3(noise_rng, arw * std::sqrt(dt));
+      meas_acc = a_acc * dv + (truth.acc.bias + walk_acc) * dt + NormalVec3(noise_rng, vrw * std::sqrt(dt));
+    }
     const double div = o.output == OutputKind::kRate ? dt : 1.0;
     log.t[k] = tb;
     for (int j = 0; j < 3; ++j) {
@@ -291,10 +410,15 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
     truth.gyro.bias += walk_gyro_sum / total_dt;
   }
   out.truth.params = truth;
+  out.truth.extended = ext;
   return out;
 }
 
 }  // namespace
+
+bool ExtendedTermMagnitudes::Any() const {
+  return gsens_radps_per_mps2 > 0.0 || acc_k2_per_mps2 > 0.0 || acc_lever_m > 0.0 || time_offset_s > 0.0;
+}
 
 void ValidateSimulatorOptions(const SimulatorOptions& o) {
   auto require = [](bool ok, const std::string& what) {
@@ -315,6 +439,14 @@ void ValidateSimulatorOptions(const SimulatorOptions& o) {
           "bias instability must not be negative");
   require(o.bias_tau_s > 0.0, "--bias_tau_s must be positive");
   require(std::abs(o.latitude_deg) <= 90.0, "--latitude_deg must be in [-90, 90]");
+  const ExtendedTermMagnitudes& x = o.extended_magnitudes;
+  for (double m : {x.gsens_radps_per_mps2, x.acc_k2_per_mps2, x.acc_lever_m, x.time_offset_s}) {
+    require(std::isfinite(m) && m >= 0.0, "extended term magnitudes must be finite and not negative");
+  }
+  require(x.gsens_radps_per_mps2 <= 1e-2 && x.acc_k2_per_mps2 <= 1e-2 && x.acc_lever_m <= 1.0 &&
+              x.time_offset_s <= 1.0,
+          "extended term magnitudes beyond any unit: --gsens_radps_per_mps2 and --acc_k2_per_mps2 at most 1e-2, "
+          "--acc_lever_m and --time_offset_s at most 1");
   if (o.noise) {
     require(o.noise->arw_deg_sqrt_h >= 0.0 && o.noise->vrw_mps_sqrt_h >= 0.0,
             "noise levels must not be negative");
@@ -346,8 +478,9 @@ SimulatedCampaign Simulate(const SimulatorOptions& o) {
 
   NormalStream unit_rng(MixSeed(o.seed, 0, kUnitStream));
   const Params systematic = o.systematic.value_or(DrawParams(mag, unit_rng));
+  const Extended ext = DrawExtended(o);
   for (int r = 0; r < o.runs; ++r) {
-    c.runs.push_back(SimulateRun(o, c.site, noise, mag, systematic, r));
+    c.runs.push_back(SimulateRun(o, c.site, noise, mag, systematic, ext, r));
     cfg.runs.push_back(c.runs.back().name);
   }
 
@@ -372,6 +505,12 @@ SimulatedCampaign Simulate(const SimulatorOptions& o) {
   cfg.simulation["bias_instability_acc_mps2"] = num(o.bias_instability_acc_mps2);
   cfg.simulation["bias_instability_gyro_radps"] = num(o.bias_instability_gyro_radps);
   cfg.simulation["bias_tau_s"] = num(o.bias_tau_s);
+  // Only when simulated, so that a campaign without them is as before.
+  const ExtendedTermMagnitudes& x = o.extended_magnitudes;
+  if (x.gsens_radps_per_mps2 > 0.0) cfg.simulation["gsens_radps_per_mps2"] = num(x.gsens_radps_per_mps2);
+  if (x.acc_k2_per_mps2 > 0.0) cfg.simulation["acc_k2_per_mps2"] = num(x.acc_k2_per_mps2);
+  if (x.acc_lever_m > 0.0) cfg.simulation["acc_lever_m"] = num(x.acc_lever_m);
+  if (x.time_offset_s > 0.0) cfg.simulation["time_offset_s"] = num(x.time_offset_s);
   return c;
 }
 

@@ -11,6 +11,15 @@
 // f_b = L^T (0, g, 0); an increment is the exact integral over its sample
 // interval (closed form for the table rate, Gauss-Legendre inside the
 // interval for the rest), a rate is the increment over dt.
+//
+// The extended terms (src/model/extended_model.h), when any is simulated:
+// every sample is the integral of the extended model's readings over its
+// interval (the gyros' shifted by the time offset), by the same
+// Gauss-Legendre rule, with the instrument origin on every turn axis (the
+// table's centre), so the origin stays at rest and senses L^T (0, g, 0);
+// the accelerometers at their lever arms sense the turn's centripetal and
+// tangential accelerations. Without them the paper's closed-form path runs,
+// byte for byte as before.
 #pragma once
 
 #include <cstdint>
@@ -26,6 +35,17 @@
 
 namespace simucal {
 
+// 1-sigma magnitudes of the extended terms, SI; 0: the term is not
+// simulated. Each entry of a group is drawn once per campaign (the unit's,
+// the same in every run) from its own seeded stream.
+struct ExtendedTermMagnitudes {
+  double gsens_radps_per_mps2 = 0.0;  // each G_ij
+  double acc_k2_per_mps2 = 0.0;       // each k2_i
+  double acc_lever_m = 0.0;           // each component of each lever arm
+  double time_offset_s = 0.0;         // tau
+
+  bool Any() const;
+};
 
 struct SimulatorOptions {
   std::string preset = "nav";
@@ -59,6 +79,10 @@ struct SimulatorOptions {
   Plan plan = DefaultPlan();
   // The unit's systematic parameters; drawn from the magnitudes when absent.
   std::optional<Params> systematic;
+  // Extended terms: drawn from these magnitudes, or exactly `extended`
+  // (its groups marked modelled) when given.
+  ExtendedTermMagnitudes extended_magnitudes;
+  std::optional<Extended> extended;
 };
 
 struct SimulatedRun {

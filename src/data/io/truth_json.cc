@@ -1,8 +1,11 @@
 // truth.json (contract.md): {"runs": {RUN: {NAME: value, ...}}} with the 21
-// names in SI units, plus the extension {"attitudes": {RUN: {STEP: L}}}
-// with L as three rows.
+// names in SI units, after them the extended terms simulated (contract.md
+// "Extensions": gyro_gsens_ij, acc_k2_i, acc_lever_i_m_j, time_offset_s;
+// each group whole or absent), plus the extension {"attitudes": {RUN:
+// {STEP: L}}} with L as three rows.
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -77,6 +80,20 @@ Truth ReadTruthJson(const std::string& path) {
       if (!it->is_number()) throw InputError(path, 0, where + "'" + name + "' is not a number");
       ParamRef(p, i) = it->get<double>();
     }
+    std::string missing;
+    std::string not_number;
+    truth.runs[run].extended = ExtendedFromNames(
+        [&](const char* name) -> std::optional<double> {
+          const auto it = params.find(name);
+          if (it == params.end()) return std::nullopt;
+          if (!it->is_number() && not_number.empty()) not_number = name;
+          return it->is_number() ? it->get<double>() : 0.0;
+        },
+        &missing);
+    if (!not_number.empty()) throw InputError(path, 0, where + "'" + not_number + "' is not a number");
+    if (!missing.empty()) {
+      throw InputError(path, 0, where + "missing parameter '" + missing + "' (an extended term's group is given whole)");
+    }
   }
   const auto attitudes = root.find("attitudes");
   if (attitudes != root.end()) {
@@ -105,6 +122,14 @@ void WriteTruthJson(const Truth& truth, const std::string& path) {
                              " is not finite");
       }
       params[ParamTable()[i].name] = value;
+    }
+    for (int i = 0; i < kNumExtParams; ++i) {
+      const ExtParamInfo& info = ExtendedParamTable()[i];
+      if (!rt.extended.Has(info.group)) continue;
+      if (!std::isfinite(rt.extended.At(i))) {
+        throw InputError(path, 0, "cannot write run '" + run + "': " + info.name + " is not finite");
+      }
+      params[info.name] = rt.extended.At(i);
     }
     runs[run] = params;
     if (rt.attitudes.empty()) continue;
