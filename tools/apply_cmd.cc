@@ -1,5 +1,6 @@
 // simucal apply: the reference way to correct raw samples with a
-// calibration, x = A^-1 (y - b) per triad (CorrectLog, src/data/sensor_units.h).
+// calibration, x = A^-1 (y - b) per triad, and the inverse of the extended
+// terms the calibration holds (CorrectLog, src/data/sensor_units.h).
 #include <cstdio>
 #include <string>
 
@@ -27,10 +28,15 @@ int RunApply() {
   const RunReport* run = &SelectRun(report, FLAGS_calibration, FLAGS_run);
   const OutputKind kind = ImuCsvKind(FLAGS_in);  // from the header
   ImuLog log = ReadImuCsv(FLAGS_in, kind);
-  CorrectLog(run->Values(), kind, &log);
+  const Extended extended = run->ExtendedValues();
+  CorrectLog(run->Values(), extended, kind, &log, FLAGS_calibration);
   WriteImuCsv(log, FLAGS_out);
-  std::printf("wrote %s: %zu %s samples corrected with run '%s' of %s (x = A^-1 (y - b))\n", FLAGS_out.c_str(),
-              log.size(), OutputKindName(kind), run->name.c_str(), FLAGS_calibration.c_str());
+  std::string terms;
+  for (ExtGroup g : kExtGroups) {
+    if (extended.Has(g)) terms += std::string(", ") + ExtGroupName(g);
+  }
+  std::printf("wrote %s: %zu %s samples corrected with run '%s' of %s (x = A^-1 (y - b)%s)\n", FLAGS_out.c_str(),
+              log.size(), OutputKindName(kind), run->name.c_str(), FLAGS_calibration.c_str(), terms.c_str());
   return 0;
 }
 

@@ -1,9 +1,12 @@
 #include "src/data/sensor_units.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include "src/base/error.h"
+#include "src/model/extended_model.h"
 #include "src/model/sensor_model.h"
 
 namespace simucal {
@@ -96,6 +99,67 @@ void CorrectLog(const Params& calibration, OutputKind kind, ImuLog* log) {
     a = increment ? CorrectIncrement(calibration.acc, a, dt) : Correct(calibration.acc, a);
     v = {g[0], g[1], g[2], a[0], a[1], a[2]};
   }
+}
+
+void CorrectLog(const Params& calibration, const Extended& extended, OutputKind kind, ImuLog* log,
+                const std::string& calibration_path) {
+  if (!extended.Any()) {
+    CorrectLog(calibration, kind, log);
+    return;
+  }
+  const int n = static_cast<int>(log->size());
+  if (n < 2) return;
+  const bool increment = kind == OutputKind::kIncrement;
+  auto dt_of = [&](int i) { return i > 0 ? log->t[i] - log->t[i - 1] : log->t[1] - log->t[0]; };
+  // A corrected sample depends on the samples within a few rows of it, and
+  // of the rows the time offset spans: chunks overlap by that margin.
+  double min_dt = dt_of(0);
+  for (int i = 1; i < n; ++i) min_dt = std::min(min_dt, dt_of(i));
+  const int margin = 8 + static_cast<int>(std::ceil(std::abs(extended.time_offset_s) / min_dt));
+  constexpr int kChunk = 1 << 16;
+  std::vector<double> dt;
+  std::vector<Vec3<double>> dtheta, dv, c, d;
+  // A chunk's corrected samples wait until the next chunk has read its
+  // margin, which reaches back into them, from the raw log.
+  std::vector<std::array<double, 6>> pending;
+  int pending_from = 0;
+  auto flush = [&] {
+    std::copy(pending.begin(), pending.end(), log->v.begin() + pending_from);
+    pending.clear();
+  };
+  for (int k0 = 0; k0 < n; k0 += kChunk) {
+    const int k1 = std::min(n, k0 + kChunk);
+    const int lo = std::max(0, k0 - margin), hi = std::min(n, k1 + margin);
+    const int m = hi - lo;
+    dt.resize(m);
+    dtheta.resize(m);
+    dv.resize(m);
+    c.resize(m);
+    d.resize(m);
+    for (int i = 0; i < m; ++i) {
+      const std::array<double, 6>& v = log->v[lo + i];
+      dt[i] = dt_of(lo + i);
+      const double per = increment ? 1.0 : dt[i];
+      dtheta[i] = Vec3<double>(v[0], v[1], v[2]) * per;
+      dv[i] = Vec3<double>(v[3], v[4], v[5]) * per;
+    }
+    flush();
+    CorrectStretch(calibration, extended, m, dt.data(), dtheta.data(), dv.data(), c.data(), d.data());
+    pending_from = k0;
+    for (int k = k0; k < k1; ++k) {
+      const int i = k - lo;
+      const double per = increment ? 1.0 : dt[i];
+      const Vec3<double> g = c[i] / per, a = d[i] / per;
+      if (!g.allFinite() || !a.allFinite()) {
+        throw InputError(calibration_path, 0,
+                         "its extended model has no inverse at the sample of line " +
+                             std::to_string(log->line.empty() ? k + 2 : log->line[k]) +
+                             " (a second-order scale acc_k2 beyond any unit?)");
+      }
+      pending.push_back({g[0], g[1], g[2], a[0], a[1], a[2]});
+    }
+  }
+  flush();
 }
 
 }  // namespace simucal

@@ -24,6 +24,16 @@ void ConvertLogToSi(const CampaignConfig& config, ImuLog* log);
 // (the first sample, which has no interval, uses the next sample's dt).
 void CorrectLog(const Params& calibration, OutputKind kind, ImuLog* log);
 
+// The same with the extended terms (src/model/extended_model.h): with none
+// modelled exactly the above; otherwise the extended inverse
+// (CorrectStretch) over the whole log, taken in overlapping chunks so that
+// memory stays that of the log. Gyro and accelerometer samples both come
+// out on the accelerometers' time base (the time offset removed). A
+// calibration whose inverse does not exist for a sample (a second-order
+// scale beyond any unit) is an InputError naming calibration_path.
+void CorrectLog(const Params& calibration, const Extended& extended, OutputKind kind, ImuLog* log,
+                const std::string& calibration_path);
+
 // Throws InputError with a hint when the statics' specific force is not
 // near g (g units? counts?) or a turn integrates to about 180/pi times its
 // programmed angle (degrees?). plan may be null (handheld session).

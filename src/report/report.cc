@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
@@ -54,6 +55,18 @@ void RunReport::SetValues(const Params& p) {
   for (int i = 0; i < kNumParams; ++i) parameters[i].value = ParamValue(p, i);
 }
 
+Extended RunReport::ExtendedValues() const {
+  Extended e;
+  for (int i = 0; i < kNumExtParams; ++i) e.At(i) = extended_parameters[i].value;
+  e.modelled = extended_modelled;
+  return e;
+}
+
+void RunReport::SetExtendedValues(const Extended& e) {
+  for (int i = 0; i < kNumExtParams; ++i) extended_parameters[i].value = e.At(i);
+  extended_modelled = e.modelled;
+}
+
 const RunReport* Report::FindRun(const std::string& name) const {
   for (const RunReport& r : runs) {
     if (r.name == name) return &r;
@@ -88,19 +101,24 @@ const RunReport& SelectRun(const Report& report, const std::string& path, const 
   return *run;
 }
 
+static OrderedJson EstimateJson(const ParamEstimate& e) {
+  OrderedJson p = {{"value", e.value}};
+  if (e.has_sigma) p["sigma"] = e.sigma ? OrderedJson(*e.sigma) : OrderedJson(nullptr);
+  if (!e.observable) {
+    p["observable"] = false;
+    p["reason"] = e.reason;
+  }
+  return p;
+}
+
 static OrderedJson RunJson(const RunReport& run) {
     OrderedJson r;
     r["name"] = run.name;
     OrderedJson params = OrderedJson::object();
-    for (int i = 0; i < kNumParams; ++i) {
-      const ParamEstimate& e = run.parameters[i];
-      OrderedJson p = {{"value", e.value}};
-      if (e.has_sigma) p["sigma"] = e.sigma ? OrderedJson(*e.sigma) : OrderedJson(nullptr);
-      if (!e.observable) {
-        p["observable"] = false;
-        p["reason"] = e.reason;
-      }
-      params[ParamTable()[i].name] = p;
+    for (int i = 0; i < kNumParams; ++i) params[ParamTable()[i].name] = EstimateJson(run.parameters[i]);
+    for (int i = 0; i < kNumExtParams; ++i) {
+      const ExtParamInfo& info = ExtendedParamTable()[i];
+      if (run.extended_modelled & ExtGroupBit(info.group)) params[info.name] = EstimateJson(run.extended_parameters[i]);
     }
     r["parameters"] = params;
     if (run.fit) {
@@ -201,15 +219,32 @@ Report ReadReportJson(const std::string& path) {
     const std::string where = "run '" + run.name + "'";
     if (!r.contains("parameters")) throw InputError(path, 0, where + " has no parameters");
     run.SetValues(ReadValues(r["parameters"], path, where + " parameters"));
-    for (int i = 0; i < kNumParams; ++i) {
-      const auto& p = r["parameters"][ParamTable()[i].name];
-      ParamEstimate& e = run.parameters[i];
+    auto read_estimate = [](const nlohmann::json& p, ParamEstimate& e) {
       if (p.contains("sigma")) {
         e.has_sigma = true;
         if (p["sigma"].is_number()) e.sigma = p["sigma"].get<double>();
       }
       if (p.contains("observable")) e.observable = p["observable"].get<bool>();
       if (p.contains("reason")) e.reason = p["reason"].get<std::string>();
+    };
+    for (int i = 0; i < kNumParams; ++i) read_estimate(r["parameters"][ParamTable()[i].name], run.parameters[i]);
+    std::string missing;
+    const auto& all = r["parameters"];
+    run.SetExtendedValues(ExtendedFromNames(
+        [&](const char* name) -> std::optional<double> {
+          if (!all.contains(name)) return std::nullopt;
+          return NumberAt(all[name], "value", path, where + " parameters." + name);
+        },
+        &missing));
+    if (!missing.empty()) {
+      throw InputError(path, 0,
+                       where + " parameters: missing parameter '" + missing +
+                           "' (an extended term's group is given whole)");
+    }
+    for (int i = 0; i < kNumExtParams; ++i) {
+      if (run.extended_modelled & ExtGroupBit(ExtendedParamTable()[i].group)) {
+        read_estimate(all[ExtendedParamTable()[i].name], run.extended_parameters[i]);
+      }
     }
     if (r.contains("fit") && r["fit"].is_object()) {
       FitStats f;

@@ -1,6 +1,7 @@
 // REPORT.json (contract.md): per run the final estimate of each of the 21
 // parameters (value, sigma where the method gives one, observability), and
-// for iterative methods what each iteration found.
+// of each extended term modelled, and for iterative methods what each
+// iteration found.
 #pragma once
 
 #include <array>
@@ -8,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "src/model/extended_params.h"
 #include "src/model/params.h"
 
 namespace simucal {
@@ -50,6 +52,11 @@ struct RunReport {
   std::optional<FitStats> fit;
   std::vector<std::string> notes;  // extension: what the method decided and why
   std::array<ParamEstimate, kNumParams> parameters;
+  // The extended terms (contract.md "Extensions"), in the flat layout of
+  // src/model/extended_params.h; only the groups in extended_modelled are
+  // written, after the 21 in "parameters".
+  std::array<ParamEstimate, kNumExtParams> extended_parameters;
+  unsigned extended_modelled = 0;
   std::vector<Params> iterations;  // iterative methods only
   // Extensions, written when present (the joint method fills them):
   double sample_rate_hz = 0.0;  // of the log (0: not recorded)
@@ -62,6 +69,8 @@ struct RunReport {
 
   Params Values() const;
   void SetValues(const Params& p);
+  Extended ExtendedValues() const;
+  void SetExtendedValues(const Extended& e);  // values and the modelled groups
 };
 
 // Run-to-run statistics of one parameter over a campaign's runs.
