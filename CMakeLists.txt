@@ -24,7 +24,7 @@ find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 
 # src/: the library, one folder a layer (docs/design.md "Layers"): base,
-# model, plan, data (with io/), sim, methods, report. No Ceres problems here.
+# model, plan, data (with io/), noise, sim, methods, report. No Ceres problems here.
 add_library(simucal_core STATIC
   src/base/statistics.cc
   src/model/params.cc
@@ -49,7 +49,14 @@ add_library(simucal_core STATIC
   src/data/io/segments_csv.cc
   src/data/io/truth_json.cc
   src/data/io/unit_yaml.cc
+  src/data/io/yaml_reader.cc
+  src/noise/allan.cc
+  src/noise/noise_model.cc
+  src/noise/static_check.cc
+  src/noise/noise_analysis.cc
+  src/noise/noise_json.cc
   src/sim/simulator.cc
+  src/sim/static_log.cc
   src/methods/closed_form.cc
   src/methods/analytic_errors.cc
   src/methods/study.cc
@@ -160,11 +167,14 @@ add_executable(simucal
   tools/flags_help.cc
   tools/common_flags.cc
   tools/plan_cmd.cc
+  tools/noise_cmd.cc
+  tools/simulate_static_cmd.cc
 )
 target_link_libraries(simucal PRIVATE simucal_problems simucal_bags simucal_core gflags glog::glog)
 # simucal report runs this script (matplotlib) on the folder it writes.
 target_compile_definitions(simucal PRIVATE
-  SIMUCAL_REPORT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/tools/report/simucal_report.py")
+  SIMUCAL_REPORT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/tools/report/simucal_report.py"
+  SIMUCAL_NOISE_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/tools/report/simucal_noise_plot.py")
 
 if(SIMUCAL_BUILD_TESTS)
   enable_testing()
@@ -197,20 +207,25 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(dataset_test tests/tools/dataset_test.cc)
   simucal_test(units_test tests/data/units_test.cc)
   simucal_test(extended_apply_test tests/data/extended_apply_test.cc)
+  simucal_test(strict_config_test tests/data/strict_config_test.cc)
+  simucal_test(imperfect_log_test tests/data/imperfect_log_test.cc)
   simucal_test(grade_test tests/data/grade_test.cc)
   simucal_test(handheld_test tests/problems/handheld_test.cc)
   simucal_test(cli_test tests/tools/cli_test.cc)
   simucal_test(report_test tests/tools/report_test.cc)
   simucal_test(export_test tests/tools/export_test.cc)
+  simucal_test(counts_test tests/tools/counts_test.cc)
   target_link_libraries(export_test PRIVATE yaml-cpp)
   simucal_test(plan_design_test tests/problems/plan_design_test.cc)
   simucal_test(bag_test tests/data/bag_test.cc)
   target_link_libraries(bag_test PRIVATE simucal_bags)
   simucal_test(import_bag_test tests/tools/import_bag_test.cc)
+  simucal_test(allan_test tests/noise/allan_test.cc)
+  simucal_test(noise_cli_test tests/tools/noise_cli_test.cc)
 endif()
 
 if(SIMUCAL_BUILD_BENCH)
   find_package(benchmark REQUIRED)
-  add_executable(simucal_bench bench/joint_bench.cc)
+  add_executable(simucal_bench bench/joint_bench.cc bench/noise_bench.cc)
   target_link_libraries(simucal_bench PRIVATE simucal_problems simucal_core benchmark::benchmark)
 endif()

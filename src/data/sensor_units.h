@@ -4,7 +4,9 @@
 // deviations from the nominal conversion.
 #pragma once
 
+#include <array>
 #include <string>
+#include <vector>
 
 #include "src/data/campaign.h"
 #include "src/data/measurements.h"
@@ -12,10 +14,55 @@
 
 namespace simucal {
 
+// The unit names (rate spelling, and the spelling times seconds for
+// output: increment, nullptr where there is none), in the order messages
+// list them: gyros rad/s, deg/s, deg/h, counts; accelerometers m/s^2, g,
+// counts.
+struct UnitName {
+  const char* name;
+  const char* increment;
+};
+const std::vector<UnitName>& GyroUnitNames();
+const std::vector<UnitName>& AccUnitNames();
+
+// The conversion of one sample between the log's units and SI, both ways
+// (the step ConvertLogToSi / ConvertLogFromSi apply to every sample;
+// streaming readers apply it per sample).
+class SiConversion {
+ public:
+  SiConversion(const SensorUnits& units, OutputKind kind);
+  // True when the log is in SI already (rad/s, m/s^2 and their increments).
+  bool identity() const { return identity_; }
+  // v in the file's units to SI in place; dt_s the sample's interval (used
+  // for increments in counts, whose offset accrues over it).
+  void Apply(double dt_s, std::array<double, 6>* v) const { Convert(true, dt_s, v); }
+  // The inverse: v in SI to the file's units.
+  void Unapply(double dt_s, std::array<double, 6>* v) const { Convert(false, dt_s, v); }
+
+ private:
+  void Convert(bool to_si, double dt_s, std::array<double, 6>* v) const;
+  bool identity_ = true, increment_ = false, gyro_counts_ = false, acc_counts_ = false;
+  double gyro_factor_ = 1.0, acc_factor_ = 1.0;
+  NominalConversion nominal_;
+};
+
 // Converts every sample in place to SI (rad/s, m/s^2; for increments rad,
 // m/s): for counts si = (raw - offset) / scale (increments: (raw - offset
 // dt) / scale), deg/s, deg/h and g by their factors. A no-op for SI units.
-void ConvertLogToSi(const CampaignConfig& config, ImuLog* log);
+// The log's own kind (rate or increment) decides the form.
+void ConvertLogToSi(const SensorUnits& units, ImuLog* log);
+inline void ConvertLogToSi(const CampaignConfig& config, ImuLog* log) { ConvertLogToSi(config.Units(), log); }
+// The inverse: SI samples in place to the units (raw = si scale + offset,
+// increments raw = si scale + offset dt).
+void ConvertLogFromSi(const SensorUnits& units, ImuLog* log);
+
+// Per triad the raw units per SI unit and the raw offset of a rate
+// (si = (raw - offset) / scale): the nominal conversion for counts, the
+// unit's factor otherwise (deg/s: scale 180/pi, offset 0).
+struct AffineConversion {
+  std::array<double, 3> gyro_offset, gyro_scale, acc_offset, acc_scale;
+};
+AffineConversion AffineOf(const SensorUnits& units);
 
 // Corrects an SI log with a calibration (simucal apply), per triad with
 // y = A x + b, A = diag(1 + k) M:

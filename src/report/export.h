@@ -27,6 +27,12 @@ struct KalibrExportOptions {
   // estimate: negative means not given and is written as .nan.
   double acc_random_walk = -1.0;   // m/s^3/sqrt(Hz)
   double gyro_random_walk = -1.0;  // rad/s^2/sqrt(Hz)
+  // White noise densities in place of the report's whitening noise
+  // (negative: the report's).
+  double acc_noise_density = -1.0;   // m/s^2/sqrt(Hz)
+  double gyro_noise_density = -1.0;  // rad/s/sqrt(Hz)
+  // Where given numbers come from (e.g. a NOISE.json), a comment line.
+  std::string noise_source;
 };
 
 // The Kalibr-style imu.yaml of one run: Kalibr's noise keys, its
@@ -39,7 +45,12 @@ std::string KalibrImuYaml(const RunReport& run, const std::string& source, const
                           std::string* missing);
 
 // The plain-text matrix file of one run: A, A^-1 and b of each triad, the
-// equation and units in a header comment; 17 significant digits.
-std::string CalibrationMatrixText(const RunReport& run, const std::string& source);
+// equation and units in a header comment; 17 significant digits. With
+// units other than SI (counts, deg/s, g ...), a block follows with the
+// nominal conversion from raw samples to SI that comes first
+// (gyro_nominal_offset, gyro_nominal_scale, acc_nominal_offset,
+// acc_nominal_scale: si = (raw - offset) / scale). units may be null
+// (a report that records none).
+std::string CalibrationMatrixText(const RunReport& run, const std::string& source, const SensorUnits* units);
 
 }  // namespace simucal

@@ -246,7 +246,8 @@ TEST(ExtendedApplyTest, TheTrueParametersGiveBackTheIdealSensor) {
 
   // simucal apply does the same.
   const fs::path out = dir / "corrected.csv";
-  const auto r = RunSimucal("apply --calibration " + report_path + " --in " + imu + " --out " + out.string());
+  const auto r = RunSimucal("apply --calibration " + report_path + " --campaign " + (dir / "campaign").string() +
+                            " --in " + imu + " --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_THAT(r.out, ::testing::HasSubstr("gyro g-sensitivity, accelerometer second-order scale"));
   const ImuLog cli = ReadImuCsv(out.string(), log.kind);

@@ -116,7 +116,7 @@ TEST(CliTest, EveryCommandsHelpListsItsOwnFlagsOnlyWithShortestDefaults) {
                   "seg_window_s"},
        {"method", "quiet", "convergence_csv", "unit", "format", "trials"}},
       {"segment", {"campaign", "run", "out", "cache_dir", "seg_window_s"}, {"method", "iterations", "unit"}},
-      {"apply", {"calibration", "run", "in", "out"}, {"campaign", "format", "threads", "seg_window_s"}},
+      {"apply", {"calibration", "run", "in", "out", "campaign", "out_units"}, {"format", "threads", "seg_window_s"}},
       {"export", {"calibration", "run", "format", "out", "rostopic", "gyro_random_walk"},
        {"campaign", "in", "threads"}},
       {"summarize", {"reports_dir", "out"}, {"campaign", "run", "threads"}},
@@ -134,6 +134,10 @@ TEST(CliTest, EveryCommandsHelpListsItsOwnFlagsOnlyWithShortestDefaults) {
       {"plan require", {"unit", "target", "plan", "turn_s", "move_s", "cf_trials", "out"},
        {"roughness_deg", "static_s", "monte_carlo", "variant", "unit_yaml"}},
       {"plan make", {"variant", "out"}, {"unit", "target", "threads", "seed", "plan"}},
+      {"noise", {"campaign", "run", "imu", "gyro_unit", "acc_unit", "from_s", "to_s", "max_tau_s", "out", "plot"},
+       {"method", "iterations", "unit", "trials", "duration_s"}},
+      {"simulate-static", {"out", "duration_s", "rate_hz", "seed", "gyro_bias_instability_deg_h", "flicker_tc_min_s"},
+       {"campaign", "run", "method", "imu", "plan"}},
   };
   std::set<std::string> listed;
   std::map<std::string, std::string> out_description;
@@ -421,11 +425,12 @@ TEST(CliTest, EveryBadInputNamesFileLineAndProblemAndWritesNoReport) {
       {"backward time",
        [](const fs::path& d) { EditLine(d / "run01" / "imu.csv", 71, "1.000000,0,0,0,0,0,0"); },
        {"run01/imu.csv:71"}},
-      {"time gap inside a static",
+      {"time gap inside a turn of increments",
        [](const fs::path& d) {
-         for (int k = 0; k < 6; ++k) EditLine(d / "run01" / "imu.csv", 40 + k, "# removed");
+         // S1R1 turns over 68 .. 72 s; lines 1400..1405 hold t = 69.90 .. 70.15 s.
+         for (int k = 0; k < 6; ++k) EditLine(d / "run01" / "imu.csv", 1400 + k, "# removed");
        },
-       {"run01/imu.csv", "time gap", "inside step 'A1'"}},
+       {"run01/imu.csv:1406", "time gap", "inside rotation 'S1R1'", "lost the angle they held"}},
       {"saturated samples",
        [](const fs::path& d) {
          // Lines 40..47 are samples inside A1 (20 Hz, A1 from 0.5 to 4.5 s):

@@ -40,6 +40,29 @@ class FileContents {
 // temporary file.
 void WriteFileAtomic(const std::string& path, std::string_view content);
 
+// The same, for content too large to hold: appended in pieces to
+// PATH.tmp.PID (gzip when the name ends in ".gz") and renamed to path by
+// Commit(); destroyed without Commit() (an exception on the way), the
+// temporary file is removed and path is untouched. Throws InputError on a
+// write failure.
+class AtomicFileWriter {
+ public:
+  explicit AtomicFileWriter(const std::string& path);
+  ~AtomicFileWriter();
+  AtomicFileWriter(const AtomicFileWriter&) = delete;
+  AtomicFileWriter& operator=(const AtomicFileWriter&) = delete;
+
+  void Append(std::string_view content);
+  void Commit();
+
+ private:
+  [[noreturn]] void Fail(const std::string& why);
+
+  std::string path_, tmp_;
+  void* file_ = nullptr;  // FILE*, or gzFile when gzip_
+  bool gzip_ = false;
+};
+
 enum class NumberStatus { kOk, kNotANumber, kNotFinite, kOutOfRange };
 
 // Parses the whole of text (no surrounding blanks) as a decimal number;
@@ -84,7 +107,8 @@ class CsvLines {
 // the rules of CsvLines, streamed through a buffer of a few MiB: the file is
 // never whole in memory, so a reader's peak memory is that of what it
 // keeps. Throws InputError when the file cannot be read or the gzip stream
-// is corrupt.
+// is corrupt or truncated (after the complete lines before the failure,
+// naming the last of them).
 class StreamedLines {
  public:
   explicit StreamedLines(const std::string& path);
@@ -112,6 +136,7 @@ class StreamedLines {
   size_t kept_ = 0;      // bytes of a partial line kept at the front of buffer_
   size_t filled_ = 0;    // bytes of buffer_ holding text
   bool at_end_ = false;  // the file is read to its end
+  std::string gzip_error_;  // zlib's error, thrown once the lines before it are consumed
   bool first_ = true;
   int base_line_ = 0;
   CsvLines lines_{std::string_view()};
@@ -135,6 +160,9 @@ void ReserveLarge(Vector* v, size_t n) {
 void AppendFixed(std::string* out, double v, int decimals);
 // Appends v in general notation (like %.Ng) with N significant digits.
 void AppendGeneral(std::string* out, double v, int significant_digits);
+// The same as new strings, for messages.
+std::string FormatFixed(double v, int decimals);
+std::string FormatGeneral(double v, int significant_digits);
 // The shortest text that reads back as exactly v.
 std::string FormatShortest(double v);
 
