@@ -133,7 +133,7 @@ target_include_directories(simucal_bags SYSTEM PRIVATE ${_simucal_ros_includes})
 add_library(simucal_cost_functions STATIC
   cost_functions/turn_preintegration.cc
   cost_functions/motion_preintegration.cc
-  cost_functions/velocity_link_cost.cc
+  cost_functions/motion_link_cost.cc
 )
 target_link_libraries(simucal_cost_functions PUBLIC simucal_core Ceres::ceres)
 
@@ -195,7 +195,7 @@ if(SIMUCAL_BUILD_TESTS)
 
   simucal_test(model_test tests/model/model_test.cc)
   simucal_test(extended_model_test tests/model/extended_model_test.cc)
-  simucal_test(velocity_link_test tests/cost_functions/velocity_link_test.cc)
+  simucal_test(motion_link_test tests/cost_functions/motion_link_test.cc)
   simucal_test(plan_test tests/plan/plan_test.cc)
   simucal_test(simulator_test tests/sim/simulator_test.cc)
   simucal_test(io_test tests/data/io_test.cc)

@@ -4,6 +4,8 @@
 #include <vector>
 
 #include <ceres/jet.h>
+#include <Eigen/Cholesky>
+#include <glog/logging.h>
 
 #include "src/model/extended_model.h"
 #include "src/model/frames.h"
@@ -89,6 +91,21 @@ Vec3<double> VelocityLinkSigma(double vrw_mps_sqrt_s, double arw_rad_sqrt_s, dou
                       duration_s / 3.0;
   // n is N-U-E: the tilt moves the rest reaction along north and east only.
   return Vec3<double>(std::sqrt(white + tilt), std::sqrt(white), std::sqrt(white + tilt));
+}
+
+Mat6 MotionLinkSqrtInformation(double vrw_mps_sqrt_s, double arw_rad_sqrt_s, double duration_s,
+                               const Vec3<double>& f_n, double floor_rad, double floor_mps) {
+  const double t = duration_s, arw2 = arw_rad_sqrt_s * arw_rad_sqrt_s, vrw2 = vrw_mps_sqrt_s * vrw_mps_sqrt_s;
+  const Mat3<double> f = -Skew(f_n);
+  const Mat3<double> i3 = Mat3<double>::Identity();
+  Mat6 c;
+  c.topLeftCorner<3, 3>() = (arw2 * t + floor_rad * floor_rad) * i3;
+  c.bottomLeftCorner<3, 3>() = arw2 * t * t / 2.0 * f;
+  c.topRightCorner<3, 3>() = c.bottomLeftCorner<3, 3>().transpose();
+  c.bottomRightCorner<3, 3>() = arw2 * t * t * t / 3.0 * f * f.transpose() + (vrw2 * t + floor_mps * floor_mps) * i3;
+  const Eigen::LLT<Mat6> llt(c);
+  CHECK(llt.info() == Eigen::Success) << "motion link covariance not positive definite";
+  return llt.matrixL().solve(Mat6::Identity());
 }
 
 }  // namespace simucal

@@ -59,6 +59,7 @@ constexpr int kMotionExtOffset = kAccBlockSize + kGyroBlockSize;
 constexpr int kMotionParams = kMotionExtOffset + kNumExtParams;
 using MotionVector = Eigen::Matrix<double, kMotionParams, 1>;
 using MotionJacobian = Eigen::Matrix<double, 3, kMotionParams>;
+using Mat6 = Eigen::Matrix<double, 6, 6>;
 
 struct PreintegratedMotion {
   MotionVector p0 = MotionVector::Zero();  // linearisation point
@@ -106,5 +107,18 @@ Vec3<T> VelocityChange(const PreintegratedMotion& m, const Mat3<T>& l_before,
 // the tilt at the end), which this diagonal leaves out.
 Vec3<double> VelocityLinkSigma(double vrw_mps_sqrt_s, double arw_rad_sqrt_s, double duration_s,
                                double gravity_mps2);
+
+// The square-root information W (lower triangular, W^T W = C^-1) of a
+// motion's rotation link (3, in n) and velocity link (3, in n) together,
+// under white noise over duration T. The angle random walk phi(t) (in n,
+// isotropic) is the rotation link's error at T, and tilts the rest
+// reaction, so that the velocity link's error is F integral phi dt plus
+// the velocity random walk, F = -[f_n x]:
+//   C_rr = arw^2 T I,   C_rv = arw^2 T^2 / 2 F^T,
+//   C_vv = arw^2 T^3 / 3 F F^T + vrw^2 T I,
+// plus floor_rad^2 and floor_mps^2 on the diagonal (noise-free data). The
+// diagonal of C_vv is VelocityLinkSigma's square.
+Mat6 MotionLinkSqrtInformation(double vrw_mps_sqrt_s, double arw_rad_sqrt_s, double duration_s,
+                               const Vec3<double>& f_n, double floor_rad, double floor_mps);
 
 }  // namespace simucal

@@ -1,5 +1,6 @@
-// The velocity link (cost_functions/motion_preintegration.h,
-// velocity_link_cost.h): the functor's Jacobians, the preintegration's
+// The motion link (cost_functions/motion_preintegration.h,
+// motion_link_cost.h): the functor's Jacobians, its whitening (unit
+// variance on noisy campaigns at the truth), the preintegration's
 // first-order accuracy against a fresh integration, that the link sees the
 // lever arms and the time offset during motion only, and, on noise-free
 // campaigns with every extended term, that it vanishes at the truth and
@@ -14,7 +15,9 @@
 #include <unistd.h>
 
 #include "cost_functions/motion_preintegration.h"
-#include "cost_functions/velocity_link_cost.h"
+#include "cost_functions/extended_static_cost.h"
+#include "cost_functions/motion_link_cost.h"
+#include "cost_functions/static_cost.h"
 #include "src/data/io/campaign_io.h"
 #include "src/model/frames.h"
 #include "src/model/turn_profile.h"
@@ -79,13 +82,18 @@ TurnMeasurement StaticAsMotion(const Case& c, const std::string& id) {
   return m;
 }
 
-TEST(VelocityLinkCostTest, JacobiansAgreeWithNumericDifferentiation) {
+// Central differences of the cost (tests/jacobian_check.h): the
+// GradientChecker's probe gets one column of the g-sensitivity a factor 5
+// off on this 10-block functor, where ceres::NumericDiffCostFunction and
+// these differences agree with the autodiff Jacobian.
+TEST(MotionLinkCostTest, JacobiansAgreeWithNumericDifferentiation) {
   SimulatorOptions o = NoiseFreeShort(1.5, 7);
   o.extended_magnitudes = MemsTerms();
   const Case c = Make(o);
   const TurnMeasurement& turn = c.measurements.turns[1];
   const PreintegratedMotion m = AtTruth(c, turn);
-  const Vec3<double> sigma = VelocityLinkSigma(1.7e-4, 1.45e-6, m.duration_s, c.campaign.site.gravity_mps2);
+  const Mat6 w = MotionLinkSqrtInformation(1.7e-4, 1.45e-6, m.duration_s, c.campaign.site.SpecificForce(), 1e-10,
+                                           1e-8);
   NormalStream rng(78);
   for (bool zero : {true, false}) {
     for (double angle_scale : {0.0, 1e-8, 0.3}) {
@@ -96,42 +104,145 @@ TEST(VelocityLinkCostTest, JacobiansAgreeWithNumericDifferentiation) {
           p[kMotionExtOffset + j] = kExtSigma[static_cast<int>(ExtendedParamTable()[j].group)] * rng.Normal();
         }
       }
-      double q[4];
-      AttitudeToQuaternion(ExpSO3<double>(Vec3<double>(rng.Normal(), rng.Normal(), rng.Normal()) * angle_scale), q);
+      double q[4], q_after[4];
+      const Mat3<double> before = ExpSO3<double>(Vec3<double>(rng.Normal(), rng.Normal(), rng.Normal()) * angle_scale);
+      AttitudeToQuaternion(before, q);
+      // The attitude after: the integrated one, off by a small rotation.
+      AttitudeToQuaternion(ExpSO3<double>(Vec3<double>(rng.Normal(), rng.Normal(), rng.Normal()) * 1e-3) * before * m.body,
+                           q_after);
       double* a = p.data() + kMotionAccOffset;
       double* g = p.data() + kMotionGyroOffset;
       double* e = p.data() + kMotionExtOffset;
-      ExpectJacobiansMatch(VelocityLinkCost::Create(m, c.campaign.site.SpecificForce(), sigma),
-                           {a, a + kBiasBlockSize, g, g + kBiasBlockSize, e + ExtGroupOffset(ExtGroup::kGyroGSens),
-                            e + ExtGroupOffset(ExtGroup::kAccK2), e + ExtGroupOffset(ExtGroup::kAccLever),
-                            e + ExtGroupOffset(ExtGroup::kTimeOffset), q},
-                           {false, false, false, false, false, false, false, false, true});
+      ExpectJacobiansMatchCentral(
+          MotionLinkCost::Create(m, c.campaign.site.EarthRate(), c.campaign.site.SpecificForce(), w),
+          {a, a + kBiasBlockSize, g, g + kBiasBlockSize, e + ExtGroupOffset(ExtGroup::kGyroGSens),
+           e + ExtGroupOffset(ExtGroup::kAccK2), e + ExtGroupOffset(ExtGroup::kAccLever),
+           e + ExtGroupOffset(ExtGroup::kTimeOffset), q, q_after},
+          {false, false, false, false, false, false, false, false, true, true});
     }
   }
 }
 
-TEST(VelocityLinkCostTest, ResidualIsTheLinkOverItsSigma) {
+// The residual is W (rotation link, velocity link), the rotation link that
+// of the turn residual (cost_functions/turn_cost.h) with every parameter.
+TEST(MotionLinkCostTest, ResidualIsTheWhitenedRotationAndVelocityLinks) {
   SimulatorOptions o = NoiseFreeShort(1.5, 8);
   o.extended_magnitudes = MemsTerms();
   const Case c = Make(o);
   const TurnMeasurement& turn = c.measurements.turns[0];
   const PreintegratedMotion m = AtTruth(c, turn);
-  const Vec3<double> sigma(1e-3, 2e-3, 3e-3);
-  ceres::CostFunction* cost = VelocityLinkCost::Create(m, c.campaign.site.SpecificForce(), sigma);
+  const Mat6 w = MotionLinkSqrtInformation(1.7e-4, 1.45e-6, m.duration_s, c.campaign.site.SpecificForce(), 0.0, 0.0);
+  const Vec3<double> earth = c.campaign.site.EarthRate();
+  ceres::CostFunction* cost = MotionLinkCost::Create(m, earth, c.campaign.site.SpecificForce(), w);
   MotionVector p = m.p0;
   p[kMotionExtOffset + ExtGroupOffset(ExtGroup::kTimeOffset)] += 1e-3;  // off the truth
-  double q[4];
-  AttitudeToQuaternion(AttitudeBefore(c, turn), q);
+  double q[4], q_after[4];
+  const Mat3<double> before = AttitudeBefore(c, turn);
+  const Mat3<double> after = c.campaign.runs[0].truth.attitudes.at(c.measurements.statics[turn.static_after].id);
+  AttitudeToQuaternion(before, q);
+  AttitudeToQuaternion(after, q_after);
   double* a = p.data() + kMotionAccOffset;
   double* g = p.data() + kMotionGyroOffset;
   double* e = p.data() + kMotionExtOffset;
-  const double* blocks[] = {a, a + kBiasBlockSize, g, g + kBiasBlockSize, e, e + 9, e + 12, e + 21, q};
-  double residual[3];
+  const double* blocks[] = {a, a + kBiasBlockSize, g, g + kBiasBlockSize, e, e + 9, e + 12, e + 21, q, q_after};
+  double residual[6];
   ASSERT_TRUE(cost->Evaluate(blocks, residual, nullptr));
-  const Vec3<double> expected = Predicted(c, m, turn, p - m.p0).cwiseQuotient(sigma);
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(residual[i], expected[i], 1e-9 * expected.norm());
+  Eigen::Matrix<double, 6, 1> link;
+  link.head<3>() = LogSO3(ExpSO3<double>(-earth * m.duration_s) * before * m.body *
+                          ExpSO3<double>(m.body_jacobian * (p - m.p0)) * after.transpose());
+  link.tail<3>() = Predicted(c, m, turn, p - m.p0);
+  const Eigen::Matrix<double, 6, 1> expected = w * link;
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(residual[i], expected[i], 1e-9 * expected.norm());
   EXPECT_GT(expected.norm(), 10.0);  // 1 ms of time offset: tens of sigma
+  // W whitens: W C W^T = I for the covariance it was made from.
+  const double t = m.duration_s, arw2 = 1.45e-6 * 1.45e-6, vrw2 = 1.7e-4 * 1.7e-4;
+  const Mat3<double> f = -Skew(c.campaign.site.SpecificForce());
+  Mat6 cov;
+  cov << arw2 * t * Mat3<double>::Identity(), arw2 * t * t / 2 * f.transpose(), arw2 * t * t / 2 * f,
+      arw2 * t * t * t / 3 * f * f.transpose() + vrw2 * t * Mat3<double>::Identity();
+  EXPECT_LT((w * cov * w.transpose() - Mat6::Identity()).cwiseAbs().maxCoeff(), 1e-9);
   delete cost;
+}
+
+// The extended static functors: their Jacobians, and with zero extended
+// terms the paper's static residuals.
+TEST(StaticExtendedCostTest, JacobiansAgreeAndZeroTermsAreThePapersStatics) {
+  NormalStream rng(79);
+  const Vec3<double> f_n(0.0, 9.81, 0.0), omega_n(4e-5, 6e-5, 0.0);
+  for (double angle_scale : {0.0, 1e-8, 0.3}) {
+    double acc[9], gyro[12], k2[3], lever[9], gsens[9], q[4];
+    for (double& x : acc) x = 1e-3 * rng.Normal();
+    for (double& x : gyro) x = 1e-3 * rng.Normal();
+    for (double& x : k2) x = 1e-5 * rng.Normal();
+    for (double& x : lever) x = 0.02 * rng.Normal();
+    for (double& x : gsens) x = 1e-5 * rng.Normal();
+    AttitudeToQuaternion(ExpSO3<double>(Vec3<double>(rng.Normal(), rng.Normal(), rng.Normal()) * angle_scale), q);
+    const Vec3<double> mean(0.1, 9.8, -0.2), sigma(1e-4, 2e-4, 3e-4);
+    // At a rate of 0.6 rad/s for the accelerometers' functor: at Earth rate
+    // its lever-arm column (omega^2 r, 1e-10 m/s^2) is below what
+    // differences of the residual resolve.
+    ExpectJacobiansMatch(StaticAccExtendedCost::Create(mean, sigma, f_n, Vec3<double>(0.3, 0.5, -0.2)),
+                         {acc, acc + 3, k2, lever, q}, {false, false, false, false, true});
+    ExpectJacobiansMatch(StaticGyroExtendedCost::Create(mean * 1e-5, sigma * 1e-6, omega_n, f_n),
+                         {gyro, gyro + 3, gsens, q}, {false, false, false, true});
+    // Zero terms: the paper's functors' residuals, to rounding.
+    const double zero[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+    double r_ext[3], r_paper[3];
+    ceres::CostFunction* ext = StaticAccExtendedCost::Create(mean, sigma, f_n, omega_n);
+    ceres::CostFunction* paper = StaticAccCost::Create(mean, sigma, f_n);
+    const double* be[] = {acc, acc + 3, zero, zero, q};
+    const double* bp[] = {acc, acc + 3, q};
+    ext->Evaluate(be, r_ext, nullptr);
+    paper->Evaluate(bp, r_paper, nullptr);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(r_ext[i], r_paper[i], 1e-9 * std::abs(r_paper[i]) + 1e-9);
+    delete ext;
+    delete paper;
+  }
+}
+
+// Monte Carlo of the whitening: on noisy campaigns (nav and MEMS noise, no
+// extended term) every motion link at the true parameters and attitudes
+// has whitened residuals of unit variance, the velocity ones (which carry
+// the gyros' tilt, correlated with the rotation link) included. 10 seeds x
+// 9 turns per grade: 270 values per part, the RMS within 1 +- 0.13 (3
+// sigma of an RMS of 270 normals). (A diagonal whitening also gives the
+// marginal RMS 0.94-0.95 here: what it gets wrong is the correlation, so
+// the tilt would count twice, in the rotation link and in the velocity
+// link; the whitened velocity residual here is the one given the rotation.)
+TEST(MotionLinkCostTest, WhitenedResidualsHaveUnitVarianceOnNoisyCampaigns) {
+  for (const char* grade : {"nav", "mems"}) {
+    double sum[2] = {0.0, 0.0};
+    int n = 0;
+    for (uint64_t seed = 1; seed <= 10; ++seed) {
+      SimulatorOptions o = NoiseFreeShort(1.5, 300 + seed);
+      o.preset = grade;
+      o.noise.reset();  // the grade's noise
+      o.turn_s = 10.0;
+      const Case c = Make(o);
+      const NoiseSpec& noise = *c.campaign.config.noise;
+      for (const TurnMeasurement& turn : c.measurements.turns) {
+        const PreintegratedMotion m = AtTruth(c, turn);
+        const Mat6 w = MotionLinkSqrtInformation(noise.vrw_mps_sqrt_s(), noise.arw_rad_sqrt_s(), m.duration_s,
+                                                 c.campaign.site.SpecificForce(), 0.0, 0.0);
+        const Mat3<double> before = AttitudeBefore(c, turn);
+        const Mat3<double> after =
+            c.campaign.runs[0].truth.attitudes.at(c.measurements.statics[turn.static_after].id);
+        Eigen::Matrix<double, 6, 1> link;
+        link.head<3>() =
+            LogSO3(ExpSO3<double>(-c.campaign.site.EarthRate() * m.duration_s) * before * m.body * after.transpose());
+        link.tail<3>() = Predicted(c, m, turn, MotionVector::Zero());
+        const Eigen::Matrix<double, 6, 1> r = w * link;
+        sum[0] += r.head<3>().squaredNorm();
+        sum[1] += r.tail<3>().squaredNorm();
+        n += 3;
+      }
+    }
+    const double rms_rot = std::sqrt(sum[0] / n), rms_vel = std::sqrt(sum[1] / n);
+    std::printf("%s: whitened RMS over %d values: rotation links %.3f, velocity links %.3f\n", grade, n, rms_rot,
+                rms_vel);
+    EXPECT_NEAR(rms_rot, 1.0, 0.13) << grade;
+    EXPECT_NEAR(rms_vel, 1.0, 0.13) << grade;
+  }
 }
 
 // A direction of the 43 parameters with each entry at its 1-sigma size.
