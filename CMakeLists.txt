@@ -142,6 +142,7 @@ target_link_libraries(simucal_cost_functions PUBLIC simucal_core Ceres::ceres)
 add_library(simucal_problems STATIC
   problems/joint_problem.cc
   problems/joint_calibration.cc
+  problems/model_selection.cc
   problems/campaign_calibration.cc
   problems/joint_study.cc
   problems/joint_study_summary.cc
@@ -204,6 +205,7 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(analytic_errors_test tests/methods/analytic_errors_test.cc)
   simucal_test(study_test tests/methods/study_test.cc)
   simucal_test(joint_test tests/problems/joint_test.cc)
+  simucal_test(extended_joint_test tests/problems/extended_joint_test.cc)
   simucal_test(dataset_test tests/tools/dataset_test.cc)
   simucal_test(units_test tests/data/units_test.cc)
   simucal_test(extended_apply_test tests/data/extended_apply_test.cc)

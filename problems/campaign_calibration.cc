@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "problems/joint_calibration.h"
+#include "problems/model_selection.h"
 #include "src/base/enum_names.h"
 #include "src/base/error.h"
 #include "src/base/parallel.h"
@@ -28,6 +29,12 @@ const Params* TruthOf(const Campaign& campaign, const std::string& run) {
   if (!campaign.truth) return nullptr;
   auto it = campaign.truth->runs.find(run);
   return it == campaign.truth->runs.end() ? nullptr : &it->second.params;
+}
+
+const Extended* ExtendedTruthOf(const Campaign& campaign, const std::string& run) {
+  if (!campaign.truth) return nullptr;
+  auto it = campaign.truth->runs.find(run);
+  return it == campaign.truth->runs.end() ? nullptr : &it->second.extended;
 }
 
 // A closed-form calibration for the cross-check, or nothing when the plan
@@ -92,6 +99,7 @@ std::string FormatFit(const JointRun& jr, bool robust) {
                   t.type.c_str(), t.residuals, t.chi_square, std::sqrt(t.chi_square / t.residuals));
     out += buf;
   }
+  for (const ModelGroupTest& t : r.model_tests) out += "model: " + FormatModelTest(t) + "\n";
   return out;
 }
 
@@ -176,7 +184,7 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
   out.report.sample_rate_hz = SampleRateHz(run.log);
   out.text += "\nrun " + run.name + " (handheld session)\n";
   for (const std::string& note : out.report.notes) out.text += "note: " + note + "\n";
-  out.text += FormatRunTable(out.report, TruthOf(campaign, run.name));
+  out.text += FormatRunTable(out.report, TruthOf(campaign, run.name), ExtendedTruthOf(campaign, run.name));
   out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
   return out;
 }
@@ -244,7 +252,7 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   std::string why_seq, why_sca;
   const auto seq = TryClosedForm(ClosedFormMethod::kSequential, m, plan, campaign.site, options.closed_form, &why_seq);
   const auto sca = TryClosedForm(ClosedFormMethod::kScalar, m, plan, campaign.site, options.closed_form, &why_sca);
-  out.text += heading + "\n" + notes_text + FormatRunTable(rr, truth);
+  out.text += heading + "\n" + notes_text + FormatRunTable(rr, truth, ExtendedTruthOf(campaign, run.name));
   out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
   out.text += "\ncross-check (" + std::to_string(options.closed_form.iterations) +
               " closed-form iterations; d = closed-form minus joint):\n" +

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "problems/model_selection.h"
 #include "src/methods/closed_form.h"
 #include "src/base/error.h"
 #include "src/base/statistics.h"
@@ -57,7 +58,7 @@ JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const Campai
                         const Site& site, const JointOptions& options) {
   JointRun run;
   const JointInput in = PrepareJoint(m, plan, config, site, &run);
-  run.result = SolveJoint(in, options);
+  run.result = SolveWithModel(in, options);
   return run;
 }
 
@@ -129,7 +130,7 @@ JointRun CalibrateHandheld(const RunMeasurements& m, const CampaignConfig& confi
     }
     in.initial_attitudes.push_back(AttitudeFromUpNorth(up, north));
   }
-  run.result = SolveJoint(in, options);
+  run.result = SolveWithModel(in, options);
   return run;
 }
 
@@ -156,6 +157,17 @@ RunReport MakeJointRunReport(const std::string& name, const JointResult& r) {
   for (const JointResult::MeasurementResidual& m : r.residual_list) {
     rr.residuals.push_back({m.id, m.type, {m.whitened[0], m.whitened[1], m.whitened[2]}});
   }
+  if (r.extended_active) {
+    rr.SetExtendedValues(r.extended);
+    for (int i = 0; i < kNumExtParams; ++i) {
+      ParamEstimate& e = rr.extended_parameters[i];
+      e.has_sigma = true;
+      if (std::isfinite(r.extended_sigma[i])) e.sigma = r.extended_sigma[i];
+      e.observable = r.extended_observable[i];
+      e.reason = r.extended_reason[i];
+    }
+  }
+  rr.model_tests = r.model_tests;
   return rr;
 }
 

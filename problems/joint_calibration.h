@@ -21,7 +21,9 @@ struct JointRun {
 
 // plan null: a handheld session. The start is the scalar method (one
 // iteration), else the sequential one, else zero when the plan supports
-// neither (e.g. no turns).
+// neither (e.g. no turns). options.model chooses the paper's model or the
+// extended one (problems/model_selection.h), which starts with every
+// extended term at zero.
 JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
                         const Site& site, const JointOptions& options);
 
@@ -40,7 +42,8 @@ std::vector<JointResult> CalibratePooled(const std::vector<const RunMeasurements
 JointRun CalibrateHandheld(const RunMeasurements& m, const CampaignConfig& config, const Site& site,
                            const JointOptions& options);
 
-// The report entry of a joint result (value, sigma, observability).
+// The report entry of a joint result (value, sigma, observability; the
+// extended terms and the model selection's tests when it has them).
 RunReport MakeJointRunReport(const std::string& name, const JointResult& r);
 
 }  // namespace simucal

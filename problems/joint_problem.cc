@@ -11,6 +11,9 @@
 #include <Eigen/Dense>
 
 #include "cost_functions/attitude_prior_cost.h"
+#include "cost_functions/extended_static_cost.h"
+#include "cost_functions/motion_link_cost.h"
+#include "cost_functions/motion_preintegration.h"
 #include "cost_functions/rotation.h"
 #include "cost_functions/static_cost.h"
 #include "cost_functions/turn_cost.h"
@@ -39,6 +42,24 @@ std::string MissingMeasurement(const ParamInfo& info) {
     return "needs statics with both accelerometers of the pair off the vertical (symmetric pairs)";
   }
   return "needs statics with this accelerometer up and down";
+}
+
+// What a campaign must add to observe an extended term, by group.
+std::string MissingExtendedMeasurement(ExtGroup g) {
+  switch (g) {
+    case ExtGroup::kGyroGSens:
+      return "needs statics with every axis up and down (the specific force along each axis, both signs), "
+             "so that G f separates from the gyro biases";
+    case ExtGroup::kAccK2:
+      return "needs statics with this accelerometer up, down and horizontal whose tilts are tied together by "
+             "turns (the rotation series): on set-up statics alone k2 g^2 is not told apart from the bias";
+    case ExtGroup::kAccLever:
+      return "needs turns at rate about axes across the accelerometer, with samples during the rotation (the "
+             "velocity link of each turn): turns about at least two axes, each accelerometer off the axis";
+    case ExtGroup::kTimeOffset:
+      return "needs turns about horizontal axes (a delay of the gyros tilts the rest reaction during the turn)";
+  }
+  return "";
 }
 
 // Covariance and rank analysis from one SVD of the whitened Jacobian in the
@@ -147,9 +168,17 @@ struct RunBlocks {
   double* gyro_scale_misalign = nullptr;
   std::vector<double*> quat;               // one attitude per static, [w, x, y, z]
   std::vector<PreintegratedTurn> turns;    // at the gyro parameters of the current pass
+  // The extended model (JointInput::extended active): the 22 terms in the
+  // flat layout, group g at ext + ExtGroupOffset(g), and the motions
+  // preintegrated at the current parameters (instead of `turns`).
+  double* ext = nullptr;
+  unsigned ext_groups = 0;
+  std::vector<PreintegratedMotion> motions;
 
   Triad Gyro() const { return TriadFromBlocks<Sensor::kGyro>(gyro_bias, gyro_scale_misalign); }
   Triad Acc() const { return TriadFromBlocks<Sensor::kAcc>(acc_bias, acc_scale_misalign); }
+  Extended Ext() const { return ExtendedFromBlock(ext, ext_groups); }
+  double* Group(ExtGroup g) const { return ext + ExtGroupOffset(g); }
 };
 
 // Every parameter block of the problem in one arena allocated once (Ceres
@@ -179,6 +208,7 @@ BlockLayout LayOutBlocks(const PooledInput& pin) {
     CHECK(in.measurements != nullptr);
     CHECK_EQ(in.initial_attitudes.size(), in.measurements->statics.size());
     arena_size += 2 * kBiasBlockSize + (out.shared ? 0 : kScaleMisalign) + 4 * in.measurements->statics.size();
+    if (in.extended.active) arena_size += kNumExtParams;
   }
   out.arena.assign(arena_size, 0.0);
   double* next = out.arena.data();
@@ -206,6 +236,12 @@ BlockLayout LayOutBlocks(const PooledInput& pin) {
       AttitudeToQuaternion(in.initial_attitudes[s], b.quat.back());
     }
     b.turns.resize(in.measurements->turns.size());
+    if (in.extended.active) {
+      b.ext = take(kNumExtParams);
+      b.ext_groups = in.extended.groups;
+      ExtendedToBlock(in.extended.initial, b.ext);
+      b.motions.resize(in.measurements->turns.size());
+    }
   }
   CHECK_EQ(next, out.arena.data() + out.arena.size());
   return out;
@@ -220,7 +256,22 @@ struct Columns {
   bool shared = false;
   std::vector<int> first_column;  // of each run's acc bias
   std::vector<int> quat_column;   // of each run's first attitude
+  // Extended model: per run the first column of each estimated group (-1:
+  // not a column); the lever arms have 6 (accelerometers y' and z', x' the
+  // origin).
+  std::vector<std::array<int, kNumExtGroups>> ext_column;
   int total = 0;                  // every column: the free parameters
+
+  // Column of extended term i (flat layout) of run r; -1 when it has none.
+  int OfExtended(size_t r, int i) const {
+    if (ext_column.empty()) return -1;
+    const ExtGroup g = ExtendedParamTable()[i].group;
+    const int first = ext_column[r][static_cast<int>(g)];
+    if (first < 0) return -1;
+    const int k = i - ExtGroupOffset(g);
+    if (g != ExtGroup::kAccLever) return first + k;
+    return k < 3 ? -1 : first + k - 3;
+  }
 
   // Column of parameter i (ParamTable() order) of run r: the blocks
   // [acc bias, acc scale-and-misalignment, gyro bias, gyro ...] in that order
@@ -240,7 +291,13 @@ struct Columns {
   }
 };
 
-Columns ColumnsOf(const BlockLayout& layout) {
+// The tangent size of an estimated extended group's block (the lever
+// arms' gauge: accelerometer x' held, kLeverGauge).
+int ExtendedTangentSize(ExtGroup g) { return g == ExtGroup::kAccLever ? 6 : ExtGroupSize(g); }
+
+// `problem` (when given) tells which extended blocks the problem holds: a
+// group no measurement uses (the time offset without motions) has no column.
+Columns ColumnsOf(const BlockLayout& layout, const ceres::Problem* problem = nullptr) {
   Columns c;
   c.shared = layout.shared;
   const size_t n_runs = layout.runs.size();
@@ -268,6 +325,18 @@ Columns ColumnsOf(const BlockLayout& layout) {
     for (double* q : layout.runs[r].quat) c.blocks.push_back(q);
     column += 3 * static_cast<int>(layout.runs[r].quat.size());
   }
+  for (size_t r = 0; r < n_runs; ++r) {
+    const RunBlocks& b = layout.runs[r];
+    if (b.ext == nullptr) continue;
+    c.ext_column.resize(n_runs, {-1, -1, -1, -1});
+    for (ExtGroup g : kExtGroups) {
+      if (!(b.ext_groups & ExtGroupBit(g))) continue;
+      if (problem != nullptr && !problem->HasParameterBlock(b.Group(g))) continue;
+      c.ext_column[r][static_cast<int>(g)] = column;
+      c.blocks.push_back(b.Group(g));
+      column += ExtendedTangentSize(g);
+    }
+  }
   c.total = column;
   return c;
 }
@@ -277,9 +346,11 @@ Columns ColumnsOf(const BlockLayout& layout) {
 
 // The measurement types of the problem (the yaw gauge of a handheld session
 // is not a measurement and is none of them).
-enum class Measurement { kStaticAcc, kStaticGyro, kTurn, kAttitudePrior };
+// kMotionLink: the extended model's turn, its rotation and velocity links
+// in one block of 6.
+enum class Measurement { kStaticAcc, kStaticGyro, kTurn, kAttitudePrior, kMotionLink };
 constexpr Measurement kMeasurements[] = {Measurement::kStaticAcc, Measurement::kStaticGyro, Measurement::kTurn,
-                                         Measurement::kAttitudePrior};
+                                         Measurement::kAttitudePrior, Measurement::kMotionLink};
 
 // How a measurement type is named in the results.
 struct MeasurementNames {
@@ -295,6 +366,7 @@ const MeasurementNames& NamesOf(Measurement m) {
       {"static gyro means", "static gyros", "static", " gyros"},                             // kStaticGyro
       {"turns", "turn", "turn", ""},                                                        // kTurn
       {"attitude priors", "attitude prior", "attitude prior", ""},                          // kAttitudePrior
+      {"turns", "turn", "turn", " (with its velocity link)"},                               // kMotionLink
   };
   return kNames[static_cast<int>(m)];
 }
@@ -334,7 +406,7 @@ BuiltProblem BuildProblem(const PooledInput& pin, const JointOptions& opt, Block
   };
   auto record = [&](ceres::ResidualBlockId id, Measurement type, size_t run, const std::string& step) {
     out.records.push_back({id, type, run, step});
-    out.residuals += 3;
+    out.residuals += type == Measurement::kMotionLink ? 6 : 3;
   };
   for (size_t r = 0; r < pin.runs.size(); ++r) {
     const JointInput& in = pin.runs[r];
@@ -353,18 +425,56 @@ BuiltProblem BuildProblem(const PooledInput& pin, const JointOptions& opt, Block
           Vec3<double>::Constant(std::max(in.noise.vrw_mps_sqrt_s / std::sqrt(t), opt.floor_acc_mps2));
       const Vec3<double> sigma_gyro =
           Vec3<double>::Constant(std::max(in.noise.arw_rad_sqrt_s / std::sqrt(t), opt.floor_gyro_radps));
-      record(problem.AddResidualBlock(StaticAccCost::Create(st.acc_mps2, sigma_acc, f_n), make_loss(), b.acc_bias,
-                                      b.acc_scale_misalign, b.quat[s]),
-             Measurement::kStaticAcc, r, st.id);
-      record(problem.AddResidualBlock(StaticGyroCost::Create(st.gyro_radps, sigma_gyro, omega_n), make_loss(),
-                                      b.gyro_bias, b.gyro_scale_misalign, b.quat[s]),
-             Measurement::kStaticGyro, r, st.id);
+      if (b.ext != nullptr) {
+        record(problem.AddResidualBlock(StaticAccExtendedCost::Create(st.acc_mps2, sigma_acc, f_n, omega_n),
+                                        make_loss(), b.acc_bias, b.acc_scale_misalign, b.Group(ExtGroup::kAccK2),
+                                        b.Group(ExtGroup::kAccLever), b.quat[s]),
+               Measurement::kStaticAcc, r, st.id);
+        record(problem.AddResidualBlock(StaticGyroExtendedCost::Create(st.gyro_radps, sigma_gyro, omega_n, f_n),
+                                        make_loss(), b.gyro_bias, b.gyro_scale_misalign,
+                                        b.Group(ExtGroup::kGyroGSens), b.quat[s]),
+               Measurement::kStaticGyro, r, st.id);
+      } else {
+        record(problem.AddResidualBlock(StaticAccCost::Create(st.acc_mps2, sigma_acc, f_n), make_loss(), b.acc_bias,
+                                        b.acc_scale_misalign, b.quat[s]),
+               Measurement::kStaticAcc, r, st.id);
+        record(problem.AddResidualBlock(StaticGyroCost::Create(st.gyro_radps, sigma_gyro, omega_n), make_loss(),
+                                        b.gyro_bias, b.gyro_scale_misalign, b.quat[s]),
+               Measurement::kStaticGyro, r, st.id);
+      }
       problem.SetManifold(b.quat[s], kQuaternion);
       if (in.plan != nullptr && st.step >= 0 && in.plan->IsSetUp(st.step)) {
         record(problem.AddResidualBlock(CreateTablePrior(in.plan->steps[st.step].Attitude(), prior_sigma),
                                         nullptr, b.quat[s]),
                Measurement::kAttitudePrior, r, st.id);
       }
+    }
+    if (b.ext != nullptr) {
+      for (size_t t = 0; t < m.turns.size(); ++t) {
+        const TurnMeasurement& tm = m.turns[t];
+        const Mat6 w = MotionLinkSqrtInformation(in.noise.vrw_mps_sqrt_s, in.noise.arw_rad_sqrt_s,
+                                                 b.motions[t].duration_s, f_n, opt.floor_turn_rad,
+                                                 opt.floor_velocity_mps);
+        record(problem.AddResidualBlock(MotionLinkCost::Create(b.motions[t], omega_n, f_n, w), make_loss(),
+                                        b.acc_bias, b.acc_scale_misalign, b.gyro_bias, b.gyro_scale_misalign,
+                                        b.Group(ExtGroup::kGyroGSens), b.Group(ExtGroup::kAccK2),
+                                        b.Group(ExtGroup::kAccLever), b.Group(ExtGroup::kTimeOffset),
+                                        b.quat[tm.static_before], b.quat[tm.static_after]),
+               Measurement::kMotionLink, r, tm.id);
+      }
+      // Groups not estimated are held; the lever arms' gauge holds
+      // accelerometer x' at the origin.
+      static ceres::SubsetManifold* const kLeverGauge = new ceres::SubsetManifold(9, {0, 1, 2});
+      for (ExtGroup g : kExtGroups) {
+        double* block = b.Group(g);
+        if (!problem.HasParameterBlock(block)) continue;
+        if (!(b.ext_groups & ExtGroupBit(g))) {
+          problem.SetParameterBlockConstant(block);
+        } else if (g == ExtGroup::kAccLever) {
+          problem.SetManifold(block, kLeverGauge);
+        }
+      }
+      continue;
     }
     for (size_t t = 0; t < m.turns.size(); ++t) {
       const TurnMeasurement& tm = m.turns[t];
@@ -400,6 +510,13 @@ ceres::Solver::Summary RunCeres(ceres::Problem& problem, const JointOptions& opt
 double WorstCorrection(const BlockLayout& layout) {
   double worst = 0.0;
   for (const RunBlocks& b : layout.runs) {
+    if (b.ext != nullptr) {
+      const MotionVector p = MotionParams(Params{b.Acc(), b.Gyro()}, b.Ext());
+      for (const PreintegratedMotion& m : b.motions) {
+        worst = std::max(worst, (m.body_jacobian * (p - m.p0)).norm());
+      }
+      continue;
+    }
     double gyro_block[kGyroBlockSize];
     TriadToBlock<Sensor::kGyro>(b.Gyro(), gyro_block);
     for (const PreintegratedTurn& t : b.turns) worst = std::max(worst, CorrectionAngle(t, gyro_block));
@@ -418,12 +535,34 @@ struct Solution {
 // Preintegrates the turns at the current gyro parameters, builds and solves;
 // again from the solution while some turn's correction exceeds
 // relinearize_angle_rad, at most max_relinearizations times.
+// The largest first-order velocity correction of any motion of the
+// extended model (m/s); zero without it.
+double WorstVelocityCorrection(const BlockLayout& layout) {
+  double worst = 0.0;
+  for (const RunBlocks& b : layout.runs) {
+    if (b.ext == nullptr) continue;
+    const MotionVector p = MotionParams(Params{b.Acc(), b.Gyro()}, b.Ext());
+    for (const PreintegratedMotion& m : b.motions) {
+      worst = std::max(worst, (m.velocity_jacobian[0] * (p - m.p0)).norm());
+    }
+  }
+  return worst;
+}
+
 Solution SolveRelinearizing(const PooledInput& pin, const JointOptions& opt, BlockLayout& layout) {
   Solution out;
   for (int pass = 0;; ++pass) {
     const auto pre_start = std::chrono::steady_clock::now();
     for (size_t r = 0; r < layout.runs.size(); ++r) {
       RunBlocks& b = layout.runs[r];
+      if (b.ext != nullptr) {
+        const JointInput& in = pin.runs[r];
+        const Vec3<double> omega_n = in.model_earth_rate ? in.site.EarthRate() : Vec3<double>::Zero();
+        const Params now{b.Acc(), b.Gyro()};
+        const std::vector<TurnMeasurement>& turns = in.measurements->turns;
+        for (size_t t = 0; t < turns.size(); ++t) b.motions[t] = PreintegrateMotion(turns[t], now, b.Ext(), omega_n);
+        continue;
+      }
       const Triad gyro_now = b.Gyro();
       const std::vector<TurnMeasurement>& turns = pin.runs[r].measurements->turns;
       for (size_t t = 0; t < turns.size(); ++t) b.turns[t] = Preintegrate(turns[t], gyro_now);
@@ -442,7 +581,10 @@ Solution SolveRelinearizing(const PooledInput& pin, const JointOptions& opt, Blo
     s.gradient_max_norm = summary.iterations.empty() ? 0.0 : summary.iterations.back().gradient_max_norm;
     s.brief_report = summary.BriefReport();
     s.full_report = summary.FullReport();
-    if (WorstCorrection(layout) <= opt.relinearize_angle_rad) break;
+    if (WorstCorrection(layout) <= opt.relinearize_angle_rad &&
+        WorstVelocityCorrection(layout) <= opt.relinearize_velocity_mps) {
+      break;
+    }
     if (pass >= opt.max_relinearizations) {
       s.relinearization_cap_hit = true;
       break;
@@ -472,6 +614,21 @@ Fit EvaluateFit(const BuiltProblem& built, size_t n_runs) {
       if (r.type == type) eo.residual_blocks.push_back(r.id);
     }
     if (eo.residual_blocks.empty()) continue;
+    if (type == Measurement::kMotionLink) {
+      // Two types from one block: the rotation links (the first 3 whitened
+      // residuals) and the velocity links given them (the last 3); before
+      // any robust loss.
+      double chi2[2] = {0.0, 0.0};
+      for (ceres::ResidualBlockId id : eo.residual_blocks) {
+        double res[6];
+        problem.EvaluateResidualBlock(id, /*apply_loss_function=*/false, nullptr, res, nullptr);
+        for (int i = 0; i < 6; ++i) chi2[i / 3] += res[i] * res[i];
+      }
+      const int n = 3 * static_cast<int>(eo.residual_blocks.size());
+      fit.by_type.push_back({NamesOf(type).fit, chi2[0], n});
+      fit.by_type.push_back({"velocity links", chi2[1], n});
+      continue;
+    }
     double cost = 0.0;
     problem.Evaluate(eo, &cost, nullptr, nullptr, nullptr);
     fit.by_type.push_back({NamesOf(type).fit, 2.0 * cost, 3 * static_cast<int>(eo.residual_blocks.size())});
@@ -479,6 +636,21 @@ Fit EvaluateFit(const BuiltProblem& built, size_t n_runs) {
   fit.residuals.resize(n_runs);
   for (const ResidualRecord& r : built.records) {
     if (r.type == Measurement::kAttitudePrior) continue;
+    if (r.type == Measurement::kMotionLink) {
+      double res[6];
+      problem.EvaluateResidualBlock(r.id, /*apply_loss_function=*/false, nullptr, res, nullptr);
+      double sum = 0.0;
+      for (double x : res) sum += x * x;
+      const double rms = std::sqrt(sum / 6.0);
+      if (rms > 4.0) {
+        char buf[64];
+        std::snprintf(buf, sizeof(buf), ": residual %.1f sigma (RMS per component)", rms);
+        fit.outliers.push_back(r.Label() + buf);
+      }
+      fit.residuals[r.run].push_back({r.step, "turn", {res[0], res[1], res[2]}});
+      fit.residuals[r.run].push_back({r.step, "velocity link", {res[3], res[4], res[5]}});
+      continue;
+    }
     JointResult::MeasurementResidual what{r.step, NamesOf(r.type).residual};
     double* res = what.whitened;
     double cost = 0.0;
@@ -541,6 +713,49 @@ Uncertainty Diagnose(const JacobianCovariance& jc, const Columns& columns, size_
   return u;
 }
 
+// The extended terms of one run: sigma from the covariance where the term
+// has a column that is not rank-deficient; the lever arm of accelerometer
+// x' is the gauge (the origin), a group not estimated has no sigma.
+void DiagnoseExtended(const JacobianCovariance* jc, const Columns& columns, size_t run, const RunBlocks& b,
+                      JointResult* res) {
+  res->extended_active = true;
+  res->extended = b.Ext();
+  res->extended_sigma.fill(std::numeric_limits<double>::quiet_NaN());
+  res->extended_observable.fill(false);
+  for (int i = 0; i < kNumExtParams; ++i) {
+    const ExtGroup g = ExtendedParamTable()[i].group;
+    std::string& reason = res->extended_reason[i];
+    reason.clear();
+    if (!(b.ext_groups & ExtGroupBit(g))) continue;  // not modelled: not reported
+    const int c = columns.OfExtended(run, i);
+    if (g == ExtGroup::kAccLever && i < ExtGroupOffset(g) + 3) {
+      reason = "the gauge: accelerometer x' is the instrument origin (a displacement common to the three lever "
+               "arms moves the origin, which no measurement of the unit sees)";
+      continue;
+    }
+    if (jc == nullptr) continue;  // no covariance asked
+    if (c < 0 || jc->deficient[c]) {
+      reason = "rank-deficient: the campaign does not determine it; " + MissingExtendedMeasurement(g);
+      continue;
+    }
+    res->extended_sigma[i] = std::sqrt(std::max(jc->covariance(c, c), 0.0));
+    // A column the campaign barely sees is of full rank after scaling, with
+    // a sigma of no use: beyond any unit's magnitude (10 times imucal's
+    // consumer g-sensitivity, 1e-4 1/(m/s^2) = 980 ug/g^2, 10 cm, 0.1 s) it
+    // is not observed.
+    static constexpr double kBeyondAnyUnit[kNumExtGroups] = {1e-4, 1e-4, 0.1, 0.1};
+    const double limit = kBeyondAnyUnit[static_cast<int>(g)];
+    if (res->extended_sigma[i] > limit) {
+      char buf[160];
+      std::snprintf(buf, sizeof(buf), "sigma %.3g exceeds any unit's magnitude %.3g (SI); ", res->extended_sigma[i],
+                    limit);
+      reason = buf + MissingExtendedMeasurement(g);
+      continue;
+    }
+    res->extended_observable[i] = true;
+  }
+}
+
 }  // namespace
 
 std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOptions& opt) {
@@ -551,7 +766,7 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
   Fit fit = EvaluateFit(solution.built, n_runs);
 
   const auto cov_start = std::chrono::steady_clock::now();
-  const Columns columns = ColumnsOf(layout);
+  const Columns columns = ColumnsOf(layout, solution.built.problem.get());
   const JacobianCovariance jc =
       opt.covariance ? CovarianceOfColumns(*solution.built.problem, columns.blocks) : JacobianCovariance{};
   std::vector<JointResult> results(n_runs);
@@ -580,6 +795,7 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
     res.by_type = fit.by_type;
     res.outliers = fit.outliers;
     res.residual_list = std::move(fit.residuals[r]);
+    if (b.ext != nullptr) DiagnoseExtended(opt.covariance ? &jc : nullptr, columns, r, b, &res);
     res.preintegration_s = solution.preintegration_s;
     res.solve_s = solution.solve_s;
   }

@@ -27,8 +27,10 @@
 
 #include "src/data/campaign.h"
 #include "src/data/measurements.h"
+#include "src/model/extended_params.h"
 #include "src/model/params.h"
 #include "src/plan/plan.h"
+#include "src/report/report.h"
 
 namespace simucal {
 
@@ -42,6 +44,11 @@ struct NoiseLevels {
 // campaign.yaml's noise when given, otherwise the median over statics and
 // axes of the single-sample scatter times sqrt(dt).
 NoiseLevels ResolveNoise(const std::optional<NoiseSpec>& given, const RunMeasurements& m);
+
+// Which model CalibrateJoint fits (problems/model_selection.h): the
+// paper's 21 parameters, every extended term the plan observes, or those
+// the data support.
+enum class ModelChoice { kPaper, kExtended, kAuto };
 
 struct JointOptions {
   // Huber loss on every residual, scale in whitened units (0: none).
@@ -65,6 +72,34 @@ struct JointOptions {
   double floor_gyro_radps = 1e-13;
   double floor_turn_rad = 1e-10;
   double floor_prior_rad = 1e-6;
+  // The extended model (JointInput::extended): re-integrate the motions
+  // also when some motion's first-order velocity correction exceeds this
+  // (the correction's error is about 0.13 step^2 per m/s, 1.3e-7 m/s at
+  // the threshold: tests/cost_functions/velocity_link_test.cc), and the
+  // floor of the velocity link's whitening sigma.
+  double relinearize_velocity_mps = 1e-3;
+  double floor_velocity_mps = 1e-8;
+  // problems/model_selection.h: the model, its candidate groups
+  // (ExtGroupBit) and auto's false-alarm probability per group.
+  ModelChoice model = ModelChoice::kPaper;
+  unsigned model_groups = kAllExtGroups;
+  double model_false_alarm = 0.01;
+};
+
+// The extended model in the joint problem (issue 16). Active: every static
+// uses the extended static model (cost_functions/extended_static_cost.h),
+// every turn or motion becomes a motion link, its rotation and velocity
+// links whitened together (cost_functions/motion_link_cost.h), and the
+// groups in `groups` are estimated beside the 21, the others held at
+// `initial`. Inactive (the default): the paper's problem, exactly.
+// Gauge: a displacement common to the three lever arms moves the
+// instrument origin, which no link sees (the velocity link holds at any
+// point of the unit); the origin is put at accelerometer x', whose lever
+// arm stays at its initial value (zero).
+struct ExtendedModelInput {
+  bool active = false;
+  unsigned groups = 0;  // ExtGroupBit of each estimated group
+  Extended initial;
 };
 
 struct JointInput {
@@ -81,6 +116,7 @@ struct JointInput {
   // resolve it leaves it out, and a yaw gauge on the first static then fixes
   // the one free rotation about the vertical.
   bool model_earth_rate = true;
+  ExtendedModelInput extended;
 };
 
 // Several runs in one problem: the pooled refit of a campaign. Each run
@@ -145,6 +181,16 @@ struct JointResult {
     double whitened[3] = {0.0, 0.0, 0.0};
   };
   std::vector<MeasurementResidual> residual_list;
+  // The extended terms (JointInput::extended active): their values
+  // (modelled = the estimated groups; the others as held), and per term
+  // its sigma (NaN where rank-deficient or not estimated), observability
+  // and the reason; what the model selection decided, group by group.
+  bool extended_active = false;
+  Extended extended;
+  std::array<double, kNumExtParams> extended_sigma;
+  std::array<bool, kNumExtParams> extended_observable;
+  std::array<std::string, kNumExtParams> extended_reason;
+  std::vector<ModelGroupTest> model_tests;
   // Where the time went (s): passes over the turn samples, Ceres solves,
   // covariance and rank analysis.
   double preintegration_s = 0.0;

@@ -29,12 +29,70 @@ DEFINE_bool(pooled, false,
 DEFINE_double(robust_loss, 0.0,
               "joint: Huber loss scale in sigmas on every residual, for outliers (0: plain least squares)");
 
+DEFINE_string(model, "paper",
+              "joint: paper (the 21 parameters) | extended (beside them every extended term the plan observes: "
+              "gyro g-sensitivity, accelerometer second-order scale and size effect, gyro-accelerometer time "
+              "offset, with a velocity link per turn) | auto (those the data support: a likelihood-ratio test "
+              "per group) | a comma list of gsens,k2,lever,time_offset (extended with those groups only)");
+DEFINE_double(model_false_alarm, 0.01,
+              "--model auto: the probability per group of keeping a term the unit does not have");
+
 DECLARE_string(campaign);
 DECLARE_string(out);
 DECLARE_int32(threads);
 DECLARE_string(run);
 
 namespace simucal::tools {
+
+namespace {
+
+// --model into the joint options.
+void ModelFromFlags(CalibrationMethod method, JointOptions* o) {
+  static const struct {
+    const char* name;
+    ExtGroup group;
+  } kGroupNames[] = {{"gsens", ExtGroup::kGyroGSens},
+                     {"k2", ExtGroup::kAccK2},
+                     {"lever", ExtGroup::kAccLever},
+                     {"time_offset", ExtGroup::kTimeOffset}};
+  const std::string& m = FLAGS_model;
+  if (m == "paper") {
+    o->model = ModelChoice::kPaper;
+  } else if (m == "extended") {
+    o->model = ModelChoice::kExtended;
+  } else if (m == "auto") {
+    o->model = ModelChoice::kAuto;
+  } else {
+    o->model = ModelChoice::kExtended;
+    o->model_groups = 0;
+    size_t start = 0;
+    while (start <= m.size()) {
+      const size_t comma = std::min(m.find(',', start), m.size());
+      const std::string name = m.substr(start, comma - start);
+      bool found = false;
+      for (const auto& g : kGroupNames) {
+        if (name == g.name) {
+          o->model_groups |= ExtGroupBit(g.group);
+          found = true;
+        }
+      }
+      if (!found) {
+        throw InputError("--model must be paper, extended, auto or a comma list of gsens, k2, lever, time_offset; "
+                         "not '" + m + "'");
+      }
+      start = comma + 1;
+    }
+  }
+  if (o->model != ModelChoice::kPaper && method != CalibrationMethod::kJoint) {
+    throw InputError("--model " + m + " needs --method joint (the closed-form methods have the paper's model)");
+  }
+  if (!(FLAGS_model_false_alarm > 0.0 && FLAGS_model_false_alarm < 0.5)) {
+    throw InputError("--model_false_alarm must be in (0, 0.5)");
+  }
+  o->model_false_alarm = FLAGS_model_false_alarm;
+}
+
+}  // namespace
 
 CampaignCalibrationOptions CampaignCalibrationOptionsFromFlags(CalibrationMethod method) {
   CampaignCalibrationOptions o;
@@ -49,6 +107,7 @@ CampaignCalibrationOptions CampaignCalibrationOptionsFromFlags(CalibrationMethod
   }
   if (FLAGS_robust_loss < 0.0) throw InputError("--robust_loss must not be negative");
   o.joint.robust_loss_scale = FLAGS_robust_loss;
+  ModelFromFlags(method, &o.joint);
   o.segmentation = SegmentationOptionsFromFlags();
   o.measurement = MeasurementOptionsFromFlags();
   o.run = FLAGS_run;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "src/model/earth.h"
+#include "src/model/extended_params.h"
 #include "src/model/params.h"
 
 namespace simucal {
@@ -24,6 +25,22 @@ inline NaturalUnit NaturalUnitOf(const ParamInfo& info) {
       break;
   }
   return {"arcsec", 3600.0 / kDegToRad};
+}
+
+// The extended terms (issue 16): g-sensitivity in deg/h per g, second-order
+// scale in ug/g^2, lever arms in mm, time offset in ms.
+inline NaturalUnit NaturalUnitOf(ExtGroup g) {
+  switch (g) {
+    case ExtGroup::kGyroGSens:
+      return {"dph/g", 3600.0 / kDegToRad * kStandardGravityMps2};
+    case ExtGroup::kAccK2:
+      return {"ug/g2", 1e6 * kStandardGravityMps2};
+    case ExtGroup::kAccLever:
+      return {"mm", 1e3};
+    case ExtGroup::kTimeOffset:
+      break;
+  }
+  return {"ms", 1e3};
 }
 
 inline const char* SiUnitOf(const ParamInfo& info) {

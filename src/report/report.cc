@@ -195,6 +195,22 @@ static OrderedJson RunJson(const RunReport& run) {
       if (run.fit->vrw_mps_sqrt_s > 0.0) r["fit"]["vrw_mps_sqrt_s"] = run.fit->vrw_mps_sqrt_s;
     }
     if (!run.notes.empty()) r["notes"] = run.notes;
+    if (!run.model_tests.empty()) {
+      OrderedJson tests = OrderedJson::array();
+      for (const ModelGroupTest& t : run.model_tests) {
+        OrderedJson j = {{"group", t.group}, {"observable", t.observable}};
+        if (!t.observable) j["reason"] = t.reason;
+        j["dof"] = t.dof;
+        if (t.tested) {
+          j["chi_square_drop"] = t.chi_square_drop;
+          j["misfit_scale"] = t.scale;
+          j["p_value"] = t.p_value;
+        }
+        j["kept"] = t.kept;
+        tests.push_back(j);
+      }
+      r["model_selection"] = tests;
+    }
     if (!run.iterations.empty()) {
       r["iterations"] = OrderedJson::array();
       for (const Params& it : run.iterations) r["iterations"].push_back({{"parameters", ValuesJson(it)}});
@@ -372,7 +388,7 @@ Report ReadReportJson(const std::string& path) {
   return report;
 }
 
-std::string FormatRunTable(const RunReport& run, const Params* truth) {
+std::string FormatRunTable(const RunReport& run, const Params* truth, const Extended* truth_extended) {
   std::string out;
   char buf[256];
   std::snprintf(buf, sizeof(buf), "%-18s %-7s", "parameter", "unit");
@@ -411,6 +427,37 @@ std::string FormatRunTable(const RunReport& run, const Params* truth) {
     if (truth != nullptr) {
       const double t = ParamValue(*truth, i);
       std::snprintf(buf, sizeof(buf), " %12.4f %12.4f", t * u.per_si, (e.value - t) * u.per_si);
+      out += buf;
+    }
+    if (!e.observable) out += "  not observable: " + e.reason;
+    out += "\n";
+  }
+  // The extended terms modelled (issue 16), after the 21.
+  for (int i = 0; i < kNumExtParams; ++i) {
+    const ExtParamInfo& info = ExtendedParamTable()[i];
+    if (!(run.extended_modelled & ExtGroupBit(info.group))) continue;
+    const NaturalUnit u = NaturalUnitOf(info.group);
+    std::snprintf(buf, sizeof(buf), "%-18s %-7s", info.name, u.name);
+    out += buf;
+    for (size_t k = 0; k < run.iterations.size(); ++k) out += "             ";
+    const ParamEstimate& e = run.extended_parameters[i];
+    std::snprintf(buf, sizeof(buf), " %12.4f", e.value * u.per_si);
+    out += buf;
+    if (sigma) {
+      if (e.sigma) {
+        std::snprintf(buf, sizeof(buf), " +- %9.4f", *e.sigma * u.per_si);
+      } else {
+        std::snprintf(buf, sizeof(buf), " +- %9s", e.has_sigma ? "null" : "");
+      }
+      out += buf;
+    }
+    if (truth != nullptr) {
+      if (truth_extended != nullptr && truth_extended->Has(info.group)) {
+        const double t = truth_extended->At(i);
+        std::snprintf(buf, sizeof(buf), " %12.4f %12.4f", t * u.per_si, (e.value - t) * u.per_si);
+      } else {
+        std::snprintf(buf, sizeof(buf), " %12s %12s", "-", "-");
+      }
       out += buf;
     }
     if (!e.observable) out += "  not observable: " + e.reason;

@@ -48,6 +48,20 @@ struct IterationTrack {
   std::vector<Params> composed;  // after 1, 2, ... iterations
 };
 
+// What the model selection (issue 16, problems/model_selection.h) decided
+// for one group of extended terms.
+struct ModelGroupTest {
+  std::string group;             // ExtGroupName
+  bool observable = false;       // some term of it observable with this plan
+  std::string reason;            // when not: the measurement that would observe it
+  bool tested = false;           // the likelihood-ratio test ran (auto)
+  int dof = 0;                   // its observable terms
+  double chi_square_drop = 0.0;  // chi-square without the group minus with it
+  double scale = 1.0;            // the misfit scale the drop was divided by
+  double p_value = 1.0;
+  bool kept = false;             // estimated in the final fit
+};
+
 struct RunReport {
   std::string name;
   std::optional<FitStats> fit;
@@ -58,6 +72,7 @@ struct RunReport {
   // written, after the 21 in "parameters".
   std::array<ParamEstimate, kNumExtParams> extended_parameters;
   unsigned extended_modelled = 0;
+  std::vector<ModelGroupTest> model_tests;  // written as "model_selection"
   std::vector<Params> iterations;  // iterative methods only
   // Extensions, written when present (the joint method fills them):
   double sample_rate_hz = 0.0;  // of the log (0: not recorded)
@@ -120,7 +135,8 @@ Report ReadReportJson(const std::string& path);
 
 // The readable table of one run on stdout-ready text: natural units, the
 // iterations side by side, and the truth with the error when given.
-std::string FormatRunTable(const RunReport& run, const Params* truth);
+std::string FormatRunTable(const RunReport& run, const Params* truth,
+                           const Extended* truth_extended = nullptr);
 
 // The cross-check of methods (the paper's Table 1 layout): the joint value
 // with its sigma beside each closed-form value (null: not available) and
