@@ -143,6 +143,7 @@ add_library(simucal_problems STATIC
   problems/joint_problem.cc
   problems/joint_calibration.cc
   problems/model_selection.cc
+  problems/model_study.cc
   problems/campaign_calibration.cc
   problems/joint_study.cc
   problems/joint_study_summary.cc
@@ -164,6 +165,7 @@ add_executable(simucal
   tools/report_cmd.cc
   tools/export_cmd.cc
   tools/consistency_cmd.cc
+  tools/model_study_cmd.cc
   tools/study_cmd.cc
   tools/flags_help.cc
   tools/common_flags.cc

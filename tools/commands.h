@@ -33,6 +33,7 @@ const std::vector<Command>& Commands();
 
 int RunSimulate();
 int RunConsistency();
+int RunModelStudy();
 int RunStudy();
 
 // --output (increment | rate) of the simulators.
