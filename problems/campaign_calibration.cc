@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <glog/logging.h>
+
 #include "problems/joint_calibration.h"
 #include "problems/model_selection.h"
 #include "src/base/enum_names.h"
@@ -50,15 +52,24 @@ std::optional<ClosedFormResult> TryClosedForm(ClosedFormMethod method, const Run
   }
 }
 
+// Where the whitening noise came from.
+std::string NoiseSource(const NoiseLevels& noise) {
+  if (!noise.source.empty()) return noise.source;
+  if (!noise.measured) return "campaign.yaml imu.noise";
+  return noise.arw_axes_rad_sqrt_s ? "measured from the statics (scatter of block means, per axis)"
+                                   : "measured from the statics";
+}
+
 // The fit statistics of a joint solve for REPORT.json.
 FitStats FitOf(const JointRun& jr) {
   FitStats fit;
   fit.chi_square = 2.0 * jr.result.final_cost;
   fit.degrees_of_freedom = jr.result.degrees_of_freedom;
   fit.residuals = jr.result.residuals;
-  fit.noise = jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise";
+  fit.noise = NoiseSource(jr.noise);
   fit.arw_rad_sqrt_s = jr.noise.arw_rad_sqrt_s;
   fit.vrw_mps_sqrt_s = jr.noise.vrw_mps_sqrt_s;
+  fit.sigma_model = jr.result.sigma_model;
   return fit;
 }
 
@@ -73,16 +84,16 @@ double SampleRateHz(const ImuLog& log) {
 std::string FormatFit(const JointRun& jr, bool robust) {
   const JointResult& r = jr.result;
   const double chi2 = 2.0 * r.final_cost;
-  char buf[640];
+  char buf[1200];
   std::snprintf(buf, sizeof(buf),
                 "fit: chi-square %.1f for %d degrees of freedom (%.2f per dof; 1 expected), noise %s "
                 "(ARW %.4g deg/sqrt(h), VRW %.4g m/s/sqrt(h)); start: %s; %d solver iterations, "
                 "%d re-integration(s) of the turns\n",
-                chi2, r.degrees_of_freedom, chi2 / r.degrees_of_freedom,
-                jr.noise.measured ? "measured from the statics" : "campaign.yaml imu.noise",
+                chi2, r.degrees_of_freedom, chi2 / r.degrees_of_freedom, NoiseSource(jr.noise).c_str(),
                 jr.noise.arw_rad_sqrt_s * 60.0 / kDegToRad, jr.noise.vrw_mps_sqrt_s * 60.0, jr.start_method.c_str(),
                 r.solver.iterations, r.solver.relinearizations);
   std::string out = buf;
+  if (r.sigma_model != kSigmaModelWhite) out += "sigmas: " + r.sigma_model + "\n";
   if (ChiSquareUpperTail(chi2, r.degrees_of_freedom) < 1e-3) {
     std::snprintf(buf, sizeof(buf),
                   "note: the residuals are %.2f times the white noise (RMS): errors the model lacks (bias drift, "
@@ -92,6 +103,10 @@ std::string FormatFit(const JointRun& jr, bool robust) {
     out += buf;
   }
   for (const std::string& o : r.outliers) {
+    if (o.find(" prior '") != std::string::npos) {  // a prior: no loss, the table's statement is wrong
+      out += "outlier: " + o + " (the table, or plan.yaml, is off by more than its stated accuracy)\n";
+      continue;
+    }
     out += "outlier: " + o + (robust ? " (down-weighted by the robust loss)\n" : " (consider --robust_loss=3)\n");
   }
   for (const JointResult::TypeFit& t : r.by_type) {
@@ -245,6 +260,9 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   }
   const JointRun jr = CalibrateJoint(m, &plan, campaign.config, campaign.site, options.joint);
   RunReport rr = MakeJointRunReport(run.name, jr.result);
+  // The measurements' notes, then the solve's (e.g. the starts tried).
+  notes.insert(notes.end(), jr.notes.begin(), jr.notes.end());
+  for (const std::string& note : jr.notes) notes_text += "note: " + note + "\n";
   rr.notes.insert(rr.notes.begin(), notes.begin(), notes.end());
   rr.fit = FitOf(jr);
   rr.sample_rate_hz = SampleRateHz(run.log);
@@ -278,6 +296,16 @@ const char* CalibrationMethodName(CalibrationMethod method) {
   return EnumName(method, kNames);
 }
 
+bool ParseCalibrationMethod(const std::string& name, CalibrationMethod* method) {
+  for (CalibrationMethod m : {CalibrationMethod::kJoint, CalibrationMethod::kSequential, CalibrationMethod::kScalar}) {
+    if (name == CalibrationMethodName(m)) {
+      *method = m;
+      return true;
+    }
+  }
+  return false;
+}
+
 CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCalibrationOptions& options,
                                       const std::function<void(const std::string& line)>& progress_fn) {
   const auto progress = [&](const std::string& line) {
@@ -286,6 +314,8 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
   const bool joint = options.method == CalibrationMethod::kJoint;
   const std::string method_name = CalibrationMethodName(options.method);
   // No plan.yaml: a handheld session (contract.md), joint method only.
+  CHECK(campaign.config.noise_json.empty() || !campaign.config.noise_source.empty())
+      << "imu.noise_json not resolved: call ResolveNoiseJson after LoadCampaign";
   const bool handheld = !campaign.plan;
   if (handheld && !joint) {
     throw InputError(campaign.dir, 0,

@@ -34,6 +34,7 @@
 
 #include <Eigen/Core>
 
+#include "problems/joint_problem.h"
 #include "src/methods/closed_form.h"
 #include "src/plan/plan.h"
 #include "src/plan/plan_make.h"
@@ -55,10 +56,19 @@ struct BenchSettings {
 };
 
 struct EvaluateOptions {
-  int cf_trials = 200;      // noise-free campaigns for the closed-form roughness part (1/sqrt(2N) sampling error)
+  // Table draws for the closed-form roughness part (1/sqrt(2N) sampling
+  // error): every draw evaluates the analytic relations on the truth and
+  // table alone (no samples); only the first cf_simulated_trials simulate
+  // a campaign and run the methods, for the parts no first-order relation
+  // gives (the scalar method's). 0: a tenth of cf_trials, at least 10.
+  int cf_trials = 200;
+  int cf_simulated_trials = 0;
   int threads = 2;
   uint64_t seed = 1;
-  double model_rate_hz = 20.0;  // sample rate of the noise-free campaigns (results do not depend on it)
+  double model_rate_hz = 20.0;  // sample rate of the joint's noise-free campaign (results do not depend on it)
+  // Of the closed-form noise model's campaign: its Jacobian at 5 Hz is
+  // that at 20 Hz within 1.6e-4 relative (nav unit), at a quarter of the cost.
+  double cf_model_rate_hz = 5.0;
   int turn_pieces = 6;      // pieces of a turn for the noise propagation
   bool joint = true;
   // The closed-form methods to predict (empty: none).
@@ -100,6 +110,14 @@ PlanEvaluation EvaluatePlan(const BenchSettings& bench, const UnitSpec& unit, co
 // start from it, so they simulate the same bench.
 SimulatorOptions SimulatorOptionsFor(const BenchSettings& bench, const UnitSpec& unit);
 
+// The joint solution of measurements m of the noise-free campaign c from
+// its truth, calibrated at `site`, whitened with the unit's noise, the
+// table prior at the bench's roughness; at the unperturbed measurements
+// its covariance is the CRB.
+JointResult JointAtTruth(const SimulatedCampaign& c, const RunMeasurements& m, const Site& site,
+                         const UnitSpec& unit, const BenchSettings& bench, bool covariance = true,
+                         bool response = false);
+
 // The parts, for the inverse problem (problems/plan_require.h).
 // The joint CRB at one bench setting.
 MethodPrediction PredictJoint(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options);
@@ -115,13 +133,20 @@ struct ClosedFormModel {
   // z, gyro x y z, then per turn piece gyro angle x y z.
   std::array<Eigen::MatrixXd, 2> jacobian;
   int statics = 0, turn_inputs = 0, pieces = 1;
+  std::vector<std::string> static_ids, turn_ids;  // the plan steps of the columns, in order
   std::array<Params, 2> gravity_shift;  // estimate change for g + sigma_g
 };
 ClosedFormModel BuildClosedFormModel(ClosedFormMethod method, const BenchSettings& bench, const UnitSpec& unit,
                                      const EvaluateOptions& options);
 
+// The table draws of the closed-form roughness part that simulate samples.
+int SimulatedTrials(const EvaluateOptions& options);
+
 // Per method (sequential, scalar) per iteration (0, 1) per parameter: the
-// RMS roughness error and its source, at each roughness of `roughness_deg`.
+// RMS roughness error and its source, at each roughness of `roughness_deg`,
+// for the methods of options.closed_form (the others stay zero): the RMS
+// of the analytic relation over cf_trials draws where it is first order,
+// else of the simulated error over SimulatedTrials draws.
 struct RoughnessPart {
   double roughness_deg = 0.0;
   std::array<std::array<std::array<double, kNumParams>, 2>, 2> rms{};
@@ -134,6 +159,17 @@ std::vector<RoughnessPart> ClosedFormRoughness(const BenchSettings& bench, const
 // Combines the parts into one method's prediction at the bench's durations.
 MethodPrediction CombineClosedForm(const ClosedFormModel& model, const RoughnessPart& roughness, int iteration,
                                    const BenchSettings& bench, const UnitSpec& unit);
+
+// What EvaluatePlan combines for the methods of options.closed_form at a
+// bench (plan, roughness, turns): their noise models and the table part.
+// Neither depends on the static duration, so plan require combines them
+// at many and gets what plan evaluate prints at each.
+struct ClosedFormParts {
+  std::vector<ClosedFormModel> models;  // in options.closed_form order
+  RoughnessPart roughness;
+};
+ClosedFormParts BuildClosedFormParts(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options,
+                                     const Progress& progress = {});
 
 // The readable table in natural units, and JSON for scripts.
 std::string FormatPlanEvaluation(const PlanEvaluation& evaluation, const UnitSpec& unit);

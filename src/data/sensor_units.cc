@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <vector>
 
+#include <glog/logging.h>
+
 #include "src/base/error.h"
 #include "src/model/extended_model.h"
 #include "src/model/sensor_model.h"
@@ -206,6 +208,14 @@ void CorrectLog(const Params& calibration, const Extended& extended, OutputKind 
     }
   }
   flush();
+}
+
+void ApplyCalibration(const Params& calibration, const SensorUnits& units, bool to_input_units, ImuLog* log,
+                      const Extended& extended, const std::string& calibration_path) {
+  CHECK_GE(log->size(), 2u) << "a log to correct needs 2 samples or more";
+  ConvertLogToSi(units, log);
+  CorrectLog(calibration, extended, log->kind, log, calibration_path);
+  if (to_input_units) ConvertLogFromSi(units, log);
 }
 
 }  // namespace simucal

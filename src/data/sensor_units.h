@@ -81,6 +81,15 @@ void CorrectLog(const Params& calibration, OutputKind kind, ImuLog* log);
 void CorrectLog(const Params& calibration, const Extended& extended, OutputKind kind, ImuLog* log,
                 const std::string& calibration_path);
 
+// A calibration applied to a log in `units` (raw counts, deg/s, g ... or
+// SI), as simucal apply does it: to SI (ConvertLogToSi), corrected
+// (CorrectLog, by the log's kind), and with to_input_units back to the
+// units (ConvertLogFromSi). The log needs 2 samples or more. With extended
+// terms, their inverse too (the CorrectLog above; calibration_path names
+// the calibration in its error).
+void ApplyCalibration(const Params& calibration, const SensorUnits& units, bool to_input_units, ImuLog* log,
+                      const Extended& extended = Extended{}, const std::string& calibration_path = "");
+
 // Throws InputError with a hint when the statics' specific force is not
 // near g (g units? counts?) or a turn integrates to about 180/pi times its
 // programmed angle (degrees?). plan may be null (handheld session).

@@ -173,6 +173,10 @@ static OrderedJson EstimateJson(const ParamEstimate& e) {
     p["observable"] = false;
     p["reason"] = e.reason;
   }
+  if (e.weakly_observed) {
+    p["weakly_observed"] = true;
+    if (e.observable) p["reason"] = e.reason;
+  }
   return p;
 }
 
@@ -193,6 +197,7 @@ static OrderedJson RunJson(const RunReport& run) {
                   {"noise", run.fit->noise}};
       if (run.fit->arw_rad_sqrt_s > 0.0) r["fit"]["arw_rad_sqrt_s"] = run.fit->arw_rad_sqrt_s;
       if (run.fit->vrw_mps_sqrt_s > 0.0) r["fit"]["vrw_mps_sqrt_s"] = run.fit->vrw_mps_sqrt_s;
+      if (!run.fit->sigma_model.empty()) r["fit"]["sigma_model"] = run.fit->sigma_model;
     }
     if (!run.notes.empty()) r["notes"] = run.notes;
     if (!run.model_tests.empty()) {
@@ -246,7 +251,22 @@ static OrderedJson RunJson(const RunReport& run) {
     return r;
 }
 
-void WriteReportJson(const Report& report, const std::string& path) {
+std::vector<double> RunReport::Covariance() const {
+  std::vector<double> cov;
+  if (correlation.empty()) return cov;
+  cov.assign(kNumParams * kNumParams, std::nan(""));
+  for (int i = 0; i < kNumParams; ++i) {
+    for (int k = 0; k < kNumParams; ++k) {
+      const std::optional<double>& si = parameters[i].sigma;
+      const std::optional<double>& sk = parameters[k].sigma;
+      const double c = correlation[i * kNumParams + k];
+      if (si && sk && std::isfinite(c)) cov[i * kNumParams + k] = c * *si * *sk;
+    }
+  }
+  return cov;
+}
+
+std::string ReportJsonText(const Report& report) {
   OrderedJson root;
   root["method"] = report.method;
   if (!report.campaign.empty()) root["campaign"] = report.campaign;
@@ -276,12 +296,19 @@ void WriteReportJson(const Report& report, const std::string& path) {
     }
     root["run_to_run"] = stats;
   }
-  WriteFileAtomic(path, root.dump(2) + "\n");
+  return root.dump(2) + "\n";
+}
+
+void WriteReportJson(const Report& report, const std::string& path) {
+  WriteFileAtomic(path, ReportJsonText(report));
 }
 
 Report ReadReportJson(const std::string& path) {
   const FileContents contents(path);
-  const std::string text(contents.view());
+  return ParseReportJson(std::string(contents.view()), path);
+}
+
+Report ParseReportJson(const std::string& text, const std::string& path) {
   nlohmann::json root;
   try {
     root = nlohmann::json::parse(text);
@@ -309,6 +336,7 @@ Report ReadReportJson(const std::string& path) {
       }
       if (p.contains("observable")) e.observable = p["observable"].get<bool>();
       if (p.contains("reason")) e.reason = p["reason"].get<std::string>();
+      if (p.contains("weakly_observed")) e.weakly_observed = p["weakly_observed"].get<bool>();
     };
     for (int i = 0; i < kNumParams; ++i) read_estimate(r["parameters"][ParamTable()[i].name], run.parameters[i]);
     std::string missing;
@@ -337,6 +365,7 @@ Report ReadReportJson(const std::string& path) {
       f.noise = r["fit"].value("noise", "");
       f.arw_rad_sqrt_s = r["fit"].value("arw_rad_sqrt_s", 0.0);
       f.vrw_mps_sqrt_s = r["fit"].value("vrw_mps_sqrt_s", 0.0);
+      f.sigma_model = r["fit"].value("sigma_model", "");
       run.fit = f;
     }
     if (r.contains("iterations")) {
@@ -429,7 +458,11 @@ std::string FormatRunTable(const RunReport& run, const Params* truth, const Exte
       std::snprintf(buf, sizeof(buf), " %12.4f %12.4f", t * u.per_si, (e.value - t) * u.per_si);
       out += buf;
     }
-    if (!e.observable) out += "  not observable: " + e.reason;
+    if (!e.observable) {
+      out += "  not observable: " + e.reason;
+    } else if (e.weakly_observed) {
+      out += "  " + e.reason;
+    }
     out += "\n";
   }
   // The extended terms modelled (issue 16), after the 21.

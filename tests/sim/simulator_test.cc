@@ -182,6 +182,32 @@ TEST(SimulatorTest, ZeroSpreadGivesIdenticalRunsAndZeroRoughnessTheProgrammedAtt
   EXPECT_EQ(d.runs[0].truth.params.acc.scale[0], d.runs[1].truth.params.acc.scale[0]);
 }
 
+TEST(SimulatorTest, TruthOnlyDrawsTheSameTruthTableAndTimelineWithoutSamples) {
+  SimulatorOptions o = ShortOptions();
+  o.runs = 2;
+  const SimulatedCampaign full = Simulate(o);
+  o.truth_only = true;
+  const SimulatedCampaign bare = Simulate(o);
+  ASSERT_EQ(bare.runs.size(), 2u);
+  for (size_t r = 0; r < 2; ++r) {
+    const SimulatedRun& a = full.runs[r];
+    const SimulatedRun& b = bare.runs[r];
+    EXPECT_EQ(b.log.size(), 0u);
+    for (int i = 0; i < kNumParams; ++i) EXPECT_EQ(ParamValue(b.truth.params, i), ParamValue(a.truth.params, i));
+    for (const auto& [id, l] : a.truth.attitudes) EXPECT_EQ(b.truth.attitudes.at(id), l) << id;
+    ASSERT_EQ(b.segments.rows.size(), a.segments.rows.size());
+    for (size_t k = 0; k < a.segments.rows.size(); ++k) {
+      EXPECT_EQ(b.segments.rows[k].t_start, a.segments.rows[k].t_start);
+      EXPECT_EQ(b.segments.rows[k].t_end, a.segments.rows[k].t_end);
+    }
+    EXPECT_EQ(b.t_first_s, a.log.t.front());
+    EXPECT_EQ(b.t_last_s, a.log.t.back());
+  }
+  // The in-run mean of a bias walk needs the samples.
+  o.bias_instability_gyro_radps = 1e-8;
+  EXPECT_THROW(Simulate(o), InputError);
+}
+
 TEST(SimulatorTest, RateAndIncrementOutputOfTheSameSeedAgree) {
   SimulatorOptions o = ShortOptions();
   o.output = OutputKind::kIncrement;
@@ -248,6 +274,29 @@ TEST(SimulatorTest, WrittenCampaignReadsBackWithTheSameSamplesAndTruth) {
   ASSERT_TRUE(back.truth.has_value());
   const Params& p = back.truth->runs.at("run01").params;
   for (int i = 0; i < kNumParams; ++i) EXPECT_EQ(ParamValue(p, i), ParamValue(c.runs[0].truth.params, i));
+}
+
+// The campaign states what was simulated: the bias instability (so that
+// calibrate's sigmas include it) and, for a perfect table, a small positive
+// accuracy (campaign.yaml refuses 0).
+TEST(SimulatorTest, WrittenCampaignStatesItsBiasInstabilityAndAPositiveAccuracy) {
+  SimulatorOptions o = ShortOptions();
+  o.static_s = 2.0;
+  o.turn_s = 2.0;
+  o.move_s = 1.0;
+  o.rate_hz = 20.0;
+  o.roughness_deg = 0.0;
+  o.bias_instability_acc_mps2 = 2e-6 * kStandardGravityMps2;
+  o.bias_instability_gyro_radps = 0.005 * kDegToRad / 3600.0;
+  o.bias_tau_s = 300.0;
+  const fs::path dir = TempDir("instability");
+  WriteSimulatedCampaign(Simulate(o), dir.string(), /*gzip=*/false);
+  const Campaign back = LoadCampaign(dir.string());
+  EXPECT_EQ(back.config.turntable_accuracy_deg, kPerfectTableAccuracyDeg);
+  ASSERT_TRUE(back.config.bias_instability.has_value());
+  EXPECT_NEAR(back.config.bias_instability->acc_ug, 2.0, 1e-12);
+  EXPECT_NEAR(back.config.bias_instability->gyro_deg_h, 0.005, 1e-15);
+  EXPECT_EQ(back.config.bias_instability->tau_s, 300.0);
 }
 
 }  // namespace
