@@ -1,6 +1,8 @@
 #include "problems/joint_study.h"
 
 
+#include <cmath>
+
 #include <Eigen/Cholesky>
 
 #include "problems/joint_calibration.h"
@@ -38,6 +40,16 @@ JointTrial RunTrial(const JointStudyOptions& options, int trial) {
   Eigen::Matrix<double, kNumParams, 1> e;
   for (int i = 0; i < kNumParams; ++i) e[i] = ParamValue(t.joint, i) - ParamValue(t.truth, i);
   t.nees = e.dot(t.covariance.ldlt().solve(e));
+  t.extended_error.fill(std::nan(""));
+  t.extended_sigma.fill(std::nan(""));
+  if (jr.result.extended_active) {
+    const Extended truth = InOriginGauge(run.truth.extended);
+    for (int i = 0; i < kNumExtParams; ++i) {
+      if (!jr.result.extended_observable[i]) continue;
+      t.extended_error[i] = jr.result.extended.At(i) - truth.At(i);
+      t.extended_sigma[i] = jr.result.extended_sigma[i];
+    }
+  }
   t.sequential = ComposedIterations(ClosedFormMethod::kSequential, m, c.plan, c.site,
                                     options.closed_form_iterations);
   t.scalar = ComposedIterations(ClosedFormMethod::kScalar, m, c.plan, c.site, options.closed_form_iterations);

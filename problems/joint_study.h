@@ -33,6 +33,11 @@ struct JointTrial {
   double nees = 0.0;        // e^T C^-1 e over the 21 parameters
   double chi_square = 0.0;  // twice the final cost
   int degrees_of_freedom = 0;
+  // The extended model (JointStudyOptions::joint.model not paper): per term
+  // the estimate minus the truth in the estimate's gauge (InOriginGauge) and
+  // its sigma; NaN where not estimated or not observable.
+  std::array<double, kNumExtParams> extended_error{};
+  std::array<double, kNumExtParams> extended_sigma{};
   // Closed-form estimates after 1..N iterations (composed), per method.
   std::vector<Params> sequential, scalar;
 };

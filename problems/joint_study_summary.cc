@@ -75,6 +75,18 @@ JointStudySummary SummarizeJointStudy(const std::vector<JointTrial>& trials, int
     s.normalized_errors.push_back(e);
   }
   s.nees_band = 1.96 * std::sqrt(2.0 * kNumParams / n);
+  for (int i = 0; i < kNumExtParams; ++i) {
+    bool present = true;
+    for (const JointTrial& t : trials) present = present && std::isfinite(t.extended_sigma[i]);
+    s.extended_present[i] = present;
+    if (!present) continue;
+    JointStudySummary::Parameter& p = s.extended[i];
+    for (const JointTrial& t : trials) p.mean_sigma += t.extended_sigma[i] / n;
+    p.rms_error = RmsOver(trials, [&](const JointTrial& t) { return t.extended_error[i]; });
+    p.ratio = p.rms_error / p.mean_sigma;
+    p.in_band = std::abs(p.ratio - 1.0) <= s.band;
+    s.extended_outside_band += p.in_band ? 0 : 1;
+  }
   return s;
 }
 
@@ -95,6 +107,20 @@ std::string FormatJointStudySummary(const JointStudySummary& s) {
   Appendf(&out, "mean chi-square of the fit %.2f for %.0f degrees of freedom\n", s.mean_chi_square,
           s.mean_degrees_of_freedom);
   Appendf(&out, "%d of 21 parameters outside the 3/sqrt(2N) band\n", s.outside_band);
+  int extended = 0;
+  for (bool p : s.extended_present) extended += p;
+  if (extended > 0) {
+    Appendf(&out, "\nthe extended terms (lever arms relative to accelerometer x'): RMS error / mean sigma\n");
+    for (int i = 0; i < kNumExtParams; ++i) {
+      if (!s.extended_present[i]) continue;
+      const ExtParamInfo& info = ExtendedParamTable()[i];
+      const NaturalUnit u = NaturalUnitOf(info.group);
+      const JointStudySummary::Parameter& p = s.extended[i];
+      Appendf(&out, "%-18s %-7s %12.5f %12.5f %8.3f%s\n", info.name, u.name, p.rms_error * u.per_si,
+              p.mean_sigma * u.per_si, p.ratio, p.in_band ? "" : "  outside the band");
+    }
+    Appendf(&out, "%d of %d extended terms outside the 3/sqrt(2N) band\n", s.extended_outside_band, extended);
+  }
 
   Appendf(&out, "\nRMS error against the truth (closed-form after %d iterations)\n", s.rms_iteration);
   Appendf(&out, "%-18s %-7s %12s %12s %12s %12s\n", "parameter", "unit", "joint", "sequential", "scalar",

@@ -37,6 +37,11 @@ struct JointStudySummary {
   };
   std::array<Parameter, kNumParams> parameters;
   int outside_band = 0;  // parameters not in_band
+  // The extended terms estimated and observable in every trial (the
+  // extended model): rms_error, mean_sigma, ratio, in_band as above.
+  std::array<Parameter, kNumExtParams> extended;
+  std::array<bool, kNumExtParams> extended_present{};
+  int extended_outside_band = 0;
   // The mean NEES (e^T C^-1 e over the 21 parameters) of N trials is
   // 21 +- 1.96 sqrt(42 / N) at 95 %.
   double mean_nees = 0.0;

@@ -45,9 +45,7 @@ DECLARE_string(run);
 
 namespace simucal::tools {
 
-namespace {
-
-// --model into the joint options.
+// --model into the joint options (calibrate, report, consistency).
 void ModelFromFlags(CalibrationMethod method, JointOptions* o) {
   static const struct {
     const char* name;
@@ -92,8 +90,6 @@ void ModelFromFlags(CalibrationMethod method, JointOptions* o) {
   }
   o->model_false_alarm = FLAGS_model_false_alarm;
 }
-
-}  // namespace
 
 CampaignCalibrationOptions CampaignCalibrationOptionsFromFlags(CalibrationMethod method) {
   CampaignCalibrationOptions o;

@@ -34,6 +34,9 @@ const std::vector<Command>& Commands();
 int RunSimulate();
 int RunConsistency();
 int RunModelStudy();
+
+// --model and --model_false_alarm into the joint options (calibrate_cmd.cc).
+void ModelFromFlags(CalibrationMethod method, JointOptions* o);
 int RunStudy();
 
 // --output (increment | rate) of the simulators.

@@ -34,6 +34,7 @@ int RunConsistency() {
   o.threads = FLAGS_threads;
   o.closed_form_iterations = FLAGS_cf_iterations;
   o.seed = FLAGS_seed;
+  ModelFromFlags(CalibrationMethod::kJoint, &o.joint);
   const auto start = std::chrono::steady_clock::now();
   const ProgressLine progress;
   const std::vector<JointTrial> trials = RunJointStudy(o, [&](int done, int total) {

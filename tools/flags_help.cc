@@ -191,6 +191,8 @@ const std::vector<Command>& Commands() {
        Concat({{{"trials", "number of simulated campaigns"},
                 {"seed", "random seed: campaign k is seeded from (seed, k); the same seed gives the same tables"},
                 {"cf_iterations"},
+                {"model", "the joint method's model (as for calibrate): paper, extended, auto or a list of groups"},
+                {"model_false_alarm"},
                 {"csv",
                  "also write the tables as CSV, with every campaign's normalised errors (for simucal report "
                  "--consistency_csv)"},

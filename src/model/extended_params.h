@@ -86,6 +86,16 @@ inline void ExtendedToBlock(const Extended& e, double* block) {
   for (int i = 0; i < kNumExtParams; ++i) block[i] = e.At(i);
 }
 
+// The terms with the instrument origin at accelerometer x' (the joint
+// problem's gauge, problems/joint_problem.h): each lever arm minus that of
+// accelerometer x', which becomes zero. For comparing a truth with an
+// estimate.
+inline Extended InOriginGauge(const Extended& e) {
+  Extended out = e;
+  for (int i = 0; i < 3; ++i) out.acc_lever_m.row(i) -= e.acc_lever_m.row(0);
+  return out;
+}
+
 struct ExtParamInfo {
   const char* name;
   ExtGroup group;

@@ -50,10 +50,7 @@ JointOptions Model(ModelChoice m) {
 // The estimated term i against the truth in the estimate's gauge (the
 // lever arms relative to accelerometer x'), in sigmas.
 double ExtendedZ(const JointResult& r, const Extended& truth, int i) {
-  double t = truth.At(i);
-  const int lever = ExtGroupOffset(ExtGroup::kAccLever);
-  if (i >= lever && i < lever + 9) t -= truth.acc_lever_m(0, (i - lever) % 3);
-  return (r.extended.At(i) - t) / r.extended_sigma[i];
+  return (r.extended.At(i) - InOriginGauge(truth).At(i)) / r.extended_sigma[i];
 }
 
 struct Recovery {
