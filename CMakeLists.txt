@@ -62,11 +62,13 @@ add_library(simucal_core STATIC
   src/methods/closed_form.cc
   src/methods/analytic_errors.cc
   src/methods/study.cc
+  src/methods/diagnosis.cc
   src/report/report.cc
   src/report/apply.cc
   src/report/report_summary.cc
   src/report/export.cc
   src/report/run_stats.cc
+  src/report/verdict.cc
 )
 target_include_directories(simucal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(simucal_core PUBLIC Eigen3::Eigen glog::glog Threads::Threads
@@ -270,6 +272,9 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(counts_test tests/tools/counts_test.cc)
   target_link_libraries(export_test PRIVATE yaml-cpp)
   simucal_test(plan_design_test tests/problems/plan_design_test.cc)
+  simucal_test(diagnosis_test tests/methods/diagnosis_test.cc)
+  simucal_test(verdict_test tests/report/verdict_test.cc)
+  simucal_test(verdict_cases_test tests/tools/verdict_cases_test.cc)
   simucal_test(bag_test tests/data/bag_test.cc)
   target_link_libraries(bag_test PRIVATE simucal_bags)
   simucal_test(import_bag_test tests/tools/import_bag_test.cc)

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include <ceres/types.h>
 #include <glog/logging.h>
 
 #include "problems/joint_calibration.h"
@@ -16,12 +17,15 @@
 #include "src/base/error.h"
 #include "src/base/parallel.h"
 #include "src/base/statistics.h"
+#include "src/data/grade.h"
 #include "src/data/io/file_util.h"
 #include "src/data/measurements.h"
 #include "src/data/sensor_units.h"
+#include "src/methods/diagnosis.h"
 #include "src/model/sensor_model.h"
 #include "src/model/units.h"
 #include "src/report/run_stats.h"
+#include "src/report/verdict.h"
 
 namespace simucal {
 
@@ -70,7 +74,113 @@ FitStats FitOf(const JointRun& jr) {
   fit.arw_rad_sqrt_s = jr.noise.arw_rad_sqrt_s;
   fit.vrw_mps_sqrt_s = jr.noise.vrw_mps_sqrt_s;
   fit.sigma_model = jr.result.sigma_model;
+  const JointSolverSummary& solver = jr.result.solver;
+  fit.termination = ceres::TerminationTypeToString(solver.termination);
+  fit.iterations = solver.iterations;
+  fit.final_gradient = solver.gradient_max_norm;
+  fit.solver_report = solver.brief_report;
   return fit;
+}
+
+// What the solver of a joint run said, for the verdict.
+SolveEvidence SolveEvidenceOf(const JointResult& r) {
+  SolveEvidence s;
+  s.termination = ceres::TerminationTypeToString(r.solver.termination);
+  s.converged = r.solver.converged;
+  s.iterations = r.solver.iterations;
+  s.final_gradient = r.solver.gradient_max_norm;
+  s.relinearizations = r.solver.relinearizations;
+  s.relinearization_cap_hit = r.solver.relinearization_cap_hit;
+  s.chi_square = 2.0 * r.final_cost;
+  s.degrees_of_freedom = r.degrees_of_freedom;
+  return s;
+}
+
+// The evidence every method shares: the estimate, the unit's grade
+// (imu.grade, else inferred from the white noise the run whitens with, or
+// would: the closed-form methods do not whiten), the diagnosis of gross
+// errors and what the campaign does not observe.
+VerdictEvidence EvidenceOf(const RunReport& rr, const CampaignConfig& config, const NoiseLevels& noise,
+                           const DiagnosisInput& diagnosis) {
+  VerdictEvidence e;
+  e.estimate = rr.Values();
+  e.grade = GradeOf(config, noise.arw_rad_sqrt_s, &e.grade_source);
+  e.diagnosis = DiagnoseRun(diagnosis);
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamEstimate& p = rr.parameters[i];
+    if (!p.observable || p.weakly_observed) {
+      e.not_observed.push_back(std::string(ParamTable()[i].name) + (p.observable ? " (weakly observed): " : ": ") +
+                               p.reason);
+    }
+  }
+  // The extended terms modelled (issue 16) go through the verdict like the
+  // 21: their chi-square is the fit's, what they leave unobserved is named.
+  for (int i = 0; i < kNumExtParams; ++i) {
+    const ExtParamInfo& info = ExtendedParamTable()[i];
+    if (!(rr.extended_modelled & ExtGroupBit(info.group))) continue;
+    const ParamEstimate& p = rr.extended_parameters[i];
+    if (!p.observable || p.weakly_observed) {
+      e.not_observed.push_back(std::string(info.name) + (p.observable ? " (weakly observed): " : ": ") + p.reason);
+    }
+  }
+  return e;
+}
+
+// The verdict into the report entry: sigmas scaled by sigma_scale.
+void SetVerdict(const VerdictResult& verdict, RunReport* rr) {
+  rr->verdict = verdict;
+  for (ParamEstimate& p : rr->parameters) {
+    if (p.sigma) *p.sigma *= verdict.sigma_scale;
+  }
+  for (ParamEstimate& p : rr->extended_parameters) {
+    if (p.sigma) *p.sigma *= verdict.sigma_scale;
+  }
+}
+
+DiagnosisInput DiagnosisOf(const Campaign& campaign, const RunData& run, const RunMeasurements& m) {
+  DiagnosisInput d;
+  d.measurements = &m;
+  d.plan = campaign.plan ? &*campaign.plan : nullptr;
+  d.site = campaign.site;
+  d.turntable_accuracy_deg = campaign.config.turntable_accuracy_deg;
+  d.output = campaign.config.output;
+  d.imu_path = run.imu_path;
+  d.plan_path = JoinPath(campaign.dir, "plan.yaml");
+  return d;
+}
+
+// The steps of a run without segments.csv, found in the samples against
+// the plan (summary: what the segmentation decided). When the log does not
+// match the plan, the cause is looked for on the statics found without it:
+// wrong units (CheckPlausibleUnits' hints, an InputError) or swapped axes
+// (with the columns mapped right the log matches the plan: those segments
+// are used, the original samples calibrated, and the diagnosis of the fit
+// names the map). Otherwise the disagreement itself is thrown.
+Segments FindPlanSegments(const Campaign& campaign, const RunData& run, const SegmentationOptions& options,
+                          SegmentationSummary* summary, std::string* note) {
+  const Plan& plan = *campaign.plan;
+  FoundSegments f = FindSegmentsOrDisagreement(run.log, &plan, options, run.imu_path, summary);
+  if (f.disagreement.empty()) return std::move(f.segments);
+  const InputError mismatch(f.disagreement + " (simucal segment writes what it found to " +
+                            JoinPath(run.name, "segments.found.csv") +
+                            ", marked where the log and the plan disagree, to edit into segments.csv)");
+  RunMeasurements found;
+  try {
+    found = ExtractHandheld(run.log, FindSegments(run.log, nullptr, options, run.imu_path), run.imu_path);
+  } catch (const InputError&) {
+    throw mismatch;
+  }
+  CheckPlausibleUnits(found, nullptr, campaign.site, run.imu_path);
+  if (!MapOntoPlan(plan, &found)) throw mismatch;
+  CheckPlausibleUnits(found, &plan, campaign.site, run.imu_path);
+  const AxisDiagnosis axes = DiagnoseAxes(DiagnosisOf(campaign, run, found));
+  if (!axes.acc && !axes.gyro) throw mismatch;
+  const ImuLog mapped = WithAxesMapped(run.log, axes);
+  f = FindSegmentsOrDisagreement(mapped, &plan, options, run.imu_path, summary);
+  if (!f.disagreement.empty()) throw mismatch;
+  *note = "\n" + run.name + ": the samples do not match plan.yaml (" + mismatch.what() +
+          "); with the axes mapped as the diagnosis says they do, and the steps found so are used";
+  return std::move(f.segments);
 }
 
 // Samples per second of a log: its intervals over its span.
@@ -79,8 +189,8 @@ double SampleRateHz(const ImuLog& log) {
 }
 
 // The fit of a joint solve: chi-square against its degrees of freedom, by
-// measurement type, the noise used, the start and the solver's effort; a
-// note when the misfit is far beyond white noise, and the outliers.
+// measurement type, the noise used, the start and the solver's effort, and
+// the outliers (whether it is a misfit is the verdict's).
 std::string FormatFit(const JointRun& jr, bool robust) {
   const JointResult& r = jr.result;
   const double chi2 = 2.0 * r.final_cost;
@@ -94,14 +204,6 @@ std::string FormatFit(const JointRun& jr, bool robust) {
                 r.solver.iterations, r.solver.relinearizations);
   std::string out = buf;
   if (r.sigma_model != kSigmaModelWhite) out += "sigmas: " + r.sigma_model + "\n";
-  if (ChiSquareUpperTail(chi2, r.degrees_of_freedom) < 1e-3) {
-    std::snprintf(buf, sizeof(buf),
-                  "note: the residuals are %.2f times the white noise (RMS): errors the model lacks (bias drift, "
-                  "temperature, timing) dominate; the sigmas above assume white noise, multiply them by %.2f for "
-                  "an uncertainty that covers the misfit\n",
-                  std::sqrt(chi2 / r.degrees_of_freedom), std::sqrt(chi2 / r.degrees_of_freedom));
-    out += buf;
-  }
   for (const std::string& o : r.outliers) {
     if (o.find(" prior '") != std::string::npos) {  // a prior: no loss, the table's statement is wrong
       out += "outlier: " + o + " (the table, or plan.yaml, is off by more than its stated accuracy)\n";
@@ -177,12 +279,18 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
                                 const CampaignCalibrationOptions& options,
                                 const std::function<void(const std::string&)>& progress) {
   RunOutcome out;
+  if (!run.segments) CheckPlausibleLogUnits(run.log, nullptr, campaign.site, run.imu_path);
   SegmentationSummary found;  // its notes: what the segmentation decided (knocks)
   const Segments segments =
       run.segments ? *run.segments : FindSegments(run.log, nullptr, options.segmentation, run.imu_path, &found);
   std::vector<std::string> notes = found.notes;
   const MeasurementOptions mo = RunMeasurementOptions(run, segments, nullptr, options, &notes);
   const RunMeasurements m = ExtractHandheld(run.log, segments, run.imu_path, mo);
+  // A turn mistaken for a static in a given segments.csv.
+  if (run.segments) {
+    CheckGivenSegments(run.log, *run.segments, nullptr, options.segmentation,
+                       JoinPath(JoinPath(campaign.dir, run.name), "segments.csv"));
+  }
   CheckPlausibleUnits(m, nullptr, campaign.site, run.imu_path);
   progress(run.name + ": handheld session, " + std::to_string(m.statics.size()) + " statics, " +
            std::to_string(m.turns.size()) + " motions between them, joint method ...");
@@ -197,7 +305,10 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
   out.report.notes.insert(out.report.notes.end(), m.notes.begin(), m.notes.end());
   out.report.fit = FitOf(jr);
   out.report.sample_rate_hz = SampleRateHz(run.log);
-  out.text += "\nrun " + run.name + " (handheld session)\n";
+  VerdictEvidence evidence = EvidenceOf(out.report, campaign.config, jr.noise, DiagnosisOf(campaign, run, m));
+  evidence.solve = SolveEvidenceOf(jr.result);
+  SetVerdict(DecideVerdict(evidence), &out.report);
+  out.text += "\nrun " + run.name + " (handheld session)\n" + FormatVerdict(*out.report.verdict);
   for (const std::string& note : out.report.notes) out.text += "note: " + note + "\n";
   out.text += FormatRunTable(out.report, TruthOf(campaign, run.name), ExtendedTruthOf(campaign, run.name));
   out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
@@ -217,14 +328,11 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   if (run.segments) {
     segments = *run.segments;
   } else {
-    FoundSegments f = FindSegmentsOrDisagreement(run.log, &plan, options.segmentation, run.imu_path, &found);
-    if (!f.disagreement.empty()) {
-      throw InputError(f.disagreement + " (simucal segment writes what it found to " +
-                       JoinPath(run.name, "segments.found.csv") + ", marked where the log and the plan disagree, "
-                       "to edit into segments.csv)");
-    }
-    segments = std::move(f.segments);
-    out.text += "\n" + run.name + ": no segments.csv, segments found in the samples (simucal segment writes them)";
+    CheckPlausibleLogUnits(run.log, &plan, campaign.site, run.imu_path);
+    std::string mapped_note;
+    segments = FindPlanSegments(campaign, run, options.segmentation, &found, &mapped_note);
+    out.text += "\n" + run.name + ": no segments.csv, segments found in the samples (simucal segment writes them)" +
+                mapped_note;
   }
   std::vector<std::string> notes = found.notes;
   const MeasurementOptions mo = RunMeasurementOptions(run, segments, &plan, options, &notes);
@@ -235,7 +343,7 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   notes.insert(notes.end(), m.notes.begin(), m.notes.end());
   std::string notes_text;
   for (const std::string& note : notes) notes_text += "note: " + note + "\n";
-  if (run.segments) CheckGivenSegments(run.log, *run.segments, plan, options.segmentation, segments_path);
+  if (run.segments) CheckGivenSegments(run.log, *run.segments, &plan, options.segmentation, segments_path);
   CheckPlausibleUnits(m, &plan, campaign.site, run.imu_path);
   progress(run.name + ": " + std::to_string(m.statics.size()) + " statics, " + std::to_string(m.turns.size()) +
            " turns, " + CalibrationMethodName(options.method) + " method ...");
@@ -252,8 +360,11 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
     rr.iterations = r.iterations;
     rr.sample_rate_hz = SampleRateHz(run.log);
     rr.notes = notes;
+    SetVerdict(DecideVerdict(EvidenceOf(rr, campaign.config, ResolveNoise(campaign.config.noise, m),
+                                        DiagnosisOf(campaign, run, m))),
+               &rr);
     out.report = rr;
-    out.text += heading + "\n" + notes_text +
+    out.text += heading + "\n" + FormatVerdict(*rr.verdict) + notes_text +
                 "iter k: the residual model found by iteration k; estimate: their composition\n" +
                 FormatRunTable(rr, truth);
     return out;
@@ -266,11 +377,14 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   rr.notes.insert(rr.notes.begin(), notes.begin(), notes.end());
   rr.fit = FitOf(jr);
   rr.sample_rate_hz = SampleRateHz(run.log);
+  VerdictEvidence evidence = EvidenceOf(rr, campaign.config, jr.noise, DiagnosisOf(campaign, run, m));
+  evidence.solve = SolveEvidenceOf(jr.result);
+  SetVerdict(DecideVerdict(evidence), &rr);
   // The cross-check: both closed-form methods where the plan supports them.
   std::string why_seq, why_sca;
   const auto seq = TryClosedForm(ClosedFormMethod::kSequential, m, plan, campaign.site, options.closed_form, &why_seq);
   const auto sca = TryClosedForm(ClosedFormMethod::kScalar, m, plan, campaign.site, options.closed_form, &why_sca);
-  out.text += heading + "\n" + notes_text + FormatRunTable(rr, truth, ExtendedTruthOf(campaign, run.name));
+  out.text += heading + "\n" + FormatVerdict(*rr.verdict) + notes_text + FormatRunTable(rr, truth, ExtendedTruthOf(campaign, run.name));
   out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
   out.text += "\ncross-check (" + std::to_string(options.closed_form.iterations) +
               " closed-form iterations; d = closed-form minus joint):\n" +
@@ -358,6 +472,15 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
     if (o.error) std::rethrow_exception(o.error);
   }
   result.convergence_csv = "run,method,iteration,parameter,distance_sigma\n";
+  // The campaign's verdict, the worst of its runs', first.
+  std::string verdicts;
+  Verdict worst = Verdict::kOk;
+  for (const RunOutcome& o : outcomes) {
+    worst = Worst(worst, o.report.verdict->verdict);
+    verdicts += std::string(verdicts.empty() ? "" : ", ") + o.report.name + " " + VerdictName(o.report.verdict->verdict);
+  }
+  report.verdict = worst;
+  text += std::string("verdict: ") + VerdictName(worst) + " (" + verdicts + ")\n";
   for (const RunOutcome& o : outcomes) text += o.notes;
   for (const RunOutcome& o : outcomes) {
     report.runs.push_back(o.report);

@@ -66,7 +66,8 @@ NoiseLevels ResolveNoise(const std::optional<NoiseSpec>& given, const RunMeasure
 // What REPORT.json fit.sigma_model says the sigmas cover.
 constexpr const char* kSigmaModelWhite =
     "white noise only: a lower bound when the biases drift (give imu.bias_instability)";
-constexpr const char* kSigmaModelInstability = "white noise and bias instability (imu.bias_instability)";
+constexpr const char* kSigmaModelInstability =
+    "white noise and bias instability (imu.bias_instability, or the flicker floor of imu.noise_json)";
 
 // Which model CalibrateJoint fits (problems/model_selection.h): the
 // paper's 21 parameters, every extended term the plan observes, or those

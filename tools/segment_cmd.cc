@@ -11,6 +11,7 @@
 #include "src/data/io/file_util.h"
 #include "src/data/measurements.h"
 #include "src/data/segmentation.h"
+#include "src/data/sensor_units.h"
 #include "tools/commands.h"
 
 DEFINE_double(seg_window_s, simucal::SegmentationOptions{}.window_s,
@@ -119,6 +120,7 @@ int RunSegment() {
     if (name == "segments.csv" && PathExists(r.out_path)) {
       throw InputError(r.out_path, 0, "exists: simucal segment does not overwrite a segments.csv (choose another --out)");
     }
+    CheckPlausibleLogUnits(run->log, plan, campaign.site, run->imu_path);  // the thresholds are in SI
     r.found = FindSegmentsOrDisagreement(run->log, plan, options, run->imu_path, &r.summary);
     if (r.found.disagreement.empty() && options.knock == SegmentationOptions::Knock::kDownweight) {
       // Each knock left out of a mean, said on its static's row.
@@ -132,7 +134,7 @@ int RunSegment() {
     if (run->segments && plan != nullptr) {
       const std::string given_path = JoinPath(run_dir, "segments.csv");
       try {
-        CheckGivenSegments(run->log, *run->segments, *plan, options, given_path);
+        CheckGivenSegments(run->log, *run->segments, plan, options, given_path);
         r.given_check = "given segments.csv: no motion inside its statics";
       } catch (const InputError& e) {
         r.given_check = std::string("given ") + e.what();

@@ -748,10 +748,10 @@ std::vector<KnockFound> FindKnocks(const ImuLog& log, const Segments& segments, 
   return out;
 }
 
-void CheckGivenSegments(const ImuLog& log, const Segments& given, const Plan& plan,
+void CheckGivenSegments(const ImuLog& log, const Segments& given, const Plan* plan,
                         const SegmentationOptions& options, const std::string& segments_path) {
   const Analysis a = Analyze(log, options, segments_path);
-  for (const Segment* seg : StaticRows(given, &plan, segments_path)) {
+  for (const Segment* seg : StaticRows(given, plan, segments_path)) {
     for (const MotionStretch& m : MotionInside(log, a, options, seg->t_start, seg->t_end)) {
       const bool short_motion = m.t1 - m.t0 <= options.max_knock_s;
       if (short_motion && options.knock == SegmentationOptions::Knock::kDownweight) continue;
@@ -761,7 +761,8 @@ void CheckGivenSegments(const ImuLog& log, const Segments& given, const Plan& pl
                            "; a static's samples are averaged, so it must hold no motion" +
                            (short_motion ? " (a knock, rest again at the same level within --seg_max_knock_s? "
                                            "--knock downweight leaves it out of the mean)"
-                                         : ""));
+                           : plan == nullptr ? " (a turn mistaken for a static?)"
+                                             : ""));
     }
   }
 }

@@ -12,6 +12,7 @@
 #include "src/data/campaign.h"
 #include "src/model/extended_params.h"
 #include "src/model/params.h"
+#include "src/report/verdict.h"
 
 namespace simucal {
 
@@ -38,6 +39,14 @@ struct FitStats {
   // What the sigmas cover: white noise only, or with the bias instability
   // (REPORT.json fit.sigma_model; empty: not said).
   std::string sigma_model;
+  // What the solver said (empty termination: not recorded): its
+  // termination ("CONVERGENCE", "NO_CONVERGENCE", ...), iterations (summed
+  // over the solves between re-integrations of the turns), the max-norm of
+  // the gradient at the solution, the brief report of the last solve.
+  std::string termination;
+  int iterations = 0;
+  double final_gradient = 0.0;
+  std::string solver_report;
 };
 
 // One static mean or turn of a joint fit and its residual over its noise
@@ -71,6 +80,10 @@ struct ModelGroupTest {
 struct RunReport {
   std::string name;
   std::optional<FitStats> fit;
+  // May the run be trusted (src/report/verdict.h); REPORT.json fit.verdict,
+  // fit.reasons, fit.sigma_scale. The sigmas of `parameters` are already
+  // multiplied by sigma_scale.
+  std::optional<VerdictResult> verdict;
   std::vector<std::string> notes;  // extension: what the method decided and why
   std::array<ParamEstimate, kNumParams> parameters;
   // The extended terms (contract.md "Extensions"), in the flat layout of
@@ -117,6 +130,8 @@ struct ParamRunStats {
 struct Report {
   std::string method;
   std::string campaign;  // extension: the campaign folder
+  // Extension: the worst of the runs' verdicts (REPORT.json "verdict").
+  std::optional<Verdict> verdict;
   // Extension: the units of the campaign's samples the calibration was made
   // against ("units": output, gyro_unit, acc_unit and, when given, the
   // nominal conversion); absent in reports written before it was recorded.

@@ -255,14 +255,14 @@ TEST(KnockTest, GivenSegmentsRefuseAKnockUnlessDownweighted) {
   const Segment* a3 = run.segments.Find("A3");
   const ImuLog knocked = Knock(run.log, a3->t_start + 8.0);
   SegmentationOptions split;
-  EXPECT_THAT(ErrorOf([&] { CheckGivenSegments(knocked, run.segments, c.plan, split, "segments.csv"); }),
+  EXPECT_THAT(ErrorOf([&] { CheckGivenSegments(knocked, run.segments, &c.plan, split, "segments.csv"); }),
               HasSubstr("static 'A3' (t = "));
-  EXPECT_THAT(ErrorOf([&] { CheckGivenSegments(knocked, run.segments, c.plan, split, "segments.csv"); }),
+  EXPECT_THAT(ErrorOf([&] { CheckGivenSegments(knocked, run.segments, &c.plan, split, "segments.csv"); }),
               HasSubstr("(a knock, rest again at the same level within --seg_max_knock_s? --knock downweight "
                         "leaves it out of the mean)"));
   SegmentationOptions down;
   down.knock = SegmentationOptions::Knock::kDownweight;
-  EXPECT_NO_THROW(CheckGivenSegments(knocked, run.segments, c.plan, down, "segments.csv"));
+  EXPECT_NO_THROW(CheckGivenSegments(knocked, run.segments, &c.plan, down, "segments.csv"));
   const std::vector<KnockFound> knocks = FindKnocks(knocked, run.segments, &c.plan, down, "imu.csv");
   ASSERT_EQ(knocks.size(), 1u);
   EXPECT_EQ(knocks[0].step, "A3");

@@ -184,6 +184,12 @@ TEST(ExtendedJointTest, CalibrateModelAutoWritesTheTermsAndTheTests) {
   ASSERT_TRUE(run["parameters"].contains("time_offset_s"));
   ASSERT_TRUE(run["parameters"].contains("gyro_gsens_yz"));
   EXPECT_FALSE(run["parameters"].contains("acc_k2_x"));  // not simulated: left out
+  // The extended fit gets a verdict like any other: the simulated unit has
+  // exactly the model's terms, so its chi-square is consistent with the
+  // noise (a misfit once in 1 / kMisfitPValue = 1000 campaigns).
+  EXPECT_EQ(run["fit"]["verdict"], "ok") << run["fit"]["reasons"].dump();
+  EXPECT_EQ(j["verdict"], "ok");
+  EXPECT_THAT(r.out, ::testing::HasSubstr("verdict: ok"));
   ASSERT_EQ(run["model_selection"].size(), 4u);
   for (const nlohmann::json& t : run["model_selection"]) {
     EXPECT_TRUE(t.contains("chi_square_drop")) << t.dump();
