@@ -75,7 +75,8 @@ void OnTimeline(const SimulatedCampaign& timeline, RunMeasurements* m) {
 }  // namespace
 
 JointResult JointAtTruth(const SimulatedCampaign& c, const RunMeasurements& m, const Site& site,
-                         const UnitSpec& unit, const BenchSettings& bench, bool covariance, bool response) {
+                         const UnitSpec& unit, const BenchSettings& bench, bool covariance, bool response,
+                         bool extended) {
   const SimulatedRun& run = c.runs[0];
   JointInput in;
   in.measurements = &m;
@@ -87,6 +88,11 @@ JointResult JointAtTruth(const SimulatedCampaign& c, const RunMeasurements& m, c
   in.expected = unit.expected;
   in.initial = run.truth.params;
   for (const StaticMeasurement& s : m.statics) in.initial_attitudes.push_back(run.truth.attitudes.at(s.id));
+  if (extended) {
+    in.extended.active = true;
+    in.extended.groups = kAllExtGroups;
+    in.extended.initial = run.truth.extended;
+  }
   JointOptions options;
   options.covariance = covariance;
   options.response = response;
@@ -227,6 +233,28 @@ MethodPrediction PredictJoint(const BenchSettings& bench, const UnitSpec& unit, 
     p.sigma = std::isfinite(white.sigma[i]) ? Hypot4(p.noise, p.instability, 0.0, p.gravity) : kNaN;
     p.observable = white.observable[i] && std::isfinite(p.sigma);
     p.reason = white.reason[i];
+  }
+  if (options.extended) {
+    // The extended terms beside the 21: their white-noise CRB; the 21's
+    // noise part is that of this solve (estimating the terms costs the 21
+    // some information), their instability part the paper model's sandwich.
+    const JointResult ext = JointAtTruth(c, m, site, unit, bench, /*covariance=*/true, /*response=*/false,
+                                         /*extended=*/true);
+    for (int i = 0; i < kNumParams; ++i) {
+      ParamPrediction& p = out.params[i];
+      p.noise = ext.sigma[i];
+      p.sigma = std::isfinite(ext.sigma[i]) ? Hypot4(p.noise, p.instability, 0.0, p.gravity) : kNaN;
+      p.observable = ext.observable[i] && std::isfinite(p.sigma);
+      p.reason = ext.reason[i];
+    }
+    out.has_extended = true;
+    for (int i = 0; i < kNumExtParams; ++i) {
+      ParamPrediction& p = out.extended[i];
+      p.noise = ext.extended_sigma[i];
+      p.sigma = ext.extended_observable[i] ? p.noise : kNaN;
+      p.observable = ext.extended_observable[i] && std::isfinite(p.sigma);
+      p.reason = ext.extended_reason[i];
+    }
   }
   FlagAboveExpected(unit, &out.params);
   return out;
@@ -470,28 +498,43 @@ std::string FormatPlanEvaluation(const PlanEvaluation& ev, const UnitSpec& unit)
   }
   out += "\n";
   std::vector<std::string> notes;
-  for (int i = 0; i < kNumParams; ++i) {
-    const ParamInfo& info = ParamTable()[i];
-    const NaturalUnit u = NaturalUnitOf(info);
-    std::snprintf(buf, sizeof(buf), "%-18s %-7s", info.name, u.name);
+  // One row: a parameter's cell per method (`of` its prediction there, or
+  // null: not predicted, "-").
+  auto row = [&](const char* name, const NaturalUnit& u,
+                 const std::function<const ParamPrediction*(const MethodPrediction&)>& of) {
+    std::snprintf(buf, sizeof(buf), "%-18s %-7s", name, u.name);
     out += buf;
     for (const MethodPrediction& m : ev.methods) {
-      const ParamPrediction& p = m.params[i];
+      const ParamPrediction* p = of(m);
       std::string cell;
-      if (!std::isfinite(p.sigma)) {
+      if (p == nullptr || !std::isfinite(p->sigma)) {
         cell = "-";
       } else {
-        const double parts[4] = {p.noise, p.instability, p.roughness, p.gravity};
+        const double parts[4] = {p->noise, p->instability, p->roughness, p->gravity};
         const char* names = "nirg";
         const int main = static_cast<int>(std::max_element(parts, parts + 4) - parts);
-        std::snprintf(buf, sizeof(buf), "%.4g %c%s", p.sigma * u.per_si, names[main], p.observable ? " " : "*");
+        std::snprintf(buf, sizeof(buf), "%.4g %c%s", p->sigma * u.per_si, names[main], p->observable ? " " : "*");
         cell = buf;
       }
       std::snprintf(buf, sizeof(buf), " %15s", cell.c_str());
       out += buf;
-      if (!p.observable) notes.push_back(m.label() + ": " + info.name + " not observable: " + p.reason);
+      if (p != nullptr && !p->observable) notes.push_back(m.label() + ": " + name + " not observable: " + p->reason);
     }
     out += "\n";
+  };
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    row(info.name, NaturalUnitOf(info), [&](const MethodPrediction& m) { return &m.params[i]; });
+  }
+  bool extended = false;
+  for (const MethodPrediction& m : ev.methods) extended = extended || m.has_extended;
+  if (extended) {
+    out += "extended terms (white noise only; lever arms relative to accelerometer x'):\n";
+    for (int i = 0; i < kNumExtParams; ++i) {
+      const ExtParamInfo& info = ExtendedParamTable()[i];
+      row(info.name, NaturalUnitOf(info.group),
+          [&](const MethodPrediction& m) { return m.has_extended ? &m.extended[i] : nullptr; });
+    }
   }
   if (!notes.empty()) {
     out += "\n* not observable (\"-\": the method cannot estimate it):\n";
@@ -522,6 +565,17 @@ std::string PlanEvaluationJson(const PlanEvaluation& ev) {
       e["observable"] = p.observable;
       if (!p.observable) e["reason"] = p.reason;
       params[ParamTable()[i].name] = e;
+    }
+    if (m.has_extended) {
+      for (int i = 0; i < kNumExtParams; ++i) {
+        const ParamPrediction& p = m.extended[i];
+        nlohmann::json e;
+        e["sigma"] = std::isfinite(p.sigma) ? nlohmann::json(p.sigma) : nlohmann::json(nullptr);
+        e["noise"] = p.noise;
+        e["observable"] = p.observable;
+        if (!p.observable) e["reason"] = p.reason;
+        params[ExtendedParamTable()[i].name] = e;
+      }
     }
     j["methods"].push_back({{"method", m.method}, {"iteration", m.iteration}, {"parameters", params}});
   }

@@ -71,6 +71,10 @@ struct EvaluateOptions {
   double cf_model_rate_hz = 5.0;
   int turn_pieces = 6;      // pieces of a turn for the noise propagation
   bool joint = true;
+  // Also the extended terms (issue 16, plan evaluate --model extended): the
+  // joint CRB with every group modelled (src/model/extended_params.h) at
+  // zero, white noise only; the 21's noise part then comes from that solve.
+  bool extended = false;
   // The closed-form methods to predict (empty: none).
   std::vector<ClosedFormMethod> closed_form = {ClosedFormMethod::kSequential, ClosedFormMethod::kScalar};
 };
@@ -89,6 +93,11 @@ struct MethodPrediction {
   std::string method;  // joint, sequential, scalar
   int iteration = 0;   // 0 for joint, else 1 or 2
   std::array<ParamPrediction, kNumParams> params;
+  // The extended terms (EvaluateOptions::extended, the joint method only):
+  // sigma = noise, white noise only; the lever arms of y' and z' relative
+  // to accelerometer x' (the joint problem's gauge).
+  bool has_extended = false;
+  std::array<ParamPrediction, kNumExtParams> extended;
   std::string label() const;  // "joint", "sequential it1" ...
 };
 
@@ -113,10 +122,11 @@ SimulatorOptions SimulatorOptionsFor(const BenchSettings& bench, const UnitSpec&
 // The joint solution of measurements m of the noise-free campaign c from
 // its truth, calibrated at `site`, whitened with the unit's noise, the
 // table prior at the bench's roughness; at the unperturbed measurements
-// its covariance is the CRB.
+// its covariance is the CRB. extended: every extended group estimated
+// beside the 21, from the truth's terms.
 JointResult JointAtTruth(const SimulatedCampaign& c, const RunMeasurements& m, const Site& site,
                          const UnitSpec& unit, const BenchSettings& bench, bool covariance = true,
-                         bool response = false);
+                         bool response = false, bool extended = false);
 
 // The parts, for the inverse problem (problems/plan_require.h).
 // The joint CRB at one bench setting.

@@ -235,6 +235,8 @@ const std::vector<Command>& Commands() {
         {"move_s", "duration of each move between set-ups, s (the bias instability's timeline)"},
         {"cf_trials"},
         {"monte_carlo"},
+        {"model", "paper, or extended: also the extended terms' sigmas (joint CRB, white noise) with the 21 "
+                  "estimated beside them"},
         {"out", "also write the prediction as JSON to this file"},
         {"seed", "random seed of the simulated campaigns (the closed-form roughness part, --monte_carlo)"},
         {"noise_json",
@@ -261,7 +263,12 @@ const std::vector<Command>& Commands() {
         {"threads", "worker threads; the results do not depend on it"}},
        &RunPlanRequire},
       {"plan make", "write a standard plan.yaml (--variant)",
-       {{"variant"}, {"out", "the plan.yaml to write (required)"}}, &RunPlanMake},
+       {{"variant"},
+        {"out", "the plan.yaml to write (required)"},
+        {"static_s", "--variant extended: the bench's static duration, s, for its time cost"},
+        {"turn_s", "--variant extended: the bench's turn duration, s, for its time cost"},
+        {"move_s", "--variant extended: the duration of each move between set-ups, s, for its time cost"}},
+       &RunPlanMake},
       {"noise",
        "Allan deviation of a static log (--campaign DIR --run NAME, or --imu FILE) with its confidence band and "
        "the fit of quantization, white noise, bias instability, random walk, ramp; NOISE.json (--out), a table, "

@@ -14,6 +14,7 @@
 #include "src/data/io/file_util.h"
 #include "src/noise/noise_json.h"
 #include "src/plan/plan_make.h"
+#include "src/sim/simulator.h"
 #include "src/model/units.h"
 #include "tools/commands.h"
 #include "tools/progress.h"
@@ -29,9 +30,11 @@ DEFINE_int32(cf_trials, 0,
              "first-order relation exists. plan require answers with the same as plan evaluate, so that plan "
              "evaluate prints at the answer what it found (its roughness search: 40 draws a roughness)");
 DEFINE_string(variant, "paper",
-              "plan make: paper, no-pairs, no-series1, mirrored-pairs (A10-A12 added), double-attitudes (each set-up twice)");
+              "plan make: paper, no-pairs, no-series1, mirrored-pairs (A10-A12 added), double-attitudes (each set-up "
+              "twice), extended (mirrored pairs and two turns about east per series: every extended term observed)");
 
 DECLARE_string(plan);
+DECLARE_string(model);
 DECLARE_double(roughness_deg);
 DECLARE_double(static_s);
 DECLARE_double(turn_s);
@@ -81,8 +84,13 @@ int RunPlanEvaluate() {
   if (!(bench.roughness_deg > 0.0 && bench.roughness_deg <= 10.0)) throw InputError("--roughness_deg must be in (0, 10]");
   if (!(bench.static_s > 0.0) || !(bench.turn_s > 0.0)) throw InputError("--static_s and --turn_s must be positive");
   if (FLAGS_monte_carlo < 0 || FLAGS_monte_carlo == 1) throw InputError("--monte_carlo must be 0 or at least 2");
+  if (FLAGS_model != "paper" && FLAGS_model != "extended") {
+    throw InputError("--model must be paper or extended for plan evaluate, not '" + FLAGS_model + "'");
+  }
+  EvaluateOptions options = EvaluateOptionsFromFlags();
+  options.extended = FLAGS_model == "extended";
   const auto start = std::chrono::steady_clock::now();
-  const PlanEvaluation ev = EvaluatePlan(bench, unit, EvaluateOptionsFromFlags(), &Progress);
+  const PlanEvaluation ev = EvaluatePlan(bench, unit, options, &Progress);
   std::fputs(FormatPlanEvaluation(ev, unit).c_str(), stdout);
   std::printf("(%.1f s)\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   if (FLAGS_monte_carlo > 0) {
@@ -119,6 +127,23 @@ int RunPlanRequire() {
   return 0;
 }
 
+namespace {
+
+// The campaign's length at the bench's durations: the simulator's timeline
+// (statics, turns, moves between set-ups), first to last sample.
+double CampaignMinutes(const Plan& plan) {
+  SimulatorOptions so;
+  so.plan = plan;
+  so.static_s = FLAGS_static_s;
+  so.turn_s = FLAGS_turn_s;
+  so.move_s = FLAGS_move_s;
+  so.truth_only = true;
+  const SimulatedRun& run = Simulate(so).runs[0];
+  return (run.t_last_s - run.t_first_s) / 60.0;
+}
+
+}  // namespace
+
 int RunPlanMake() {
   if (FLAGS_out.empty()) throw InputError("--out is required (the plan.yaml to write)");
   const Plan plan = StandardPlan(StandardPlanVariant(FLAGS_variant));
@@ -126,6 +151,17 @@ int RunPlanMake() {
   WritePlanYaml(plan, FLAGS_out);
   std::printf("wrote %s: plan '%s', %zu statics, %zu turns\n", FLAGS_out.c_str(), FLAGS_variant.c_str(),
               plan.StaticIndices().size(), plan.RotationIndices().size());
+  if (FLAGS_variant == "extended") {
+    // The extended terms' plan (issue 16): what it costs against the paper's.
+    if (!(FLAGS_static_s > 0.0) || !(FLAGS_turn_s > 0.0) || !(FLAGS_move_s > 0.0)) {
+      throw InputError("--static_s, --turn_s and --move_s must be positive");
+    }
+    const double paper = CampaignMinutes(DefaultPlan()), extended = CampaignMinutes(plan);
+    std::printf("campaign time (statics %.4g s, turns %.4g s, moves %.4g s): %.1f min, the paper's plan %.1f min "
+                "(+%.1f min); more attitudes and horizontal turns for the extended terms (their sigmas: plan evaluate "
+                "--model extended --plan %s)\n",
+                FLAGS_static_s, FLAGS_turn_s, FLAGS_move_s, extended, paper, extended - paper, FLAGS_out.c_str());
+  }
   return 0;
 }
 

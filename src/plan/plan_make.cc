@@ -40,14 +40,14 @@ Plan StandardPlan(const StandardPlanOptions& o) {
     Vec3<double> north, up;
   };
   const Series series[3] = {{"S1", x, y}, {"S2", y, z}, {"S3", z, x}};
-  const GeoAxis turns[3] = {GeoAxis::kNorth, GeoAxis::kUp, GeoAxis::kNorth};
+  const GeoAxis turns[5] = {GeoAxis::kNorth, GeoAxis::kUp, GeoAxis::kNorth, GeoAxis::kEast, GeoAxis::kEast};
   for (int k = 0; k < 3; ++k) {
     if (!o.series[k]) continue;
     const Series& ser = series[k];
     const std::string name = ser.name;
     Mat3<double> l = AttitudeFromUpNorth(ser.up, ser.north);
     plan.steps.push_back(StaticStep(name + "P0", ser.up, ser.north));
-    for (int t = 0; t < 3; ++t) {
+    for (int t = 0; t < (o.east_turns ? 5 : 3); ++t) {
       Step r = RotationStep(name + "R" + std::to_string(t + 1), turns[t], kPi);
       l = r.Turn() * l;
       plan.steps.push_back(r);
@@ -59,7 +59,7 @@ Plan StandardPlan(const StandardPlanOptions& o) {
 }
 
 const char* StandardPlanVariantNames() {
-  return "paper, no-pairs, no-series1, mirrored-pairs, double-attitudes";
+  return "paper, no-pairs, no-series1, mirrored-pairs, double-attitudes, extended";
 }
 
 StandardPlanOptions StandardPlanVariant(const std::string& name) {
@@ -73,6 +73,9 @@ StandardPlanOptions StandardPlanVariant(const std::string& name) {
     o.mirrored_pairs = true;
   } else if (name == "double-attitudes") {
     o.repeats = 2;
+  } else if (name == "extended") {
+    o.mirrored_pairs = true;
+    o.east_turns = true;
   } else {
     throw InputError("unknown plan variant '" + name + "' (known: " + StandardPlanVariantNames() + ")");
   }

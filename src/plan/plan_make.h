@@ -19,6 +19,10 @@ struct StandardPlanOptions {
   bool mirrored_pairs = false;  // A10-A12: the pairs mirrored (the other axis above)
   std::array<bool, 3> series = {{true, true, true}};  // S1 (north X, up Y), S2, S3
   int repeats = 1;              // each set-up attitude set up this many times (id suffix r2, r3 ...)
+  // Each series continues with two 180-degree turns about east (R4, R5;
+  // statics P4, P5): horizontal turns about a third axis, for the extended
+  // terms' size effect and time offset (issue 16).
+  bool east_turns = false;
 };
 
 // The plan of these options.
@@ -29,7 +33,8 @@ Plan StandardPlan(const StandardPlanOptions& options);
 // default options.
 Plan DefaultPlan();
 
-// "paper", "no-pairs", "no-series1", "mirrored-pairs", "double-attitudes";
+// "paper", "no-pairs", "no-series1", "mirrored-pairs", "double-attitudes",
+// "extended" (mirrored pairs and east turns: every extended term observed);
 // throws InputError naming the known variants for another name.
 StandardPlanOptions StandardPlanVariant(const std::string& name);
 const char* StandardPlanVariantNames();

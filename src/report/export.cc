@@ -60,6 +60,9 @@ void LowerTimesRotation(const Mat3<double>& a, Mat3<double>* l, Mat3<double>* q)
 std::string KalibrImuYaml(const RunReport& run, const std::string& source, const KalibrExportOptions& options,
                           std::string* missing) {
   const Params p = run.Values();
+  const Extended ext = InOriginGauge(run.ExtendedValues());
+  const bool has_gsens = ext.Has(ExtGroup::kGyroGSens), has_k2 = ext.Has(ExtGroup::kAccK2),
+             has_lever = ext.Has(ExtGroup::kAccLever), has_tau = ext.Has(ExtGroup::kTimeOffset);
   const Mat3<double> a_acc = SensorMatrix(p.acc), a_gyro = SensorMatrix(p.gyro);
   Mat3<double> m_gyro, c_gyro_i;
   LowerTimesRotation(a_gyro, &m_gyro, &c_gyro_i);
@@ -99,8 +102,7 @@ std::string KalibrImuYaml(const RunReport& run, const std::string& source, const
 #   triangular: accelerometers.M below is simucal's acc A exactly, and the
 #   frame i of this file is simucal's b. The gyro A (six angles, full) is
 #   factored exactly as A = M_g C_gyro_i (Gram-Schmidt on its rows).
-# * gyroscopes.A (g-sensitivity): simucal does not model it; written zero.
-# * Biases: Kalibr estimates them as random walks during its own
+@GSENS@# * Biases: Kalibr estimates them as random walks during its own
 #   calibration and has no key for a fixed bias; simucal's constant biases
 #   are under simucal: below, with the 21 parameters and their sigmas.
 # * Noise: *_noise_density is simucal's white noise used for whitening the
@@ -109,8 +111,36 @@ std::string KalibrImuYaml(const RunReport& run, const std::string& source, const
 #   estimate (its campaign cannot separate it from the constant bias); it
 #   is .nan unless given (--acc_random_walk, --gyro_random_walk), e.g.
 #   from an Allan variance of a long static log.
-# * Temperature, timing, lever arms (size effect): not modelled by simucal.
-)";
+@REST@)";
+  {
+    // The extended terms (issue 16) where the report models them; a report
+    // of the paper's 21 keeps the text it always had.
+    const std::string gsens_text =
+        has_gsens ? "# * gyroscopes.A (g-sensitivity): Kalibr's A multiplies the specific force in the gyro frame,\n"
+                    "#   A C_gyro_i f; simucal's G the specific force in i: A = G C_gyro_i^T exactly.\n"
+                  : "# * gyroscopes.A (g-sensitivity): simucal does not model it; written zero.\n";
+    std::string rest;
+    if (!ext.Any()) {
+      rest = "# * Temperature, timing, lever arms (size effect): not modelled by simucal.\n";
+    } else {
+      rest += has_lever ? "# * Size effect (model scale-misalignment-size-effect): accelerometers.rx_i, ry_i, rz_i are\n"
+                          "#   simucal's acc_lever_{x,y,z}_m relative to accelerometer x' (both fix rx_i = 0: a common\n"
+                          "#   displacement is the IMU's position). Kalibr adds each axis' lever-arm acceleration in the\n"
+                          "#   frame i and then applies M (lower triangular); simucal along the axis's own sensitive\n"
+                          "#   direction, then its scale: the same to first order, apart by misalignment x size effect\n"
+                          "#   (1e-4 of a size effect that is itself micro-g).\n"
+                        : "# * Lever arms (size effect): not modelled in this report.\n";
+      if (has_k2 || has_tau) {
+        rest += "# * Kalibr's IMU models have no second-order scale nor gyro-accelerometer time offset: under\n"
+                "#   simucal: (acc_k2: y_acc_i += k2_i (M f)_i^2; time_offset_s: gyro time minus accelerometer\n"
+                "#   time), for a reader that applies them; Kalibr itself leaves them out.\n";
+      }
+      rest += "# * Temperature: not modelled by simucal.\n";
+    }
+    auto put = [&](const std::string& key, const std::string& text) { out.replace(out.find(key), key.size(), text); };
+    put("@GSENS@", gsens_text);
+    put("@REST@", rest);
+  }
   if (!options.noise_source.empty()) out += "# * " + options.noise_source + "\n";
   if (!lacking.empty()) out += "# NOT FILLED (written .nan): " + lacking + "\n";
   out += "accelerometer_noise_density: " + Number(vrw) + "  # m/s^2/sqrt(Hz)\n";
@@ -119,11 +149,22 @@ std::string KalibrImuYaml(const RunReport& run, const std::string& source, const
   out += "gyroscope_random_walk: " + Number(gyro_rw) + "  # rad/s^2/sqrt(Hz)\n";
   out += "rostopic: " + options.rostopic + "\n";
   out += "update_rate: " + Number(rate) + "  # Hz\n";
-  out += "model: scale-misalignment\n";
+  out += has_lever ? "model: scale-misalignment-size-effect\n" : "model: scale-misalignment\n";
   out += "accelerometers:\n  M:  # = simucal acc A (lower triangular), dimensionless\n" + MatrixYaml(a_acc, "    ");
+  if (has_lever) {
+    const char* keys[3] = {"rx_i", "ry_i", "rz_i"};
+    for (int i = 0; i < 3; ++i) {
+      out += std::string("  ") + keys[i] + ": " + Row(ext.acc_lever_m.row(i).transpose()) +
+             "  # m, = simucal acc_lever relative to accelerometer x'\n";
+    }
+  }
   out += "gyroscopes:\n  M:  # lower triangular, dimensionless; M C_gyro_i = simucal gyro A\n" +
          MatrixYaml(m_gyro, "    ");
-  out += "  A:  # (rad/s)/(m/s^2), not modelled by simucal\n" + MatrixYaml(Mat3<double>::Zero(), "    ");
+  if (has_gsens) {
+    out += "  A:  # (rad/s)/(m/s^2), = simucal G C_gyro_i^T\n" + MatrixYaml(ext.gyro_gsens * c_gyro_i.transpose(), "    ");
+  } else {
+    out += "  A:  # (rad/s)/(m/s^2), not modelled by simucal\n" + MatrixYaml(Mat3<double>::Zero(), "    ");
+  }
   out += "  C_gyro_i:  # rotation from the frame i (accelerometer-defined) to the gyro frame\n" +
          MatrixYaml(c_gyro_i, "    ");
   out += "simucal:\n";
@@ -139,6 +180,15 @@ std::string KalibrImuYaml(const RunReport& run, const std::string& source, const
     const ParamEstimate& e = run.parameters[i];
     out += std::string("    ") + ParamTable()[i].name + ": {value: " + Number(e.value) +
            ", sigma: " + Number(e.sigma.value_or(nan)) + "}\n";
+  }
+  if (ext.Any()) {
+    out += "  extended:  # the modelled extended terms, SI, as in REPORT.json (lever arms as reported)\n";
+    for (int i = 0; i < kNumExtParams; ++i) {
+      if (!ext.Has(ExtendedParamTable()[i].group)) continue;
+      const ParamEstimate& e = run.extended_parameters[i];
+      out += std::string("    ") + ExtendedParamTable()[i].name + ": {value: " + Number(e.value) +
+             ", sigma: " + Number(e.sigma.value_or(nan)) + "}\n";
+    }
   }
   return out;
 }
@@ -166,6 +216,28 @@ std::string CalibrationMatrixText(const RunReport& run, const std::string& sourc
     out += std::string(e.name) + "_A_inv\n" + MatrixRows(a.inverse());
     out += std::string(e.name) + (std::string(e.name) == "gyro" ? "_b_radps\n" : "_b_mps2\n");
     out += Number(e.triad->bias[0]) + " " + Number(e.triad->bias[1]) + " " + Number(e.triad->bias[2]) + "\n";
+  }
+  const Extended ext = run.ExtendedValues();
+  if (ext.Any()) {
+    // The extended model (issue 16, src/model/extended_model.h): the terms
+    // the report models, the others zero.
+    out += R"(# Extended model (the terms below; a term not modelled is zero). At one
+# instant, omega the angular rate, alpha its derivative, f the specific
+# force at the instrument origin, all in the instrument frame, M_a the rows
+# of acc_A divided by (1 + k) (the sensitive axes m_i):
+#   u_i     = m_i . (f + alpha x r_i + omega x (omega x r_i))   (r_i row i of acc_lever_m)
+#   y_acc_i = (1 + k_i) u_i + acc_k2_i u_i^2 + acc_b_i
+#   y_gyro  = gyro_A omega + gyro_b + gyro_G f,  sampled time_offset_s after the accelerometers
+# Correction, as `simucal apply` does it, over consecutive samples: the gyro
+# rows moved back by time_offset_s (interpolated), omega from them with the
+# paper's f inside G f, alpha from differences of omega, then per axis the
+# root u_i of the quadratic and f = M_a^-1 (u - size effect), omega again
+# with that f. Units SI; time_offset_s is one number.
+)";
+    out += "gyro_G_radps_per_mps2\n" + MatrixRows(ext.gyro_gsens);
+    out += "acc_k2_per_mps2\n" + Number(ext.acc_k2[0]) + " " + Number(ext.acc_k2[1]) + " " + Number(ext.acc_k2[2]) + "\n";
+    out += "acc_lever_m\n" + MatrixRows(ext.acc_lever_m);
+    out += "time_offset_s\n" + Number(ext.time_offset_s) + "\n";
   }
   if (units == nullptr || units->IsSi()) return out;
   const AffineConversion a = AffineOf(*units);

@@ -12,6 +12,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "problems/joint_calibration.h"
 #include "problems/joint_problem.h"
 #include "problems/joint_study.h"
 #include "problems/plan_evaluate.h"
@@ -259,6 +260,81 @@ TEST(PlanEvaluate, JointPredictionIsTheSolveOfTheCampaignAtTheBench) {
     } else {
       EXPECT_LT(p.params[i].gravity, 1e-4 * p.params[i].noise) << name;
     }
+  }
+}
+
+// plan evaluate --model extended (issue 16): the extended terms' predicted
+// sigmas are those of the joint fit (calibrate --model extended) of a noisy
+// campaign simulated at the bench: the covariance at the estimate instead
+// of at the truth differs by the curvature times the estimate's error, well
+// below 1 % for a nav unit (measured: the covariance at the truth of the
+// noisy measurements is the fit's to 4 digits); the 21 predicted beside
+// them likewise.
+TEST(PlanEvaluate, ExtendedSigmasAreTheJointFitsCovarianceOnACampaignOfThePlan) {
+  UnitSpec unit = NavUnit();
+  unit.rate_hz = 20.0;
+  BenchSettings bench;
+  bench.static_s = 20.0;
+  bench.turn_s = 10.0;
+  EvaluateOptions o = Fast();
+  o.closed_form.clear();
+  o.extended = true;
+  const MethodPrediction p = PredictJoint(bench, unit, o);
+  ASSERT_TRUE(p.has_extended);
+  SimulatorOptions so = SimulatorOptionsFor(bench, unit);
+  // The prediction's seed: the same unit and the same set-ups drawn from
+  // the table's roughness (the information depends on the realised
+  // attitudes: at 1.5 deg another draw moves k2's sigma by 3-4 %).
+  so.seed = o.seed;
+  const SimulatedCampaign c = Simulate(so);
+  const RunMeasurements m = ExtractMeasurements(c.runs[0].log, c.runs[0].segments, c.plan, "test");
+  CampaignConfig config = c.config;
+  config.noise = unit.noise;  // the prediction's whitening
+  config.turntable_accuracy_deg = bench.roughness_deg;
+  JointOptions jo;
+  jo.model = ModelChoice::kExtended;
+  const JointRun fit = CalibrateJoint(m, &c.plan, config, c.site, jo);
+  ASSERT_TRUE(fit.result.extended_active);
+  int compared = 0;
+  for (int i = 0; i < kNumExtParams; ++i) {
+    const char* name = ExtendedParamTable()[i].name;
+    EXPECT_EQ(p.extended[i].observable, fit.result.extended_observable[i]) << name;
+    if (!fit.result.extended_observable[i]) continue;
+    EXPECT_NEAR(p.extended[i].sigma / fit.result.extended_sigma[i], 1.0, 0.01) << name;
+    ++compared;
+  }
+  EXPECT_EQ(compared, kNumExtParams - 3);  // all but the gauge's lever arm of accelerometer x'
+  for (int i = 0; i < kNumParams; ++i) {
+    EXPECT_NEAR(p.params[i].noise / fit.result.sigma[i], 1.0, 0.01) << ParamTable()[i].name;
+  }
+}
+
+// plan make --variant extended: the paper's plan with the mirrored pairs
+// and two turns about east per series. Added measurements (each new static
+// with its own attitude, tied by the table prior) only add information, so
+// no extended term's CRB grows; the second-order scale, which needs
+// attitudes between up and horizontal tied by turns, at least halves
+// (nav: 7.5, 4.8, 3.8 ug/g^2 to 1.9), and every term but the gauge's is
+// observed.
+TEST(PlanEvaluate, ExtendedVariantObservesEveryExtendedTermBetter) {
+  const UnitSpec unit = NavUnit();
+  BenchSettings paper, extended;
+  extended.plan = StandardPlan(StandardPlanVariant("extended"));
+  EvaluateOptions o = Fast();
+  o.closed_form.clear();
+  o.extended = true;
+  const MethodPrediction a = PredictJoint(paper, unit, o), b = PredictJoint(extended, unit, o);
+  for (int i = 0; i < kNumExtParams; ++i) {
+    const ExtParamInfo& info = ExtendedParamTable()[i];
+    if (info.group == ExtGroup::kAccLever && i < ExtGroupOffset(ExtGroup::kAccLever) + 3) {
+      EXPECT_FALSE(b.extended[i].observable) << info.name;  // the gauge
+      continue;
+    }
+    ASSERT_TRUE(b.extended[i].observable) << info.name << ": " << b.extended[i].reason;
+    ASSERT_TRUE(a.extended[i].observable) << info.name << ": " << a.extended[i].reason;
+    EXPECT_LE(b.extended[i].sigma, a.extended[i].sigma * (1.0 + 1e-6)) << info.name;
+    if (info.group == ExtGroup::kAccK2) EXPECT_LT(b.extended[i].sigma, 0.55 * a.extended[i].sigma) << info.name;
+    std::printf("%-16s sigma %.3g -> %.3g\n", info.name, a.extended[i].sigma, b.extended[i].sigma);
   }
 }
 

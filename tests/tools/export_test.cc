@@ -20,6 +20,7 @@
 #include "src/report/export.h"
 #include "src/data/io/campaign_io.h"
 #include "src/report/report.h"
+#include "src/model/extended_model.h"
 #include "src/model/sensor_model.h"
 #include "tests/cli_helpers.h"
 
@@ -116,7 +117,7 @@ std::map<std::string, std::vector<std::vector<double>>> ReadMatrixFile(const fs:
     std::istringstream s(line);
     std::vector<double> row;
     for (double v; s >> v;) row.push_back(v);
-    EXPECT_EQ(row.size(), 3u) << line;
+    EXPECT_EQ(row.size(), current == "time_offset_s" ? 1u : 3u) << line;
     out[current].push_back(row);
   }
   return out;
@@ -160,6 +161,74 @@ TEST(ExportTest, MatrixFileAppliedByHandReproducesSimucalApply) {
     ++checked;
   }
   EXPECT_GE(checked, 7);
+}
+
+// A report with every extended term (issue 16): the Kalibr file models
+// the same unit. Its gyro reading M_g C_gyro_i omega + A C_gyro_i f is
+// simucal's A_g omega + G f to rounding; its accelerometer reading
+// M_a (f + sum_k I_k s(r_k)) is simucal's to first order: they differ by
+// misalignment (1e-3 here) times the size effect. rx_i is zero (both put
+// the origin at accelerometer x'). The matrix file carries the terms.
+TEST(ExportTest, KalibrAndMatrixFilesCarryTheExtendedTerms) {
+  RunReport run;
+  run.name = "run01";
+  Params p;
+  p.acc.bias << 1e-3, -2e-3, 5e-4;
+  p.acc.scale << 2e-4, -1e-4, 3e-4;
+  p.acc.misalign[kYX] = 1e-3;
+  p.acc.misalign[kZX] = -5e-4;
+  p.acc.misalign[kZY] = 8e-4;
+  p.gyro.bias << 1e-5, 2e-5, -3e-5;
+  p.gyro.scale << -3e-4, 1e-4, 2e-4;
+  for (int i = 0; i < 6; ++i) p.gyro.misalign[i] = 1e-4 * (i + 1) * (i % 2 ? -1 : 1);
+  run.SetValues(p);
+  Extended e;
+  for (int i = 0; i < 9; ++i) e.gyro_gsens(i / 3, i % 3) = 1e-5 * (i + 1);
+  e.acc_k2 << 1e-5, -2e-5, 3e-5;
+  e.acc_lever_m << 0.0, 0.0, 0.0, 0.01, -0.02, 0.005, -0.01, 0.015, 0.02;
+  e.time_offset_s = 2e-3;
+  e.modelled = kAllExtGroups;
+  run.SetExtendedValues(e);
+  const YAML::Node y = YAML::Load(KalibrImuYaml(run, "test", KalibrExportOptions{}, nullptr));
+  EXPECT_EQ(y["model"].as<std::string>(), "scale-misalignment-size-effect");
+  const Mat3<double> mg = YamlMatrix(y["gyroscopes"]["M"]), c = YamlMatrix(y["gyroscopes"]["C_gyro_i"]);
+  const Mat3<double> a_g = YamlMatrix(y["gyroscopes"]["A"]), ma = YamlMatrix(y["accelerometers"]["M"]);
+  Mat3<double> r;
+  const char* keys[3] = {"rx_i", "ry_i", "rz_i"};
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < 3; ++k) r(i, k) = y["accelerometers"][keys[i]][k].as<double>();
+  }
+  EXPECT_EQ(r, e.acc_lever_m);
+  const Vec3<double> omega(0.3, -0.5, 0.8), alpha(1.0, 2.0, -1.5), f(0.5, -1.2, 9.7);
+  const Vec3<double> kalibr_gyro = mg * c * omega + a_g * c * f + p.gyro.bias;
+  const Vec3<double> simucal_gyro = MeasureGyroExtended(p.gyro, e, omega, f);
+  EXPECT_LT((kalibr_gyro - simucal_gyro).cwiseAbs().maxCoeff(), 1e-15);
+  Extended no_k2 = e;  // Kalibr has no second-order scale
+  no_k2.acc_k2.setZero();
+  Vec3<double> size;
+  for (int k = 0; k < 3; ++k) {
+    const Vec3<double> rk = r.row(k).transpose();
+    size[k] = (alpha.cross(rk) + omega.cross(omega.cross(rk)))[k];
+  }
+  const Vec3<double> kalibr_acc = ma * (f + size) + p.acc.bias;
+  const Vec3<double> simucal_acc = MeasureAccExtended(p.acc, no_k2, Kinematics<double>{omega, alpha, f});
+  EXPECT_LT((kalibr_acc - simucal_acc).cwiseAbs().maxCoeff(), 5e-3 * size.cwiseAbs().maxCoeff());
+  EXPECT_EQ(y["simucal"]["extended"]["time_offset_s"]["value"].as<double>(), 2e-3);
+  EXPECT_EQ(y["simucal"]["extended"]["acc_k2_z"]["value"].as<double>(), 3e-5);
+  // The matrix file: the extended equation and every term.
+  const fs::path matrix = TempDir("extended_matrix.txt");
+  {
+    std::ofstream out(matrix);
+    out << CalibrationMatrixText(run, "test", nullptr);
+  }
+  std::ifstream in(matrix);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_THAT(text, HasSubstr("y_gyro  = gyro_A omega + gyro_b + gyro_G f"));
+  const auto m = ReadMatrixFile(matrix);
+  EXPECT_EQ(m.at("gyro_G_radps_per_mps2")[2][1], e.gyro_gsens(2, 1));
+  EXPECT_EQ(m.at("acc_k2_per_mps2")[0][1], e.acc_k2[1]);
+  EXPECT_EQ(m.at("acc_lever_m")[1][0], e.acc_lever_m(1, 0));
+  EXPECT_EQ(m.at("time_offset_s")[0][0], e.time_offset_s);
 }
 
 TEST(ExportTest, LowerTimesRotationFactorsExactlyAndRefusesAMirror) {
