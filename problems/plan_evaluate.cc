@@ -551,31 +551,26 @@ std::string PlanEvaluationJson(const PlanEvaluation& ev) {
                 {"static_s", ev.bench.static_s},
                 {"turn_s", ev.bench.turn_s}};
   j["methods"] = nlohmann::json::array();
-  for (const MethodPrediction& m : ev.methods) {
-    nlohmann::json params;
-    for (int i = 0; i < kNumParams; ++i) {
-      const ParamPrediction& p = m.params[i];
-      nlohmann::json e;
-      e["sigma"] = std::isfinite(p.sigma) ? nlohmann::json(p.sigma) : nlohmann::json(nullptr);
-      e["noise"] = p.noise;
+  // One prediction; the extended terms' have the white-noise part only.
+  auto prediction = [](const ParamPrediction& p, bool parts) {
+    nlohmann::json e;
+    e["sigma"] = std::isfinite(p.sigma) ? nlohmann::json(p.sigma) : nlohmann::json(nullptr);
+    e["noise"] = p.noise;
+    if (parts) {
       e["instability"] = p.instability;
       e["roughness"] = p.roughness;
       e["gravity"] = p.gravity;
       if (!p.roughness_source.empty()) e["roughness_source"] = p.roughness_source;
-      e["observable"] = p.observable;
-      if (!p.observable) e["reason"] = p.reason;
-      params[ParamTable()[i].name] = e;
     }
+    e["observable"] = p.observable;
+    if (!p.observable) e["reason"] = p.reason;
+    return e;
+  };
+  for (const MethodPrediction& m : ev.methods) {
+    nlohmann::json params;
+    for (int i = 0; i < kNumParams; ++i) params[ParamTable()[i].name] = prediction(m.params[i], true);
     if (m.has_extended) {
-      for (int i = 0; i < kNumExtParams; ++i) {
-        const ParamPrediction& p = m.extended[i];
-        nlohmann::json e;
-        e["sigma"] = std::isfinite(p.sigma) ? nlohmann::json(p.sigma) : nlohmann::json(nullptr);
-        e["noise"] = p.noise;
-        e["observable"] = p.observable;
-        if (!p.observable) e["reason"] = p.reason;
-        params[ExtendedParamTable()[i].name] = e;
-      }
+      for (int i = 0; i < kNumExtParams; ++i) params[ExtendedParamTable()[i].name] = prediction(m.extended[i], false);
     }
     j["methods"].push_back({{"method", m.method}, {"iteration", m.iteration}, {"parameters", params}});
   }

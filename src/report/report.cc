@@ -467,16 +467,8 @@ std::string FormatRunTable(const RunReport& run, const Params* truth, const Exte
   if (sigma) out += "     +- sigma";
   if (truth != nullptr) out += "        truth        error";
   out += "\n";
-  for (int i = 0; i < kNumParams; ++i) {
-    const ParamInfo& info = ParamTable()[i];
-    const NaturalUnit u = NaturalUnitOf(info);
-    std::snprintf(buf, sizeof(buf), "%-18s %-7s", info.name, u.name);
-    out += buf;
-    for (const Params& it : run.iterations) {
-      std::snprintf(buf, sizeof(buf), " %12.4f", ParamValue(it, i) * u.per_si);
-      out += buf;
-    }
-    const ParamEstimate& e = run.parameters[i];
+  // An estimate's value and, when the table has sigmas, its sigma.
+  auto value_and_sigma = [&](const ParamEstimate& e, const NaturalUnit& u) {
     std::snprintf(buf, sizeof(buf), " %12.4f", e.value * u.per_si);
     out += buf;
     if (sigma) {
@@ -487,6 +479,18 @@ std::string FormatRunTable(const RunReport& run, const Params* truth, const Exte
       }
       out += buf;
     }
+  };
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    const NaturalUnit u = NaturalUnitOf(info);
+    std::snprintf(buf, sizeof(buf), "%-18s %-7s", info.name, u.name);
+    out += buf;
+    for (const Params& it : run.iterations) {
+      std::snprintf(buf, sizeof(buf), " %12.4f", ParamValue(it, i) * u.per_si);
+      out += buf;
+    }
+    const ParamEstimate& e = run.parameters[i];
+    value_and_sigma(e, u);
     if (truth != nullptr) {
       const double t = ParamValue(*truth, i);
       std::snprintf(buf, sizeof(buf), " %12.4f %12.4f", t * u.per_si, (e.value - t) * u.per_si);
@@ -508,16 +512,7 @@ std::string FormatRunTable(const RunReport& run, const Params* truth, const Exte
     out += buf;
     for (size_t k = 0; k < run.iterations.size(); ++k) out += "             ";
     const ParamEstimate& e = run.extended_parameters[i];
-    std::snprintf(buf, sizeof(buf), " %12.4f", e.value * u.per_si);
-    out += buf;
-    if (sigma) {
-      if (e.sigma) {
-        std::snprintf(buf, sizeof(buf), " +- %9.4f", *e.sigma * u.per_si);
-      } else {
-        std::snprintf(buf, sizeof(buf), " +- %9s", e.has_sigma ? "null" : "");
-      }
-      out += buf;
-    }
+    value_and_sigma(e, u);
     if (truth != nullptr) {
       if (truth_extended != nullptr && truth_extended->Has(info.group)) {
         const double t = truth_extended->At(i);
