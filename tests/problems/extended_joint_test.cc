@@ -93,22 +93,21 @@ Recovery Recover(const SimulatorOptions& o) {
 // g-sensitivity, 100 ug/g^2, 2 cm, 2 ms): 21 + 19 estimates (the lever arm
 // of accelerometer x' is the gauge), each within 4.5 sigma of the truth
 // (the chance that one of 40 normal errors exceeds 4.5 sigma is 3e-4).
-TEST(ExtendedJointTest, NavCampaignWithEveryTermIsRecoveredWithinItsSigmas) {
-  SimulatorOptions o = Short("nav", 41);
-  o.extended_magnitudes = {1e-5, 1e-5, 0.02, 2e-3};
+void ExpectRecovered(const char* grade, int seed, const ExtendedTermMagnitudes& terms) {
+  SimulatorOptions o = Short(grade, seed);
+  o.extended_magnitudes = terms;
   const Recovery r = Recover(o);
   EXPECT_EQ(r.observable_ext, kNumExtParams - 3);
   EXPECT_LT(r.worst_21, 4.5);
   EXPECT_LT(r.worst_ext, 4.5);
 }
 
+TEST(ExtendedJointTest, NavCampaignWithEveryTermIsRecoveredWithinItsSigmas) {
+  ExpectRecovered("nav", 41, {1e-5, 1e-5, 0.02, 2e-3});
+}
+
 TEST(ExtendedJointTest, MemsCampaignWithEveryTermIsRecoveredWithinItsSigmas) {
-  SimulatorOptions o = Short("mems", 42);
-  o.extended_magnitudes = {1e-4, 1e-4, 0.02, 5e-3};
-  const Recovery r = Recover(o);
-  EXPECT_EQ(r.observable_ext, kNumExtParams - 3);
-  EXPECT_LT(r.worst_21, 4.5);
-  EXPECT_LT(r.worst_ext, 4.5);
+  ExpectRecovered("mems", 42, {1e-4, 1e-4, 0.02, 5e-3});
 }
 
 // Without turns there are no velocity links: the size effect and the time
