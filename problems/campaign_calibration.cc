@@ -104,6 +104,7 @@ VerdictEvidence EvidenceOf(const RunReport& rr, const CampaignConfig& config, co
                            const DiagnosisInput& diagnosis) {
   VerdictEvidence e;
   e.estimate = rr.Values();
+  e.extended_estimate = rr.ExtendedValues();
   e.grade = GradeOf(config, noise.arw_rad_sqrt_s, &e.grade_source);
   e.diagnosis = DiagnoseRun(diagnosis);
   for (int i = 0; i < kNumParams; ++i) {

@@ -989,11 +989,9 @@ void DiagnoseExtended(const JacobianCovariance* jc, const Columns& columns, size
     }
     res->extended_sigma[i] = std::sqrt(std::max(jc->covariance(c, c), 0.0));
     // A column the campaign barely sees is of full rank after scaling, with
-    // a sigma of no use: beyond any unit's magnitude (10 times imucal's
-    // consumer g-sensitivity, 1e-4 1/(m/s^2) = 980 ug/g^2, 10 cm, 0.1 s) it
+    // a sigma of no use: beyond any unit's magnitude (kExtBeyondAnyUnit) it
     // is not observed.
-    static constexpr double kBeyondAnyUnit[kNumExtGroups] = {1e-4, 1e-4, 0.1, 0.1};
-    const double limit = kBeyondAnyUnit[static_cast<int>(g)];
+    const double limit = kExtBeyondAnyUnit[static_cast<int>(g)];
     if (res->extended_sigma[i] > limit) {
       char buf[160];
       std::snprintf(buf, sizeof(buf), "sigma %.3g exceeds any unit's magnitude %.3g (SI); ", res->extended_sigma[i],

@@ -108,6 +108,16 @@ VerdictResult DecideVerdict(const VerdictEvidence& e) {
     implausible += Format("%s%s = %.6g %s (limit %.4g%s)", implausible.empty() ? "" : ", ", info.name,
                           value * u.per_si, u.name, limit * u.per_si, observed ? "" : "; not observed");
   }
+  for (int i = 0; i < kNumExtParams; ++i) {
+    const ExtParamInfo& info = ExtendedParamTable()[i];
+    if (!e.extended_estimate.Has(info.group)) continue;
+    const double value = e.extended_estimate.At(i);
+    const double limit = kExtBeyondAnyUnit[static_cast<int>(info.group)];
+    if (std::abs(value) <= limit) continue;  // NaN fails too
+    const NaturalUnit u = NaturalUnitOf(info.group);
+    implausible += Format("%s%s = %.6g %s (limit %.4g, beyond any unit)", implausible.empty() ? "" : ", ", info.name,
+                          value * u.per_si, u.name, limit * u.per_si);
+  }
   if (!implausible.empty()) {
     failures.push_back(Format("implausible for a %s unit (grade %s; the limit is 30 times the grade's typical "
                               "magnitude): ",

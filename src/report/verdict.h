@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "src/data/grade.h"
+#include "src/model/extended_params.h"
 #include "src/model/params.h"
 
 namespace simucal {
@@ -58,6 +59,9 @@ struct SolveEvidence {
 struct VerdictEvidence {
   std::optional<SolveEvidence> solve;  // none: a closed-form method
   Params estimate;
+  // The extended terms the fit models (issue 16; modelled 0: none): each
+  // beyond kExtBeyondAnyUnit of its group is implausible for any unit.
+  Extended extended_estimate;
   UnitGrade grade = UnitGrade::kNavigation;  // for the plausibility limits
   std::string grade_source;                  // "imu.grade", or how it was inferred
   // Findings of the diagnosis of gross errors (src/methods/diagnosis.h),

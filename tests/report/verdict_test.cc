@@ -164,5 +164,22 @@ TEST(VerdictTest, WhatTheCampaignDoesNotObserveIsNamedNotJudged) {
   EXPECT_EQ(r.reasons.back(), "not observed: gyro_scale_x: needs turns of the rotation series");
 }
 
+// The extended terms a fit models (issue 16) are judged with the 21: an
+// estimate beyond any unit's magnitude (kExtBeyondAnyUnit, e.g. 0.1 m of
+// lever arm) fails the run; one within passes; a group not modelled is not
+// looked at, whatever its value.
+TEST(VerdictTest, AnExtendedTermBeyondAnyUnitIsImplausible) {
+  VerdictEvidence e = Good();
+  e.extended_estimate.modelled = ExtGroupBit(ExtGroup::kAccLever) | ExtGroupBit(ExtGroup::kGyroGSens);
+  e.extended_estimate.acc_lever_m(1, 0) = 0.02;
+  e.extended_estimate.gyro_gsens(0, 1) = 1e-5;
+  e.extended_estimate.time_offset_s = 5.0;  // not modelled
+  EXPECT_EQ(DecideVerdict(e).verdict, Verdict::kOk);
+  e.extended_estimate.acc_lever_m(2, 1) = 0.15;
+  const VerdictResult r = DecideVerdict(e);
+  EXPECT_EQ(r.verdict, Verdict::kFailed);
+  EXPECT_THAT(r.reasons.front(), HasSubstr("acc_lever_z_m_y = 150 mm (limit 100, beyond any unit)"));
+}
+
 }  // namespace
 }  // namespace simucal
