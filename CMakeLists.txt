@@ -23,16 +23,23 @@ find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
+# fast_float (libfast-float-dev, header-only): the number parser of imu.csv.
+find_path(FAST_FLOAT_INCLUDE_DIR fast_float/fast_float.h)
+if(NOT FAST_FLOAT_INCLUDE_DIR)
+  message(FATAL_ERROR "fast_float/fast_float.h not found: install libfast-float-dev (scripts/setup installs it)")
+endif()
 
 # src/: the library, one folder a layer (docs/design.md "Layers"): base,
 # model, plan, data (with io/), noise, sim, methods, report. No Ceres problems here.
 add_library(simucal_core STATIC
+  src/base/huge_page_allocator.cc
   src/base/statistics.cc
   src/model/params.cc
   src/model/extended_params.cc
   src/model/frames.cc
   src/model/earth.cc
   src/model/gauss_markov.cc
+  src/model/thermal.cc
   src/plan/plan.cc
   src/plan/plan_make.cc
   src/data/campaign.cc
@@ -60,6 +67,7 @@ add_library(simucal_core STATIC
   src/sim/simulator.cc
   src/sim/static_log.cc
   src/methods/closed_form.cc
+  src/methods/handheld_start.cc
   src/methods/analytic_errors.cc
   src/methods/study.cc
   src/methods/diagnosis.cc
@@ -71,6 +79,7 @@ add_library(simucal_core STATIC
   src/report/verdict.cc
 )
 target_include_directories(simucal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(simucal_core SYSTEM PRIVATE ${FAST_FLOAT_INCLUDE_DIR})
 target_link_libraries(simucal_core PUBLIC Eigen3::Eigen glog::glog Threads::Threads
   PRIVATE yaml-cpp nlohmann_json::nlohmann_json ZLIB::ZLIB)
 
@@ -112,6 +121,8 @@ endforeach()
 if(NOT SQLite3_FOUND)
   message(FATAL_ERROR "${_simucal_ros_hint}: sqlite3 not found")
 endif()
+include(cmake/static_deps.cmake)
+
 set(_simucal_ros_includes)
 foreach(_var ${_simucal_ros_include_vars})
   list(APPEND _simucal_ros_includes ${${_var}})
@@ -124,14 +135,31 @@ endforeach()
 
 add_library(simucal_bags STATIC
   src/data/io/imu_bag.cc
+  src/data/io/bag_topics.cc
   src/data/io/cdr_imu.cc
-  src/data/io/ros1_bag.cc
+  src/data/io/ros1_bag_loader.cc
   src/data/io/ros2_bag.cc
   src/data/io/bag_campaign.cc
 )
-target_link_libraries(simucal_bags PUBLIC simucal_core PRIVATE yaml-cpp SQLite::SQLite3 ${_simucal_ros_libraries})
+target_link_libraries(simucal_bags PUBLIC simucal_core PRIVATE yaml-cpp SQLite::SQLite3 ${CMAKE_DL_LIBS})
+target_compile_definitions(simucal_bags PRIVATE SIMUCAL_MODULE_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+# The ROS 1 reader is a module of its own, loaded by simucal only for a ROS 1
+# bag (src/data/io/ros1_bag_loader.cc): linked into simucal, the ROS
+# libraries (and roslib, rospack, boost, Python behind them) cost every
+# command 15 ms of start-up.
+add_library(simucal_ros1 MODULE
+  src/data/io/ros1_bag.cc
+  src/data/io/ros1_bag_module.cc
+  src/data/io/bag_topics.cc
+)
+target_include_directories(simucal_ros1 PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # ROS headers are not ours: system includes, so their warnings stay theirs.
-target_include_directories(simucal_bags SYSTEM PRIVATE ${_simucal_ros_includes})
+target_include_directories(simucal_ros1 SYSTEM PRIVATE ${_simucal_ros_includes})
+target_include_directories(simucal_ros1 SYSTEM PRIVATE $<TARGET_PROPERTY:glog::glog,INTERFACE_INCLUDE_DIRECTORIES>)
+target_compile_definitions(simucal_ros1 PRIVATE $<TARGET_PROPERTY:glog::glog,INTERFACE_COMPILE_DEFINITIONS>)
+target_link_libraries(simucal_ros1 PRIVATE ${SIMUCAL_GLOG_SHARED} ${SIMUCAL_GFLAGS_SHARED} ${_simucal_ros_libraries})
+set_target_properties(simucal_ros1 PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_VISIBILITY_PRESET hidden
+  VISIBILITY_INLINES_HIDDEN ON)
 
 # cost_functions/: one autodiff functor per measurement type (headers) and
 # the preintegration of a turn they consume.
@@ -155,6 +183,7 @@ add_library(simucal_problems STATIC
   problems/joint_study_summary.cc
   problems/plan_evaluate.cc
   problems/plan_require.cc
+  problems/thermal_calibration.cc
 )
 target_link_libraries(simucal_problems PUBLIC simucal_cost_functions simucal_core Ceres::ceres Threads::Threads)
 # The Python module (a shared object) links these static libraries, so
@@ -184,6 +213,7 @@ add_executable(simucal
   tools/simulate_static_cmd.cc
 )
 target_link_libraries(simucal PRIVATE simucal_problems simucal_bags simucal_core gflags glog::glog)
+add_dependencies(simucal simucal_ros1)  # import-bag loads it for ROS 1 bags
 # simucal report runs this script (matplotlib) on the folder it writes.
 target_compile_definitions(simucal PRIVATE
   SIMUCAL_REPORT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/tools/report/simucal_report.py"
@@ -252,12 +282,16 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(plan_test tests/plan/plan_test.cc)
   simucal_test(simulator_test tests/sim/simulator_test.cc)
   simucal_test(io_test tests/data/io_test.cc)
+  simucal_test(imu_csv_parallel_test tests/data/imu_csv_parallel_test.cc)
+  simucal_test(thermal_data_test tests/data/thermal_data_test.cc)
   simucal_test(closed_form_test tests/methods/closed_form_test.cc)
+  simucal_test(exact_shortcuts_test tests/methods/exact_shortcuts_test.cc)
   simucal_test(segmentation_test tests/data/segmentation_test.cc)
   simucal_test(analytic_errors_test tests/methods/analytic_errors_test.cc)
   simucal_test(study_test tests/methods/study_test.cc)
   simucal_test(joint_test tests/problems/joint_test.cc)
   simucal_test(extended_joint_test tests/problems/extended_joint_test.cc)
+  simucal_test(thermal_test tests/problems/thermal_test.cc)
   simucal_test(trust_test tests/problems/trust_test.cc)
   simucal_test(dataset_test tests/tools/dataset_test.cc)
   simucal_test(units_test tests/data/units_test.cc)
@@ -281,6 +315,23 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(allan_test tests/noise/allan_test.cc)
   simucal_test(noise_cli_test tests/tools/noise_cli_test.cc)
 
+  # The fuzz targets without libFuzzer (fuzz/replay_main.cc), linked against
+  # the reader sources alone, each replaying its seeds: a reader dependency
+  # missing from fuzz/readers_sources.cmake fails this build's link, and a
+  # seed that breaks a target's checks fails ctest, on every build.
+  include(fuzz/readers_sources.cmake)
+  add_library(simucal_readers_only STATIC ${SIMUCAL_READER_SOURCES})
+  target_include_directories(simucal_readers_only PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(simucal_readers_only SYSTEM PRIVATE ${FAST_FLOAT_INCLUDE_DIR})
+  target_link_libraries(simucal_readers_only PUBLIC Eigen3::Eigen glog::glog Threads::Threads
+    PRIVATE yaml-cpp nlohmann_json::nlohmann_json ZLIB::ZLIB)
+  foreach(name IN LISTS SIMUCAL_FUZZ_TARGETS)
+    add_executable(${name}_replay fuzz/${name}_fuzz.cc fuzz/replay_main.cc)
+    target_link_libraries(${name}_replay PRIVATE simucal_readers_only)
+    file(GLOB seeds CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${name}/*)
+    add_test(NAME fuzz_seeds_${name} COMMAND ${name}_replay ${seeds})
+  endforeach()
+
   # The Python module against the command line (unittest, Debian's python3).
   if(SIMUCAL_BUILD_PYTHON)
     add_test(NAME python_module_test
@@ -293,7 +344,9 @@ endif()
 
 if(SIMUCAL_BUILD_BENCH)
   find_package(benchmark REQUIRED)
-  add_executable(simucal_bench bench/joint_bench.cc bench/noise_bench.cc bench/plan_bench.cc)
+  add_executable(simucal_bench bench/joint_bench.cc bench/noise_bench.cc bench/plan_bench.cc bench/fast_bench.cc)
   target_link_libraries(simucal_bench PRIVATE simucal_problems simucal_core benchmark::benchmark)
-  target_compile_definitions(simucal_bench PRIVATE SIMUCAL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  target_compile_definitions(simucal_bench PRIVATE SIMUCAL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+                                                   SIMUCAL_BINARY="$<TARGET_FILE:simucal>")
+  add_dependencies(simucal_bench simucal)
 endif()

@@ -116,11 +116,16 @@ OutputKind ParseKind(const std::string& kind) {
 }
 
 // An N x 7 array (t and the six sample columns) as a log of `kind`, checked
-// as imu.csv is read: 2 samples or more, finite, t strictly ascending.
-ImuLog LogFromArray(const Array& samples, OutputKind kind) {
-  if (samples.ndim() != 2 || samples.shape(1) != 7) {
-    throw InputError("samples: an N x 7 array is needed (t and the six sample columns), not a " +
-                     std::to_string(samples.ndim()) + "-dimensional one" +
+// as imu.csv is read: 2 samples or more, finite, t strictly ascending. With
+// thermal, N x 8 (then temp_c) or N x 9 (temp_gyro_c, temp_acc_c).
+ImuLog LogFromArray(const Array& samples, OutputKind kind, bool thermal = false) {
+  const py::ssize_t cols = samples.ndim() == 2 ? samples.shape(1) : 0;
+  if (samples.ndim() != 2 || (thermal ? cols != 8 && cols != 9 : cols != 7)) {
+    throw InputError(std::string("samples: an N x ") +
+                     (thermal ? "8 array is needed (t, the six sample columns and temp_c; or N x 9 with temp_gyro_c "
+                                "and temp_acc_c)"
+                              : "7 array is needed (t and the six sample columns)") +
+                     ", not a " + std::to_string(samples.ndim()) + "-dimensional one" +
                      (samples.ndim() == 2 ? " of " + std::to_string(samples.shape(1)) + " columns" : ""));
   }
   const py::ssize_t n = samples.shape(0);
@@ -130,11 +135,15 @@ ImuLog LogFromArray(const Array& samples, OutputKind kind) {
   log.t.resize(n);
   log.v.resize(n);
   log.line.resize(n);
+  if (cols > 7) log.temp_gyro_c.resize(n);
+  if (cols > 8) log.temp_acc_c.resize(n);
   const double* p = samples.data();
-  for (py::ssize_t i = 0; i < n; ++i, p += 7) {
-    for (int k = 0; k < 7; ++k) {
+  for (py::ssize_t i = 0; i < n; ++i, p += cols) {
+    for (int k = 0; k < cols; ++k) {
       if (!std::isfinite(p[k])) throw InputError("samples: row " + std::to_string(i) + ": a value is not finite");
     }
+    if (cols > 7) log.temp_gyro_c[i] = p[7];
+    if (cols > 8) log.temp_acc_c[i] = p[8];
     if (i > 0 && !(p[0] > log.t[i - 1])) {
       throw InputError("samples: row " + std::to_string(i) + ": t is not after the row before");
     }
@@ -265,8 +274,9 @@ PYBIND11_MODULE(_core, m) {
       "calibrate",
       [](const Campaign& campaign, const std::string& method_name, const std::string& run, int iterations,
          bool pooled, double robust_loss, int threads, bool scalar_all_statics, bool scalar_programmed,
-         bool programmed_azimuth, bool series_in_direct) {
+         bool programmed_azimuth, bool series_in_direct, const std::string& thermal_degree) {
         CampaignCalibrationOptions o;
+        ParseThermalDegree(thermal_degree, "thermal_degree", &o.thermal);
         if (!ParseCalibrationMethod(method_name, &o.method)) {
           throw InputError("method must be joint, sequential or scalar, not '" + method_name + "'");
         }
@@ -291,7 +301,7 @@ PYBIND11_MODULE(_core, m) {
       },
       py::arg("campaign"), py::arg("method"), py::arg("run"), py::arg("iterations"), py::arg("pooled"),
       py::arg("robust_loss"), py::arg("threads"), py::arg("scalar_all_statics"), py::arg("scalar_programmed"),
-      py::arg("programmed_azimuth"), py::arg("series_in_direct"));
+      py::arg("programmed_azimuth"), py::arg("series_in_direct"), py::arg("thermal_degree"));
 
   m.def(
       "report_arrays",
@@ -301,20 +311,32 @@ PYBIND11_MODULE(_core, m) {
   m.def(
       "apply",
       [](const std::string& report_text, const std::string& origin, const Array& samples, const std::string& run,
-         const std::string& kind, bool in_si, const std::string& campaign_dir, bool to_input_units) {
+         const std::string& kind, bool in_si, const std::string& campaign_dir, bool to_input_units, bool thermal) {
         if (kind.empty() && in_si) {
           throw InputError("kind (rate or increment) is needed with in_units='si': the report's units say it "
                            "only for the samples it was calibrated with");
         }
         const Report report = ParseReportJson(report_text, origin);
-        const RunReport& r = SelectRun(report, origin, run);
+        if (thermal && !report.thermal) {
+          throw InputError(origin, 0, "thermal: no thermal calibration in this report (calibrate thermal_degree)");
+        }
         const SensorUnits units = ApplyInputUnits(report, origin, in_si, campaign_dir);
-        ImuLog log = LogFromArray(samples, kind.empty() ? units.output : ParseKind(kind));
-        ApplyCalibration(r.Values(), units, to_input_units, &log, r.ExtendedValues(), origin);
+        ImuLog log = LogFromArray(samples, kind.empty() ? units.output : ParseKind(kind), thermal);
+        if (thermal) {
+          for (const RunReport& r : report.runs) {
+            if (!r.ExtendedValues().Any()) continue;
+            throw InputError(origin, 0, "thermal: run '" + r.name + "' also holds extended terms, which the "
+                             "thermal calibration does not model; apply without thermal");
+          }
+          ApplyThermalCalibration(report.thermal->Values(), units, to_input_units, &log);
+        } else {
+          const RunReport& r = SelectRun(report, origin, run);
+          ApplyCalibration(r.Values(), units, to_input_units, &log, r.ExtendedValues(), origin);
+        }
         return Samples(log);
       },
       py::arg("report_text"), py::arg("origin"), py::arg("samples"), py::arg("run"), py::arg("kind"),
-      py::arg("in_si"), py::arg("campaign_dir"), py::arg("to_input_units"));
+      py::arg("in_si"), py::arg("campaign_dir"), py::arg("to_input_units"), py::arg("thermal"));
 
   const SimulatorOptions d;
   m.def(

@@ -52,8 +52,8 @@ int RunExport();
 // flags), checked; `report` uses it too.
 CampaignCalibrationOptions CampaignCalibrationOptionsFromFlags(CalibrationMethod method);
 // --campaign loaded (with --cache_dir) and calibrated with those options,
-// progress on stderr.
-CampaignCalibration CalibrateCampaignFromFlags(CalibrationMethod method);
+// progress on stderr; with a profile, the CPU time of every stage added to it.
+CampaignCalibration CalibrateCampaignFromFlags(CalibrationMethod method, StageProfile* profile = nullptr);
 // The exit status of a calibration written (calibrate, report) by its
 // verdict: 0 ok (and misfit without --strict), 4 failed, 5 misfit with
 // --strict (tools/simucal_main.cc lists them all); the reason on stderr.
@@ -73,8 +73,8 @@ SegmentationOptions SegmentationOptionsFromFlags();
 MeasurementOptions MeasurementOptionsFromFlags();
 
 // LoadCampaign(--campaign) with the --cache_dir cache; prints the loader's
-// warnings (tools/common_flags.cc).
-Campaign LoadCampaignFromFlags();
+// warnings (tools/common_flags.cc); profile as LoadOptions::profile.
+Campaign LoadCampaignFromFlags(StageProfile* profile = nullptr);
 
 // The Python that draws figures: --python, else $SIMUCAL_PYTHON, else
 // /usr/bin/python3 (tools/report_cmd.cc).

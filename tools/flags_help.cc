@@ -62,7 +62,7 @@ const char kCalibrateCampaign[] =
     "the campaign folder (required): campaign.yaml, plan.yaml (none: a handheld session), RUN/imu.csv[.gz], "
     "RUN/segments.csv (none: found in the samples)";
 const char kCalibrateRun[] = "only this run of the campaign (default: every run of campaign.yaml)";
-const char kCalibrateThreads[] = "runs calibrated in parallel; the results do not depend on it";
+const char kCalibrateThreads[] = "runs calibrated in parallel, and threads parsing each imu.csv; the results do not depend on it";
 const char kStudyThreads[] = "simulated campaigns calibrated in parallel; the results do not depend on it";
 const char kReportRun[] =
     "the run of --calibration to use (required when it holds several runs; the only run otherwise)";
@@ -77,6 +77,10 @@ const std::vector<Command>& Commands() {
        Concat({{{"out", kNewCampaign}, {"runs"}, {"seed"}},
                SimulatedCampaignFlags(),
                {{"gzip"},
+                {"temperatures_c"},
+                {"thermal_true_degree"},
+                {"thermal_magnitude"},
+                {"thermometer_noise_c"},
                 {"gyro_unit",
                  "unit of the gyro columns: rad/s | deg/s | deg/h | counts (through the nominal conversion; "
                  "increments: the unit times seconds); campaign.yaml says it"},
@@ -93,12 +97,14 @@ const std::vector<Command>& Commands() {
                 {"iterations"},
                 {"run", kCalibrateRun},
                 {"pooled"},
+                {"thermal_degree"},
                 {"robust_loss"},
                 {"model"},
                 {"model_false_alarm"},
                 {"strict"},
                 {"convergence_csv"},
                 {"quiet"},
+                {"profile"},
                 {"threads", kCalibrateThreads},
                 {"cache_dir"}},
                ClosedFormFlags(),
@@ -123,7 +129,8 @@ const std::vector<Command>& Commands() {
          "the campaign whose campaign.yaml gives the units of --in when --calibration records none (an older "
          "REPORT.json)"},
         {"out", "the corrected imu.csv to write (required; not --in)"},
-        {"out_units"}},
+        {"out_units"},
+        {"thermal"}},
        &RunApply},
       {"report",
        "calibrate a campaign (joint) and write a self-contained report.html with figures into --out (a folder)",
@@ -152,7 +159,8 @@ const std::vector<Command>& Commands() {
        {{"calibration", "the REPORT.json whose run to export (required)"},
         {"run", kReportRun},
         {"format"},
-        {"out", "the file to write (required): the imu.yaml (kalibr) or the text file (matrix)"},
+        {"out", "the file to write (required): the imu.yaml (kalibr), the text file (matrix) or the CSV (thermal_table)"},
+        {"temperatures_c", "thermal_table: the temperatures of its rows, degC, comma-separated (default: the runs')"},
         {"rostopic"},
         {"update_rate_hz"},
         {"acc_random_walk"},

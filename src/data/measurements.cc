@@ -1,8 +1,15 @@
 #include "src/data/measurements.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
+#include <utility>
+#include <vector>
+
+#include <glog/logging.h>
 
 #include "src/base/error.h"
 #include "src/base/statistics.h"
@@ -51,30 +58,63 @@ void CheckSaturation(const ImuLog& log, size_t b, size_t e, const std::array<dou
   static const char* const kChannel[6] = {"gyro x", "gyro y", "gyro z", "accelerometer x", "accelerometer y",
                                           "accelerometer z"};
   constexpr size_t kMinRun = 5;
-  for (int c = 0; c < 6; ++c) {
-    if (lo[c] == hi[c]) continue;
-    size_t run = 0;
-    bool others_move = false;
-    for (size_t i = b; i < e; ++i) {
-      const double v = log.v[i][c];
-      const bool flat_at_limit = (v == hi[c] || v == lo[c]) && i > b && v == log.v[i - 1][c];
+  constexpr size_t kNone = static_cast<size_t>(-1);
+  // One pass over the step for the six channels (a pass per channel read
+  // the samples six times over); the error is the first channel's, in
+  // channel order, at its first saturated sample, as channel by channel.
+  std::array<size_t, 6> run{}, found;
+  std::array<bool, 6> others_move{};
+  found.fill(kNone);
+  for (size_t i = b; i < e; ++i) {
+    const std::array<double, 6>& v = log.v[i];
+    for (int c = 0; c < 6; ++c) {
+      if (lo[c] == hi[c] || found[c] != kNone) continue;
+      const bool flat_at_limit = (v[c] == hi[c] || v[c] == lo[c]) && i > b && v[c] == log.v[i - 1][c];
       if (!flat_at_limit) {
-        run = 0;
-        others_move = false;
+        run[c] = 0;
+        others_move[c] = false;
         continue;
       }
-      ++run;
-      for (int o = 0; o < 6; ++o) others_move = others_move || (o != c && log.v[i][o] != log.v[i - 1][o]);
-      if (run + 1 >= kMinRun && others_move) {
-        char buf[96];
-        std::snprintf(buf, sizeof(buf), "%.6f", log.t[i]);
-        throw InputError(imu_path, log.line.empty() ? 0 : log.line[i],
-                         std::string("saturated samples in step '") + id + "': " + kChannel[c] + " flat at " +
-                             std::to_string(v) + " (its limit in this log) up to t = " + buf + " s");
-      }
+      ++run[c];
+      for (int o = 0; o < 6; ++o) others_move[c] = others_move[c] || (o != c && v[o] != log.v[i - 1][o]);
+      if (run[c] + 1 >= kMinRun && others_move[c]) found[c] = i;
     }
   }
+  for (int c = 0; c < 6; ++c) {
+    const size_t i = found[c];
+    if (i == kNone) continue;
+    char buf[96];
+    std::snprintf(buf, sizeof(buf), "%.6f", log.t[i]);
+    throw InputError(imu_path, log.line.empty() ? 0 : log.line[i],
+                     std::string("saturated samples in step '") + id + "': " + kChannel[c] + " flat at " +
+                         std::to_string(log.v[i][c]) + " (its limit in this log) up to t = " + buf + " s");
+  }
 }
+
+// The dt-weighted mean temperature of each triad over some samples.
+class TemperatureMean {
+ public:
+  explicit TemperatureMean(const ImuLog& log) : log_(log) {
+    CHECK(!log.HasTemperature() || log.temp_gyro_c.size() == log.size());
+    CHECK(log.temp_acc_c.empty() || log.temp_acc_c.size() == log.size());
+  }
+  void Add(size_t i) {
+    if (!log_.HasTemperature()) return;
+    const double dt = log_.t[i] - log_.t[i - 1];
+    gyro_ += log_.GyroTempC(i) * dt;
+    acc_ += log_.AccTempC(i) * dt;
+    dt_ += dt;
+  }
+  void Set(std::optional<double>* gyro_c, std::optional<double>* acc_c) const {
+    if (!(dt_ > 0.0)) return;
+    *gyro_c = gyro_ / dt_;
+    *acc_c = acc_ / dt_;
+  }
+
+ private:
+  const ImuLog& log_;
+  double gyro_ = 0.0, acc_ = 0.0, dt_ = 0.0;
+};
 
 // The raw increments of samples [b, e) as a turn (no gap inside).
 // Sample i's increments appended to a turn.
@@ -95,7 +135,12 @@ TurnMeasurement CollectMotion(const ImuLog& log, size_t b, size_t e, const std::
   t.dt_s.reserve(e - b);
   t.t_start = log.t[b - 1];
   t.t_end = log.t[e - 1];
-  for (size_t i = b; i < e; ++i) AddSample(log, i, &t);
+  TemperatureMean temp(log);
+  for (size_t i = b; i < e; ++i) {
+    AddSample(log, i, &t);
+    temp.Add(i);
+  }
+  temp.Set(&t.temp_gyro_c, &t.temp_acc_c);
   return t;
 }
 
@@ -133,6 +178,9 @@ TurnMeasurement CollectTurn(const ImuLog& log, size_t b, size_t e, const std::st
   t.t_start = log.t[b - 1];
   t.t_end = log.t[e - 1];
   size_t next_gap = 0;
+  TemperatureMean temp(log);
+  for (size_t i = b; i < e; ++i) temp.Add(i);
+  temp.Set(&t.temp_gyro_c, &t.temp_acc_c);
   std::string bridged;
   double bound_rad = 0.0;
   int missing = 0;
@@ -242,8 +290,43 @@ int RunMeasurements::StaticOfStep(int step) const {
 
 double MedianDt(const ImuLog& log) {
   if (log.t.size() < 2) return 0.0;
-  std::vector<double> dt(log.t.size() - 1);
-  for (size_t i = 1; i < log.t.size(); ++i) dt[i - 1] = log.t[i] - log.t[i - 1];
+  const size_t n = log.t.size() - 1;
+  // The intervals of a log take few distinct values (its rate, rounding of
+  // the printed times, the odd gap): counted in a small open-addressing
+  // table, the median is the value whose cumulative count passes n / 2 in
+  // sorted order, the same element nth_element finds, in one pass and
+  // without an array of n intervals. Too many distinct values: nth_element.
+  constexpr size_t kSlots = 512, kMaxDistinct = 256;
+  std::array<double, kSlots> value;
+  std::array<size_t, kSlots> count{};
+  size_t distinct = 0;
+  bool few = true;
+  for (size_t i = 1; i <= n && few; ++i) {
+    const double dt = log.t[i] - log.t[i - 1];
+    uint64_t bits;
+    std::memcpy(&bits, &dt, sizeof(bits));
+    size_t slot = static_cast<size_t>((bits * 0x9E3779B97F4A7C15ull) >> 55);  // 9 bits: kSlots
+    while (count[slot] != 0 && value[slot] != dt) slot = (slot + 1) % kSlots;
+    if (count[slot] == 0) {
+      value[slot] = dt;
+      few = ++distinct <= kMaxDistinct;
+    }
+    ++count[slot];
+  }
+  if (few) {
+    std::vector<std::pair<double, size_t>> sorted;
+    for (size_t k = 0; k < kSlots; ++k) {
+      if (count[k] != 0) sorted.emplace_back(value[k], count[k]);
+    }
+    std::sort(sorted.begin(), sorted.end());
+    size_t below = 0;  // intervals smaller than sorted[k]
+    for (const auto& [dt, c] : sorted) {
+      if (below + c > n / 2) return dt;
+      below += c;
+    }
+  }
+  std::vector<double> dt(n);
+  for (size_t i = 1; i <= n; ++i) dt[i - 1] = log.t[i] - log.t[i - 1];
   return Median(std::move(dt));
 }
 
@@ -292,8 +375,10 @@ StaticMeasurement MeasureStatic(const ImuLog& log, double t_start, double t_end,
   m.t_end = t_end;
   Vec3<double> sum_g = Vec3<double>::Zero(), sum_a = Vec3<double>::Zero();
   std::vector<size_t> used_samples;
+  TemperatureMean temp(log);
   for (size_t i = b; i < e; ++i) {
     if (!used(i)) continue;
+    temp.Add(i);
     Vec3<double> dth, dv;
     log.Increment(i, &dth, &dv);
     sum_g += dth;
@@ -307,6 +392,7 @@ StaticMeasurement MeasureStatic(const ImuLog& log, double t_start, double t_end,
                      "static '" + id + "' (" + Seconds(t_start) + " to " + Seconds(t_end) +
                          " s) holds fewer than two usable samples");
   }
+  temp.Set(&m.temp_gyro_c, &m.temp_acc_c);
   m.gyro_radps = sum_g / m.duration_s;
   m.acc_mps2 = sum_a / m.duration_s;
   m.mean_dt_s = m.duration_s / m.samples;

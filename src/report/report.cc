@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <optional>
 
+#include <glog/logging.h>
 #include <nlohmann/json.hpp>
 
 #include "src/base/error.h"
@@ -180,6 +181,76 @@ static OrderedJson EstimateJson(const ParamEstimate& e) {
   return p;
 }
 
+// {"parameters": names, "matrix": rows} of a row-major correlation; NaN as null.
+static OrderedJson CorrelationJson(const std::vector<std::string>& names, const std::vector<double>& correlation) {
+  const size_t n = names.size();
+  CHECK_EQ(correlation.size(), n * n);
+  OrderedJson matrix = OrderedJson::array();
+  for (size_t a = 0; a < n; ++a) {
+    OrderedJson row = OrderedJson::array();
+    for (size_t b = 0; b < n; ++b) {
+      const double c = correlation[a * n + b];
+      row.push_back(std::isfinite(c) ? OrderedJson(c) : OrderedJson(nullptr));
+    }
+    matrix.push_back(row);
+  }
+  return {{"parameters", names}, {"matrix", matrix}};
+}
+
+ThermalParams ThermalReport::Values() const {
+  ThermalParams th;
+  th.reference_c = reference_c;
+  th.degree = degree;
+  for (int i = 0; i < kNumParams; ++i) {
+    for (int k = 0; k <= degree; ++k) ParamRef(k == 0 ? th.p0 : th.tc[k - 1], i) = coefficients[Index(i, k)].value;
+  }
+  return th;
+}
+
+static OrderedJson ThermalJson(const ThermalReport& th) {
+  OrderedJson j;
+  j["reference_c"] = th.reference_c;
+  j["degree"] = th.degree;
+  j["degree_chosen_by"] = th.auto_degree ? "likelihood-ratio tests (--thermal_degree auto)" : "--thermal_degree";
+  OrderedJson params = OrderedJson::object();
+  std::vector<std::string> names;
+  for (int i = 0; i < kNumParams; ++i) {
+    for (int k = 0; k <= th.degree; ++k) {
+      const ParamEstimate& e = th.coefficients[th.Index(i, k)];
+      OrderedJson p = {{"value", e.value}, {"sigma", e.sigma ? OrderedJson(*e.sigma) : OrderedJson(nullptr)}};
+      if (!e.observable) {
+        p["observable"] = false;
+        p["reason"] = e.reason;
+      }
+      names.push_back(ThermalCoefficientName(i, k));
+      params[names.back()] = p;
+    }
+  }
+  j["parameters"] = params;
+  OrderedJson runs = OrderedJson::object();
+  for (const ThermalRunTemperature& r : th.runs) {
+    runs[r.run] = {{"temperature_gyro_c", r.gyro_c}, {"temperature_acc_c", r.acc_c}, {"source", r.source}};
+  }
+  j["runs"] = runs;
+  j["fit"] = {{"chi_square", th.chi_square}, {"degrees_of_freedom", th.degrees_of_freedom}, {"p_value", th.p_value}};
+  if (!th.degree_tests.empty()) {
+    OrderedJson tests = OrderedJson::array();
+    for (const ThermalDegreeTest& t : th.degree_tests) {
+      OrderedJson e = {{"degree", t.degree}, {"chi_square", t.chi_square}, {"degrees_of_freedom", t.degrees_of_freedom}};
+      if (t.degree > 0) {
+        e["delta_chi_square"] = t.delta_chi_square;
+        e["delta_degrees_of_freedom"] = t.delta_degrees_of_freedom;
+        e["p_value"] = t.p_value;
+      }
+      tests.push_back(e);
+    }
+    j["degree_tests"] = tests;
+  }
+  j["correlation"] = CorrelationJson(names, th.correlation);
+  if (!th.notes.empty()) j["notes"] = th.notes;
+  return j;
+}
+
 static OrderedJson RunJson(const RunReport& run) {
     OrderedJson r;
     r["name"] = run.name;
@@ -234,17 +305,9 @@ static OrderedJson RunJson(const RunReport& run) {
     }
     if (run.sample_rate_hz > 0.0) r["sample_rate_hz"] = run.sample_rate_hz;
     if (!run.correlation.empty()) {
-      OrderedJson names = OrderedJson::array(), matrix = OrderedJson::array();
-      for (int i = 0; i < kNumParams; ++i) {
-        names.push_back(ParamTable()[i].name);
-        OrderedJson row = OrderedJson::array();
-        for (int k = 0; k < kNumParams; ++k) {
-          const double c = run.correlation[i * kNumParams + k];
-          row.push_back(std::isfinite(c) ? OrderedJson(c) : OrderedJson(nullptr));
-        }
-        matrix.push_back(row);
-      }
-      r["correlation"] = {{"parameters", names}, {"matrix", matrix}};
+      std::vector<std::string> names;
+      for (int i = 0; i < kNumParams; ++i) names.push_back(ParamTable()[i].name);
+      r["correlation"] = CorrelationJson(names, run.correlation);
     }
     if (!run.residuals.empty()) {
       r["residuals"] = OrderedJson::array();
@@ -309,6 +372,7 @@ std::string ReportJsonText(const Report& report) {
     }
     root["run_to_run"] = stats;
   }
+  if (report.thermal) root["thermal"] = ThermalJson(*report.thermal);
   return root.dump(2) + "\n";
 }
 
@@ -319,6 +383,65 @@ void WriteReportJson(const Report& report, const std::string& path) {
 Report ReadReportJson(const std::string& path) {
   const FileContents contents(path);
   return ParseReportJson(std::string(contents.view()), path);
+}
+
+// REPORT.json "thermal" (ThermalJson's keys; degree_tests and notes are not read back).
+static ThermalReport ReadThermal(const nlohmann::json& j, const std::string& path) {
+  if (!j.is_object()) throw InputError(path, 0, "thermal must be an object");
+  ThermalReport th;
+  th.reference_c = NumberAt(j, "reference_c", path, "thermal");
+  const double degree = NumberAt(j, "degree", path, "thermal");
+  if (!(degree >= 0 && degree <= kMaxThermalDegree && degree == std::floor(degree))) {
+    throw InputError(path, 0, "thermal: degree must be 0, 1, 2 or 3");
+  }
+  th.degree = static_cast<int>(degree);
+  if (!j.contains("parameters") || !j["parameters"].is_object()) throw InputError(path, 0, "thermal: no parameters");
+  const int n = kNumParams * (th.degree + 1);
+  th.coefficients.resize(n);
+  for (int i = 0; i < kNumParams; ++i) {
+    for (int k = 0; k <= th.degree; ++k) {
+      const std::string name = ThermalCoefficientName(i, k);
+      if (!j["parameters"].contains(name)) throw InputError(path, 0, "thermal: missing parameter '" + name + "'");
+      const auto& p = j["parameters"][name];
+      ParamEstimate& e = th.coefficients[th.Index(i, k)];
+      e.value = NumberAt(p, "value", path, "thermal." + name);
+      e.has_sigma = true;
+      if (p.contains("sigma") && p["sigma"].is_number()) e.sigma = p["sigma"].get<double>();
+      if (p.contains("observable") && p["observable"].is_boolean()) e.observable = p["observable"].get<bool>();
+      if (p.contains("reason") && p["reason"].is_string()) e.reason = p["reason"].get<std::string>();
+    }
+  }
+  if (j.contains("runs") && j["runs"].is_object()) {
+    for (const auto& [name, r] : j["runs"].items()) {
+      ThermalRunTemperature t;
+      t.run = name;
+      t.gyro_c = NumberAt(r, "temperature_gyro_c", path, "thermal.runs." + name);
+      t.acc_c = NumberAt(r, "temperature_acc_c", path, "thermal.runs." + name);
+      if (r.contains("source") && r["source"].is_string()) t.source = r["source"].get<std::string>();
+      th.runs.push_back(t);
+    }
+  }
+  if (j.contains("fit") && j["fit"].is_object()) {
+    th.chi_square = j["fit"].value("chi_square", 0.0);
+    th.degrees_of_freedom = j["fit"].value("degrees_of_freedom", 0);
+    th.p_value = j["fit"].value("p_value", 1.0);
+  }
+  th.correlation.assign(static_cast<size_t>(n) * n, std::nan(""));
+  if (j.contains("correlation") && j["correlation"].is_object() && j["correlation"].contains("matrix")) {
+    const auto& matrix = j["correlation"]["matrix"];
+    if (!matrix.is_array() || matrix.size() != static_cast<size_t>(n)) {
+      throw InputError(path, 0, "thermal: correlation.matrix must be " + std::to_string(n) + " rows");
+    }
+    for (int a = 0; a < n; ++a) {
+      if (!matrix[a].is_array() || matrix[a].size() != static_cast<size_t>(n)) {
+        throw InputError(path, 0, "thermal: correlation.matrix rows must hold " + std::to_string(n) + " numbers");
+      }
+      for (int b = 0; b < n; ++b) {
+        if (matrix[a][b].is_number()) th.correlation[a * n + b] = matrix[a][b].get<double>();
+      }
+    }
+  }
+  return th;
 }
 
 Report ParseReportJson(const std::string& text, const std::string& path) {
@@ -448,6 +571,7 @@ Report ParseReportJson(const std::string& text, const std::string& path) {
     }
     report.runs.push_back(std::move(run));
   }
+  if (root.contains("thermal")) report.thermal = ReadThermal(root["thermal"], path);
   return report;
 }
 

@@ -23,7 +23,7 @@ namespace fs = std::filesystem;
 namespace {
 
 // Independent streams of one campaign (OpenVINS-style seeding).
-enum Stream : uint64_t { kUnitStream = 1, kRunParams, kTable, kNoise, kBiasWalk, kExtendedStream };
+enum Stream : uint64_t { kUnitStream = 1, kRunParams, kTable, kNoise, kBiasWalk, kThermal, kThermometer, kExtendedStream };
 
 // A stretch of the timeline: rest (angle 0) or a smooth turn about a fixed
 // geographic axis, starting from attitude l0. Covers the sample intervals
@@ -298,8 +298,26 @@ Extended DrawExtended(const SimulatorOptions& o) {
   return e;
 }
 
+// The unit's thermal polynomials about T0, p0 = systematic (issue 17).
+ThermalParams DrawThermal(const SimulatorOptions& o, const ExpectedMagnitudes& mag, const Params& systematic) {
+  ThermalParams th;
+  th.reference_c = ThermalReferenceC(o.temperatures_c);
+  th.degree = o.thermal_degree;
+  th.p0 = systematic;
+  NormalStream rng(MixSeed(o.seed, 0, kThermal));
+  for (int k = 1; k <= o.thermal_degree; ++k) {
+    const double per_c_k = o.thermal_magnitude / std::pow(kThermalSpanC, k);
+    for (int i = 0; i < kNumParams; ++i) {
+      const double x = rng.Normal();
+      if (IsFreeParam(ParamTable()[i])) ParamRef(th.tc[k - 1], i) = per_c_k * mag.ForParam(i) * x;
+    }
+  }
+  return th;
+}
+
 SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const NoiseSpec& noise,
-                         const ExpectedMagnitudes& mag, const Params& systematic, const Extended& ext, int run) {
+                         const ExpectedMagnitudes& mag, const Params& systematic, const Extended& ext,
+                         const std::optional<ThermalParams>& thermal, int run) {
   SimulatedRun out;
   char name[32];
   std::snprintf(name, sizeof(name), "run%02d", run + 1);
@@ -307,7 +325,7 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
 
   // Run-to-run: each parameter around the unit's systematic value.
   NormalStream param_rng(MixSeed(o.seed, run, kRunParams));
-  Params truth = systematic;
+  Params truth = thermal ? thermal->At(o.temperatures_c[run]) : systematic;
   for (int i = 0; i < kNumParams; ++i) {
     const ParamInfo& info = ParamTable()[i];
     const double x = param_rng.Normal();
@@ -352,7 +370,7 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
 
   ImuLog& log = out.log;
   log.kind = o.output;
-  ReserveLarge(&log.t, n_samples);  // huge pages: see AdviseHugePages
+  ReserveLarge(&log.t, n_samples);
   ReserveLarge(&log.v, n_samples);
   ReserveLarge(&log.line, n_samples);
   log.t.resize(n_samples);
@@ -417,6 +435,14 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
     }
     log.line[k] = static_cast<int>(k + 2);  // line 1 is the header
   }
+  if (thermal) {
+    NormalStream thermometer_rng(MixSeed(o.seed, run, kThermometer));
+    ReserveLarge(&log.temp_gyro_c, n_samples);
+    log.temp_gyro_c.resize(n_samples);
+    for (int64_t k = 0; k < n_samples; ++k) {
+      log.temp_gyro_c[k] = o.temperatures_c[run] + o.thermometer_noise_c * thermometer_rng.Normal();
+    }
+  }
   // The truth is the in-run mean of each parameter (method.md section 1).
   if (walk) {
     truth.acc.bias += walk_acc_sum / total_dt;
@@ -460,6 +486,15 @@ void ValidateSimulatorOptions(const SimulatorOptions& o) {
               x.time_offset_s <= 1.0,
           "extended term magnitudes beyond any unit: --gsens_radps_per_mps2 and --acc_k2_per_mps2 at most 1e-2, "
           "--acc_lever_m and --time_offset_s at most 1");
+  require(o.temperatures_c.empty() || o.temperatures_c.size() == static_cast<size_t>(o.runs),
+          "--temperatures_c must give one temperature a run (" + std::to_string(o.runs) + " runs, " +
+              std::to_string(o.temperatures_c.size()) + " temperatures)");
+  require(std::all_of(o.temperatures_c.begin(), o.temperatures_c.end(),
+                      [](double t) { return std::isfinite(t) && t > -273.15 && t < 1000.0; }),
+          "--temperatures_c must be in (-273.15, 1000) degC");
+  require(o.thermal_degree >= 0 && o.thermal_degree <= kMaxThermalDegree, "--thermal_true_degree must be 0 to 3");
+  require(o.thermal_magnitude >= 0.0 && o.thermometer_noise_c >= 0.0,
+          "--thermal_magnitude and --thermometer_noise_c must not be negative");
   if (o.noise) {
     require(o.noise->arw_deg_sqrt_h >= 0.0 && o.noise->vrw_mps_sqrt_h >= 0.0,
             "noise levels must not be negative");
@@ -517,8 +552,9 @@ SimulatedCampaign Simulate(const SimulatorOptions& o) {
   NormalStream unit_rng(MixSeed(o.seed, 0, kUnitStream));
   const Params systematic = o.systematic.value_or(DrawParams(mag, unit_rng));
   const Extended ext = DrawExtended(o);
+  if (!o.temperatures_c.empty()) c.thermal = DrawThermal(o, mag, systematic);
   for (int r = 0; r < o.runs; ++r) {
-    c.runs.push_back(SimulateRun(o, c.site, noise, mag, systematic, ext, r));
+    c.runs.push_back(SimulateRun(o, c.site, noise, mag, systematic, ext, c.thermal, r));
     ConvertLogFromSi(cfg.Units(), &c.runs.back().log);
     cfg.runs.push_back(c.runs.back().name);
   }
@@ -550,12 +586,21 @@ SimulatedCampaign Simulate(const SimulatorOptions& o) {
   if (x.acc_k2_per_mps2 > 0.0) cfg.simulation["acc_k2_per_mps2"] = num(x.acc_k2_per_mps2);
   if (x.acc_lever_m > 0.0) cfg.simulation["acc_lever_m"] = num(x.acc_lever_m);
   if (x.time_offset_s > 0.0) cfg.simulation["time_offset_s"] = num(x.time_offset_s);
+  if (c.thermal) {
+    std::string temps;
+    for (double t : o.temperatures_c) temps += (temps.empty() ? "" : ",") + num(t);
+    cfg.simulation["temperatures_c"] = temps;
+    cfg.simulation["thermal_degree"] = std::to_string(o.thermal_degree);
+    cfg.simulation["thermal_magnitude"] = num(o.thermal_magnitude);
+    cfg.simulation["thermometer_noise_c"] = num(o.thermometer_noise_c);
+  }
   return c;
 }
 
 Truth SimulatedCampaign::MakeTruth() const {
   Truth t;
   for (const SimulatedRun& r : runs) t.runs[r.name] = r.truth;
+  t.thermal = thermal;
   return t;
 }
 
