@@ -35,6 +35,7 @@ add_library(simucal_core STATIC
   src/base/huge_page_allocator.cc
   src/base/statistics.cc
   src/model/params.cc
+  src/model/extended_params.cc
   src/model/frames.cc
   src/model/earth.cc
   src/model/gauss_markov.cc
@@ -164,6 +165,8 @@ set_target_properties(simucal_ros1 PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_V
 # the preintegration of a turn they consume.
 add_library(simucal_cost_functions STATIC
   cost_functions/turn_preintegration.cc
+  cost_functions/motion_preintegration.cc
+  cost_functions/motion_link_cost.cc
 )
 target_link_libraries(simucal_cost_functions PUBLIC simucal_core Ceres::ceres)
 
@@ -173,6 +176,8 @@ add_library(simucal_problems STATIC
   problems/jacobian_covariance.cc
   problems/joint_problem.cc
   problems/joint_calibration.cc
+  problems/model_selection.cc
+  problems/model_study.cc
   problems/campaign_calibration.cc
   problems/joint_study.cc
   problems/joint_study_summary.cc
@@ -199,6 +204,7 @@ add_executable(simucal
   tools/report_cmd.cc
   tools/export_cmd.cc
   tools/consistency_cmd.cc
+  tools/model_study_cmd.cc
   tools/study_cmd.cc
   tools/flags_help.cc
   tools/common_flags.cc
@@ -271,6 +277,8 @@ if(SIMUCAL_BUILD_TESTS)
   endfunction()
 
   simucal_test(model_test tests/model/model_test.cc)
+  simucal_test(extended_model_test tests/model/extended_model_test.cc)
+  simucal_test(motion_link_test tests/cost_functions/motion_link_test.cc)
   simucal_test(plan_test tests/plan/plan_test.cc)
   simucal_test(simulator_test tests/sim/simulator_test.cc)
   simucal_test(io_test tests/data/io_test.cc)
@@ -282,10 +290,12 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(analytic_errors_test tests/methods/analytic_errors_test.cc)
   simucal_test(study_test tests/methods/study_test.cc)
   simucal_test(joint_test tests/problems/joint_test.cc)
+  simucal_test(extended_joint_test tests/problems/extended_joint_test.cc)
   simucal_test(thermal_test tests/problems/thermal_test.cc)
   simucal_test(trust_test tests/problems/trust_test.cc)
   simucal_test(dataset_test tests/tools/dataset_test.cc)
   simucal_test(units_test tests/data/units_test.cc)
+  simucal_test(extended_apply_test tests/data/extended_apply_test.cc)
   simucal_test(strict_config_test tests/data/strict_config_test.cc)
   simucal_test(imperfect_log_test tests/data/imperfect_log_test.cc)
   simucal_test(grade_test tests/data/grade_test.cc)

@@ -4,6 +4,8 @@
 # replays (fuzz_seeds_* in ctest), so a reader that gains a dependency not
 # listed here fails the main build's link at once, not only scripts/fuzz.
 # Not campaign_dir.cc: LoadCampaign only combines these readers.
+# extended_params.cc: truth.json names the extended terms, and apply's
+# CorrectLog in sensor_units.cc inverts them.
 set(SIMUCAL_READER_SOURCES
   src/base/huge_page_allocator.cc
   src/data/io/campaign_yaml.cc
@@ -20,6 +22,7 @@ set(SIMUCAL_READER_SOURCES
   src/model/earth.cc
   src/model/frames.cc
   src/model/params.cc
+  src/model/extended_params.cc
   src/model/thermal.cc
   src/plan/plan.cc
   src/plan/plan_make.cc

@@ -12,6 +12,7 @@
 #include <glog/logging.h>
 
 #include "problems/joint_calibration.h"
+#include "problems/model_selection.h"
 #include "src/base/enum_names.h"
 #include "src/base/cpu_time.h"
 #include "src/base/error.h"
@@ -35,6 +36,12 @@ const Params* TruthOf(const Campaign& campaign, const std::string& run) {
   if (!campaign.truth) return nullptr;
   auto it = campaign.truth->runs.find(run);
   return it == campaign.truth->runs.end() ? nullptr : &it->second.params;
+}
+
+const Extended* ExtendedTruthOf(const Campaign& campaign, const std::string& run) {
+  if (!campaign.truth) return nullptr;
+  auto it = campaign.truth->runs.find(run);
+  return it == campaign.truth->runs.end() ? nullptr : &it->second.extended;
 }
 
 // A closed-form calibration for the cross-check, or nothing when the plan
@@ -98,6 +105,7 @@ VerdictEvidence EvidenceOf(const RunReport& rr, const CampaignConfig& config, co
                            const DiagnosisInput& diagnosis) {
   VerdictEvidence e;
   e.estimate = rr.Values();
+  e.extended_estimate = rr.ExtendedValues();
   e.grade = GradeOf(config, noise.arw_rad_sqrt_s, &e.grade_source);
   e.diagnosis = DiagnoseRun(diagnosis);
   for (int i = 0; i < kNumParams; ++i) {
@@ -107,6 +115,16 @@ VerdictEvidence EvidenceOf(const RunReport& rr, const CampaignConfig& config, co
                                p.reason);
     }
   }
+  // The extended terms modelled (issue 16) go through the verdict like the
+  // 21: their chi-square is the fit's, what they leave unobserved is named.
+  for (int i = 0; i < kNumExtParams; ++i) {
+    const ExtParamInfo& info = ExtendedParamTable()[i];
+    if (!(rr.extended_modelled & ExtGroupBit(info.group))) continue;
+    const ParamEstimate& p = rr.extended_parameters[i];
+    if (!p.observable || p.weakly_observed) {
+      e.not_observed.push_back(std::string(info.name) + (p.observable ? " (weakly observed): " : ": ") + p.reason);
+    }
+  }
   return e;
 }
 
@@ -114,6 +132,9 @@ VerdictEvidence EvidenceOf(const RunReport& rr, const CampaignConfig& config, co
 void SetVerdict(const VerdictResult& verdict, RunReport* rr) {
   rr->verdict = verdict;
   for (ParamEstimate& p : rr->parameters) {
+    if (p.sigma) *p.sigma *= verdict.sigma_scale;
+  }
+  for (ParamEstimate& p : rr->extended_parameters) {
     if (p.sigma) *p.sigma *= verdict.sigma_scale;
   }
 }
@@ -197,6 +218,7 @@ std::string FormatFit(const JointRun& jr, bool robust) {
                   t.type.c_str(), t.residuals, t.chi_square, std::sqrt(t.chi_square / t.residuals));
     out += buf;
   }
+  for (const ModelGroupTest& t : r.model_tests) out += "model: " + FormatModelTest(t) + "\n";
   return out;
 }
 
@@ -314,7 +336,7 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
   lap("verdict (diagnosis)");
   out.text += "\nrun " + run.name + " (handheld session)\n" + FormatVerdict(*out.report.verdict);
   for (const std::string& note : out.report.notes) out.text += "note: " + note + "\n";
-  out.text += FormatRunTable(out.report, TruthOf(campaign, run.name));
+  out.text += FormatRunTable(out.report, TruthOf(campaign, run.name), ExtendedTruthOf(campaign, run.name));
   out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
   lap("report entry, text");
   return out;
@@ -430,7 +452,7 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   evidence.solve = SolveEvidenceOf(jr.result);
   SetVerdict(DecideVerdict(evidence), &rr);
   lap("verdict (diagnosis)");
-  out.text += heading + "\n" + FormatVerdict(*rr.verdict) + notes_text + FormatRunTable(rr, truth);
+  out.text += heading + "\n" + FormatVerdict(*rr.verdict) + notes_text + FormatRunTable(rr, truth, ExtendedTruthOf(campaign, run.name));
   out.text += FormatFit(jr, options.joint.robust_loss_scale > 0.0);
   out.text += "\ncross-check (" + std::to_string(options.closed_form.iterations) +
               " closed-form iterations; d = closed-form minus joint):\n" +
@@ -490,6 +512,14 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
   if (thermal && !joint) {
     throw InputError(options.thermal.flag + " needs --method joint: the thermal fit weighs each run's estimates "
                      "by their covariance");
+  }
+  // The thermal fit holds the 21 parameters' polynomials only: the extended
+  // terms of each run would be neither in it nor applied by apply --thermal.
+  if (thermal && options.joint.model != ModelChoice::kPaper) {
+    throw InputError(campaign.dir, 0, options.thermal.flag + " with the extended model (--model " +
+                     (options.joint.model == ModelChoice::kAuto ? "auto" : "extended") +
+                     "): the thermal fit models the 21 parameters only and has no polynomials of the extended "
+                     "terms; calibrate with --model paper, or without the thermal model");
   }
   const int thermal_max_degree = thermal ? CheckThermalSupport(campaign, selected, options.thermal) : 0;
 

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <optional>
 
+#include "problems/model_selection.h"
 #include "src/data/grade.h"
 #include "src/methods/closed_form.h"
 #include "src/methods/handheld_start.h"
@@ -160,7 +161,7 @@ JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const Campai
   Prepared prepared = PrepareJoint(m, plan, config, site, &run, scalar_start);
   run.start_s = CpuSecondsSince(start);
   if (prepared.starts.size() == 1) {
-    run.result = SolveJoint(prepared.input, options);
+    run.result = SolveWithModel(prepared.input, options);
     if (prepared.starts[0].method.rfind("from the data", 0) == 0) {
       run.notes.push_back("no closed-form start for this plan: started " + run.start_method);
     }
@@ -179,7 +180,7 @@ JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const Campai
     in.initial_attitudes = prepared.starts[k].attitudes;
     std::string outcome;
     try {
-      JointResult r = SolveJoint(in, options);
+      JointResult r = SolveWithModel(in, options);
       char buf[64];
       std::snprintf(buf, sizeof(buf), " (chi-square %.6g)", 2.0 * r.final_cost);
       outcome = buf;
@@ -262,7 +263,7 @@ JointRun CalibrateHandheld(const RunMeasurements& m, const CampaignConfig& confi
   // choice of start changes them (2e-5).
   JointOptions solve_options = options;
   solve_options.function_tolerance = std::max(options.function_tolerance, 1e-12);
-  run.result = SolveJoint(in, solve_options);
+  run.result = SolveWithModel(in, solve_options);
   return run;
 }
 
@@ -290,6 +291,17 @@ RunReport MakeJointRunReport(const std::string& name, const JointResult& r) {
   for (const JointResult::MeasurementResidual& m : r.residual_list) {
     rr.residuals.push_back({m.id, m.type, {m.whitened[0], m.whitened[1], m.whitened[2]}});
   }
+  if (r.extended_active) {
+    rr.SetExtendedValues(r.extended);
+    for (int i = 0; i < kNumExtParams; ++i) {
+      ParamEstimate& e = rr.extended_parameters[i];
+      e.has_sigma = true;
+      if (std::isfinite(r.extended_sigma[i])) e.sigma = r.extended_sigma[i];
+      e.observable = r.extended_observable[i];
+      e.reason = r.extended_reason[i];
+    }
+  }
+  rr.model_tests = r.model_tests;
   return rr;
 }
 

@@ -37,9 +37,11 @@ struct JointRun {
 // both solved and the lower final cost kept (the notes say so). plan null:
 // zero (CalibrateHandheld is the handheld session's). Without imu.expected,
 // observability is judged against the magnitudes typical of the grade.
-// scalar_start: the scalar method's first iteration with default options
-// when the caller has it already (the cross-check's), so that it is not
-// computed twice; it is the start then.
+// options.model chooses the paper's model or the extended one
+// (problems/model_selection.h), which starts with every extended term at
+// zero. scalar_start: the scalar method's first iteration with default
+// options when the caller has it already (the cross-check's), so that it is
+// not computed twice; it is the start then.
 JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
                         const Site& site, const JointOptions& options, const Params* scalar_start = nullptr);
 
@@ -58,7 +60,8 @@ std::vector<JointResult> CalibratePooled(const std::vector<const RunMeasurements
 JointRun CalibrateHandheld(const RunMeasurements& m, const CampaignConfig& config, const Site& site,
                            const JointOptions& options);
 
-// The report entry of a joint result (value, sigma, observability).
+// The report entry of a joint result (value, sigma, observability; the
+// extended terms and the model selection's tests when it has them).
 RunReport MakeJointRunReport(const std::string& name, const JointResult& r);
 
 }  // namespace simucal

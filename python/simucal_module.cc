@@ -323,9 +323,15 @@ PYBIND11_MODULE(_core, m) {
         const SensorUnits units = ApplyInputUnits(report, origin, in_si, campaign_dir);
         ImuLog log = LogFromArray(samples, kind.empty() ? units.output : ParseKind(kind), thermal);
         if (thermal) {
+          for (const RunReport& r : report.runs) {
+            if (!r.ExtendedValues().Any()) continue;
+            throw InputError(origin, 0, "thermal: run '" + r.name + "' also holds extended terms, which the "
+                             "thermal calibration does not model; apply without thermal");
+          }
           ApplyThermalCalibration(report.thermal->Values(), units, to_input_units, &log);
         } else {
-          ApplyCalibration(SelectRun(report, origin, run).Values(), units, to_input_units, &log);
+          const RunReport& r = SelectRun(report, origin, run);
+          ApplyCalibration(r.Values(), units, to_input_units, &log, r.ExtendedValues(), origin);
         }
         return Samples(log);
       },

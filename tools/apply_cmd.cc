@@ -1,6 +1,7 @@
 // simucal apply: the reference way to correct raw samples with a
-// calibration, x = A^-1 (y - b) per triad (ApplyCalibration,
-// src/data/sensor_units.h; the Python module's apply calls the same).
+// calibration, x = A^-1 (y - b) per triad, and the inverse of the extended
+// terms the calibration holds (ApplyCalibration, src/data/sensor_units.h;
+// the Python module's apply calls the same).
 // Raw units (counts, deg/s, g ...) are first converted to SI by the nominal
 // conversion the calibration was made against (REPORT.json "units"), and
 // back when --out_units input asks.
@@ -56,10 +57,17 @@ int RunApply() {
                                             FLAGS_in_units.empty() ? FLAGS_campaign : "");
   const OutputKind kind = ImuCsvKind(FLAGS_in);  // from the header
   ImuLog log = ReadImuCsv(FLAGS_in, kind);
+  const Extended extended = run != nullptr ? run->ExtendedValues() : Extended{};
   const bool to_input = FLAGS_out_units == "input";
   if (FLAGS_thermal) {
     if (!log.HasTemperature()) {
       throw InputError(FLAGS_in, 0, "--thermal: no temperature column (temp_c, or temp_gyro_c and temp_acc_c)");
+    }
+    for (const RunReport& r : report.runs) {
+      if (!r.ExtendedValues().Any()) continue;
+      throw InputError(FLAGS_calibration, 0,
+                       "--thermal: run '" + r.name + "' also holds extended terms, which the thermal calibration "
+                       "does not model; apply without --thermal");
     }
     ApplyThermalCalibration(report.thermal->Values(), units, to_input, &log);
     WriteImuCsv(log, FLAGS_out);
@@ -69,16 +77,21 @@ int RunApply() {
                 report.thermal->reference_c);
     return 0;
   }
-  ApplyCalibration(run->Values(), units, to_input, &log);
+  ApplyCalibration(run->Values(), units, to_input, &log, extended, FLAGS_calibration);
   WriteImuCsv(log, FLAGS_out);
+  std::string terms;
+  for (ExtGroup g : kExtGroups) {
+    if (extended.Has(g)) terms += std::string(", ") + ExtGroupName(g);
+  }
   std::string how;
   if (!units.IsSi()) {
     how = std::string(", read in gyro ") + units.gyro_unit + ", acc " + units.acc_unit +
           (units.nominal ? " through the nominal conversion" : "") +
           (to_input ? ", written in the same units" : ", written in SI");
   }
-  std::printf("wrote %s: %zu %s samples corrected with run '%s' of %s (x = A^-1 (y - b))%s\n", FLAGS_out.c_str(),
-              log.size(), OutputKindName(kind), run->name.c_str(), FLAGS_calibration.c_str(), how.c_str());
+  std::printf("wrote %s: %zu %s samples corrected with run '%s' of %s (x = A^-1 (y - b)%s)%s\n", FLAGS_out.c_str(),
+              log.size(), OutputKindName(kind), run->name.c_str(), FLAGS_calibration.c_str(), terms.c_str(),
+              how.c_str());
   return 0;
 }
 

@@ -53,6 +53,7 @@ const Flags& SimulatedCampaignFlags() {
       {"vrw_mps_sqrt_h"},  {"noise_free"},     {"spread_bias"},   {"spread_other"},
       {"bias_instability_acc_ug"}, {"bias_instability_gyro_deg_h"}, {"bias_tau_s"},
       {"latitude_deg"},    {"height_m"},       {"gravity_mps2"},
+      {"gsens_radps_per_mps2"}, {"acc_k2_per_mps2"}, {"acc_lever_m"}, {"time_offset_s"},
   };
   return flags;
 }
@@ -98,6 +99,8 @@ const std::vector<Command>& Commands() {
                 {"pooled"},
                 {"thermal_degree"},
                 {"robust_loss"},
+                {"model"},
+                {"model_false_alarm"},
                 {"strict"},
                 {"convergence_csv"},
                 {"quiet"},
@@ -142,6 +145,8 @@ const std::vector<Command>& Commands() {
                  "as calibrate's: every parameter a polynomial in temperature (1 | 2 | 3 | auto; 0: none); the "
                  "report then draws each parameter against temperature"},
                 {"robust_loss"},
+                {"model"},
+                {"model_false_alarm"},
                 {"strict"},
                 {"study_csv"},
                 {"consistency_csv"},
@@ -199,12 +204,24 @@ const std::vector<Command>& Commands() {
        Concat({{{"trials", "number of simulated campaigns"},
                 {"seed", "random seed: campaign k is seeded from (seed, k); the same seed gives the same tables"},
                 {"cf_iterations"},
+                {"model", "the joint method's model (as for calibrate): paper, extended, auto or a list of groups"},
+                {"model_false_alarm"},
                 {"csv",
                  "also write the tables as CSV, with every campaign's normalised errors (for simucal report "
                  "--consistency_csv)"},
                 {"threads", kStudyThreads}},
                SimulatedCampaignFlags()}),
        &RunConsistency},
+      {"model-study",
+       "Monte Carlo of --model auto: how often it keeps extended terms a unit has (at --present_sigmas of "
+       "their sigma) and keeps terms a unit does not have",
+       Concat({{{"trials", "number of trials (each simulates a campaign with the terms and one without)"},
+                {"seed", "random seed: trial k is seeded from (seed, k)"},
+                {"present_sigmas"},
+                {"model_false_alarm"},
+                {"threads", kStudyThreads}},
+               SimulatedCampaignFlags()}),
+       &RunModelStudy},
       {"study",
        "the paper's accuracy claims by simulation: relative errors of the closed-form methods after "
        "iterations 1 and 2 against the table's roughness, with the analytic prediction beside them",
@@ -229,6 +246,8 @@ const std::vector<Command>& Commands() {
         {"move_s", "duration of each move between set-ups, s (the bias instability's timeline)"},
         {"cf_trials"},
         {"monte_carlo"},
+        {"model", "paper, or extended: also the extended terms' sigmas (joint CRB, white noise) with the 21 "
+                  "estimated beside them"},
         {"out", "also write the prediction as JSON to this file"},
         {"seed", "random seed of the simulated campaigns (the closed-form roughness part, --monte_carlo)"},
         {"noise_json",
@@ -255,7 +274,12 @@ const std::vector<Command>& Commands() {
         {"threads", "worker threads; the results do not depend on it"}},
        &RunPlanRequire},
       {"plan make", "write a standard plan.yaml (--variant)",
-       {{"variant"}, {"out", "the plan.yaml to write (required)"}}, &RunPlanMake},
+       {{"variant"},
+        {"out", "the plan.yaml to write (required)"},
+        {"static_s", "--variant extended: the bench's static duration, s, for its time cost"},
+        {"turn_s", "--variant extended: the bench's turn duration, s, for its time cost"},
+        {"move_s", "--variant extended: the duration of each move between set-ups, s, for its time cost"}},
+       &RunPlanMake},
       {"noise",
        "Allan deviation of a static log (--campaign DIR --run NAME, or --imu FILE) with its confidence band and "
        "the fit of quantization, white noise, bias instability, random walk, ramp; NOISE.json (--out), a table, "

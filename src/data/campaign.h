@@ -11,6 +11,7 @@
 
 #include "src/base/huge_page_allocator.h"
 #include "src/model/earth.h"
+#include "src/model/extended_params.h"
 #include "src/model/params.h"
 #include "src/model/thermal.h"
 #include "src/plan/plan.h"
@@ -187,6 +188,7 @@ struct Segments {
 // attitude of every static for scoring attitude estimates.
 struct RunTruth {
   Params params;
+  Extended extended;  // the extended terms simulated (none modelled: the paper's model)
   std::map<std::string, Mat3<double>> attitudes;  // step id -> realised L
 };
 struct Truth {

@@ -71,11 +71,24 @@ AffineConversion AffineOf(const SensorUnits& units);
 // (the first sample, which has no interval, uses the next sample's dt).
 void CorrectLog(const Params& calibration, OutputKind kind, ImuLog* log);
 
+// The same with the extended terms (src/model/extended_model.h): with none
+// modelled exactly the above; otherwise the extended inverse
+// (CorrectStretch) over the whole log, taken in overlapping chunks so that
+// memory stays that of the log. Gyro and accelerometer samples both come
+// out on the accelerometers' time base (the time offset removed). A
+// calibration whose inverse does not exist for a sample (a second-order
+// scale beyond any unit) is an InputError naming calibration_path.
+void CorrectLog(const Params& calibration, const Extended& extended, OutputKind kind, ImuLog* log,
+                const std::string& calibration_path);
+
 // A calibration applied to a log in `units` (raw counts, deg/s, g ... or
 // SI), as simucal apply does it: to SI (ConvertLogToSi), corrected
 // (CorrectLog, by the log's kind), and with to_input_units back to the
-// units (ConvertLogFromSi). The log needs 2 samples or more.
-void ApplyCalibration(const Params& calibration, const SensorUnits& units, bool to_input_units, ImuLog* log);
+// units (ConvertLogFromSi). The log needs 2 samples or more. With extended
+// terms, their inverse too (the CorrectLog above; calibration_path names
+// the calibration in its error).
+void ApplyCalibration(const Params& calibration, const SensorUnits& units, bool to_input_units, ImuLog* log,
+                      const Extended& extended = Extended{}, const std::string& calibration_path = "");
 
 // The same with a thermal calibration (issue 17): each sample corrected
 // with the parameters at its own temperature, the gyros' at temp_gyro_c,

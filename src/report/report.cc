@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include <glog/logging.h>
 #include <nlohmann/json.hpp>
@@ -120,6 +121,18 @@ void RunReport::SetValues(const Params& p) {
   for (int i = 0; i < kNumParams; ++i) parameters[i].value = ParamValue(p, i);
 }
 
+Extended RunReport::ExtendedValues() const {
+  Extended e;
+  for (int i = 0; i < kNumExtParams; ++i) e.At(i) = extended_parameters[i].value;
+  e.modelled = extended_modelled;
+  return e;
+}
+
+void RunReport::SetExtendedValues(const Extended& e) {
+  for (int i = 0; i < kNumExtParams; ++i) extended_parameters[i].value = e.At(i);
+  extended_modelled = e.modelled;
+}
+
 const RunReport* Report::FindRun(const std::string& name) const {
   for (const RunReport& r : runs) {
     if (r.name == name) return &r;
@@ -152,6 +165,20 @@ const RunReport& SelectRun(const Report& report, const std::string& path, const 
   const RunReport* run = report.FindRun(name);
   if (run == nullptr) throw InputError(path, 0, "has no run '" + name + "' (its runs: " + names + ")");
   return *run;
+}
+
+static OrderedJson EstimateJson(const ParamEstimate& e) {
+  OrderedJson p = {{"value", e.value}};
+  if (e.has_sigma) p["sigma"] = e.sigma ? OrderedJson(*e.sigma) : OrderedJson(nullptr);
+  if (!e.observable) {
+    p["observable"] = false;
+    p["reason"] = e.reason;
+  }
+  if (e.weakly_observed) {
+    p["weakly_observed"] = true;
+    if (e.observable) p["reason"] = e.reason;
+  }
+  return p;
 }
 
 // {"parameters": names, "matrix": rows} of a row-major correlation; NaN as null.
@@ -228,19 +255,10 @@ static OrderedJson RunJson(const RunReport& run) {
     OrderedJson r;
     r["name"] = run.name;
     OrderedJson params = OrderedJson::object();
-    for (int i = 0; i < kNumParams; ++i) {
-      const ParamEstimate& e = run.parameters[i];
-      OrderedJson p = {{"value", e.value}};
-      if (e.has_sigma) p["sigma"] = e.sigma ? OrderedJson(*e.sigma) : OrderedJson(nullptr);
-      if (!e.observable) {
-        p["observable"] = false;
-        p["reason"] = e.reason;
-      }
-      if (e.weakly_observed) {
-        p["weakly_observed"] = true;
-        if (e.observable) p["reason"] = e.reason;
-      }
-      params[ParamTable()[i].name] = p;
+    for (int i = 0; i < kNumParams; ++i) params[ParamTable()[i].name] = EstimateJson(run.parameters[i]);
+    for (int i = 0; i < kNumExtParams; ++i) {
+      const ExtParamInfo& info = ExtendedParamTable()[i];
+      if (run.extended_modelled & ExtGroupBit(info.group)) params[info.name] = EstimateJson(run.extended_parameters[i]);
     }
     r["parameters"] = params;
     if (run.fit) {
@@ -265,6 +283,22 @@ static OrderedJson RunJson(const RunReport& run) {
       r["fit"]["sigma_scale"] = run.verdict->sigma_scale;
     }
     if (!run.notes.empty()) r["notes"] = run.notes;
+    if (!run.model_tests.empty()) {
+      OrderedJson tests = OrderedJson::array();
+      for (const ModelGroupTest& t : run.model_tests) {
+        OrderedJson j = {{"group", t.group}, {"observable", t.observable}};
+        if (!t.observable) j["reason"] = t.reason;
+        j["dof"] = t.dof;
+        if (t.tested) {
+          j["chi_square_drop"] = t.chi_square_drop;
+          j["misfit_scale"] = t.scale;
+          j["p_value"] = t.p_value;
+        }
+        j["kept"] = t.kept;
+        tests.push_back(j);
+      }
+      r["model_selection"] = tests;
+    }
     if (!run.iterations.empty()) {
       r["iterations"] = OrderedJson::array();
       for (const Params& it : run.iterations) r["iterations"].push_back({{"parameters", ValuesJson(it)}});
@@ -435,9 +469,7 @@ Report ParseReportJson(const std::string& text, const std::string& path) {
     const std::string where = "run '" + run.name + "'";
     if (!r.contains("parameters")) throw InputError(path, 0, where + " has no parameters");
     run.SetValues(ReadValues(r["parameters"], path, where + " parameters"));
-    for (int i = 0; i < kNumParams; ++i) {
-      const auto& p = r["parameters"][ParamTable()[i].name];
-      ParamEstimate& e = run.parameters[i];
+    auto read_estimate = [](const nlohmann::json& p, ParamEstimate& e) {
       if (p.contains("sigma")) {
         e.has_sigma = true;
         if (p["sigma"].is_number()) e.sigma = p["sigma"].get<double>();
@@ -445,6 +477,25 @@ Report ParseReportJson(const std::string& text, const std::string& path) {
       if (p.contains("observable")) e.observable = p["observable"].get<bool>();
       if (p.contains("reason")) e.reason = p["reason"].get<std::string>();
       if (p.contains("weakly_observed")) e.weakly_observed = p["weakly_observed"].get<bool>();
+    };
+    for (int i = 0; i < kNumParams; ++i) read_estimate(r["parameters"][ParamTable()[i].name], run.parameters[i]);
+    std::string missing;
+    const auto& all = r["parameters"];
+    run.SetExtendedValues(ExtendedFromNames(
+        [&](const char* name) -> std::optional<double> {
+          if (!all.contains(name)) return std::nullopt;
+          return NumberAt(all[name], "value", path, where + " parameters." + name);
+        },
+        &missing));
+    if (!missing.empty()) {
+      throw InputError(path, 0,
+                       where + " parameters: missing parameter '" + missing +
+                           "' (an extended term's group is given whole)");
+    }
+    for (int i = 0; i < kNumExtParams; ++i) {
+      if (run.extended_modelled & ExtGroupBit(ExtendedParamTable()[i].group)) {
+        read_estimate(all[ExtendedParamTable()[i].name], run.extended_parameters[i]);
+      }
     }
     if (r.contains("fit") && r["fit"].is_object() && r["fit"].contains("verdict")) {
       const std::optional<Verdict> v = VerdictFromName(r["fit"].value("verdict", ""));
@@ -524,7 +575,7 @@ Report ParseReportJson(const std::string& text, const std::string& path) {
   return report;
 }
 
-std::string FormatRunTable(const RunReport& run, const Params* truth) {
+std::string FormatRunTable(const RunReport& run, const Params* truth, const Extended* truth_extended) {
   std::string out;
   char buf[256];
   std::snprintf(buf, sizeof(buf), "%-18s %-7s", "parameter", "unit");
@@ -540,16 +591,8 @@ std::string FormatRunTable(const RunReport& run, const Params* truth) {
   if (sigma) out += "     +- sigma";
   if (truth != nullptr) out += "        truth        error";
   out += "\n";
-  for (int i = 0; i < kNumParams; ++i) {
-    const ParamInfo& info = ParamTable()[i];
-    const NaturalUnit u = NaturalUnitOf(info);
-    std::snprintf(buf, sizeof(buf), "%-18s %-7s", info.name, u.name);
-    out += buf;
-    for (const Params& it : run.iterations) {
-      std::snprintf(buf, sizeof(buf), " %12.4f", ParamValue(it, i) * u.per_si);
-      out += buf;
-    }
-    const ParamEstimate& e = run.parameters[i];
+  // An estimate's value and, when the table has sigmas, its sigma.
+  auto value_and_sigma = [&](const ParamEstimate& e, const NaturalUnit& u) {
     std::snprintf(buf, sizeof(buf), " %12.4f", e.value * u.per_si);
     out += buf;
     if (sigma) {
@@ -560,6 +603,18 @@ std::string FormatRunTable(const RunReport& run, const Params* truth) {
       }
       out += buf;
     }
+  };
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    const NaturalUnit u = NaturalUnitOf(info);
+    std::snprintf(buf, sizeof(buf), "%-18s %-7s", info.name, u.name);
+    out += buf;
+    for (const Params& it : run.iterations) {
+      std::snprintf(buf, sizeof(buf), " %12.4f", ParamValue(it, i) * u.per_si);
+      out += buf;
+    }
+    const ParamEstimate& e = run.parameters[i];
+    value_and_sigma(e, u);
     if (truth != nullptr) {
       const double t = ParamValue(*truth, i);
       std::snprintf(buf, sizeof(buf), " %12.4f %12.4f", t * u.per_si, (e.value - t) * u.per_si);
@@ -570,6 +625,28 @@ std::string FormatRunTable(const RunReport& run, const Params* truth) {
     } else if (e.weakly_observed) {
       out += "  " + e.reason;
     }
+    out += "\n";
+  }
+  // The extended terms modelled (issue 16), after the 21.
+  for (int i = 0; i < kNumExtParams; ++i) {
+    const ExtParamInfo& info = ExtendedParamTable()[i];
+    if (!(run.extended_modelled & ExtGroupBit(info.group))) continue;
+    const NaturalUnit u = NaturalUnitOf(info.group);
+    std::snprintf(buf, sizeof(buf), "%-18s %-7s", info.name, u.name);
+    out += buf;
+    for (size_t k = 0; k < run.iterations.size(); ++k) out += "             ";
+    const ParamEstimate& e = run.extended_parameters[i];
+    value_and_sigma(e, u);
+    if (truth != nullptr) {
+      if (truth_extended != nullptr && truth_extended->Has(info.group)) {
+        const double t = truth_extended->At(i);
+        std::snprintf(buf, sizeof(buf), " %12.4f %12.4f", t * u.per_si, (e.value - t) * u.per_si);
+      } else {
+        std::snprintf(buf, sizeof(buf), " %12s %12s", "-", "-");
+      }
+      out += buf;
+    }
+    if (!e.observable) out += "  not observable: " + e.reason;
     out += "\n";
   }
   return out;

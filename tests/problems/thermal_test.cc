@@ -302,5 +302,17 @@ TEST(ThermalRefusalTest, MissingTemperatureAndCampaignYamlTemperatures) {
   EXPECT_THAT(ErrorOf([&] { CalibrateCampaign(c, closed); }), HasSubstr("--thermal_degree needs --method joint"));
 }
 
+// The thermal fit has no polynomials of the extended terms (issue 16): the
+// two together are refused, not one of them dropped.
+TEST(ThermalRefusalTest, ExtendedModel) {
+  const Campaign c = InMemory(Simulate(Soaks({-40.0, 10.0, 60.0}, "mems", 5)));
+  for (ModelChoice model : {ModelChoice::kExtended, ModelChoice::kAuto}) {
+    CampaignCalibrationOptions o = Thermal(1);
+    o.joint.model = model;
+    EXPECT_THAT(ErrorOf([&] { CalibrateCampaign(c, o); }),
+                HasSubstr("sim: --thermal_degree with the extended model (--model "));
+  }
+}
+
 }  // namespace
 }  // namespace simucal
