@@ -85,10 +85,11 @@ Truth ReadTruthJson(const std::string& path) {
     }
     std::string missing;
     std::string not_number;
+    const auto& run_params = params;  // a structured binding cannot be captured in C++17 (clang refuses)
     truth.runs[run].extended = ExtendedFromNames(
         [&](const char* name) -> std::optional<double> {
-          const auto it = params.find(name);
-          if (it == params.end()) return std::nullopt;
+          const auto it = run_params.find(name);
+          if (it == run_params.end()) return std::nullopt;
           if (!it->is_number() && not_number.empty()) not_number = name;
           return it->is_number() ? it->get<double>() : 0.0;
         },
