@@ -90,4 +90,27 @@ double PlausibleLimit(UnitGrade grade, int param_index) {
   return std::min(30.0 * GradeDefaults(grade).magnitudes.ForParam(param_index), cap);
 }
 
+
+double PlausibleExtLimit(UnitGrade grade, ExtGroup group) {
+  constexpr double kG = 9.80665;                     // m/s^2 per g, for the datasheets' units
+  constexpr double kDegPerSecond = kDegToRad;        // rad/s per deg/s
+  constexpr double kMicroG = 1e-6 * kG;              // m/s^2 per ug
+  // Typical magnitudes per grade (UnitGrade order), SI, of the two graded groups.
+  constexpr double kTypicalGSens[] = {3.0 * kDegPerHour / kG, 0.01 * kDegPerSecond / kG,
+                                      0.1 * kDegPerSecond / kG};
+  constexpr double kTypicalK2[] = {30.0 * kMicroG / (kG * kG), 100.0 * kMicroG / (kG * kG),
+                                   300.0 * kMicroG / (kG * kG)};
+  const int g = static_cast<int>(grade);
+  switch (group) {
+    case ExtGroup::kGyroGSens:
+      return std::min(30.0 * kTypicalGSens[g], 1.0 * kDegPerSecond / kG);
+    case ExtGroup::kAccK2:
+      return std::min(30.0 * kTypicalK2[g], 1e-3);
+    case ExtGroup::kAccLever:
+    case ExtGroup::kTimeOffset:
+      break;
+  }
+  return kExtBeyondAnyUnit[static_cast<int>(group)];
+}
+
 }  // namespace simucal

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "src/data/campaign.h"
+#include "src/model/extended_params.h"
 
 namespace simucal {
 
@@ -56,5 +57,18 @@ UnitGrade GradeOf(const CampaignConfig& config, double arw_rad_sqrt_s, std::stri
 // bias 0.35 rad/s = 20 deg/s, all after the nominal conversion). An
 // estimate beyond it is a wrong model or wrong input, not a unit.
 double PlausibleLimit(UnitGrade grade, int param_index);
+
+// The same for the extended terms (issue 16), per group, SI: 30 times the
+// grade's typical magnitude, capped where no sensor goes. Typical gyro
+// g-sensitivity: navigation 3 deg/h/g (FOGs and RLGs stay below about
+// 1 deg/h/g), MEMS 0.01 (deg/s)/g (tactical MEMS datasheets give
+// 0.004-0.01), consumer 0.1 (deg/s)/g (consumer MEMS gyro datasheets, up
+// to about 0.1-0.2); cap 1 (deg/s)/g. Typical second-order scale:
+// navigation 30 ug/g^2, MEMS 100, consumer 300; cap 1e-3 1/(m/s^2)
+// (about 10 mg/g^2). Lever arms and the time offset are not graded: 0.1 m
+// and 0.1 s for every grade (kExtBeyondAnyUnit). The observability
+// judgement keeps kExtBeyondAnyUnit for the sigmas: a sigma above it is
+// of no use for any unit.
+double PlausibleExtLimit(UnitGrade grade, ExtGroup group);
 
 }  // namespace simucal

@@ -99,7 +99,9 @@ inline Extended InOriginGauge(const Extended& e) {
 // Per group (ExtGroup order), a magnitude beyond any unit's, SI: 10 times
 // imucal's consumer g-sensitivity (1e-4 rad/s per m/s^2), 1e-4 1/(m/s^2)
 // (980 ug/g^2), 10 cm, 0.1 s. A sigma above it observes nothing (the joint
-// problem's judgement); an estimate above it is implausible (the verdict).
+// problem's judgement). The verdict's limit on an estimate depends on the
+// unit's grade (PlausibleExtLimit, src/data/grade.h): a consumer gyro's
+// g-sensitivity reaches 0.1-0.2 (deg/s)/g, above this bound.
 inline constexpr double kExtBeyondAnyUnit[kNumExtGroups] = {1e-4, 1e-4, 0.1, 0.1};
 
 struct ExtParamInfo {

@@ -112,10 +112,10 @@ VerdictResult DecideVerdict(const VerdictEvidence& e) {
     const ExtParamInfo& info = ExtendedParamTable()[i];
     if (!e.extended_estimate.Has(info.group)) continue;
     const double value = e.extended_estimate.At(i);
-    const double limit = kExtBeyondAnyUnit[static_cast<int>(info.group)];
+    const double limit = PlausibleExtLimit(e.grade, info.group);
     if (std::abs(value) <= limit) continue;  // NaN fails too
     const NaturalUnit u = NaturalUnitOf(info.group);
-    implausible += Format("%s%s = %.6g %s (limit %.4g, beyond any unit)", implausible.empty() ? "" : ", ", info.name,
+    implausible += Format("%s%s = %.6g %s (limit %.4g)", implausible.empty() ? "" : ", ", info.name,
                           value * u.per_si, u.name, limit * u.per_si);
   }
   if (!implausible.empty()) {

@@ -60,7 +60,7 @@ struct VerdictEvidence {
   std::optional<SolveEvidence> solve;  // none: a closed-form method
   Params estimate;
   // The extended terms the fit models (issue 16; modelled 0: none): each
-  // beyond kExtBeyondAnyUnit of its group is implausible for any unit.
+  // beyond PlausibleExtLimit of its group and the grade is implausible.
   Extended extended_estimate;
   UnitGrade grade = UnitGrade::kNavigation;  // for the plausibility limits
   std::string grade_source;                  // "imu.grade", or how it was inferred

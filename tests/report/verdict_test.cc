@@ -7,6 +7,7 @@
 #include <string>
 
 #include "src/base/statistics.h"
+#include "src/model/earth.h"
 #include "src/report/verdict.h"
 
 namespace simucal {
@@ -165,9 +166,9 @@ TEST(VerdictTest, WhatTheCampaignDoesNotObserveIsNamedNotJudged) {
 }
 
 // The extended terms a fit models (issue 16) are judged with the 21: an
-// estimate beyond any unit's magnitude (kExtBeyondAnyUnit, e.g. 0.1 m of
-// lever arm) fails the run; one within passes; a group not modelled is not
-// looked at, whatever its value.
+// estimate beyond its grade's limit (PlausibleExtLimit, e.g. 0.1 m of
+// lever arm for any grade) fails the run; one within passes; a group not
+// modelled is not looked at, whatever its value.
 TEST(VerdictTest, AnExtendedTermBeyondAnyUnitIsImplausible) {
   VerdictEvidence e = Good();
   e.extended_estimate.modelled = ExtGroupBit(ExtGroup::kAccLever) | ExtGroupBit(ExtGroup::kGyroGSens);
@@ -178,7 +179,36 @@ TEST(VerdictTest, AnExtendedTermBeyondAnyUnitIsImplausible) {
   e.extended_estimate.acc_lever_m(2, 1) = 0.15;
   const VerdictResult r = DecideVerdict(e);
   EXPECT_EQ(r.verdict, Verdict::kFailed);
-  EXPECT_THAT(r.reasons.front(), HasSubstr("acc_lever_z_m_y = 150 mm (limit 100, beyond any unit)"));
+  EXPECT_THAT(r.reasons.front(), HasSubstr("acc_lever_z_m_y = 150 mm (limit 100)"));
+}
+
+// The g-sensitivity's limit follows the grade: the real Xsens log's
+// largest, 560 deg/h/g (2.77e-4 rad/s per m/s^2, README "Beyond the 21
+// parameters"), is ordinary for a consumer gyro (datasheets: up to about
+// 0.1-0.2 (deg/s)/g = 360-720 deg/h/g; limit 30 x 0.1 capped at
+// 1 (deg/s)/g = 3600 deg/h/g) and impossible for a navigation unit
+// (limit 30 x 3 = 90 deg/h/g); a tactical MEMS's limit is 1080 deg/h/g.
+TEST(VerdictTest, TheGSensitivityLimitFollowsTheGrade) {
+  constexpr double kDegPerHourPerG = kDegToRad / 3600.0 / 9.80665;
+  VerdictEvidence e = Good();
+  e.extended_estimate.modelled = ExtGroupBit(ExtGroup::kGyroGSens);
+  e.extended_estimate.gyro_gsens(1, 0) = -560.0 * kDegPerHourPerG;
+  e.grade = UnitGrade::kConsumer;
+  const ExpectedMagnitudes consumer = GradeDefaults(UnitGrade::kConsumer).magnitudes;
+  for (int i = 0; i < kNumParams; ++i) ParamRef(e.estimate, i) = consumer.ForParam(i);
+  EXPECT_EQ(DecideVerdict(e).verdict, Verdict::kOk) << All(DecideVerdict(e));
+  e.extended_estimate.gyro_gsens(1, 0) = -4000.0 * kDegPerHourPerG;  // beyond any gyro's 3600
+  EXPECT_THAT(All(DecideVerdict(e)), HasSubstr("gyro_gsens_yx = -4000 dph/g (limit 3600)"));
+
+  VerdictEvidence nav = Good();
+  nav.extended_estimate.modelled = ExtGroupBit(ExtGroup::kGyroGSens);
+  nav.extended_estimate.gyro_gsens(1, 0) = 80.0 * kDegPerHourPerG;
+  EXPECT_EQ(DecideVerdict(nav).verdict, Verdict::kOk);
+  nav.extended_estimate.gyro_gsens(1, 0) = -560.0 * kDegPerHourPerG;
+  const VerdictResult r = DecideVerdict(nav);
+  EXPECT_EQ(r.verdict, Verdict::kFailed);
+  EXPECT_THAT(r.reasons.front(), HasSubstr("gyro_gsens_yx = -560 dph/g (limit 90)"));
+  EXPECT_NEAR(PlausibleExtLimit(UnitGrade::kMems, ExtGroup::kGyroGSens) / kDegPerHourPerG, 1080.0, 1e-9);
 }
 
 }  // namespace
