@@ -240,17 +240,25 @@ void Stage3GyroBias(const RunMeasurements& data, const StaticSelection& sel, con
   }
 }
 
-void Stage4GyroIndirect(const RunMeasurements& data, const Plan& plan, const Site& site,
-                        const Triad& acc, bool gyro_north, Triad* gyro) {
+namespace {
+
+// Stage 4 on `turns` (their static_before/after index data.statics), each
+// increment read through `applied` when given: the composed calibration of
+// the iterations before, so that an iteration after the first reads
+// A^-1 (dy - b dt) as ApplyCalibration stores it, the same numbers, without
+// copying the turns' samples (issue 18).
+void Stage4OnTurns(const RunMeasurements& data, const std::vector<TurnMeasurement>& turns,
+                   const TriadCorrection<double>* applied, const Plan& plan, const Site& site,
+                   const Triad& acc, bool gyro_north, Triad* gyro) {
   const Vec3<double> omega_n = site.EarthRate();
   const double g = site.gravity_mps2;
-  const int n_turns = static_cast<int>(data.turns.size());
+  const int n_turns = static_cast<int>(turns.size());
   if (n_turns == 0) throw InputError("plan: stage 4 (gyro scale factors and angles) needs turns");
   // Unknowns theta = (kG_x, kG_y, kG_z, gam_xy, gam_xz, gam_yx, gam_yz, gam_zx, gam_zy).
   Eigen::MatrixXd h(2 * n_turns, 9);
   Eigen::VectorXd z(2 * n_turns);
   for (int t = 0; t < n_turns; ++t) {
-    const TurnMeasurement& turn = data.turns[t];
+    const TurnMeasurement& turn = turns[t];
     const StaticMeasurement& before = data.statics[turn.static_before];
     const StaticMeasurement& after = data.statics[turn.static_after];
     const Vec3<double> gyro_before = before.gyro_radps - gyro->bias;
@@ -265,7 +273,8 @@ void Stage4GyroIndirect(const RunMeasurements& data, const Plan& plan, const Sit
     StrapdownIntegrator<double> integ;
     Eigen::Matrix<double, 3, 9> body_sum = Eigen::Matrix<double, 3, 9>::Zero();
     for (size_t k = 0; k < turn.dtheta.size(); ++k) {
-      const Vec3<double> v = turn.dtheta[k] - gyro->bias * turn.dt_s[k];
+      const Vec3<double> dtheta = applied ? applied->Increment(turn.dtheta[k], turn.dt_s[k]) : turn.dtheta[k];
+      const Vec3<double> v = dtheta - gyro->bias * turn.dt_s[k];
       const Mat3<double> mid = integ.body() * ExpSO3<double>(0.5 * v);
       integ.Add(v, turn.dt_s[k]);
       AddTimesGyroSensitivity(mid, v, &body_sum);
@@ -289,12 +298,31 @@ void Stage4GyroIndirect(const RunMeasurements& data, const Plan& plan, const Sit
   for (int j = 0; j < 6; ++j) gyro->misalign[j] = x[3 + j];
 }
 
-RunMeasurements ApplyCalibration(const RunMeasurements& raw, const Params& c) {
-  RunMeasurements out = raw;
+// `raw` with its statics corrected by a calibration and without turns.
+RunMeasurements CorrectedStatics(const RunMeasurements& raw, const Params& c) {
+  RunMeasurements out;
+  out.statics = raw.statics;
+  out.median_dt_s = raw.median_dt_s;
+  out.t_begin_s = raw.t_begin_s;
+  out.t_end_s = raw.t_end_s;
+  out.notes = raw.notes;
   for (StaticMeasurement& s : out.statics) {
     s.acc_mps2 = Correct(c.acc, s.acc_mps2);
     s.gyro_radps = Correct(c.gyro, s.gyro_radps);
   }
+  return out;
+}
+
+}  // namespace
+
+void Stage4GyroIndirect(const RunMeasurements& data, const Plan& plan, const Site& site,
+                        const Triad& acc, bool gyro_north, Triad* gyro) {
+  Stage4OnTurns(data, data.turns, nullptr, plan, site, acc, gyro_north, gyro);
+}
+
+RunMeasurements ApplyCalibration(const RunMeasurements& raw, const Params& c) {
+  RunMeasurements out = CorrectedStatics(raw, c);
+  out.turns = raw.turns;
   const TriadCorrection<double> gyro(c.gyro), acc(c.acc);
   for (TurnMeasurement& t : out.turns) {
     for (size_t k = 0; k < t.dtheta.size(); ++k) {
@@ -318,7 +346,9 @@ struct StageGaps {
 // The stages of one iteration. A stage that throws InputError for missing
 // input leaves its parameters at zero and its message in its field of
 // `gaps` when `skip` is set; otherwise the error propagates.
-Params RunStages(ClosedFormMethod method, const RunMeasurements& data, const Plan& plan, const Site& site,
+// `turns` and `applied` as for Stage4OnTurns.
+Params RunStages(ClosedFormMethod method, const RunMeasurements& data, const std::vector<TurnMeasurement>& turns,
+                 const TriadCorrection<double>* applied, const Plan& plan, const Site& site,
                  const ClosedFormOptions& options, int iteration, bool skip, StageGaps* gaps) {
   const StaticSelection sel = SelectStatics(data, plan, options);
   Params r;
@@ -346,7 +376,7 @@ Params RunStages(ClosedFormMethod method, const RunMeasurements& data, const Pla
         [&] { Stage3GyroBias(data, sel, plan, site, r.acc, gyro_north && iteration > 1, &r.gyro); });
   stage(&gaps->gyro_scale_angles, [&] {
     Triad gyro = r.gyro;
-    Stage4GyroIndirect(data, plan, site, r.acc, gyro_north, &gyro);
+    Stage4OnTurns(data, turns, applied, plan, site, r.acc, gyro_north, &gyro);
     r.gyro = gyro;
   });
   return r;
@@ -357,14 +387,15 @@ Params RunStages(ClosedFormMethod method, const RunMeasurements& data, const Pla
 Params ClosedFormIteration(ClosedFormMethod method, const RunMeasurements& data, const Plan& plan,
                            const Site& site, const ClosedFormOptions& options, int iteration) {
   StageGaps gaps;
-  return RunStages(method, data, plan, site, options, iteration, options.skip_stages_without_input, &gaps);
+  return RunStages(method, data, data.turns, nullptr, plan, site, options, iteration,
+                   options.skip_stages_without_input, &gaps);
 }
 
 std::array<std::string, kNumParams> ClosedFormGaps(ClosedFormMethod method, const RunMeasurements& data,
                                                    const Plan& plan, const Site& site,
                                                    const ClosedFormOptions& options) {
   StageGaps gaps;
-  RunStages(method, data, plan, site, options, 1, true, &gaps);
+  RunStages(method, data, data.turns, nullptr, plan, site, options, 1, true, &gaps);
   std::array<std::string, kNumParams> out;
   for (int i = 0; i < kNumParams; ++i) {
     const ParamInfo& p = ParamTable()[i];
@@ -390,8 +421,19 @@ ClosedFormResult CalibrateClosedForm(ClosedFormMethod method, const RunMeasureme
   ClosedFormResult result;
   Params composed;  // zero: the identity calibration
   for (int k = 1; k <= options.iterations; ++k) {
-    const RunMeasurements data = k == 1 ? raw : ApplyCalibration(raw, composed);
-    const Params residual = ClosedFormIteration(method, data, plan, site, options, k);
+    // Iterations after the first: ApplyCalibration(raw, composed)'s
+    // numbers, the statics corrected here, the turns' increments as stage 4
+    // reads them.
+    Params residual;
+    if (k == 1) {
+      residual = ClosedFormIteration(method, raw, plan, site, options, k);
+    } else {
+      const RunMeasurements statics = CorrectedStatics(raw, composed);
+      const TriadCorrection<double> applied(composed.gyro);
+      StageGaps gaps;
+      residual = RunStages(method, statics, raw.turns, &applied, plan, site, options, k,
+                           options.skip_stages_without_input, &gaps);
+    }
     result.iterations.push_back(residual);
     composed = k == 1 ? residual : Compose(composed, residual);
   }
