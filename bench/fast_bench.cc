@@ -21,6 +21,9 @@
 #include "problems/campaign_calibration.h"
 #include "src/base/cpu_time.h"
 #include "src/data/io/campaign_io.h"
+#include "src/data/measurements.h"
+#include "src/methods/closed_form.h"
+#include "src/sim/random.h"
 #include "src/sim/simulator.h"
 
 namespace simucal {
@@ -170,6 +173,51 @@ void BM_Issue18_CalibrateLarge(benchmark::State& state) {
 BENCHMARK(BM_Issue18_CalibrateLarge)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 // One trial of `simucal consistency`: BM_MonteCarlo/20/2 (joint_bench.cc).
+
+// The white noise of a simulated run: 6 normals a sample. Arg 0: Box-Muller
+// (every written campaign), 1: the ziggurat (consistency's trials).
+void BM_Issue18_Normals(benchmark::State& state) {
+  const NormalMethod method = state.range(0) == 0 ? NormalMethod::kBoxMuller : NormalMethod::kZiggurat;
+  NormalStream rng(11, method);
+  constexpr int kDraws = 1 << 20;
+  for (auto _ : state) {
+    double sum = 0.0;
+    for (int i = 0; i < kDraws; ++i) sum += rng.Normal();
+    benchmark::DoNotOptimize(sum);
+  }
+  state.SetItemsProcessed(state.iterations() * kDraws);
+}
+BENCHMARK(BM_Issue18_Normals)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// Simulating consistency's default run (100 Hz, statics 60 s) in memory,
+// white noise by Box-Muller (0) or the ziggurat (1).
+void BM_Issue18_SimulateTrial(benchmark::State& state) {
+  SimulatorOptions o;
+  o.white_noise = state.range(0) == 0 ? NormalMethod::kBoxMuller : NormalMethod::kZiggurat;
+  for (auto _ : state) {
+    const SimulatedCampaign c = Simulate(o);
+    benchmark::DoNotOptimize(c.runs[0].log.t.back());
+  }
+}
+BENCHMARK(BM_Issue18_SimulateTrial)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// The closed-form cross-check of the 100 Hz campaign: both methods, 4
+// iterations each (consistency's default), the iterations after the first
+// reading the turns through the composed correction (no copy of them).
+void BM_Issue18_ClosedFormIterations(benchmark::State& state) {
+  const Campaign campaign = LoadCampaign(Campaign100Hz());
+  const RunMeasurements m = ExtractMeasurements(campaign.runs[0].log, *campaign.runs[0].segments, *campaign.plan,
+                                                campaign.runs[0].imu_path);
+  ClosedFormOptions o;
+  o.iterations = 4;
+  for (auto _ : state) {
+    for (ClosedFormMethod method : {ClosedFormMethod::kSequential, ClosedFormMethod::kScalar}) {
+      const ClosedFormResult r = CalibrateClosedForm(method, m, *campaign.plan, campaign.site, o);
+      benchmark::DoNotOptimize(r.parameters.gyro.scale[0]);
+    }
+  }
+}
+BENCHMARK(BM_Issue18_ClosedFormIterations)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace simucal

@@ -26,6 +26,9 @@ JointTrial RunTrial(const JointStudyOptions& options, int trial) {
   SimulatorOptions so = options.simulator;
   so.runs = 1;
   so.seed = MixSeed(options.seed, static_cast<uint64_t>(trial), 7);
+  // Never written: the white noise by the ziggurat (issue 18), the same
+  // distribution as the written campaigns' Box-Muller, a sixth of its cost.
+  so.white_noise = NormalMethod::kZiggurat;
   const SimulatedCampaign c = Simulate(so);
   const SimulatedRun& run = c.runs[0];
   const RunMeasurements m = ExtractMeasurements(run.log, run.segments, c.plan, "simulated");

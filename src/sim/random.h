@@ -19,9 +19,19 @@ inline uint64_t MixSeed(uint64_t seed, uint64_t run, uint64_t stream) {
   return z ^ (z >> 31);
 }
 
+// How a NormalStream turns uniform draws into normals. Box-Muller is the
+// stream of every written campaign (simulate, study, model-study: their
+// numbers are fixed by it). The ziggurat (Marsaglia and Tsang 2000, with
+// Doornik's 2005 independent layer bits) draws the same standard normal
+// distribution about six times faster (one engine output for 99 % of the
+// draws, no log, sqrt or sin/cos): for Monte Carlo noise that is never
+// written (consistency, issue 18), where only the distribution matters.
+enum class NormalMethod { kBoxMuller, kZiggurat };
+
 class NormalStream {
  public:
-  explicit NormalStream(uint64_t seed) : engine_(seed) {}
+  explicit NormalStream(uint64_t seed, NormalMethod method = NormalMethod::kBoxMuller)
+      : engine_(seed), ziggurat_(method == NormalMethod::kZiggurat) {}
 
   // Uniform on (0, 1), 53 random bits.
   double Uniform() {
@@ -30,6 +40,7 @@ class NormalStream {
 
   // Standard normal.
   double Normal() {
+    if (ziggurat_) return Ziggurat();
     if (has_spare_) {
       has_spare_ = false;
       return spare_;
@@ -42,7 +53,53 @@ class NormalStream {
   }
 
  private:
+  // 128 layers of equal area v under exp(-x^2/2) (unnormalised), the base
+  // layer holding the tail beyond r (Doornik's ZIGNOR constants).
+  struct ZigguratTables {
+    static constexpr int kLayers = 128;
+    static constexpr double kR = 3.442619855899;
+    static constexpr double kV = 9.91256303526217e-3;
+    double x[kLayers + 1];
+    double ratio[kLayers];  // x[i + 1] / x[i]
+    ZigguratTables() {
+      double f = std::exp(-0.5 * kR * kR);
+      x[0] = kV / f;
+      x[1] = kR;
+      x[kLayers] = 0.0;
+      for (int i = 2; i < kLayers; ++i) {
+        x[i] = std::sqrt(-2.0 * std::log(kV / x[i - 1] + f));
+        f = std::exp(-0.5 * x[i] * x[i]);
+      }
+      for (int i = 0; i < kLayers; ++i) ratio[i] = x[i + 1] / x[i];
+    }
+  };
+
+  double Ziggurat() {
+    static const ZigguratTables t;
+    for (;;) {
+      const uint64_t bits = engine_();
+      // u uniform on (-1, 1) from the high 53 bits, the layer from the low 7.
+      const double u = 2.0 * ((static_cast<double>(bits >> 11) + 0.5) * (1.0 / 9007199254740992.0)) - 1.0;
+      const int i = static_cast<int>(bits & 0x7F);
+      if (std::abs(u) < t.ratio[i]) return u * t.x[i];  // inside the layer's rectangle
+      if (i == 0) {  // the tail beyond r (Marsaglia 1964)
+        double x, y;
+        do {
+          x = std::log(Uniform()) / ZigguratTables::kR;
+          y = std::log(Uniform());
+        } while (-2.0 * y < x * x);
+        return u < 0.0 ? x - ZigguratTables::kR : ZigguratTables::kR - x;
+      }
+      // The wedge between the rectangles of layers i and i + 1.
+      const double x = u * t.x[i];
+      const double f0 = std::exp(-0.5 * (t.x[i] * t.x[i] - x * x));
+      const double f1 = std::exp(-0.5 * (t.x[i + 1] * t.x[i + 1] - x * x));
+      if (f1 + Uniform() * (f0 - f1) < 1.0) return x;
+    }
+  }
+
   std::mt19937_64 engine_;
+  bool ziggurat_ = false;
   double spare_ = 0.0;
   bool has_spare_ = false;
 };

@@ -352,7 +352,7 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
     return out;
   }
 
-  NormalStream noise_rng(MixSeed(o.seed, run, kNoise));
+  NormalStream noise_rng(MixSeed(o.seed, run, kNoise), o.white_noise);
   NormalStream walk_rng(MixSeed(o.seed, run, kBiasWalk));
   const double arw = noise.arw_rad_sqrt_s();
   const double vrw = noise.vrw_mps_sqrt_s();

@@ -32,6 +32,7 @@
 #include "src/data/grade.h"
 #include "src/plan/plan.h"
 #include "src/plan/plan_make.h"
+#include "src/sim/random.h"
 
 namespace simucal {
 
@@ -109,6 +110,11 @@ struct SimulatorOptions {
   // relations, a campaign's timeline. Not with bias instability, whose
   // in-run mean is part of the truth.
   bool truth_only = false;
+  // How the samples' white noise is drawn (src/sim/random.h): Box-Muller,
+  // the stream of every written campaign, or the ziggurat, the same
+  // distribution for Monte Carlo trials that are never written
+  // (consistency). The truth, the table and the bias walk draw as before.
+  NormalMethod white_noise = NormalMethod::kBoxMuller;
 };
 
 struct SimulatedRun {

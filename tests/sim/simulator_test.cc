@@ -1,6 +1,7 @@
 // The simulator against the physics it claims: statics measure the model
 // of the truth within their noise, turns integrate to the realised
 // attitudes, rate and increment outputs agree, seeds reproduce bytes.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -13,6 +14,7 @@
 #include "src/data/io/campaign_io.h"
 #include "src/data/measurements.h"
 #include "src/model/sensor_model.h"
+#include "src/sim/random.h"
 #include "src/sim/simulator.h"
 #include "src/model/strapdown.h"
 
@@ -206,6 +208,65 @@ TEST(SimulatorTest, TruthOnlyDrawsTheSameTruthTableAndTimelineWithoutSamples) {
   // The in-run mean of a bias walk needs the samples.
   o.bias_instability_gyro_radps = 1e-8;
   EXPECT_THROW(Simulate(o), InputError);
+}
+
+// The ziggurat draws the standard normal: over 2^21 draws the mean, the
+// variance and the fractions beyond 1, 2 and the ziggurat's tail bound r
+// (3.4426) agree with the normal's within 5 sigma of their sampling error
+// (a fraction p of N draws: sqrt(p (1 - p) / N)); its draws are
+// uncorrelated from one to the next within the same bound.
+TEST(RandomTest, ZigguratDrawsTheStandardNormal) {
+  NormalStream rng(99, NormalMethod::kZiggurat);
+  constexpr int kN = 1 << 21;
+  double sum = 0.0, sum2 = 0.0, lag = 0.0, prev = 0.0;
+  const double bounds[3] = {1.0, 2.0, 3.442619855899};
+  const double expected[3] = {std::erfc(1.0 / std::sqrt(2.0)), std::erfc(2.0 / std::sqrt(2.0)),
+                              std::erfc(3.442619855899 / std::sqrt(2.0))};
+  int beyond[3] = {0, 0, 0};
+  for (int i = 0; i < kN; ++i) {
+    const double x = rng.Normal();
+    sum += x;
+    sum2 += x * x;
+    if (i > 0) lag += x * prev;
+    prev = x;
+    for (int k = 0; k < 3; ++k) beyond[k] += std::abs(x) > bounds[k];
+  }
+  const double n = kN;
+  EXPECT_LT(std::abs(sum / n), 5.0 / std::sqrt(n));
+  EXPECT_LT(std::abs(sum2 / n - 1.0), 5.0 * std::sqrt(2.0 / n));  // var of x^2 is 2
+  EXPECT_LT(std::abs(lag / n), 5.0 / std::sqrt(n));
+  for (int k = 0; k < 3; ++k) {
+    const double p = expected[k];
+    EXPECT_LT(std::abs(beyond[k] / n - p), 5.0 * std::sqrt(p * (1.0 - p) / n)) << "beyond " << bounds[k];
+  }
+}
+
+// Consistency's runs (white noise by the ziggurat) have the truth, the
+// table and the timeline of the written campaign of the same seed; only the
+// white noise differs, and it has the same level: the scatter of a static's
+// samples agrees within 5 sigma of its sampling error (n samples: a
+// relative sigma error of 1/sqrt(2 (n - 1))).
+TEST(SimulatorTest, ZigguratNoiseChangesOnlyTheWhiteNoiseDraws) {
+  SimulatorOptions o = ShortOptions();
+  const SimulatedCampaign box = Simulate(o);
+  o.white_noise = NormalMethod::kZiggurat;
+  const SimulatedCampaign zig = Simulate(o);
+  const SimulatedRun& a = box.runs[0];
+  const SimulatedRun& b = zig.runs[0];
+  for (int i = 0; i < kNumParams; ++i) EXPECT_EQ(ParamValue(b.truth.params, i), ParamValue(a.truth.params, i));
+  for (const auto& [id, l] : a.truth.attitudes) EXPECT_EQ(b.truth.attitudes.at(id), l) << id;
+  ASSERT_EQ(a.log.size(), b.log.size());
+  EXPECT_NE(a.log.v[10][0], b.log.v[10][0]);
+  const RunMeasurements ma = ExtractMeasurements(a.log, a.segments, box.plan, "a");
+  const RunMeasurements mb = ExtractMeasurements(b.log, b.segments, zig.plan, "b");
+  ASSERT_EQ(ma.statics.size(), mb.statics.size());
+  for (size_t s = 0; s < ma.statics.size(); ++s) {
+    const double rel = 5.0 * std::sqrt(2.0) / std::sqrt(2.0 * (ma.statics[s].samples - 1));  // difference of two
+    for (int j = 0; j < 3; ++j) {
+      EXPECT_NEAR(mb.statics[s].gyro_sample_sigma_radps[j] / ma.statics[s].gyro_sample_sigma_radps[j], 1.0, rel);
+      EXPECT_NEAR(mb.statics[s].acc_sample_sigma_mps2[j] / ma.statics[s].acc_sample_sigma_mps2[j], 1.0, rel);
+    }
+  }
 }
 
 TEST(SimulatorTest, RateAndIncrementOutputOfTheSameSeedAgree) {
