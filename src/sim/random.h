@@ -10,13 +10,17 @@
 
 namespace simucal {
 
-// SplitMix64 finaliser: decorrelates (seed, run, stream) into one seed.
-inline uint64_t MixSeed(uint64_t seed, uint64_t run, uint64_t stream) {
-  uint64_t z = seed * 0x9E3779B97F4A7C15ULL + run * 0xBF58476D1CE4E5B9ULL +
-               stream * 0x94D049BB133111EBULL + 0x2545F4914F6CDD1DULL;
+// SplitMix64's finaliser (Steele, Lea and Flood 2014).
+inline uint64_t SplitMix64Finalize(uint64_t z) {
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
   return z ^ (z >> 31);
+}
+
+// Decorrelates (seed, run, stream) into one seed.
+inline uint64_t MixSeed(uint64_t seed, uint64_t run, uint64_t stream) {
+  return SplitMix64Finalize(seed * 0x9E3779B97F4A7C15ULL + run * 0xBF58476D1CE4E5B9ULL +
+                            stream * 0x94D049BB133111EBULL + 0x2545F4914F6CDD1DULL);
 }
 
 // How a NormalStream turns uniform draws into normals. Box-Muller is the
@@ -24,18 +28,20 @@ inline uint64_t MixSeed(uint64_t seed, uint64_t run, uint64_t stream) {
 // numbers are fixed by it). The ziggurat (Marsaglia and Tsang 2000, with
 // Doornik's 2005 independent layer bits) draws the same standard normal
 // distribution about six times faster (one engine output for 99 % of the
-// draws, no log, sqrt or sin/cos): for Monte Carlo noise that is never
-// written (consistency, issue 18), where only the distribution matters.
+// draws, no log, sqrt or sin/cos), from SplitMix64's outputs (Steele et al.
+// 2014; passes BigCrush, a few times faster than mt19937_64): for Monte
+// Carlo noise that is never written (consistency, issue 18), where only
+// the distribution matters.
 enum class NormalMethod { kBoxMuller, kZiggurat };
 
 class NormalStream {
  public:
   explicit NormalStream(uint64_t seed, NormalMethod method = NormalMethod::kBoxMuller)
-      : engine_(seed), ziggurat_(method == NormalMethod::kZiggurat) {}
+      : engine_(seed), ziggurat_(method == NormalMethod::kZiggurat), splitmix_(seed) {}
 
   // Uniform on (0, 1), 53 random bits.
   double Uniform() {
-    return (static_cast<double>(engine_() >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+    return (static_cast<double>(Next() >> 11) + 0.5) * (1.0 / 9007199254740992.0);
   }
 
   // Standard normal.
@@ -77,7 +83,7 @@ class NormalStream {
   double Ziggurat() {
     static const ZigguratTables t;
     for (;;) {
-      const uint64_t bits = engine_();
+      const uint64_t bits = Next();
       // u uniform on (-1, 1) from the high 53 bits, the layer from the low 7.
       const double u = 2.0 * ((static_cast<double>(bits >> 11) + 0.5) * (1.0 / 9007199254740992.0)) - 1.0;
       const int i = static_cast<int>(bits & 0x7F);
@@ -98,8 +104,16 @@ class NormalStream {
     }
   }
 
+  // The next 64 random bits: mt19937_64's (Box-Muller) or SplitMix64's
+  // (the ziggurat).
+  uint64_t Next() {
+    if (!ziggurat_) return engine_();
+    return SplitMix64Finalize(splitmix_ += 0x9E3779B97F4A7C15ULL);
+  }
+
   std::mt19937_64 engine_;
   bool ziggurat_ = false;
+  uint64_t splitmix_ = 0;
   double spare_ = 0.0;
   bool has_spare_ = false;
 };
