@@ -298,18 +298,20 @@ void Stage4OnTurns(const RunMeasurements& data, const std::vector<TurnMeasuremen
   for (int j = 0; j < 6; ++j) gyro->misalign[j] = x[3 + j];
 }
 
-// `raw` with its statics corrected by a calibration and without turns.
-RunMeasurements CorrectedStatics(const RunMeasurements& raw, const Params& c) {
-  RunMeasurements out;
-  out.statics = raw.statics;
-  out.median_dt_s = raw.median_dt_s;
-  out.t_begin_s = raw.t_begin_s;
-  out.t_end_s = raw.t_end_s;
-  out.notes = raw.notes;
-  for (StaticMeasurement& s : out.statics) {
+// Static means x = A^-1 (y - b).
+void CorrectStatics(const Params& c, std::vector<StaticMeasurement>* statics) {
+  for (StaticMeasurement& s : *statics) {
     s.acc_mps2 = Correct(c.acc, s.acc_mps2);
     s.gyro_radps = Correct(c.gyro, s.gyro_radps);
   }
+}
+
+// What the stages read of corrected data besides the turns (Stage4OnTurns
+// reads those from raw): the statics, corrected.
+RunMeasurements CorrectedStatics(const RunMeasurements& raw, const Params& c) {
+  RunMeasurements out;
+  out.statics = raw.statics;
+  CorrectStatics(c, &out.statics);
   return out;
 }
 
@@ -321,8 +323,8 @@ void Stage4GyroIndirect(const RunMeasurements& data, const Plan& plan, const Sit
 }
 
 RunMeasurements ApplyCalibration(const RunMeasurements& raw, const Params& c) {
-  RunMeasurements out = CorrectedStatics(raw, c);
-  out.turns = raw.turns;
+  RunMeasurements out = raw;
+  CorrectStatics(c, &out.statics);
   const TriadCorrection<double> gyro(c.gyro), acc(c.acc);
   for (TurnMeasurement& t : out.turns) {
     for (size_t k = 0; k < t.dtheta.size(); ++k) {
