@@ -27,7 +27,7 @@ JointTrial RunTrial(const JointStudyOptions& options, int trial) {
   so.runs = 1;
   so.seed = MixSeed(options.seed, static_cast<uint64_t>(trial), 7);
   // Never written: the white noise by the ziggurat (issue 18), the same
-  // distribution as the written campaigns' Box-Muller, a sixth of its cost.
+  // distribution as the written campaigns' Box-Muller, a quarter of its cost.
   so.white_noise = NormalMethod::kZiggurat;
   const SimulatedCampaign c = Simulate(so);
   const SimulatedRun& run = c.runs[0];

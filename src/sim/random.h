@@ -27,11 +27,12 @@ inline uint64_t MixSeed(uint64_t seed, uint64_t run, uint64_t stream) {
 // stream of every written campaign (simulate, study, model-study: their
 // numbers are fixed by it). The ziggurat (Marsaglia and Tsang 2000, with
 // Doornik's 2005 independent layer bits) draws the same standard normal
-// distribution about six times faster (one engine output for 99 % of the
-// draws, no log, sqrt or sin/cos), from SplitMix64's outputs (Steele et al.
-// 2014; passes BigCrush, a few times faster than mt19937_64): for Monte
-// Carlo noise that is never written (consistency, issue 18), where only
-// the distribution matters.
+// distribution about four times faster (BM_Issue18_Normals: 5.9 against
+// 24.5 ns a normal; one engine output for 99 % of the draws, no log, sqrt
+// or sin/cos), from SplitMix64's outputs (Steele et al. 2014; passes
+// BigCrush, a few times faster than mt19937_64): for Monte Carlo noise
+// that is never written (consistency, issue 18), where only the
+// distribution matters.
 enum class NormalMethod { kBoxMuller, kZiggurat };
 
 class NormalStream {
