@@ -185,9 +185,12 @@ Segments FindPlanSegments(const Campaign& campaign, const RunData& run, const Se
   return std::move(f.segments);
 }
 
-// Samples per second of a log: its intervals over its span.
-double SampleRateHz(const ImuLog& log) {
-  return log.size() < 2 ? 0.0 : static_cast<double>(log.size() - 1) / (log.t.back() - log.t.front());
+// Samples per second of a run's log: its intervals over its span (m: its
+// measurements, which know the span of a streamed log).
+double SampleRateHz(const RunData& run, const RunMeasurements& m) {
+  const size_t n = run.streamed() ? m.log_samples : run.log.size();
+  if (n < 2) return 0.0;
+  return static_cast<double>(n - 1) / (run.streamed() ? m.t_end_s - m.t_begin_s : run.log.t.back() - run.log.t.front());
 }
 
 // The fit of a joint solve: chi-square against its degrees of freedom, by
@@ -259,6 +262,11 @@ MeasurementOptions RunMeasurementOptions(const RunData& run, const Segments& seg
                                          const CampaignCalibrationOptions& options, std::vector<std::string>* notes) {
   MeasurementOptions m = options.measurement;
   if (options.segmentation.knock != SegmentationOptions::Knock::kDownweight) return m;
+  if (run.streamed()) {
+    throw InputError(run.imu_path, 0,
+                     "--knock downweight looks for knocks in the samples of the statics, which a streamed log "
+                     "(--stream_min_mb) does not hold; use --knock split, or a --stream_min_mb above the log's size");
+  }
   for (const KnockFound& k : FindKnocks(run.log, segments, plan, options.segmentation, run.imu_path)) {
     m.excluded.push_back({k.t0, k.t1});
     notes->push_back(k.note);
@@ -328,7 +336,7 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
   out.report.notes.insert(out.report.notes.end(), notes.begin(), notes.end());
   out.report.notes.insert(out.report.notes.end(), m.notes.begin(), m.notes.end());
   out.report.fit = FitOf(jr);
-  out.report.sample_rate_hz = SampleRateHz(run.log);
+  out.report.sample_rate_hz = SampleRateHz(run, m);
   lap("report entry, text");
   VerdictEvidence evidence = EvidenceOf(out.report, campaign.config, jr.noise, DiagnosisOf(campaign, run, m));
   evidence.solve = SolveEvidenceOf(jr.result);
@@ -375,12 +383,22 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   // Gaps and saturation first (their messages are the specific ones), then
   // motion inside the given statics; both stop before anything is used.
   StageProfile other;  // of the second thread
-  RunBoth(
-      threads, [&] { out.measurements = ExtractMeasurements(run.log, segments, plan, run.imu_path, mo); },
-      [&] {
-        const StageTimer timer(&other, "segmentation");
-        if (run.segments) CheckGivenSegments(run.log, *run.segments, &plan, options.segmentation, segments_path);
-      });
+  if (run.streamed()) {
+    // A long log (issue 17): reduced as it streams past, several passes
+    // (LoadCampaign streams only runs with segments.csv). The check of
+    // segments.csv for motion inside a static needs the samples of the
+    // statics: not done, said in the report.
+    out.measurements = ExtractMeasurementsStreamed(run.stream, campaign.config.output, segments, plan, run.imu_path, mo);
+    notes.push_back("log streamed (over --stream_min_mb), not held in memory: segments.csv not checked for motion "
+                    "inside its statics");
+  } else {
+    RunBoth(
+        threads, [&] { out.measurements = ExtractMeasurements(run.log, segments, plan, run.imu_path, mo); },
+        [&] {
+          const StageTimer timer(&other, "segmentation");
+          if (run.segments) CheckGivenSegments(run.log, *run.segments, &plan, options.segmentation, segments_path);
+        });
+  }
   lap("measurements");
   out.profile.Merge(other);
   other = StageProfile();
@@ -404,7 +422,7 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
     rr.name = run.name;
     rr.SetValues(r.parameters);
     rr.iterations = r.iterations;
-    rr.sample_rate_hz = SampleRateHz(run.log);
+    rr.sample_rate_hz = SampleRateHz(run, m);
     rr.notes = notes;
     SetVerdict(DecideVerdict(EvidenceOf(rr, campaign.config, ResolveNoise(campaign.config.noise, m),
                                         DiagnosisOf(campaign, run, m))),
@@ -446,7 +464,7 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   for (const std::string& note : jr.notes) notes_text += "note: " + note + "\n";
   rr.notes.insert(rr.notes.begin(), notes.begin(), notes.end());
   rr.fit = FitOf(jr);
-  rr.sample_rate_hz = SampleRateHz(run.log);
+  rr.sample_rate_hz = SampleRateHz(run, m);
   lap("report entry, text");
   VerdictEvidence evidence = EvidenceOf(rr, campaign.config, jr.noise, DiagnosisOf(campaign, run, m));
   evidence.solve = SolveEvidenceOf(jr.result);
@@ -520,6 +538,14 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
                      (options.joint.model == ModelChoice::kAuto ? "auto" : "extended") +
                      "): the thermal fit models the 21 parameters only and has no polynomials of the extended "
                      "terms; calibrate with --model paper, or without the thermal model");
+  }
+  for (const RunData* run : selected) {
+    if (thermal && run->streamed()) {
+      throw InputError(run->imu_path, 0,
+                       options.thermal.flag + " on a streamed log (--stream_min_mb): the thermal fit's support "
+                       "checks need the whole temperature column in memory (not yet streamed); use a "
+                       "--stream_min_mb above the log's size");
+    }
   }
   const int thermal_max_degree = thermal ? CheckThermalSupport(campaign, selected, options.thermal) : 0;
 

@@ -50,6 +50,10 @@ DEFINE_string(thermal_degree, "0",
               "joint: every parameter a polynomial in temperature of this degree, 1 | 2 | 3, shared by the runs "
               "(their temperatures from imu.csv temp_c or campaign.yaml temperature_c); auto: the degree the "
               "likelihood-ratio tests support; 0: no thermal model");
+DEFINE_int32(stream_min_mb, 256,
+             "a run with segments.csv whose imu.csv holds at least this many MB (10^6 bytes) is streamed, not "
+             "read: memory independent of the log's length, several passes over the text; 0: every such run; "
+             "negative: none");
 DECLARE_string(campaign);
 DECLARE_string(out);
 DECLARE_int32(threads);
@@ -130,7 +134,8 @@ CampaignCalibration CalibrateCampaignFromFlags(CalibrationMethod method, StagePr
   if (FLAGS_campaign.empty()) throw InputError("--campaign is required (the campaign folder)");
   const CampaignCalibrationOptions options = CampaignCalibrationOptionsFromFlags(method);
   std::fprintf(stderr, "reading %s ...\n", FLAGS_campaign.c_str());
-  Campaign campaign = LoadCampaignFromFlags(profile);
+  Campaign campaign =
+      LoadCampaignFromFlags(profile, FLAGS_stream_min_mb < 0 ? -1 : static_cast<int64_t>(FLAGS_stream_min_mb) * 1000000);
   // imu.noise_json: the noise and bias instability of a NOISE.json.
   const std::string noise_notes = ResolveNoiseJson(campaign.dir, &campaign.config);
   if (!noise_notes.empty()) std::fprintf(stderr, "%s", noise_notes.c_str());

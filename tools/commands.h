@@ -2,6 +2,7 @@
 // with its flags at the top; tools/ is the only layer that reads flags.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -73,8 +74,9 @@ SegmentationOptions SegmentationOptionsFromFlags();
 MeasurementOptions MeasurementOptionsFromFlags();
 
 // LoadCampaign(--campaign) with the --cache_dir cache; prints the loader's
-// warnings (tools/common_flags.cc); profile as LoadOptions::profile.
-Campaign LoadCampaignFromFlags(StageProfile* profile = nullptr);
+// warnings (tools/common_flags.cc); profile and stream_min_bytes as
+// LoadOptions' (calibrate's --stream_min_mb).
+Campaign LoadCampaignFromFlags(StageProfile* profile = nullptr, int64_t stream_min_bytes = -1);
 
 // The Python that draws figures: --python, else $SIMUCAL_PYTHON, else
 // /usr/bin/python3 (tools/report_cmd.cc).

@@ -29,8 +29,9 @@ DEFINE_string(cache_dir, "",
 
 namespace simucal::tools {
 
-Campaign LoadCampaignFromFlags(StageProfile* profile) {
+Campaign LoadCampaignFromFlags(StageProfile* profile, int64_t stream_min_bytes) {
   LoadOptions options;
+  options.stream_min_bytes = stream_min_bytes;
   options.cache_dir = FLAGS_cache_dir;
   options.profile = profile;
   options.read_threads = std::max(1, FLAGS_threads);

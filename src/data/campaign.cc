@@ -46,10 +46,7 @@ Site CampaignConfig::MakeSite() const {
 
 void ImuLog::Increment(size_t i, Vec3<double>* dtheta, Vec3<double>* dv) const {
   CHECK(i > 0 && i < t.size()) << "sample " << i << " of " << t.size() << " has no interval";
-  const std::array<double, 6>& s = v[i];
-  const double scale = kind == OutputKind::kRate ? t[i] - t[i - 1] : 1.0;
-  *dtheta = Vec3<double>(s[0], s[1], s[2]) * scale;
-  *dv = Vec3<double>(s[3], s[4], s[5]) * scale;
+  SampleIncrement(kind, t[i] - t[i - 1], v[i], dtheta, dv);
 }
 
 const Segment* Segments::Find(const std::string& step) const {

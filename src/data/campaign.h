@@ -162,6 +162,15 @@ struct ImuLog {
   void Increment(size_t i, Vec3<double>* dtheta, Vec3<double>* dv) const;
 };
 
+// The increments of a sample of `kind` with values s over an interval dt_s
+// (ImuLog::Increment, for samples not held in an ImuLog).
+inline void SampleIncrement(OutputKind kind, double dt_s, const std::array<double, 6>& s, Vec3<double>* dtheta,
+                            Vec3<double>* dv) {
+  const double scale = kind == OutputKind::kRate ? dt_s : 1.0;
+  *dtheta = Vec3<double>(s[0], s[1], s[2]) * scale;
+  *dv = Vec3<double>(s[3], s[4], s[5]) * scale;
+}
+
 // One row of segments.csv.
 struct Segment {
   std::string step;

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "src/data/campaign.h"
+#include "src/data/io/campaign_io.h"
 #include "src/plan/plan.h"
 
 namespace simucal {
@@ -81,6 +82,7 @@ struct RunMeasurements {
   // The log's span (t[0], t[last]]: the truth of a run is the in-run mean
   // over it, the reference of the bias instability's summaries.
   double t_begin_s = 0.0, t_end_s = 0.0;
+  size_t log_samples = 0;  // the log's samples (with sample 0)
   // What the extraction tolerated (gaps, bridges, samples left out), for
   // the report: one line each.
   std::vector<std::string> notes;
@@ -106,6 +108,18 @@ int MissingSamples(double dt_s, double median_dt_s);
 // All steps of the plan, using segments; imu_path names the file in errors.
 RunMeasurements ExtractMeasurements(const ImuLog& log, const Segments& segments, const Plan& plan,
                                     const std::string& imu_path, const MeasurementOptions& options = {});
+
+// ExtractMeasurements of a log too long to hold (issue 17, long logs;
+// stream: e.g. RunData::stream): the
+// same measurements, notes and errors, the samples streamed several times
+// (the span, median interval and channel extremes; the statics' sums and
+// the turns' samples; the statics' sample scatter and noise blocks; the
+// blocks' scatter; with more than 256 distinct intervals four more for the
+// median), keeping only the turns' samples and a few numbers a step: memory
+// independent of the length of the log and of its statics.
+RunMeasurements ExtractMeasurementsStreamed(const SampleStream& stream, OutputKind kind, const Segments& segments,
+                                            const Plan& plan, const std::string& imu_path,
+                                            const MeasurementOptions& options = {});
 
 // A handheld session (no plan): the statics of `segments` in time order,
 // and between each pair of consecutive statics the motion that links them

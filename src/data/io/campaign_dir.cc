@@ -1,6 +1,8 @@
 // A campaign folder (contract.md "A campaign on disk").
 #include <algorithm>
+#include <filesystem>
 #include <string>
+#include <system_error>
 
 #include "src/base/error.h"
 #include "src/data/io/campaign_io.h"
@@ -38,7 +40,7 @@ void StreamImuSi(const std::string& path, const CampaignConfig& config, const st
         }
         first = false;
         t_before = b.t[b.size - 1];
-        return sink(ImuBlock{b.t, converted.v.data(), b.line, b.size});
+        return sink(ImuBlock{b.t, converted.v.data(), b.line, b.size, b.temp_gyro_c, b.temp_acc_c});
       },
       from_cache);
 }
@@ -70,13 +72,26 @@ Campaign LoadCampaign(const std::string& dir, const LoadOptions& options,
     RunData run;
     run.name = name;
     run.imu_path = RunImuPath(dir, config_path, name);
-    std::string warning;
-    const double log_start_s = ProcessCpuSeconds();
-    run.log = ReadImuCsvCached(run.imu_path, config.output, options.cache_dir, &warning, options.read_threads);
-    if (!warning.empty() && warnings != nullptr) warnings->push_back(warning);
-    ConvertLogToSi(config, &run.log);  // the campaign's units and nominal conversions
-    logs_s += ProcessCpuSeconds() - log_start_s;
     const std::string segments_path = JoinPath(run_dir, "segments.csv");
+    std::error_code size_error;
+    const bool stream = campaign.plan && options.stream_min_bytes >= 0 && PathExists(segments_path) &&
+                        std::filesystem::file_size(run.imu_path, size_error) >=
+                            static_cast<uintmax_t>(options.stream_min_bytes) &&
+                        !size_error;
+    if (stream) {
+      // The text streamed (the binary cache streams no thermometers), read
+      // ahead on a second thread.
+      run.stream = [path = run.imu_path, config](const ImuBlockSink& sink) {
+        StreamReadAhead([&](const ImuBlockSink& s) { StreamImuSi(path, config, "", s, nullptr); }, sink);
+      };
+    } else {
+      std::string warning;
+      const double log_start_s = ProcessCpuSeconds();
+      run.log = ReadImuCsvCached(run.imu_path, config.output, options.cache_dir, &warning, options.read_threads);
+      if (!warning.empty() && warnings != nullptr) warnings->push_back(warning);
+      ConvertLogToSi(config, &run.log);  // the campaign's units and nominal conversions
+      logs_s += ProcessCpuSeconds() - log_start_s;
+    }
     if (PathExists(segments_path)) {
       run.segments = ReadSegmentsCsv(segments_path);
       if (campaign.plan) CheckSegments(*run.segments, *campaign.plan, segments_path);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -29,8 +30,9 @@ void WritePlanYaml(const Plan& plan, const std::string& path);
 // non-comment line, columns by name, extra columns ignored, except the
 // thermometers' (contract "Extensions": temp_c, or temp_gyro_c and
 // temp_acc_c, after the six sensor columns, degC), read into ImuLog's
-// temp_gyro_c and temp_acc_c. The streaming readers check them and leave
-// them out.
+// temp_gyro_c and temp_acc_c. The streaming readers check them and hand
+// them on with each block (StreamImuCsv; a stream from the binary cache
+// leaves them out).
 // The output kind an imu.csv[.gz] holds, from its header (dthx: increment,
 // gx: rate); throws InputError when it names neither.
 OutputKind ImuCsvKind(const std::string& path);
@@ -53,10 +55,17 @@ struct ImuBlock {
   const std::array<double, 6>* v;
   const int* line;  // file line of each sample (for messages)
   size_t size;
+  // The thermometers of each sample as in ImuLog (temp_gyro_c: temp_c or
+  // temp_gyro_c; temp_acc_c: null with one thermometer); null without.
+  const double* temp_gyro_c = nullptr;
+  const double* temp_acc_c = nullptr;
 };
 // Receives each block in turn; returns false to stop reading (the rest of
 // the file is then neither read nor checked).
 using ImuBlockSink = std::function<bool(const ImuBlock&)>;
+// A log's samples handed to sink in blocks, in file order, each call from
+// the beginning: a log not held in memory (RunData::stream).
+using SampleStream = std::function<void(const ImuBlockSink&)>;
 
 // The storage of one block.
 struct ImuBlockBuffer {
@@ -64,8 +73,12 @@ struct ImuBlockBuffer {
   std::vector<double> t = std::vector<double>(kCapacity);
   std::vector<std::array<double, 6>> v = std::vector<std::array<double, 6>>(kCapacity);
   std::vector<int> line = std::vector<int>(kCapacity);
+  std::vector<double> temp_gyro_c, temp_acc_c;  // kCapacity each when the log has them, else empty
   size_t size = 0;
-  ImuBlock View() const { return {t.data(), v.data(), line.data(), size}; }
+  ImuBlock View() const {
+    return {t.data(), v.data(), line.data(), size, temp_gyro_c.empty() ? nullptr : temp_gyro_c.data(),
+            temp_acc_c.empty() ? nullptr : temp_acc_c.data()};
+  }
 };
 
 // ReadImuCsv's samples (the same parser and checks) handed to sink a block
@@ -119,6 +132,11 @@ struct RunData {
   std::string imu_path;
   ImuLog log;
   std::optional<Segments> segments;  // absent when the run has no segments.csv
+  // A log streamed instead of held (LoadOptions::stream_min_bytes): log is
+  // then empty and stream replays the samples in SI, as log would hold them
+  // (ExtractMeasurementsStreamed).
+  SampleStream stream;
+  bool streamed() const { return static_cast<bool>(stream); }
 };
 
 struct Campaign {
@@ -137,6 +155,11 @@ struct LoadOptions {
   // its cache") and of the other files goes there.
   StageProfile* profile = nullptr;
   int read_threads = 1;  // threads parsing each imu.csv (ReadImuCsv)
+  // Long logs (issue 17): a turntable run (plan.yaml) with segments.csv
+  // whose imu.csv[.gz] holds at least this many bytes is not read but
+  // streamed (RunData::stream, memory independent of its length); negative:
+  // every log is read.
+  int64_t stream_min_bytes = -1;
 };
 // warnings: what the loader could not do that the result does not need
 // (e.g. a cache it could not write); may be null.

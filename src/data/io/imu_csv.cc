@@ -576,7 +576,14 @@ ImuLog ReadImuCsv(const std::string& path, OutputKind kind, int threads) {
 void StreamImuCsv(const std::string& path, OutputKind kind, const ImuBlockSink& sink) {
   ImuCsvParser parser(path, kind);
   ImuBlockBuffer block;
-  while (parser.Next(&block.t[block.size], &block.v[block.size], &block.line[block.size])) {
+  const int thermometers = parser.temperature_columns();
+  if (thermometers > 0) block.temp_gyro_c.resize(ImuBlockBuffer::kCapacity);
+  if (thermometers > 1) block.temp_acc_c.resize(ImuBlockBuffer::kCapacity);
+  std::array<double, 2> temp;
+  while (parser.Next(&block.t[block.size], &block.v[block.size], &block.line[block.size],
+                     thermometers > 0 ? &temp : nullptr)) {
+    if (thermometers > 0) block.temp_gyro_c[block.size] = temp[0];
+    if (thermometers > 1) block.temp_acc_c[block.size] = temp[1];
     if (++block.size == ImuBlockBuffer::kCapacity) {
       if (!sink(block.View())) return;
       block.size = 0;
@@ -620,6 +627,13 @@ void StreamReadAhead(const std::function<void(const ImuBlockSink&)>& stream, con
         std::copy(b.t, b.t + b.size, slot.t.begin());
         std::copy(b.v, b.v + b.size, slot.v.begin());
         std::copy(b.line, b.line + b.size, slot.line.begin());
+        auto copy_temps = [&](const double* from, std::vector<double>* to) {
+          if (from == nullptr) return to->clear();
+          to->resize(ImuBlockBuffer::kCapacity);
+          std::copy(from, from + b.size, to->begin());
+        };
+        copy_temps(b.temp_gyro_c, &slot.temp_gyro_c);
+        copy_temps(b.temp_acc_c, &slot.temp_acc_c);
         slot.size = b.size;
         lock.lock();
         head = (head + 1) % depth;
