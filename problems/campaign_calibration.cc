@@ -388,7 +388,8 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
     // (LoadCampaign streams only runs with segments.csv). The check of
     // segments.csv for motion inside a static needs the samples of the
     // statics: not done, said in the report.
-    out.measurements = ExtractMeasurementsStreamed(run.stream, campaign.config.output, segments, plan, run.imu_path, mo);
+    out.measurements =
+        ExtractMeasurementsStreamed(run.stream, campaign.config.output, segments, plan, run.imu_path, mo);
     notes.push_back("log streamed (over --stream_min_mb), not held in memory: segments.csv not checked for motion "
                     "inside its statics");
   } else {

@@ -135,7 +135,7 @@ CampaignCalibration CalibrateCampaignFromFlags(CalibrationMethod method, StagePr
   const CampaignCalibrationOptions options = CampaignCalibrationOptionsFromFlags(method);
   std::fprintf(stderr, "reading %s ...\n", FLAGS_campaign.c_str());
   Campaign campaign =
-      LoadCampaignFromFlags(profile, FLAGS_stream_min_mb < 0 ? -1 : static_cast<int64_t>(FLAGS_stream_min_mb) * 1000000);
+      LoadCampaignFromFlags(profile, FLAGS_stream_min_mb < 0 ? -1 : int64_t{FLAGS_stream_min_mb} * 1000000);
   // imu.noise_json: the noise and bias instability of a NOISE.json.
   const std::string noise_notes = ResolveNoiseJson(campaign.dir, &campaign.config);
   if (!noise_notes.empty()) std::fprintf(stderr, "%s", noise_notes.c_str());

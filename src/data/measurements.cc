@@ -731,7 +731,9 @@ RunMeasurements ExtractMeasurementsStreamed(const SampleStream& stream, OutputKi
         const double* tg = b.temp_gyro_c != nullptr ? &b.temp_gyro_c[j] : nullptr;
         const double* ta = b.temp_acc_c != nullptr ? &b.temp_acc_c[j] : nullptr;
         if (i > 0) {
-          while (next < by_start.size() && steps[by_start[next]].segment->t_start < t) active.push_back(by_start[next++]);
+          while (next < by_start.size() && steps[by_start[next]].segment->t_start < t) {
+            active.push_back(by_start[next++]);
+          }
           for (size_t a = 0; a < active.size();) {
             StreamedStep& st = steps[active[a]];
             if (t > st.segment->t_end) {

@@ -197,7 +197,9 @@ TEST(StreamMeasurementsTest, ErrorsAreTheSame) {
   const std::string no_row = error_of([&] { ExtractMeasurements(clean_log, missing, c.plan, clean); });
   EXPECT_THAT(no_row, HasSubstr("no segment for plan step"));
   EXPECT_EQ(no_row,
-            error_of([&] { ExtractMeasurementsStreamed(StreamOf(clean, log.kind), log.kind, missing, c.plan, clean); }));
+            error_of([&] {
+              ExtractMeasurementsStreamed(StreamOf(clean, log.kind), log.kind, missing, c.plan, clean);
+            }));
 }
 
 // calibrate with every log streamed (--stream_min_mb 0) against the route
@@ -206,9 +208,13 @@ TEST(StreamMeasurementsTest, ErrorsAreTheSame) {
 TEST(StreamMeasurementsTest, CalibrateStreamedGivesTheSameReport) {
   const fs::path dir = TempDir("campaign");
   fs::remove_all(dir);
-  ASSERT_EQ(testing_cli::RunSimucal("simulate --out " + dir.string() + " --seed 7 --rate_hz 50 --runs 1 --temperatures_c 30").code, 0);
+  ASSERT_EQ(testing_cli::RunSimucal("simulate --out " + dir.string() +
+                                    " --seed 7 --rate_hz 50 --runs 1 --temperatures_c 30")
+                .code,
+            0);
   const fs::path read = TempDir("read.json"), streamed = TempDir("streamed.json");
-  ASSERT_EQ(testing_cli::RunSimucal("calibrate --quiet --campaign " + dir.string() + " --out " + read.string()).code, 0);
+  ASSERT_EQ(
+      testing_cli::RunSimucal("calibrate --quiet --campaign " + dir.string() + " --out " + read.string()).code, 0);
   const testing_cli::Result r = testing_cli::RunSimucal("calibrate --quiet --stream_min_mb 0 --campaign " +
                                                         dir.string() + " --out " + streamed.string());
   ASSERT_EQ(r.code, 0) << r.out;

@@ -53,7 +53,9 @@ Campaign InMemory(const SimulatedCampaign& sim) {
   c.plan = sim.plan;
   c.site = sim.site;
   c.truth = sim.MakeTruth();
-  for (const SimulatedRun& r : sim.runs) c.runs.push_back({r.name, "sim/" + r.name + "/imu.csv", r.log, r.segments});
+  for (const SimulatedRun& r : sim.runs) {
+    c.runs.push_back({r.name, "sim/" + r.name + "/imu.csv", r.log, r.segments, {}});
+  }
   return c;
 }
 
