@@ -184,6 +184,7 @@ add_library(simucal_problems STATIC
   problems/plan_evaluate.cc
   problems/plan_require.cc
   problems/thermal_calibration.cc
+  problems/thermal_joint.cc
 )
 target_link_libraries(simucal_problems PUBLIC simucal_cost_functions simucal_core Ceres::ceres Threads::Threads)
 # The Python module (a shared object) links these static libraries, so
@@ -292,6 +293,7 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(joint_test tests/problems/joint_test.cc)
   simucal_test(extended_joint_test tests/problems/extended_joint_test.cc)
   simucal_test(thermal_test tests/problems/thermal_test.cc)
+  simucal_test(thermal_joint_test tests/problems/thermal_joint_test.cc)
   simucal_test(trust_test tests/problems/trust_test.cc)
   simucal_test(dataset_test tests/tools/dataset_test.cc)
   simucal_test(units_test tests/data/units_test.cc)

@@ -521,6 +521,9 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
                      "): the thermal fit models the 21 parameters only and has no polynomials of the extended "
                      "terms; calibrate with --model paper, or without the thermal model");
   }
+  if (thermal && handheld && options.thermal.route == ThermalRoute::kJoint) {
+    throw InputError(campaign.dir, 0, "--thermal_route joint needs a turntable campaign (plan.yaml)");
+  }
   const int thermal_max_degree = thermal ? CheckThermalSupport(campaign, selected, options.thermal) : 0;
 
   CampaignCalibration result;
@@ -595,7 +598,38 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
     for (size_t r = 0; r < outcomes.size(); ++r) {
       temps.push_back(RunTemperatureOf(campaign, *selected[r], outcomes[r].measurements));
     }
-    report.thermal = CalibrateThermal(report.runs, temps, options.thermal, thermal_max_degree);
+    if (UseThermalJoint(options.thermal, temps) && !handheld) {
+      progress("joint thermal problem over " + std::to_string(report.runs.size()) + " runs ...");
+      const StageTimer timer(&result.profile, "joint thermal problem");
+      std::vector<ThermalJointRun> runs;
+      for (size_t r = 0; r < outcomes.size(); ++r) {
+        const RunMeasurements& m = outcomes[r].measurements;
+        runs.push_back(ThermalJointRunOf(campaign, *selected[r], m,
+                                         PrepareJointInput(m, &*campaign.plan, campaign.config, campaign.site)));
+      }
+      CheckThermalRate(campaign, runs, options.thermal);
+      report.thermal =
+          CalibrateThermalJoint(runs, report.runs, temps, options.thermal, thermal_max_degree, options.joint);
+      // Each run's own verdict judges it with constant parameters, which a
+      // temperature drifting inside it breaks (a ramp misfits by design);
+      // the campaign's verdict is then the joint thermal problem's, which
+      // models the drift: misfit when its chi-square is beyond its degrees
+      // of freedom (p < 1e-3), else ok.
+      const Verdict thermal_verdict = report.thermal->p_value < 1e-3 ? Verdict::kMisfit : Verdict::kOk;
+      if (report.verdict && *report.verdict != thermal_verdict) {
+        report.thermal->notes.push_back(std::string("the campaign's verdict is the joint thermal problem's, ") +
+                                        VerdictName(thermal_verdict) + ", not the runs' worst (" +
+                                        VerdictName(*report.verdict) +
+                                        "): each run's own fit holds its parameters constant through its drift");
+      }
+      report.verdict = thermal_verdict;
+    } else {
+      if (options.thermal.gyro_bias_tdot) {
+        throw InputError(campaign.dir, 0, "--thermal_tdot needs the joint route (--thermal_route joint or auto, "
+                                          "a turntable campaign)");
+      }
+      report.thermal = CalibrateThermal(report.runs, temps, options.thermal, thermal_max_degree);
+    }
     const ThermalParams* truth = campaign.truth && campaign.truth->thermal ? &*campaign.truth->thermal : nullptr;
     text += FormatThermal(*report.thermal, truth);
   }

@@ -202,6 +202,12 @@ JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const Campai
   return run;
 }
 
+JointInput PrepareJointInput(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
+                             const Site& site) {
+  JointRun run;
+  return PrepareJoint(m, plan, config, site, &run).input;
+}
+
 std::vector<JointResult> CalibratePooled(const std::vector<const RunMeasurements*>& runs, const Plan* plan,
                                          const CampaignConfig& config, const Site& site,
                                          const JointOptions& options) {

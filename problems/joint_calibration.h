@@ -45,6 +45,13 @@ struct JointRun {
 JointRun CalibrateJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
                         const Site& site, const JointOptions& options, const Params* scalar_start = nullptr);
 
+// The joint problem's input of one run as CalibrateJoint prepares it
+// (noise, priors, expected magnitudes), its start the first of
+// CalibrateJoint's (the closed form, else from the data): for problems
+// built over several runs, e.g. the joint thermal problem.
+JointInput PrepareJointInput(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config,
+                             const Site& site);
+
 // The pooled refit of several runs of one unit: scale factors and axis
 // angles shared by all runs, biases and attitudes per run. Each entry of
 // `runs` is one run's measurements; starts as for CalibrateJoint.

@@ -25,6 +25,7 @@ std::string Num(const char* format, double x) {
 
 // What the user asked, for the messages: "--thermal_degree 3".
 std::string Request(const ThermalOptions& o) {
+  if (o.group_degree) return o.flag + " " + o.text;
   return o.flag + " " + (o.auto_degree ? std::string("auto") : std::to_string(o.degree));
 }
 
@@ -50,6 +51,53 @@ double MedianAbsDiffNoise(const std::vector<double>& temp) {
 
 void ParseThermalDegree(const std::string& text, const std::string& flag, ThermalOptions* options) {
   options->flag = flag;
+  options->text = text;
+  if (text.find('=') != std::string::npos) {
+    // A degree per group: "acc_bias=3,gyro_bias=auto,other=1".
+    std::array<int, kNumThermalGroups> degrees;
+    degrees.fill(-2);  // not named
+    std::optional<int> other;
+    size_t begin = 0;
+    while (begin <= text.size()) {
+      const size_t end = std::min(text.find(',', begin), text.size());
+      const std::string item = text.substr(begin, end - begin);
+      begin = end + 1;
+      const size_t eq = item.find('=');
+      const std::string name = item.substr(0, eq), value = eq == std::string::npos ? "" : item.substr(eq + 1);
+      int d = -1;
+      if (value != "auto") {
+        if (value.size() != 1 || value[0] < '0' || value[0] > '0' + kMaxThermalDegree) {
+          throw InputError(flag + ": '" + item + "': a group's degree must be 0, 1, 2, 3 or auto (GROUP=DEGREE, "
+                           "comma-separated)");
+        }
+        d = value[0] - '0';
+      }
+      if (name == "other") {
+        other = d;
+        continue;
+      }
+      bool known = false;
+      for (int g = 0; g < kNumThermalGroups; ++g) {
+        if (name != ThermalGroupName(kThermalGroups[g])) continue;
+        if (degrees[g] != -2) throw InputError(flag + ": group '" + name + "' given twice");
+        degrees[g] = d;
+        known = true;
+      }
+      if (!known) {
+        throw InputError(flag + ": unknown group '" + name +
+                         "' (acc_bias, acc_scale, acc_misalign, gyro_bias, gyro_scale, gyro_misalign or other)");
+      }
+    }
+    options->degree = 0;
+    options->auto_degree = false;
+    for (int& d : degrees) {
+      if (d == -2) d = other.value_or(0);
+      options->degree = std::max(options->degree, d);
+      options->auto_degree = options->auto_degree || d == -1;
+    }
+    options->group_degree = degrees;
+    return;
+  }
   if (text == "auto") {
     options->auto_degree = true;
     return;
@@ -58,6 +106,13 @@ void ParseThermalDegree(const std::string& text, const std::string& flag, Therma
     throw InputError(flag + " must be 0, 1, 2, 3 or auto, not '" + text + "'");
   }
   options->degree = text[0] - '0';
+}
+
+ThermalRoute ParseThermalRoute(const std::string& text, const std::string& flag) {
+  if (text == "auto") return ThermalRoute::kAuto;
+  if (text == "runs") return ThermalRoute::kRuns;
+  if (text == "joint") return ThermalRoute::kJoint;
+  throw InputError(flag + " must be auto, runs or joint, not '" + text + "'");
 }
 
 double ThermometerNoiseC(const ImuLog& log) {
@@ -88,9 +143,28 @@ int CheckThermalSupport(const Campaign& campaign, const std::vector<const RunDat
   }
   std::sort(temps.begin(), temps.end());
   const double resolution_c = std::max(kThermalResolutionNoise * noise_c, kThermalResolutionFloorC);
-  int distinct = temps.empty() ? 0 : 1;
-  for (size_t i = 1, first = 0; i < temps.size(); ++i) {
-    if (temps[i].first - temps[first].first > resolution_c) {
+  // A run whose temperature drifts (the means of its tenths spread beyond
+  // the resolution) contributes those means too: the joint route takes
+  // each static at its own temperature.
+  std::vector<double> counted;
+  for (const auto& t : temps) counted.push_back(t.first);
+  for (const RunData* run : runs) {
+    if (!run->log.HasTemperature() || run->log.size() < 20) continue;
+    std::vector<double> tenths;
+    const size_t n = run->log.size() - 1;
+    for (int w = 0; w < 10; ++w) {
+      double sum = 0.0;
+      const size_t a = 1 + n * w / 10, b = 1 + n * (w + 1) / 10;
+      for (size_t i = a; i < b; ++i) sum += 0.5 * (run->log.GyroTempC(i) + run->log.AccTempC(i));
+      tenths.push_back(sum / static_cast<double>(b - a));
+    }
+    const auto [lo, hi] = std::minmax_element(tenths.begin(), tenths.end());
+    if (*hi - *lo > resolution_c) counted.insert(counted.end(), tenths.begin(), tenths.end());
+  }
+  std::sort(counted.begin(), counted.end());
+  int distinct = counted.empty() ? 0 : 1;
+  for (size_t i = 1, first = 0; i < counted.size(); ++i) {
+    if (counted[i] - counted[first] > resolution_c) {
       ++distinct;
       first = i;
     }
@@ -157,15 +231,35 @@ ThermalRunTemperature RunTemperatureOf(const Campaign& campaign, const RunData& 
 
 ThermalReport FitThermal(const std::vector<RunReport>& runs, const std::vector<ThermalRunTemperature>& temps,
                          int degree) {
+  CHECK(degree >= 0 && degree <= kMaxThermalDegree);
+  std::array<int, kNumThermalGroups> all;
+  all.fill(degree);
+  ThermalReport out = FitThermalGroups(runs, temps, all);
+  out.group_degree.clear();
+  return out;
+}
+
+ThermalReport FitThermalGroups(const std::vector<RunReport>& runs, const std::vector<ThermalRunTemperature>& temps,
+                               const std::array<int, kNumThermalGroups>& group_degree) {
   CHECK_EQ(runs.size(), temps.size());
+  const int degree = *std::max_element(group_degree.begin(), group_degree.end());
   CHECK(degree >= 0 && degree <= kMaxThermalDegree);
   ThermalReport out;
+  out.group_degree.assign(group_degree.begin(), group_degree.end());
   out.degree = degree;
   out.runs = temps;
   std::vector<double> mid;
   for (const ThermalRunTemperature& t : temps) mid.push_back(0.5 * (t.gyro_c + t.acc_c));
   out.reference_c = ThermalReferenceC(mid);
   const int cols = kNumParams * (degree + 1);
+  // The modelled coefficients (k up to the group's degree) are the columns.
+  std::vector<int> column(cols, -1);
+  int n_modelled = 0;
+  for (int i = 0; i < kNumParams; ++i) {
+    for (int k = 0; k <= degree; ++k) {
+      if (k <= group_degree[static_cast<int>(ThermalGroupOf(i))]) column[out.Index(i, k)] = n_modelled++;
+    }
+  }
 
   // Per run, its estimates whitened by the inverse square root of their
   // covariance over the parameters it determines (sigma not null).
@@ -207,16 +301,19 @@ ThermalReport FitThermal(const std::vector<RunReport>& runs, const std::vector<T
     // The design: parameter valid[a] of this run is sum_k dT^k c_k.
     const auto gyro_powers = ThermalPowers(temps[r].gyro_c - out.reference_c, degree);
     const auto acc_powers = ThermalPowers(temps[r].acc_c - out.reference_c, degree);
-    Eigen::MatrixXd h = Eigen::MatrixXd::Zero(nv, cols);
+    Eigen::MatrixXd h = Eigen::MatrixXd::Zero(nv, n_modelled);
     for (int a = 0; a < nv; ++a) {
       const auto& powers = ParamTable()[valid[a]].sensor == Sensor::kAcc ? acc_powers : gyro_powers;
-      for (int k = 0; k <= degree; ++k) h(a, out.Index(valid[a], k)) = powers[k];
+      for (int k = 0; k <= degree; ++k) {
+        const int c = column[out.Index(valid[a], k)];
+        if (c >= 0) h(a, c) = powers[k];
+      }
     }
     blocks.push_back(l * h);
     ys.push_back(l * p);
     rows += static_cast<int>(keep.size());
   }
-  Eigen::MatrixXd j(rows, cols);
+  Eigen::MatrixXd j(rows, n_modelled);
   Eigen::VectorXd y(rows);
   for (size_t b = 0, row = 0; b < blocks.size(); row += blocks[b].rows(), ++b) {
     j.middleRows(row, blocks[b].rows()) = blocks[b];
@@ -229,10 +326,19 @@ ThermalReport FitThermal(const std::vector<RunReport>& runs, const std::vector<T
   out.degrees_of_freedom = rows - determined;
   out.p_value = out.degrees_of_freedom > 0 ? ChiSquareUpperTail(out.chi_square, out.degrees_of_freedom) : 1.0;
   out.coefficients.resize(cols);
-  for (int c = 0; c < cols; ++c) {
-    ParamEstimate& e = out.coefficients[c];
-    e.value = x[c];
+  for (int index = 0; index < cols; ++index) {
+    ParamEstimate& e = out.coefficients[index];
+    const int c = column[index];
     e.has_sigma = true;
+    if (c < 0) {
+      const int g = static_cast<int>(ThermalGroupOf(index / (degree + 1)));
+      e.value = 0.0;
+      e.observable = false;
+      e.reason = std::string("not modelled: group ") + ThermalGroupName(kThermalGroups[g]) + " at degree " +
+                 std::to_string(group_degree[g]);
+      continue;
+    }
+    e.value = x[c];
     if (jc.deficient[c]) {
       e.observable = false;
       e.reason = "not determined by the runs' estimates at their temperatures (too few runs observe it)";
@@ -244,7 +350,8 @@ ThermalReport FitThermal(const std::vector<RunReport>& runs, const std::vector<T
   for (int a = 0; a < cols; ++a) {
     for (int b = 0; b < cols; ++b) {
       if (out.coefficients[a].sigma && out.coefficients[b].sigma) {
-        out.correlation[a * cols + b] = jc.covariance(a, b) / (*out.coefficients[a].sigma * *out.coefficients[b].sigma);
+        out.correlation[a * cols + b] =
+            jc.covariance(column[a], column[b]) / (*out.coefficients[a].sigma * *out.coefficients[b].sigma);
       }
     }
   }
@@ -264,14 +371,16 @@ ThermalReport FitThermal(const std::vector<RunReport>& runs, const std::vector<T
   return out;
 }
 
-ThermalReport CalibrateThermal(const std::vector<RunReport>& runs, const std::vector<ThermalRunTemperature>& temps,
-                               const ThermalOptions& options, int max_degree) {
-  if (!options.auto_degree) return FitThermal(runs, temps, options.degree);
+namespace {
+
+// --thermal_degree auto for the whole model: the highest degree whose
+// likelihood-ratio test against the one below is significant.
+ThermalReport ChooseDegree(const std::function<ThermalReport(int)>& fit, int max_degree) {
   std::vector<ThermalReport> fits;
   std::vector<ThermalDegreeTest> tests;
   int chosen = 0;
   for (int d = 0; d <= max_degree; ++d) {
-    fits.push_back(FitThermal(runs, temps, d));
+    fits.push_back(fit(d));
     ThermalDegreeTest t;
     t.degree = d;
     t.chi_square = fits[d].chi_square;
@@ -290,6 +399,172 @@ ThermalReport CalibrateThermal(const std::vector<RunReport>& runs, const std::ve
   return out;
 }
 
+}  // namespace
+
+ThermalReport ChooseGroupDegrees(const std::function<ThermalReport(const std::array<int, kNumThermalGroups>&)>& fit,
+                                 std::array<int, kNumThermalGroups> group_degree, int max_degree) {
+  const std::array<int, kNumThermalGroups> given = group_degree;
+  for (int& d : group_degree) d = d < 0 ? max_degree : std::min(d, max_degree);
+  std::vector<std::string> lines;
+  for (int g = 0; g < kNumThermalGroups; ++g) {
+    if (given[g] >= 0) continue;
+    int chosen = 0;
+    std::string line = std::string("--thermal_degree ") + ThermalGroupName(kThermalGroups[g]) + "=auto:";
+    ThermalReport previous;
+    for (int d = 0; d <= max_degree; ++d) {
+      group_degree[g] = d;
+      ThermalReport f = fit(group_degree);
+      if (d > 0) {
+        const double delta = previous.chi_square - f.chi_square;
+        const int ddof = previous.degrees_of_freedom - f.degrees_of_freedom;
+        const double p = ddof > 0 ? ChiSquareUpperTail(delta, ddof) : 1.0;
+        if (p < kThermalDegreeTestP) chosen = d;
+        line += " degree " + std::to_string(d) + " against " + std::to_string(d - 1) + " " + Num("%.1f", delta) +
+                " for " + std::to_string(ddof) + " dof, p = " + Num("%.2g", p) + ";";
+      }
+      previous = std::move(f);
+    }
+    group_degree[g] = chosen;
+    lines.push_back(line + " chose degree " + std::to_string(chosen));
+  }
+  ThermalReport out = fit(group_degree);
+  out.auto_degree = std::any_of(given.begin(), given.end(), [](int d) { return d < 0; });
+  out.group_degree.assign(group_degree.begin(), group_degree.end());
+  out.notes.insert(out.notes.begin(), lines.begin(), lines.end());
+  return out;
+}
+
+ThermalReport CalibrateThermal(const std::vector<RunReport>& runs, const std::vector<ThermalRunTemperature>& temps,
+                               const ThermalOptions& options, int max_degree) {
+  if (options.group_degree) {
+    return ChooseGroupDegrees(
+        [&](const std::array<int, kNumThermalGroups>& d) { return FitThermalGroups(runs, temps, d); },
+        *options.group_degree, max_degree);
+  }
+  if (!options.auto_degree) return FitThermal(runs, temps, options.degree);
+  return ChooseDegree([&](int d) { return FitThermal(runs, temps, d); }, max_degree);
+}
+
+namespace {
+
+// The least-squares slope of a thermometer over the samples in (t0, t1]
+// (degC/s) and its 1-sigma for white noise of noise_c; 0 with fewer than 3.
+std::pair<double, double> TemperatureSlope(const ImuLog& log, bool gyro, double t0, double t1, double noise_c) {
+  const auto first = std::upper_bound(log.t.begin(), log.t.end(), t0);
+  const auto last = std::upper_bound(log.t.begin(), log.t.end(), t1);
+  const size_t a = static_cast<size_t>(first - log.t.begin()), b = static_cast<size_t>(last - log.t.begin());
+  if (b < a + 3) return {0.0, 0.0};
+  double mt = 0.0, mT = 0.0;
+  for (size_t i = a; i < b; ++i) {
+    mt += log.t[i];
+    mT += gyro ? log.GyroTempC(i) : log.AccTempC(i);
+  }
+  mt /= static_cast<double>(b - a);
+  mT /= static_cast<double>(b - a);
+  double stt = 0.0, stT = 0.0;
+  for (size_t i = a; i < b; ++i) {
+    const double dt = log.t[i] - mt;
+    stt += dt * dt;
+    stT += dt * ((gyro ? log.GyroTempC(i) : log.AccTempC(i)) - mT);
+  }
+  if (!(stt > 0.0)) return {0.0, 0.0};
+  return {stT / stt, noise_c / std::sqrt(stt)};
+}
+
+}  // namespace
+
+ThermalJointRun ThermalJointRunOf(const Campaign& campaign, const RunData& run, const RunMeasurements& m,
+                                  JointInput input) {
+  ThermalJointRun out;
+  out.name = run.name;
+  out.input = std::move(input);
+  out.input.measurements = &m;
+  const bool column = run.log.HasTemperature();
+  const double noise_c = ThermometerNoiseC(run.log);
+  std::optional<double> fallback;
+  if (!column) {
+    const auto yaml = campaign.config.run_temperature_c.find(run.name);
+    if (yaml == campaign.config.run_temperature_c.end()) {
+      throw InputError(run.imu_path, 0, "run '" + run.name + "' has no temperature for the thermal fit");
+    }
+    fallback = yaml->second;
+  }
+  for (const StaticMeasurement& s : m.statics) {
+    out.static_gyro_c.push_back(s.temp_gyro_c ? *s.temp_gyro_c : *fallback);
+    out.static_acc_c.push_back(s.temp_acc_c ? *s.temp_acc_c : *fallback);
+    const auto [rate, sigma] = column ? TemperatureSlope(run.log, true, s.t_start, s.t_end, noise_c)
+                                      : std::pair<double, double>{0.0, 0.0};
+    out.static_rate_c_per_s.push_back(rate);
+    out.static_rate_sigma_c_per_s.push_back(sigma);
+  }
+  for (const TurnMeasurement& t : m.turns) {
+    out.turn_gyro_c.push_back(t.temp_gyro_c ? *t.temp_gyro_c : *fallback);
+    out.turn_rate_c_per_s.push_back(column ? TemperatureSlope(run.log, true, t.t_start, t.t_end, noise_c).first
+                                           : 0.0);
+  }
+  return out;
+}
+
+void CheckThermalRate(const Campaign& campaign, const std::vector<ThermalJointRun>& runs, const ThermalOptions& options) {
+  if (!options.gyro_bias_tdot) return;
+  double lo = 1e300, hi = -1e300, noise = 0.0;
+  for (const ThermalJointRun& r : runs) {
+    for (size_t s = 0; s < r.static_rate_c_per_s.size(); ++s) {
+      lo = std::min(lo, r.static_rate_c_per_s[s]);
+      hi = std::max(hi, r.static_rate_c_per_s[s]);
+      noise = std::max(noise, r.static_rate_sigma_c_per_s[s]);
+    }
+  }
+  const double resolution = std::max(kThermalResolutionNoise * noise, 1e-6);
+  const std::string what = "--thermal_tdot (gyro_bias_i_tdot, the gyro biases per degC/s): ";
+  const std::string rates = "the statics' temperature rates lie in " + Num("%.3g", lo * 60.0) + " .. " +
+                            Num("%.3g", hi * 60.0) + " degC/min, resolved to " + Num("%.2g", resolution * 60.0) +
+                            " degC/min (" + Num("%g", kThermalResolutionNoise) + " times a static rate's sigma from "
+                            "the thermometer noise, or 6e-5 degC/min)";
+  if (!(hi > lo) || std::max(std::abs(lo), std::abs(hi)) <= resolution) {
+    throw InputError(campaign.dir, 0, what + "the temperature does not change inside any run (soaks; " + rates +
+                                          "): the rate term needs ramps; calibrate without --thermal_tdot");
+  }
+  if (hi - lo <= resolution) {
+    throw InputError(campaign.dir, 0, what + "every static changes temperature at the same rate (" + rates +
+                                          "): the term is then a constant bias; add runs or phases at another "
+                                          "rate (a ramp down, a soak) or calibrate without --thermal_tdot");
+  }
+}
+
+bool UseThermalJoint(const ThermalOptions& options, const std::vector<ThermalRunTemperature>& temps) {
+  if (options.route != ThermalRoute::kAuto) return options.route == ThermalRoute::kJoint;
+  if (options.gyro_bias_tdot) return true;
+  return std::any_of(temps.begin(), temps.end(),
+                     [](const ThermalRunTemperature& t) { return t.statics_span_c > kThermalDriftC; });
+}
+
+ThermalReport CalibrateThermalJoint(const std::vector<ThermalJointRun>& runs, const std::vector<RunReport>& reports,
+                                    const std::vector<ThermalRunTemperature>& temps, const ThermalOptions& options,
+                                    int max_degree, const JointOptions& joint_options) {
+  // T0 and the start: the runs' route at degree 0 (their weighted mean).
+  const ThermalParams start = FitThermal(reports, temps, 0).Values();
+  auto fit = [&](const std::array<int, kNumThermalGroups>& degrees) {
+    ThermalJointSpec spec;
+    spec.reference_c = start.reference_c;
+    spec.group_degree = degrees;
+    spec.gyro_bias_tdot = options.gyro_bias_tdot;
+    ThermalReport r = SolveThermalJoint(runs, spec, start, joint_options);
+    r.runs = temps;
+    return r;
+  };
+  auto uniform = [&](int d) {
+    std::array<int, kNumThermalGroups> all;
+    all.fill(d);
+    return fit(all);
+  };
+  if (options.group_degree) {
+    return ChooseGroupDegrees(fit, *options.group_degree, max_degree);
+  }
+  if (!options.auto_degree) return uniform(options.degree);
+  return ChooseDegree(uniform, max_degree);
+}
+
 std::string FormatThermal(const ThermalReport& th, const ThermalParams* truth_given) {
   // The truth's polynomials about the fit's T0 (the same polynomials).
   std::optional<ThermalParams> about;
@@ -299,6 +574,16 @@ std::string FormatThermal(const ThermalReport& th, const ThermalParams* truth_gi
                      " runs: p(T) = p0 + c1 dT + c2 dT^2 + c3 dT^3 to degree " + std::to_string(th.degree) +
                      ", dT = T - T0, T0 = " + Num("%.2f", th.reference_c) + " degC" +
                      (th.auto_degree ? " (degree by likelihood-ratio tests)" : "") + "\n";
+  text += th.route == "joint"
+              ? "route: joint (one problem over every static and turn of every run, each at its own temperature)\n"
+              : "route: runs (each run's estimates at its temperature)\n";
+  if (!th.group_degree.empty()) {
+    text += "degree per group:";
+    for (int g = 0; g < kNumThermalGroups; ++g) {
+      text += std::string(" ") + ThermalGroupName(kThermalGroups[g]) + " " + std::to_string(th.group_degree[g]);
+    }
+    text += "\n";
+  }
   text += "run temperatures (gyro/acc, degC):";
   for (const ThermalRunTemperature& t : th.runs) {
     text += " " + t.run + " " + Num("%.2f", t.gyro_c) + (t.acc_c != t.gyro_c ? "/" + Num("%.2f", t.acc_c) : "");
@@ -340,6 +625,16 @@ std::string FormatThermal(const ThermalReport& th, const ThermalParams* truth_gi
       }
     }
     text += (truth ? "  " + z : "") + "\n";
+  }
+  for (size_t a = 0; a < th.gyro_bias_tdot.size(); ++a) {
+    // deg/h per degC/min.
+    constexpr double kPerSi = 3600.0 / kDegToRad / 60.0;
+    const ParamEstimate& e = th.gyro_bias_tdot[a];
+    std::snprintf(buf, sizeof(buf), "%-18s %-7s %12.4g %s", ThermalTdotName(static_cast<int>(a)).c_str(), "dh/Cmin",
+                  e.value * kPerSi, e.sigma ? Num("%10.4g", *e.sigma * kPerSi).c_str() : "      null");
+    text += buf;
+    if (truth && e.sigma) text += Num("     %6.2f", (e.value - truth->gyro_bias_tdot[a]) / *e.sigma);
+    text += "\n";
   }
   for (const std::string& note : th.notes) text += "note: " + note + "\n";
   return text;

@@ -22,25 +22,45 @@
 // reported, not modelled).
 #pragma once
 
+#include <array>
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "src/data/io/campaign_io.h"
+#include "problems/thermal_joint.h"
 #include "src/data/measurements.h"
 #include "src/model/thermal.h"
 #include "src/report/report.h"
 
 namespace simucal {
 
+// How the coefficients are estimated: from the runs' estimates (each run
+// at one temperature), in one joint problem over every static and turn at
+// its own temperature (problems/thermal_joint.h), or auto: joint when some
+// run's statics span more than kThermalDriftC or the rate term is asked.
+enum class ThermalRoute { kAuto, kRuns, kJoint };
+constexpr double kThermalDriftC = 1.0;
+
 struct ThermalOptions {
-  int degree = 0;            // 0: no thermal model; 1 .. kMaxThermalDegree
-  bool auto_degree = false;  // choose 0 .. the supported degree by likelihood-ratio tests
+  int degree = 0;            // 0: no thermal model; 1 .. kMaxThermalDegree (per group: the highest given)
+  bool auto_degree = false;  // choose 0 .. the supported degree by likelihood-ratio tests (per group: any auto)
   std::string flag = "--thermal_degree";  // names the request in messages
+  std::string text;                       // the request as given ("3", "acc_bias=3,other=1")
+  // Per ThermalGroup (the flag named groups): its degree, -1 auto.
+  std::optional<std::array<int, kNumThermalGroups>> group_degree;
+  ThermalRoute route = ThermalRoute::kAuto;
+  bool gyro_bias_tdot = false;  // estimate gyro_bias_i_tdot (joint route)
 };
 
 // "0", "1", "2", "3" or "auto" (calibrate --thermal_degree, the Python
-// module's thermal_degree) into options; InputError naming `flag` otherwise.
+// module's thermal_degree), or a degree per group, "acc_bias=3,gyro_bias=auto,
+// other=1" (groups of ThermalGroupName; "other" every group not named, else
+// 0), into options; InputError naming `flag` otherwise.
 void ParseThermalDegree(const std::string& text, const std::string& flag, ThermalOptions* options);
+// "auto", "runs" or "joint" (calibrate --thermal_route).
+ThermalRoute ParseThermalRoute(const std::string& text, const std::string& flag);
 
 // Two run temperatures closer than this many times the thermometer's
 // sample noise (or 0.01 degC) are one temperature; a campaign whose runs
@@ -74,6 +94,43 @@ ThermalRunTemperature RunTemperatureOf(const Campaign& campaign, const RunData& 
 // temperatures, T0 = ThermalReferenceC of the runs' mean temperatures.
 ThermalReport FitThermal(const std::vector<RunReport>& runs, const std::vector<ThermalRunTemperature>& temps,
                          int degree);
+// The same with a degree per ThermalGroup: the coefficients above a
+// group's degree are not modelled (0, sigma null).
+ThermalReport FitThermalGroups(const std::vector<RunReport>& runs, const std::vector<ThermalRunTemperature>& temps,
+                               const std::array<int, kNumThermalGroups>& group_degree);
+
+// Per group marked -1 (auto), in group order, the highest degree up to
+// max_degree whose likelihood-ratio test against the one below is
+// significant, the other auto groups not yet chosen at max_degree; `fit`
+// returns the fit at given group degrees. The chosen fit with its tests
+// (ThermalDegreeTest::degree counts per group, in the notes).
+ThermalReport ChooseGroupDegrees(const std::function<ThermalReport(const std::array<int, kNumThermalGroups>&)>& fit,
+                                 std::array<int, kNumThermalGroups> group_degree, int max_degree);
+
+// A run for the joint route: each static's and turn's mean temperature
+// (the statics' and turns' own, else the run's from campaign.yaml) and
+// temperature rate (the least-squares slope of the thermometer over its
+// samples; 0 without a column), and its joint input.
+ThermalJointRun ThermalJointRunOf(const Campaign& campaign, const RunData& run, const RunMeasurements& m,
+                                  JointInput input);
+
+// The joint route's refusal of the rate term: no static changes
+// temperature faster than its rate's noise (soaks), or all change at one
+// rate (one ramp: the term is the bias again). InputError naming the campaign.
+void CheckThermalRate(const Campaign& campaign, const std::vector<ThermalJointRun>& runs, const ThermalOptions& options);
+
+// The joint route: SolveThermalJoint at options' degree (per group, auto
+// by ChooseGroupDegrees or, for the whole model, by the tests of
+// CalibrateThermal), T0 and the start from the runs' route at degree 0
+// (the run estimates' weighted mean); `temps` the runs' temperatures for
+// the report.
+ThermalReport CalibrateThermalJoint(const std::vector<ThermalJointRun>& runs, const std::vector<RunReport>& reports,
+                                    const std::vector<ThermalRunTemperature>& temps, const ThermalOptions& options,
+                                    int max_degree, const JointOptions& joint_options);
+
+// Whether the joint route is used: route joint, or auto with some run
+// drifting (statics_span_c beyond kThermalDriftC) or the rate term asked.
+bool UseThermalJoint(const ThermalOptions& options, const std::vector<ThermalRunTemperature>& temps);
 
 // FitThermal at options.degree, or with auto_degree at the highest degree
 // up to max_degree whose likelihood-ratio test against the one below is

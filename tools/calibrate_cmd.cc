@@ -49,7 +49,17 @@ DEFINE_double(model_false_alarm, 0.01,
 DEFINE_string(thermal_degree, "0",
               "joint: every parameter a polynomial in temperature of this degree, 1 | 2 | 3, shared by the runs "
               "(their temperatures from imu.csv temp_c or campaign.yaml temperature_c); auto: the degree the "
-              "likelihood-ratio tests support; 0: no thermal model");
+              "likelihood-ratio tests support; 0: no thermal model; or a degree per group, e.g. "
+              "acc_bias=3,gyro_bias=auto,other=1 (groups acc_bias, acc_scale, acc_misalign, gyro_bias, gyro_scale, "
+              "gyro_misalign; other: those not named, else 0)");
+DEFINE_string(thermal_route, "auto",
+              "with --thermal_degree: runs (the polynomials fitted to each run's estimate at its temperature) | "
+              "joint (one problem over every static and turn of every run, each at its own temperature: "
+              "temperature drifting inside a run) | auto (joint when some run's statics span more than 1 degC or "
+              "--thermal_tdot is given, else runs)");
+DEFINE_bool(thermal_tdot, false,
+            "with --thermal_degree, joint route: also estimate gyro_bias_i_tdot, the gyro biases per rate of "
+            "temperature change (rad/s per degC/s; needs statics at different temperature rates)");
 DECLARE_string(campaign);
 DECLARE_string(out);
 DECLARE_int32(threads);
@@ -123,6 +133,8 @@ CampaignCalibrationOptions CampaignCalibrationOptionsFromFlags(CalibrationMethod
   o.pooled = FLAGS_pooled;
   o.threads = FLAGS_threads;
   ParseThermalDegree(FLAGS_thermal_degree, "--thermal_degree", &o.thermal);
+  o.thermal.route = ParseThermalRoute(FLAGS_thermal_route, "--thermal_route");
+  o.thermal.gyro_bias_tdot = FLAGS_thermal_tdot;
   return o;
 }
 

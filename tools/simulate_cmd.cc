@@ -1,6 +1,7 @@
 // simucal simulate: writes a complete simulated campaign with truth.json.
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <string_view>
@@ -57,6 +58,20 @@ DEFINE_double(thermal_magnitude, 1.0,
               "size of the true thermal terms: each term moves a parameter by about this many times its "
               "group's magnitude at 50 degC from the reference temperature");
 DEFINE_double(thermometer_noise_c, 0.05, "1-sigma white noise of each thermometer sample, degC");
+DEFINE_string(ramp_c_per_min, "",
+              "thermal campaign: the temperature ramps from each run's --temperatures_c at this rate, degC/min "
+              "(one rate for every run, or one a run, comma-separated; empty: soaks)");
+DEFINE_double(settle_from_c, std::nan(""),
+              "thermal campaign: each run starts at this temperature and settles to its --temperatures_c "
+              "(exponentially with --settle_tau_s, or with --overshoot); unset: no settling");
+DEFINE_double(settle_tau_s, 600.0, "time constant of the chamber's settling, s");
+DEFINE_double(overshoot, 0.0,
+              "the chamber's overshoot when settling, a fraction of the step in [0, 1) (0: first-order "
+              "exponential settling; else second-order, its first swing past the target that fraction)");
+DEFINE_double(thermometer_lag_s, 0.0, "first-order lag of the thermometer behind the sensor's temperature, s");
+DEFINE_double(gyro_bias_tdot, 0.0,
+              "1-sigma of each axis's true gyro_bias_i_tdot, the gyro bias per rate of temperature change, rad/s "
+              "per degC/s (the thermal-gradient effect of FOGs; 0: none)");
 DEFINE_string(nominal_gyro_offset, "32768,32768,32768",
               "counts: the gyro counts at zero rate, x,y,z (raw = si scale + offset; counts are not rounded)");
 DEFINE_string(nominal_gyro_scale, "4770,4770,4770", "counts: gyro counts per rad/s, x,y,z");
@@ -159,6 +174,12 @@ void ThermalFromFlags(SimulatorOptions* o) {
   o->thermal_degree = FLAGS_thermal_true_degree;
   o->thermal_magnitude = FLAGS_thermal_magnitude;
   o->thermometer_noise_c = FLAGS_thermometer_noise_c;
+  if (!FLAGS_ramp_c_per_min.empty()) o->ramp_c_per_min = Numbers(FLAGS_ramp_c_per_min, "ramp_c_per_min");
+  if (!std::isnan(FLAGS_settle_from_c)) o->settle_from_c = FLAGS_settle_from_c;
+  o->settle_tau_s = FLAGS_settle_tau_s;
+  o->overshoot = FLAGS_overshoot;
+  o->thermometer_lag_s = FLAGS_thermometer_lag_s;
+  o->gyro_bias_tdot = FLAGS_gyro_bias_tdot;
 }
 
 int RunSimulate() {

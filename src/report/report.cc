@@ -204,6 +204,7 @@ ThermalParams ThermalReport::Values() const {
   for (int i = 0; i < kNumParams; ++i) {
     for (int k = 0; k <= degree; ++k) ParamRef(k == 0 ? th.p0 : th.tc[k - 1], i) = coefficients[Index(i, k)].value;
   }
+  for (size_t a = 0; a < gyro_bias_tdot.size(); ++a) th.gyro_bias_tdot[a] = gyro_bias_tdot[a].value;
   return th;
 }
 
@@ -212,6 +213,12 @@ static OrderedJson ThermalJson(const ThermalReport& th) {
   j["reference_c"] = th.reference_c;
   j["degree"] = th.degree;
   j["degree_chosen_by"] = th.auto_degree ? "likelihood-ratio tests (--thermal_degree auto)" : "--thermal_degree";
+  if (th.route != "runs") j["route"] = th.route;
+  if (!th.group_degree.empty()) {
+    OrderedJson groups = OrderedJson::object();
+    for (int g = 0; g < kNumThermalGroups; ++g) groups[ThermalGroupName(kThermalGroups[g])] = th.group_degree[g];
+    j["group_degrees"] = groups;
+  }
   OrderedJson params = OrderedJson::object();
   std::vector<std::string> names;
   for (int i = 0; i < kNumParams; ++i) {
@@ -225,6 +232,11 @@ static OrderedJson ThermalJson(const ThermalReport& th) {
       names.push_back(ThermalCoefficientName(i, k));
       params[names.back()] = p;
     }
+  }
+  for (size_t a = 0; a < th.gyro_bias_tdot.size(); ++a) {
+    const ParamEstimate& e = th.gyro_bias_tdot[a];
+    params[ThermalTdotName(static_cast<int>(a))] = {
+        {"value", e.value}, {"sigma", e.sigma ? OrderedJson(*e.sigma) : OrderedJson(nullptr)}};
   }
   j["parameters"] = params;
   OrderedJson runs = OrderedJson::object();
@@ -409,6 +421,29 @@ static ThermalReport ReadThermal(const nlohmann::json& j, const std::string& pat
       if (p.contains("sigma") && p["sigma"].is_number()) e.sigma = p["sigma"].get<double>();
       if (p.contains("observable") && p["observable"].is_boolean()) e.observable = p["observable"].get<bool>();
       if (p.contains("reason") && p["reason"].is_string()) e.reason = p["reason"].get<std::string>();
+    }
+  }
+  const auto& params = j["parameters"];
+  if (params.contains("gyro_bias_x_tdot")) {
+    for (int a = 0; a < 3; ++a) {
+      const std::string name = ThermalTdotName(a);
+      if (!params.contains(name)) throw InputError(path, 0, "thermal: missing parameter '" + name + "'");
+      ParamEstimate e;
+      e.value = NumberAt(params[name], "value", path, "thermal." + name);
+      e.has_sigma = true;
+      if (params[name].contains("sigma") && params[name]["sigma"].is_number()) e.sigma = params[name]["sigma"].get<double>();
+      th.gyro_bias_tdot.push_back(e);
+    }
+  }
+  if (j.contains("route") && j["route"].is_string()) th.route = j["route"].get<std::string>();
+  if (j.contains("group_degrees") && j["group_degrees"].is_object()) {
+    for (ThermalGroup g : kThermalGroups) {
+      const double d = NumberAt(j["group_degrees"], ThermalGroupName(g), path, "thermal.group_degrees");
+      if (!(d >= 0 && d <= th.degree && d == std::floor(d))) {
+        throw InputError(path, 0, std::string("thermal: group_degrees.") + ThermalGroupName(g) +
+                                      " must be a whole number from 0 to the degree");
+      }
+      th.group_degree.push_back(static_cast<int>(d));
     }
   }
   if (j.contains("runs") && j["runs"].is_object()) {

@@ -160,6 +160,16 @@ struct ThermalReport {
   double p_value = 1.0;
   std::vector<ThermalDegreeTest> degree_tests;  // with auto_degree
   std::vector<std::string> notes;
+  // How it was estimated: "runs" (the weighted least squares over the runs'
+  // estimates) or "joint" (one problem over every static and turn of every
+  // run, each at its own temperature).
+  std::string route = "runs";
+  // The degree of each ThermalGroup when the user (or auto) chose one per
+  // group (empty: every group at `degree`); a coefficient above its group's
+  // degree is 0 with sigma null ("not modelled").
+  std::vector<int> group_degree;
+  // With the rate term: gyro_bias_x_tdot, _y, _z (rad/s per degC/s).
+  std::vector<ParamEstimate> gyro_bias_tdot;
 
   int Index(int param, int k) const { return param * (degree + 1) + k; }
   ThermalParams Values() const;

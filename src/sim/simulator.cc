@@ -23,7 +23,7 @@ namespace fs = std::filesystem;
 namespace {
 
 // Independent streams of one campaign (OpenVINS-style seeding).
-enum Stream : uint64_t { kUnitStream = 1, kRunParams, kTable, kNoise, kBiasWalk, kThermal, kThermometer, kExtendedStream };
+enum Stream : uint64_t { kUnitStream = 1, kRunParams, kTable, kNoise, kBiasWalk, kThermal, kThermometer, kExtendedStream, kThermalRate };
 
 // A stretch of the timeline: rest (angle 0) or a smooth turn about a fixed
 // geographic axis, starting from attitude l0. Covers the sample intervals
@@ -312,6 +312,12 @@ ThermalParams DrawThermal(const SimulatorOptions& o, const ExpectedMagnitudes& m
       if (IsFreeParam(ParamTable()[i])) ParamRef(th.tc[k - 1], i) = per_c_k * mag.ForParam(i) * x;
     }
   }
+  // The rate term from a stream of its own (numbered last), so that a
+  // campaign without it draws what it drew before.
+  if (o.gyro_bias_tdot > 0.0) {
+    NormalStream rate_rng(MixSeed(o.seed, 0, kThermalRate));
+    th.gyro_bias_tdot = NormalVec3(rate_rng, o.gyro_bias_tdot);
+  }
   return th;
 }
 
@@ -331,6 +337,22 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
     const double x = param_rng.Normal();
     if (IsFreeParam(info)) ParamRef(truth, i) += GroupSpread(o, info) * mag.ForParam(i) * x;
   }
+  // A temperature that drifts inside the run: every sample's parameters at
+  // the sensor's temperature mid-sample, the run's own offset (its
+  // run-to-run spread) kept; the truth is their in-run mean.
+  const bool drifting = thermal && TemperatureDrifts(o);
+  Params offset;
+  if (drifting) {
+    const Params at_run = thermal->At(o.temperatures_c[run]);
+    for (int i = 0; i < kNumParams; ++i) ParamRef(offset, i) = ParamValue(truth, i) - ParamValue(at_run, i);
+  }
+  auto params_at = [&](double t_s) {
+    const SensorTemperature st = SensorTemperatureAt(o, run, t_s - SampleTime(0, o.rate_hz));
+    Params p = thermal->At(st.temp_c, st.rate_c_per_s);
+    for (int i = 0; i < kNumParams; ++i) ParamRef(p, i) += ParamValue(offset, i);
+    return p;
+  };
+  std::array<double, kNumParams> truth_sum{};
 
   NormalStream table_rng(MixSeed(o.seed, run, kTable));
   const TableRealisation tr = RealiseTable(o, table_rng);
@@ -365,8 +387,9 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
     walk_acc = NormalVec3(walk_rng, o.bias_instability_acc_mps2);
     walk_gyro = NormalVec3(walk_rng, o.bias_instability_gyro_radps);
   }
-  const Mat3<double> a_acc = SensorMatrix(truth.acc);
-  const Mat3<double> a_gyro = SensorMatrix(truth.gyro);
+  Mat3<double> a_acc = SensorMatrix(truth.acc);
+  Mat3<double> a_gyro = SensorMatrix(truth.gyro);
+  Params at_sample = truth;
 
   ImuLog& log = out.log;
   log.kind = o.output;
@@ -414,14 +437,22 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
       }
     }
     if (k > 0) total_dt += dt;
+    if (drifting) {
+      at_sample = params_at(0.5 * (ta + tb));
+      a_acc = SensorMatrix(at_sample.acc);
+      a_gyro = SensorMatrix(at_sample.gyro);
+      if (k > 0) {
+        for (int i = 0; i < kNumParams; ++i) truth_sum[i] += ParamValue(at_sample, i) * dt;
+      }
+    }
     // The same noise draws, in the same order, on either path.
     Vec3<double> meas_gyro, meas_acc;
     if (ext.Any()) {
       meas_gyro = read_gyro + walk_gyro * dt;
       meas_acc = read_acc + walk_acc * dt;
     } else {
-      meas_gyro = a_gyro * dtheta + (truth.gyro.bias + walk_gyro) * dt;
-      meas_acc = a_acc * dv + (truth.acc.bias + walk_acc) * dt;
+      meas_gyro = a_gyro * dtheta + (at_sample.gyro.bias + walk_gyro) * dt;
+      meas_acc = a_acc * dv + (at_sample.acc.bias + walk_acc) * dt;
     }
     if (noisy) {
       meas_gyro += NormalVec3(noise_rng, arw * std::sqrt(dt));
@@ -439,9 +470,33 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
     NormalStream thermometer_rng(MixSeed(o.seed, run, kThermometer));
     ReserveLarge(&log.temp_gyro_c, n_samples);
     log.temp_gyro_c.resize(n_samples);
-    for (int64_t k = 0; k < n_samples; ++k) {
-      log.temp_gyro_c[k] = o.temperatures_c[run] + o.thermometer_noise_c * thermometer_rng.Normal();
+    if (!TemperatureDrifts(o)) {
+      for (int64_t k = 0; k < n_samples; ++k) {
+        log.temp_gyro_c[k] = o.temperatures_c[run] + o.thermometer_noise_c * thermometer_rng.Normal();
+      }
+    } else {
+      // The thermometer's first-order lag, exact for a temperature linear
+      // over each sample interval, starting settled at T(0).
+      const double lag = o.thermometer_lag_s;
+      double reading = SensorTemperatureAt(o, run, 0.0).temp_c, previous = reading;
+      for (int64_t k = 0; k < n_samples; ++k) {
+        const double t_s = SampleTime(k, o.rate_hz) - SampleTime(0, o.rate_hz);
+        const double temp = SensorTemperatureAt(o, run, t_s).temp_c;
+        if (k > 0 && lag > 0.0) {
+          // y' = (T - y) / lag with T linear from `previous` to `temp` over dt.
+          const double dt = 1.0 / o.rate_hz;
+          const double slope = (temp - previous) / dt;
+          reading = temp - slope * lag + (reading - previous + slope * lag) * std::exp(-dt / lag);
+        } else {
+          reading = temp;
+        }
+        previous = temp;
+        log.temp_gyro_c[k] = reading + o.thermometer_noise_c * thermometer_rng.Normal();
+      }
     }
+  }
+  if (drifting) {
+    for (int i = 0; i < kNumParams; ++i) ParamRef(truth, i) = truth_sum[i] / total_dt;
   }
   // The truth is the in-run mean of each parameter (method.md section 1).
   if (walk) {
@@ -454,6 +509,36 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
 }
 
 }  // namespace
+
+bool TemperatureDrifts(const SimulatorOptions& o) {
+  const bool ramp = std::any_of(o.ramp_c_per_min.begin(), o.ramp_c_per_min.end(), [](double r) { return r != 0.0; });
+  return ramp || o.settle_from_c.has_value() || o.gyro_bias_tdot > 0.0;
+}
+
+SensorTemperature SensorTemperatureAt(const SimulatorOptions& o, int run, double t_s) {
+  CHECK(run >= 0 && static_cast<size_t>(run) < o.temperatures_c.size());
+  SensorTemperature out;
+  out.temp_c = o.temperatures_c[run];
+  if (!o.ramp_c_per_min.empty()) {
+    const double rate = o.ramp_c_per_min[o.ramp_c_per_min.size() == 1 ? 0 : run] / 60.0;
+    out.temp_c += rate * t_s;
+    out.rate_c_per_s += rate;
+  }
+  if (o.settle_from_c) {
+    const double step = *o.settle_from_c - o.temperatures_c[run];
+    const double tau = o.settle_tau_s;
+    const double decay = std::exp(-t_s / tau);
+    if (o.overshoot > 0.0) {
+      const double w = kPi / std::log(1.0 / o.overshoot) / tau;
+      out.temp_c += step * decay * (std::cos(w * t_s) + std::sin(w * t_s) / (w * tau));
+      out.rate_c_per_s -= step * decay * std::sin(w * t_s) * (w + 1.0 / (w * tau * tau));
+    } else {
+      out.temp_c += step * decay;
+      out.rate_c_per_s -= step * decay / tau;
+    }
+  }
+  return out;
+}
 
 bool ExtendedTermMagnitudes::Any() const {
   return gsens_radps_per_mps2 > 0.0 || acc_k2_per_mps2 > 0.0 || acc_lever_m > 0.0 || time_offset_s > 0.0;
@@ -495,6 +580,24 @@ void ValidateSimulatorOptions(const SimulatorOptions& o) {
   require(o.thermal_degree >= 0 && o.thermal_degree <= kMaxThermalDegree, "--thermal_true_degree must be 0 to 3");
   require(o.thermal_magnitude >= 0.0 && o.thermometer_noise_c >= 0.0,
           "--thermal_magnitude and --thermometer_noise_c must not be negative");
+  const bool profile = !o.ramp_c_per_min.empty() || o.settle_from_c || o.gyro_bias_tdot != 0.0 ||
+                       o.thermometer_lag_s != 0.0;
+  require(!profile || !o.temperatures_c.empty(),
+          "a temperature profile (--ramp_c_per_min, --settle_from_c, --thermometer_lag_s, --gyro_bias_tdot) "
+          "needs --temperatures_c");
+  require(o.ramp_c_per_min.size() <= 1 || o.ramp_c_per_min.size() == o.temperatures_c.size(),
+          "--ramp_c_per_min must give one rate for every run or one a run");
+  require(std::all_of(o.ramp_c_per_min.begin(), o.ramp_c_per_min.end(),
+                      [](double r) { return std::isfinite(r) && std::abs(r) <= 100.0; }),
+          "--ramp_c_per_min must be within +-100 degC/min");
+  require(std::isfinite(o.settle_tau_s) && o.settle_tau_s > 0.0, "--settle_tau_s must be positive");
+  require(o.overshoot >= 0.0 && o.overshoot < 1.0, "--overshoot must be in [0, 1)");
+  require(!o.settle_from_c || (std::isfinite(*o.settle_from_c) && *o.settle_from_c > -273.15),
+          "--settle_from_c must be above -273.15 degC");
+  require(std::isfinite(o.thermometer_lag_s) && o.thermometer_lag_s >= 0.0, "--thermometer_lag_s must not be negative");
+  require(std::isfinite(o.gyro_bias_tdot) && o.gyro_bias_tdot >= 0.0, "--gyro_bias_tdot must not be negative");
+  require(!(TemperatureDrifts(o) && o.extended_magnitudes.Any() && !o.temperatures_c.empty()),
+          "a temperature that drifts inside a run is simulated with the paper's model only (no extended terms)");
   if (o.noise) {
     require(o.noise->arw_deg_sqrt_h >= 0.0 && o.noise->vrw_mps_sqrt_h >= 0.0,
             "noise levels must not be negative");
@@ -593,6 +696,17 @@ SimulatedCampaign Simulate(const SimulatorOptions& o) {
     cfg.simulation["thermal_degree"] = std::to_string(o.thermal_degree);
     cfg.simulation["thermal_magnitude"] = num(o.thermal_magnitude);
     cfg.simulation["thermometer_noise_c"] = num(o.thermometer_noise_c);
+    // The profile only when given, so that a soak campaign is as before.
+    std::string ramps;
+    for (double r : o.ramp_c_per_min) ramps += (ramps.empty() ? "" : ",") + num(r);
+    if (!ramps.empty()) cfg.simulation["ramp_c_per_min"] = ramps;
+    if (o.settle_from_c) {
+      cfg.simulation["settle_from_c"] = num(*o.settle_from_c);
+      cfg.simulation["settle_tau_s"] = num(o.settle_tau_s);
+      cfg.simulation["overshoot"] = num(o.overshoot);
+    }
+    if (o.thermometer_lag_s > 0.0) cfg.simulation["thermometer_lag_s"] = num(o.thermometer_lag_s);
+    if (o.gyro_bias_tdot > 0.0) cfg.simulation["gyro_bias_tdot"] = num(o.gyro_bias_tdot);
   }
   return c;
 }

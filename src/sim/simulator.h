@@ -97,6 +97,26 @@ struct SimulatorOptions {
   double thermal_magnitude = 1.0;
   int thermal_degree = 3;
   double thermometer_noise_c = 0.05;
+  // Temperature inside a run (the chamber's profile; all off: a soak at
+  // the run's temperature, exactly as before). The sensor's temperature
+  // T(t), t from the run's first sample, is the run's temperature plus
+  //   ramp: ramp_c_per_min[run] * t / 60 (one rate for every run, or one a run);
+  //   settling from settle_from_c: (settle_from_c - T_run) e^(-t/tau) for a
+  //   first-order chamber (overshoot 0), or with overshoot in (0, 1) the
+  //   second-order response (settle_from_c - T_run) e^(-t/tau) (cos wt +
+  //   sin wt / (w tau)), w tau = pi / ln(1/overshoot), whose first swing past
+  //   the target is overshoot times the step;
+  // the parameters follow T(t) sample by sample (SensorTemperature). The
+  // thermometer reads T through a first-order lag of thermometer_lag_s
+  // (0: none), starting settled, plus its noise.
+  std::vector<double> ramp_c_per_min;
+  std::optional<double> settle_from_c;
+  double settle_tau_s = 600.0;
+  double overshoot = 0.0;
+  double thermometer_lag_s = 0.0;
+  // 1-sigma of each axis's true gyro_bias_i_tdot (rad/s per degC/s): the
+  // gyro biases move by it times dT/dt (src/model/thermal.h). 0: none.
+  double gyro_bias_tdot = 0.0;
   // The unit's systematic parameters; drawn from the magnitudes when absent.
   std::optional<Params> systematic;
   // Extended terms: drawn from these magnitudes, or exactly `extended`
@@ -131,6 +151,16 @@ struct SimulatedCampaign {
 
 // The temperature span of SimulatorOptions::thermal_magnitude, degC.
 constexpr double kThermalSpanC = 50.0;
+
+// The sensor's temperature and its rate (degC, degC/s) at time t_s from
+// the run's first sample, by SimulatorOptions' profile (a thermal campaign).
+struct SensorTemperature {
+  double temp_c = 0.0;
+  double rate_c_per_s = 0.0;
+};
+SensorTemperature SensorTemperatureAt(const SimulatorOptions& o, int run, double t_s);
+// Whether the profile moves the temperature inside a run.
+bool TemperatureDrifts(const SimulatorOptions& o);
 
 // Checks the options (positive rate and durations, etc.): InputError.
 void ValidateSimulatorOptions(const SimulatorOptions& options);

@@ -123,6 +123,10 @@ Truth ReadTruthJson(const std::string& path) {
         ParamRef(k == 0 ? th.p0 : th.tc[k - 1], i) = number(*params, ThermalCoefficientName(i, k), "thermal: ");
       }
     }
+    // The gyro biases' rate term (absent: none), all three axes or none.
+    if (params->contains("gyro_bias_x_tdot")) {
+      for (int a = 0; a < 3; ++a) th.gyro_bias_tdot[a] = number(*params, ThermalTdotName(a), "thermal: ");
+    }
     truth.thermal = th;
   }
   const auto attitudes = root.find("attitudes");
@@ -186,6 +190,12 @@ void WriteTruthJson(const Truth& truth, const std::string& path) {
         const double value = ParamValue(k == 0 ? th.p0 : th.tc[k - 1], i);
         if (!std::isfinite(value)) throw InputError(path, 0, "cannot write thermal: " + ThermalCoefficientName(i, k) + " is not finite");
         params[ThermalCoefficientName(i, k)] = value;
+      }
+    }
+    if (th.gyro_bias_tdot != Vec3<double>::Zero()) {
+      for (int a = 0; a < 3; ++a) {
+        if (!std::isfinite(th.gyro_bias_tdot[a])) throw InputError(path, 0, "cannot write thermal: " + ThermalTdotName(a) + " is not finite");
+        params[ThermalTdotName(a)] = th.gyro_bias_tdot[a];
       }
     }
     root["thermal"] = {{"reference_c", th.reference_c}, {"degree", th.degree}, {"parameters", params}};
