@@ -19,6 +19,7 @@
 #include "cost_functions/turn_angle_prior_cost.h"
 #include "cost_functions/turn_cost.h"
 #include "problems/jacobian_covariance.h"
+#include "problems/joint_whitening.h"
 #include "src/base/cpu_time.h"
 #include "src/base/error.h"
 #include "src/base/statistics.h"
@@ -404,9 +405,7 @@ BuiltProblem BuildProblem(const PooledInput& pin, const JointOptions& opt, Block
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   out.problem = std::make_unique<ceres::Problem>(po);
   ceres::Problem& problem = *out.problem;
-  auto make_loss = [&]() -> ceres::LossFunction* {
-    return opt.robust_loss_scale > 0.0 ? new ceres::HuberLoss(opt.robust_loss_scale) : nullptr;
-  };
+  auto make_loss = [&]() { return MakeJointLoss(opt); };
   auto record = [&](ceres::ResidualBlockId id, Measurement type, size_t run, const std::string& step, size_t index,
                     int rows = 3) {
     out.records.push_back({id, type, run, step, static_cast<int>(index), rows, out.residuals});
@@ -416,19 +415,17 @@ BuiltProblem BuildProblem(const PooledInput& pin, const JointOptions& opt, Block
     const JointInput& in = pin.runs[r];
     const RunMeasurements& m = *in.measurements;
     RunBlocks& b = layout.runs[r];
-    const double prior_sigma = std::max(in.turntable_accuracy_deg * kDegToRad, opt.floor_prior_rad);
+    const double prior_sigma = PriorSigmaRad(in.turntable_accuracy_deg, opt);
     const Vec3<double> omega_n = in.model_earth_rate ? in.site.EarthRate() : Vec3<double>::Zero();
     if (!in.model_earth_rate && !m.statics.empty()) {
       out.gauges.push_back(
           problem.AddResidualBlock(CreateYawGauge(in.initial_attitudes[0], 1e-3), nullptr, b.quat[0]));
       out.residuals += 1;
     }
-    const Vec3<double> arw = in.noise.ArwAxes(), vrw = in.noise.VrwAxes();
     for (size_t s = 0; s < m.statics.size(); ++s) {
       const StaticMeasurement& st = m.statics[s];
-      const double t = st.duration_s;
-      const Vec3<double> sigma_acc = (vrw / std::sqrt(t)).cwiseMax(opt.floor_acc_mps2);
-      const Vec3<double> sigma_gyro = (arw / std::sqrt(t)).cwiseMax(opt.floor_gyro_radps);
+      const Vec3<double> sigma_acc = StaticAccSigma(in.noise, st.duration_s, opt);
+      const Vec3<double> sigma_gyro = StaticGyroSigma(in.noise, st.duration_s, opt);
       if (b.ext != nullptr) {
         record(problem.AddResidualBlock(StaticAccExtendedCost::Create(st.acc_mps2, sigma_acc, f_n, omega_n),
                                         make_loss(), b.acc_bias, b.acc_scale_misalign, b.Group(ExtGroup::kAccK2),
@@ -466,15 +463,14 @@ BuiltProblem BuildProblem(const PooledInput& pin, const JointOptions& opt, Block
                                         b.quat[tm.static_before], b.quat[tm.static_after]),
                Measurement::kMotionLink, r, tm.id, t, 6);
       } else {
-        const double sigma =
-            std::max(in.noise.arw_rad_sqrt_s * std::sqrt(b.turns[t].duration_s), opt.floor_turn_rad);
+        const double sigma = TurnSigmaRad(in.noise, b.turns[t].duration_s, opt);
         record(problem.AddResidualBlock(TurnCost::Create(b.turns[t], omega_n, sigma), make_loss(), b.gyro_bias,
                                         b.gyro_scale_misalign, b.quat[tm.static_before], b.quat[tm.static_after]),
                Measurement::kTurn, r, tm.id, t);
       }
       if (in.plan != nullptr && in.turn_angle_accuracy_deg && tm.step >= 0) {
         const Step& step = in.plan->steps[tm.step];
-        const double angle_sigma = std::max(*in.turn_angle_accuracy_deg * kDegToRad, opt.floor_prior_rad);
+        const double angle_sigma = PriorSigmaRad(*in.turn_angle_accuracy_deg, opt);
         record(problem.AddResidualBlock(TurnAnglePriorCost::Create(GeoUnit(step.axis), step.Turn(), angle_sigma),
                                         nullptr, b.quat[tm.static_before], b.quat[tm.static_after]),
                Measurement::kTurnAnglePrior, r, tm.id, t, 1);

@@ -8,7 +8,9 @@
 #include <glog/logging.h>
 #include <nlohmann/json.hpp>
 
+#include "problems/joint_calibration.h"
 #include "problems/joint_problem.h"
+#include "problems/thermal_calibration.h"
 #include "src/base/error.h"
 #include "src/data/measurements.h"
 #include "src/base/parallel.h"
@@ -461,6 +463,27 @@ ClosedFormParts BuildClosedFormParts(const BenchSettings& bench, const UnitSpec&
     parts.models.push_back(BuildClosedFormModel(method, bench, unit, options));
   }
   return parts;
+}
+
+ThermalReport PredictThermal(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options,
+                             const std::vector<double>& temperatures_c, int degree) {
+  CHECK(!temperatures_c.empty());
+  const Site site = unit.MakeSite();
+  const SimulatedCampaign c = NoiseFreeCampaign(bench, unit, options, 1.0, site.gravity_mps2);
+  RunMeasurements m = MeasurementsOf(c);
+  OnTimeline(Timeline(bench, unit), &m);  // the bench's static durations (PredictJoint's)
+  RunReport crb = MakeJointRunReport("plan", JointAtTruth(c, m, site, unit, bench));
+  for (ParamEstimate& e : crb.parameters) e.value = 0.0;
+  std::vector<RunReport> runs;
+  std::vector<ThermalRunTemperature> temps;
+  for (size_t r = 0; r < temperatures_c.size(); ++r) {
+    runs.push_back(crb);
+    runs.back().name = "at " + std::to_string(r + 1);
+    temps.push_back({runs.back().name, temperatures_c[r], temperatures_c[r], "plan evaluate --temperatures_c", 0.0});
+  }
+  ThermalReport out = FitThermal(runs, temps, degree);
+  out.notes.clear();
+  return out;
 }
 
 PlanEvaluation EvaluatePlan(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options,

@@ -40,6 +40,7 @@
 #include "src/plan/plan_make.h"
 #include "src/sim/simulator.h"
 #include "src/data/unit_spec.h"
+#include "src/report/report.h"
 
 namespace simucal {
 
@@ -183,6 +184,15 @@ ClosedFormParts BuildClosedFormParts(const BenchSettings& bench, const UnitSpec&
 
 // The readable table in natural units, and JSON for scripts.
 std::string FormatPlanEvaluation(const PlanEvaluation& evaluation, const UnitSpec& unit);
+
+// plan evaluate --temperatures_c (issue 17): the predicted 1-sigma of the
+// thermal coefficients when the plan is run once at each temperature
+// (soaks). Every run's covariance is the joint CRB of the plan (white
+// noise; to first order the same at every temperature), and the runs are
+// combined as the runs' route combines them (FitThermal) at `degree`:
+// what calibrate --thermal_degree would report as sigmas. The values are 0.
+ThermalReport PredictThermal(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options,
+                             const std::vector<double>& temperatures_c, int degree);
 std::string PlanEvaluationJson(const PlanEvaluation& evaluation);
 
 }  // namespace simucal

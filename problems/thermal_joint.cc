@@ -15,6 +15,7 @@
 #include "cost_functions/turn_angle_prior_cost.h"
 #include "cost_functions/turn_preintegration.h"
 #include "problems/jacobian_covariance.h"
+#include "problems/joint_whitening.h"
 #include "src/base/error.h"
 #include "src/base/statistics.h"
 #include "src/model/frames.h"
@@ -115,9 +116,7 @@ Built Build(const std::vector<ThermalJointRun>& runs, const ThermalJointSpec& sp
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   out.problem = std::make_unique<ceres::Problem>(po);
   ceres::Problem& problem = *out.problem;
-  auto make_loss = [&]() -> ceres::LossFunction* {
-    return opt.robust_loss_scale > 0.0 ? new ceres::HuberLoss(opt.robust_loss_scale) : nullptr;
-  };
+  auto make_loss = [&]() { return MakeJointLoss(opt); };
   const std::vector<double*> acc_blocks = l.TriadBlocks(Sensor::kAcc);
   const std::vector<double*> gyro_blocks = l.TriadBlocks(Sensor::kGyro);
   auto with = [](std::vector<double*> blocks, std::initializer_list<double*> more) {
@@ -131,13 +130,11 @@ Built Build(const std::vector<ThermalJointRun>& runs, const ThermalJointSpec& sp
     const RunMeasurements& m = *in.measurements;
     const Vec3<double> f_n = in.site.SpecificForce();
     const Vec3<double> omega_n = in.site.EarthRate();
-    const double prior_sigma = std::max(in.turntable_accuracy_deg * kDegToRad, opt.floor_prior_rad);
-    const Vec3<double> arw = in.noise.ArwAxes(), vrw = in.noise.VrwAxes();
+    const double prior_sigma = PriorSigmaRad(in.turntable_accuracy_deg, opt);
     for (size_t s = 0; s < m.statics.size(); ++s) {
       const StaticMeasurement& st = m.statics[s];
-      const double t = st.duration_s;
-      const Vec3<double> sigma_acc = (vrw / std::sqrt(t)).cwiseMax(opt.floor_acc_mps2);
-      const Vec3<double> sigma_gyro = (arw / std::sqrt(t)).cwiseMax(opt.floor_gyro_radps);
+      const Vec3<double> sigma_acc = StaticAccSigma(in.noise, st.duration_s, opt);
+      const Vec3<double> sigma_gyro = StaticGyroSigma(in.noise, st.duration_s, opt);
       const double dt_acc = run.static_acc_c[s] - spec.reference_c;
       const double dt_gyro = run.static_gyro_c[s] - spec.reference_c;
       double* q = l.quat[r][s];
@@ -160,7 +157,7 @@ Built Build(const std::vector<ThermalJointRun>& runs, const ThermalJointSpec& sp
     }
     for (size_t t = 0; t < m.turns.size(); ++t) {
       const TurnMeasurement& tm = m.turns[t];
-      const double sigma = std::max(in.noise.arw_rad_sqrt_s * std::sqrt(l.turns[r][t].duration_s), opt.floor_turn_rad);
+      const double sigma = TurnSigmaRad(in.noise, l.turns[r][t].duration_s, opt);
       problem.AddResidualBlock(
           ThermalTurnCost::Create(TurnCost(l.turns[r][t], omega_n, sigma), run.turn_gyro_c[t] - spec.reference_c,
                                   run.turn_rate_c_per_s[t]),
@@ -168,7 +165,7 @@ Built Build(const std::vector<ThermalJointRun>& runs, const ThermalJointSpec& sp
       out.residuals += 3;
       if (in.turn_angle_accuracy_deg && tm.step >= 0) {
         const Step& step = in.plan->steps[tm.step];
-        const double angle_sigma = std::max(*in.turn_angle_accuracy_deg * kDegToRad, opt.floor_prior_rad);
+        const double angle_sigma = PriorSigmaRad(*in.turn_angle_accuracy_deg, opt);
         problem.AddResidualBlock(TurnAnglePriorCost::Create(GeoUnit(step.axis), step.Turn(), angle_sigma), nullptr,
                                  l.quat[r][tm.static_before], l.quat[r][tm.static_after]);
         out.residuals += 1;

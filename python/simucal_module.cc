@@ -274,9 +274,12 @@ PYBIND11_MODULE(_core, m) {
       "calibrate",
       [](const Campaign& campaign, const std::string& method_name, const std::string& run, int iterations,
          bool pooled, double robust_loss, int threads, bool scalar_all_statics, bool scalar_programmed,
-         bool programmed_azimuth, bool series_in_direct, const std::string& thermal_degree) {
+         bool programmed_azimuth, bool series_in_direct, const std::string& thermal_degree,
+         const std::string& thermal_route, bool thermal_tdot) {
         CampaignCalibrationOptions o;
         ParseThermalDegree(thermal_degree, "thermal_degree", &o.thermal);
+        o.thermal.route = ParseThermalRoute(thermal_route, "thermal_route");
+        o.thermal.gyro_bias_tdot = thermal_tdot;
         if (!ParseCalibrationMethod(method_name, &o.method)) {
           throw InputError("method must be joint, sequential or scalar, not '" + method_name + "'");
         }
@@ -301,7 +304,8 @@ PYBIND11_MODULE(_core, m) {
       },
       py::arg("campaign"), py::arg("method"), py::arg("run"), py::arg("iterations"), py::arg("pooled"),
       py::arg("robust_loss"), py::arg("threads"), py::arg("scalar_all_statics"), py::arg("scalar_programmed"),
-      py::arg("programmed_azimuth"), py::arg("series_in_direct"), py::arg("thermal_degree"));
+      py::arg("programmed_azimuth"), py::arg("series_in_direct"), py::arg("thermal_degree"),
+      py::arg("thermal_route") = "auto", py::arg("thermal_tdot") = false);
 
   m.def(
       "report_arrays",
@@ -348,7 +352,10 @@ PYBIND11_MODULE(_core, m) {
          double spread_bias, double spread_other, double bias_instability_acc_ug,
          double bias_instability_gyro_deg_h, double bias_tau_s, double latitude_deg, double height_m,
          std::optional<double> gravity_mps2, const std::string& plan, const std::string& gyro_unit,
-         const std::string& acc_unit, std::optional<py::dict> nominal, bool gzip) {
+         const std::string& acc_unit, std::optional<py::dict> nominal, bool gzip,
+         const std::vector<double>& temperatures_c, int thermal_true_degree, double thermal_magnitude,
+         double thermometer_noise_c, const std::vector<double>& ramp_c_per_min, std::optional<double> settle_from_c,
+         double settle_tau_s, double overshoot, double thermometer_lag_s, double gyro_bias_tdot) {
         SimulatorOptions o;
         o.preset = preset;
         o.runs = runs;
@@ -380,6 +387,17 @@ PYBIND11_MODULE(_core, m) {
         o.gyro_unit = gyro_unit;
         o.acc_unit = acc_unit;
         if (nominal) o.nominal = NominalFromDict(*nominal);
+        // Thermal (issue 17): as simulate's flags of the same names.
+        o.temperatures_c = temperatures_c;
+        o.thermal_degree = thermal_true_degree;
+        o.thermal_magnitude = thermal_magnitude;
+        o.thermometer_noise_c = thermometer_noise_c;
+        o.ramp_c_per_min = ramp_c_per_min;
+        o.settle_from_c = settle_from_c;
+        o.settle_tau_s = settle_tau_s;
+        o.overshoot = overshoot;
+        o.thermometer_lag_s = thermometer_lag_s;
+        o.gyro_bias_tdot = gyro_bias_tdot;
         py::gil_scoped_release release;
         WriteSimulatedCampaign(Simulate(o), out, gzip);
       },
@@ -393,5 +411,10 @@ PYBIND11_MODULE(_core, m) {
       py::arg("bias_instability_gyro_deg_h") = 0.0, py::arg("bias_tau_s") = d.bias_tau_s,
       py::arg("latitude_deg") = d.latitude_deg, py::arg("height_m") = d.height_m,
       py::arg("gravity_mps2") = py::none(), py::arg("plan") = "", py::arg("gyro_unit") = d.gyro_unit,
-      py::arg("acc_unit") = d.acc_unit, py::arg("nominal") = py::none(), py::arg("gzip") = false);
+      py::arg("acc_unit") = d.acc_unit, py::arg("nominal") = py::none(), py::arg("gzip") = false,
+      py::arg("temperatures_c") = std::vector<double>{}, py::arg("thermal_true_degree") = d.thermal_degree,
+      py::arg("thermal_magnitude") = d.thermal_magnitude, py::arg("thermometer_noise_c") = d.thermometer_noise_c,
+      py::arg("ramp_c_per_min") = std::vector<double>{}, py::arg("settle_from_c") = py::none(),
+      py::arg("settle_tau_s") = d.settle_tau_s, py::arg("overshoot") = d.overshoot,
+      py::arg("thermometer_lag_s") = d.thermometer_lag_s, py::arg("gyro_bias_tdot") = d.gyro_bias_tdot);
 }

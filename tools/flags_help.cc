@@ -257,6 +257,12 @@ const std::vector<Command>& Commands() {
         {"model", "paper, or extended: also the extended terms' sigmas (joint CRB, white noise) with the 21 "
                   "estimated beside them"},
         {"out", "also write the prediction as JSON to this file"},
+        {"temperatures_c",
+         "also predict the thermal coefficients' sigmas for the plan soaked once at each of these temperatures, "
+         "degC, comma-separated (white noise; the runs' route of calibrate --thermal_degree)"},
+        {"thermal_degree",
+         "with --temperatures_c: the polynomials' degree, 1 | 2 | 3 (default: what the temperatures support, at "
+         "most 3)"},
         {"seed", "random seed of the simulated campaigns (the closed-form roughness part, --monte_carlo)"},
         {"noise_json",
          "a NOISE.json of simucal noise in place of unit.yaml's noise and bias_instability: N as ARW/VRW, "

@@ -1,6 +1,9 @@
 // simucal plan evaluate | require | make: designing a campaign (predicted
 // accuracy of a plan, what the bench must deliver, standard plans).
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <string>
 
@@ -9,6 +12,7 @@
 #include "problems/joint_study_summary.h"
 #include "problems/plan_evaluate.h"
 #include "problems/plan_require.h"
+#include "problems/thermal_calibration.h"
 #include "src/base/error.h"
 #include "src/data/io/campaign_io.h"
 #include "src/data/io/file_util.h"
@@ -43,6 +47,8 @@ DECLARE_string(out);
 DECLARE_string(noise_json);
 DECLARE_int32(threads);
 DECLARE_uint64(seed);
+DECLARE_string(temperatures_c);
+DECLARE_string(thermal_degree);
 
 namespace simucal::tools {
 
@@ -101,6 +107,40 @@ int RunPlanEvaluate() {
           progress.Show(done, total, std::to_string(done) + "/" + std::to_string(total) + " campaigns");
         });
     std::fputs(FormatPlanMonteCarlo(mc).c_str(), stdout);
+  }
+  if (!FLAGS_temperatures_c.empty()) {
+    // The thermal coefficients' sigmas for the plan soaked at each temperature.
+    std::vector<double> temps;
+    std::string text = FLAGS_temperatures_c;
+    for (size_t begin = 0; begin <= text.size();) {
+      const size_t end = std::min(text.find(',', begin), text.size());
+      const std::string item = text.substr(begin, end - begin);
+      char* stop = nullptr;
+      const double t = std::strtod(item.c_str(), &stop);
+      if (item.empty() || *stop != '\0' || !std::isfinite(t)) {
+        throw InputError("--temperatures_c: '" + item + "' is not a temperature (degC, comma-separated)");
+      }
+      temps.push_back(t);
+      begin = end + 1;
+    }
+    std::vector<double> sorted = temps;
+    std::sort(sorted.begin(), sorted.end());
+    const int distinct = static_cast<int>(std::unique(sorted.begin(), sorted.end()) - sorted.begin());
+    const int supported = std::min(kMaxThermalDegree, distinct - 1);
+    int degree = supported;
+    if (FLAGS_thermal_degree != "0" && FLAGS_thermal_degree != "auto") {
+      ThermalOptions t;
+      ParseThermalDegree(FLAGS_thermal_degree, "--thermal_degree", &t);
+      if (t.group_degree) throw InputError("plan evaluate --thermal_degree: one degree (1, 2 or 3), not per group");
+      degree = t.degree;
+    }
+    if (supported < 1 || degree > supported) {
+      throw InputError("plan evaluate --temperatures_c: " + std::to_string(distinct) +
+                       " distinct temperatures support degree " + std::to_string(std::max(supported, 0)) +
+                       " at most; a thermal polynomial of degree " + std::to_string(std::max(degree, 1)) + " needs " +
+                       std::to_string(std::max(degree, 1) + 1));
+    }
+    std::fputs(FormatThermalPrediction(PredictThermal(bench, unit, options, temps, degree)).c_str(), stdout);
   }
   if (!FLAGS_out.empty()) {
     WriteFileAtomic(FLAGS_out, PlanEvaluationJson(ev));

@@ -72,7 +72,7 @@ def _with_arrays(report, arrays):
 
 def calibrate(campaign, method="joint", *, run="", iterations=2, pooled=False, robust_loss=0.0, threads=2,
               scalar_all_statics=False, scalar_programmed=False, programmed_azimuth=False,
-              series_in_direct=False, cache_dir="", thermal_degree=0):
+              series_in_direct=False, cache_dir="", thermal_degree=0, thermal_route="auto", thermal_tdot=False):
     """Calibrates a campaign as `simucal calibrate` does; returns the report dict.
 
     campaign: a folder (str or path) or a Campaign from load_campaign or
@@ -82,13 +82,15 @@ def calibrate(campaign, method="joint", *, run="", iterations=2, pooled=False, r
     segmentation and gap options keep their defaults. thermal_degree: 0
     (none), 1, 2, 3 or "auto", the thermal model over the runs (the
     report's "thermal"; the runs' temperatures come from the logs' temp_c
-    columns or campaign.yaml, as for the command line).
+    columns or campaign.yaml, as for the command line), or a degree per
+    group ("acc_bias=3,gyro_bias=auto,other=1"); thermal_route "auto",
+    "runs" or "joint" and thermal_tdot (gyro_bias_i_tdot) as the flags.
     """
     if not isinstance(campaign, Campaign):
         campaign = load_campaign(campaign, cache_dir)
     text, _tables, arrays = _core.calibrate(campaign, method, run, iterations, pooled, robust_loss, threads,
                                             scalar_all_statics, scalar_programmed, programmed_azimuth,
-                                            series_in_direct, str(thermal_degree))
+                                            series_in_direct, str(thermal_degree), thermal_route, thermal_tdot)
     return _with_arrays(json.loads(text), arrays)
 
 
@@ -154,9 +156,18 @@ def simulate(out, **options):
     latitude_deg, height_m, gravity_mps2, plan (a plan.yaml path),
     gyro_unit, acc_unit, gzip) and nominal, a dict as campaign.yaml's
     imu.nominal (gyro_offset, gyro_scale, acc_offset, acc_scale: 3 numbers
-    each; required for counts).
+    each; required for counts). Thermal campaigns (issue 17), as the flags:
+    temperatures_c (a list, one a run; runs defaults to its length),
+    thermal_true_degree, thermal_magnitude, thermometer_noise_c,
+    ramp_c_per_min (a list: one rate, or one a run), settle_from_c,
+    settle_tau_s, overshoot, thermometer_lag_s, gyro_bias_tdot.
     """
     out = os.fspath(out)
+    for key in ("temperatures_c", "ramp_c_per_min"):
+        if key in options:
+            options[key] = [float(x) for x in options[key]]
+    if "temperatures_c" in options and "runs" not in options:
+        options["runs"] = len(options["temperatures_c"])
     if "plan" in options:
         options["plan"] = os.fspath(options["plan"] or "")
     _core.simulate(out, **options)

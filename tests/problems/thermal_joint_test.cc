@@ -13,9 +13,11 @@
 #include <nlohmann/json.hpp>
 
 #include "problems/campaign_calibration.h"
+#include "problems/plan_evaluate.h"
 #include "problems/thermal_calibration.h"
 #include "src/model/thermal.h"
 #include "src/sim/simulator.h"
+#include "tests/in_memory_campaign.h"
 #include "tests/input_error.h"
 #include "tests/test_campaigns.h"
 
@@ -24,17 +26,6 @@ namespace {
 
 using ::testing::HasSubstr;
 using testing_errors::ErrorOf;
-
-Campaign InMemory(const SimulatedCampaign& sim) {
-  Campaign c;
-  c.dir = "sim";
-  c.config = sim.config;
-  c.plan = sim.plan;
-  c.site = sim.site;
-  c.truth = sim.MakeTruth();
-  for (const SimulatedRun& r : sim.runs) c.runs.push_back({r.name, "sim/" + r.name + "/imu.csv", r.log, r.segments});
-  return c;
-}
 
 // Short runs (20 Hz, 10 s statics, 5 s turns: 298 s a run), no run-to-run
 // spread, the temperature ramping from each run's start.
@@ -291,6 +282,49 @@ TEST(TemperatureProfileTest, OvershootAndThermometerLag) {
   const size_t last = log.size() - 1;
   const double t_s = log.t[last] - log.t[0];  // 298 s: 15 lags, settled to e^-15
   EXPECT_NEAR(log.temp_gyro_c[last], 0.5 * t_s - 0.5 * 20.0, 1e-3);
+}
+
+// plan evaluate --temperatures_c: two soaks, a line: the slope is the
+// difference of the two runs over their distance, so its sigma is exactly
+// sqrt(2) sigma_run / dT for each parameter (sigma_run the plan's joint
+// CRB); and on five soaks the prediction is the sigma calibrate reports on
+// a simulated campaign of the same bench within 10 % (the covariance at
+// the estimate against the truth's; the same noise levels).
+TEST(ThermalPlanTest, PredictedCoefficientSigmas) {
+  UnitSpec unit;
+  unit.noise = Preset("nav").noise;
+  unit.expected = Preset("nav").magnitudes;
+  BenchSettings bench;
+  bench.static_s = 10.0;
+  bench.turn_s = 5.0;
+  bench.move_s = 2.0;
+  EvaluateOptions eo;
+  eo.cf_trials = 4;
+  const MethodPrediction crb = PredictJoint(bench, unit, eo);
+  const ThermalReport line = PredictThermal(bench, unit, eo, {-20.0, 40.0}, 1);
+  for (int i = 0; i < kNumParams; ++i) {
+    ASSERT_TRUE(line.coefficients[line.Index(i, 1)].sigma) << i;
+    EXPECT_NEAR(*line.coefficients[line.Index(i, 1)].sigma, std::sqrt(2.0) * crb.params[i].noise / 60.0,
+                1e-6 * crb.params[i].noise)
+        << ParamTable()[i].name;
+  }
+  const std::vector<double> temps = {-40.0, -15.0, 10.0, 35.0, 60.0};
+  const ThermalReport predicted = PredictThermal(bench, unit, eo, temps, 3);
+  SimulatorOptions o = ShortRate(17, "nav");
+  o.runs = 5;
+  o.temperatures_c = temps;
+  o.spread_bias = o.spread_other = 0.0;
+  const CampaignCalibration c = CalibrateCampaign(InMemory(Simulate(o)), Thermal("3", ThermalRoute::kRuns));
+  const ThermalReport& got = *c.report.thermal;
+  ASSERT_EQ(got.coefficients.size(), predicted.coefficients.size());
+  double worst = 1.0;
+  for (size_t k = 0; k < got.coefficients.size(); ++k) {
+    ASSERT_TRUE(got.coefficients[k].sigma && predicted.coefficients[k].sigma) << k;
+    const double ratio = *predicted.coefficients[k].sigma / *got.coefficients[k].sigma;
+    EXPECT_NEAR(ratio, 1.0, 0.1) << k;
+    worst = std::max(worst, std::max(ratio, 1.0 / ratio));
+  }
+  std::printf("plan evaluate --temperatures_c: predicted / reported sigma within a factor %.3f\n", worst);
 }
 
 }  // namespace

@@ -16,6 +16,7 @@
 #include "src/report/export.h"
 #include "src/model/thermal.h"
 #include "src/sim/simulator.h"
+#include "tests/in_memory_campaign.h"
 #include "tests/input_error.h"
 #include "tests/test_campaigns.h"
 
@@ -43,18 +44,6 @@ std::vector<double> Numbers(const std::string& csv_line) {
     start = end + 1;
   }
   return out;
-}
-
-// A simulated campaign as LoadCampaign would give it (no files).
-Campaign InMemory(const SimulatedCampaign& sim) {
-  Campaign c;
-  c.dir = "sim";
-  c.config = sim.config;
-  c.plan = sim.plan;
-  c.site = sim.site;
-  c.truth = sim.MakeTruth();
-  for (const SimulatedRun& r : sim.runs) c.runs.push_back({r.name, "sim/" + r.name + "/imu.csv", r.log, r.segments});
-  return c;
 }
 
 // Short soaks (tests/test_campaigns.h ShortRate: 20 Hz, 10 s statics, 5 s

@@ -254,6 +254,32 @@ class ThermalCampaign(unittest.TestCase):
             with self.assertRaisesRegex(simucal.InputError, "an N x 8 array is needed"):
                 simucal.apply(path, raw[:, :7], thermal=True)
 
+    def test_ramp_campaign_matches_cli(self):
+        """simulate's temperature profile arguments write what the flags write; the joint route's report too."""
+        with tempfile.TemporaryDirectory() as tmp:
+            flags = ["--rate_hz", "20", "--static_s", "10", "--turn_s", "5", "--move_s", "2", "--output", "rate",
+                     "--spread_bias", "0", "--spread_other", "0", "--preset", "nav"]
+            folder = os.path.join(tmp, "cli")
+            cli("simulate", "--out", folder, "--temperatures_c", "-20,40", "--ramp_c_per_min", "10,-10",
+                "--thermometer_lag_s", "2", "--settle_from_c", "0", "--settle_tau_s", "30", "--overshoot", "0.1",
+                *flags)
+            py = os.path.join(tmp, "py")
+            simucal.simulate(py, temperatures_c=[-20, 40], ramp_c_per_min=[10, -10], thermometer_lag_s=2,
+                             settle_from_c=0, settle_tau_s=30, overshoot=0.1, rate_hz=20, static_s=10, turn_s=5,
+                             move_s=2, output="rate", spread_bias=0, spread_other=0, preset="nav")
+            for name in ("run01/imu.csv", "run02/imu.csv", "truth.json", "campaign.yaml"):
+                with open(os.path.join(folder, name), encoding="utf-8") as a, \
+                        open(os.path.join(py, name), encoding="utf-8") as b:
+                    self.assertEqual(a.read(), b.read(), name)
+            path = os.path.join(tmp, "REPORT.json")
+            cli("calibrate", "--campaign", folder, "--thermal_degree", "2", "--thermal_route", "joint", "--out", path,
+                "--quiet")
+            with open(path, encoding="utf-8") as f:
+                expected = json.load(f)
+            report = simucal.calibrate(folder, thermal_degree=2, thermal_route="joint")
+            self.assertEqual(report["thermal"], expected["thermal"])
+            self.assertEqual(report["thermal"]["route"], "joint")
+
 
 if __name__ == "__main__":
     unittest.main()
