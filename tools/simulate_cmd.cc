@@ -61,7 +61,7 @@ DEFINE_double(thermometer_noise_c, 0.05, "1-sigma white noise of each thermomete
 DEFINE_string(ramp_c_per_min, "",
               "thermal campaign: the temperature ramps from each run's --temperatures_c at this rate, degC/min "
               "(one rate for every run, or one a run, comma-separated; empty: soaks)");
-DEFINE_double(settle_from_c, std::nan(""),
+DEFINE_string(settle_from_c, "",
               "thermal campaign: each run starts at this temperature and settles to its --temperatures_c "
               "(exponentially with --settle_tau_s, or with --overshoot); unset: no settling");
 DEFINE_double(settle_tau_s, 600.0, "time constant of the chamber's settling, s");
@@ -175,7 +175,11 @@ void ThermalFromFlags(SimulatorOptions* o) {
   o->thermal_magnitude = FLAGS_thermal_magnitude;
   o->thermometer_noise_c = FLAGS_thermometer_noise_c;
   if (!FLAGS_ramp_c_per_min.empty()) o->ramp_c_per_min = Numbers(FLAGS_ramp_c_per_min, "ramp_c_per_min");
-  if (!std::isnan(FLAGS_settle_from_c)) o->settle_from_c = FLAGS_settle_from_c;
+  if (!FLAGS_settle_from_c.empty()) {
+    const std::vector<double> from = Numbers(FLAGS_settle_from_c, "settle_from_c");
+    if (from.size() != 1) throw InputError("--settle_from_c must be one temperature, degC");
+    o->settle_from_c = from[0];
+  }
   o->settle_tau_s = FLAGS_settle_tau_s;
   o->overshoot = FLAGS_overshoot;
   o->thermometer_lag_s = FLAGS_thermometer_lag_s;
