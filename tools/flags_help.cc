@@ -152,6 +152,8 @@ const std::vector<Command>& Commands() {
                 {"thermal_degree",
                  "as calibrate's: every parameter a polynomial in temperature (1 | 2 | 3 | auto; 0: none); the "
                  "report then draws each parameter against temperature"},
+                {"thermal_route"},
+                {"thermal_tdot"},
                 {"robust_loss"},
                 {"model"},
                 {"model_false_alarm"},
