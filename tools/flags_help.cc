@@ -81,6 +81,12 @@ const std::vector<Command>& Commands() {
                 {"thermal_true_degree"},
                 {"thermal_magnitude"},
                 {"thermometer_noise_c"},
+                {"ramp_c_per_min"},
+                {"settle_from_c"},
+                {"settle_tau_s"},
+                {"overshoot"},
+                {"thermometer_lag_s"},
+                {"gyro_bias_tdot"},
                 {"gyro_unit",
                  "unit of the gyro columns: rad/s | deg/s | deg/h | counts (through the nominal conversion; "
                  "increments: the unit times seconds); campaign.yaml says it"},
@@ -98,6 +104,8 @@ const std::vector<Command>& Commands() {
                 {"run", kCalibrateRun},
                 {"pooled"},
                 {"thermal_degree"},
+                {"thermal_route"},
+                {"thermal_tdot"},
                 {"robust_loss"},
                 {"model"},
                 {"model_false_alarm"},
@@ -145,6 +153,8 @@ const std::vector<Command>& Commands() {
                 {"thermal_degree",
                  "as calibrate's: every parameter a polynomial in temperature (1 | 2 | 3 | auto; 0: none); the "
                  "report then draws each parameter against temperature"},
+                {"thermal_route"},
+                {"thermal_tdot"},
                 {"robust_loss"},
                 {"model"},
                 {"model_false_alarm"},
@@ -251,6 +261,12 @@ const std::vector<Command>& Commands() {
         {"model", "paper, or extended: also the extended terms' sigmas (joint CRB, white noise) with the 21 "
                   "estimated beside them"},
         {"out", "also write the prediction as JSON to this file"},
+        {"temperatures_c",
+         "also predict the thermal coefficients' sigmas for the plan soaked once at each of these temperatures, "
+         "degC, comma-separated (white noise; the runs' route of calibrate --thermal_degree)"},
+        {"thermal_degree",
+         "with --temperatures_c: the polynomials' degree, 1 | 2 | 3 (default: what the temperatures support, at "
+         "most 3)"},
         {"seed", "random seed of the simulated campaigns (the closed-form roughness part, --monte_carlo)"},
         {"noise_json",
          "a NOISE.json of simucal noise in place of unit.yaml's noise and bias_instability: N as ARW/VRW, "
