@@ -508,6 +508,51 @@ bool ParseCalibrationMethod(const std::string& name, CalibrationMethod* method) 
   return false;
 }
 
+namespace {
+
+// The campaign's verdict when the joint thermal problem models a drift
+// inside the runs: its own solve and chi-square decide (misfit when p <
+// 1e-3), and what would fail any fit fails it too, each with a note: the
+// solve not converged or the turns not settled, residuals beyond
+// kGrossRmsWhitened times the noise, and every gross error the runs'
+// diagnosis found (swapped or reversed axes, a wrong attitude: a run's
+// constant-parameter fit fails on a ramp anyway, but its diagnosis still
+// names input the thermal problem shares).
+Verdict ThermalCampaignVerdict(const std::vector<RunReport>& runs, ThermalReport* t) {
+  Verdict v = t->p_value < 1e-3 ? Verdict::kMisfit : Verdict::kOk;
+  char buf[240];
+  if (!t->converged || t->relinearization_cap_hit) {
+    std::snprintf(buf, sizeof(buf), "failed: the joint thermal solve %s (%s after %d iterations)",
+                  t->converged ? "did not settle the turns within the re-integration cap" : "did not converge",
+                  t->termination.c_str(), t->iterations);
+    t->notes.push_back(buf);
+    v = Verdict::kFailed;
+  }
+  if (t->degrees_of_freedom > 0) {
+    const double rms = std::sqrt(t->chi_square / t->degrees_of_freedom);
+    if (rms > kGrossRmsWhitened) {
+      std::snprintf(buf, sizeof(buf),
+                    "failed: gross mismatch of the joint thermal problem, residuals %.4g times the white noise "
+                    "(RMS), beyond %g: a wrong model or wrong input",
+                    rms, kGrossRmsWhitened);
+      t->notes.push_back(buf);
+      v = Verdict::kFailed;
+    }
+  }
+  const std::string kDiagnosis = "diagnosis: ";
+  for (const RunReport& r : runs) {
+    if (!r.verdict) continue;
+    for (const std::string& reason : r.verdict->reasons) {
+      if (reason.compare(0, kDiagnosis.size(), kDiagnosis) != 0) continue;
+      t->notes.push_back("failed: run " + r.name + " " + reason);
+      v = Verdict::kFailed;
+    }
+  }
+  return v;
+}
+
+}  // namespace
+
 CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCalibrationOptions& options,
                                       const std::function<void(const std::string& line)>& progress_fn) {
   const auto progress = [&](const std::string& line) {
@@ -596,7 +641,9 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
     verdicts += std::string(verdicts.empty() ? "" : ", ") + o.report.name + " " + VerdictName(o.report.verdict->verdict);
   }
   report.verdict = worst;
-  text += std::string("verdict: ") + VerdictName(worst) + " (" + verdicts + ")\n";
+  // The first line of the console; written below, once the campaign's
+  // verdict is known (a joint thermal problem decides it).
+  const size_t verdict_line_at = text.size();
   for (const RunOutcome& o : outcomes) text += o.notes;
   for (const RunOutcome& o : outcomes) {
     result.profile.Merge(o.profile);
@@ -642,7 +689,7 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
       // the campaign's verdict is then the joint thermal problem's, which
       // models the drift: misfit when its chi-square is beyond its degrees
       // of freedom (p < 1e-3), else ok.
-      const Verdict thermal_verdict = report.thermal->p_value < 1e-3 ? Verdict::kMisfit : Verdict::kOk;
+      const Verdict thermal_verdict = ThermalCampaignVerdict(report.runs, &*report.thermal);
       if (report.verdict && *report.verdict != thermal_verdict) {
         report.thermal->notes.push_back(std::string("the campaign's verdict is the joint thermal problem's, ") +
                                         VerdictName(thermal_verdict) + ", not the runs' worst (" +
@@ -650,6 +697,7 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
                                         "): each run's own fit holds its parameters constant through its drift");
       }
       report.verdict = thermal_verdict;
+      verdicts = "the joint thermal problem's; each run's own fit: " + verdicts;
     } else {
       if (options.thermal.gyro_bias_tdot) {
         throw InputError(campaign.dir, 0, "--thermal_tdot needs the joint route (--thermal_route joint or auto, "
@@ -660,6 +708,7 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
     const ThermalParams* truth = campaign.truth && campaign.truth->thermal ? &*campaign.truth->thermal : nullptr;
     text += FormatThermal(*report.thermal, truth);
   }
+  text.insert(verdict_line_at, std::string("verdict: ") + VerdictName(*report.verdict) + " (" + verdicts + ")\n");
   return result;
 }
 

@@ -262,6 +262,8 @@ ThermalReport SolveThermalJoint(const std::vector<ThermalJointRun>& runs, const 
   Layout l;
   LayOut(runs, start, &l);
   Built built;
+  ceres::Solver::Summary last;
+  bool cap_hit = false;
   for (int pass = 0;; ++pass) {
     Preintegrate(runs, spec, l);
     built = Build(runs, spec, opt, l);
@@ -276,10 +278,24 @@ ThermalReport SolveThermalJoint(const std::vector<ThermalJointRun>& runs, const 
     ceres::Solver::Summary summary;
     ceres::Solve(so, built.problem.get(), &summary);
     if (!summary.IsSolutionUsable()) throw NumericalError("joint thermal solve failed: " + summary.message);
-    if (WorstCorrection(runs, spec, l) <= opt.relinearize_angle_rad || pass >= opt.max_relinearizations) break;
+    last = summary;
+    if (WorstCorrection(runs, spec, l) <= opt.relinearize_angle_rad) break;
+    // Four times the joint problem's cap: the start (each run's constant
+    // fit through its drift) is far from the solution on MEMS ramps, whose
+    // re-integrations settle in about 12 passes (20 degC/min, the README's
+    // example); some never settle (a correction of 0.1 rad stays at
+    // 5 degC/min): the campaign then fails with the reason.
+    if (pass >= 4 * opt.max_relinearizations) {
+      cap_hit = true;
+      break;
+    }
   }
 
   ThermalReport out;
+  out.converged = last.termination_type == ceres::CONVERGENCE;
+  out.termination = ceres::TerminationTypeToString(last.termination_type);
+  out.iterations = static_cast<int>(last.iterations.size()) - 1;
+  out.relinearization_cap_hit = cap_hit;
   out.route = "joint";
   out.reference_c = spec.reference_c;
   out.degree = *std::max_element(spec.group_degree.begin(), spec.group_degree.end());

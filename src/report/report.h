@@ -170,6 +170,12 @@ struct ThermalReport {
   std::vector<int> group_degree;
   // With the rate term: gyro_bias_x_tdot, _y, _z (rad/s per degC/s).
   std::vector<ParamEstimate> gyro_bias_tdot;
+  // The joint route's solve (the runs' route has none: a linear fit): did
+  // Ceres converge, and did the turns settle within the re-integration cap.
+  bool converged = true;
+  std::string termination;
+  int iterations = 0;
+  bool relinearization_cap_hit = false;
 
   int Index(int param, int k) const { return param * (degree + 1) + k; }
   ThermalParams Values() const;

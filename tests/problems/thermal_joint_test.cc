@@ -3,9 +3,11 @@
 // all runs; the degree per parameter group; the gyro biases' rate term; the
 // simulator's temperature profiles.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -112,6 +114,26 @@ void ExpectRampCampaign(const std::string& preset, uint64_t seed) {
 TEST(ThermalJointTest, MemsRampsWithinTheirSigmas) { ExpectRampCampaign("mems", 31); }
 
 TEST(ThermalJointTest, NavRampsWithinTheirSigmas) { ExpectRampCampaign("nav", 31); }
+
+// Never a confident wrong answer on the joint route either: the runs of a
+// ramp campaign misfit their constant parameters by design, so the
+// campaign's verdict is the thermal problem's, but a gross input error the
+// runs' diagnosis finds (here gyro columns x and y swapped in one run's
+// log) still fails the campaign, with the diagnosis among the thermal
+// notes, however well the thermal problem then fits.
+TEST(ThermalJointTest, ADiagnosedInputErrorFailsTheCampaign) {
+  const SimulatedCampaign sim = Simulate(Ramps({-40.0, 60.0}, {20.0, -20.0}, "nav", 31));
+  Campaign campaign = InMemory(sim);
+  for (std::array<double, 6>& v : campaign.runs[1].log.v) std::swap(v[0], v[1]);  // gyro x, y
+  const CampaignCalibration c = CalibrateCampaign(campaign, Thermal("3"));
+  ASSERT_TRUE(c.report.thermal);
+  ASSERT_TRUE(c.report.verdict);
+  EXPECT_EQ(*c.report.verdict, Verdict::kFailed);
+  std::string notes;
+  for (const std::string& n : c.report.thermal->notes) notes += n + "\n";
+  EXPECT_THAT(notes, HasSubstr("failed: run run02 diagnosis: ")) << notes;
+  EXPECT_THAT(notes, HasSubstr("swapped")) << notes;
+}
 
 // One run alone, ramping -40 .. +60 degC at 20 degC/min: its statics at
 // ~30 temperatures hold a cubic of every parameter (the runs' route refuses
