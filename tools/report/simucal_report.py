@@ -499,7 +499,7 @@ def table_cross_check(run, units):
 
 
 def banner(report):
-    """The verdict first: the campaign's (the worst of its runs'), then each run's with its reasons.
+    """The verdict first: the campaign's (the worst of its runs', or the joint thermal problem's), then each run's.
 
     The verdict is decided once, by the library (src/report/verdict.h), and read here from REPORT.json, so the
     console, REPORT.json and this page cannot disagree."""
@@ -507,6 +507,18 @@ def banner(report):
     if verdict is None:
         return "<div class='banner none'>no verdict in REPORT.json (written by an older simucal)</div>"
     out = ["<div class='banner %s'><span data-key='verdict'>verdict: %s</span>" % (verdict, html.escape(verdict))]
+    thermal = report.get("thermal") or {}
+    if thermal.get("route") == "joint":
+        # The joint thermal problem decides the campaign's verdict (each run's own fit holds its parameters
+        # constant through its drift): say so before the runs' verdicts, with its fit and the notes on it.
+        tfit = thermal.get("fit") or {}
+        out.append("<p><b>joint thermal problem</b> (it decides the campaign's verdict): chi-square %.1f for %d "
+                   "degrees of freedom, p = %.2g</p><ul>"
+                   % (tfit.get("chi_square", float("nan")), tfit.get("degrees_of_freedom", 0),
+                      tfit.get("p_value", float("nan"))))
+        out.extend("<li>%s</li>" % html.escape(n) for n in thermal.get("notes", [])
+                   if n.startswith("failed:") or n.startswith("the campaign's verdict"))
+        out.append("</ul>")
     for run in report["runs"]:
         fit = run.get("fit") or {}
         v = fit.get("verdict", "")
