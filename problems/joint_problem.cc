@@ -18,6 +18,7 @@
 #include "cost_functions/static_cost.h"
 #include "cost_functions/turn_angle_prior_cost.h"
 #include "cost_functions/turn_cost.h"
+#include "problems/ceres_solve.h"
 #include "problems/jacobian_covariance.h"
 #include "problems/joint_whitening.h"
 #include "src/base/cpu_time.h"
@@ -498,18 +499,7 @@ BuiltProblem BuildProblem(const PooledInput& pin, const JointOptions& opt, Block
 // The solve and its re-linearisations.
 
 ceres::Solver::Summary RunCeres(ceres::Problem& problem, const JointOptions& opt, size_t n_runs) {
-  ceres::Solver::Options so;
-  so.linear_solver_type = n_runs > 1 ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
-  so.max_num_iterations = opt.max_iterations;
-  so.function_tolerance = opt.function_tolerance;
-  so.gradient_tolerance = 1e-16;
-  so.parameter_tolerance = opt.parameter_tolerance;
-  so.num_threads = 1;
-  so.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  if (!summary.IsSolutionUsable()) throw NumericalError("joint solve failed: " + summary.message);
-  return summary;
+  return SolveJointCeres(problem, opt, n_runs > 1 ? ceres::DENSE_SCHUR : ceres::DENSE_QR, "joint solve");
 }
 
 // The largest first-order correction of any turn at the current gyro

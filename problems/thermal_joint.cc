@@ -14,6 +14,7 @@
 #include "cost_functions/thermal_cost.h"
 #include "cost_functions/turn_angle_prior_cost.h"
 #include "cost_functions/turn_preintegration.h"
+#include "problems/ceres_solve.h"
 #include "problems/jacobian_covariance.h"
 #include "problems/joint_whitening.h"
 #include "src/base/error.h"
@@ -267,18 +268,7 @@ ThermalReport SolveThermalJoint(const std::vector<ThermalJointRun>& runs, const 
   for (int pass = 0;; ++pass) {
     Preintegrate(runs, spec, l);
     built = Build(runs, spec, opt, l);
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_SCHUR;
-    so.max_num_iterations = opt.max_iterations;
-    so.function_tolerance = opt.function_tolerance;
-    so.gradient_tolerance = 1e-16;
-    so.parameter_tolerance = opt.parameter_tolerance;
-    so.num_threads = 1;
-    so.logging_type = ceres::SILENT;
-    ceres::Solver::Summary summary;
-    ceres::Solve(so, built.problem.get(), &summary);
-    if (!summary.IsSolutionUsable()) throw NumericalError("joint thermal solve failed: " + summary.message);
-    last = summary;
+    last = SolveJointCeres(*built.problem, opt, ceres::DENSE_SCHUR, "joint thermal solve");
     if (WorstCorrection(runs, spec, l) <= opt.relinearize_angle_rad) break;
     // Four times the joint problem's cap: the start (each run's constant
     // fit through its drift) is far from the solution on MEMS ramps, whose

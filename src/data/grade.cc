@@ -92,7 +92,7 @@ double PlausibleLimit(UnitGrade grade, int param_index) {
 
 
 double PlausibleExtLimit(UnitGrade grade, ExtGroup group) {
-  constexpr double kG = 9.80665;                     // m/s^2 per g, for the datasheets' units
+  constexpr double kG = kStandardGravityMps2;        // m/s^2 per g, for the datasheets' units
   constexpr double kDegPerSecond = kDegToRad;        // rad/s per deg/s
   constexpr double kMicroG = 1e-6 * kG;              // m/s^2 per ug
   // Typical magnitudes per grade (UnitGrade order), SI, of the two graded groups.

@@ -189,7 +189,7 @@ TEST(VerdictTest, AnExtendedTermBeyondAnyUnitIsImplausible) {
 // 1 (deg/s)/g = 3600 deg/h/g) and impossible for a navigation unit
 // (limit 30 x 3 = 90 deg/h/g); a tactical MEMS's limit is 1080 deg/h/g.
 TEST(VerdictTest, TheGSensitivityLimitFollowsTheGrade) {
-  constexpr double kDegPerHourPerG = kDegToRad / 3600.0 / 9.80665;
+  constexpr double kDegPerHourPerG = kDegToRad / 3600.0 / kStandardGravityMps2;
   VerdictEvidence e = Good();
   e.extended_estimate.modelled = ExtGroupBit(ExtGroup::kGyroGSens);
   e.extended_estimate.gyro_gsens(1, 0) = -560.0 * kDegPerHourPerG;
