@@ -183,6 +183,7 @@ add_library(simucal_problems STATIC
   problems/joint_study_summary.cc
   problems/plan_evaluate.cc
   problems/plan_require.cc
+  problems/plan_thermal.cc
   problems/thermal_calibration.cc
   problems/thermal_joint.cc
 )
@@ -309,6 +310,7 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(counts_test tests/tools/counts_test.cc)
   target_link_libraries(export_test PRIVATE yaml-cpp)
   simucal_test(plan_design_test tests/problems/plan_design_test.cc)
+  simucal_test(plan_thermal_test tests/problems/plan_thermal_test.cc)
   simucal_test(diagnosis_test tests/methods/diagnosis_test.cc)
   simucal_test(verdict_test tests/report/verdict_test.cc)
   simucal_test(verdict_cases_test tests/tools/verdict_cases_test.cc)

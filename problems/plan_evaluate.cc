@@ -10,7 +10,6 @@
 
 #include "problems/joint_calibration.h"
 #include "problems/joint_problem.h"
-#include "problems/thermal_calibration.h"
 #include "src/base/error.h"
 #include "src/data/measurements.h"
 #include "src/base/parallel.h"
@@ -76,13 +75,11 @@ void OnTimeline(const SimulatedCampaign& timeline, RunMeasurements* m) {
 
 }  // namespace
 
-JointResult JointAtTruth(const SimulatedCampaign& c, const RunMeasurements& m, const Site& site,
-                         const UnitSpec& unit, const BenchSettings& bench, bool covariance, bool response,
-                         bool extended) {
-  const SimulatedRun& run = c.runs[0];
+JointInput JointInputAtTruth(const SimulatedRun& run, const Plan& plan, const RunMeasurements& m, const Site& site,
+                             const UnitSpec& unit, const BenchSettings& bench, bool extended) {
   JointInput in;
   in.measurements = &m;
-  in.plan = &c.plan;
+  in.plan = &plan;
   in.site = site;
   in.noise.arw_rad_sqrt_s = unit.noise.arw_rad_sqrt_s();
   in.noise.vrw_mps_sqrt_s = unit.noise.vrw_mps_sqrt_s();
@@ -95,6 +92,13 @@ JointResult JointAtTruth(const SimulatedCampaign& c, const RunMeasurements& m, c
     in.extended.groups = kAllExtGroups;
     in.extended.initial = run.truth.extended;
   }
+  return in;
+}
+
+JointResult JointAtTruth(const SimulatedCampaign& c, const RunMeasurements& m, const Site& site,
+                         const UnitSpec& unit, const BenchSettings& bench, bool covariance, bool response,
+                         bool extended) {
+  const JointInput in = JointInputAtTruth(c.runs[0], c.plan, m, site, unit, bench, extended);
   JointOptions options;
   options.covariance = covariance;
   options.response = response;
@@ -465,25 +469,14 @@ ClosedFormParts BuildClosedFormParts(const BenchSettings& bench, const UnitSpec&
   return parts;
 }
 
-ThermalReport PredictThermal(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options,
-                             const std::vector<double>& temperatures_c, int degree) {
-  CHECK(!temperatures_c.empty());
+RunReport SoakCrb(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options) {
   const Site site = unit.MakeSite();
   const SimulatedCampaign c = NoiseFreeCampaign(bench, unit, options, 1.0, site.gravity_mps2);
   RunMeasurements m = MeasurementsOf(c);
   OnTimeline(Timeline(bench, unit), &m);  // the bench's static durations (PredictJoint's)
   RunReport crb = MakeJointRunReport("plan", JointAtTruth(c, m, site, unit, bench));
   for (ParamEstimate& e : crb.parameters) e.value = 0.0;
-  std::vector<RunReport> runs;
-  std::vector<ThermalRunTemperature> temps;
-  for (size_t r = 0; r < temperatures_c.size(); ++r) {
-    runs.push_back(crb);
-    runs.back().name = "at " + std::to_string(r + 1);
-    temps.push_back({runs.back().name, temperatures_c[r], temperatures_c[r], "plan evaluate --temperatures_c", 0.0});
-  }
-  ThermalReport out = FitThermal(runs, temps, degree);
-  out.notes.clear();
-  return out;
+  return crb;
 }
 
 PlanEvaluation EvaluatePlan(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options,

@@ -125,6 +125,9 @@ SimulatorOptions SimulatorOptionsFor(const BenchSettings& bench, const UnitSpec&
 // table prior at the bench's roughness; at the unperturbed measurements
 // its covariance is the CRB. extended: every extended group estimated
 // beside the 21, from the truth's terms.
+// Its input for run `run` of such a campaign (the truth as the start).
+JointInput JointInputAtTruth(const SimulatedRun& run, const Plan& plan, const RunMeasurements& m, const Site& site,
+                             const UnitSpec& unit, const BenchSettings& bench, bool extended = false);
 JointResult JointAtTruth(const SimulatedCampaign& c, const RunMeasurements& m, const Site& site,
                          const UnitSpec& unit, const BenchSettings& bench, bool covariance = true,
                          bool response = false, bool extended = false);
@@ -185,14 +188,9 @@ ClosedFormParts BuildClosedFormParts(const BenchSettings& bench, const UnitSpec&
 // The readable table in natural units, and JSON for scripts.
 std::string FormatPlanEvaluation(const PlanEvaluation& evaluation, const UnitSpec& unit);
 
-// plan evaluate --temperatures_c (issue 17): the predicted 1-sigma of the
-// thermal coefficients when the plan is run once at each temperature
-// (soaks). Every run's covariance is the joint CRB of the plan (white
-// noise; to first order the same at every temperature), and the runs are
-// combined as the runs' route combines them (FitThermal) at `degree`:
-// what calibrate --thermal_degree would report as sigmas. The values are 0.
-ThermalReport PredictThermal(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options,
-                             const std::vector<double>& temperatures_c, int degree);
+// The plan's joint CRB of one run as a report (white noise; the values 0):
+// a soak's measurement of the 21 at its temperature (problems/plan_thermal.h).
+RunReport SoakCrb(const BenchSettings& bench, const UnitSpec& unit, const EvaluateOptions& options);
 std::string PlanEvaluationJson(const PlanEvaluation& evaluation);
 
 }  // namespace simucal

@@ -640,30 +640,4 @@ std::string FormatThermal(const ThermalReport& th, const ThermalParams* truth_gi
   return text;
 }
 
-std::string FormatThermalPrediction(const ThermalReport& th) {
-  std::string text = "\npredicted thermal coefficients, the plan soaked at";
-  for (const ThermalRunTemperature& t : th.runs) text += " " + Num("%g", t.gyro_c);
-  text += " degC, degree " + std::to_string(th.degree) + ", T0 = " + Num("%.2f", th.reference_c) +
-          " degC (white noise; each soak the plan's joint CRB):\n";
-  char buf[256];
-  std::snprintf(buf, sizeof(buf), "%-18s %-7s", "parameter", "unit");
-  text += buf;
-  for (int k = 0; k <= th.degree; ++k) {
-    std::snprintf(buf, sizeof(buf), " %14s", k == 0 ? "sigma at T0" : ("sigma tc" + std::to_string(k)).c_str());
-    text += buf;
-  }
-  text += "\n";
-  for (int i = 0; i < kNumParams; ++i) {
-    const NaturalUnit u = NaturalUnitOf(ParamTable()[i]);
-    std::snprintf(buf, sizeof(buf), "%-18s %-7s", ParamTable()[i].name, u.name);
-    text += buf;
-    for (int k = 0; k <= th.degree; ++k) {
-      const ParamEstimate& e = th.coefficients[th.Index(i, k)];
-      text += e.sigma ? Num(" %14.4g", *e.sigma * u.per_si) : std::string("           n/a");
-    }
-    text += "\n";
-  }
-  return text;
-}
-
 }  // namespace simucal

@@ -141,8 +141,5 @@ ThermalReport CalibrateThermal(const std::vector<RunReport>& runs, const std::ve
 // The console table: every coefficient in natural units per degC^k with
 // its sigma, and against the truth's polynomials when given.
 std::string FormatThermal(const ThermalReport& thermal, const ThermalParams* truth);
-// plan evaluate --temperatures_c: the predicted sigma of every coefficient
-// (PredictThermal), natural units per degC^k.
-std::string FormatThermalPrediction(const ThermalReport& thermal);
 
 }  // namespace simucal

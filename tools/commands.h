@@ -42,6 +42,9 @@ int RunStudy();
 
 // --output (increment | rate) of the simulators.
 OutputKind OutputKindFromFlag();
+// "a,b,..." as numbers (simulate's lists, plan's temperatures); InputError
+// naming --flag otherwise (tools/simulate_cmd.cc).
+std::vector<double> Numbers(const std::string& text, const std::string& flag);
 // The simulator options the simulate flags describe (shared by the studies).
 SimulatorOptions SimulatorOptionsFromFlags();
 int RunCalibrate();

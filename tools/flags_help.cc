@@ -263,7 +263,13 @@ const std::vector<Command>& Commands() {
         {"out", "also write the prediction as JSON to this file"},
         {"temperatures_c",
          "also predict the thermal coefficients' sigmas for the plan soaked once at each of these temperatures, "
-         "degC, comma-separated (white noise; the runs' route of calibrate --thermal_degree)"},
+         "degC, comma-separated (white noise; the runs' route of calibrate --thermal_degree), or with "
+         "--ramp_c_per_min each run's start temperature; and the worst 1-sigma of p(T) over their range"},
+        {"ramp_c_per_min",
+         "with --temperatures_c: each run ramps from its temperature at this rate, degC/min (one rate for every "
+         "run, or one a run, comma-separated; simulate's meaning): the joint thermal problem's sigmas, each "
+         "static and turn at its own temperature (calibrate --thermal_route joint); a swing too small for the "
+         "degree is refused as calibrate refuses it"},
         {"thermal_degree",
          "with --temperatures_c: the polynomials' degree, 1 | 2 | 3 (default: what the temperatures support, at "
          "most 3)"},
@@ -280,10 +286,18 @@ const std::vector<Command>& Commands() {
        {{"unit"},
         {"target"},
         {"plan", "plan.yaml whose bench to find (default: the paper's nine attitudes and three series)"},
-        {"turn_s", "duration of each turn while the statics are searched, s"},
+        {"turn_s", "duration of each turn while the statics are searched (with --temperatures_c: of the bench), s"},
         {"move_s", "duration of each move between set-ups, s (the bias instability's timeline)"},
+        {"temperatures_c",
+         "LOW,HIGH degC: instead, the smallest number of soaks equally spaced over this range (ends included) "
+         "whose predicted 1-sigma of every targeted p(T) is within its target at every temperature of the range "
+         "(201 points), at the bench of --plan, --roughness_deg, --static_s, --turn_s; printed with the check at "
+         "that number and at one fewer"},
+        {"thermal_degree", "with --temperatures_c (required there): the polynomials' degree, 1 | 2 | 3"},
+        {"roughness_deg", "with --temperatures_c: the table's roughness, per-axis 1-sigma of each set-up, deg"},
+        {"static_s", "with --temperatures_c: duration of each static, s"},
         {"cf_trials"},
-        {"out", "also write the requirements as JSON to this file"},
+        {"out", "also write the requirements as JSON to this file (not with --temperatures_c)"},
         {"seed", "random seed of the simulated campaigns (the closed-form roughness part)"},
         {"noise_json",
          "a NOISE.json of simucal noise in place of unit.yaml's noise and bias_instability: N as ARW/VRW, "

@@ -12,6 +12,7 @@
 #include "problems/joint_study_summary.h"
 #include "problems/plan_evaluate.h"
 #include "problems/plan_require.h"
+#include "problems/plan_thermal.h"
 #include "problems/thermal_calibration.h"
 #include "src/base/error.h"
 #include "src/data/io/campaign_io.h"
@@ -49,6 +50,7 @@ DECLARE_int32(threads);
 DECLARE_uint64(seed);
 DECLARE_string(temperatures_c);
 DECLARE_string(thermal_degree);
+DECLARE_string(ramp_c_per_min);
 
 namespace simucal::tools {
 
@@ -76,6 +78,16 @@ UnitSpec UnitFromFlags() {
 Plan PlanFromFlags() { return FLAGS_plan.empty() ? DefaultPlan() : ReadPlanYaml(FLAGS_plan); }
 
 void Progress(const std::string& what) { std::fprintf(stderr, "%s ...\n", what.c_str()); }
+
+// --thermal_degree for plan evaluate/require: one degree 1, 2 or 3; 0 (the
+// default) or auto: none given.
+int ThermalDegreeFromFlag(const std::string& command) {
+  if (FLAGS_thermal_degree == "0" || FLAGS_thermal_degree == "auto") return 0;
+  ThermalOptions t;
+  ParseThermalDegree(FLAGS_thermal_degree, "--thermal_degree", &t);
+  if (t.group_degree) throw InputError(command + " --thermal_degree: one degree (1, 2 or 3), not per group");
+  return t.degree;
+}
 
 }  // namespace
 
@@ -109,38 +121,37 @@ int RunPlanEvaluate() {
     std::fputs(FormatPlanMonteCarlo(mc).c_str(), stdout);
   }
   if (!FLAGS_temperatures_c.empty()) {
-    // The thermal coefficients' sigmas for the plan soaked at each temperature.
-    std::vector<double> temps;
-    std::string text = FLAGS_temperatures_c;
-    for (size_t begin = 0; begin <= text.size();) {
-      const size_t end = std::min(text.find(',', begin), text.size());
-      const std::string item = text.substr(begin, end - begin);
-      char* stop = nullptr;
-      const double t = std::strtod(item.c_str(), &stop);
-      if (item.empty() || *stop != '\0' || !std::isfinite(t)) {
-        throw InputError("--temperatures_c: '" + item + "' is not a temperature (degC, comma-separated)");
+    // The thermal coefficients' sigmas for the plan soaked at each
+    // temperature, or ramping from each at its rate.
+    const std::vector<double> temps = Numbers(FLAGS_temperatures_c, "temperatures_c");
+    const int degree = ThermalDegreeFromFlag("plan evaluate");
+    if (!FLAGS_ramp_c_per_min.empty()) {
+      const std::vector<double> ramps = Numbers(FLAGS_ramp_c_per_min, "ramp_c_per_min");
+      if (ramps.size() != 1 && ramps.size() != temps.size()) {
+        throw InputError("--ramp_c_per_min: one rate for every run or one a run (" + std::to_string(temps.size()) +
+                         " temperatures), not " + std::to_string(ramps.size()));
       }
-      temps.push_back(t);
-      begin = end + 1;
+      Progress("thermal: the joint thermal problem on a noise-free campaign of the ramps");
+      std::fputs(FormatThermalPrediction(PredictRamps(bench, unit, options, temps, ramps, degree)).c_str(), stdout);
+    } else {
+      std::vector<double> sorted = temps;
+      std::sort(sorted.begin(), sorted.end());
+      const int distinct = static_cast<int>(std::unique(sorted.begin(), sorted.end()) - sorted.begin());
+      const int supported = std::min(kMaxThermalDegree, distinct - 1);
+      if (supported < 1 || degree > supported) {
+        const int asked = std::max(degree, 1);
+        throw InputError("plan evaluate --temperatures_c: " + std::to_string(distinct) +
+                         " distinct temperatures support degree " + std::to_string(std::max(supported, 0)) +
+                         " at most; a thermal polynomial of degree " + std::to_string(asked) + " needs " +
+                         std::to_string(asked + 1));
+      }
+      std::fputs(FormatThermalPrediction(PredictSoaks(SoakCrb(bench, unit, options), temps,
+                                                      degree > 0 ? degree : supported))
+                     .c_str(),
+                 stdout);
     }
-    std::vector<double> sorted = temps;
-    std::sort(sorted.begin(), sorted.end());
-    const int distinct = static_cast<int>(std::unique(sorted.begin(), sorted.end()) - sorted.begin());
-    const int supported = std::min(kMaxThermalDegree, distinct - 1);
-    int degree = supported;
-    if (FLAGS_thermal_degree != "0" && FLAGS_thermal_degree != "auto") {
-      ThermalOptions t;
-      ParseThermalDegree(FLAGS_thermal_degree, "--thermal_degree", &t);
-      if (t.group_degree) throw InputError("plan evaluate --thermal_degree: one degree (1, 2 or 3), not per group");
-      degree = t.degree;
-    }
-    if (supported < 1 || degree > supported) {
-      throw InputError("plan evaluate --temperatures_c: " + std::to_string(distinct) +
-                       " distinct temperatures support degree " + std::to_string(std::max(supported, 0)) +
-                       " at most; a thermal polynomial of degree " + std::to_string(std::max(degree, 1)) + " needs " +
-                       std::to_string(std::max(degree, 1) + 1));
-    }
-    std::fputs(FormatThermalPrediction(PredictThermal(bench, unit, options, temps, degree)).c_str(), stdout);
+  } else if (!FLAGS_ramp_c_per_min.empty()) {
+    throw InputError("--ramp_c_per_min needs --temperatures_c (each run's start temperature, degC)");
   }
   if (!FLAGS_out.empty()) {
     WriteFileAtomic(FLAGS_out, PlanEvaluationJson(ev));
@@ -149,12 +160,44 @@ int RunPlanEvaluate() {
   return 0;
 }
 
+namespace {
+
+// plan require --temperatures_c LOW,HIGH --thermal_degree D: the number of
+// soaks at the bench of --plan, --roughness_deg, --static_s, --turn_s.
+int RequireTemperatureCount(const UnitSpec& unit, const TargetSpec& target) {
+  const std::vector<double> range = Numbers(FLAGS_temperatures_c, "temperatures_c");
+  if (range.size() != 2 || !(range[1] != range[0])) {
+    throw InputError("plan require --temperatures_c: the range's two ends, LOW,HIGH degC (two different "
+                     "temperatures), not '" + FLAGS_temperatures_c + "'");
+  }
+  const int degree = ThermalDegreeFromFlag("plan require");
+  if (degree == 0) throw InputError("plan require --temperatures_c needs --thermal_degree 1, 2 or 3");
+  if (!FLAGS_out.empty()) throw InputError("plan require --temperatures_c prints its answer; it writes no --out");
+  BenchSettings bench;
+  bench.plan = PlanFromFlags();
+  bench.roughness_deg = FLAGS_roughness_deg;
+  bench.static_s = FLAGS_static_s;
+  bench.turn_s = FLAGS_turn_s;
+  bench.move_s = FLAGS_move_s;
+  if (!(bench.roughness_deg > 0.0 && bench.roughness_deg <= 10.0)) throw InputError("--roughness_deg must be in (0, 10]");
+  if (!(bench.static_s > 0.0)) throw InputError("--static_s must be positive");
+  Progress("thermal: the plan's joint CRB");
+  const RunReport crb = SoakCrb(bench, unit, EvaluateOptionsFromFlags());
+  const TemperatureRequirement r = RequireTemperatures(crb, target, std::min(range[0], range[1]),
+                                                       std::max(range[0], range[1]), degree);
+  std::fputs(FormatTemperatureRequirement(r, target).c_str(), stdout);
+  return 0;
+}
+
+}  // namespace
+
 int RunPlanRequire() {
   const UnitSpec unit = UnitFromFlags();
   if (FLAGS_target.empty()) throw InputError("--target is required (target.yaml: 1-sigma targets)");
   const TargetSpec target = ReadTargetYaml(FLAGS_target);
   if (!(FLAGS_turn_s > 0.0)) throw InputError("--turn_s must be positive");
   if (!(FLAGS_move_s > 0.0)) throw InputError("--move_s must be positive");
+  if (!FLAGS_temperatures_c.empty()) return RequireTemperatureCount(unit, target);
   RequireOptions o;
   o.evaluate = EvaluateOptionsFromFlags();
   o.move_s = FLAGS_move_s;

@@ -102,9 +102,6 @@ OutputKind OutputKindFromFlag() {
   throw InputError("--output must be increment or rate, not '" + FLAGS_output + "'");
 }
 
-namespace {
-
-// "a,b,..." as numbers; flag names the flag in the message.
 std::vector<double> Numbers(const std::string& text, const std::string& flag) {
   std::vector<std::string_view> fields;
   SplitCsvLine(text, &fields);
@@ -115,6 +112,8 @@ std::vector<double> Numbers(const std::string& text, const std::string& flag) {
   }
   return v;
 }
+
+namespace {
 
 // "a,b,c" as three numbers; flag names the flag in the message.
 std::array<double, 3> Triple(const std::string& text, const std::string& flag) {

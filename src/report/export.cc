@@ -275,23 +275,11 @@ std::string ThermalCompensationCsv(const ThermalReport& th, const std::vector<do
     std::snprintf(buf, sizeof(buf), "%.17g", t);
     out += buf;
     const Params p = poly.At(t);
-    const auto g = ThermalPowers(t - th.reference_c, th.degree);
     for (int i = 0; i < kNumParams; ++i) {
       std::snprintf(buf, sizeof(buf), ",%.17g,", ParamValue(p, i));
       out += buf;
-      double var = 0.0;
-      bool known = true;
-      for (int a = 0; a <= th.degree && known; ++a) {
-        for (int b = 0; b <= th.degree && known; ++b) {
-          const ParamEstimate& ea = th.coefficients[th.Index(i, a)];
-          const ParamEstimate& eb = th.coefficients[th.Index(i, b)];
-          const double rho = th.correlation[th.Index(i, a) * n + th.Index(i, b)];
-          known = ea.sigma && eb.sigma && std::isfinite(rho);
-          if (known) var += g[a] * g[b] * rho * *ea.sigma * *eb.sigma;
-        }
-      }
-      if (known) {
-        std::snprintf(buf, sizeof(buf), "%.17g", std::sqrt(std::max(var, 0.0)));
+      if (const std::optional<double> sigma = th.SigmaAt(i, t)) {
+        std::snprintf(buf, sizeof(buf), "%.17g", *sigma);
         out += buf;
       }
     }

@@ -208,6 +208,22 @@ ThermalParams ThermalReport::Values() const {
   return th;
 }
 
+std::optional<double> ThermalReport::SigmaAt(int param, double temp_c) const {
+  const int n = kNumParams * (degree + 1);
+  const auto g = ThermalPowers(temp_c - reference_c, degree);
+  double var = 0.0;
+  for (int a = 0; a <= degree; ++a) {
+    for (int b = 0; b <= degree; ++b) {
+      const ParamEstimate& ea = coefficients[Index(param, a)];
+      const ParamEstimate& eb = coefficients[Index(param, b)];
+      const double rho = correlation[Index(param, a) * n + Index(param, b)];
+      if (!ea.sigma || !eb.sigma || !std::isfinite(rho)) return std::nullopt;
+      var += g[a] * g[b] * rho * *ea.sigma * *eb.sigma;
+    }
+  }
+  return std::sqrt(std::max(var, 0.0));
+}
+
 static OrderedJson ThermalJson(const ThermalReport& th) {
   OrderedJson j;
   j["reference_c"] = th.reference_c;

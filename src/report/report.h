@@ -179,6 +179,10 @@ struct ThermalReport {
 
   int Index(int param, int k) const { return param * (degree + 1) + k; }
   ThermalParams Values() const;
+  // The 1-sigma of parameter `param` at temperature temp_c, from the
+  // coefficients' covariance: sqrt(g^T C g), g the powers of T - T0; absent
+  // where a coefficient's sigma is null.
+  std::optional<double> SigmaAt(int param, double temp_c) const;
 };
 
 struct Report {

@@ -16,6 +16,7 @@
 
 #include "problems/campaign_calibration.h"
 #include "problems/plan_evaluate.h"
+#include "problems/plan_thermal.h"
 #include "problems/thermal_calibration.h"
 #include "src/model/thermal.h"
 #include "src/sim/simulator.h"
@@ -323,7 +324,8 @@ TEST(ThermalPlanTest, PredictedCoefficientSigmas) {
   EvaluateOptions eo;
   eo.cf_trials = 4;
   const MethodPrediction crb = PredictJoint(bench, unit, eo);
-  const ThermalReport line = PredictThermal(bench, unit, eo, {-20.0, 40.0}, 1);
+  const RunReport soak = SoakCrb(bench, unit, eo);
+  const ThermalReport line = PredictSoaks(soak, {-20.0, 40.0}, 1).thermal;
   for (int i = 0; i < kNumParams; ++i) {
     ASSERT_TRUE(line.coefficients[line.Index(i, 1)].sigma) << i;
     EXPECT_NEAR(*line.coefficients[line.Index(i, 1)].sigma, std::sqrt(2.0) * crb.params[i].noise / 60.0,
@@ -331,7 +333,7 @@ TEST(ThermalPlanTest, PredictedCoefficientSigmas) {
         << ParamTable()[i].name;
   }
   const std::vector<double> temps = {-40.0, -15.0, 10.0, 35.0, 60.0};
-  const ThermalReport predicted = PredictThermal(bench, unit, eo, temps, 3);
+  const ThermalReport predicted = PredictSoaks(soak, temps, 3).thermal;
   SimulatorOptions o = ShortRate(17, "nav");
   o.runs = 5;
   o.temperatures_c = temps;
