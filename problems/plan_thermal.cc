@@ -305,7 +305,8 @@ std::string FormatThermalPrediction(const ThermalPrediction& p) {
   return text;
 }
 
-std::string FormatTemperatureRequirement(const TemperatureRequirement& r, const TargetSpec& target) {
+std::string FormatTemperatureRequirement(const TemperatureRequirement& r, const TargetSpec& target,
+                                         const std::string& bench_flags) {
   std::string out = "Targets (1-sigma of p(T) at every temperature of " + Num("%g", r.low_c) + " .. " +
                     Num("%g", r.high_c) + " degC, " + std::to_string(kThermalCheckPoints) + " points):";
   for (int i = 0; i < kNumParams; ++i) {
@@ -319,7 +320,8 @@ std::string FormatTemperatureRequirement(const TemperatureRequirement& r, const 
          "route of calibrate --thermal_degree " + std::to_string(r.degree) + ")\n";
   auto line = [&](int n, const ThermalTargetCheck& c) {
     const std::vector<double> t = EvenTemperatures(r.low_c, r.high_c, n);
-    return "plan evaluate --temperatures_c " + List(t, ",") + " --thermal_degree " + std::to_string(r.degree) +
+    return "plan evaluate" + (bench_flags.empty() ? std::string() : " " + bench_flags) + " --temperatures_c " +
+           List(t, ",") + " --thermal_degree " + std::to_string(r.degree) +
            ": worst sigma/target " + Num("%.4f", c.ratio) + " (" + ParamTable()[c.param].name + " at " +
            Num("%g", c.at_c) + " degC)";
   };

@@ -105,6 +105,8 @@ std::vector<double> EvenTemperatures(double low_c, double high_c, int n);
 // units per degC^k and the worst sigma of p(T) over the range; the answer
 // of plan require with its two checks.
 std::string FormatThermalPrediction(const ThermalPrediction& prediction);
-std::string FormatTemperatureRequirement(const TemperatureRequirement& requirement, const TargetSpec& target);
+// bench_flags: the bench as plan evaluate's flags, for the check lines.
+std::string FormatTemperatureRequirement(const TemperatureRequirement& requirement, const TargetSpec& target,
+                                         const std::string& bench_flags = "");
 
 }  // namespace simucal

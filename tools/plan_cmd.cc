@@ -185,7 +185,11 @@ int RequireTemperatureCount(const UnitSpec& unit, const TargetSpec& target) {
   const RunReport crb = SoakCrb(bench, unit, EvaluateOptionsFromFlags());
   const TemperatureRequirement r = RequireTemperatures(crb, target, std::min(range[0], range[1]),
                                                        std::max(range[0], range[1]), degree);
-  std::fputs(FormatTemperatureRequirement(r, target).c_str(), stdout);
+  char flags[128];
+  std::snprintf(flags, sizeof(flags), "--roughness_deg %g --static_s %g --turn_s %g --move_s %g", bench.roughness_deg,
+                bench.static_s, bench.turn_s, bench.move_s);
+  const std::string plan = FLAGS_plan.empty() ? "" : "--plan " + FLAGS_plan + " ";
+  std::fputs(FormatTemperatureRequirement(r, target, plan + flags).c_str(), stdout);
   return 0;
 }
 
