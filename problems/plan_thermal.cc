@@ -249,11 +249,10 @@ TemperatureRequirement RequireTemperatures(const RunReport& crb, const TargetSpe
 
 std::string FormatThermalPrediction(const ThermalPrediction& p) {
   const ThermalReport& th = p.thermal;
+  const std::string source =
+      th.route == "joint" ? "the joint thermal problem's covariance" : "each soak the plan's joint CRB";
   std::string text = "\npredicted thermal coefficients, " + p.setting + ", degree " + std::to_string(th.degree) +
-                     ", T0 = " + Num("%.2f", th.reference_c) +
-                     " degC (white noise; " +
-                     (th.route == "joint" ? std::string("the joint thermal problem's covariance") : "each soak the plan's joint CRB") +
-                     "):\n";
+                     ", T0 = " + Num("%.2f", th.reference_c) + " degC (white noise; " + source + "):\n";
   char buf[256];
   std::snprintf(buf, sizeof(buf), "%-18s %-7s", "parameter", "unit");
   text += buf;

@@ -77,6 +77,19 @@ UnitSpec UnitFromFlags() {
 
 Plan PlanFromFlags() { return FLAGS_plan.empty() ? DefaultPlan() : ReadPlanYaml(FLAGS_plan); }
 
+// The bench of --plan, --roughness_deg, --static_s, --turn_s, --move_s, checked.
+BenchSettings BenchFromFlags() {
+  BenchSettings bench;
+  bench.plan = PlanFromFlags();
+  bench.roughness_deg = FLAGS_roughness_deg;
+  bench.static_s = FLAGS_static_s;
+  bench.turn_s = FLAGS_turn_s;
+  bench.move_s = FLAGS_move_s;
+  if (!(bench.roughness_deg > 0.0 && bench.roughness_deg <= 10.0)) throw InputError("--roughness_deg must be in (0, 10]");
+  if (!(bench.static_s > 0.0) || !(bench.turn_s > 0.0)) throw InputError("--static_s and --turn_s must be positive");
+  return bench;
+}
+
 void Progress(const std::string& what) { std::fprintf(stderr, "%s ...\n", what.c_str()); }
 
 // --thermal_degree for plan evaluate/require: one degree 1, 2 or 3; 0 (the
@@ -93,14 +106,7 @@ int ThermalDegreeFromFlag(const std::string& command) {
 
 int RunPlanEvaluate() {
   const UnitSpec unit = UnitFromFlags();
-  BenchSettings bench;
-  bench.plan = PlanFromFlags();
-  bench.roughness_deg = FLAGS_roughness_deg;
-  bench.static_s = FLAGS_static_s;
-  bench.turn_s = FLAGS_turn_s;
-  bench.move_s = FLAGS_move_s;
-  if (!(bench.roughness_deg > 0.0 && bench.roughness_deg <= 10.0)) throw InputError("--roughness_deg must be in (0, 10]");
-  if (!(bench.static_s > 0.0) || !(bench.turn_s > 0.0)) throw InputError("--static_s and --turn_s must be positive");
+  const BenchSettings bench = BenchFromFlags();
   if (FLAGS_monte_carlo < 0 || FLAGS_monte_carlo == 1) throw InputError("--monte_carlo must be 0 or at least 2");
   if (FLAGS_model != "paper" && FLAGS_model != "extended") {
     throw InputError("--model must be paper or extended for plan evaluate, not '" + FLAGS_model + "'");
@@ -173,14 +179,7 @@ int RequireTemperatureCount(const UnitSpec& unit, const TargetSpec& target) {
   const int degree = ThermalDegreeFromFlag("plan require");
   if (degree == 0) throw InputError("plan require --temperatures_c needs --thermal_degree 1, 2 or 3");
   if (!FLAGS_out.empty()) throw InputError("plan require --temperatures_c prints its answer; it writes no --out");
-  BenchSettings bench;
-  bench.plan = PlanFromFlags();
-  bench.roughness_deg = FLAGS_roughness_deg;
-  bench.static_s = FLAGS_static_s;
-  bench.turn_s = FLAGS_turn_s;
-  bench.move_s = FLAGS_move_s;
-  if (!(bench.roughness_deg > 0.0 && bench.roughness_deg <= 10.0)) throw InputError("--roughness_deg must be in (0, 10]");
-  if (!(bench.static_s > 0.0)) throw InputError("--static_s must be positive");
+  const BenchSettings bench = BenchFromFlags();
   Progress("thermal: the plan's joint CRB");
   const RunReport crb = SoakCrb(bench, unit, EvaluateOptionsFromFlags());
   const TemperatureRequirement r = RequireTemperatures(crb, target, std::min(range[0], range[1]),

@@ -35,11 +35,7 @@ UnitSpec NavUnit() {
 
 // The tests' short bench: 10 s statics, 5 s turns, 2 s moves (298 s a run).
 BenchSettings ShortBench() {
-  BenchSettings bench;
-  bench.static_s = 10.0;
-  bench.turn_s = 5.0;
-  bench.move_s = 2.0;
-  return bench;
+  return {DefaultPlan(), /*roughness_deg=*/1.5, /*static_s=*/10.0, /*turn_s=*/5.0, /*move_s=*/2.0};
 }
 
 // The ramps' prediction against calibrate --thermal_route joint on the

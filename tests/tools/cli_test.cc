@@ -684,5 +684,27 @@ TEST(CliTest, ApplyRoundTripCorrectedStaticsMeasureGravityAndEarthRate) {
   EXPECT_THAT(same.out, HasSubstr("inputs are never modified"));
 }
 
+// plan require --temperatures_c LOW,HIGH --thermal_degree D (issue 17): the
+// number of soaks as the README shows it, with its two checks, and the
+// refusals of a range that is no range and of a missing degree (exit 2, the
+// reason on stderr).
+TEST(CliTest, PlanRequireAnswersTheNumberOfSoakTemperatures) {
+  const std::string src = SIMUCAL_SOURCE_DIR;
+  const std::string base = "plan require --unit " + src + "/datasets/units/nav.yaml --target " + src +
+                           "/datasets/targets/nav.yaml --static_s 10 --turn_s 5 --move_s 2 ";
+  const Result r = RunSimucal(base + "--temperatures_c -40,60 --thermal_degree 1");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("soaks: at least 18"));
+  EXPECT_THAT(r.out, HasSubstr("meets the targets;"));
+  EXPECT_THAT(r.out, HasSubstr("17 soaks: plan evaluate --roughness_deg 1.5 --static_s 10"));
+  EXPECT_THAT(r.out, HasSubstr("misses them"));
+  const Result same = RunSimucal(base + "--temperatures_c 20,20 --thermal_degree 3");
+  EXPECT_EQ(same.code, 2) << same.out;
+  EXPECT_THAT(same.out, HasSubstr("the range's two ends, LOW,HIGH degC"));
+  const Result no_degree = RunSimucal(base + "--temperatures_c -40,60");
+  EXPECT_EQ(no_degree.code, 2) << no_degree.out;
+  EXPECT_THAT(no_degree.out, HasSubstr("needs --thermal_degree 1, 2 or 3"));
+}
+
 }  // namespace
 }  // namespace simucal
