@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstdio>
+#include <optional>
 #include <string>
 
 #include <gflags/gflags.h>
@@ -113,6 +114,38 @@ int RunPlanEvaluate() {
   }
   EvaluateOptions options = EvaluateOptionsFromFlags();
   options.extended = FLAGS_model == "extended";
+  std::optional<ThermalPrediction> thermal;
+  if (!FLAGS_temperatures_c.empty()) {
+    // The thermal coefficients' sigmas for the plan soaked at each
+    // temperature, or ramping from each at its rate: first, so that a
+    // refusal comes before any table.
+    const std::vector<double> temps = Numbers(FLAGS_temperatures_c, "temperatures_c");
+    const int degree = ThermalDegreeFromFlag("plan evaluate");
+    if (!FLAGS_ramp_c_per_min.empty()) {
+      const std::vector<double> ramps = Numbers(FLAGS_ramp_c_per_min, "ramp_c_per_min");
+      if (ramps.size() != 1 && ramps.size() != temps.size()) {
+        throw InputError("--ramp_c_per_min: one rate for every run or one a run (" + std::to_string(temps.size()) +
+                         " temperatures), not " + std::to_string(ramps.size()));
+      }
+      Progress("thermal: the joint thermal problem on a noise-free campaign of the ramps");
+      thermal = PredictRamps(bench, unit, options, temps, ramps, degree);
+    } else {
+      std::vector<double> sorted = temps;
+      std::sort(sorted.begin(), sorted.end());
+      const int distinct = static_cast<int>(std::unique(sorted.begin(), sorted.end()) - sorted.begin());
+      const int supported = std::min(kMaxThermalDegree, distinct - 1);
+      if (supported < 1 || degree > supported) {
+        const int asked = std::max(degree, 1);
+        throw InputError("plan evaluate --temperatures_c: " + std::to_string(distinct) +
+                         " distinct temperatures support degree " + std::to_string(std::max(supported, 0)) +
+                         " at most; a thermal polynomial of degree " + std::to_string(asked) + " needs " +
+                         std::to_string(asked + 1));
+      }
+      thermal = PredictSoaks(SoakCrb(bench, unit, options), temps, degree > 0 ? degree : supported);
+    }
+  } else if (!FLAGS_ramp_c_per_min.empty()) {
+    throw InputError("--ramp_c_per_min needs --temperatures_c (each run's start temperature, degC)");
+  }
   const auto start = std::chrono::steady_clock::now();
   const PlanEvaluation ev = EvaluatePlan(bench, unit, options, &Progress);
   std::fputs(FormatPlanEvaluation(ev, unit).c_str(), stdout);
@@ -126,39 +159,7 @@ int RunPlanEvaluate() {
         });
     std::fputs(FormatPlanMonteCarlo(mc).c_str(), stdout);
   }
-  if (!FLAGS_temperatures_c.empty()) {
-    // The thermal coefficients' sigmas for the plan soaked at each
-    // temperature, or ramping from each at its rate.
-    const std::vector<double> temps = Numbers(FLAGS_temperatures_c, "temperatures_c");
-    const int degree = ThermalDegreeFromFlag("plan evaluate");
-    if (!FLAGS_ramp_c_per_min.empty()) {
-      const std::vector<double> ramps = Numbers(FLAGS_ramp_c_per_min, "ramp_c_per_min");
-      if (ramps.size() != 1 && ramps.size() != temps.size()) {
-        throw InputError("--ramp_c_per_min: one rate for every run or one a run (" + std::to_string(temps.size()) +
-                         " temperatures), not " + std::to_string(ramps.size()));
-      }
-      Progress("thermal: the joint thermal problem on a noise-free campaign of the ramps");
-      std::fputs(FormatThermalPrediction(PredictRamps(bench, unit, options, temps, ramps, degree)).c_str(), stdout);
-    } else {
-      std::vector<double> sorted = temps;
-      std::sort(sorted.begin(), sorted.end());
-      const int distinct = static_cast<int>(std::unique(sorted.begin(), sorted.end()) - sorted.begin());
-      const int supported = std::min(kMaxThermalDegree, distinct - 1);
-      if (supported < 1 || degree > supported) {
-        const int asked = std::max(degree, 1);
-        throw InputError("plan evaluate --temperatures_c: " + std::to_string(distinct) +
-                         " distinct temperatures support degree " + std::to_string(std::max(supported, 0)) +
-                         " at most; a thermal polynomial of degree " + std::to_string(asked) + " needs " +
-                         std::to_string(asked + 1));
-      }
-      std::fputs(FormatThermalPrediction(PredictSoaks(SoakCrb(bench, unit, options), temps,
-                                                      degree > 0 ? degree : supported))
-                     .c_str(),
-                 stdout);
-    }
-  } else if (!FLAGS_ramp_c_per_min.empty()) {
-    throw InputError("--ramp_c_per_min needs --temperatures_c (each run's start temperature, degC)");
-  }
+  if (thermal) std::fputs(FormatThermalPrediction(*thermal).c_str(), stdout);
   if (!FLAGS_out.empty()) {
     WriteFileAtomic(FLAGS_out, PlanEvaluationJson(ev));
     std::printf("wrote %s\n", FLAGS_out.c_str());
