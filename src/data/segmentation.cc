@@ -662,6 +662,46 @@ struct MotionStretch {
   std::string why;                    // of the first window
 };
 
+// A static's own level along it, per axis: the line through the medians
+// of its first and second halves of windows, placed at the halves' middle
+// windows, so that a slow drift is not taken for motion while a knock (a
+// few windows) stays off it. A thermal ramp moves the biases and scale
+// factors within a static: MEMS at 20 degC/min, 3.3 degC over a 10 s
+// static, moved the specific force by 0.028 m/s^2 from one end to the other
+// against a threshold of 0.024 off a flat level. A static's mean is the
+// line's value at its middle, as the thermal model takes it (the static's
+// mean temperature). With fewer than four windows: flat, the median.
+struct Level {
+  Vec3<double> mid = Vec3<double>::Zero(), slope = Vec3<double>::Zero();
+  double t_mid = 0.0;
+  Vec3<double> At(double t) const { return mid + slope * (t - t_mid); }
+};
+
+template <typename CenterT, typename Value>
+Level LevelOf(const std::vector<Window>& windows, const CenterT& center_t, const Value& value,
+              std::vector<double>* buf) {
+  Level out;
+  const size_t n = windows.size();
+  const auto median = [&](size_t b, size_t e, int axis) {
+    buf->clear();
+    for (size_t k = b; k < e; ++k) buf->push_back(value(windows[k])[axis]);
+    return Quantile(buf, 0.5);
+  };
+  if (n < 4) {
+    for (int axis = 0; axis < 3; ++axis) out.mid[axis] = median(0, n, axis);
+    return out;
+  }
+  const size_t half = n / 2;
+  const double t1 = center_t(windows[half / 2]), t2 = center_t(windows[half + (n - half) / 2]);
+  out.t_mid = 0.5 * (t1 + t2);
+  for (int axis = 0; axis < 3; ++axis) {
+    const double m1 = median(0, half, axis), m2 = median(half, n, axis);
+    out.mid[axis] = 0.5 * (m1 + m2);
+    if (t2 > t1) out.slope[axis] = (m2 - m1) / (t2 - t1);
+  }
+  return out;
+}
+
 std::vector<MotionStretch> MotionInside(const ImuLog& log, const Analysis& a, const SegmentationOptions& o,
                                         double t_start, double t_end) {
   const Thresholds& thr = a.thr;
@@ -672,20 +712,14 @@ std::vector<MotionStretch> MotionInside(const ImuLog& log, const Analysis& a, co
   CutWindows(log, b, e, a.n_win, a.gap_limit_s, a.median_dt_s, o.max_gap_samples, &windows);
   std::vector<MotionStretch> out;
   if (windows.empty()) return out;
-  Vec3<double> gyro_level, acc_level;
-  for (int axis = 0; axis < 3; ++axis) {
-    buf.clear();
-    for (const Window& w : windows) buf.push_back(w.gyro_rate()[axis]);
-    gyro_level[axis] = Quantile(&buf, 0.5);
-    buf.clear();
-    for (const Window& w : windows) buf.push_back(w.acc_rate()[axis]);
-    acc_level[axis] = Quantile(&buf, 0.5);
-  }
+  const auto center_t = [&](const Window& w) { return 0.5 * (log.t[w.i0] + log.t[w.i1 - 1]); };
+  const Level gyro_level = LevelOf(windows, center_t, [](const Window& w) { return w.gyro_rate(); }, &buf);
+  const Level acc_level = LevelOf(windows, center_t, [](const Window& w) { return w.acc_rate(); }, &buf);
   bool open = false;
   for (const Window& w : windows) {
     const double scale = std::sqrt(static_cast<double>(a.n_win) / static_cast<double>(w.samples()));
-    const double gyro_off = (w.gyro_rate() - gyro_level).norm();
-    const double acc_off = (w.acc_rate() - acc_level).norm();
+    const double gyro_off = (w.gyro_rate() - gyro_level.At(center_t(w))).norm();
+    const double acc_off = (w.acc_rate() - acc_level.At(center_t(w))).norm();
     std::string why;
     if (gyro_off > thr.gyro_change * scale) {
       why = "the rotation rate is off the static's level by " + General(gyro_off) + " (threshold " +
