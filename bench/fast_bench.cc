@@ -190,16 +190,19 @@ void BM_Issue18_Normals(benchmark::State& state) {
 BENCHMARK(BM_Issue18_Normals)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 // Simulating consistency's default run (100 Hz, statics 60 s) in memory,
-// white noise by Box-Muller (0) or the ziggurat (1).
+// white noise by Box-Muller (0) or the ziggurat (1), or as the trials do
+// since fastmc (2): the ziggurat and the motion profile shared by the trials
+// (built once, outside the loop).
 void BM_Issue18_SimulateTrial(benchmark::State& state) {
   SimulatorOptions o;
   o.white_noise = state.range(0) == 0 ? NormalMethod::kBoxMuller : NormalMethod::kZiggurat;
+  if (state.range(0) == 2) o.motion_profiles = MakeMotionProfiles(o);
   for (auto _ : state) {
     const SimulatedCampaign c = Simulate(o);
     benchmark::DoNotOptimize(c.runs[0].log.t.back());
   }
 }
-BENCHMARK(BM_Issue18_SimulateTrial)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Issue18_SimulateTrial)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 // The closed-form cross-check of the 100 Hz campaign: both methods, 4
 // iterations each (consistency's default), the iterations after the first

@@ -1,6 +1,7 @@
 #include "problems/joint_study.h"
 
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Cholesky>
@@ -22,13 +23,19 @@ ClosedFormResult ClosedFormOf(ClosedFormMethod method, const RunMeasurements& m,
   return CalibrateClosedForm(method, m, plan, site, o);
 }
 
-JointTrial RunTrial(const JointStudyOptions& options, int trial) {
+// The trials' simulator options, the seed aside.
+SimulatorOptions TrialSimulatorOptions(const JointStudyOptions& options) {
   SimulatorOptions so = options.simulator;
   so.runs = 1;
-  so.seed = MixSeed(options.seed, static_cast<uint64_t>(trial), 7);
   // Never written: the white noise by the ziggurat (issue 18), the same
   // distribution as the written campaigns' Box-Muller, a quarter of its cost.
   so.white_noise = NormalMethod::kZiggurat;
+  return so;
+}
+
+JointTrial RunTrial(const JointStudyOptions& options, const SimulatorOptions& trial_simulator, int trial) {
+  SimulatorOptions so = trial_simulator;
+  so.seed = MixSeed(options.seed, static_cast<uint64_t>(trial), 7);
   const SimulatedCampaign c = Simulate(so);
   const SimulatedRun& run = c.runs[0];
   const RunMeasurements m = ExtractMeasurements(run.log, run.segments, c.plan, "simulated");
@@ -38,7 +45,9 @@ JointTrial RunTrial(const JointStudyOptions& options, int trial) {
   // once (default stages, as CalibrateJoint's start).
   const ClosedFormResult scalar =
       ClosedFormOf(ClosedFormMethod::kScalar, m, c.plan, c.site, options.closed_form_iterations);
-  const JointRun jr = CalibrateJoint(m, &c.plan, c.config, c.site, options.joint, &scalar.iterations[0]);
+  JointOptions joint = options.joint;
+  joint.function_tolerance = std::max(joint.function_tolerance, options.trial_function_tolerance);
+  const JointRun jr = CalibrateJoint(m, &c.plan, c.config, c.site, joint, &scalar.iterations[0]);
   t.joint = jr.result.params;
   t.sigma = jr.result.sigma;
   t.covariance = jr.result.covariance;
@@ -68,8 +77,11 @@ JointTrial RunTrial(const JointStudyOptions& options, int trial) {
 std::vector<JointTrial> RunJointStudy(const JointStudyOptions& options,
                                       const std::function<void(int, int)>& progress) {
   std::vector<JointTrial> out(options.trials);
+  // What the trials share: the motion profile of their common timeline.
+  SimulatorOptions so = TrialSimulatorOptions(options);
+  so.motion_profiles = MakeMotionProfiles(so);
   ParallelFor(
-      options.trials, options.threads, [&](int i) { out[i] = RunTrial(options, i); },
+      options.trials, options.threads, [&](int i) { out[i] = RunTrial(options, so, i); },
       [&](int done) {
         if (progress) progress(done, options.trials);
       });

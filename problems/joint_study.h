@@ -22,6 +22,13 @@ struct JointStudyOptions {
   int threads = 2;
   int closed_form_iterations = 4;  // for the convergence part
   JointOptions joint;
+  // The trials' joint solves stop when a step changes the cost by less than
+  // this fraction of it (Ceres' function_tolerance; `joint`'s own, 1e-16, is
+  // calibrate's). Near the minimum a trial's cost (about 60) changes by its
+  // rounding, 1e-12 to 1e-11 of itself: at 1e-16 the last 8-10 of 18-20
+  // iterations were refused steps (issue 18). Stopping at 1e-10 leaves the
+  // estimate within sqrt(2e-10 cost), about 1e-4 sigma, of the optimum.
+  double trial_function_tolerance = 1e-10;
   uint64_t seed = 1;
 };
 

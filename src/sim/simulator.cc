@@ -1,6 +1,7 @@
 #include "src/sim/simulator.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 
@@ -45,19 +46,42 @@ int64_t SampleCount(double seconds, double rate_hz) {
   return static_cast<int64_t>(std::llround(seconds * rate_hz));
 }
 
-// True increments over (ta, tb] inside one phase (t0, t1 its bounds).
+// The site's Earth rate and specific force in n, formed once a run (each
+// Site::EarthRate() is a sincos of the latitude).
+struct SiteVectors {
+  Vec3<double> omega_n, f_n;
+};
+
+// At rest at attitude l: the rates the unit senses, in b; a sample's
+// increments are these times its dt.
+struct RestRates {
+  Vec3<double> omega_b, f_b;
+};
+RestRates RestRatesAt(const Mat3<double>& l, const SiteVectors& site) {
+  return {l.transpose() * site.omega_n, l.transpose() * site.f_n};
+}
+
+// The increments of a motion sample over (ta, tb] (dt long) from the table
+// angles th_a, th_b at its ends and c, s, the integrals of cos(theta),
+// sin(theta) over it: the integral of R(theta)^T v is
+// v C - (a x v) S + (a.v) a (dt - C).
+void MotionIncrements(const Phase& ph, double th_a, double th_b, double c, double s, double dt,
+                      const SiteVectors& site, Vec3<double>* dtheta_b, Vec3<double>* dv_b) {
+  const Vec3<double>& omega_n = site.omega_n;
+  const Vec3<double>& f_n = site.f_n;
+  const Vec3<double>& a = ph.axis_n;
+  auto rotated_integral = [&](const Vec3<double>& v) -> Vec3<double> {
+    return v * c - a.cross(v) * s + a * (a.dot(v) * (dt - c));
+  };
+  *dtheta_b = ph.l0.transpose() * (a * (th_b - th_a) + rotated_integral(omega_n));
+  *dv_b = ph.l0.transpose() * rotated_integral(f_n);
+}
+
+// True increments over (ta, tb] inside one motion (t0, t1 its bounds).
 void IntegrateInterval(const Phase& ph, double t0, double t1, double ta, double tb,
-                       const Site& site, Vec3<double>* dtheta_b, Vec3<double>* dv_b) {
-  const Vec3<double> omega_n = site.EarthRate();
-  const Vec3<double> f_n = site.SpecificForce();
+                       const SiteVectors& site, Vec3<double>* dtheta_b, Vec3<double>* dv_b) {
   const double dt = tb - ta;
-  if (!ph.moving()) {
-    *dtheta_b = ph.l0.transpose() * omega_n * dt;
-    *dv_b = ph.l0.transpose() * f_n * dt;
-    return;
-  }
-  // integral of R(theta)^T v = v C - (a x v) S + (a.v) a (dt - C), with
-  // C, S the integrals of cos(theta), sin(theta) over the interval.
+  // C, S by 5-point Gauss-Legendre on panels of at most 0.02 rad.
   const double span = t1 - t0;
   const double th_a = TurnProfileAngle(ph.angle_rad, (ta - t0) / span);
   const double th_b = TurnProfileAngle(ph.angle_rad, (tb - t0) / span);
@@ -74,12 +98,86 @@ void IntegrateInterval(const Phase& ph, double t0, double t1, double ta, double 
       s += 0.5 * h * GL::kWeights[q] * std::sin(th);
     }
   }
-  const Vec3<double>& a = ph.axis_n;
-  auto rotated_integral = [&](const Vec3<double>& v) -> Vec3<double> {
-    return v * c - a.cross(v) * s + a * (a.dot(v) * (dt - c));
-  };
-  *dtheta_b = ph.l0.transpose() * (a * (th_b - th_a) + rotated_integral(omega_n));
-  *dv_b = ph.l0.transpose() * rotated_integral(f_n);
+  MotionIncrements(ph, th_a, th_b, c, s, dt, site, dtheta_b, dv_b);
+}
+
+}  // namespace
+
+// The profile theta / angle (TurnProfileAngle of angle 1) of one motion
+// sample: at its start, end and middle (the middle Gauss-Legendre node),
+// and at the other four nodes minus the middle's, of the one panel
+// IntegrateInterval uses for a sample that moves at most 0.02 rad.
+struct MotionSampleProfile {
+  double u_a = 0.0, u_b = 0.0, u_mid = 0.0;
+  std::array<double, 4> du{};  // nodes 0, 1, 3, 4
+};
+
+struct MotionPhaseProfile {
+  int64_t k0 = 0, k1 = 0;
+  std::vector<MotionSampleProfile> samples;  // samples k0 + 1 .. k1
+};
+
+struct MotionProfiles {
+  double rate_hz = 0.0;
+  std::vector<MotionPhaseProfile> phases;
+
+  const MotionPhaseProfile* Find(int64_t k0, int64_t k1) const {
+    for (const MotionPhaseProfile& p : phases) {
+      if (p.k0 == k0 && p.k1 == k1) return &p;
+    }
+    return nullptr;
+  }
+};
+
+namespace {
+
+constexpr int kOuterNodes[4] = {0, 1, 3, 4};
+
+MotionPhaseProfile MakePhaseProfile(const Phase& ph, double rate_hz) {
+  using GL = GaussLegendre5;
+  MotionPhaseProfile out;
+  out.k0 = ph.k0;
+  out.k1 = ph.k1;
+  // IntegrateInterval's arithmetic with sub = 1, angle 1.
+  const double t0 = SampleTime(ph.k0, rate_hz), t1 = SampleTime(ph.k1, rate_hz), span = t1 - t0;
+  for (int64_t k = ph.k0 + 1; k <= ph.k1; ++k) {
+    const double ta = SampleTime(k - 1, rate_hz), tb = SampleTime(k, rate_hz), h = tb - ta;
+    const double mid = ta + 0.5 * h;
+    auto u = [&](double t) { return TurnProfileAngle(1.0, (t - t0) / span); };
+    MotionSampleProfile p;
+    p.u_a = u(ta);
+    p.u_b = u(tb);
+    p.u_mid = u(mid + 0.5 * h * GL::kNodes[2]);
+    for (int j = 0; j < 4; ++j) p.du[j] = u(mid + 0.5 * h * GL::kNodes[kOuterNodes[j]]) - p.u_mid;
+    out.samples.push_back(p);
+  }
+  return out;
+}
+
+// IntegrateInterval from a sample's tabulated profile: false (nothing
+// written) when the sample moves more than its one panel's 0.02 rad. The
+// five nodes' cos(theta_mid + d), sin(theta_mid + d) from one sincos at the
+// middle and the series of cos d, sin d (|d| < 0.012 rad: the first term
+// left out, d^8 / 8! or d^9 / 9!, is below 1e-20).
+bool IntegrateTabulated(const Phase& ph, const MotionSampleProfile& p, double dt, const SiteVectors& site,
+                        Vec3<double>* dtheta_b, Vec3<double>* dv_b) {
+  using GL = GaussLegendre5;
+  const double angle = ph.angle_rad;
+  const double th_a = angle * p.u_a, th_b = angle * p.u_b;
+  if (std::ceil(std::abs(th_b - th_a) / 0.02) > 1.0) return false;
+  const double th_mid = angle * p.u_mid;
+  const double cos_mid = std::cos(th_mid), sin_mid = std::sin(th_mid);
+  double cos_sum = GL::kWeights[2], sin_sum = 0.0;  // sum of w cos d, w sin d
+  for (int j = 0; j < 4; ++j) {
+    const double d = angle * p.du[j], d2 = d * d;
+    const double w = GL::kWeights[kOuterNodes[j]];
+    cos_sum += w * (1.0 - d2 * (1.0 / 2.0 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0))));
+    sin_sum += w * d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0))));
+  }
+  const double c = 0.5 * dt * (cos_mid * cos_sum - sin_mid * sin_sum);
+  const double s = 0.5 * dt * (sin_mid * cos_sum + cos_mid * sin_sum);
+  MotionIncrements(ph, th_a, th_b, c, s, dt, site, dtheta_b, dv_b);
+  return true;
 }
 
 // The extended model's path: what the unit undergoes at any instant of the
@@ -142,9 +240,10 @@ class Timeline {
   double Time(int64_t k) const { return SampleTime(k, rate_hz_); }
 
   Kinematics<double> RestAt(const Mat3<double>& l) const {
+    const RestRates r = RestRatesAt(l, {omega_n_, f_n_});
     Kinematics<double> x;
-    x.omega_b = l.transpose() * omega_n_;
-    x.f_b = l.transpose() * f_n_;
+    x.omega_b = r.omega_b;
+    x.f_b = r.f_b;
     return x;  // alpha zero: the table is Earth-fixed
   }
 
@@ -400,6 +499,13 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
   log.v.resize(n_samples);
   log.line.resize(n_samples);
   size_t phase = 0;
+  // Of the current phase: a rest's rates, a motion's shared profile
+  // (SimulatorOptions::motion_profiles).
+  const SiteVectors site_n{site.EarthRate(), site.SpecificForce()};
+  size_t current = phases.size();
+  RestRates rest;
+  const MotionPhaseProfile* profile = nullptr;
+  CHECK(!o.motion_profiles || o.motion_profiles->rate_hz == o.rate_hz) << "motion profiles of another rate";
   double total_dt = 0.0;
   for (int64_t k = 0; k < n_samples; ++k) {
     const double tb = SampleTime(k, o.rate_hz);
@@ -417,14 +523,26 @@ SimulatedRun SimulateRun(const SimulatorOptions& o, const Site& site, const Nois
       read_acc =
           timeline.Integrate(ta, tb, [&](const Kinematics<double>& x) { return MeasureAccExtended(truth.acc, ext, x); });
     } else if (k == 0) {
-      Phase first = phases.front();
-      first.angle_rad = 0.0;
-      IntegrateInterval(first, ta, tb, ta, tb, site, &dtheta, &dv);
+      // At rest at the first attitude.
+      const RestRates r = RestRatesAt(phases.front().l0, site_n);
+      dtheta = r.omega_b * dt;
+      dv = r.f_b * dt;
     } else {
       while (phases[phase].k1 < k) ++phase;
       const Phase& ph = phases[phase];
-      IntegrateInterval(ph, SampleTime(ph.k0, o.rate_hz), SampleTime(ph.k1, o.rate_hz), ta, tb,
-                        site, &dtheta, &dv);
+      if (phase != current) {
+        current = phase;
+        if (!ph.moving()) rest = RestRatesAt(ph.l0, site_n);
+        profile = o.motion_profiles && ph.moving() ? o.motion_profiles->Find(ph.k0, ph.k1) : nullptr;
+      }
+      if (!ph.moving()) {
+        dtheta = rest.omega_b * dt;
+        dv = rest.f_b * dt;
+      } else if (profile == nullptr ||
+                 !IntegrateTabulated(ph, profile->samples[k - ph.k0 - 1], dt, site_n, &dtheta, &dv)) {
+        IntegrateInterval(ph, SampleTime(ph.k0, o.rate_hz), SampleTime(ph.k1, o.rate_hz), ta, tb, site_n,
+                          &dtheta, &dv);
+      }
     }
     if (walk) {
       const double phi = std::exp(-dt / o.bias_tau_s);
@@ -618,6 +736,21 @@ void ValidateSimulatorOptions(const SimulatorOptions& o) {
               "a nominal scale must not be zero");
     }
   }
+}
+
+std::shared_ptr<const MotionProfiles> MakeMotionProfiles(const SimulatorOptions& o) {
+  ValidateSimulatorOptions(o);
+  ValidatePlan(o.plan, "plan");
+  auto out = std::make_shared<MotionProfiles>();
+  out->rate_hz = o.rate_hz;
+  // The timeline's bounds come from the plan and the durations; a draw
+  // only decides whether a move between equal attitudes is a rest.
+  NormalStream table_rng(MixSeed(o.seed, 0, kTable));
+  std::vector<std::pair<int64_t, int64_t>> ranges;
+  for (const Phase& ph : BuildTimeline(o, RealiseTable(o, table_rng), &ranges)) {
+    if (ph.moving()) out->phases.push_back(MakePhaseProfile(ph, o.rate_hz));
+  }
+  return out;
 }
 
 SimulatedCampaign Simulate(const SimulatorOptions& o) {

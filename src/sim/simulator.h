@@ -24,6 +24,7 @@
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -39,6 +40,8 @@ namespace simucal {
 // 1-sigma magnitudes of the extended terms, SI; 0: the term is not
 // simulated. Each entry of a group is drawn once per campaign (the unit's,
 // the same in every run) from its own seeded stream.
+struct MotionProfiles;  // simulator.cc; built by MakeMotionProfiles
+
 struct ExtendedTermMagnitudes {
   double gsens_radps_per_mps2 = 0.0;  // each G_ij
   double acc_k2_per_mps2 = 0.0;       // each k2_i
@@ -135,6 +138,14 @@ struct SimulatorOptions {
   // distribution for Monte Carlo trials that are never written
   // (consistency). The truth, the table and the bias walk draw as before.
   NormalMethod white_noise = NormalMethod::kBoxMuller;
+  // For trials never written (consistency, issue 18): the motion profile's
+  // values at each sample of the timeline, shared by every trial of the same
+  // plan, rate and durations (MakeMotionProfiles), and each motion sample's
+  // Gauss-Legendre nodes read as one sincos at the sample's middle turned by
+  // the nodes' small offsets (a series exact to rounding): the same
+  // increments to 1e-16 of them, a sixth of the sines. Null: every written
+  // campaign's per-sample evaluation, byte for byte.
+  std::shared_ptr<const MotionProfiles> motion_profiles;
 };
 
 struct SimulatedRun {
@@ -172,6 +183,12 @@ bool TemperatureDrifts(const SimulatorOptions& o);
 void ValidateSimulatorOptions(const SimulatorOptions& options);
 
 SimulatedCampaign Simulate(const SimulatorOptions& options);
+
+// The per-sample motion profile of the timeline of `options` (its plan,
+// rate and durations; not its draws), for SimulatorOptions::motion_profiles
+// of trials that differ only in their seeds. A motion of a trial that is not
+// in it (or moves more than 0.02 rad in a sample) is evaluated as without.
+std::shared_ptr<const MotionProfiles> MakeMotionProfiles(const SimulatorOptions& options);
 
 // The turntable accuracy a written campaign states for a perfect table
 // (roughness 0): campaign.yaml's imu.turntable_accuracy_deg must be

@@ -305,6 +305,32 @@ TEST(JointStudyTest, ResultsAreBitIdenticalForOneAndTwoThreads) {
   EXPECT_NE(ParamValue(one[0].truth, 0), ParamValue(one[1].truth, 0));
 }
 
+// The trials' looser stopping rule (issue 18: stop at a relative cost
+// change of 1e-10, not calibrate's 1e-16): the estimates stay within 1e-3
+// of their sigma of the tight solve's (the bound from the rule: the
+// remaining cost decrease, at most 1e-10 of a cost of tens, is half the
+// squared distance in sigmas, so about 1e-4), and so do NEES and chi-square.
+TEST(JointStudyTest, TrialStoppingRuleKeepsTheEstimates) {
+  JointStudyOptions o;
+  o.simulator = Short(0);
+  o.trials = 4;
+  o.closed_form_iterations = 1;
+  o.seed = 44;
+  o.threads = 2;
+  const std::vector<JointTrial> loose = RunJointStudy(o, nullptr);
+  o.trial_function_tolerance = o.joint.function_tolerance;
+  const std::vector<JointTrial> tight = RunJointStudy(o, nullptr);
+  ASSERT_EQ(loose.size(), tight.size());
+  for (size_t t = 0; t < loose.size(); ++t) {
+    for (int i = 0; i < kNumParams; ++i) {
+      EXPECT_NEAR(ParamValue(loose[t].joint, i), ParamValue(tight[t].joint, i), 1e-3 * tight[t].sigma[i]) << t << " " << i;
+      EXPECT_NEAR(loose[t].sigma[i], tight[t].sigma[i], 1e-3 * tight[t].sigma[i]);
+    }
+    EXPECT_NEAR(loose[t].nees, tight[t].nees, 1e-3);
+    EXPECT_NEAR(loose[t].chi_square, tight[t].chi_square, 1e-6 * tight[t].chi_square);
+  }
+}
+
 }  // namespace
 }  // namespace simucal
 

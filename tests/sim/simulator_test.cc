@@ -1,7 +1,9 @@
 // The simulator against the physics it claims: statics measure the model
 // of the truth within their noise, turns integrate to the realised
 // attitudes, rate and increment outputs agree, seeds reproduce bytes.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -266,6 +268,49 @@ TEST(SimulatorTest, ZigguratNoiseChangesOnlyTheWhiteNoiseDraws) {
       EXPECT_NEAR(mb.statics[s].gyro_sample_sigma_radps[j] / ma.statics[s].gyro_sample_sigma_radps[j], 1.0, rel);
       EXPECT_NEAR(mb.statics[s].acc_sample_sigma_mps2[j] / ma.statics[s].acc_sample_sigma_mps2[j], 1.0, rel);
     }
+  }
+}
+
+// The trials' shared motion profile (consistency, issue 18), built from
+// another seed's timeline: every increment is the per-sample quadrature's
+// to rounding (the same Gauss-Legendre rule, its nodes' sines from one
+// sincos and a series exact to 1e-20), 1e-9 of the white noise of a sample
+// and less: the table makes the simulated campaign no less exact.
+TEST(SimulatorTest, SharedMotionProfilesGiveTheSameIncrementsToRounding) {
+  SimulatorOptions o = ShortOptions();
+  o.white_noise = NormalMethod::kZiggurat;
+  const SimulatedCampaign plain = Simulate(o);
+  SimulatorOptions other = o;
+  other.seed = 77;
+  o.motion_profiles = MakeMotionProfiles(other);
+  const SimulatedCampaign shared = Simulate(o);
+  const ImuLog& a = plain.runs[0].log;
+  const ImuLog& b = shared.runs[0].log;
+  ASSERT_EQ(a.size(), b.size());
+  const double dt = 1.0 / o.rate_hz;
+  const double noise_gyro_rad = plain.config.noise->arw_rad_sqrt_s() * std::sqrt(dt);
+  const double noise_acc_mps = plain.config.noise->vrw_mps_sqrt_s() * std::sqrt(dt);
+  double worst_gyro = 0.0, worst_acc = 0.0;
+  int differ = 0;
+  for (size_t i = 1; i < a.size(); ++i) {
+    ASSERT_EQ(a.t[i], b.t[i]);
+    Vec3<double> ga, aa, gb, ab;
+    a.Increment(i, &ga, &aa);
+    b.Increment(i, &gb, &ab);
+    if (ga != gb || aa != ab) ++differ;
+    // Rounding of increments of up to 0.01 rad and 0.1 m/s.
+    EXPECT_LT((ga - gb).norm(), 1e-15 * ga.norm() + 1e-20) << i;
+    EXPECT_LT((aa - ab).norm(), 1e-15 * aa.norm() + 1e-20) << i;
+    worst_gyro = std::max(worst_gyro, (ga - gb).norm());
+    worst_acc = std::max(worst_acc, (aa - ab).norm());
+  }
+  EXPECT_GT(differ, 0);  // the motions did use the table
+  EXPECT_LT(worst_gyro, 1e-9 * noise_gyro_rad);
+  EXPECT_LT(worst_acc, 1e-9 * noise_acc_mps);
+  std::printf("worst difference / white noise of a sample: gyro %.3g, acc %.3g\n", worst_gyro / noise_gyro_rad,
+              worst_acc / noise_acc_mps);
+  for (int i = 0; i < kNumParams; ++i) {
+    EXPECT_EQ(ParamValue(shared.runs[0].truth.params, i), ParamValue(plain.runs[0].truth.params, i));
   }
 }
 
