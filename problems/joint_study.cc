@@ -20,6 +20,7 @@ ClosedFormResult ClosedFormOf(ClosedFormMethod method, const RunMeasurements& m,
                               int iterations) {
   ClosedFormOptions o;
   o.iterations = iterations;
+  o.series_rotations = true;  // the trials' numbers are statistics (issue 18)
   return CalibrateClosedForm(method, m, plan, site, o);
 }
 

@@ -249,7 +249,7 @@ namespace {
 // copying the turns' samples (issue 18).
 void Stage4OnTurns(const RunMeasurements& data, const std::vector<TurnMeasurement>& turns,
                    const TriadCorrection<double>* applied, const Plan& plan, const Site& site,
-                   const Triad& acc, bool gyro_north, Triad* gyro) {
+                   const Triad& acc, bool gyro_north, bool series_rotations, Triad* gyro) {
   const Vec3<double> omega_n = site.EarthRate();
   const double g = site.gravity_mps2;
   const int n_turns = static_cast<int>(turns.size());
@@ -275,8 +275,12 @@ void Stage4OnTurns(const RunMeasurements& data, const std::vector<TurnMeasuremen
     for (size_t k = 0; k < turn.dtheta.size(); ++k) {
       const Vec3<double> dtheta = applied ? applied->Increment(turn.dtheta[k], turn.dt_s[k]) : turn.dtheta[k];
       const Vec3<double> v = dtheta - gyro->bias * turn.dt_s[k];
-      const Mat3<double> mid = integ.body() * ExpSO3<double>(0.5 * v);
-      integ.Add(v, turn.dt_s[k]);
+      const Mat3<double> mid = integ.body() * (series_rotations ? ExpSO3Small(0.5 * v) : ExpSO3<double>(0.5 * v));
+      if (series_rotations) {
+        integ.AddWith(v, turn.dt_s[k], ExpSO3Small);
+      } else {
+        integ.Add(v, turn.dt_s[k]);
+      }
       AddTimesGyroSensitivity(mid, v, &body_sum);
     }
     const Eigen::Matrix<double, 3, 9> sens =
@@ -319,7 +323,7 @@ RunMeasurements CorrectedStatics(const RunMeasurements& raw, const Params& c) {
 
 void Stage4GyroIndirect(const RunMeasurements& data, const Plan& plan, const Site& site,
                         const Triad& acc, bool gyro_north, Triad* gyro) {
-  Stage4OnTurns(data, data.turns, nullptr, plan, site, acc, gyro_north, gyro);
+  Stage4OnTurns(data, data.turns, nullptr, plan, site, acc, gyro_north, false, gyro);
 }
 
 RunMeasurements ApplyCalibration(const RunMeasurements& raw, const Params& c) {
@@ -378,7 +382,7 @@ Params RunStages(ClosedFormMethod method, const RunMeasurements& data, const std
         [&] { Stage3GyroBias(data, sel, plan, site, r.acc, gyro_north && iteration > 1, &r.gyro); });
   stage(&gaps->gyro_scale_angles, [&] {
     Triad gyro = r.gyro;
-    Stage4OnTurns(data, turns, applied, plan, site, r.acc, gyro_north, &gyro);
+    Stage4OnTurns(data, turns, applied, plan, site, r.acc, gyro_north, options.series_rotations, &gyro);
     r.gyro = gyro;
   });
   return r;
@@ -411,7 +415,7 @@ std::array<std::string, kNumParams> ClosedFormGaps(ClosedFormMethod method, cons
   return out;
 }
 
-// A new field of ClosedFormOptions (now an int and five bools) belongs in
+// A new field of ClosedFormOptions (now an int and six bools) belongs in
 // SameIterationOptions too.
 static_assert(sizeof(ClosedFormOptions) == 12,
               "ClosedFormOptions changed: update SameIterationOptions (closed_form.h)");

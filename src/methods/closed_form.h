@@ -46,6 +46,11 @@ struct ClosedFormOptions {
   // pairs, stage 4 without turns or with too few) leaves its parameters at
   // zero instead of throwing; ClosedFormGaps names them (plan evaluation).
   bool skip_stages_without_input = false;
+  // Stage 4's per-sample rotations by ExpSO3Small instead of ExpSO3: the
+  // same estimates to rounding (1e-15 of the turns' increments), for
+  // trials whose numbers are not printed to their last digit (consistency,
+  // issue 18); calibrate keeps ExpSO3, byte for byte.
+  bool series_rotations = false;
 };
 
 // Whether two options run the same stages on the same statics, i.e. agree
@@ -54,7 +59,7 @@ struct ClosedFormOptions {
 inline bool SameIterationOptions(const ClosedFormOptions& a, const ClosedFormOptions& b) {
   return a.scalar_all_statics == b.scalar_all_statics && a.scalar_programmed == b.scalar_programmed &&
          a.programmed_azimuth == b.programmed_azimuth && a.series_in_direct == b.series_in_direct &&
-         a.skip_stages_without_input == b.skip_stages_without_input;
+         a.skip_stages_without_input == b.skip_stages_without_input && a.series_rotations == b.series_rotations;
 }
 
 struct ClosedFormResult {

@@ -50,6 +50,26 @@ Mat3<T> ExpSO3(const Vec3<T>& phi) {
   return Mat3<T>::Identity() + k + T(0.5) * (k * k);
 }
 
+// ExpSO3 for hot loops over sample increments that may differ from it by
+// rounding (the consistency trials' closed form, issue 18): the same
+// Rodrigues formula written R = cos(t) I + a [phi x] + b phi phi^T, with
+// a = sin(t) / t and b = (1 - cos(t)) / t^2 by their series when
+// t = |phi| <= 0.02 rad (the first terms left out, t^8 / 9! and t^8 / 10!,
+// below 1e-19): no sqrt, no trig. Larger angles by ExpSO3.
+inline Mat3<double> ExpSO3Small(const Vec3<double>& phi) {
+  const double t2 = phi.squaredNorm();
+  if (t2 > 4e-4) return ExpSO3<double>(phi);
+  const double a = 1.0 - t2 * (1.0 / 6.0 - t2 * (1.0 / 120.0 - t2 * (1.0 / 5040.0)));
+  const double b = 0.5 - t2 * (1.0 / 24.0 - t2 * (1.0 / 720.0 - t2 * (1.0 / 40320.0)));
+  const double c = 1.0 - b * t2;
+  const double x = phi[0], y = phi[1], z = phi[2];
+  Mat3<double> r;
+  r << c + b * x * x, b * x * y - a * z, b * x * z + a * y,  //
+      b * x * y + a * z, c + b * y * y, b * y * z - a * x,   //
+      b * x * z - a * y, b * y * z + a * x, c + b * z * z;
+  return r;
+}
+
 // Right Jacobian of SO(3): Exp(phi + d) ~= Exp(phi) Exp(J_r(phi) d); the
 // left one is J_r(-phi) (the integral of Exp(s phi) over s in [0, 1]).
 // Templated so that the velocity link's preintegration differentiates it.

@@ -31,8 +31,15 @@ class StrapdownIntegrator {
 
   // Advances the body factor by one corrected gyro increment (rad, in b).
   void Add(const Vec3<T>& dtheta_b, const T& dt) {
+    AddWith(dtheta_b, dt, [](const Vec3<T>& phi) { return ExpSO3(phi); });
+  }
+
+  // Add with another evaluation of ExpSO3 (ExpSO3Small: the same rotation
+  // to rounding).
+  template <typename Exp>
+  void AddWith(const Vec3<T>& dtheta_b, const T& dt, const Exp& exp) {
     const Vec3<T> phi = has_prev_ ? ConingRotationVector(prev_, dtheta_b) : dtheta_b;
-    body_ = body_ * ExpSO3(phi);
+    body_ = body_ * exp(phi);
     prev_ = dtheta_b;
     has_prev_ = true;
     elapsed_s_ += dt;

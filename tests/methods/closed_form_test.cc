@@ -95,6 +95,35 @@ TEST(ClosedFormTest, IteratingOnARoughTableConvergesFarBelowTheNoise) {
   }
 }
 
+// The consistency trials' rotations (ExpSO3Small, issue 18): on a noisy
+// navigation-grade campaign every iteration's estimate is the ExpSO3 one's
+// to 1e-6 of its noise sigma (rounding of the turns' increments, 1e-16 of
+// them, through a solve whose condition is about 1e3).
+TEST(ClosedFormTest, SeriesRotationsGiveTheSameEstimatesToRounding) {
+  SimulatorOptions so = NoiseFree(1.5, 35);
+  so.noise.reset();  // the nav preset's
+  so.rate_hz = 100.0;  // the trials' turns: 20 s at 100 Hz
+  so.turn_s = 20.0;
+  so.static_s = 10.0;
+  so.move_s = 5.0;
+  const Case c = Make(so);
+  for (auto method : {ClosedFormMethod::kSequential, ClosedFormMethod::kScalar}) {
+    ClosedFormOptions exact;
+    exact.iterations = 4;
+    ClosedFormOptions series = exact;
+    series.series_rotations = true;
+    const ClosedFormResult a = CalibrateClosedForm(method, c.measurements, c.campaign.plan, c.campaign.site, exact);
+    const ClosedFormResult b = CalibrateClosedForm(method, c.measurements, c.campaign.plan, c.campaign.site, series);
+    ASSERT_EQ(a.iterations.size(), b.iterations.size());
+    for (size_t k = 0; k < a.iterations.size(); ++k) {
+      for (int i = 0; i < kNumParams; ++i) {
+        EXPECT_NEAR(ParamValue(b.iterations[k], i), ParamValue(a.iterations[k], i), 1e-6 * NavNoiseSigma(i))
+            << ClosedFormMethodName(method) << " iteration " << k + 1 << " " << ParamTable()[i].name;
+      }
+    }
+  }
+}
+
 TEST(ClosedFormTest, PapersClaimsOnASeededMonteCarlo) {
   // 1 deg per-axis table (the paper's "1-2 deg" maximum deviation is about
   // 2-3 sigma), 30 noise-free campaigns. Relative error = RMS error over the

@@ -224,5 +224,20 @@ TEST(ParamsTest, BlocksHoldTheParametersInTableOrderAndRoundTrip) {
   for (int i = 0; i < kGyroScaleMisalignSize; ++i) EXPECT_EQ(scale_misalign[i], block[kAccBlockSize + 3 + i]);
 }
 
+
+// ExpSO3Small (a sample's increment, |phi| <= 0.02 rad) is ExpSO3 to
+// rounding: 1e-16 on the entries of a rotation; above 0.02 rad it is ExpSO3.
+TEST(FramesTest, ExpSO3SmallIsExpSO3ToRounding) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int n = 0; n < 2000; ++n) {
+    const Vec3<double> dir = Vec3<double>(u(rng), u(rng), u(rng)).normalized();
+    const double angle = 0.0201 * std::abs(u(rng)) * (n % 4 == 0 ? 1e-6 : 1.0);
+    const Vec3<double> phi = dir * angle;
+    EXPECT_LT((ExpSO3Small(phi) - ExpSO3<double>(phi)).cwiseAbs().maxCoeff(), 4e-16) << angle;
+  }
+  const Vec3<double> big(0.03, -0.01, 0.02);
+  EXPECT_EQ(ExpSO3Small(big), ExpSO3<double>(big));
+}
 }  // namespace
 }  // namespace simucal
