@@ -44,6 +44,7 @@ add_library(simucal_core STATIC
   src/plan/plan_make.cc
   src/data/campaign.cc
   src/data/grade.cc
+  src/data/log_temperature.cc
   src/data/measurements.cc
   src/data/segmentation.cc
   src/data/sensor_units.cc
@@ -301,6 +302,7 @@ if(SIMUCAL_BUILD_TESTS)
   simucal_test(strict_config_test tests/data/strict_config_test.cc)
   simucal_test(imperfect_log_test tests/data/imperfect_log_test.cc)
   simucal_test(stream_measurements_test tests/data/stream_measurements_test.cc)
+  simucal_test(thermal_stream_test tests/problems/thermal_stream_test.cc)
   simucal_test(grade_test tests/data/grade_test.cc)
   simucal_test(handheld_test tests/problems/handheld_test.cc)
   simucal_test(cli_test tests/tools/cli_test.cc)

@@ -571,7 +571,8 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
   }
   if (handheld && options.pooled) throw InputError("--pooled needs a turntable campaign (plan.yaml)");
   const std::vector<const RunData*> selected = SelectRuns(campaign, options.run);
-  // The thermal model's refusals come before any run is calibrated.
+  // The thermal model's refusals come before any run is calibrated (the
+  // support checks of a campaign with a streamed run: after, below).
   const bool thermal = options.thermal.degree > 0 || options.thermal.auto_degree;
   if (thermal && !joint) {
     throw InputError(options.thermal.flag + " needs --method joint: the thermal fit weighs each run's estimates "
@@ -585,18 +586,14 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
                      "): the thermal fit models the 21 parameters only and has no polynomials of the extended "
                      "terms; calibrate with --model paper, or without the thermal model");
   }
-  for (const RunData* run : selected) {
-    if (thermal && run->streamed()) {
-      throw InputError(run->imu_path, 0,
-                       options.thermal.flag + " on a streamed log (--stream_min_mb): the thermal fit's support "
-                       "checks need the whole temperature column in memory (not yet streamed); use a "
-                       "--stream_min_mb above the log's size");
-    }
-  }
   if (thermal && handheld && options.thermal.route == ThermalRoute::kJoint) {
     throw InputError(campaign.dir, 0, "--thermal_route joint needs a turntable campaign (plan.yaml)");
   }
-  const int thermal_max_degree = thermal ? CheckThermalSupport(campaign, selected, options.thermal) : 0;
+  // A streamed run's thermometers are summed by its measurements' passes
+  // (RunMeasurements::temperature): with one, the support checks (the same
+  // checks and messages) wait for the runs' measurements.
+  const bool streamed = std::any_of(selected.begin(), selected.end(), [](const RunData* r) { return r->streamed(); });
+  int thermal_max_degree = thermal && !streamed ? CheckThermalSupport(campaign, selected, options.thermal) : 0;
 
   CampaignCalibration result;
   Report& report = result.report;
@@ -631,6 +628,11 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
   });
   for (const RunOutcome& o : outcomes) {
     if (o.error) std::rethrow_exception(o.error);
+  }
+  if (thermal && streamed) {
+    std::vector<const RunMeasurements*> measured;
+    for (const RunOutcome& o : outcomes) measured.push_back(&o.measurements);
+    thermal_max_degree = CheckThermalSupport(campaign, selected, options.thermal, measured);
   }
   result.convergence_csv = "run,method,iteration,parameter,distance_sigma\n";
   // The campaign's verdict, the worst of its runs', first.

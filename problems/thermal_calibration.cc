@@ -11,6 +11,7 @@
 #include "problems/jacobian_covariance.h"
 #include "src/base/error.h"
 #include "src/base/statistics.h"
+#include "src/data/log_temperature.h"
 #include "src/model/units.h"
 
 namespace simucal {
@@ -29,22 +30,16 @@ std::string Request(const ThermalOptions& o) {
   return o.flag + " " + (o.auto_degree ? std::string("auto") : std::to_string(o.degree));
 }
 
-// The mean temperature of a log's samples 1 .. n-1 (sample 0 stands for no
-// interval), both triads.
-double LogMeanTempC(const ImuLog& log) {
-  double sum = 0.0;
-  for (size_t i = 1; i < log.size(); ++i) sum += 0.5 * (log.GyroTempC(i) + log.AccTempC(i));
-  return sum / static_cast<double>(log.size() - 1);
-}
-
-double MedianAbsDiffNoise(const std::vector<double>& temp) {
-  constexpr size_t kMaxDiffs = 200000;  // the start of a long log is enough
-  const size_t n = std::min(temp.size() > 1 ? temp.size() - 1 : 0, kMaxDiffs);
-  if (n == 0) return 0.0;
-  std::vector<double> d(n);
-  for (size_t i = 0; i < n; ++i) d[i] = std::abs(temp[i + 1] - temp[i]);
-  std::nth_element(d.begin(), d.begin() + n / 2, d.end());
-  return 1.4826 * d[n / 2] / std::sqrt(2.0);
+// A run's thermometers in brief: its log's or, streamed, those its
+// measurements' passes summed (m null: not yet measured, a log in memory
+// only); absent without a column.
+std::optional<LogTemperature> RunThermometers(const RunData& run, const RunMeasurements* m) {
+  if (run.streamed()) {
+    CHECK(m != nullptr) << "a streamed run's thermometers come with its measurements";
+    return m->temperature;
+  }
+  if (!run.log.HasTemperature()) return std::nullopt;
+  return LogTemperatureOf(run.log);
 }
 
 }  // namespace
@@ -115,20 +110,20 @@ ThermalRoute ParseThermalRoute(const std::string& text, const std::string& flag)
   throw InputError(flag + " must be auto, runs or joint, not '" + text + "'");
 }
 
-double ThermometerNoiseC(const ImuLog& log) {
-  if (!log.HasTemperature()) return 0.0;
-  return std::max(MedianAbsDiffNoise(log.temp_gyro_c), MedianAbsDiffNoise(log.temp_acc_c));
-}
-
 int CheckThermalSupport(const Campaign& campaign, const std::vector<const RunData*>& runs,
-                        const ThermalOptions& options) {
+                        const ThermalOptions& options, const std::vector<const RunMeasurements*>& measured) {
   CHECK(options.auto_degree || (options.degree >= 1 && options.degree <= kMaxThermalDegree));
+  CHECK(measured.empty() || measured.size() == runs.size());
   std::vector<std::pair<double, std::string>> temps;
+  std::vector<std::optional<LogTemperature>> thermometers;
   double noise_c = 0.0;
-  for (const RunData* run : runs) {
-    if (run->log.HasTemperature() && run->log.size() >= 2) {
-      temps.push_back({LogMeanTempC(run->log), run->name});
-      noise_c = std::max(noise_c, ThermometerNoiseC(run->log));
+  for (size_t r = 0; r < runs.size(); ++r) {
+    const RunData* run = runs[r];
+    thermometers.push_back(RunThermometers(*run, measured.empty() ? nullptr : measured[r]));
+    const std::optional<LogTemperature>& th = thermometers.back();
+    if (th && th->samples >= 2) {
+      temps.push_back({th->mean_c, run->name});
+      noise_c = std::max(noise_c, th->noise_c);
       continue;
     }
     const auto yaml = campaign.config.run_temperature_c.find(run->name);
@@ -148,16 +143,9 @@ int CheckThermalSupport(const Campaign& campaign, const std::vector<const RunDat
   // each static at its own temperature.
   std::vector<double> counted;
   for (const auto& t : temps) counted.push_back(t.first);
-  for (const RunData* run : runs) {
-    if (!run->log.HasTemperature() || run->log.size() < 20) continue;
-    std::vector<double> tenths;
-    const size_t n = run->log.size() - 1;
-    for (int w = 0; w < 10; ++w) {
-      double sum = 0.0;
-      const size_t a = 1 + n * w / 10, b = 1 + n * (w + 1) / 10;
-      for (size_t i = a; i < b; ++i) sum += 0.5 * (run->log.GyroTempC(i) + run->log.AccTempC(i));
-      tenths.push_back(sum / static_cast<double>(b - a));
-    }
+  for (const std::optional<LogTemperature>& th : thermometers) {
+    if (!th || th->tenths_c.empty()) continue;
+    const std::vector<double>& tenths = th->tenths_c;
     const auto [lo, hi] = std::minmax_element(tenths.begin(), tenths.end());
     if (*hi - *lo > resolution_c) counted.insert(counted.end(), tenths.begin(), tenths.end());
   }
@@ -211,12 +199,13 @@ ThermalRunTemperature RunTemperatureOf(const Campaign& campaign, const RunData& 
     out.gyro_c = gyro / duration;
     out.acc_c = acc / duration;
     out.statics_span_c = hi - lo;
-    out.source = run.log.temp_acc_c.empty() ? "imu.csv temp_c, the statics' mean"
-                                            : "imu.csv temp_gyro_c and temp_acc_c, the statics' mean";
+    const bool two = run.streamed() ? m.temperature && m.temperature->two_thermometers : !run.log.temp_acc_c.empty();
+    out.source = two ? "imu.csv temp_gyro_c and temp_acc_c, the statics' mean" : "imu.csv temp_c, the statics' mean";
     return out;
   }
-  if (run.log.HasTemperature() && run.log.size() >= 2) {
-    out.gyro_c = out.acc_c = LogMeanTempC(run.log);
+  const std::optional<LogTemperature> th = RunThermometers(run, &m);
+  if (th && th->samples >= 2) {
+    out.gyro_c = out.acc_c = th->mean_c;
     out.source = "imu.csv, the log's mean";
     return out;
   }
@@ -445,42 +434,22 @@ ThermalReport CalibrateThermal(const std::vector<RunReport>& runs, const std::ve
   return ChooseDegree([&](int d) { return FitThermal(runs, temps, d); }, max_degree);
 }
 
-namespace {
-
-// The least-squares slope of a thermometer over the samples in (t0, t1]
-// (degC/s) and its 1-sigma for white noise of noise_c; 0 with fewer than 3.
-std::pair<double, double> TemperatureSlope(const ImuLog& log, bool gyro, double t0, double t1, double noise_c) {
-  const auto first = std::upper_bound(log.t.begin(), log.t.end(), t0);
-  const auto last = std::upper_bound(log.t.begin(), log.t.end(), t1);
-  const size_t a = static_cast<size_t>(first - log.t.begin()), b = static_cast<size_t>(last - log.t.begin());
-  if (b < a + 3) return {0.0, 0.0};
-  double mt = 0.0, mT = 0.0;
-  for (size_t i = a; i < b; ++i) {
-    mt += log.t[i];
-    mT += gyro ? log.GyroTempC(i) : log.AccTempC(i);
-  }
-  mt /= static_cast<double>(b - a);
-  mT /= static_cast<double>(b - a);
-  double stt = 0.0, stT = 0.0;
-  for (size_t i = a; i < b; ++i) {
-    const double dt = log.t[i] - mt;
-    stt += dt * dt;
-    stT += dt * ((gyro ? log.GyroTempC(i) : log.AccTempC(i)) - mT);
-  }
-  if (!(stt > 0.0)) return {0.0, 0.0};
-  return {stT / stt, noise_c / std::sqrt(stt)};
-}
-
-}  // namespace
-
 ThermalJointRun ThermalJointRunOf(const Campaign& campaign, const RunData& run, const RunMeasurements& m,
                                   JointInput input) {
   ThermalJointRun out;
   out.name = run.name;
   out.input = std::move(input);
   out.input.measurements = &m;
-  const bool column = run.log.HasTemperature();
-  const double noise_c = ThermometerNoiseC(run.log);
+  const std::optional<LogTemperature> th = RunThermometers(run, &m);
+  const bool column = th.has_value();
+  const double noise_c = column ? th->noise_c : 0.0;
+  // The least-squares slope of the gyro thermometer over (t0, t1]: a
+  // streamed run's from its passes, in RunMeasurements order.
+  auto slope = [&](bool turn, size_t k, double t0, double t1) {
+    if (!column) return TemperatureSlope();
+    if (run.streamed()) return (turn ? th->turn_slope : th->static_slope).at(k);
+    return TemperatureSlopeOf(run.log, t0, t1);
+  };
   std::optional<double> fallback;
   if (!column) {
     const auto yaml = campaign.config.run_temperature_c.find(run.name);
@@ -489,18 +458,19 @@ ThermalJointRun ThermalJointRunOf(const Campaign& campaign, const RunData& run, 
     }
     fallback = yaml->second;
   }
-  for (const StaticMeasurement& s : m.statics) {
+  for (size_t k = 0; k < m.statics.size(); ++k) {
+    const StaticMeasurement& s = m.statics[k];
     out.static_gyro_c.push_back(s.temp_gyro_c ? *s.temp_gyro_c : *fallback);
     out.static_acc_c.push_back(s.temp_acc_c ? *s.temp_acc_c : *fallback);
-    const auto [rate, sigma] = column ? TemperatureSlope(run.log, true, s.t_start, s.t_end, noise_c)
-                                      : std::pair<double, double>{0.0, 0.0};
-    out.static_rate_c_per_s.push_back(rate);
-    out.static_rate_sigma_c_per_s.push_back(sigma);
+    const TemperatureSlope rate = slope(false, k, s.t_start, s.t_end);
+    out.static_rate_c_per_s.push_back(rate.rate_c_per_s);
+    // White noise of noise_c: the slope's 1-sigma.
+    out.static_rate_sigma_c_per_s.push_back(rate.stt_s2 > 0.0 ? noise_c / std::sqrt(rate.stt_s2) : 0.0);
   }
-  for (const TurnMeasurement& t : m.turns) {
+  for (size_t k = 0; k < m.turns.size(); ++k) {
+    const TurnMeasurement& t = m.turns[k];
     out.turn_gyro_c.push_back(t.temp_gyro_c ? *t.temp_gyro_c : *fallback);
-    out.turn_rate_c_per_s.push_back(column ? TemperatureSlope(run.log, true, t.t_start, t.t_end, noise_c).first
-                                           : 0.0);
+    out.turn_rate_c_per_s.push_back(slope(true, k, t.t_start, t.t_end).rate_c_per_s);
   }
   return out;
 }

@@ -71,19 +71,19 @@ constexpr double kThermalResolutionFloorC = 0.01;
 // against the degree below has an upper-tail probability below this.
 constexpr double kThermalDegreeTestP = 1e-3;
 
-// The thermometer noise of a log (1-sigma of one sample, degC), from the
-// differences of consecutive samples (robust: 1.4826 times their median
-// absolute value over sqrt 2); 0 without a temperature column.
-double ThermometerNoiseC(const ImuLog& log);
-
-// The refusals, before any run is calibrated: a run without a temperature
-// (no column, no campaign.yaml temperature_c), a campaign at a constant
+// The refusals, before any run is calibrated (a campaign with a streamed
+// run: after its measurements, whose passes sum the thermometers): a run
+// without a temperature (no column, no campaign.yaml temperature_c), a
+// campaign at a constant
 // temperature, a degree its distinct temperatures cannot support, each an
 // InputError naming the run's log or the campaign and the degree the
 // campaign supports. Returns the highest degree the temperatures support
-// (at most kMaxThermalDegree).
+// (at most kMaxThermalDegree). The thermometers (LogTemperature, the
+// thermometer noise from the differences of consecutive samples) are each
+// log's or, for a streamed run, those of its measurements (measured, one
+// per run: RunMeasurements::temperature; empty when no run is streamed).
 int CheckThermalSupport(const Campaign& campaign, const std::vector<const RunData*>& runs,
-                        const ThermalOptions& options);
+                        const ThermalOptions& options, const std::vector<const RunMeasurements*>& measured = {});
 
 // The temperature a run's parameters are taken at: its statics' mean
 // (measurements), else campaign.yaml's temperature_c.

@@ -656,6 +656,9 @@ struct StreamedStep {
   size_t seen = 0;                       // samples of the step in this pass
   std::optional<TurnMeasurement> measured_turn;
   std::vector<std::string> turn_notes;
+  // The thermometer's slope: a static's over passes 0 and 1, a turn's from its samples.
+  TemperatureSlopeSums temperature_slope;
+  TemperatureSlope turn_slope;
 };
 
 // The previous sample of a stream, kept across blocks.
@@ -676,8 +679,13 @@ RunMeasurements ExtractMeasurementsStreamed(const SampleStream& stream, OutputKi
   size_t n = 0;
   IntervalMedian median;
   std::array<double, 6> lo{}, hi{};
+  // The thermometers' whole-log numbers: pass 0 here, pass 1 with the steps'.
+  LogTemperatureReducer temperature;
+  bool thermometers = false;
   stream([&](const ImuBlock& b) {
+    thermometers = b.temp_gyro_c != nullptr;
     for (size_t j = 0; j < b.size; ++j, ++n) {
+      if (thermometers) temperature.Add(0, b.temp_gyro_c[j], b.temp_acc_c != nullptr ? &b.temp_acc_c[j] : nullptr);
       if (n == 0) {
         out.t_begin_s = b.t[j];
       } else {
@@ -694,6 +702,7 @@ RunMeasurements ExtractMeasurementsStreamed(const SampleStream& stream, OutputKi
     return true;
   });
   out.log_samples = n;
+  if (thermometers) temperature.EndPass(0);
   if (n >= 2) {
     const std::optional<double> m = median.Median();
     out.median_dt_s = m ? *m : StreamedMedianDt(stream, n - 1);
@@ -730,6 +739,7 @@ RunMeasurements ExtractMeasurementsStreamed(const SampleStream& stream, OutputKi
         const std::array<double, 6>& v = b.v[j];
         const double* tg = b.temp_gyro_c != nullptr ? &b.temp_gyro_c[j] : nullptr;
         const double* ta = b.temp_acc_c != nullptr ? &b.temp_acc_c[j] : nullptr;
+        if (k == 0 && tg != nullptr) temperature.Add(1, *tg, ta);
         if (i > 0) {
           while (next < by_start.size() && steps[by_start[next]].segment->t_start < t) {
             active.push_back(by_start[next++]);
@@ -743,6 +753,7 @@ RunMeasurements ExtractMeasurementsStreamed(const SampleStream& stream, OutputKi
             ++a;
             if (st.reducer) {
               if (st.reducer->NeedsPass(k)) st.reducer->Add(prev.t, t, v, b.line[j], tg, ta);
+              if (k <= 1 && tg != nullptr) st.temperature_slope.Add(k, t, *tg);
             }
             if (k == 0) {
               st.saturation->Add(st.seen, v, prev.v, t, b.line[j]);
@@ -779,11 +790,13 @@ RunMeasurements ExtractMeasurementsStreamed(const SampleStream& stream, OutputKi
   // The statics' sums, the turns' samples, saturation; then what
   // ExtractMeasurements checks, step by step in plan order.
   pass(0);
+  if (thermometers) temperature.EndPass(1);
   for (StreamedStep& st : steps) {
     if (st.segment == nullptr) throw InputError(imu_path, 0, "no segment for plan step '" + st.step->id + "'");
     st.saturation->Finish(st.step->id, imu_path);
     if (st.reducer) {
       st.reducer->EndPass(imu_path);
+      st.temperature_slope.EndPass(0);
       continue;
     }
     const ImuLog& log = st.turn;
@@ -795,11 +808,13 @@ RunMeasurements ExtractMeasurementsStreamed(const SampleStream& stream, OutputKi
       throw InputError(imu_path, 0, "rotation '" + st.step->id + "' holds fewer than two usable samples");
     }
     st.measured_turn = CollectTurn(log, b, e, st.step->id, out.median_dt_s, options, imu_path, &st.turn_notes);
+    // (t_start, t_end] of the turn holds the same samples here as in the whole log.
+    if (thermometers) st.turn_slope = TemperatureSlopeOf(log, st.measured_turn->t_start, st.measured_turn->t_end);
     st.turn = ImuLog();  // the raw samples are in the measurement now
   }
   // The statics' scatter and noise blocks.
   for (int k = 1; k <= 2; ++k) {
-    bool needed = false;
+    bool needed = k == 1 && thermometers;  // the statics' temperature slopes
     for (const StreamedStep& st : steps) needed = needed || (st.reducer && st.reducer->NeedsPass(k));
     if (!needed) continue;
     pass(k);
@@ -807,14 +822,17 @@ RunMeasurements ExtractMeasurementsStreamed(const SampleStream& stream, OutputKi
       if (st.reducer && st.reducer->NeedsPass(k)) st.reducer->EndPass(imu_path);
     }
   }
+  if (thermometers) out.temperature = temperature.Result();
   for (size_t s = 0; s < steps.size(); ++s) {
     StreamedStep& st = steps[s];
     if (st.reducer) {
+      if (out.temperature) out.temperature->static_slope.push_back(st.temperature_slope.Result());
       StaticMeasurement m = st.reducer->Finish(&out.notes);
       m.step = static_cast<int>(s);
       out.statics.push_back(std::move(m));
       continue;
     }
+    if (out.temperature) out.temperature->turn_slope.push_back(st.turn_slope);
     TurnMeasurement t = std::move(*st.measured_turn);
     out.notes.insert(out.notes.end(), st.turn_notes.begin(), st.turn_notes.end());
     t.step = static_cast<int>(s);

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "src/data/campaign.h"
+#include "src/data/log_temperature.h"
 #include "src/data/io/campaign_io.h"
 #include "src/plan/plan.h"
 
@@ -86,6 +87,11 @@ struct RunMeasurements {
   // What the extraction tolerated (gaps, bridges, samples left out), for
   // the report: one line each.
   std::vector<std::string> notes;
+  // A streamed log's thermometers in brief (ExtractMeasurementsStreamed, a
+  // log with a temperature column; the thermal fit's inputs, with each
+  // static's and turn's slope); absent otherwise (a log in memory has them:
+  // LogTemperatureOf).
+  std::optional<LogTemperature> temperature;
 
   // Index into statics of a plan step, or -1.
   int StaticOfStep(int step) const;

@@ -17,6 +17,7 @@
 
 #include "src/base/error.h"
 #include "src/data/io/campaign_io.h"
+#include "src/data/log_temperature.h"
 #include "src/data/measurements.h"
 #include "src/sim/simulator.h"
 #include "tests/cli_helpers.h"
@@ -49,6 +50,7 @@ SimulatedCampaign Campaign(OutputKind output = OutputKind::kRate, std::vector<do
 // conversion).
 struct Routes {
   RunMeasurements read, streamed;
+  ImuLog back;  // the log as read from imu.csv
 };
 SampleStream StreamOf(const std::string& path, OutputKind kind) {
   CampaignConfig config;
@@ -63,6 +65,7 @@ Routes BothRoutes(const ImuLog& log, const Segments& segments, const Plan& plan,
   WriteImuCsv(log, path);
   const ImuLog back = ReadImuCsv(path, log.kind);
   Routes r;
+  r.back = back;
   r.read = ExtractMeasurements(back, segments, plan, path, options);
   r.streamed = ExtractMeasurementsStreamed(StreamOf(path, log.kind), log.kind, segments, plan, path, options);
   return r;
@@ -131,6 +134,63 @@ TEST(StreamMeasurementsTest, ThermometersAreReducedPerStaticAndTurn) {
   // The soak temperature within the thermometer's noise (0.05 degC a sample).
   EXPECT_NEAR(*r.streamed.statics[0].temp_gyro_c, 35.0, 0.05);
   ExpectSame(r.read, r.streamed);
+}
+
+// The thermal fit's inputs on a streamed log (issue 17): the passes give
+// the mean temperature, thermometer noise and tenths of the log read
+// whole, and each static's and turn's temperature slope, bit for bit, with
+// one thermometer and with two.
+TEST(StreamMeasurementsTest, ThermometerSummaryIsTheWholeLogsBitForBit) {
+  SimulatorOptions o;
+  o.seed = 5;
+  o.rate_hz = 50.0;
+  o.static_s = 20.0;
+  o.turn_s = 5.0;
+  o.move_s = 2.0;
+  o.temperatures_c = {-40.0};
+  o.ramp_c_per_min = {5.0};
+  const SimulatedCampaign c = Simulate(o);
+  for (bool two : {false, true}) {
+    SCOPED_TRACE(two ? "temp_gyro_c and temp_acc_c" : "temp_c");
+    ImuLog log = c.runs[0].log;
+    ASSERT_TRUE(log.HasTemperature());
+    if (two) {  // an accelerometer thermometer 1.5 degC warmer, with noise of its own
+      log.temp_acc_c = log.temp_gyro_c;
+      for (size_t i = 0; i < log.size(); ++i) log.temp_acc_c[i] += 1.5 + 0.02 * std::sin(0.9 * static_cast<double>(i));
+    }
+    const Routes r = BothRoutes(log, c.runs[0].segments, c.plan, two ? "two.csv" : "one.csv");
+    EXPECT_FALSE(r.read.temperature.has_value());  // a log in memory has its columns
+    ASSERT_TRUE(r.streamed.temperature.has_value());
+    const LogTemperature whole = LogTemperatureOf(r.back), &streamed = *r.streamed.temperature;
+    EXPECT_EQ(streamed.two_thermometers, two);
+    EXPECT_EQ(streamed.samples, r.back.size());
+    EXPECT_EQ(streamed.mean_c, whole.mean_c);
+    EXPECT_EQ(streamed.noise_c, whole.noise_c);
+    EXPECT_EQ(streamed.tenths_c, whole.tenths_c);
+    ASSERT_EQ(streamed.tenths_c.size(), 10u);
+    // The simulated thermometer's white noise, 0.05 degC a sample, from
+    // some 40 k differences (the median's relative sigma about 1 %; the
+    // ramp adds 0.0017 degC a sample, the printed 4 decimals 3e-5 degC):
+    // within 10 %. With two, the larger (the accelerometer's, with its
+    // added sine) counts.
+    if (!two) EXPECT_NEAR(streamed.noise_c, 0.05, 0.005);
+    EXPECT_GT(streamed.tenths_c.back() - streamed.tenths_c.front(), 10.0);  // a ramp of 5 degC/min over 27 min
+    ASSERT_EQ(streamed.static_slope.size(), r.read.statics.size());
+    for (size_t k = 0; k < r.read.statics.size(); ++k) {
+      const TemperatureSlope w = TemperatureSlopeOf(r.back, r.read.statics[k].t_start, r.read.statics[k].t_end);
+      EXPECT_EQ(streamed.static_slope[k].rate_c_per_s, w.rate_c_per_s) << r.read.statics[k].id;
+      EXPECT_EQ(streamed.static_slope[k].stt_s2, w.stt_s2) << r.read.statics[k].id;
+      // The ramp, 5 degC/min, within 5 sigma of the slope (noise / sqrt(stt)).
+      EXPECT_NEAR(w.rate_c_per_s, 5.0 / 60.0, 5.0 * 0.05 / std::sqrt(w.stt_s2)) << r.read.statics[k].id;
+    }
+    ASSERT_EQ(streamed.turn_slope.size(), r.read.turns.size());
+    for (size_t k = 0; k < r.read.turns.size(); ++k) {
+      const TemperatureSlope w = TemperatureSlopeOf(r.back, r.read.turns[k].t_start, r.read.turns[k].t_end);
+      EXPECT_EQ(streamed.turn_slope[k].rate_c_per_s, w.rate_c_per_s) << r.read.turns[k].id;
+      EXPECT_EQ(streamed.turn_slope[k].stt_s2, w.stt_s2) << r.read.turns[k].id;
+    }
+    ExpectSame(r.read, r.streamed);
+  }
 }
 
 TEST(StreamMeasurementsTest, GapsKnocksAndJitterGiveTheSameMeasurementsAndNotes) {
