@@ -31,8 +31,9 @@ using ::testing::HasSubstr;
 fs::path TempDir(const std::string& name) { return testing_cli::TempPath("simucal_stream_test", name); }
 
 // A 50 Hz campaign of 20 s statics, nav noise; with a thermometer column
-// when temperature_c is given.
-SimulatedCampaign Campaign(OutputKind output = OutputKind::kRate, std::vector<double> temperatures_c = {}) {
+// when temperature_c is given, ramping at ramp_c_per_min when given.
+SimulatedCampaign Campaign(OutputKind output = OutputKind::kRate, std::vector<double> temperatures_c = {},
+                           std::vector<double> ramp_c_per_min = {}) {
   SimulatorOptions o;
   o.seed = 5;
   o.rate_hz = 50.0;
@@ -41,6 +42,7 @@ SimulatedCampaign Campaign(OutputKind output = OutputKind::kRate, std::vector<do
   o.move_s = 2.0;
   o.output = output;
   o.temperatures_c = std::move(temperatures_c);
+  o.ramp_c_per_min = std::move(ramp_c_per_min);
   return Simulate(o);
 }
 
@@ -141,15 +143,7 @@ TEST(StreamMeasurementsTest, ThermometersAreReducedPerStaticAndTurn) {
 // whole, and each static's and turn's temperature slope, bit for bit, with
 // one thermometer and with two.
 TEST(StreamMeasurementsTest, ThermometerSummaryIsTheWholeLogsBitForBit) {
-  SimulatorOptions o;
-  o.seed = 5;
-  o.rate_hz = 50.0;
-  o.static_s = 20.0;
-  o.turn_s = 5.0;
-  o.move_s = 2.0;
-  o.temperatures_c = {-40.0};
-  o.ramp_c_per_min = {5.0};
-  const SimulatedCampaign c = Simulate(o);
+  const SimulatedCampaign c = Campaign(OutputKind::kRate, {-40.0}, {5.0});
   for (bool two : {false, true}) {
     SCOPED_TRACE(two ? "temp_gyro_c and temp_acc_c" : "temp_c");
     ImuLog log = c.runs[0].log;
@@ -174,7 +168,7 @@ TEST(StreamMeasurementsTest, ThermometerSummaryIsTheWholeLogsBitForBit) {
     // within 10 %. With two, the larger (the accelerometer's, with its
     // added sine) counts.
     if (!two) EXPECT_NEAR(streamed.noise_c, 0.05, 0.005);
-    EXPECT_GT(streamed.tenths_c.back() - streamed.tenths_c.front(), 10.0);  // a ramp of 5 degC/min over 27 min
+    EXPECT_GT(streamed.tenths_c.back() - streamed.tenths_c.front(), 10.0);  // 5 degC/min over some 10 min
     ASSERT_EQ(streamed.static_slope.size(), r.read.statics.size());
     for (size_t k = 0; k < r.read.statics.size(); ++k) {
       const TemperatureSlope w = TemperatureSlopeOf(r.back, r.read.statics[k].t_start, r.read.statics[k].t_end);

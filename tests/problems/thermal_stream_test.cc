@@ -82,18 +82,22 @@ std::string ErrorLine(const std::string& out) {
 // The refusals on the streamed route, with the same messages: two soaks at
 // one temperature (a constant column) and a degree two soaks cannot support.
 TEST(ThermalStreamTest, RefusalsAreTheSameStreamed) {
-  const fs::path constant = SimulateCampaign("constant", "--temperatures_c 25,25");
-  const Calibrated a = Calibrate(constant, "--thermal_degree 1", -1), b = Calibrate(constant, "--thermal_degree 1", 0);
-  EXPECT_NE(a.result.code, 0);
-  EXPECT_THAT(a.result.out, HasSubstr("--thermal_degree 1: the temperature is constant over the runs (run01 25."));
-  EXPECT_EQ(ErrorLine(a.result.out), ErrorLine(b.result.out));
-  EXPECT_EQ(a.result.code, b.result.code);
-  const fs::path two = SimulateCampaign("two", "--temperatures_c -20,40");
-  const Calibrated c = Calibrate(two, "--thermal_degree 2", -1), d = Calibrate(two, "--thermal_degree 2", 0);
-  EXPECT_NE(c.result.code, 0);
-  EXPECT_THAT(c.result.out, HasSubstr("a polynomial of degree 2 needs 3 distinct temperatures, the runs have 2"));
-  EXPECT_EQ(ErrorLine(c.result.out), ErrorLine(d.result.out));
-  EXPECT_EQ(c.result.code, d.result.code);
+  struct Case {
+    std::string name, temperatures, degree, message;
+  };
+  for (const Case& k : {Case{"constant", "25,25", "1",
+                             "--thermal_degree 1: the temperature is constant over the runs (run01 25."},
+                        Case{"two", "-20,40", "2",
+                             "a polynomial of degree 2 needs 3 distinct temperatures, the runs have 2"}}) {
+    SCOPED_TRACE(k.name);
+    const fs::path dir = SimulateCampaign(k.name, "--temperatures_c " + k.temperatures);
+    const Calibrated read = Calibrate(dir, "--thermal_degree " + k.degree, -1);
+    const Calibrated streamed = Calibrate(dir, "--thermal_degree " + k.degree, 0);
+    EXPECT_NE(read.result.code, 0);
+    EXPECT_THAT(read.result.out, HasSubstr(k.message));
+    EXPECT_EQ(ErrorLine(read.result.out), ErrorLine(streamed.result.out));
+    EXPECT_EQ(read.result.code, streamed.result.code);
+  }
 }
 
 }  // namespace
