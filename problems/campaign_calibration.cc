@@ -518,9 +518,35 @@ namespace {
 // diagnosis found (swapped or reversed axes, a wrong attitude: a run's
 // constant-parameter fit fails on a ramp anyway, but its diagnosis still
 // names input the thermal problem shares).
-Verdict ThermalCampaignVerdict(const std::vector<RunReport>& runs, ThermalReport* t) {
+Verdict ThermalCampaignVerdict(const std::vector<RunReport>& runs, UnitGrade grade, ThermalReport* t) {
   Verdict v = t->p_value < 1e-3 ? Verdict::kMisfit : Verdict::kOk;
   char buf[240];
+  // A MEMS (or consumer) unit's gyro scale factors and axis angles as
+  // polynomials of degree 2 or 3 from temperatures that drift inside the
+  // runs: the cubics' uncertainty at the range's ends (1e-3 of scale, 1e-3
+  // rad) is where the turns' rotation stops being linear in them, and the
+  // sigmas then do not describe the error: over seeded MEMS ramp campaigns
+  // (simulate --preset mems --temperatures_c -40,60, two runs) coefficients
+  // fell up to 4.4 sigma from the truth at 20 degC/min (20 seeds) and 5.5
+  // and 7.1 sigma at 5 degC/min (2 of 6 seeds), each with a chi-square
+  // within its degrees of freedom; navigation-grade ramps stay within their
+  // sigmas. Not trusted, with the way out.
+  const bool drift = std::any_of(t->runs.begin(), t->runs.end(),
+                                 [](const ThermalRunTemperature& r) { return r.statics_span_c > kThermalDriftC; });
+  const auto degree_of = [&](ThermalGroup g) {
+    return t->group_degree.empty() ? t->degree : t->group_degree[static_cast<int>(g)];
+  };
+  const int gyro_degree = std::max(degree_of(ThermalGroup::kGyroScale), degree_of(ThermalGroup::kGyroMisalign));
+  if (drift && gyro_degree >= 2 && (grade == UnitGrade::kMems || grade == UnitGrade::kConsumer)) {
+    t->notes.push_back(std::string("failed: the gyro scale factors and axis angles of a ") + UnitGradeName(grade) +
+                       " unit to degree " + std::to_string(gyro_degree) +
+                       " from temperatures drifting inside the runs: the joint thermal problem is not linear over "
+                       "its sigmas there (seeded MEMS ramps held coefficients up to 7 sigma from the truth with a "
+                       "good chi-square), so they are not to be trusted; soak at several temperatures "
+                       "(--thermal_route runs) or fit those groups to degree 1 (--thermal_degree "
+                       "gyro_scale=1,gyro_misalign=1,other=3)");
+    v = Verdict::kFailed;
+  }
   if (!t->converged || t->relinearization_cap_hit) {
     std::snprintf(buf, sizeof(buf), "failed: the joint thermal solve %s (%s after %d iterations)",
                   t->converged ? "did not settle the turns within the re-integration cap" : "did not converge",
@@ -691,7 +717,10 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
       // the campaign's verdict is then the joint thermal problem's, which
       // models the drift: misfit when its chi-square is beyond its degrees
       // of freedom (p < 1e-3), else ok.
-      const Verdict thermal_verdict = ThermalCampaignVerdict(report.runs, &*report.thermal);
+      const Verdict thermal_verdict =
+          ThermalCampaignVerdict(report.runs,
+                                 GradeOf(campaign.config, report.runs.front().fit ? report.runs.front().fit->arw_rad_sqrt_s : 0.0),
+                                 &*report.thermal);
       if (report.verdict && *report.verdict != thermal_verdict) {
         report.thermal->notes.push_back(std::string("the campaign's verdict is the joint thermal problem's, ") +
                                         VerdictName(thermal_verdict) + ", not the runs' worst (" +

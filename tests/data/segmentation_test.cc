@@ -317,6 +317,33 @@ TEST(SegmentationTest, MotionInsideAGivenStaticIsReported) {
   EXPECT_LE(t0, true_end + 3.0);
 }
 
+// A MEMS unit ramping at 20 degC/min (simulate --preset mems
+// --temperatures_c -40,60 --ramp_c_per_min 20,-20 --static_s 10): 3.3 degC
+// across each static moves its specific force by up to 0.028 m/s^2 from
+// end to end, beyond the 0.024 m/s^2 a window may stray from a flat level,
+// so a flat level took the drift for motion (seed 4: "static 'S3P3' ...
+// the unit moves"). Against the static's own line the drift is no motion;
+// the test above keeps a real move inside a static reported.
+TEST(SegmentationTest, AThermalDriftInsideAStaticIsNotMotion) {
+  SimulatorOptions o;
+  o.preset = "mems";
+  o.seed = 4;
+  o.rate_hz = 20.0;
+  o.static_s = 10.0;
+  o.turn_s = 5.0;
+  o.move_s = 2.0;
+  o.spread_bias = 0.0;
+  o.spread_other = 0.0;
+  o.temperatures_c = {-40.0, 60.0};
+  o.ramp_c_per_min = {20.0, -20.0};
+  o.runs = 2;
+  const SimulatedCampaign c = Simulate(o);
+  for (const SimulatedRun& run : c.runs) {
+    EXPECT_EQ(ErrorOf([&] { CheckGivenSegments(run.log, run.segments, &c.plan, SegmentationOptions{}, "segments.csv"); }),
+              "");
+  }
+}
+
 // A handheld session (no plan.yaml) whose segments.csv makes one static of
 // two rests and the turn between them: every row is a static, so the motion
 // inside it is refused as a turn mistaken for a static.

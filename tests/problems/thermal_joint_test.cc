@@ -87,6 +87,10 @@ ZStats ExpectWithinSigmas(const ThermalReport& th, const ThermalParams& truth_gi
 // truth, the RMS of the z-scores that of 84 unit normals (within [0.6,
 // 1.4] unless the sigmas are off), the chi-square of the whole problem
 // within its degrees of freedom (the model is the truth's).
+// A MEMS unit's gyro scale factors and axis angles as cubics from ramps
+// are not trusted (ThermalCampaignVerdict): the campaign fails with the
+// reason, whatever its estimates (seed 31 happens to hold them within
+// their sigmas).
 void ExpectRampCampaign(const std::string& preset, uint64_t seed) {
   const SimulatedCampaign sim = Simulate(Ramps({-40.0, 60.0}, {20.0, -20.0}, preset, seed));
   ASSERT_TRUE(sim.thermal);
@@ -104,7 +108,14 @@ void ExpectRampCampaign(const std::string& preset, uint64_t seed) {
   EXPECT_GT(th.p_value, 1e-3);
   // The runs misfit their own constant parameters; the campaign's verdict is the thermal problem's.
   ASSERT_TRUE(c.report.verdict);
-  EXPECT_EQ(*c.report.verdict, Verdict::kOk);
+  if (preset == "mems") {
+    EXPECT_EQ(*c.report.verdict, Verdict::kFailed);
+    std::string notes;
+    for (const std::string& n : th.notes) notes += n + "\n";
+    EXPECT_THAT(notes, HasSubstr("failed: the gyro scale factors and axis angles of a mems unit to degree 3")) << notes;
+  } else {
+    EXPECT_EQ(*c.report.verdict, Verdict::kOk);
+  }
   const nlohmann::json j = nlohmann::json::parse(ReportJsonText(c.report));
   EXPECT_EQ(j["thermal"]["route"], "joint");
   const Report back = ParseReportJson(ReportJsonText(c.report), "REPORT.json");
