@@ -332,7 +332,7 @@ PYBIND11_MODULE(_core, m) {
             throw InputError(origin, 0, "thermal: run '" + r.name + "' also holds extended terms, which the "
                              "thermal calibration does not model; apply without thermal");
           }
-          ApplyThermalCalibration(report.thermal->Values(), units, to_input_units, &log);
+          ApplyThermalCalibration(report.thermal->Values(), units, to_input_units, &log, origin);
         } else {
           const RunReport& r = SelectRun(report, origin, run);
           ApplyCalibration(r.Values(), units, to_input_units, &log, r.ExtendedValues(), origin);

@@ -69,7 +69,7 @@ int RunApply() {
                        "--thermal: run '" + r.name + "' also holds extended terms, which the thermal calibration "
                        "does not model; apply without --thermal");
     }
-    ApplyThermalCalibration(report.thermal->Values(), units, to_input, &log);
+    ApplyThermalCalibration(report.thermal->Values(), units, to_input, &log, FLAGS_calibration);
     WriteImuCsv(log, FLAGS_out);
     std::printf("wrote %s: %zu %s samples corrected with the thermal calibration of %s at each sample's "
                 "temperature (degree %d, T0 = %g degC)\n",

@@ -338,8 +338,19 @@ void ApplyCalibration(const Params& calibration, const SensorUnits& units, bool 
 }
 
 void ApplyThermalCalibration(const ThermalParams& calibration, const SensorUnits& units, bool to_input_units,
-                             ImuLog* log) {
+                             ImuLog* log, const std::string& calibration_path) {
   CHECK_GE(log->size(), 2u) << "a log to correct needs 2 samples or more";
+  // The rate term needs each sample's temperature rate, which a noisy
+  // thermometer gives only over a window the calibration did not fix:
+  // refused rather than dropped (the gyro biases would be corrected for
+  // temperature but not for its rate, silently).
+  if (calibration.gyro_bias_tdot != Vec3<double>::Zero()) {
+    throw InputError(
+        calibration_path, 0,
+        "the thermal calibration holds the rate term gyro_bias_x_tdot .. z_tdot (calibrate --thermal_tdot), which "
+        "apply does not take yet (it needs each sample's temperature rate); applied without it the gyro biases "
+        "would miss their rate term: calibrate without --thermal_tdot to apply the polynomials alone");
+  }
   ConvertLogToSi(units, log);
   CorrectLogThermal(calibration, log->kind, log);
   if (to_input_units) ConvertLogFromSi(units, log);

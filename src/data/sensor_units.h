@@ -95,8 +95,10 @@ void ApplyCalibration(const Params& calibration, const SensorUnits& units, bool 
 // the accelerometers' at temp_acc_c (one thermometer: temp_c for both).
 // The log must have its temperature column.
 void CorrectLogThermal(const ThermalParams& calibration, OutputKind kind, ImuLog* log);
+// calibration_path: named in the refusal of a calibration holding the
+// rate term gyro_bias_i_tdot, which needs each sample's temperature rate.
 void ApplyThermalCalibration(const ThermalParams& calibration, const SensorUnits& units, bool to_input_units,
-                             ImuLog* log);
+                             ImuLog* log, const std::string& calibration_path);
 
 // Throws InputError with a hint when the statics' specific force is not
 // near g (g units? counts?) or a turn integrates to about 180/pi times its

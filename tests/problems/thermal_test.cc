@@ -198,6 +198,25 @@ TEST(ThermalCampaignTest, HeldOutRunCorrectedAtItsTemperature) {
   std::printf("held-out run at %.0f degC corrected: max |residual| / sigma %.2f over the 21 parameters\n", held_c, max_z);
 }
 
+// A calibration with the rate term (--thermal_tdot) is refused by apply
+// rather than applied without it, which would leave the gyro biases'
+// rate term in the corrected log with no word said.
+TEST(ThermalCampaignTest, ApplyRefusesTheRateTermItCannotApply) {
+  ThermalParams th;
+  th.reference_c = 10.0;
+  th.degree = 1;
+  th.gyro_bias_tdot = Vec3<double>(1e-6, 0.0, 0.0);
+  ImuLog log;
+  log.kind = OutputKind::kRate;
+  for (int i = 0; i < 3; ++i) {
+    log.t.push_back(0.01 * i);
+    log.v.push_back({0.0, 0.0, 0.0, 0.0, 0.0, 9.8});
+    log.temp_gyro_c.push_back(20.0 + 0.01 * i);
+  }
+  EXPECT_THAT(ErrorOf([&] { ApplyThermalCalibration(th, SensorUnits{}, false, &log, "REPORT.json"); }),
+              HasSubstr("REPORT.json: the thermal calibration holds the rate term gyro_bias_x_tdot"));
+}
+
 // --thermal_degree auto on a unit whose polynomials are linear: the
 // likelihood-ratio tests keep degree 1 (the quadratic and cubic add
 // nothing beyond the noise); REPORT.json carries the block of the contract.
