@@ -526,11 +526,11 @@ Verdict ThermalCampaignVerdict(const std::vector<RunReport>& runs, UnitGrade gra
   // runs: the cubics' uncertainty at the range's ends (1e-3 of scale, 1e-3
   // rad) is where the turns' rotation stops being linear in them, and the
   // sigmas then do not describe the error: over seeded MEMS ramp campaigns
-  // (simulate --preset mems --temperatures_c -40,60, two runs) coefficients
-  // fell up to 4.4 sigma from the truth at 20 degC/min (20 seeds) and 5.5
-  // and 7.1 sigma at 5 degC/min (2 of 6 seeds), each with a chi-square
-  // within its degrees of freedom; navigation-grade ramps stay within their
-  // sigmas. Not trusted, with the way out.
+  // (simulate --preset mems --temperatures_c -40,60 --ramp_c_per_min
+  // 20,-20, seeds 1-12) coefficients fell 4.7 and 6.7 sigma from the truth
+  // on two seeds, each with a chi-square within its degrees of freedom
+  // (README "Thermal calibration"); navigation-grade ramps stay within
+  // their sigmas. Not trusted, with the way out.
   const bool drift = std::any_of(t->runs.begin(), t->runs.end(),
                                  [](const ThermalRunTemperature& r) { return r.statics_span_c > kThermalDriftC; });
   const auto degree_of = [&](ThermalGroup g) {
