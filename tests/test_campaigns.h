@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "src/data/measurements.h"
 #include "src/sim/simulator.h"
@@ -35,6 +36,20 @@ inline SimulatorOptions ShortRate(uint64_t seed, const std::string& preset = "na
   o.turn_s = 5.0;
   o.move_s = 2.0;
   o.output = OutputKind::kRate;
+  return o;
+}
+
+// ShortRate runs with no run-to-run spread, the temperature ramping from
+// each run's start at its rate (simulate --temperatures_c --ramp_c_per_min:
+// one rate for every run or one a run): 298 s a run.
+inline SimulatorOptions Ramps(const std::vector<double>& start_c, const std::vector<double>& ramp_c_per_min,
+                              const std::string& preset, uint64_t seed) {
+  SimulatorOptions o = ShortRate(seed, preset);
+  o.runs = static_cast<int>(start_c.size());
+  o.temperatures_c = start_c;
+  o.ramp_c_per_min = ramp_c_per_min;
+  o.spread_bias = 0.0;
+  o.spread_other = 0.0;
   return o;
 }
 

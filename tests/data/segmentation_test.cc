@@ -23,6 +23,7 @@
 #include "src/data/measurements.h"
 #include "src/data/segmentation.h"
 #include "src/sim/simulator.h"
+#include "tests/test_campaigns.h"
 
 namespace simucal {
 namespace {
@@ -325,19 +326,7 @@ TEST(SegmentationTest, MotionInsideAGivenStaticIsReported) {
 // the unit moves"). Against the static's own line the drift is no motion;
 // the test above keeps a real move inside a static reported.
 TEST(SegmentationTest, AThermalDriftInsideAStaticIsNotMotion) {
-  SimulatorOptions o;
-  o.preset = "mems";
-  o.seed = 4;
-  o.rate_hz = 20.0;
-  o.static_s = 10.0;
-  o.turn_s = 5.0;
-  o.move_s = 2.0;
-  o.spread_bias = 0.0;
-  o.spread_other = 0.0;
-  o.temperatures_c = {-40.0, 60.0};
-  o.ramp_c_per_min = {20.0, -20.0};
-  o.runs = 2;
-  const SimulatedCampaign c = Simulate(o);
+  const SimulatedCampaign c = Simulate(Ramps({-40.0, 60.0}, {20.0, -20.0}, "mems", 4));
   for (const SimulatedRun& run : c.runs) {
     EXPECT_EQ(ErrorOf([&] { CheckGivenSegments(run.log, run.segments, &c.plan, SegmentationOptions{}, "segments.csv"); }),
               "");

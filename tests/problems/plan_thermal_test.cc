@@ -63,15 +63,6 @@ double WorstAgainstCalibrate(const ThermalPrediction& predicted, const Campaign&
   return worst;
 }
 
-SimulatorOptions RampCampaign(const std::vector<double>& start_c, const std::vector<double>& ramp_c_per_min) {
-  SimulatorOptions o = ShortRate(31, "nav");
-  o.runs = static_cast<int>(start_c.size());
-  o.temperatures_c = start_c;
-  o.ramp_c_per_min = ramp_c_per_min;
-  o.spread_bias = o.spread_other = 0.0;
-  return o;
-}
-
 // The mechanism: two runs ramping across -40 .. +60 degC at 20 degC/min
 // (--temperatures_c -40,60 --ramp_c_per_min 20,-20), a cubic. calibrate on
 // the all but noise-free campaign of the same draw (campaign.yaml stating
@@ -89,7 +80,7 @@ TEST(ThermalPlanRampTest, PredictionIsCalibratesCovarianceOfTheSameRamps) {
   // 4 degC along; they swing 96 degC.
   EXPECT_NEAR(predicted.low_c, -38.2, 0.1);
   EXPECT_NEAR(predicted.high_c, 58.2, 0.1);
-  SimulatorOptions o = RampCampaign({-40.0, 60.0}, {20.0, -20.0});
+  SimulatorOptions o = Ramps({-40.0, 60.0}, {20.0, -20.0}, "nav", 31);
   // Noise 1e-4 of the unit's (exactly none reads as saturated samples),
   // the parameters constant as the prediction's (noise-free statics with
   // moving parameters would read as motion).
@@ -124,7 +115,7 @@ TEST(ThermalPlanRampTest, PredictedSigmasMatchCalibrateOnNoisyRamps) {
   eo.seed = 31;
   const std::vector<double> start = {-40.0, -15.0, 10.0, 35.0, 60.0};
   const ThermalPrediction predicted = PredictRamps(ShortBench(), unit, eo, start, {2.0}, 3);
-  const double worst = WorstAgainstCalibrate(predicted, InMemory(Simulate(RampCampaign(start, {2.0}))));
+  const double worst = WorstAgainstCalibrate(predicted, InMemory(Simulate(Ramps(start, {2.0}, "nav", 31))));
   EXPECT_LT(worst, 1.02);
   double spread = 1.0;
   for (double d : predicted.draw_spread) spread = std::max(spread, d);

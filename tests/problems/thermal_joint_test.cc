@@ -30,19 +30,6 @@ namespace {
 using ::testing::HasSubstr;
 using testing_errors::ErrorOf;
 
-// Short runs (20 Hz, 10 s statics, 5 s turns: 298 s a run), no run-to-run
-// spread, the temperature ramping from each run's start.
-SimulatorOptions Ramps(const std::vector<double>& start_c, const std::vector<double>& ramp_c_per_min,
-                       const std::string& preset, uint64_t seed) {
-  SimulatorOptions o = ShortRate(seed, preset);
-  o.runs = static_cast<int>(start_c.size());
-  o.temperatures_c = start_c;
-  o.ramp_c_per_min = ramp_c_per_min;
-  o.spread_bias = 0.0;
-  o.spread_other = 0.0;
-  return o;
-}
-
 CampaignCalibrationOptions Thermal(const std::string& degree, ThermalRoute route = ThermalRoute::kAuto) {
   CampaignCalibrationOptions o;
   ParseThermalDegree(degree, "--thermal_degree", &o.thermal);
