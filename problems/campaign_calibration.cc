@@ -531,13 +531,9 @@ Verdict ThermalCampaignVerdict(const std::vector<RunReport>& runs, UnitGrade gra
   // on two seeds, each with a chi-square within its degrees of freedom
   // (README "Thermal calibration"); navigation-grade ramps stay within
   // their sigmas. Not trusted, with the way out.
-  const bool drift = std::any_of(t->runs.begin(), t->runs.end(),
-                                 [](const ThermalRunTemperature& r) { return r.statics_span_c > kThermalDriftC; });
-  const auto degree_of = [&](ThermalGroup g) {
-    return t->group_degree.empty() ? t->degree : t->group_degree[static_cast<int>(g)];
-  };
-  const int gyro_degree = std::max(degree_of(ThermalGroup::kGyroScale), degree_of(ThermalGroup::kGyroMisalign));
-  if (drift && gyro_degree >= 2 && (grade == UnitGrade::kMems || grade == UnitGrade::kConsumer)) {
+  const int gyro_degree =
+      std::max(t->GroupDegree(ThermalGroup::kGyroScale), t->GroupDegree(ThermalGroup::kGyroMisalign));
+  if (TemperatureDriftsInsideRuns(t->runs) && gyro_degree >= 2 && (grade == UnitGrade::kMems || grade == UnitGrade::kConsumer)) {
     t->notes.push_back(std::string("failed: the gyro scale factors and axis angles of a ") + UnitGradeName(grade) +
                        " unit to degree " + std::to_string(gyro_degree) +
                        " from temperatures drifting inside the runs: the joint thermal problem is not linear over "
@@ -717,10 +713,9 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
       // the campaign's verdict is then the joint thermal problem's, which
       // models the drift: misfit when its chi-square is beyond its degrees
       // of freedom (p < 1e-3), else ok.
+      const double arw = report.runs.front().fit ? report.runs.front().fit->arw_rad_sqrt_s : 0.0;
       const Verdict thermal_verdict =
-          ThermalCampaignVerdict(report.runs,
-                                 GradeOf(campaign.config, report.runs.front().fit ? report.runs.front().fit->arw_rad_sqrt_s : 0.0),
-                                 &*report.thermal);
+          ThermalCampaignVerdict(report.runs, GradeOf(campaign.config, arw), &*report.thermal);
       if (report.verdict && *report.verdict != thermal_verdict) {
         report.thermal->notes.push_back(std::string("the campaign's verdict is the joint thermal problem's, ") +
                                         VerdictName(thermal_verdict) + ", not the runs' worst (" +

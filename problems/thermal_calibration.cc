@@ -502,11 +502,14 @@ void CheckThermalRate(const Campaign& campaign, const std::vector<ThermalJointRu
   }
 }
 
-bool UseThermalJoint(const ThermalOptions& options, const std::vector<ThermalRunTemperature>& temps) {
-  if (options.route != ThermalRoute::kAuto) return options.route == ThermalRoute::kJoint;
-  if (options.gyro_bias_tdot) return true;
+bool TemperatureDriftsInsideRuns(const std::vector<ThermalRunTemperature>& temps) {
   return std::any_of(temps.begin(), temps.end(),
                      [](const ThermalRunTemperature& t) { return t.statics_span_c > kThermalDriftC; });
+}
+
+bool UseThermalJoint(const ThermalOptions& options, const std::vector<ThermalRunTemperature>& temps) {
+  if (options.route != ThermalRoute::kAuto) return options.route == ThermalRoute::kJoint;
+  return options.gyro_bias_tdot || TemperatureDriftsInsideRuns(temps);
 }
 
 ThermalReport CalibrateThermalJoint(const std::vector<ThermalJointRun>& runs, const std::vector<RunReport>& reports,

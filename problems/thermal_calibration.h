@@ -128,8 +128,12 @@ ThermalReport CalibrateThermalJoint(const std::vector<ThermalJointRun>& runs, co
                                     const std::vector<ThermalRunTemperature>& temps, const ThermalOptions& options,
                                     int max_degree, const JointOptions& joint_options);
 
+// Whether some run's temperature drifts inside it: its statics span more
+// than kThermalDriftC.
+bool TemperatureDriftsInsideRuns(const std::vector<ThermalRunTemperature>& temps);
+
 // Whether the joint route is used: route joint, or auto with some run
-// drifting (statics_span_c beyond kThermalDriftC) or the rate term asked.
+// drifting (TemperatureDriftsInsideRuns) or the rate term asked.
 bool UseThermalJoint(const ThermalOptions& options, const std::vector<ThermalRunTemperature>& temps);
 
 // FitThermal at options.degree, or with auto_degree at the highest degree

@@ -178,6 +178,8 @@ struct ThermalReport {
   bool relinearization_cap_hit = false;
 
   int Index(int param, int k) const { return param * (degree + 1) + k; }
+  // The degree of group g: its own (group_degree), else `degree`.
+  int GroupDegree(ThermalGroup g) const { return group_degree.empty() ? degree : group_degree[static_cast<int>(g)]; }
   ThermalParams Values() const;
   // The 1-sigma of parameter `param` at temperature temp_c, from the
   // coefficients' covariance: sqrt(g^T C g), g the powers of T - T0; absent
