@@ -17,9 +17,13 @@
 #include <glog/logging.h>
 
 #include "src/base/error.h"
+#include "src/base/huge_page_allocator.h"
 #include "tools/commands.h"
 
 int main(int argc, char** argv) {
+  // 128 MiB of address space for the heap on huge pages: a page fault costs
+  // about 11 us on the machines this runs on (src/base/huge_page_allocator.h).
+  simucal::ReserveHugePageHeap(size_t{128} << 20);
   using simucal::tools::Command;
   using simucal::tools::Commands;
   if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0 ||

@@ -1,8 +1,11 @@
 #include "src/base/huge_page_allocator.h"
 
+#include <malloc.h>
 #include <sys/mman.h>
+#include <unistd.h>
 
 #include <cstdint>
+#include <cstdlib>
 
 namespace simucal {
 
@@ -37,6 +40,24 @@ void FreeLarge(void* p, size_t bytes) noexcept {
     return;
   }
   ::munmap(p, RoundUp(bytes));
+}
+
+void ReserveHugePageHeap(size_t bytes) {
+  static bool done = false;
+  if (done || bytes < kHugePageBytes) return;
+  done = true;
+  // Blocks below the mmap threshold come from the heap; memory freed at its
+  // top is kept up to the trim threshold; the heap grows by the top pad
+  // beyond a request.
+  ::mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  ::mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  ::mallopt(M_TOP_PAD, static_cast<int>(bytes));
+  void* probe = std::malloc(kHugePageBytes);  // makes the heap grow by bytes
+  if (probe == nullptr) return;
+  const uintptr_t begin = (reinterpret_cast<uintptr_t>(probe) + kHugePageBytes - 1) & ~(uintptr_t{kHugePageBytes} - 1);
+  const uintptr_t end = reinterpret_cast<uintptr_t>(::sbrk(0)) & ~(uintptr_t{kHugePageBytes} - 1);
+  std::free(probe);
+  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);  // a hint, as above
 }
 
 }  // namespace simucal

@@ -28,6 +28,16 @@ void* AllocateLarge(size_t bytes);
 // Frees what AllocateLarge(bytes) returned (the same bytes).
 void FreeLarge(void* p, size_t bytes) noexcept;
 
+// The same for everything else the process allocates (turn copies, Ceres'
+// Jacobians, the covariance's SVD): grows malloc's main heap once by
+// `bytes` of address space (nothing is touched) and advises it
+// MADV_HUGEPAGE, with blocks up to 32 MiB served from the heap and freed
+// memory kept in it, so a block freed and allocated again faults no more.
+// For a program's main before its first thread; the arithmetic of what
+// runs after it is unchanged, only where its memory comes from. Calling it
+// twice does nothing more.
+void ReserveHugePageHeap(size_t bytes);
+
 // A std::allocator that takes its blocks from AllocateLarge: for the
 // vectors of a parsed log, which are reserved once and filled.
 template <class T>

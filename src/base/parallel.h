@@ -38,8 +38,16 @@ inline void ParallelFor(int n, int threads, const std::function<void(int)>& item
       }
     }
   };
+  const int pool_size = std::max(1, std::min(threads, n));
+  if (pool_size == 1) {
+    // On this thread: no thread to start, and the work's memory comes from
+    // the main heap (src/base/huge_page_allocator.h, ReserveHugePageHeap).
+    worker();
+    if (failure) std::rethrow_exception(failure);
+    return;
+  }
   std::vector<std::thread> pool;
-  for (int k = 0; k < std::max(1, std::min(threads, n)); ++k) pool.emplace_back(worker);
+  for (int k = 0; k < pool_size; ++k) pool.emplace_back(worker);
   for (std::thread& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
 }
