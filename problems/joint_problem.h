@@ -81,6 +81,14 @@ struct JointOptions {
   // Ceres' relative stopping tolerances on the cost and the step.
   double function_tolerance = 1e-16;
   double parameter_tolerance = 1e-15;
+  // The linear solver of a one-run problem: dense QR of the whole Jacobian
+  // (false, calibrate's), or the attitudes eliminated (dense Schur, what a
+  // pooled problem of several runs always uses). Both reach the same
+  // optimum: on the bundled dataset the estimates agree to 3e-10 of their
+  // sigmas, but not to the 17th digit REPORT.json prints, which issue 18
+  // keeps; the Schur solve is about three times faster (7 ms against 23 on
+  // a 100 Hz run), so the Monte Carlo trials take it (problems/joint_study.cc).
+  bool schur_single_run = false;
   // Re-integrate the turns at the current parameters when the first-order
   // correction of some turn exceeds this angle (issue 4: re-integrate only
   // when far). The correction's error is then at most about 20 step^2 =
@@ -93,6 +101,14 @@ struct JointOptions {
   // no reason), for callers that need just the solution, e.g. the linear
   // response of plan evaluate; the covariance is half of a solve's time.
   bool covariance = true;
+  // With the covariance and attitude priors, also the covariance of the
+  // measurements alone (a second SVD of the Jacobian, without the priors'
+  // rows): what tells a parameter the priors alone determine (sigma NaN,
+  // not observable) or mostly give (weakly observed), and REPORT.json's
+  // sigma_measurements. Off, those are the white sigmas as without priors:
+  // for the Monte Carlo trials, which read only the full covariance of a
+  // campaign that observes every parameter (problems/joint_study.cc).
+  bool measurement_sigmas = true;
   // With the covariance, also JointResult::response (plan evaluate's
   // sandwich for the bias instability, problems/plan_evaluate.cc).
   bool response = false;

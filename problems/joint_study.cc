@@ -48,6 +48,8 @@ JointTrial RunTrial(const JointStudyOptions& options, const SimulatorOptions& tr
       ClosedFormOf(ClosedFormMethod::kScalar, m, c.plan, c.site, options.closed_form_iterations);
   JointOptions joint = options.joint;
   joint.function_tolerance = std::max(joint.function_tolerance, options.trial_function_tolerance);
+  joint.schur_single_run = true;  // statistics: the same optimum, a third of the solve (issue 18)
+  joint.measurement_sigmas = false;  // the NEES reads the full covariance only (issue 18)
   const JointRun jr = CalibrateJoint(m, &c.plan, c.config, c.site, joint, &scalar.iterations[0]);
   t.joint = jr.result.params;
   t.sigma = jr.result.sigma;

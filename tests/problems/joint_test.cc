@@ -331,6 +331,41 @@ TEST(JointStudyTest, TrialStoppingRuleKeepsTheEstimates) {
   }
 }
 
+// The Monte Carlo trials' two shortcuts (issue 18) on one noisy campaign
+// with attitude priors: the Schur solve reaches dense QR's optimum, and
+// leaving out the measurements-alone covariance leaves the full one as it
+// was.
+TEST(JointStudyTest, TrialSolverShortcutsKeepTheEstimateAndItsCovariance) {
+  const Case c = Make(Short(45));
+  const JointRun qr = SolveCase(c);
+  JointOptions schur_opt;
+  schur_opt.schur_single_run = true;
+  const JointRun schur = SolveCase(c, schur_opt);
+  JointOptions lean_opt;
+  lean_opt.measurement_sigmas = false;
+  const JointRun lean = SolveCase(c, lean_opt);
+  for (int i = 0; i < kNumParams; ++i) {
+    // Both stop where a step changes the cost (about 50) by its rounding,
+    // 1e-10 of it: the estimates within sqrt(2 * 1e-10 * 50) = 1e-4 sigma.
+    EXPECT_NEAR(ParamValue(schur.result.params, i), ParamValue(qr.result.params, i), 1e-4 * qr.result.sigma[i])
+        << ParamTable()[i].name;
+    EXPECT_NEAR(schur.result.sigma[i], qr.result.sigma[i], 1e-4 * qr.result.sigma[i]) << ParamTable()[i].name;
+    // The same solve and the same SVD of the same Jacobian: bit for bit.
+    EXPECT_EQ(lean.result.sigma[i], qr.result.sigma[i]) << ParamTable()[i].name;
+    EXPECT_EQ(ParamValue(lean.result.params, i), ParamValue(qr.result.params, i)) << ParamTable()[i].name;
+  }
+  EXPECT_NEAR(2.0 * schur.result.final_cost, 2.0 * qr.result.final_cost, 1e-8 * qr.result.final_cost);
+  EXPECT_TRUE(lean.result.covariance == qr.result.covariance);
+  // The priors were there: without them the measurements alone are less
+  // certain, and the lean solve reports the white sigmas in their place.
+  int wider = 0;
+  for (int i = 0; i < kNumParams; ++i) {
+    wider += qr.result.sigma_measurements[i] > qr.result.sigma[i];
+    EXPECT_EQ(lean.result.sigma_measurements[i], lean.result.sigma[i]);
+  }
+  EXPECT_GT(wider, 0);
+}
+
 }  // namespace
 }  // namespace simucal
 
