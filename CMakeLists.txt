@@ -28,6 +28,11 @@ find_path(FAST_FLOAT_INCLUDE_DIR fast_float/fast_float.h)
 if(NOT FAST_FLOAT_INCLUDE_DIR)
   message(FATAL_ERROR "fast_float/fast_float.h not found: install libfast-float-dev (scripts/setup installs it)")
 endif()
+find_package(SQLite3)  # ROS 2 bags (below)
+# SIMUCAL_DEP_<dependency>: how the libraries below name Ceres, glog,
+# gflags, yaml-cpp, zlib and sqlite3, so that the command line alone links
+# their static archives.
+include(cmake/static_deps.cmake)
 
 # src/: the library, one folder a layer (docs/design.md "Layers"): base,
 # model, plan, data (with io/), noise, sim, methods, report. No Ceres problems here.
@@ -81,8 +86,8 @@ add_library(simucal_core STATIC
 )
 target_include_directories(simucal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(simucal_core SYSTEM PRIVATE ${FAST_FLOAT_INCLUDE_DIR})
-target_link_libraries(simucal_core PUBLIC Eigen3::Eigen glog::glog Threads::Threads
-  PRIVATE yaml-cpp nlohmann_json::nlohmann_json ZLIB::ZLIB)
+target_link_libraries(simucal_core PUBLIC Eigen3::Eigen ${SIMUCAL_DEP_glog__glog} Threads::Threads
+  PRIVATE ${SIMUCAL_DEP_yaml_cpp} nlohmann_json::nlohmann_json ${SIMUCAL_DEP_ZLIB__ZLIB})
 
 # ROS bags (docs/formats.md "ROS bags"), a library of its own so that only
 # the command line and its tests link ROS. ROS 1: Debian's rosbag_storage
@@ -94,7 +99,6 @@ target_link_libraries(simucal_core PUBLIC Eigen3::Eigen glog::glog Threads::Thre
 # ROS 2: sqlite3 (libsqlite3-dev); CDR is decoded here. Required:
 # scripts/setup installs them.
 set(_simucal_ros_hint "ROS bag support needs librosbag-storage-dev, libsensor-msgs-dev and libsqlite3-dev (scripts/setup installs them)")
-find_package(SQLite3)
 find_path(ROSBAG_INCLUDE_DIR rosbag/bag.h)
 find_path(SENSOR_MSGS_INCLUDE_DIR sensor_msgs/Imu.h)
 set(_simucal_ros_include_vars ROSBAG_INCLUDE_DIR SENSOR_MSGS_INCLUDE_DIR)
@@ -122,7 +126,6 @@ endforeach()
 if(NOT SQLite3_FOUND)
   message(FATAL_ERROR "${_simucal_ros_hint}: sqlite3 not found")
 endif()
-include(cmake/static_deps.cmake)
 
 set(_simucal_ros_includes)
 foreach(_var ${_simucal_ros_include_vars})
@@ -142,7 +145,8 @@ add_library(simucal_bags STATIC
   src/data/io/ros2_bag.cc
   src/data/io/bag_campaign.cc
 )
-target_link_libraries(simucal_bags PUBLIC simucal_core PRIVATE yaml-cpp SQLite::SQLite3 ${CMAKE_DL_LIBS})
+target_link_libraries(simucal_bags PUBLIC simucal_core PRIVATE ${SIMUCAL_DEP_yaml_cpp} ${SIMUCAL_DEP_SQLite__SQLite3}
+  ${CMAKE_DL_LIBS})
 target_compile_definitions(simucal_bags PRIVATE SIMUCAL_MODULE_DIR="${CMAKE_CURRENT_BINARY_DIR}")
 # The ROS 1 reader is a module of its own, loaded by simucal only for a ROS 1
 # bag (src/data/io/ros1_bag_loader.cc): linked into simucal, the ROS
@@ -169,7 +173,7 @@ add_library(simucal_cost_functions STATIC
   cost_functions/motion_preintegration.cc
   cost_functions/motion_link_cost.cc
 )
-target_link_libraries(simucal_cost_functions PUBLIC simucal_core Ceres::ceres)
+target_link_libraries(simucal_cost_functions PUBLIC simucal_core ${SIMUCAL_DEP_Ceres__ceres})
 
 # problems/: the Ceres problems built from a campaign, and their covariance.
 # One translation unit per heavy autodiff instantiation keeps builds parallel.
@@ -188,7 +192,8 @@ add_library(simucal_problems STATIC
   problems/thermal_calibration.cc
   problems/thermal_joint.cc
 )
-target_link_libraries(simucal_problems PUBLIC simucal_cost_functions simucal_core Ceres::ceres Threads::Threads)
+target_link_libraries(simucal_problems PUBLIC simucal_cost_functions simucal_core ${SIMUCAL_DEP_Ceres__ceres}
+  Threads::Threads)
 # The Python module (a shared object) links these static libraries, so
 # they are position independent, with or without the module, so that the
 # command line runs the same code either way.
@@ -215,7 +220,10 @@ add_executable(simucal
   tools/noise_cmd.cc
   tools/simulate_static_cmd.cc
 )
-target_link_libraries(simucal PRIVATE simucal_problems simucal_bags simucal_core gflags glog::glog)
+target_link_libraries(simucal PRIVATE simucal_problems simucal_bags simucal_core ${SIMUCAL_DEP_gflags}
+  ${SIMUCAL_DEP_glog__glog})
+# The command line alone takes the static archives (cmake/static_deps.cmake).
+set_target_properties(simucal PROPERTIES SIMUCAL_STATIC_LINK ON)
 add_dependencies(simucal simucal_ros1)  # import-bag loads it for ROS 1 bags
 # simucal report runs this script (matplotlib) on the folder it writes.
 target_compile_definitions(simucal PRIVATE
