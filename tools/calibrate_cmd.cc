@@ -52,9 +52,15 @@ DEFINE_string(thermal_degree, "0",
               "likelihood-ratio tests support; 0: no thermal model; or a degree per group, e.g. "
               "acc_bias=3,gyro_bias=auto,other=1 (groups acc_bias, acc_scale, acc_misalign, gyro_bias, gyro_scale, "
               "gyro_misalign; other: those not named, else 0)");
-DEFINE_int32(stream_min_mb, 256,
+// 1000 MB of text (about 8 M samples at 1 kHz, 2.3 h): below it the log is
+// read into memory, about half its text in RSS (an 800 MB log: 418 MB, 0.9 s
+// wall), one parse on two threads at 1.7 GB/s; streamed, the same log took
+// 5.5 s (four sequential passes) in 56 MB. At the first default, 256 MB,
+// the issue 18 large log (800 MB) was streamed by default, six times slower.
+DEFINE_int32(stream_min_mb, 1000,
              "a run with segments.csv whose imu.csv holds at least this many MB (10^6 bytes) is streamed, not "
-             "read: memory independent of the log's length, several passes over the text; 0: every such run; "
+             "read: memory independent of the log's length (56 MB), several passes over the text (about six "
+             "times slower); below it the log is held in memory, about half its text size; 0: every such run; "
              "negative: none");
 DEFINE_string(thermal_route, "auto",
               "with --thermal_degree: runs (the polynomials fitted to each run's estimate at its temperature) | "
