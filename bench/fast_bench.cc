@@ -102,6 +102,25 @@ void BM_Issue18_ParseCampaign(benchmark::State& state) {
 }
 BENCHMARK(BM_Issue18_ParseCampaign)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 
+// Parsing a large imu.csv given by SIMUCAL_PARSE_FILE (an increment log,
+// e.g. the 800 MB log of issue 18: `simucal simulate --rate_hz 1000
+// --static_s 300 --turn_s 20 --move_s 10`) on 1 and 2 threads, wall time:
+// the "from text" figure of the large-log target.
+void BM_Issue18_ParseFile(benchmark::State& state) {
+  const char* path = std::getenv("SIMUCAL_PARSE_FILE");
+  if (path == nullptr || !fs::exists(path)) {
+    state.SkipWithError("set SIMUCAL_PARSE_FILE to an imu.csv");
+    return;
+  }
+  const int threads = static_cast<int>(state.range(0));
+  for (auto _ : state) {
+    const ImuLog log = ReadImuCsv(path, OutputKind::kIncrement, threads);
+    benchmark::DoNotOptimize(log.t.back());
+  }
+  state.SetBytesProcessed(state.iterations() * static_cast<int64_t>(fs::file_size(path)));
+}
+BENCHMARK(BM_Issue18_ParseFile)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
 // calibrate's work after loading: CalibrateCampaign (segments check,
 // measurements, closed-form cross-check and start, joint solve, covariance,
 // report text) of the 100 Hz campaign, one thread; the stages in counters.
