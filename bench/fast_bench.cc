@@ -90,9 +90,8 @@ void CalibrateLoop(benchmark::State& state, const Campaign& campaign, int thread
   ReportStages(state, profile, state.iterations());
 }
 
-// Parsing imu.csv of the 100 Hz campaign (11 MB) on 1 and 2 threads.
-void BM_Issue18_ParseCampaign(benchmark::State& state) {
-  const std::string path = ImuPath(Campaign100Hz());
+// Parsing an increment imu.csv on state.range(0) threads, its bytes a second.
+void ParseLoop(benchmark::State& state, const std::string& path) {
   const int threads = static_cast<int>(state.range(0));
   for (auto _ : state) {
     const ImuLog log = ReadImuCsv(path, OutputKind::kIncrement, threads);
@@ -100,6 +99,9 @@ void BM_Issue18_ParseCampaign(benchmark::State& state) {
   }
   state.SetBytesProcessed(state.iterations() * static_cast<int64_t>(fs::file_size(path)));
 }
+
+// Parsing imu.csv of the 100 Hz campaign (11 MB) on 1 and 2 threads.
+void BM_Issue18_ParseCampaign(benchmark::State& state) { ParseLoop(state, ImuPath(Campaign100Hz())); }
 BENCHMARK(BM_Issue18_ParseCampaign)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 // Parsing a large imu.csv given by SIMUCAL_PARSE_FILE (an increment log,
@@ -112,12 +114,7 @@ void BM_Issue18_ParseFile(benchmark::State& state) {
     state.SkipWithError("set SIMUCAL_PARSE_FILE to an imu.csv");
     return;
   }
-  const int threads = static_cast<int>(state.range(0));
-  for (auto _ : state) {
-    const ImuLog log = ReadImuCsv(path, OutputKind::kIncrement, threads);
-    benchmark::DoNotOptimize(log.t.back());
-  }
-  state.SetBytesProcessed(state.iterations() * static_cast<int64_t>(fs::file_size(path)));
+  ParseLoop(state, path);
 }
 BENCHMARK(BM_Issue18_ParseFile)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 
