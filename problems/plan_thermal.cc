@@ -12,6 +12,7 @@
 #include "problems/thermal_calibration.h"
 #include "problems/thermal_joint.h"
 #include "src/base/error.h"
+#include "src/base/format.h"
 #include "src/data/io/campaign_io.h"
 #include "src/data/measurements.h"
 #include "src/model/units.h"
@@ -22,12 +23,6 @@ namespace simucal {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-std::string Num(const char* format, double x) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), format, x);
-  return buf;
-}
 
 std::string List(const std::vector<double>& v, const char* sep) {
   std::string out;

@@ -10,6 +10,7 @@
 
 #include "problems/jacobian_covariance.h"
 #include "src/base/error.h"
+#include "src/base/format.h"
 #include "src/base/statistics.h"
 #include "src/data/log_temperature.h"
 #include "src/model/units.h"
@@ -17,12 +18,6 @@
 namespace simucal {
 
 namespace {
-
-std::string Num(const char* format, double x) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), format, x);
-  return buf;
-}
 
 // What the user asked, for the messages: "--thermal_degree 3".
 std::string Request(const ThermalOptions& o) {

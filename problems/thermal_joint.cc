@@ -18,6 +18,7 @@
 #include "problems/jacobian_covariance.h"
 #include "problems/joint_whitening.h"
 #include "src/base/error.h"
+#include "src/base/format.h"
 #include "src/base/statistics.h"
 #include "src/model/frames.h"
 
@@ -205,12 +206,6 @@ double WorstCorrection(const std::vector<ThermalJointRun>& runs, const ThermalJo
     }
   }
   return worst;
-}
-
-std::string Num(const char* format, double x) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), format, x);
-  return buf;
 }
 
 // Structure left over against temperature: per static-mean component (acc
