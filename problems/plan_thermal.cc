@@ -168,26 +168,48 @@ ThermalPrediction PredictRamps(const BenchSettings& bench, const UnitSpec& unit,
   return out;
 }
 
+namespace {
+
+// The largest sigma of p(T) of parameter i over kThermalCheckPoints
+// temperatures of [low_c, high_c], divided by `per`, and the first
+// temperature where it is reached; infinite at the first temperature where
+// p(T) is not estimable.
+struct WorstRatio {
+  double ratio = -1.0;
+  double at_c = 0.0;
+};
+
+WorstRatio WorstRatioOver(const ThermalReport& th, int i, double low_c, double high_c, double per) {
+  WorstRatio worst;
+  for (double t : EvenTemperatures(low_c, high_c, kThermalCheckPoints)) {
+    const std::optional<double> sigma = th.SigmaAt(i, t);
+    const double ratio = sigma ? *sigma / per : kInf;
+    if (ratio <= worst.ratio) continue;
+    worst.ratio = ratio;
+    worst.at_c = t;
+    if (!sigma) break;
+  }
+  return worst;
+}
+
+}  // namespace
+
 ThermalTargetCheck CheckThermalTargets(const ThermalReport& th, const TargetSpec& target, double low_c,
                                        double high_c) {
   ThermalTargetCheck worst;
   worst.ratio = -1.0;
   for (int i = 0; i < kNumParams; ++i) {
     if (!target.sigma[i]) continue;
-    for (int g = 0; g < kThermalCheckPoints; ++g) {
-      const double t = low_c + (high_c - low_c) * g / (kThermalCheckPoints - 1);
-      const std::optional<double> sigma = th.SigmaAt(i, t);
-      const double ratio = sigma ? *sigma / *target.sigma[i] : kInf;
-      if (ratio <= worst.ratio) continue;
-      worst.ratio = ratio;
-      worst.param = i;
-      worst.at_c = t;
-      worst.reason.clear();
-      if (!sigma) {
-        for (int k = 0; k <= th.degree; ++k) {
-          const ParamEstimate& e = th.coefficients[th.Index(i, k)];
-          if (!e.sigma) worst.reason = "not estimable: " + ThermalCoefficientName(i, k) + ": " + e.reason;
-        }
+    const WorstRatio w = WorstRatioOver(th, i, low_c, high_c, *target.sigma[i]);
+    if (w.ratio <= worst.ratio) continue;
+    worst.ratio = w.ratio;
+    worst.param = i;
+    worst.at_c = w.at_c;
+    worst.reason.clear();
+    if (!std::isfinite(w.ratio)) {
+      for (int k = 0; k <= th.degree; ++k) {
+        const ParamEstimate& e = th.coefficients[th.Index(i, k)];
+        if (!e.sigma) worst.reason = "not estimable: " + ThermalCoefficientName(i, k) + ": " + e.reason;
       }
     }
   }
@@ -271,15 +293,8 @@ std::string FormatThermalPrediction(const ThermalPrediction& p) {
       const ParamEstimate& e = th.coefficients[th.Index(i, k)];
       text += e.sigma ? Num(" %14.4g", *e.sigma * u.per_si) : std::string("           n/a");
     }
-    // The worst sigma of p(T) over the range (kThermalCheckPoints temperatures).
-    double worst = 0.0;
-    bool known = true;
-    for (int g = 0; g < kThermalCheckPoints && known; ++g) {
-      const std::optional<double> s = th.SigmaAt(i, p.low_c + (p.high_c - p.low_c) * g / (kThermalCheckPoints - 1));
-      known = s.has_value();
-      if (known) worst = std::max(worst, *s);
-    }
-    text += known ? Num(" %14.4g", worst * u.per_si) : std::string("            n/a");
+    const WorstRatio worst = WorstRatioOver(th, i, p.low_c, p.high_c, 1.0);
+    text += std::isfinite(worst.ratio) ? Num(" %14.4g", worst.ratio * u.per_si) : std::string("            n/a");
     if (p.table_draws > 1) {
       double spread = 1.0;
       for (int k = 0; k <= th.degree; ++k) spread = std::max(spread, p.draw_spread[th.Index(i, k)]);
