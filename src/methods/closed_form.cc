@@ -257,6 +257,9 @@ void Stage4OnTurns(const RunMeasurements& data, const std::vector<TurnMeasuremen
   // Unknowns theta = (kG_x, kG_y, kG_z, gam_xy, gam_xz, gam_yx, gam_yz, gam_zx, gam_zy).
   Eigen::MatrixXd h(2 * n_turns, 9);
   Eigen::VectorXd z(2 * n_turns);
+  const auto exp = [series_rotations](const Vec3<double>& phi) {
+    return series_rotations ? ExpSO3Small(phi) : ExpSO3<double>(phi);
+  };
   for (int t = 0; t < n_turns; ++t) {
     const TurnMeasurement& turn = turns[t];
     const StaticMeasurement& before = data.statics[turn.static_before];
@@ -275,12 +278,8 @@ void Stage4OnTurns(const RunMeasurements& data, const std::vector<TurnMeasuremen
     for (size_t k = 0; k < turn.dtheta.size(); ++k) {
       const Vec3<double> dtheta = applied ? applied->Increment(turn.dtheta[k], turn.dt_s[k]) : turn.dtheta[k];
       const Vec3<double> v = dtheta - gyro->bias * turn.dt_s[k];
-      const Mat3<double> mid = integ.body() * (series_rotations ? ExpSO3Small(0.5 * v) : ExpSO3<double>(0.5 * v));
-      if (series_rotations) {
-        integ.AddWith(v, turn.dt_s[k], ExpSO3Small);
-      } else {
-        integ.Add(v, turn.dt_s[k]);
-      }
+      const Mat3<double> mid = integ.body() * exp(0.5 * v);
+      integ.AddWith(v, turn.dt_s[k], exp);
       AddTimesGyroSensitivity(mid, v, &body_sum);
     }
     const Eigen::Matrix<double, 3, 9> sens =
