@@ -34,7 +34,18 @@ SimulatorOptions TrialSimulatorOptions(const JointStudyOptions& options) {
   return so;
 }
 
-JointTrial RunTrial(const JointStudyOptions& options, const SimulatorOptions& trial_simulator, int trial) {
+// The trials' joint options: calibrate's, with the shortcuts whose
+// numbers are statistics (issue 18).
+JointOptions TrialJointOptions(const JointStudyOptions& options) {
+  JointOptions joint = options.joint;
+  joint.function_tolerance = std::max(joint.function_tolerance, options.trial_function_tolerance);
+  joint.schur_single_run = true;     // the same optimum, a third of the solve
+  joint.measurement_sigmas = false;  // the NEES reads the full covariance only
+  return joint;
+}
+
+JointTrial RunTrial(const JointStudyOptions& options, const SimulatorOptions& trial_simulator,
+                    const JointOptions& trial_joint, int trial) {
   SimulatorOptions so = trial_simulator;
   so.seed = MixSeed(options.seed, static_cast<uint64_t>(trial), 7);
   const SimulatedCampaign c = Simulate(so);
@@ -46,11 +57,7 @@ JointTrial RunTrial(const JointStudyOptions& options, const SimulatorOptions& tr
   // once (default stages, as CalibrateJoint's start).
   const ClosedFormResult scalar =
       ClosedFormOf(ClosedFormMethod::kScalar, m, c.plan, c.site, options.closed_form_iterations);
-  JointOptions joint = options.joint;
-  joint.function_tolerance = std::max(joint.function_tolerance, options.trial_function_tolerance);
-  joint.schur_single_run = true;  // statistics: the same optimum, a third of the solve (issue 18)
-  joint.measurement_sigmas = false;  // the NEES reads the full covariance only (issue 18)
-  const JointRun jr = CalibrateJoint(m, &c.plan, c.config, c.site, joint, &scalar.iterations[0]);
+  const JointRun jr = CalibrateJoint(m, &c.plan, c.config, c.site, trial_joint, &scalar.iterations[0]);
   t.joint = jr.result.params;
   t.sigma = jr.result.sigma;
   t.covariance = jr.result.covariance;
@@ -80,11 +87,13 @@ JointTrial RunTrial(const JointStudyOptions& options, const SimulatorOptions& tr
 std::vector<JointTrial> RunJointStudy(const JointStudyOptions& options,
                                       const std::function<void(int, int)>& progress) {
   std::vector<JointTrial> out(options.trials);
-  // What the trials share: the motion profile of their common timeline.
+  // What the trials share: the motion profile of their common timeline,
+  // the options.
   SimulatorOptions so = TrialSimulatorOptions(options);
   so.motion_profiles = MakeMotionProfiles(so);
+  const JointOptions joint = TrialJointOptions(options);
   ParallelFor(
-      options.trials, options.threads, [&](int i) { out[i] = RunTrial(options, so, i); },
+      options.trials, options.threads, [&](int i) { out[i] = RunTrial(options, so, joint, i); },
       [&](int done) {
         if (progress) progress(done, options.trials);
       });
