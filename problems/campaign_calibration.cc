@@ -533,7 +533,8 @@ Verdict ThermalCampaignVerdict(const std::vector<RunReport>& runs, UnitGrade gra
   // their sigmas. Not trusted, with the way out.
   const int gyro_degree =
       std::max(t->GroupDegree(ThermalGroup::kGyroScale), t->GroupDegree(ThermalGroup::kGyroMisalign));
-  if (TemperatureDriftsInsideRuns(t->runs) && gyro_degree >= 2 && (grade == UnitGrade::kMems || grade == UnitGrade::kConsumer)) {
+  const bool mems = grade == UnitGrade::kMems || grade == UnitGrade::kConsumer;
+  if (TemperatureDriftsInsideRuns(t->runs) && gyro_degree >= 2 && mems) {
     t->notes.push_back(std::string("failed: the gyro scale factors and axis angles of a ") + UnitGradeName(grade) +
                        " unit to degree " + std::to_string(gyro_degree) +
                        " from temperatures drifting inside the runs: the joint thermal problem is not linear over "

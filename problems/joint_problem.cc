@@ -499,7 +499,8 @@ BuiltProblem BuildProblem(const PooledInput& pin, const JointOptions& opt, Block
 // The solve and its re-linearisations.
 
 ceres::Solver::Summary RunCeres(ceres::Problem& problem, const JointOptions& opt, size_t n_runs) {
-  return SolveJointCeres(problem, opt, n_runs > 1 || opt.schur_single_run ? ceres::DENSE_SCHUR : ceres::DENSE_QR, "joint solve");
+  const bool schur = n_runs > 1 || opt.schur_single_run;
+  return SolveJointCeres(problem, opt, schur ? ceres::DENSE_SCHUR : ceres::DENSE_QR, "joint solve");
 }
 
 // The largest first-order correction of any turn at the current gyro
@@ -766,7 +767,9 @@ Covariances CovariancesOf(const BuiltProblem& built, const PooledInput& pin, con
       measured.push_back(r.id);
     }
   }
-  if (priors && measurement_sigmas) out.measurements = CovarianceOfJacobian(JacobianOf(problem, columns.blocks, measured));
+  if (priors && measurement_sigmas) {
+    out.measurements = CovarianceOfJacobian(JacobianOf(problem, columns.blocks, measured));
+  }
   bool instability = false;
   for (const JointInput& in : pin.runs) instability = instability || in.bias_instability.has_value();
   if (instability) out.with_instability = InstabilityCovariance(j, out.white.covariance, built, pin, columns);
@@ -1002,7 +1005,8 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
   const auto cov_start = ThreadCpuClock::now();
   const Columns columns = ColumnsOf(layout, solution.built.problem.get());
   const std::optional<Covariances> cov =
-      opt.covariance ? std::optional<Covariances>(CovariancesOf(solution.built, pin, columns, opt.measurement_sigmas)) : std::nullopt;
+      opt.covariance ? std::optional<Covariances>(CovariancesOf(solution.built, pin, columns, opt.measurement_sigmas))
+                     : std::nullopt;
   std::vector<JointResult> results(n_runs);
   for (size_t r = 0; r < n_runs; ++r) {
     const RunBlocks& b = layout.runs[r];

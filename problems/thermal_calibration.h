@@ -74,9 +74,8 @@ constexpr double kThermalDegreeTestP = 1e-3;
 // The refusals, before any run is calibrated (a campaign with a streamed
 // run: after its measurements, whose passes sum the thermometers): a run
 // without a temperature (no column, no campaign.yaml temperature_c), a
-// campaign at a constant
-// temperature, a degree its distinct temperatures cannot support, each an
-// InputError naming the run's log or the campaign and the degree the
+// campaign at a constant temperature, a degree its distinct temperatures
+// cannot support, each an InputError naming the run's log or the campaign and the degree the
 // campaign supports. Returns the highest degree the temperatures support
 // (at most kMaxThermalDegree). The thermometers (LogTemperature, the
 // thermometer noise from the differences of consecutive samples) are each
