@@ -224,6 +224,12 @@ target_link_libraries(simucal PRIVATE simucal_problems simucal_bags simucal_core
   ${SIMUCAL_DEP_glog__glog})
 # The command line alone takes the static archives (cmake/static_deps.cmake).
 set_target_properties(simucal PROPERTIES SIMUCAL_STATIC_LINK ON)
+# Position-dependent: the loader has none of the executable's 5,800
+# relative relocations to apply at every start (0.7 ms of `simucal xx`).
+# The libraries it loads keep their random addresses.
+if(SIMUCAL_STATIC_DEPS)
+  target_link_options(simucal PRIVATE -no-pie)
+endif()
 add_dependencies(simucal simucal_ros1)  # import-bag loads it for ROS 1 bags
 # simucal report runs this script (matplotlib) on the folder it writes.
 target_compile_definitions(simucal PRIVATE

@@ -4,7 +4,10 @@
 # SuiteSparse, CXSparse, LAPACK, BLAS, ATLAS), 10-12 ms of CPU for every
 # command on the development machine (`simucal xx`). Debian ships static
 # archives beside most of them; linking those leaves libstdc++, libc, libm,
-# libgfortran, libgomp, libmetis and libunwind: 6-7 ms.
+# libgfortran, libgomp, libmetis and libunwind: 6-7 ms. GCC's archives of
+# its runtimes leave libstdc++, libc, libm, libgcc_s, libmetis and
+# libunwind; linked position-dependent (-no-pie, CMakeLists.txt), the
+# executable's own 5,800 relocations go too: 5 ms.
 #
 # Only the command line links them. Debian's archives are not
 # position-independent, so the Python module (a shared object) cannot take
@@ -69,11 +72,28 @@ if(SIMUCAL_STATIC_DEPS)
       set(_lapack_missing TRUE)
     endif()
   endforeach()
+  # The runtimes behind those archives (LAPACK's gfortran and quadmath,
+  # CHOLMOD's OpenMP): GCC's own archives when installed (libgfortran.a comes
+  # with gfortran), else the shared libraries. Each shared one costs the
+  # loader 0.2-0.4 ms at every start.
+  function(_simucal_gcc_runtime name out)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=lib${name}.a
+                    OUTPUT_VARIABLE file OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    if(IS_ABSOLUTE "${file}" AND EXISTS "${file}")
+      set(${out} "${file}" PARENT_SCOPE)
+    else()
+      set(${out} ${name} PARENT_SCOPE)
+    endif()
+  endfunction()
+  _simucal_gcc_runtime(gfortran _simucal_gfortran)
+  _simucal_gcc_runtime(quadmath _simucal_quadmath)
+  _simucal_gcc_runtime(gomp _simucal_gomp)
+
   add_library(simucal_static_lapack INTERFACE IMPORTED)
   if(NOT _lapack_missing AND CMAKE_VERSION VERSION_GREATER_EQUAL 3.24)
     list(JOIN _lapack_archives "," _group)
     set_target_properties(simucal_static_lapack PROPERTIES
-      INTERFACE_LINK_LIBRARIES "$<LINK_GROUP:RESCAN,${_group}>;gfortran;quadmath")
+      INTERFACE_LINK_LIBRARIES "$<LINK_GROUP:RESCAN,${_group}>;${_simucal_gfortran};${_simucal_quadmath}")
   else()
     set_target_properties(simucal_static_lapack PROPERTIES INTERFACE_LINK_LIBRARIES "LAPACK::LAPACK")
   endif()
@@ -133,13 +153,16 @@ if(SIMUCAL_STATIC_DEPS)
 
   # What the shared libraries brought themselves: glog's unwinder, CHOLMOD's
   # METIS (Debian ships it shared only) and OpenMP, sqlite3's dl.
+  # libunwind stays shared: Debian's libunwind.a also defines the _Unwind_*
+  # functions C++ exceptions are thrown by, in place of libgcc_s's, and with
+  # it linked every throw ended in std::terminate.
   if(TARGET unwind::unwind)
     set_property(TARGET simucal_static_glog__glog APPEND PROPERTY INTERFACE_LINK_LIBRARIES unwind::unwind)
   endif()
   if(TARGET simucal_static_SuiteSparse__CHOLMOD)
     find_library(SIMUCAL_METIS_LIBRARY NAMES metis libmetis.so.5)
     set_property(TARGET simucal_static_SuiteSparse__CHOLMOD APPEND PROPERTY INTERFACE_LINK_LIBRARIES
-                 ${SIMUCAL_METIS_LIBRARY} gomp)
+                 ${SIMUCAL_METIS_LIBRARY} ${_simucal_gomp})
   endif()
   if(TARGET simucal_static_SQLite__SQLite3)
     set_property(TARGET simucal_static_SQLite__SQLite3 APPEND PROPERTY INTERFACE_LINK_LIBRARIES
