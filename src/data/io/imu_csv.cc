@@ -324,11 +324,14 @@ bool ReadLayout(int fd, uint64_t file_bytes, const std::string& path, OutputKind
 }
 
 // The samples of one chunk; line numbers counted from the chunk's first
-// line (1-based), made absolute when the chunk is appended.
+// line (1-based) plus line_base: made absolute when the chunk is appended,
+// or at once when the chunk is parsed straight into the log's arrays (one
+// thread: every chunk is the next in order).
 struct ChunkSamples {
   SampleVector<double> t;
   SampleVector<std::array<double, 6>> v;
   SampleVector<int> line;
+  int line_base = 0;   // added to each line number
   int lines = 0;       // lines starting in the chunk (data, comments, blanks)
   bool clean = false;  // parsed in full; false: the sequential parser decides
   bool done = false;   // parsed (clean or not)
@@ -396,7 +399,7 @@ void ParseChunk(const char* begin, const char* stop, const char* end, const std:
     if (!out->t.empty() && !(row[0] > out->t.back())) return;
     out->t.push_back(row[0]);
     out->v.push_back({row[1], row[2], row[3], row[4], row[5], row[6]});
-    out->line.push_back(out->lines);
+    out->line.push_back(out->line_base + out->lines);
   }
   out->clean = true;
 }
@@ -418,11 +421,24 @@ bool ReadImuCsvParallel(int fd, uint64_t file_bytes, const CsvLayout& layout, in
   size_t appended = 0;   // chunks appended to the log, in order
   int line_base = layout.header_line;  // lines before the next chunk to append
   bool failed = false;
+  // On one thread each chunk is parsed onto the end of the log's own arrays
+  // (ParseChunk's time check then spans the chunks): no copy of 60 bytes a
+  // sample, and no second set of arrays to fault in.
+  const bool direct = threads == 1 || chunks == 1;
   // Appends the parsed chunks from `appended` on while they are clean and
   // in time order (under m).
   const auto append_ready = [&] {
     while (!failed && appended < chunks && parsed[appended].done) {
       ChunkSamples& c = parsed[appended];
+      if (direct) {
+        log->t = std::move(c.t);
+        log->v = std::move(c.v);
+        log->line = std::move(c.line);
+        line_base += c.lines;
+        c = ChunkSamples();
+        ++appended;
+        continue;
+      }
       if (!c.t.empty() && !log->t.empty() && !(c.t.front() > log->t.back())) {
         failed = true;
         break;
@@ -445,6 +461,12 @@ bool ReadImuCsvParallel(int fd, uint64_t file_bytes, const CsvLayout& layout, in
         k = next++;
       }
       ChunkSamples c;
+      if (direct) {
+        c.t = std::move(log->t);
+        c.v = std::move(log->v);
+        c.line = std::move(log->line);
+        c.line_base = line_base;
+      }
       try {
         // The chunk's line starts lie in [a, b); its text is read from a - 1
         // (to see whether a line starts at a) to the end of the line that
@@ -480,9 +502,9 @@ bool ReadImuCsvParallel(int fd, uint64_t file_bytes, const CsvLayout& layout, in
             const char* nl_end = static_cast<const char*>(std::memchr(stop - 1, '\n', static_cast<size_t>(end - (stop - 1))));
             if (nl_end != nullptr) end = nl_end + 1;
             const size_t expect = static_cast<size_t>(static_cast<double>(end - begin) * layout.lines_per_byte * 1.1) + 16;
-            c.t.reserve(expect);
-            c.v.reserve(expect);
-            c.line.reserve(expect);
+            c.t.reserve(c.t.size() + expect);
+            c.v.reserve(c.v.size() + expect);
+            c.line.reserve(c.line.size() + expect);
             ParseChunk(begin, stop, end, layout.slot, &c);
           } else {
             c.clean = true;  // no line starts in this chunk
