@@ -714,9 +714,12 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
       // the campaign's verdict is then the joint thermal problem's, which
       // models the drift: misfit when its chi-square is beyond its degrees
       // of freedom (p < 1e-3), else ok.
-      const double arw = report.runs.front().fit ? report.runs.front().fit->arw_rad_sqrt_s : 0.0;
+      // The grade from every run's whitening noise, the lowest (it was the
+      // first run's fit alone, and none when that run had no fit).
+      std::vector<double> arws;
+      for (const ThermalJointRun& run : runs) arws.push_back(run.input.noise.arw_rad_sqrt_s);
       const Verdict thermal_verdict =
-          ThermalCampaignVerdict(report.runs, GradeOf(campaign.config, arw), &*report.thermal);
+          ThermalCampaignVerdict(report.runs, LowestGradeOf(campaign.config, arws), &*report.thermal);
       if (report.verdict && *report.verdict != thermal_verdict) {
         report.thermal->notes.push_back(std::string("the campaign's verdict is the joint thermal problem's, ") +
                                         VerdictName(thermal_verdict) + ", not the runs' worst (" +

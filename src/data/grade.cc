@@ -73,6 +73,12 @@ UnitGrade GradeOf(const CampaignConfig& config, double arw_rad_sqrt_s, std::stri
   return InferGrade(arw_rad_sqrt_s);
 }
 
+UnitGrade LowestGradeOf(const CampaignConfig& config, const std::vector<double>& arw_rad_sqrt_s) {
+  UnitGrade lowest = UnitGrade::kNavigation;  // UnitGrade runs from the best grade to the lowest
+  for (double arw : arw_rad_sqrt_s) lowest = std::max(lowest, GradeOf(config, arw));
+  return config.grade ? *config.grade : lowest;
+}
+
 double PlausibleLimit(UnitGrade grade, int param_index) {
   const ParamInfo& info = ParamTable().at(param_index);
   double cap = 0.0;

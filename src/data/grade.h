@@ -12,6 +12,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "src/data/campaign.h"
 #include "src/model/extended_params.h"
@@ -49,6 +50,12 @@ UnitGrade InferGrade(double arw_rad_sqrt_s);
 // whitening (arw_rad_sqrt_s); source (optional) says which, for the
 // reasons: "from imu.grade" or "inferred from the gyro white noise, ...".
 UnitGrade GradeOf(const CampaignConfig& config, double arw_rad_sqrt_s, std::string* source = nullptr);
+
+// The grade of one unit measured in several runs, each with its own white
+// noise: imu.grade, else the lowest grade any run's noise infers (a guard
+// that distrusts MEMS results must not pass a campaign because one run,
+// the first say, came out quieter). Navigation grade for no runs.
+UnitGrade LowestGradeOf(const CampaignConfig& config, const std::vector<double>& arw_rad_sqrt_s);
 
 // The largest |value| of parameter i (ParamTable() order) a working unit of
 // this grade can have: 30 times its typical magnitude (a 30-sigma value of

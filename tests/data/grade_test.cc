@@ -32,6 +32,21 @@ TEST(GradeTest, TheWhiteNoiseOfEachPresetInfersItsGrade) {
   EXPECT_EQ(InferGrade(1.946 * kDegToRad / 60.0), UnitGrade::kConsumer);
 }
 
+// Several runs of one unit: the lowest grade their noise infers, whichever
+// run it is; imu.grade decides when given.
+TEST(GradeTest, SeveralRunsTakeTheLowestGradeTheirNoiseInfers) {
+  const double nav = GradeDefaults(UnitGrade::kNavigation).noise.arw_rad_sqrt_s();
+  const double mems = GradeDefaults(UnitGrade::kMems).noise.arw_rad_sqrt_s();
+  const double consumer = GradeDefaults(UnitGrade::kConsumer).noise.arw_rad_sqrt_s();
+  CampaignConfig config;
+  EXPECT_EQ(LowestGradeOf(config, {nav, nav}), UnitGrade::kNavigation);
+  EXPECT_EQ(LowestGradeOf(config, {nav, mems, nav}), UnitGrade::kMems);
+  EXPECT_EQ(LowestGradeOf(config, {mems, nav}), UnitGrade::kMems);
+  EXPECT_EQ(LowestGradeOf(config, {consumer, mems}), UnitGrade::kConsumer);
+  config.grade = UnitGrade::kNavigation;
+  EXPECT_EQ(LowestGradeOf(config, {nav, mems}), UnitGrade::kNavigation);
+}
+
 TEST(GradeTest, LimitsAdmitFiveSigmaOfTheGradeAndRefuseGrossValues) {
   for (UnitGrade g : {UnitGrade::kNavigation, UnitGrade::kMems, UnitGrade::kConsumer}) {
     const ExpectedMagnitudes m = GradeDefaults(g).magnitudes;
