@@ -216,6 +216,8 @@ ThermalTargetCheck CheckThermalTargets(const ThermalReport& th, const TargetSpec
   return worst;
 }
 
+double PlanThermalResolutionC() { return ThermalResolutionC(SimulatorOptions().thermometer_noise_c); }
+
 std::vector<double> EvenTemperatures(double low_c, double high_c, int n) {
   CHECK_GE(n, 2);
   std::vector<double> t(n);
@@ -235,11 +237,22 @@ TemperatureRequirement RequireTemperatures(const RunReport& crb, const TargetSpe
   // Every N from the fewest the degree allows: the first that meets is the
   // smallest (the sigma of p(T) need not fall monotonically with N at a
   // fixed T, the soaks moving, so no bisection).
+  // N soaks whose temperatures calibrate counts fewer than degree + 1 of
+  // (closer than its resolution) are skipped: it would refuse them.
   ThermalTargetCheck previous;
+  int previous_distinct = -1;
+  bool any_accepted = false;
   for (int n = degree + 1; n <= max_soaks; ++n) {
+    const std::vector<double> temps = EvenTemperatures(low_c, high_c, n);
+    const int distinct = DistinctTemperatures(temps, PlanThermalResolutionC());
+    if (distinct < degree + 1) {
+      previous = ThermalTargetCheck();
+      previous_distinct = distinct;
+      continue;
+    }
+    any_accepted = true;
     const ThermalTargetCheck c =
-        CheckThermalTargets(PredictSoaks(crb, EvenTemperatures(low_c, high_c, n), degree).thermal, target, low_c,
-                            high_c);
+        CheckThermalTargets(PredictSoaks(crb, temps, degree).thermal, target, low_c, high_c);
     if (!std::isfinite(c.ratio)) {
       out.why_not = std::string(ParamTable()[c.param].name) + " " + c.reason;
       return out;
@@ -249,9 +262,18 @@ TemperatureRequirement RequireTemperatures(const RunReport& crb, const TargetSpe
       out.soaks = n;
       out.check = c;
       out.fewer = previous;
+      out.fewer_distinct = previous_distinct;
       return out;
     }
     previous = c;
+    previous_distinct = -1;
+  }
+  if (!any_accepted) {
+    out.why_not = "calibrate tells too few of the soaks' temperatures apart for degree " + std::to_string(degree) +
+                  " (temperatures within " + Num("%.3g", PlanThermalResolutionC()) +
+                  " degC count as one, as calibrate counts them for a thermometer of " +
+                  Num("%g", SimulatorOptions().thermometer_noise_c) + " degC noise): widen the range";
+    return out;
   }
   const NaturalUnit u = NaturalUnitOf(ParamTable()[previous.param]);
   out.check = previous;
@@ -340,7 +362,12 @@ std::string FormatTemperatureRequirement(const TemperatureRequirement& r, const 
   }
   out += "soaks: at least " + std::to_string(r.soaks) + "\n";
   out += "  check: " + line(r.soaks, r.check) + ", meets the targets;\n";
-  if (r.soaks - 1 > r.degree) {
+  if (r.fewer_distinct >= 0) {
+    out += "         " + std::to_string(r.soaks - 1) + " soaks: refused, calibrate tells only " +
+           std::to_string(r.fewer_distinct) + " of their temperatures apart (within " +
+           Num("%.3g", PlanThermalResolutionC()) + " degC count as one for calibrate), a polynomial of degree " +
+           std::to_string(r.degree) + " needs " + std::to_string(r.degree + 1) + "\n";
+  } else if (r.soaks - 1 > r.degree) {
     out += "         " + std::to_string(r.soaks - 1) + " soaks: " + line(r.soaks - 1, r.fewer) + ", misses them\n";
   } else {
     out += "         " + std::to_string(r.soaks - 1) + " soaks: refused, a polynomial of degree " +

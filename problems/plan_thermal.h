@@ -92,11 +92,22 @@ struct TemperatureRequirement {
   std::string why_not;  // not feasible: the binding parameter at max_soaks
   int soaks = 0;
   ThermalTargetCheck check, fewer;  // at soaks and soaks - 1 (fewer: when soaks - 1 > degree)
+  // soaks - 1 evenly over the range that calibrate counts too few distinct
+  // temperatures in (PlanThermalResolutionC) for the degree: their number,
+  // else -1. Such soak counts are skipped: calibrate refuses them.
+  int fewer_distinct = -1;
 };
 // Soak counts plan require tries at most: each soak is one run of the whole plan.
 constexpr int kMaxThermalSoaks = 50;
 TemperatureRequirement RequireTemperatures(const RunReport& crb, const TargetSpec& target, double low_c,
                                            double high_c, int degree, int max_soaks = kMaxThermalSoaks);
+
+// The temperature resolution of the plans: that of calibrate
+// (ThermalResolutionC) for the simulator's thermometer
+// (SimulatorOptions::thermometer_noise_c, 0.05 degC: 0.25 degC), the one
+// plan evaluate --ramp_c_per_min simulates. Planned temperatures closer than
+// this are one temperature to calibrate.
+double PlanThermalResolutionC();
 
 // n temperatures evenly over [low_c, high_c], ends included (n >= 2).
 std::vector<double> EvenTemperatures(double low_c, double high_c, int n);

@@ -1,6 +1,7 @@
 #include "problems/thermal_calibration.h"
 
 #include <algorithm>
+#include <utility>
 #include <cmath>
 #include <cstdio>
 #include <optional>
@@ -105,6 +106,22 @@ ThermalRoute ParseThermalRoute(const std::string& text, const std::string& flag)
   throw InputError(flag + " must be auto, runs or joint, not '" + text + "'");
 }
 
+double ThermalResolutionC(double thermometer_noise_c) {
+  return std::max(kThermalResolutionNoise * thermometer_noise_c, kThermalResolutionFloorC);
+}
+
+int DistinctTemperatures(std::vector<double> temps_c, double resolution_c) {
+  std::sort(temps_c.begin(), temps_c.end());
+  int distinct = temps_c.empty() ? 0 : 1;
+  for (size_t i = 1, first = 0; i < temps_c.size(); ++i) {
+    if (temps_c[i] - temps_c[first] > resolution_c) {
+      ++distinct;
+      first = i;
+    }
+  }
+  return distinct;
+}
+
 int CheckThermalSupport(const Campaign& campaign, const std::vector<const RunData*>& runs,
                         const ThermalOptions& options, const std::vector<const RunMeasurements*>& measured) {
   CHECK(options.auto_degree || (options.degree >= 1 && options.degree <= kMaxThermalDegree));
@@ -132,7 +149,7 @@ int CheckThermalSupport(const Campaign& campaign, const std::vector<const RunDat
     temps.push_back({yaml->second, run->name});
   }
   std::sort(temps.begin(), temps.end());
-  const double resolution_c = std::max(kThermalResolutionNoise * noise_c, kThermalResolutionFloorC);
+  const double resolution_c = ThermalResolutionC(noise_c);
   // A run whose temperature drifts (the means of its tenths spread beyond
   // the resolution) contributes those means too: the joint route takes
   // each static at its own temperature.
@@ -144,14 +161,7 @@ int CheckThermalSupport(const Campaign& campaign, const std::vector<const RunDat
     const auto [lo, hi] = std::minmax_element(tenths.begin(), tenths.end());
     if (*hi - *lo > resolution_c) counted.insert(counted.end(), tenths.begin(), tenths.end());
   }
-  std::sort(counted.begin(), counted.end());
-  int distinct = counted.empty() ? 0 : 1;
-  for (size_t i = 1, first = 0; i < counted.size(); ++i) {
-    if (counted[i] - counted[first] > resolution_c) {
-      ++distinct;
-      first = i;
-    }
-  }
+  const int distinct = DistinctTemperatures(std::move(counted), resolution_c);
   std::string listed;
   for (const auto& [t, name] : temps) listed += (listed.empty() ? "" : ", ") + name + " " + Num("%.2f", t);
   listed += " degC";

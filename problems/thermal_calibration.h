@@ -67,6 +67,14 @@ ThermalRoute ParseThermalRoute(const std::string& text, const std::string& flag)
 // span no more is at a constant temperature.
 constexpr double kThermalResolutionNoise = 5.0;
 constexpr double kThermalResolutionFloorC = 0.01;
+// That resolution for a thermometer of this sample noise (degC).
+double ThermalResolutionC(double thermometer_noise_c);
+// How many distinct temperatures calibrate counts among temps_c at that
+// resolution: sorted, each new one more than resolution_c above the first
+// of the one before. The one rule for calibrate's refusals
+// (CheckThermalSupport) and for the plans plan evaluate and plan require
+// propose, so that a plan they accept is one calibrate accepts.
+int DistinctTemperatures(std::vector<double> temps_c, double resolution_c);
 // --thermal_degree auto keeps a degree when its likelihood-ratio test
 // against the degree below has an upper-tail probability below this.
 constexpr double kThermalDegreeTestP = 1e-3;

@@ -130,16 +130,18 @@ int RunPlanEvaluate() {
       Progress("thermal: the joint thermal problem on a noise-free campaign of the ramps");
       thermal = PredictRamps(bench, unit, options, temps, ramps, degree);
     } else {
-      std::vector<double> sorted = temps;
-      std::sort(sorted.begin(), sorted.end());
-      const int distinct = static_cast<int>(std::unique(sorted.begin(), sorted.end()) - sorted.begin());
+      // Counted as calibrate counts them (temperatures closer than its
+      // resolution are one), so that the prediction is of a campaign it takes.
+      const int distinct = DistinctTemperatures(temps, PlanThermalResolutionC());
       const int supported = std::min(kMaxThermalDegree, distinct - 1);
       if (supported < 1 || degree > supported) {
         const int asked = std::max(degree, 1);
         throw InputError("plan evaluate --temperatures_c: " + std::to_string(distinct) +
                          " distinct temperatures support degree " + std::to_string(std::max(supported, 0)) +
                          " at most; a thermal polynomial of degree " + std::to_string(asked) + " needs " +
-                         std::to_string(asked + 1));
+                         std::to_string(asked + 1) + " (temperatures within " +
+                         FormatGeneral(PlanThermalResolutionC(), 3) + " degC count as one, as calibrate counts them for a thermometer of " +
+                         FormatGeneral(SimulatorOptions().thermometer_noise_c, 3) + " degC noise)");
       }
       thermal = PredictSoaks(SoakCrb(bench, unit, options), temps, degree > 0 ? degree : supported);
     }

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "problems/campaign_calibration.h"
+#include "problems/plan_thermal.h"
 #include "problems/thermal_calibration.h"
 #include "src/data/sensor_units.h"
 #include "src/report/export.h"
@@ -278,6 +279,27 @@ TEST(ThermalRefusalTest, CubicFromTwoTemperatures) {
                              "runs have 2 (run01 20.00, run02 40.00 degC; runs within "));
   EXPECT_THAT(msg, HasSubstr("): the campaign supports degree 1 at most"));
   EXPECT_EQ(CheckThermalSupport(c, {&c.runs[0], &c.runs[1]}, Thermal(1).thermal), 1);
+}
+
+// The plans count distinct temperatures as calibrate does: soaks closer
+// than the resolution of the simulator's thermometer (5 times 0.05 degC) are
+// one temperature to both, so that plan evaluate and plan require propose
+// no campaign calibrate refuses.
+TEST(ThermalRefusalTest, PlansCountTemperaturesAsCalibrateDoes) {
+  const double resolution_c = PlanThermalResolutionC();
+  EXPECT_DOUBLE_EQ(resolution_c, 0.25);
+  for (const auto& [temps, distinct] : std::vector<std::pair<std::vector<double>, int>>{
+           {{20.0, 20.1, 40.0}, 2}, {{20.0, 20.5, 40.0}, 3}}) {
+    const Campaign c = InMemory(Simulate(Soaks(temps, "nav", 5)));
+    // calibrate's count, from the logs' thermometers (their noise measured).
+    EXPECT_EQ(CheckThermalSupport(c, {&c.runs[0], &c.runs[1], &c.runs[2]}, Thermal(0, true).thermal), distinct - 1)
+        << temps[1];
+    EXPECT_EQ(DistinctTemperatures(temps, resolution_c), distinct) << temps[1];
+  }
+  // Even soaks over 0.8 degC: four are four temperatures, five only three
+  // (20, 20.2 | 20.4, 20.6 | 20.8): plan require skips five for a cubic.
+  EXPECT_EQ(DistinctTemperatures(EvenTemperatures(20.0, 20.8, 4), resolution_c), 4);
+  EXPECT_EQ(DistinctTemperatures(EvenTemperatures(20.0, 20.8, 5), resolution_c), 3);
 }
 
 TEST(ThermalRefusalTest, ConstantTemperatureColumn) {

@@ -706,5 +706,24 @@ TEST(CliTest, PlanRequireAnswersTheNumberOfSoakTemperatures) {
   EXPECT_THAT(no_degree.out, HasSubstr("needs --thermal_degree 1, 2 or 3"));
 }
 
+// Soak temperatures closer than calibrate's resolution (0.25 degC for the
+// simulator's thermometer) are one temperature to the plans as to
+// calibrate: plan evaluate refuses the degree they cannot support, and plan
+// require a range too narrow for it (ThermalRefusalTest.PlansCountTemperaturesAsCalibrateDoes).
+TEST(CliTest, PlansRefuseSoaksCalibrateCannotTellApart) {
+  const std::string src = SIMUCAL_SOURCE_DIR;
+  const std::string bench = "--unit " + src + "/datasets/units/nav.yaml --static_s 10 --turn_s 5 --move_s 2 ";
+  const Result close = RunSimucal("plan evaluate " + bench + "--temperatures_c 20,20.1,40 --thermal_degree 2");
+  EXPECT_EQ(close.code, 2) << close.out;
+  EXPECT_THAT(close.out, HasSubstr("2 distinct temperatures support degree 1 at most; a thermal polynomial of "
+                                   "degree 2 needs 3 (temperatures within 0.25 degC count as one"));
+  const Result apart = RunSimucal("plan evaluate " + bench + "--temperatures_c 20,20.5,40 --thermal_degree 2");
+  EXPECT_EQ(apart.code, 0) << apart.out;
+  EXPECT_THAT(apart.out, HasSubstr("the plan soaked at 20 20.5 40 degC, degree 2"));
+  const Result narrow = RunSimucal("plan require " + bench + "--target " + src +
+                                   "/datasets/targets/nav.yaml --temperatures_c 20,20.5 --thermal_degree 3");
+  EXPECT_THAT(narrow.out, HasSubstr("calibrate tells too few of the soaks' temperatures apart for degree 3"));
+}
+
 }  // namespace
 }  // namespace simucal
