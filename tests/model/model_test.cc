@@ -1,5 +1,7 @@
 // The shared model: Earth, frames, the 21-parameter sensor model, its
 // inverse and composition, instantiated with double and ceres::Jet.
+#include <cmath>
+#include <cstring>
 #include <random>
 
 #include <ceres/jet.h>
@@ -224,6 +226,38 @@ TEST(ParamsTest, BlocksHoldTheParametersInTableOrderAndRoundTrip) {
   for (int i = 0; i < kGyroScaleMisalignSize; ++i) EXPECT_EQ(scale_misalign[i], block[kAccBlockSize + 3 + i]);
 }
 
+// ExpSO3<double> writes RodriguesExpSO3's operations out: the same bits for
+// every input, angles from 1e-12 to 3 rad (both branches), components
+// +0, -0, subnormal or of mixed magnitudes.
+TEST(FramesTest, ExpSO3IsRodriguesBitForBit) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_int_distribution<int> kind(0, 7);
+  const auto component = [&](double scale) {
+    switch (kind(rng)) {
+      case 0: return 0.0;
+      case 1: return -0.0;
+      case 2: return 4e-320 * u(rng);  // subnormal
+      default: return scale * u(rng);
+    }
+  };
+  int mismatches = 0;
+  for (int n = 0; n < 200000; ++n) {
+    const double scale = std::pow(10.0, -12.0 + 12.5 * (n % 101) / 100.0);
+    const Vec3<double> phi(component(scale), component(scale * (n % 3 == 0 ? 1e-3 : 1.0)), component(scale));
+    const Mat3<double> fast = ExpSO3<double>(phi);
+    const Mat3<double> reference = RodriguesExpSO3<double>(phi);
+    if (std::memcmp(fast.data(), reference.data(), sizeof(double) * 9) != 0 && ++mismatches <= 3) {
+      ADD_FAILURE() << "phi " << phi.transpose() << "\n" << fast << "\n" << reference;
+    }
+  }
+  EXPECT_EQ(mismatches, 0);
+  for (const Vec3<double>& phi : {Vec3<double>(0.0, 0.0, 0.0), Vec3<double>(-0.0, -0.0, -0.0),
+                                  Vec3<double>(0.0, -0.0, 1e-9), Vec3<double>(3.0, 0.0, -0.0)}) {
+    const Mat3<double> fast = ExpSO3<double>(phi), reference = RodriguesExpSO3<double>(phi);
+    EXPECT_EQ(std::memcmp(fast.data(), reference.data(), sizeof(double) * 9), 0) << phi.transpose();
+  }
+}
 
 // ExpSO3Small (a sample's increment, |phi| <= 0.02 rad) is ExpSO3 to
 // rounding: 1e-16 on the entries of a rotation; above 0.02 rad it is ExpSO3.
