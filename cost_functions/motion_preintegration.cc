@@ -74,8 +74,10 @@ PreintegratedMotion PreintegrateMotion(const TurnMeasurement& motion, const Para
       out.velocity[j] += w[j] * u;
       out.velocity_jacobian[j] += w[j] * du;
     }
-    body = body * ExpSO3<double>(phi);
-    s += body * RightJacobianSO3(phi) * g_phi;
+    Mat3<double> exp_phi, right_jacobian;
+    ExpAndRightJacobianSO3(phi, &exp_phi, &right_jacobian);
+    body = body * exp_phi;
+    s += body * right_jacobian * g_phi;
     elapsed += motion.dt_s[i];
   }
   out.duration_s = elapsed;

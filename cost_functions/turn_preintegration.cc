@@ -39,8 +39,10 @@ PreintegratedTurn Preintegrate(const TurnMeasurement& turn, const Triad& gyro_at
     for (int j = 0; j < 3; ++j) g.col(j) = -a_inv.col(j) * dt;
     for (int j = 3; j < kGyroBlockSize; ++j) g.col(j) = d_a_inv[j] * v;
     const Vec3<double> phi = k == 0 ? c : ConingRotationVector(prev, c);
-    body = body * ExpSO3<double>(phi);
-    sum += body * RightJacobianSO3(phi) * g;
+    Mat3<double> exp_phi, right_jacobian;
+    ExpAndRightJacobianSO3(phi, &exp_phi, &right_jacobian);
+    body = body * exp_phi;
+    sum += body * right_jacobian * g;
     prev = c;
     out.duration_s += dt;
   }

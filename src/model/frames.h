@@ -115,6 +115,39 @@ Mat3<T> RightJacobianSO3(const Vec3<T>& phi) {
   return Mat3<T>::Identity() - ((T(1.0) - cos(theta)) / theta2) * k + ((theta - sin(theta)) / (theta2 * theta)) * k * k;
 }
 
+// ExpSO3<double>(phi) and RightJacobianSO3<double>(phi) at once, bit for
+// bit those two (FramesTest.ExpAndRightJacobianAreTheTwoBitForBit): one
+// sqrt and one sin and cos for both, and the Jacobian's (c2 K) K written
+// out as ExpSO3<double>'s (b K) K is. For the loops that take both of each
+// sample's rotation vector (the turns' and motions' preintegration).
+inline void ExpAndRightJacobianSO3(const Vec3<double>& phi, Mat3<double>* exp, Mat3<double>* right_jacobian) {
+  const double x = phi[0], y = phi[1], z = phi[2];
+  const double theta2 = phi.squaredNorm();
+  double a = 1.0, b = 0.5;     // Exp:  I + a K + b K^2
+  double c1 = 0.5, c2 = 1.0 / 6.0;  // J_r: I - c1 K + c2 K^2
+  const bool exp_closed = theta2 > 1e-16, jacobian_closed = !(theta2 < 1e-12);  // each one's branch (NaN too)
+  if (exp_closed || jacobian_closed) {
+    const double theta = std::sqrt(theta2);
+    const double sin_theta = std::sin(theta), cos_theta = std::cos(theta);
+    if (exp_closed) {
+      a = sin_theta / theta;
+      b = (1.0 - cos_theta) / theta2;
+    }
+    if (jacobian_closed) {
+      c1 = (1.0 - cos_theta) / theta2;
+      c2 = (theta - sin_theta) / (theta2 * theta);
+    }
+  }
+  const auto assemble = [&](double s, double t, Mat3<double>* r) {  // I + s K + (t K) K
+    const double tx = t * x, ty = t * y, tz = t * z;
+    *r << 1.0 + (-(tz * z) - ty * y), (0.0 - s * z) + ty * x, (0.0 + s * y) + tz * x,  //
+        (0.0 + s * z) + tx * y, 1.0 + (-(tz * z) - tx * x), (0.0 - s * x) + tz * y,    //
+        (0.0 - s * y) + tx * z, (0.0 + s * x) + ty * z, 1.0 + (-(ty * y) - tx * x);
+  };
+  assemble(a, b, exp);
+  assemble(-c1, c2, right_jacobian);
+}
+
 // Rotation vector of a rotation matrix (double only: used by the simulator
 // and by diagnostics, not inside autodiff). Correct up to and at pi.
 Vec3<double> LogSO3(const Mat3<double>& r);

@@ -259,6 +259,31 @@ TEST(FramesTest, ExpSO3IsRodriguesBitForBit) {
   }
 }
 
+// ExpAndRightJacobianSO3 gives ExpSO3<double> and RightJacobianSO3<double>
+// bit for bit, on both sides of both branches (1e-16 and 1e-12 in theta^2)
+// and with signed zeros.
+TEST(FramesTest, ExpAndRightJacobianAreTheTwoBitForBit) {
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_int_distribution<int> kind(0, 7);
+  int mismatches = 0;
+  for (int n = 0; n < 200000; ++n) {
+    const double scale = std::pow(10.0, -10.0 + 10.5 * (n % 101) / 100.0);
+    Vec3<double> phi;
+    for (int j = 0; j < 3; ++j) {
+      const int k = kind(rng);
+      phi[j] = k == 0 ? 0.0 : k == 1 ? -0.0 : scale * u(rng);
+    }
+    Mat3<double> e, jr;
+    ExpAndRightJacobianSO3(phi, &e, &jr);
+    const Mat3<double> e_ref = ExpSO3<double>(phi), jr_ref = RightJacobianSO3<double>(phi);
+    const bool same = std::memcmp(e.data(), e_ref.data(), sizeof(double) * 9) == 0 &&
+                      std::memcmp(jr.data(), jr_ref.data(), sizeof(double) * 9) == 0;
+    if (!same && ++mismatches <= 3) ADD_FAILURE() << "phi " << phi.transpose() << "\n" << jr << "\n" << jr_ref;
+  }
+  EXPECT_EQ(mismatches, 0);
+}
+
 // ExpSO3Small (a sample's increment, |phi| <= 0.02 rad) is ExpSO3 to
 // rounding: 1e-16 on the entries of a rotation; above 0.02 rad it is ExpSO3.
 TEST(FramesTest, ExpSO3SmallIsExpSO3ToRounding) {
