@@ -55,16 +55,27 @@ Mat3<T> ExpSO3(const Vec3<T>& phi) {
   return RodriguesExpSO3<T>(phi);
 }
 
-// For double, RodriguesExpSO3's very operations written out, bit for bit
-// the same (FramesTest.ExpSO3IsRodriguesBitForBit, signed zeros included):
-// Eigen forms b (K K) as (b K) K, each entry of which is one product here
-// (the others are products with K's zeros), and I + a K + ... adds a K to
-// the identity's 0 or 1 first (0 + a K maps -0 to +0, kept). Without the
-// nine-product sums over K's zeros a rotation costs 19 ns instead of 27
-// (issue 18: every turn sample of the closed forms and the preintegration).
+// I + s K + (t K) K for K = [phi x], as Eigen evaluates RodriguesExpSO3's
+// and RightJacobianSO3's expressions for double, bit for bit: Eigen forms
+// t (K K) as (t K) K, each entry of which is one product here (the others
+// are products with K's zeros), and adds s K to the identity's 0 or 1
+// first (0 + s K maps -0 to +0, kept).
+inline Mat3<double> SkewPolynomialSO3(const Vec3<double>& phi, double s, double t) {
+  const double x = phi[0], y = phi[1], z = phi[2];
+  const double tx = t * x, ty = t * y, tz = t * z;
+  Mat3<double> r;
+  r << 1.0 + (-(tz * z) - ty * y), (0.0 - s * z) + ty * x, (0.0 + s * y) + tz * x,  //
+      (0.0 + s * z) + tx * y, 1.0 + (-(tz * z) - tx * x), (0.0 - s * x) + tz * y,    //
+      (0.0 - s * y) + tx * z, (0.0 + s * x) + ty * z, 1.0 + (-(ty * y) - tx * x);
+  return r;
+}
+
+// For double, RodriguesExpSO3's very operations written out, the same bits
+// (FramesTest.ExpSO3IsRodriguesBitForBit, signed zeros included): without
+// the products over K's zeros a rotation costs 19 ns instead of 27 (issue
+// 18: every turn sample of the closed forms and the preintegration).
 template <>
 inline Mat3<double> ExpSO3<double>(const Vec3<double>& phi) {
-  const double x = phi[0], y = phi[1], z = phi[2];
   const double theta2 = phi.squaredNorm();
   double a = 1.0, b = 0.5;
   if (theta2 > 1e-16) {
@@ -72,12 +83,7 @@ inline Mat3<double> ExpSO3<double>(const Vec3<double>& phi) {
     a = std::sin(theta) / theta;
     b = (1.0 - std::cos(theta)) / theta2;
   }
-  const double bx = b * x, by = b * y, bz = b * z;
-  Mat3<double> r;
-  r << 1.0 + (-(bz * z) - by * y), (0.0 - a * z) + by * x, (0.0 + a * y) + bz * x,  //
-      (0.0 + a * z) + bx * y, 1.0 + (-(bz * z) - bx * x), (0.0 - a * x) + bz * y,   //
-      (0.0 - a * y) + bx * z, (0.0 + a * x) + by * z, 1.0 + (-(by * y) - bx * x);
-  return r;
+  return SkewPolynomialSO3(phi, a, b);
 }
 
 // ExpSO3 for hot loops over sample increments that may differ from it by
@@ -117,11 +123,9 @@ Mat3<T> RightJacobianSO3(const Vec3<T>& phi) {
 
 // ExpSO3<double>(phi) and RightJacobianSO3<double>(phi) at once, bit for
 // bit those two (FramesTest.ExpAndRightJacobianAreTheTwoBitForBit): one
-// sqrt and one sin and cos for both, and the Jacobian's (c2 K) K written
-// out as ExpSO3<double>'s (b K) K is. For the loops that take both of each
+// sqrt and one sin and cos for both, each written out by SkewPolynomialSO3. For the loops that take both of each
 // sample's rotation vector (the turns' and motions' preintegration).
 inline void ExpAndRightJacobianSO3(const Vec3<double>& phi, Mat3<double>* exp, Mat3<double>* right_jacobian) {
-  const double x = phi[0], y = phi[1], z = phi[2];
   const double theta2 = phi.squaredNorm();
   double a = 1.0, b = 0.5;     // Exp:  I + a K + b K^2
   double c1 = 0.5, c2 = 1.0 / 6.0;  // J_r: I - c1 K + c2 K^2
@@ -138,14 +142,8 @@ inline void ExpAndRightJacobianSO3(const Vec3<double>& phi, Mat3<double>* exp, M
       c2 = (theta - sin_theta) / (theta2 * theta);
     }
   }
-  const auto assemble = [&](double s, double t, Mat3<double>* r) {  // I + s K + (t K) K
-    const double tx = t * x, ty = t * y, tz = t * z;
-    *r << 1.0 + (-(tz * z) - ty * y), (0.0 - s * z) + ty * x, (0.0 + s * y) + tz * x,  //
-        (0.0 + s * z) + tx * y, 1.0 + (-(tz * z) - tx * x), (0.0 - s * x) + tz * y,    //
-        (0.0 - s * y) + tx * z, (0.0 + s * x) + ty * z, 1.0 + (-(ty * y) - tx * x);
-  };
-  assemble(a, b, exp);
-  assemble(-c1, c2, right_jacobian);
+  *exp = SkewPolynomialSO3(phi, a, b);
+  *right_jacobian = SkewPolynomialSO3(phi, -c1, c2);  // I - c1 K: 0 - c1 K is 0 + (-c1) K
 }
 
 // Rotation vector of a rotation matrix (double only: used by the simulator
