@@ -502,9 +502,15 @@ bool ReadImuCsvParallel(int fd, uint64_t file_bytes, const CsvLayout& layout, in
             const char* nl_end = static_cast<const char*>(std::memchr(stop - 1, '\n', static_cast<size_t>(end - (stop - 1))));
             if (nl_end != nullptr) end = nl_end + 1;
             const size_t expect = static_cast<size_t>(static_cast<double>(end - begin) * layout.lines_per_byte * 1.1) + 16;
-            c.t.reserve(c.t.size() + expect);
-            c.v.reserve(c.v.size() + expect);
-            c.line.reserve(c.line.size() + expect);
+            // Room for the chunk; the log's own arrays (one thread) grow
+            // geometrically when the header's probe underestimated the
+            // lines, never chunk by chunk.
+            const auto room = [expect](auto* v) {
+              if (v->capacity() < v->size() + expect) v->reserve(std::max(2 * v->capacity(), v->size() + expect));
+            };
+            room(&c.t);
+            room(&c.v);
+            room(&c.line);
             ParseChunk(begin, stop, end, layout.slot, &c);
           } else {
             c.clean = true;  // no line starts in this chunk
