@@ -239,18 +239,16 @@ TemperatureRequirement RequireTemperatures(const RunReport& crb, const TargetSpe
   // fixed T, the soaks moving, so no bisection).
   // N soaks whose temperatures calibrate counts fewer than degree + 1 of
   // (closer than its resolution) are skipped: it would refuse them.
-  ThermalTargetCheck previous;
-  int previous_distinct = -1;
-  bool any_accepted = false;
+  ThermalTargetCheck previous;  // of the last N evaluated, previous_n
+  int previous_n = 0;
+  int previous_distinct = -1;   // N - 1 skipped: its distinct temperatures
   for (int n = degree + 1; n <= max_soaks; ++n) {
     const std::vector<double> temps = EvenTemperatures(low_c, high_c, n);
     const int distinct = DistinctTemperatures(temps, PlanThermalResolutionC());
     if (distinct < degree + 1) {
-      previous = ThermalTargetCheck();
       previous_distinct = distinct;
       continue;
     }
-    any_accepted = true;
     const ThermalTargetCheck c =
         CheckThermalTargets(PredictSoaks(crb, temps, degree).thermal, target, low_c, high_c);
     if (!std::isfinite(c.ratio)) {
@@ -261,14 +259,15 @@ TemperatureRequirement RequireTemperatures(const RunReport& crb, const TargetSpe
       out.feasible = true;
       out.soaks = n;
       out.check = c;
-      out.fewer = previous;
+      out.fewer = previous_distinct >= 0 ? ThermalTargetCheck() : previous;
       out.fewer_distinct = previous_distinct;
       return out;
     }
     previous = c;
+    previous_n = n;
     previous_distinct = -1;
   }
-  if (!any_accepted) {
+  if (previous_n == 0) {
     out.why_not = "calibrate tells too few of the soaks' temperatures apart for degree " + std::to_string(degree) +
                   " (temperatures within " + Num("%.3g", PlanThermalResolutionC()) +
                   " degC count as one, as calibrate counts them for a thermometer of " +
@@ -280,8 +279,8 @@ TemperatureRequirement RequireTemperatures(const RunReport& crb, const TargetSpe
   out.why_not = std::string(ParamTable()[previous.param].name) + " at " + Num("%g", previous.at_c) +
                 " degC: sigma of p(T) " + Num("%.4g", previous.ratio * *target.sigma[previous.param] * u.per_si) +
                 " " + u.name + ", " + Num("%.3g", previous.ratio) + " times its target with " +
-                std::to_string(max_soaks) + " soaks (it falls about as 1/sqrt(N): about " +
-                Num("%.0f", std::ceil(max_soaks * previous.ratio * previous.ratio)) +
+                std::to_string(previous_n) + " soaks (it falls about as 1/sqrt(N): about " +
+                Num("%.0f", std::ceil(previous_n * previous.ratio * previous.ratio)) +
                 " soaks, or longer statics, more attitudes or a quieter unit)";
   return out;
 }

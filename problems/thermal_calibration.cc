@@ -1,10 +1,10 @@
 #include "problems/thermal_calibration.h"
 
 #include <algorithm>
-#include <utility>
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
 #include <glog/logging.h>
