@@ -33,8 +33,14 @@ Mat3<T> Skew(const Vec3<T>& v) {
   return m;
 }
 
-// Rodrigues' formula; second-order Taylor branch near zero so that
-// autodiff never meets sqrt(0) or 0/0. The definition; ExpSO3 evaluates it.
+// Below these |phi|^2 ExpSO3 and RightJacobianSO3 take their series (so
+// that autodiff never meets sqrt(0) or 0/0); one pair of thresholds for the
+// Eigen definitions and the written-out double versions.
+inline constexpr double kExpSO3SeriesTheta2 = 1e-16;
+inline constexpr double kRightJacobianSeriesTheta2 = 1e-12;
+
+// Rodrigues' formula; second-order Taylor branch near zero. The
+// definition; ExpSO3 evaluates it.
 template <typename T>
 Mat3<T> RodriguesExpSO3(const Vec3<T>& phi) {
   using std::cos;
@@ -42,7 +48,7 @@ Mat3<T> RodriguesExpSO3(const Vec3<T>& phi) {
   using std::sqrt;
   const T theta2 = phi.squaredNorm();
   const Mat3<T> k = Skew(phi);
-  if (theta2 > T(1e-16)) {
+  if (theta2 > T(kExpSO3SeriesTheta2)) {
     const T theta = sqrt(theta2);
     return Mat3<T>::Identity() + (sin(theta) / theta) * k +
            ((T(1) - cos(theta)) / theta2) * (k * k);
@@ -78,7 +84,7 @@ template <>
 inline Mat3<double> ExpSO3<double>(const Vec3<double>& phi) {
   const double theta2 = phi.squaredNorm();
   double a = 1.0, b = 0.5;
-  if (theta2 > 1e-16) {
+  if (theta2 > kExpSO3SeriesTheta2) {
     const double theta = std::sqrt(theta2);
     a = std::sin(theta) / theta;
     b = (1.0 - std::cos(theta)) / theta2;
@@ -116,7 +122,7 @@ Mat3<T> RightJacobianSO3(const Vec3<T>& phi) {
   using std::sqrt;
   const T theta2 = phi.squaredNorm();
   const Mat3<T> k = Skew(phi);
-  if (theta2 < T(1e-12)) return Mat3<T>::Identity() - T(0.5) * k + T(1.0 / 6.0) * k * k;
+  if (theta2 < T(kRightJacobianSeriesTheta2)) return Mat3<T>::Identity() - T(0.5) * k + T(1.0 / 6.0) * k * k;
   const T theta = sqrt(theta2);
   return Mat3<T>::Identity() - ((T(1.0) - cos(theta)) / theta2) * k + ((theta - sin(theta)) / (theta2 * theta)) * k * k;
 }
@@ -129,7 +135,8 @@ inline void ExpAndRightJacobianSO3(const Vec3<double>& phi, Mat3<double>* exp, M
   const double theta2 = phi.squaredNorm();
   double a = 1.0, b = 0.5;     // Exp:  I + a K + b K^2
   double c1 = 0.5, c2 = 1.0 / 6.0;  // J_r: I - c1 K + c2 K^2
-  const bool exp_closed = theta2 > 1e-16, jacobian_closed = !(theta2 < 1e-12);  // each one's branch (NaN too)
+  // Each one's branch, as its definition decides it (NaN too).
+  const bool exp_closed = theta2 > kExpSO3SeriesTheta2, jacobian_closed = !(theta2 < kRightJacobianSeriesTheta2);
   if (exp_closed || jacobian_closed) {
     const double theta = std::sqrt(theta2);
     const double sin_theta = std::sin(theta), cos_theta = std::cos(theta);
