@@ -74,9 +74,10 @@ UnitGrade GradeOf(const CampaignConfig& config, double arw_rad_sqrt_s, std::stri
 }
 
 UnitGrade LowestGradeOf(const CampaignConfig& config, const std::vector<double>& arw_rad_sqrt_s) {
+  if (config.grade) return *config.grade;
   UnitGrade lowest = UnitGrade::kNavigation;  // UnitGrade runs from the best grade to the lowest
-  for (double arw : arw_rad_sqrt_s) lowest = std::max(lowest, GradeOf(config, arw));
-  return config.grade ? *config.grade : lowest;
+  for (double arw : arw_rad_sqrt_s) lowest = std::max(lowest, InferGrade(arw));
+  return lowest;
 }
 
 double PlausibleLimit(UnitGrade grade, int param_index) {
