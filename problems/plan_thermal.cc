@@ -218,6 +218,12 @@ ThermalTargetCheck CheckThermalTargets(const ThermalReport& th, const TargetSpec
 
 double PlanThermalResolutionC() { return ThermalResolutionC(SimulatorOptions().thermometer_noise_c); }
 
+std::string PlanThermalResolutionNote() {
+  return "temperatures within " + Num("%.3g", PlanThermalResolutionC()) +
+         " degC count as one, as calibrate counts them for a thermometer of " +
+         Num("%g", SimulatorOptions().thermometer_noise_c) + " degC noise";
+}
+
 std::vector<double> EvenTemperatures(double low_c, double high_c, int n) {
   CHECK_GE(n, 2);
   std::vector<double> t(n);
@@ -239,12 +245,13 @@ TemperatureRequirement RequireTemperatures(const RunReport& crb, const TargetSpe
   // fixed T, the soaks moving, so no bisection).
   // N soaks whose temperatures calibrate counts fewer than degree + 1 of
   // (closer than its resolution) are skipped: it would refuse them.
+  const double resolution_c = PlanThermalResolutionC();
   ThermalTargetCheck previous;  // of the last N evaluated, previous_n
   int previous_n = 0;
   int previous_distinct = -1;   // N - 1 skipped: its distinct temperatures
   for (int n = degree + 1; n <= max_soaks; ++n) {
     const std::vector<double> temps = EvenTemperatures(low_c, high_c, n);
-    const int distinct = DistinctTemperatures(temps, PlanThermalResolutionC());
+    const int distinct = DistinctTemperatures(temps, resolution_c);
     if (distinct < degree + 1) {
       previous_distinct = distinct;
       continue;
@@ -269,9 +276,7 @@ TemperatureRequirement RequireTemperatures(const RunReport& crb, const TargetSpe
   }
   if (previous_n == 0) {
     out.why_not = "calibrate tells too few of the soaks' temperatures apart for degree " + std::to_string(degree) +
-                  " (temperatures within " + Num("%.3g", PlanThermalResolutionC()) +
-                  " degC count as one, as calibrate counts them for a thermometer of " +
-                  Num("%g", SimulatorOptions().thermometer_noise_c) + " degC noise): widen the range";
+                  " (" + PlanThermalResolutionNote() + "): widen the range";
     return out;
   }
   const NaturalUnit u = NaturalUnitOf(ParamTable()[previous.param]);

@@ -108,6 +108,9 @@ TemperatureRequirement RequireTemperatures(const RunReport& crb, const TargetSpe
 // plan evaluate --ramp_c_per_min simulates. Planned temperatures closer than
 // this are one temperature to calibrate.
 double PlanThermalResolutionC();
+// The messages' words for it: "temperatures within 0.25 degC count as one,
+// as calibrate counts them for a thermometer of 0.05 degC noise".
+std::string PlanThermalResolutionNote();
 
 // n temperatures evenly over [low_c, high_c], ends included (n >= 2).
 std::vector<double> EvenTemperatures(double low_c, double high_c, int n);

@@ -139,9 +139,7 @@ int RunPlanEvaluate() {
         throw InputError("plan evaluate --temperatures_c: " + std::to_string(distinct) +
                          " distinct temperatures support degree " + std::to_string(std::max(supported, 0)) +
                          " at most; a thermal polynomial of degree " + std::to_string(asked) + " needs " +
-                         std::to_string(asked + 1) + " (temperatures within " +
-                         FormatGeneral(PlanThermalResolutionC(), 3) + " degC count as one, as calibrate counts them for a thermometer of " +
-                         FormatGeneral(SimulatorOptions().thermometer_noise_c, 3) + " degC noise)");
+                         std::to_string(asked + 1) + " (" + PlanThermalResolutionNote() + ")");
       }
       thermal = PredictSoaks(SoakCrb(bench, unit, options), temps, degree > 0 ? degree : supported);
     }
