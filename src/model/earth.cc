@@ -1,6 +1,7 @@
 #include "src/model/earth.h"
 
 #include <cmath>
+#include <cstdio>
 
 namespace simucal {
 
@@ -13,6 +14,27 @@ double NormalGravity(double latitude_rad, double height_m) {
   const double s2 = std::sin(latitude_rad) * std::sin(latitude_rad);
   const double g0 = kGammaEquator * (1.0 + kSomigliana * s2) / std::sqrt(1.0 - kE2 * s2);
   return g0 - kFreeAirPerM * height_m;
+}
+
+std::string ImplausibleGravity(double gravity_mps2, double latitude_rad, double height_m) {
+  const double normal = NormalGravity(latitude_rad, height_m);
+  const bool unstated = height_m == 0.0;
+  const double lo = NormalGravity(latitude_rad, unstated ? kMaxUnstatedHeightM : height_m) - kMaxGravityAnomalyMps2;
+  const double hi = normal + kMaxGravityAnomalyMps2;
+  if (gravity_mps2 >= lo && gravity_mps2 <= hi) return "";
+  const double off_mgal = (gravity_mps2 - normal) / 1e-5;
+  char buf[768];
+  std::snprintf(buf, sizeof(buf),
+                "is %.0f mGal %s the WGS-84 normal gravity at latitude %.4f deg and height %.0f m "
+                "(%.5f m/s^2); a site's g departs from it by its gravity anomaly, at most a few hundred mGal, so "
+                "it lies within %.5f .. %.5f m/s^2 (normal gravity +- %.0f mGal%s). A g this far off is not seen "
+                "in the data: the three accelerometer scale factors would absorb it, 1 ppm per mGal. Give the "
+                "measured local g, or check latitude_deg and height_m, or leave gravity_mps2 out for normal "
+                "gravity",
+                std::abs(off_mgal), off_mgal < 0.0 ? "below" : "above", latitude_rad / kDegToRad,
+                height_m, normal, lo, hi, kMaxGravityAnomalyMps2 / 1e-5,
+                unstated ? ", and down to a height of 3000 m for height 0, which may be a height left out" : "");
+  return buf;
 }
 
 }  // namespace simucal

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <string>
 
 #include "src/model/params.h"
 
@@ -16,6 +17,24 @@ constexpr double kStandardGravityMps2 = 9.80665;
 // WGS-84 normal gravity by Somigliana's closed formula with the first-order
 // free-air term: g = g0(B) - 3.086e-6 h.
 double NormalGravity(double latitude_rad, double height_m);
+
+// A given g is checked against normal gravity at the site: the local g
+// departs from it by the free-air anomaly, tens of mGal and at most a few
+// hundred on the Earth's surface; 500 mGal (5e-3 m/s^2) is beyond every
+// such site. A g further off is a mistake (9.81 or 9.80665 typed for the
+// local g, a wrong latitude or height), and it is not seen in the data:
+// all three accelerometer scale factors absorb it, 1 ppm per mGal, with
+// sigmas near 1 ppm (method.md section 2).
+inline constexpr double kMaxGravityAnomalyMps2 = 500e-5;
+// A site at height 0 may be one whose height was left out (height_m is
+// optional): its g is allowed down to normal gravity this high.
+inline constexpr double kMaxUnstatedHeightM = 3000.0;
+
+// Empty when gravity_mps2 is a g the site at latitude_rad, height_m can
+// have (kMaxGravityAnomalyMps2 about normal gravity; heights up to
+// kMaxUnstatedHeightM for height 0); else why not, with the numbers, to
+// follow the value ("9.81 m/s^2 is 579 mGal below ...").
+std::string ImplausibleGravity(double gravity_mps2, double latitude_rad, double height_m);
 
 // Omega_n = Omega (cos B, sin B, 0) in N-U-E.
 inline Vec3<double> EarthRateN(double latitude_rad) {

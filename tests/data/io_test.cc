@@ -370,6 +370,12 @@ INSTANTIATE_TEST_SUITE_P(
         BadYaml{"DuplicateRun",
                 "site:\n  latitude_deg: 56\nimu:\n  output: rate\nruns:\n  - a\n  - a\n", 7,
                 "run 'a' is listed twice"},
+        // 9.81 typed for the local g at 56.84 deg, 270 m: 579 mGal off, which
+        // every accelerometer scale factor would absorb unseen.
+        BadYaml{"GravityNoSiteHas",
+                "site:\n  latitude_deg: 56.84\n  height_m: 270\n  gravity_mps2: 9.81\nimu:\n  output: rate\n"
+                "runs: [r]\n",
+                4, "site.gravity_mps2: 9.81 m/s^2 is 579 mGal below the WGS-84 normal gravity at latitude 56.8400 deg"},
         BadYaml{"NotANumber",
                 "site:\n  latitude_deg: 56\n  height_m: abc\nimu:\n  output: rate\nruns: [r]\n", 3,
                 "site.height_m: 'abc' is not a number"},

@@ -38,6 +38,40 @@ TEST(EarthTest, NormalGravityMatchesWgs84AtEquatorAndPole) {
   EXPECT_NEAR(NormalGravity(0.3, 1000.0) - NormalGravity(0.3, 0.0), -3.086e-3, 1e-15);
 }
 
+// A given g is refused when no site at that latitude and height has it:
+// beyond 500 mGal of normal gravity (free-air anomalies stay within a few
+// hundred), and for height 0 (maybe left out) down to normal gravity 3000 m up.
+TEST(EarthTest, ImplausibleGravityAllowsAnomaliesAndRefusesTypedConstants) {
+  const double lat = 56.84 * kDegToRad, h = 270.0;
+  const double normal = NormalGravity(lat, h);  // 9.81579 m/s^2
+  EXPECT_EQ(ImplausibleGravity(normal, lat, h), "");
+  // 499 mGal either way is an anomaly a site could have; 501 is not.
+  EXPECT_EQ(ImplausibleGravity(normal + 499e-5, lat, h), "");
+  EXPECT_EQ(ImplausibleGravity(normal - 499e-5, lat, h), "");
+  EXPECT_NE(ImplausibleGravity(normal + 501e-5, lat, h), "");
+  EXPECT_NE(ImplausibleGravity(normal - 501e-5, lat, h), "");
+  // The constants labs type for the local g: 579 and 914 mGal below it here.
+  EXPECT_EQ(ImplausibleGravity(9.81, lat, h).rfind("is 579 mGal below the WGS-84 normal gravity at latitude 56.8400 "
+                                                   "deg and height 270 m (9.81579 m/s^2)", 0), 0u);
+  EXPECT_NE(ImplausibleGravity(kStandardGravityMps2, lat, h), "");
+  // A latitude typed in radians (0.992 for 56.84 deg) puts the site near the
+  // equator, 3628 mGal below this g.
+  EXPECT_NE(ImplausibleGravity(normal, 0.992 * kDegToRad, h), "");
+  // Mexico City (19.43 deg, 2240 m): its g, about normal gravity there
+  // (9.77913), passes with the height given and with height 0 (left out),
+  // 684 mGal below normal gravity at sea level but above it 3000 m up less
+  // 500 mGal; it is refused with a wrong height of 22400 m.
+  const double mexico = 19.43 * kDegToRad;
+  const double g_mexico = NormalGravity(mexico, 2240.0);
+  EXPECT_EQ(ImplausibleGravity(g_mexico, mexico, 2240.0), "");
+  EXPECT_EQ(ImplausibleGravity(g_mexico, mexico, 0.0), "");
+  EXPECT_NE(ImplausibleGravity(g_mexico, mexico, 22400.0), "");
+  // Height 0 widens the window downwards only.
+  EXPECT_EQ(ImplausibleGravity(NormalGravity(mexico, 3000.0) - 499e-5, mexico, 0.0), "");
+  EXPECT_NE(ImplausibleGravity(NormalGravity(mexico, 3000.0) - 501e-5, mexico, 0.0), "");
+  EXPECT_NE(ImplausibleGravity(NormalGravity(mexico, 0.0) + 501e-5, mexico, 0.0), "");
+}
+
 TEST(EarthTest, EarthRateIsNorthAndUp) {
   const double lat = 56.84 * kDegToRad;
   const Vec3<double> w = EarthRateN(lat);

@@ -14,6 +14,7 @@
 #include "src/base/error.h"
 #include "src/data/grade.h"
 #include "src/data/io/campaign_io.h"
+#include "src/model/earth.h"
 #include "src/data/io/file_util.h"
 #include "src/data/io/yaml_reader.h"
 #include "src/data/sensor_units.h"
@@ -54,6 +55,10 @@ void ReadSite(const YamlReader& r, const YAML::Node& root, CampaignConfig* c) {
   c->gravity_mps2 = r.OptionalNumber(site, "gravity_mps2", "site.gravity_mps2");
   if (c->gravity_mps2 && !(*c->gravity_mps2 > 0.0)) {
     r.Fail(r.Get(site, "gravity_mps2"), "site.gravity_mps2: must be positive");
+  }
+  if (c->latitude_deg && c->gravity_mps2) {
+    const std::string why = ImplausibleGravity(*c->gravity_mps2, *c->latitude_deg * kDegToRad, c->height_m);
+    if (!why.empty()) r.Fail(r.Get(site, "gravity_mps2"), "site.gravity_mps2: " + FormatShortest(*c->gravity_mps2) + " m/s^2 " + why);
   }
   if (!c->latitude_deg && !c->gravity_mps2) {
     r.Fail(site,
