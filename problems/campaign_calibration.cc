@@ -635,6 +635,15 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
                   campaign.dir.c_str(), method_name.c_str(), campaign.site.gravity_mps2);
   }
   text += buf;
+  // A g not given is normal gravity, which the site's own g departs from by
+  // its anomaly: the accelerometer scale factors carry that, unseen.
+  const std::string normal_gravity_note =
+      campaign.config.gravity_mps2
+          ? ""
+          : "g is WGS-84 normal gravity at the site (campaign.yaml gives no site.gravity_mps2): the site's own g "
+            "departs from it by its gravity anomaly, often tens of mGal, which the three accelerometer scale "
+            "factors carry in common (1 ppm per mGal) and their sigmas do not include; give the measured local g "
+            "for scale factors to the ppm";
 
   // Every run on its own, in parallel; results are kept in run order and
   // the first failure (in run order) stops the calibration.
@@ -669,10 +678,12 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
   // The first line of the console; written below, once the campaign's
   // verdict is known (a joint thermal problem decides it).
   const size_t verdict_line_at = text.size();
+  if (!normal_gravity_note.empty()) text += "note: " + normal_gravity_note + "\n";
   for (const RunOutcome& o : outcomes) text += o.notes;
   for (const RunOutcome& o : outcomes) {
     result.profile.Merge(o.profile);
     report.runs.push_back(o.report);
+    if (!normal_gravity_note.empty()) report.runs.back().notes.push_back(normal_gravity_note);
     text += o.text;
     result.convergence_csv += o.csv;
   }

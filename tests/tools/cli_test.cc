@@ -253,6 +253,46 @@ TEST(CliTest, SimulateWritesACompleteCampaignWithTruth) {
   EXPECT_EQ(fs::last_write_time(dir / "campaign.yaml"), before);
 }
 
+// Without site.gravity_mps2 the g is normal gravity, whose departure from
+// the site's own g (its anomaly) the accelerometer scale factors carry
+// unseen: every run's notes say so; with the g given they do not.
+TEST(CliTest, NormalGravityIsNotedInEveryRun) {
+  const fs::path dir = TempDir("normal_g");
+  ASSERT_EQ(RunSimucal("simulate --out " + dir.string() +
+                       " --runs 2 --seed 77 --static_s 4 --turn_s 4 --move_s 2 --rate_hz 20")
+                .code,
+            0);
+  // REPORT.json's runs[].notes (ReadReportJson does not read notes back):
+  // how many hold the note.
+  const auto notes_of = [&](const fs::path& report) {
+    std::ifstream f(report);
+    const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    int n = 0;
+    for (size_t at = text.find("\"g is WGS-84 normal gravity"); at != std::string::npos;
+         at = text.find("\"g is WGS-84 normal gravity", at + 1)) {
+      ++n;
+    }
+    return n;
+  };
+  Result r = RunSimucal("calibrate --campaign " + dir.string() + " --out " + (dir / "given.json").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_THAT(r.out, ::testing::Not(HasSubstr("normal gravity")));
+  EXPECT_EQ(notes_of(dir / "given.json"), 0);
+  // The same campaign without its gravity_mps2 line.
+  std::ifstream in(dir / "campaign.yaml");
+  std::string yaml, line;
+  while (std::getline(in, line)) {
+    if (line.find("gravity_mps2") == std::string::npos) yaml += line + "\n";
+  }
+  in.close();
+  std::ofstream(dir / "campaign.yaml") << yaml;
+  r = RunSimucal("calibrate --campaign " + dir.string() + " --out " + (dir / "normal.json").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("note: g is WGS-84 normal gravity at the site (campaign.yaml gives no "
+                               "site.gravity_mps2)"));
+  EXPECT_EQ(notes_of(dir / "normal.json"), 2);  // one per run
+}
+
 TEST(CliTest, BadArgumentsGiveAOneLineReasonAndNoOutput) {
   const fs::path dir = TempDir("bad");
   Result r = RunSimucal("simulate");
@@ -267,6 +307,10 @@ TEST(CliTest, BadArgumentsGiveAOneLineReasonAndNoOutput) {
   r = RunSimucal("simulate --out " + dir.string() + " --rate_hz -5");
   EXPECT_NE(r.code, 0);
   EXPECT_THAT(r.out, HasSubstr("--rate_hz"));
+  // A g no site at the default 56.84 deg, 270 m has (calibrate would refuse the campaign).
+  r = RunSimucal("simulate --out " + dir.string() + " --gravity_mps2 9.81");
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.out, HasSubstr("--gravity_mps2 9.81 m/s^2 is 579 mGal below the WGS-84 normal gravity"));
   r = RunSimucal("frobnicate");
   EXPECT_NE(r.code, 0);
   EXPECT_THAT(r.out, HasSubstr("unknown command 'frobnicate'"));
