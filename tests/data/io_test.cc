@@ -1115,9 +1115,10 @@ void WriteCampaign(const std::string& dir, bool gzip) {
   WriteCampaignYaml(c, dir + "/campaign.yaml");
   const Plan plan = DefaultPlan();
   WritePlanYaml(plan, dir + "/plan.yaml");
+  unsigned seed = 5;  // each run its own samples, as two recordings are
   for (const std::string& run : c.runs) {
     fs::create_directories(dir + "/" + run);
-    WriteImuCsv(MakeLog(OutputKind::kRate, 100, 5), dir + "/" + run + (gzip ? "/imu.csv.gz" : "/imu.csv"));
+    WriteImuCsv(MakeLog(OutputKind::kRate, 100, seed++), dir + "/" + run + (gzip ? "/imu.csv.gz" : "/imu.csv"));
     WriteSegmentsCsv(MakeSegments(plan), dir + "/" + run + "/segments.csv");
   }
   WriteTruthJson(MakeTruth(), dir + "/truth.json");
@@ -1172,6 +1173,19 @@ TEST_F(IoTest, LoadCampaignErrors) {
   EXPECT_THAT(ErrorOf([&] { LoadCampaign(dir_); }),
               HasSubstr("both imu.csv and imu.csv.gz exist"));
   fs::remove(Path("run01/imu.csv.gz"));
+
+  // One recording twice: run02's log copied over run01's.
+  fs::copy_file(Path("run02/imu.csv"), Path("run01/imu.csv"), fs::copy_options::overwrite_existing);
+  EXPECT_THAT(ErrorOf([&] { LoadCampaign(dir_); }),
+              HasSubstr(Path("run02/imu.csv") + ": the same 100 samples as " + Path("run01/imu.csv") +
+                        " (run 'run01'), value for value"));
+  WriteImuCsv(MakeLog(OutputKind::kRate, 100, 11), Path("run01/imu.csv"));
+  // The same samples with one value changed in its ninth digit are two logs
+  // (the writer prints twelve).
+  ImuLog almost = MakeLog(OutputKind::kRate, 100, 11);
+  almost.v[57][4] *= 1.0 + 1e-9;
+  WriteImuCsv(almost, Path("run02/imu.csv"));
+  EXPECT_NO_THROW(LoadCampaign(dir_));
 
   Write("run01/segments.csv", "step,t_start,t_end\nA1,1,2\n");
   EXPECT_THAT(ErrorOf([&] { LoadCampaign(dir_); }),

@@ -45,6 +45,34 @@ void StreamImuSi(const std::string& path, const CampaignConfig& config, const st
       from_cache);
 }
 
+namespace {
+
+// Two runs of a unit never log the same noise: a log equal, sample for
+// sample, to an earlier run's is that run's recording again (a run folder
+// copied and its log not replaced), which the run-to-run statistics would
+// count as a second run. Logs held in memory only (a streamed run is not).
+void CheckDistinctLogs(const std::vector<RunData>& runs) {
+  for (size_t j = 1; j < runs.size(); ++j) {
+    const ImuLog& b = runs[j].log;
+    if (b.size() < 2) continue;
+    for (size_t i = 0; i < j; ++i) {
+      const ImuLog& a = runs[i].log;
+      if (a.size() != b.size() || !std::equal(a.v.begin(), a.v.end(), b.v.begin()) ||
+          !std::equal(a.t.begin(), a.t.end(), b.t.begin())) {
+        continue;
+      }
+      throw InputError(runs[j].imu_path, 0,
+                       "the same " + std::to_string(b.size()) + " samples as " + runs[i].imu_path +
+                           " (run '" + runs[i].name + "'), value for value: two runs of a unit never log the same "
+                           "noise, so this is one recording twice (a run folder copied and its log not "
+                           "replaced?), which would count as two runs in the run-to-run spread; give each run its "
+                           "own log, or list the run once in campaign.yaml");
+    }
+  }
+}
+
+}  // namespace
+
 Campaign LoadCampaign(const std::string& dir, const LoadOptions& options,
                       std::vector<std::string>* warnings) {
   // Process CPU: the reader parses on several threads.
@@ -98,6 +126,7 @@ Campaign LoadCampaign(const std::string& dir, const LoadOptions& options,
     }
     campaign.runs.push_back(std::move(run));
   }
+  CheckDistinctLogs(campaign.runs);
 
   const std::string truth_path = JoinPath(dir, "truth.json");
   if (PathExists(truth_path)) campaign.truth = ReadTruthJson(truth_path);
