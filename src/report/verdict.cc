@@ -77,6 +77,15 @@ VerdictResult DecideVerdict(const VerdictEvidence& e) {
                              "residuals are %.2f times the white noise (RMS); errors the model lacks (bias drift, "
                              "temperature, timing) dominate; the sigmas are scaled by %.2f (fit.sigma_scale)",
                              s.chi_square, s.degrees_of_freedom, PValue(p).c_str(), kMisfitPValue, rms, rms));
+      } else if (1.0 - p < kMisfitPValue) {
+        // The lower tail: residuals this far inside the noise mean a noise
+        // in use larger than the data's; the sigmas it gives are too large
+        // (conservative), and they are left so.
+        fit.push_back(Format("chi-square %.1f for %d degrees of freedom (a value this small has p = %.2g, below "
+                             "%g): the residuals are %.2f times the white noise in use (RMS), so that noise is "
+                             "larger than the data's, in some measurements at least (the fit's table shows "
+                             "which): the sigmas they inform are conservative (too large), and are not scaled down",
+                             s.chi_square, s.degrees_of_freedom, 1.0 - p, kMisfitPValue, rms));
       } else {
         fit.push_back(Format("chi-square %.1f for %d degrees of freedom (%s): the residuals are consistent "
                              "with the white noise",

@@ -10,7 +10,10 @@
 //   misfit  the chi-square's upper tail below kMisfitPValue: the model is
 //           plausible but the residuals exceed the white noise; the sigmas
 //           are to be scaled by sigma_scale = sqrt(chi2 / dof).
-//   ok      otherwise. Only a converged solve is ok.
+//   ok      otherwise. Only a converged solve is ok. A chi-square whose
+//           lower tail is below kMisfitPValue stays ok (its sigmas err on
+//           the safe side), and its reason says the noise in use is larger
+//           than the data's.
 //
 // The closed-form methods give no chi-square: their verdict rests on the
 // plausibility of the estimate and the diagnosis only (the reasons say so).

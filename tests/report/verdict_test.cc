@@ -115,6 +115,37 @@ TEST(VerdictTest, MisfitAtPOneInAThousandGrossMismatchAtTenTimesTheNoise) {
   EXPECT_THAT(r.reasons[0], HasSubstr("gross mismatch: the residuals are 10 times the white noise (RMS), beyond 10"));
 }
 
+// The lower tail at 1e-3: residuals well inside the noise in use (a noise
+// figure too pessimistic, campaign.yaml's ARW ten times the unit's gave
+// chi-square 47.3 for 105 dof) stay ok, not scaled, and the reason says so
+// instead of "consistent with the white noise".
+TEST(VerdictTest, AChiSquareFarBelowItsDegreesOfFreedomSaysTheNoiseInUseIsTooLarge) {
+  VerdictEvidence e = Good();
+  const int dof = 105;
+  // The chi-square where the lower tail is 1e-3, by bisection on the library's tail.
+  double lo = 0.0, hi = dof;
+  for (int k = 0; k < 100; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (1.0 - ChiSquareUpperTail(mid, dof) < kMisfitPValue ? lo : hi) = mid;
+  }
+  e.solve->chi_square = hi * (1.0 + 1e-9);
+  VerdictResult r = DecideVerdict(e);
+  EXPECT_EQ(r.verdict, Verdict::kOk);
+  EXPECT_THAT(All(r), HasSubstr("consistent with the white noise"));
+  e.solve->chi_square = lo * (1.0 - 1e-9);
+  r = DecideVerdict(e);
+  EXPECT_EQ(r.verdict, Verdict::kOk);
+  EXPECT_EQ(r.sigma_scale, 1.0);
+  EXPECT_THAT(All(r), ::testing::Not(HasSubstr("consistent with the white noise")));
+  e.solve->chi_square = 47.3;
+  r = DecideVerdict(e);
+  EXPECT_EQ(r.verdict, Verdict::kOk);
+  EXPECT_EQ(r.sigma_scale, 1.0);
+  EXPECT_THAT(All(r), HasSubstr("chi-square 47.3 for 105 degrees of freedom (a value this small has p = "));
+  EXPECT_THAT(All(r), HasSubstr("the residuals are 0.67 times the white noise in use (RMS), so that noise is larger "
+                                "than the data's"));
+}
+
 TEST(VerdictTest, AnEstimateBeyondTheGradesLimitFails) {
   VerdictEvidence e = Good();
   e.estimate.gyro.scale[0] = 1.086;  // the 360-degree session of issue 13: 2.086 read as 1 + k
