@@ -1108,6 +1108,14 @@ TEST_F(IoTest, TruthJsonErrors) {
 // ----------------------------------------------------------- campaign folder
 
 // A complete turntable campaign written with the writers.
+// A run's log for WriteCampaign: 100 samples every 15 s from 0 to 1485 s,
+// a span that holds MakeSegments' steps (10 .. 1465 s).
+ImuLog CampaignLog(unsigned seed) {
+  ImuLog log = MakeLog(OutputKind::kRate, 100, seed);
+  for (size_t i = 0; i < log.size(); ++i) log.t[i] = 15.0 * static_cast<double>(i);
+  return log;
+}
+
 void WriteCampaign(const std::string& dir, bool gzip) {
   CampaignConfig c;
   c.latitude_deg = 56.84;
@@ -1118,7 +1126,7 @@ void WriteCampaign(const std::string& dir, bool gzip) {
   unsigned seed = 5;  // each run its own samples, as two recordings are
   for (const std::string& run : c.runs) {
     fs::create_directories(dir + "/" + run);
-    WriteImuCsv(MakeLog(OutputKind::kRate, 100, seed++), dir + "/" + run + (gzip ? "/imu.csv.gz" : "/imu.csv"));
+    WriteImuCsv(CampaignLog(seed++), dir + "/" + run + (gzip ? "/imu.csv.gz" : "/imu.csv"));
     WriteSegmentsCsv(MakeSegments(plan), dir + "/" + run + "/segments.csv");
   }
   WriteTruthJson(MakeTruth(), dir + "/truth.json");
@@ -1179,13 +1187,34 @@ TEST_F(IoTest, LoadCampaignErrors) {
   EXPECT_THAT(ErrorOf([&] { LoadCampaign(dir_); }),
               HasSubstr(Path("run02/imu.csv") + ": the same 100 samples as " + Path("run01/imu.csv") +
                         " (run 'run01'), value for value"));
-  WriteImuCsv(MakeLog(OutputKind::kRate, 100, 11), Path("run01/imu.csv"));
+  WriteImuCsv(CampaignLog(11), Path("run01/imu.csv"));
   // The same samples with one value changed in its ninth digit are two logs
   // (the writer prints twelve).
-  ImuLog almost = MakeLog(OutputKind::kRate, 100, 11);
+  ImuLog almost = CampaignLog(11);
   almost.v[57][4] *= 1.0 + 1e-9;
   WriteImuCsv(almost, Path("run02/imu.csv"));
   EXPECT_NO_THROW(LoadCampaign(dir_));
+
+  // segments.csv on another time base than imu.csv (absolute times against
+  // times from the start), and a log cut short before the last steps.
+  Segments absolute = MakeSegments(DefaultPlan());
+  for (Segment& row : absolute.rows) {
+    row.t_start += 1.7e9;
+    row.t_end += 1.7e9;
+  }
+  WriteSegmentsCsv(absolute, Path("run01/segments.csv"));
+  EXPECT_THAT(ErrorOf([&] { LoadCampaign(dir_); }),
+              HasSubstr(Path("run01/segments.csv") + ":2: step 'A1' (1700000010 .. 1700000070 s) lies outside the "
+                        "time span of " + Path("run01/imu.csv") + " (0 .. 1485 s), as every step does"));
+  ImuLog short_log = CampaignLog(11);
+  short_log.t.resize(90);
+  short_log.v.resize(90);
+  WriteImuCsv(short_log, Path("run01/imu.csv"));
+  WriteSegmentsCsv(MakeSegments(DefaultPlan()), Path("run01/segments.csv"));
+  EXPECT_THAT(ErrorOf([&] { LoadCampaign(dir_); }),
+              HasSubstr(Path("run01/segments.csv") + ":30: step 'S3R3' (1384 .. 1404 s) lies after the end of " +
+                        Path("run01/imu.csv") + " (0 .. 1335 s), where other steps lie within it: the log was cut short"));
+  WriteImuCsv(CampaignLog(11), Path("run01/imu.csv"));
 
   Write("run01/segments.csv", "step,t_start,t_end\nA1,1,2\n");
   EXPECT_THAT(ErrorOf([&] { LoadCampaign(dir_); }),

@@ -123,6 +123,7 @@ Campaign LoadCampaign(const std::string& dir, const LoadOptions& options,
     if (PathExists(segments_path)) {
       run.segments = ReadSegmentsCsv(segments_path);
       if (campaign.plan) CheckSegments(*run.segments, *campaign.plan, segments_path);
+      if (!stream) CheckSegmentsWithinLog(*run.segments, run.log, segments_path, run.imu_path);
     }
     campaign.runs.push_back(std::move(run));
   }
