@@ -140,6 +140,12 @@ struct CampaignConfig {
 template <class T>
 using SampleVector = std::vector<T, HugePageAllocator<T>>;
 
+// Above any IMU's operating range (rated to 85-125 degC, 150 at most) and
+// below the kelvin value of its coldest (-40 degC is 233.15 K): a
+// temperature over it (a log's thermometer, a run's temperature_c) is in
+// kelvin, not degC, and is refused.
+inline constexpr double kMaxImuTemperatureC = 200.0;
+
 struct ImuLog {
   OutputKind kind = OutputKind::kRate;
   SampleVector<double> t;                  // s, strictly ascending

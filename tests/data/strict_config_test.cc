@@ -198,6 +198,9 @@ TEST_F(StrictConfigTest, AccuraciesMustBePositive) {
               HasSubstr(path + ":5: imu.bias_instability.acc_ug: must not be negative"));
   path = Write("e.yaml", "site: {latitude_deg: 5}\nimu: {output: rate}\nruns:\n  - {name: r, temperature_c: -300}\n");
   EXPECT_EQ(ErrorOf([&] { ReadCampaignYaml(path); }), path + ":4: runs[0].temperature_c: below absolute zero");
+  path = Write("k.yaml", "site: {latitude_deg: 5}\nimu: {output: rate}\nruns:\n  - {name: r, temperature_c: 298.15}\n");
+  EXPECT_THAT(ErrorOf([&] { ReadCampaignYaml(path); }),
+              HasSubstr(path + ":4: runs[0].temperature_c: 298.15 degC is beyond any IMU's operating temperature"));
 }
 
 TEST_F(StrictConfigTest, ExtensionKeysReadAndWrittenBack) {

@@ -122,6 +122,12 @@ TEST_F(ThermalDataTest, BadTemperatureColumnsNameFileLineAndProblem) {
   path = Write("e.csv", "# comment\nt,gx,gy,gz,ax,ay,az,temp_c\n0,0,0,0,0,9.8,0,25\n0.01,0,0,0,0,9.8,0,-300\n");
   EXPECT_EQ(ErrorOf([&] { ReadImuCsv(path, OutputKind::kRate); }),
             path + ":4: column 'temp_c': -300 degC is below absolute zero (-273.15 degC): temperatures are in degC");
+  // A kelvin column: 298.15 is no IMU's temperature in degC; 200 degC is
+  // the last one read.
+  path = Write("k.csv", "t,gx,gy,gz,ax,ay,az,temp_c\n0,0,0,0,0,9.8,0,200\n0.01,0,0,0,0,9.8,0,298.15\n");
+  EXPECT_EQ(ErrorOf([&] { ReadImuCsv(path, OutputKind::kRate); }),
+            path + ":3: column 'temp_c': 298.15 degC is beyond any IMU's operating temperature (200 degC at most): "
+                   "kelvin? temperatures are in degC (subtract 273.15 from kelvin)");
   path = Write("f.csv", "t,gx,gy,gz,ax,ay,az,temp_c\n0,0,0,0,0,9.8,0,25\n0.01,0,0,0,0,9.8,0\n");
   EXPECT_THAT(ErrorOf([&] { ReadImuCsv(path, OutputKind::kRate); }), HasSubstr(path + ":3:"));
 }

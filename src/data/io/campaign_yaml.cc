@@ -176,6 +176,12 @@ void ReadRuns(const YamlReader& r, const YAML::Node& root, CampaignConfig* c) {
     if (is_map) {
       if (const auto t = r.OptionalNumber(entry, "temperature_c", index + ".temperature_c")) {
         if (!(*t > -273.15)) r.Fail(r.Get(entry, "temperature_c"), index + ".temperature_c: below absolute zero");
+        if (*t > kMaxImuTemperatureC) {
+          r.Fail(r.Get(entry, "temperature_c"), index + ".temperature_c: " + FormatShortest(*t) +
+                                                     " degC is beyond any IMU's operating temperature (" +
+                                                     FormatShortest(kMaxImuTemperatureC) +
+                                                     " degC at most): kelvin? temperatures are in degC");
+        }
         temperature_c = *t;
       }
     }

@@ -148,6 +148,12 @@ class ImuCsvParser {
         throw InputError(path_, n, "column '" + ColumnName(k) + "': " + FormatShortest(row[k]) +
                                        " degC is below absolute zero (-273.15 degC): temperatures are in degC");
       }
+      if (k >= kNumColumns && row[k] > kMaxImuTemperatureC) {
+        throw InputError(path_, n, "column '" + ColumnName(k) + "': " + FormatShortest(row[k]) +
+                                       " degC is beyond any IMU's operating temperature (" + FormatShortest(kMaxImuTemperatureC) +
+                                       " degC at most): "
+                                       "kelvin? temperatures are in degC (subtract 273.15 from kelvin)");
+      }
     }
     if (temp != nullptr) {
       for (int j = 0; j < temperature_columns(); ++j) (*temp)[j] = row[kNumColumns + j];
