@@ -913,6 +913,18 @@ INSTANTIATE_TEST_SUITE_P(
                "t,dthx,dthy,dthz,dvx,dvy,dvz\n0,1,2,3,4,5,6\n1,1,2,3,4,5,6\n", 1,
                "no column 'gx' in the header (expected t,gx,gy,gz,ax,ay,az); this looks like an "
                "increment log; campaign.yaml says output: rate"},
+        // What the header holds instead: said after the expected names.
+        BadCsv{"MissingColumnListsTheHeader", "# c\nt,gx,gy,ax,ay,az\n0,1,2,3,4,5\n1,1,2,3,4,5\n", 2,
+               "no column 'gz' in the header (expected t,gx,gy,gz,ax,ay,az); the header holds t,gx,gy,ax,ay,az"},
+        BadCsv{"NoHeaderLine", "0,1,2,3,4,5,6\n1,1,2,3,4,5,6\n", 1,
+               "; the first line is data: imu.csv begins with the header line t,gx,gy,gz,ax,ay,az"},
+        BadCsv{"CapitalNames", "T,GX,GY,GZ,AX,AY,AZ\n0,1,2,3,4,5,6\n", 1,
+               "no column 't' in the header (expected t,gx,gy,gz,ax,ay,az); found 'T': column names are lower case"},
+        BadCsv{"UnitsInNames", "t,gx,gy,gz(rad/s),ax,ay,az\n0,1,2,3,4,5,6\n", 1,
+               "no column 'gz' in the header (expected t,gx,gy,gz,ax,ay,az); found 'gz(rad/s)': a column's name "
+               "carries no unit"},
+        BadCsv{"TimeNamedTime", "timestamp,gx,gy,gz,ax,ay,az\n0,1,2,3,4,5,6\n", 1,
+               "; found 'timestamp': the time column is named t (seconds)"},
         BadCsv{"DuplicateColumn", "t,gx,gy,gz,ax,ay,az,gx\n", 1, "column 'gx' appears twice"},
         BadCsv{"TruncatedLine", "t,gx,gy,gz,ax,ay,az\n0,1,2,3,4,5,6\n0.01,1,2,3\n", 3,
                "expected 7 fields as in the header (line 1), found 4 (truncated line?)"},

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
@@ -66,6 +67,48 @@ std::string DelimiterHint(const std::vector<std::string_view>& header) {
          "commas, and decimal commas by points)";
 }
 
+// What the header holds instead of the column `name` (names: the kind's
+// seven): a data line where the header belongs, the name in capitals or
+// with its unit attached, another name for the time; else its fields.
+std::string NameHint(const std::vector<std::string_view>& header, const char* name, const ColumnNames& names) {
+  if (header.size() == 1 && !DelimiterHint(header).empty()) return "";
+  bool all_numbers = !header.empty();
+  for (std::string_view f : header) {
+    double x;
+    all_numbers = all_numbers && ParseNumber(f, &x) == NumberStatus::kOk;
+  }
+  if (all_numbers) return "; the first line is data: imu.csv begins with the header line " + JoinNames(names);
+  const std::string_view want(name);
+  const auto lower = [](std::string_view f) {
+    std::string out(f);
+    for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return out;
+  };
+  for (std::string_view f : header) {
+    if (lower(f) == want) {
+      return "; found '" + std::string(f) + "': column names are lower case, as written";
+    }
+    if (f.size() > want.size() && f.substr(0, want.size()) == want &&
+        std::string_view("[( _").find(f[want.size()]) != std::string_view::npos) {
+      return "; found '" + std::string(f) +
+             "': a column's name carries no unit (campaign.yaml's imu.gyro_unit and imu.acc_unit give them; t is "
+             "in seconds)";
+    }
+  }
+  if (want == "t") {
+    for (std::string_view f : header) {
+      const std::string l = lower(f);
+      if (l == "time" || l == "timestamp" || l == "stamp" || l == "time_s" || l == "t_s" || l == "sec" ||
+          l == "seconds") {
+        return "; found '" + std::string(f) + "': the time column is named t (seconds)";
+      }
+    }
+  }
+  std::string fields;
+  for (size_t i = 0; i < header.size() && i < 12; ++i) fields += (i ? "," : "") + std::string(header[i]);
+  return "; the header holds " + fields + (header.size() > 12 ? ",..." : "");
+}
+
 // Column index in the header of each of the kind's seven columns; throws
 // for a missing or repeated one.
 std::array<size_t, kNumColumns> FindColumns(const std::vector<std::string_view>& header,
@@ -84,6 +127,8 @@ std::array<size_t, kNumColumns> FindColumns(const std::vector<std::string_view>&
         msg += std::string("; this looks like ") + (other == OutputKind::kRate ? "a " : "an ") +
                OutputKindName(other) + " log; campaign.yaml says output: " +
                OutputKindName(kind);
+      } else {
+        msg += NameHint(header, names[k], names);
       }
       throw InputError(path, line, msg + DelimiterHint(header));
     }
