@@ -315,7 +315,8 @@ PYBIND11_MODULE(_core, m) {
   m.def(
       "apply",
       [](const std::string& report_text, const std::string& origin, const Array& samples, const std::string& run,
-         const std::string& kind, bool in_si, const std::string& campaign_dir, bool to_input_units, bool thermal) {
+         const std::string& kind, bool in_si, const std::string& campaign_dir, bool to_input_units, bool thermal,
+         bool allow_failed) {
         if (kind.empty() && in_si) {
           throw InputError("kind (rate or increment) is needed with in_units='si': the report's units say it "
                            "only for the samples it was calibrated with");
@@ -324,6 +325,7 @@ PYBIND11_MODULE(_core, m) {
         if (thermal && !report.thermal) {
           throw InputError(origin, 0, "thermal: no thermal calibration in this report (calibrate thermal_degree)");
         }
+        if (thermal) RequireNotFailed(report, nullptr, origin, allow_failed, "allow_failed=True");
         const SensorUnits units = ApplyInputUnits(report, origin, in_si, campaign_dir);
         ImuLog log = LogFromArray(samples, kind.empty() ? units.output : ParseKind(kind), thermal);
         if (thermal) {
@@ -335,12 +337,14 @@ PYBIND11_MODULE(_core, m) {
           ApplyThermalCalibration(report.thermal->Values(), units, to_input_units, &log, origin);
         } else {
           const RunReport& r = SelectRun(report, origin, run);
+          RequireNotFailed(report, &r, origin, allow_failed, "allow_failed=True");
           ApplyCalibration(r.Values(), units, to_input_units, &log, r.ExtendedValues(), origin);
         }
         return Samples(log);
       },
       py::arg("report_text"), py::arg("origin"), py::arg("samples"), py::arg("run"), py::arg("kind"),
-      py::arg("in_si"), py::arg("campaign_dir"), py::arg("to_input_units"), py::arg("thermal"));
+      py::arg("in_si"), py::arg("campaign_dir"), py::arg("to_input_units"), py::arg("thermal"),
+      py::arg("allow_failed"));
 
   const SimulatorOptions d;
   m.def(

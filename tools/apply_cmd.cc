@@ -29,6 +29,7 @@ DEFINE_bool(thermal, false,
             "correct each sample with the thermal calibration of --calibration (REPORT.json \"thermal\") at the "
             "sample's temperature (imu.csv temp_c, or temp_gyro_c and temp_acc_c) instead of one run's parameters");
 DECLARE_string(calibration);
+DECLARE_bool(allow_failed);
 DECLARE_string(campaign);
 DECLARE_string(out);
 DECLARE_string(run);
@@ -51,6 +52,7 @@ int RunApply() {
     throw InputError(FLAGS_calibration, 0, "--thermal: no thermal calibration in this report (calibrate --thermal_degree)");
   }
   const RunReport* run = FLAGS_thermal ? nullptr : &SelectRun(report, FLAGS_calibration, FLAGS_run);
+  RequireNotFailed(report, run, FLAGS_calibration, FLAGS_allow_failed, "--allow_failed");
   // The units of the samples (src/report/apply.h): the parameters are
   // deviations from their nominal conversion.
   const SensorUnits units = ApplyInputUnits(report, FLAGS_calibration, FLAGS_in_units == "si",

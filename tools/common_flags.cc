@@ -18,6 +18,9 @@ DEFINE_string(run, "", "one run, by its name in campaign.yaml");
 DEFINE_int32(trials, 500, "Monte Carlo studies: number of simulated campaigns");
 DEFINE_string(csv, "", "studies: also write the tables as CSV to this file");
 DEFINE_string(calibration, "", "REPORT.json whose run's parameters to use");
+DEFINE_bool(allow_failed, false,
+            "use a calibration whose verdict is failed (its parameters are not to be trusted), to look at what "
+            "they do; without it such a calibration is refused");
 DEFINE_string(gyro_unit, "rad/s",
               "unit of the gyro columns: rad/s | deg/s | deg/h | counts (increments: the unit times seconds)");
 DEFINE_string(acc_unit, "m/s^2", "unit of the accelerometer columns: m/s^2 | g | counts");

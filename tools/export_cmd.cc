@@ -27,6 +27,7 @@ DEFINE_double(gyro_random_walk, -1.0,
 DEFINE_bool(report_noise_density, false,
             "kalibr with --noise_json: keep the report's whitening noise as the noise densities");
 DECLARE_string(calibration);
+DECLARE_bool(allow_failed);
 DECLARE_string(out);
 DECLARE_string(noise_json);
 DECLARE_string(run);
@@ -47,6 +48,7 @@ int RunExport() {
     if (!report.thermal) {
       throw InputError(FLAGS_calibration, 0, "no thermal calibration in this report (calibrate --thermal_degree)");
     }
+    RequireNotFailed(report, nullptr, FLAGS_calibration, FLAGS_allow_failed, "--allow_failed");
     std::vector<double> temps;
     if (!FLAGS_temperatures_c.empty()) {
       std::vector<std::string_view> fields;
@@ -67,6 +69,7 @@ int RunExport() {
     return 0;
   }
   const RunReport& run = SelectRun(report, FLAGS_calibration, FLAGS_run);
+  RequireNotFailed(report, &run, FLAGS_calibration, FLAGS_allow_failed, "--allow_failed");
   std::string text;
   if (FLAGS_format == "kalibr") {
     KalibrExportOptions o;

@@ -139,7 +139,8 @@ const std::vector<Command>& Commands() {
          "REPORT.json)"},
         {"out", "the corrected imu.csv to write (required; not --in)"},
         {"out_units"},
-        {"thermal"}},
+        {"thermal"},
+        {"allow_failed"}},
        &RunApply},
       {"report",
        "calibrate a campaign (joint) and write a self-contained report.html with figures into --out (a folder)",
@@ -180,6 +181,7 @@ const std::vector<Command>& Commands() {
         {"update_rate_hz"},
         {"acc_random_walk"},
         {"gyro_random_walk"},
+        {"allow_failed"},
         {"noise_json",
          "kalibr: a NOISE.json of simucal noise whose white noise N and random walk K (each triad's largest axis; "
          "an unresolved K its 2-sigma upper bound, said in a comment) fill Kalibr's four noise keys; "

@@ -113,7 +113,8 @@ def _report_text(report):
     return json.dumps(out)
 
 
-def apply(report, samples, *, run="", kind=None, in_units=None, out_units="si", campaign="", thermal=False):
+def apply(report, samples, *, run="", kind=None, in_units=None, out_units="si", campaign="", thermal=False,
+          allow_failed=False):
     """Corrects samples with a calibration, as `simucal apply` does.
 
     report: a report dict (calibrate, read_report) or a REPORT.json path.
@@ -128,6 +129,8 @@ def apply(report, samples, *, run="", kind=None, in_units=None, out_units="si", 
     thermal: correct each sample with the report's thermal calibration at
     its own temperature (`simucal apply --thermal`); samples are then
     N x 8 (temp_c last) or N x 9 (temp_gyro_c, temp_acc_c).
+    allow_failed: use a run (or thermal calibration) whose verdict is
+    failed; without it such a calibration raises InputError.
     Returns a new N x 7 numpy array (t unchanged).
     """
     if out_units not in ("si", "input"):
@@ -142,7 +145,8 @@ def apply(report, samples, *, run="", kind=None, in_units=None, out_units="si", 
             text = f.read()
     in_si = in_units == "si"
     return _core.apply(text, origin, np.asarray(samples, dtype=np.float64), run, kind or "", in_si,
-                       "" if in_si else os.fspath(campaign), out_units == "input", bool(thermal))
+                       "" if in_si else os.fspath(campaign), out_units == "input", bool(thermal),
+                       bool(allow_failed))
 
 
 def simulate(out, **options):

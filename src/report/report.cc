@@ -167,6 +167,21 @@ const RunReport& SelectRun(const Report& report, const std::string& path, const 
   return *run;
 }
 
+void RequireNotFailed(const Report& report, const RunReport* run, const std::string& path, bool allow,
+                      const std::string& override) {
+  if (allow) return;
+  const bool failed = run != nullptr ? run->verdict && run->verdict->verdict == Verdict::kFailed
+                                     : report.verdict && *report.verdict == Verdict::kFailed;
+  if (!failed) return;
+  std::string why;
+  if (run != nullptr && !run->verdict->reasons.empty()) why = " (" + run->verdict->reasons.front() + ")";
+  throw InputError(path, 0,
+                   (run != nullptr ? "run '" + run->name + "'" : std::string("the calibration")) +
+                       " has verdict failed" + why +
+                       ": its parameters are not to be trusted, so they are not used; mend what the verdict names "
+                       "and calibrate again (" + override + " uses them anyway, to look at what they do)");
+}
+
 static OrderedJson EstimateJson(const ParamEstimate& e) {
   OrderedJson p = {{"value", e.value}};
   if (e.has_sigma) p["sigma"] = e.sigma ? OrderedJson(*e.sigma) : OrderedJson(nullptr);

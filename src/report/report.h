@@ -211,6 +211,12 @@ struct Report {
 // The run called `name` of a report read from `path`; with name empty the
 // only run (InputError when there are several, or no such run).
 const RunReport& SelectRun(const Report& report, const std::string& path, const std::string& name);
+// Refuses (InputError naming path) a calibration whose verdict is failed,
+// the run's or (run null: a thermal calibration) the report's: its numbers
+// are not to be trusted, so nothing applies or exports them unless
+// `allow` (override: how the caller says so, "--allow_failed").
+void RequireNotFailed(const Report& report, const RunReport* run, const std::string& path, bool allow,
+                      const std::string& override);
 
 // The natural unit of every parameter, for tables and figure axes:
 // "parameter,sensor,field,unit,per_si,si_unit", a row per parameter.

@@ -5,6 +5,7 @@ Run by ctest (python_module_test) with build/python on PYTHONPATH,
 SIMUCAL_BINARY the simucal binary and the source tree as working folder.
 """
 
+import copy
 import json
 import math
 import os
@@ -220,6 +221,18 @@ class CountsCampaign(unittest.TestCase):
             simucal.apply(self.report, self.raw, in_units="si")
         with self.assertRaisesRegex(simucal.InputError, "has no run 'run7'"):
             simucal.apply(self.report, self.raw, run="run7")
+
+    def test_apply_refuses_a_failed_run_unless_allowed(self):
+        failed = copy.deepcopy(self.report)
+        failed["runs"][0]["fit"]["verdict"] = "failed"
+        failed["runs"][0]["fit"]["reasons"] = ["gross mismatch: the residuals are 12 times the white noise (RMS)"]
+        with self.assertRaisesRegex(simucal.InputError, "run 'run01' has verdict failed .gross mismatch: the "
+                                                        "residuals are 12 times the white noise .RMS..: its "
+                                                        "parameters are not to be trusted.*allow_failed=True"):
+            simucal.apply(failed, self.raw)
+        # Allowed, the numbers are those of the run as it is.
+        np.testing.assert_array_equal(simucal.apply(failed, self.raw, allow_failed=True),
+                                      simucal.apply(self.report, self.raw))
 
 
 class ThermalCampaign(unittest.TestCase):

@@ -726,6 +726,35 @@ TEST(CliTest, ApplyRoundTripCorrectedStaticsMeasureGravityAndEarthRate) {
                                  " --out " + corrected.string());
   EXPECT_NE(same.code, 0);
   EXPECT_THAT(same.out, HasSubstr("inputs are never modified"));
+
+  // A run whose verdict is failed is neither applied nor exported (exit 2,
+  // no file) unless --allow_failed; the same report with its verdicts set
+  // to failed stands for one.
+  std::ifstream in(report);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  const std::string ok = "\"verdict\": \"ok\"";
+  ASSERT_NE(text.find(ok), std::string::npos);
+  for (size_t at = text.find(ok); at != std::string::npos; at = text.find(ok, at)) {
+    text.replace(at, ok.size(), "\"verdict\": \"failed\"");
+  }
+  const fs::path failed = dir / "failed.json", refused = dir / "refused.csv", allowed = dir / "allowed.csv";
+  std::ofstream(failed) << text;
+  const std::string in_log = " --in " + (dir / "run01" / "imu.csv").string();
+  Result f = RunSimucal("apply --calibration " + failed.string() + in_log + " --out " + refused.string());
+  EXPECT_EQ(f.code, 2) << f.out;
+  EXPECT_THAT(f.out, HasSubstr(failed.string() + ": run 'run01' has verdict failed ("));
+  EXPECT_THAT(f.out, HasSubstr("its parameters are not to be trusted, so they are not used"));
+  EXPECT_FALSE(fs::exists(refused));
+  f = RunSimucal("export --calibration " + failed.string() + " --format matrix --out " + refused.string());
+  EXPECT_EQ(f.code, 2) << f.out;
+  EXPECT_THAT(f.out, HasSubstr("run 'run01' has verdict failed"));
+  EXPECT_FALSE(fs::exists(refused));
+  f = RunSimucal("apply --allow_failed --calibration " + failed.string() + in_log + " --out " + allowed.string());
+  ASSERT_EQ(f.code, 0) << f.out;
+  std::ifstream a(allowed), b(corrected);
+  EXPECT_EQ(std::string((std::istreambuf_iterator<char>(a)), std::istreambuf_iterator<char>()),
+            std::string((std::istreambuf_iterator<char>(b)), std::istreambuf_iterator<char>()));
 }
 
 // plan require --temperatures_c LOW,HIGH --thermal_degree D (issue 17): the
