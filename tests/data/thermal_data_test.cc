@@ -137,8 +137,13 @@ TEST_F(ThermalDataTest, BadTemperatureColumnsNameFileLineAndProblem) {
 TEST_F(ThermalDataTest, StaticsAndTurnsCarryTheirMeanTemperature) {
   std::string text = "t,gx,gy,gz,ax,ay,az,temp_c\n";
   for (int k = 0; k <= 30; ++k) {
-    const double rate = k > 10 && k <= 20 ? 0.3 : 0.0;
-    text += std::to_string(k * 0.1) + "," + std::to_string(rate) + ",0,0,0,9.8,0," + std::to_string(20.0 + 0.5 * k) + "\n";
+    // A little noise on every channel (one constant over the log is a dead
+    // one, one flat at its extreme a saturated one).
+    const double noise = k % 2 == 0 ? 1e-6 : -1e-6;
+    const double rate = (k > 10 && k <= 20 ? 0.3 : 0.0) + noise;
+    const std::string n = k % 2 == 0 ? "0.000001" : "-0.000001";
+    text += std::to_string(k * 0.1) + "," + std::to_string(rate) + "," + n + "," + n + "," + n + "," + (k % 2 == 0 ? "9.800001" : "9.799999") + "," + n + "," +
+            std::to_string(20.0 + 0.5 * k) + "\n";
   }
   const ImuLog log = ReadImuCsv(Write("imu.csv", text), OutputKind::kRate);
   Plan plan;

@@ -440,6 +440,21 @@ TEST(MeasurementsTest, SaturatedSamplesAndGapsInsideAStepAreErrors) {
         << e.what();
     EXPECT_EQ(std::string(e.what()).rfind("imu.csv:", 0), 0u);
   }
+  // A dead accelerometer channel (y reads 0 throughout) while the others
+  // change: refused, where the noise-free log above, whose every channel
+  // changes with the attitudes and turns, is not.
+  ImuLog dead = run.log;
+  for (auto& v : dead.v) v[4] = 0.0;
+  try {
+    ExtractMeasurements(dead, run.segments, c.plan, "imu.csv");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("holds 0 in all " + std::to_string(dead.size() - 1) +
+                                         " samples while the others change: a dead or unconnected accelerometer "
+                                         "channel"),
+              std::string::npos)
+        << e.what();
+  }
   // A gap inside a static (drop 10 samples) longer than the tolerance:
   // named with its time and the flag that tolerates it.
   ImuLog gap = run.log;
