@@ -23,7 +23,12 @@ std::string ImplausibleGravity(double gravity_mps2, double latitude_rad, double 
   const double hi = normal + kMaxGravityAnomalyMps2;
   if (gravity_mps2 >= lo && gravity_mps2 <= hi) return "";
   const double off_mgal = (gravity_mps2 - normal) / 1e-5;
-  char buf[768];
+  char unstated_text[128] = "";
+  if (unstated) {
+    std::snprintf(unstated_text, sizeof(unstated_text),
+                  ", and down to a height of %.0f m for height 0, which may be a height left out", kMaxUnstatedHeightM);
+  }
+  char buf[1024];
   std::snprintf(buf, sizeof(buf),
                 "is %.0f mGal %s the WGS-84 normal gravity at latitude %.4f deg and height %.0f m "
                 "(%.5f m/s^2); a site's g departs from it by its gravity anomaly, at most a few hundred mGal, so "
@@ -33,7 +38,7 @@ std::string ImplausibleGravity(double gravity_mps2, double latitude_rad, double 
                 "gravity",
                 std::abs(off_mgal), off_mgal < 0.0 ? "below" : "above", latitude_rad / kDegToRad,
                 height_m, normal, lo, hi, kMaxGravityAnomalyMps2 / 1e-5,
-                unstated ? ", and down to a height of 3000 m for height 0, which may be a height left out" : "");
+                unstated_text);
   return buf;
 }
 
