@@ -261,9 +261,10 @@ TurnMeasurement CollectTurn(const ImuLog& log, size_t b, size_t e, const std::st
 // A channel that holds one value over the whole log while another changes:
 // a dead or unconnected sensor (the turns move every gyro axis, the
 // attitudes every accelerometer), refused before its constant is taken for
-// the axis's reading. lo, hi: ChannelExtremes.
-void CheckDeadChannels(const ImuLog& log, const std::array<double, 6>& lo, const std::array<double, 6>& hi,
-                       const std::string& imu_path) {
+// the axis's reading. lo, hi: ChannelExtremes of a log of `kind` and
+// `samples` samples (its first, which stands for no interval, included).
+void CheckDeadChannels(OutputKind kind, size_t samples, const std::array<double, 6>& lo,
+                       const std::array<double, 6>& hi, const std::string& imu_path) {
   static const char* const kRate[6] = {"gx", "gy", "gz", "ax", "ay", "az"};
   static const char* const kIncrement[6] = {"dthx", "dthy", "dthz", "dvx", "dvy", "dvz"};
   bool any_moves = false;
@@ -271,12 +272,12 @@ void CheckDeadChannels(const ImuLog& log, const std::array<double, 6>& lo, const
   if (!any_moves) return;
   for (int c = 0; c < 6; ++c) {
     if (lo[c] != hi[c]) continue;
-    const char* name = (log.kind == OutputKind::kRate ? kRate : kIncrement)[c];
+    const char* name = (kind == OutputKind::kRate ? kRate : kIncrement)[c];
     char value[32];
     std::snprintf(value, sizeof(value), "%.9g", lo[c]);
     throw InputError(imu_path, 0,
                      std::string("column '") + name + "' holds " + value + " in all " +
-                         std::to_string(log.size() - 1) + " samples while the others change: a dead or unconnected " +
+                         std::to_string(samples - 1) + " samples while the others change: a dead or unconnected " +
                          (c < 3 ? "gyro" : "accelerometer") +
                          " channel (every axis sees the turns and the attitudes of a campaign); check the unit "
                          "and the logger's channel map");
@@ -571,7 +572,7 @@ RunMeasurements ExtractMeasurements(const ImuLog& log, const Segments& segments,
   }
   std::array<double, 6> lo, hi;
   ChannelExtremes(log, &lo, &hi);
-  CheckDeadChannels(log, lo, hi, imu_path);
+  CheckDeadChannels(log.kind, log.size(), lo, hi, imu_path);
   for (size_t s = 0; s < plan.steps.size(); ++s) {
     const Step& st = plan.steps[s];
     const Segment* seg = segments.Find(st.id);
@@ -614,7 +615,7 @@ RunMeasurements ExtractHandheld(const ImuLog& log, const Segments& segments, con
   std::sort(rows.begin(), rows.end(), [](const Segment& a, const Segment& b) { return a.t_start < b.t_start; });
   std::array<double, 6> lo, hi;
   ChannelExtremes(log, &lo, &hi);
-  CheckDeadChannels(log, lo, hi, imu_path);
+  CheckDeadChannels(log.kind, log.size(), lo, hi, imu_path);
   for (const Segment& row : rows) {
     const auto [b, e] = StepRange(log, row.t_start, row.t_end);
     CheckSaturation(log, b, e, lo, hi, row.step, imu_path);
@@ -729,6 +730,7 @@ RunMeasurements ExtractMeasurementsStreamed(const SampleStream& stream, OutputKi
     return true;
   });
   out.log_samples = n;
+  if (n >= 2) CheckDeadChannels(kind, n, lo, hi, imu_path);
   if (thermometers) temperature.EndPass(0);
   if (n >= 2) {
     const std::optional<double> m = median.Median();

@@ -254,6 +254,19 @@ TEST(StreamMeasurementsTest, ErrorsAreTheSame) {
             error_of([&] {
               ExtractMeasurementsStreamed(StreamOf(clean, log.kind), log.kind, missing, c.plan, clean);
             }));
+  // A dead channel (gyro z 0 throughout): the same refusal streamed.
+  ImuLog dead = c.runs[0].log;
+  for (auto& v : dead.v) v[2] = 0.0;
+  const std::string dead_path = TempDir("dead.csv").string();
+  WriteImuCsv(dead, dead_path);
+  const ImuLog dead_back = ReadImuCsv(dead_path, dead.kind);
+  const std::string dead_read = error_of([&] { ExtractMeasurements(dead_back, c.runs[0].segments, c.plan, dead_path); });
+  EXPECT_THAT(dead_read, HasSubstr("holds 0 in all"));
+  EXPECT_THAT(dead_read, HasSubstr("a dead or unconnected gyro channel"));
+  EXPECT_EQ(dead_read, error_of([&] {
+              ExtractMeasurementsStreamed(StreamOf(dead_path, dead.kind), dead.kind, c.runs[0].segments, c.plan,
+                                          dead_path);
+            }));
 }
 
 // calibrate with every log streamed (--stream_min_mb 0) against the route
