@@ -159,7 +159,7 @@ SimulatorOptions SimulatorOptionsFromFlags() {
   if (FLAGS_gravity_mps2 > 0.0) {
     // The campaign written is one calibrate reads (campaign.yaml's check).
     const std::string why = ImplausibleGravity(FLAGS_gravity_mps2, FLAGS_latitude_deg * kDegToRad, FLAGS_height_m);
-    if (!why.empty()) throw InputError("--gravity_mps2 " + FormatShortest(FLAGS_gravity_mps2) + " m/s^2 " + why);
+    if (!why.empty()) throw InputError("--gravity_mps2 " + why);
     o.gravity_mps2 = FLAGS_gravity_mps2;
   }
   if (!FLAGS_plan.empty()) o.plan = ReadPlanYaml(FLAGS_plan);

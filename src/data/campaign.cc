@@ -5,12 +5,26 @@
 #include <glog/logging.h>
 
 #include "src/base/enum_names.h"
+#include "src/base/format.h"
 
 namespace simucal {
 
 const char* OutputKindName(OutputKind kind) {
   static constexpr const char* kNames[] = {"rate", "increment"};  // OutputKind order
   return EnumName(kind, kNames);
+}
+
+std::string TooHotForAnImu(double temp_c) {
+  if (!(temp_c > kMaxImuTemperatureC)) return "";
+  return FormatShortest(temp_c) + " degC is beyond any IMU's operating temperature (" +
+         FormatShortest(kMaxImuTemperatureC) + " degC at most): kelvin? temperatures are in degC (subtract 273.15 "
+         "from kelvin)";
+}
+
+const ImuCsvColumnNames& ImuCsvColumns(OutputKind kind) {
+  static constexpr ImuCsvColumnNames kRate = {"t", "gx", "gy", "gz", "ax", "ay", "az"};
+  static constexpr ImuCsvColumnNames kIncrement = {"t", "dthx", "dthy", "dthz", "dvx", "dvy", "dvz"};
+  return kind == OutputKind::kRate ? kRate : kIncrement;
 }
 
 // deg/sqrt(h) -> rad/sqrt(s): deg -> rad, sqrt(3600 s) = 60 sqrt(s).

@@ -21,6 +21,12 @@ namespace simucal {
 enum class OutputKind { kRate, kIncrement };
 const char* OutputKindName(OutputKind kind);
 
+// imu.csv's seven columns for each output kind: t, then gx gy gz ax ay az
+// (rate) or dthx dthy dthz dvx dvy dvz (increment); entry 1 + c names
+// channel c of ImuLog::v.
+using ImuCsvColumnNames = std::array<const char*, 7>;
+const ImuCsvColumnNames& ImuCsvColumns(OutputKind kind);
+
 // Sensor white noise, in the contract's units.
 struct NoiseSpec {
   double arw_deg_sqrt_h = 0.0;  // gyro angle random walk
@@ -145,6 +151,9 @@ using SampleVector = std::vector<T, HugePageAllocator<T>>;
 // temperature over it (a log's thermometer, a run's temperature_c) is in
 // kelvin, not degC, and is refused.
 inline constexpr double kMaxImuTemperatureC = 200.0;
+// Empty for a temperature up to kMaxImuTemperatureC; else why it is refused
+// ("298.15 degC is beyond any IMU's operating temperature ...").
+std::string TooHotForAnImu(double temp_c);
 
 struct ImuLog {
   OutputKind kind = OutputKind::kRate;

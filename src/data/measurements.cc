@@ -265,14 +265,12 @@ TurnMeasurement CollectTurn(const ImuLog& log, size_t b, size_t e, const std::st
 // `samples` samples (its first, which stands for no interval, included).
 void CheckDeadChannels(OutputKind kind, size_t samples, const std::array<double, 6>& lo,
                        const std::array<double, 6>& hi, const std::string& imu_path) {
-  static const char* const kRate[6] = {"gx", "gy", "gz", "ax", "ay", "az"};
-  static const char* const kIncrement[6] = {"dthx", "dthy", "dthz", "dvx", "dvy", "dvz"};
   bool any_moves = false;
   for (int c = 0; c < 6; ++c) any_moves = any_moves || lo[c] != hi[c];
   if (!any_moves) return;
   for (int c = 0; c < 6; ++c) {
     if (lo[c] != hi[c]) continue;
-    const char* name = (kind == OutputKind::kRate ? kRate : kIncrement)[c];
+    const char* name = ImuCsvColumns(kind)[1 + c];
     char value[32];
     std::snprintf(value, sizeof(value), "%.9g", lo[c]);
     throw InputError(imu_path, 0,

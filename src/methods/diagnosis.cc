@@ -20,11 +20,9 @@ double Angle(const Vec3<double>& a, const Vec3<double>& b) {
 
 // The columns of a triad in imu.csv.
 std::array<const char*, 3> Columns(OutputKind output, bool gyro) {
-  if (output == OutputKind::kIncrement) {
-    return gyro ? std::array<const char*, 3>{{"dthx", "dthy", "dthz"}}
-                : std::array<const char*, 3>{{"dvx", "dvy", "dvz"}};
-  }
-  return gyro ? std::array<const char*, 3>{{"gx", "gy", "gz"}} : std::array<const char*, 3>{{"ax", "ay", "az"}};
+  const ImuCsvColumnNames& all = ImuCsvColumns(output);
+  const int first = gyro ? 1 : 4;
+  return {all[first], all[first + 1], all[first + 2]};
 }
 
 // "gyro axes x and y look swapped (left-handed triad; columns gx, gy)" and

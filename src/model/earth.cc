@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "src/base/format.h"
+
 namespace simucal {
 
 double NormalGravity(double latitude_rad, double height_m) {
@@ -30,13 +32,13 @@ std::string ImplausibleGravity(double gravity_mps2, double latitude_rad, double 
   }
   char buf[1024];
   std::snprintf(buf, sizeof(buf),
-                "is %.0f mGal %s the WGS-84 normal gravity at latitude %.4f deg and height %.0f m "
+                "%s m/s^2 is %.0f mGal %s the WGS-84 normal gravity at latitude %.4f deg and height %.0f m "
                 "(%.5f m/s^2); a site's g departs from it by its gravity anomaly, at most a few hundred mGal, so "
                 "it lies within %.5f .. %.5f m/s^2 (normal gravity +- %.0f mGal%s). A g this far off is not seen "
                 "in the data: the three accelerometer scale factors would absorb it, 1 ppm per mGal. Give the "
                 "measured local g, or check latitude_deg and height_m, or leave gravity_mps2 out for normal "
                 "gravity",
-                std::abs(off_mgal), off_mgal < 0.0 ? "below" : "above", latitude_rad / kDegToRad,
+                FormatShortest(gravity_mps2).c_str(), std::abs(off_mgal), off_mgal < 0.0 ? "below" : "above", latitude_rad / kDegToRad,
                 height_m, normal, lo, hi, kMaxGravityAnomalyMps2 / 1e-5,
                 unstated_text);
   return buf;

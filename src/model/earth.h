@@ -32,8 +32,8 @@ inline constexpr double kMaxUnstatedHeightM = 3000.0;
 
 // Empty when gravity_mps2 is a g the site at latitude_rad, height_m can
 // have (kMaxGravityAnomalyMps2 about normal gravity; heights up to
-// kMaxUnstatedHeightM for height 0); else why not, with the numbers, to
-// follow the value ("9.81 m/s^2 is 579 mGal below ...").
+// kMaxUnstatedHeightM for height 0); else why not, with the numbers
+// ("9.81 m/s^2 is 579 mGal below ...").
 std::string ImplausibleGravity(double gravity_mps2, double latitude_rad, double height_m);
 
 // Omega_n = Omega (cos B, sin B, 0) in N-U-E.

@@ -51,8 +51,8 @@ TEST(EarthTest, ImplausibleGravityAllowsAnomaliesAndRefusesTypedConstants) {
   EXPECT_NE(ImplausibleGravity(normal + 501e-5, lat, h), "");
   EXPECT_NE(ImplausibleGravity(normal - 501e-5, lat, h), "");
   // The constants labs type for the local g: 579 and 914 mGal below it here.
-  EXPECT_EQ(ImplausibleGravity(9.81, lat, h).rfind("is 579 mGal below the WGS-84 normal gravity at latitude 56.8400 "
-                                                   "deg and height 270 m (9.81579 m/s^2)", 0), 0u);
+  EXPECT_EQ(ImplausibleGravity(9.81, lat, h).rfind("9.81 m/s^2 is 579 mGal below the WGS-84 normal gravity at "
+                                                   "latitude 56.8400 deg and height 270 m (9.81579 m/s^2)", 0), 0u);
   EXPECT_NE(ImplausibleGravity(kStandardGravityMps2, lat, h), "");
   // A latitude typed in radians (0.992 for 56.84 deg) puts the site near the
   // equator, 3628 mGal below this g.

@@ -14,10 +14,10 @@
 #include "src/base/error.h"
 #include "src/data/grade.h"
 #include "src/data/io/campaign_io.h"
-#include "src/model/earth.h"
 #include "src/data/io/file_util.h"
 #include "src/data/io/yaml_reader.h"
 #include "src/data/sensor_units.h"
+#include "src/model/earth.h"
 
 namespace simucal {
 
@@ -58,7 +58,7 @@ void ReadSite(const YamlReader& r, const YAML::Node& root, CampaignConfig* c) {
   }
   if (c->latitude_deg && c->gravity_mps2) {
     const std::string why = ImplausibleGravity(*c->gravity_mps2, *c->latitude_deg * kDegToRad, c->height_m);
-    if (!why.empty()) r.Fail(r.Get(site, "gravity_mps2"), "site.gravity_mps2: " + FormatShortest(*c->gravity_mps2) + " m/s^2 " + why);
+    if (!why.empty()) r.Fail(r.Get(site, "gravity_mps2"), "site.gravity_mps2: " + why);
   }
   if (!c->latitude_deg && !c->gravity_mps2) {
     r.Fail(site,
@@ -176,12 +176,8 @@ void ReadRuns(const YamlReader& r, const YAML::Node& root, CampaignConfig* c) {
     if (is_map) {
       if (const auto t = r.OptionalNumber(entry, "temperature_c", index + ".temperature_c")) {
         if (!(*t > -273.15)) r.Fail(r.Get(entry, "temperature_c"), index + ".temperature_c: below absolute zero");
-        if (*t > kMaxImuTemperatureC) {
-          r.Fail(r.Get(entry, "temperature_c"), index + ".temperature_c: " + FormatShortest(*t) +
-                                                     " degC is beyond any IMU's operating temperature (" +
-                                                     FormatShortest(kMaxImuTemperatureC) +
-                                                     " degC at most): kelvin? temperatures are in degC");
-        }
+        const std::string hot = TooHotForAnImu(*t);
+        if (!hot.empty()) r.Fail(r.Get(entry, "temperature_c"), index + ".temperature_c: " + hot);
         temperature_c = *t;
       }
     }

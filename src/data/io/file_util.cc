@@ -441,11 +441,4 @@ std::string FormatGeneral(double v, int significant_digits) {
   return s;
 }
 
-std::string FormatShortest(double v) {
-  char buf[64];
-  const std::to_chars_result r = std::to_chars(buf, buf + sizeof(buf), v);
-  CHECK(r.ec == std::errc()) << "cannot format " << v;
-  return std::string(buf, r.ptr);
-}
-
 }  // namespace simucal

@@ -7,6 +7,7 @@
 #include <string_view>
 #include <vector>
 
+#include "src/base/format.h"
 #include "src/base/huge_page_allocator.h"
 
 namespace simucal {
@@ -162,7 +163,6 @@ void AppendGeneral(std::string* out, double v, int significant_digits);
 // The same as new strings, for messages.
 std::string FormatFixed(double v, int decimals);
 std::string FormatGeneral(double v, int significant_digits);
-// The shortest text that reads back as exactly v.
-std::string FormatShortest(double v);
+// FormatShortest: src/base/format.h.
 
 }  // namespace simucal

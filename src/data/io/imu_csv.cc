@@ -35,13 +35,8 @@ namespace {
 
 constexpr int kNumColumns = 7;  // t and six values
 constexpr double kAbsoluteZeroC = -273.15;
-using ColumnNames = std::array<const char*, kNumColumns>;
-constexpr ColumnNames kRateColumns = {"t", "gx", "gy", "gz", "ax", "ay", "az"};
-constexpr ColumnNames kIncrementColumns = {"t", "dthx", "dthy", "dthz", "dvx", "dvy", "dvz"};
-
-const ColumnNames& ColumnsOf(OutputKind kind) {
-  return kind == OutputKind::kRate ? kRateColumns : kIncrementColumns;
-}
+using ColumnNames = ImuCsvColumnNames;
+static_assert(std::tuple_size<ColumnNames>::value == kNumColumns);
 
 std::string JoinNames(const ColumnNames& names) {
   std::string out;
@@ -71,7 +66,6 @@ std::string DelimiterHint(const std::vector<std::string_view>& header) {
 // seven): a data line where the header belongs, the name in capitals or
 // with its unit attached, another name for the time; else its fields.
 std::string NameHint(const std::vector<std::string_view>& header, const char* name, const ColumnNames& names) {
-  if (header.size() == 1 && !DelimiterHint(header).empty()) return "";
   bool all_numbers = !header.empty();
   for (std::string_view f : header) {
     double x;
@@ -113,24 +107,25 @@ std::string NameHint(const std::vector<std::string_view>& header, const char* na
 // for a missing or repeated one.
 std::array<size_t, kNumColumns> FindColumns(const std::vector<std::string_view>& header,
                                             OutputKind kind, const std::string& path, int line) {
-  const ColumnNames& names = ColumnsOf(kind);
+  const ColumnNames& names = ImuCsvColumns(kind);
   std::array<size_t, kNumColumns> index;
   for (int k = 0; k < kNumColumns; ++k) {
     const auto it = std::find(header.begin(), header.end(), names[k]);
     if (it == header.end()) {
       std::string msg = std::string("no column '") + names[k] + "' in the header (expected " +
                         JoinNames(names) + ")";
+      const std::string delimiter = DelimiterHint(header);
       const OutputKind other =
           kind == OutputKind::kRate ? OutputKind::kIncrement : OutputKind::kRate;
-      const ColumnNames& other_names = ColumnsOf(other);
+      const ColumnNames& other_names = ImuCsvColumns(other);
       if (std::find(header.begin(), header.end(), other_names[1]) != header.end()) {
         msg += std::string("; this looks like ") + (other == OutputKind::kRate ? "a " : "an ") +
                OutputKindName(other) + " log; campaign.yaml says output: " +
                OutputKindName(kind);
-      } else {
+      } else if (delimiter.empty()) {
         msg += NameHint(header, names[k], names);
       }
-      throw InputError(path, line, msg + DelimiterHint(header));
+      throw InputError(path, line, msg + delimiter);
     }
     if (std::find(it + 1, header.end(), names[k]) != header.end()) {
       throw InputError(path, line, std::string("column '") + names[k] + "' appears twice");
@@ -145,7 +140,7 @@ std::array<size_t, kNumColumns> FindColumns(const std::vector<std::string_view>&
 // and strictly ascending times, naming the file and line.
 class ImuCsvParser {
  public:
-  ImuCsvParser(const std::string& path, OutputKind kind) : path_(path), names_(ColumnsOf(kind)), lines_(path) {
+  ImuCsvParser(const std::string& path, OutputKind kind) : path_(path), names_(ImuCsvColumns(kind)), lines_(path) {
     std::string_view line;
     if (!lines_.Next(&line)) {
       throw InputError(path, 0, "empty file: no header line (expected " + JoinNames(names_) + ")");
@@ -193,11 +188,9 @@ class ImuCsvParser {
         throw InputError(path_, n, "column '" + ColumnName(k) + "': " + FormatShortest(row[k]) +
                                        " degC is below absolute zero (-273.15 degC): temperatures are in degC");
       }
-      if (k >= kNumColumns && row[k] > kMaxImuTemperatureC) {
-        throw InputError(path_, n, "column '" + ColumnName(k) + "': " + FormatShortest(row[k]) +
-                                       " degC is beyond any IMU's operating temperature (" + FormatShortest(kMaxImuTemperatureC) +
-                                       " degC at most): "
-                                       "kelvin? temperatures are in degC (subtract 273.15 from kelvin)");
+      if (k >= kNumColumns) {
+        const std::string hot = TooHotForAnImu(row[k]);
+        if (!hot.empty()) throw InputError(path_, n, "column '" + ColumnName(k) + "': " + hot);
       }
     }
     if (temp != nullptr) {
@@ -679,11 +672,11 @@ OutputKind ImuCsvKind(const std::string& path) {
   std::vector<std::string_view> fields;
   SplitCsvLine(line, &fields);
   for (OutputKind kind : {OutputKind::kIncrement, OutputKind::kRate}) {
-    if (std::find(fields.begin(), fields.end(), ColumnsOf(kind)[1]) != fields.end()) return kind;
+    if (std::find(fields.begin(), fields.end(), ImuCsvColumns(kind)[1]) != fields.end()) return kind;
   }
   throw InputError(path, lines.line_number(),
-                   "the header names neither an increment log (" + JoinNames(kIncrementColumns) +
-                       ") nor a rate log (" + JoinNames(kRateColumns) + ")" + DelimiterHint(fields));
+                   "the header names neither an increment log (" + JoinNames(ImuCsvColumns(OutputKind::kIncrement)) +
+                       ") nor a rate log (" + JoinNames(ImuCsvColumns(OutputKind::kRate)) + ")" + DelimiterHint(fields));
 }
 
 void StreamReadAhead(const std::function<void(const ImuBlockSink&)>& stream, const ImuBlockSink& sink,
@@ -766,7 +759,7 @@ void StreamReadAhead(const std::function<void(const ImuBlockSink&)>& stream, con
 std::string ImuCsvHeader(OutputKind kind, int thermometers) {
   CHECK(thermometers >= 0 && thermometers <= 2);
   const char* temps[] = {"", ",temp_c", ",temp_gyro_c,temp_acc_c"};
-  return JoinNames(ColumnsOf(kind)) + temps[thermometers] + "\n";
+  return JoinNames(ImuCsvColumns(kind)) + temps[thermometers] + "\n";
 }
 
 void AppendImuCsvLine(std::string* out, double t, const std::array<double, 6>& v, const double* temp_gyro_c,

@@ -46,7 +46,7 @@ UnitSpec ReadUnitYaml(const std::string& path, bool noise_elsewhere) {
     if (u.gravity_mps2 && !(*u.gravity_mps2 > 0.0)) r.Fail(r.Get(site, "gravity_mps2"), "site.gravity_mps2: must be positive");
     if (u.gravity_mps2) {
       const std::string why = ImplausibleGravity(*u.gravity_mps2, u.latitude_deg * kDegToRad, u.height_m);
-      if (!why.empty()) r.Fail(r.Get(site, "gravity_mps2"), "site.gravity_mps2: " + FormatShortest(*u.gravity_mps2) + " m/s^2 " + why);
+      if (!why.empty()) r.Fail(r.Get(site, "gravity_mps2"), "site.gravity_mps2: " + why);
     }
   }
   return u;
