@@ -1,10 +1,12 @@
 #include "src/data/campaign.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <glog/logging.h>
 
 #include "src/base/enum_names.h"
+#include "src/base/error.h"
 #include "src/base/format.h"
 
 namespace simucal {
@@ -61,6 +63,32 @@ Site CampaignConfig::MakeSite() const {
 void ImuLog::Increment(size_t i, Vec3<double>* dtheta, Vec3<double>* dv) const {
   CHECK(i > 0 && i < t.size()) << "sample " << i << " of " << t.size() << " has no interval";
   SampleIncrement(kind, t[i] - t[i - 1], v[i], dtheta, dv);
+}
+
+std::string Segment::TimeRange() const { return FormatShortest(t_start) + " .. " + FormatShortest(t_end); }
+
+void CheckSegmentsWithinSpan(const Segments& segments, double first_t_s, double last_t_s,
+                             const std::string& imu_path) {
+  const auto inside = [&](const Segment& s) { return s.t_end > first_t_s && s.t_start < last_t_s; };
+  const bool any_inside = std::any_of(segments.rows.begin(), segments.rows.end(), inside);
+  const std::string span = imu_path + " (" + FormatShortest(first_t_s) + " .. " + FormatShortest(last_t_s) + " s)";
+  for (const Segment& s : segments.rows) {
+    if (inside(s)) continue;
+    const std::string step = "step '" + s.step + "' (" + s.TimeRange() + " s) lies ";
+    if (!any_inside) {
+      throw InputError(segments.path, s.line,
+                       step + "outside the time span of " + span +
+                           ", as every step does: the two files keep time on different bases (times from the "
+                           "log's start against absolute times?); segments.csv must use the times of imu.csv's "
+                           "column t");
+    }
+    throw InputError(segments.path, s.line,
+                     step + (s.t_start >= last_t_s ? "after the end of " : "before the start of ") + span +
+                         ", where other steps lie within it: the log was " +
+                         (s.t_start >= last_t_s ? "cut short (the recording stopped early, or the file was truncated)"
+                                                : "started late") +
+                         ", or this row's times are wrong");
+  }
 }
 
 const Segment* Segments::Find(const std::string& step) const {

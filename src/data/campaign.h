@@ -195,10 +195,13 @@ struct Segment {
   // Written as "# " comment lines before the row (one a line of text);
   // never read back (simucal segment marks disagreements with it).
   std::string comment;
+  // "t_start .. t_end" for messages.
+  std::string TimeRange() const;
 };
 
 struct Segments {
   std::vector<Segment> rows;
+  std::string path;  // the segments.csv they were read from, for messages (empty: found in the samples)
   // Written as "# " comment lines before the header and after the last row
   // (never read back; simucal segment says with them where the log and the
   // plan disagree).
@@ -207,6 +210,14 @@ struct Segments {
   // Row for a step id, or nullptr.
   const Segment* Find(const std::string& step) const;
 };
+
+// A row of `segments` (read from segments.path) that lies wholly outside
+// the time span [first_t_s, last_t_s] of the log read from imu_path: the
+// two files keep time on different bases (times from the log's start
+// against absolute ones, say), or the log was cut short; refused naming
+// the row. For a log held in memory and a streamed one alike.
+void CheckSegmentsWithinSpan(const Segments& segments, double first_t_s, double last_t_s,
+                             const std::string& imu_path);
 
 // truth.json: true parameters per run, plus (extension) the realised
 // attitude of every static for scoring attitude estimates.

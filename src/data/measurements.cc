@@ -728,7 +728,10 @@ RunMeasurements ExtractMeasurementsStreamed(const SampleStream& stream, OutputKi
     return true;
   });
   out.log_samples = n;
-  if (n >= 2) CheckDeadChannels(kind, n, lo, hi, imu_path);
+  if (n >= 2) {
+    CheckSegmentsWithinSpan(segments, out.t_begin_s, out.t_end_s, imu_path);
+    CheckDeadChannels(kind, n, lo, hi, imu_path);
+  }
   if (thermometers) temperature.EndPass(0);
   if (n >= 2) {
     const std::optional<double> m = median.Median();

@@ -1199,7 +1199,14 @@ TEST_F(IoTest, LoadCampaignErrors) {
   EXPECT_THAT(ErrorOf([&] { LoadCampaign(dir_); }),
               HasSubstr(Path("run02/imu.csv") + ": the same 100 samples as " + Path("run01/imu.csv") +
                         " (run 'run01'), value for value"));
+  // Streamed (over stream_min_bytes): compared by the bytes of the files.
+  LoadOptions streamed;
+  streamed.stream_min_bytes = 0;
+  EXPECT_THAT(ErrorOf([&] { LoadCampaign(dir_, streamed); }),
+              HasSubstr(Path("run02/imu.csv") + ": the same bytes as " + Path("run01/imu.csv") +
+                        " (run 'run01'): two runs of a unit never log the same noise"));
   WriteImuCsv(CampaignLog(11), Path("run01/imu.csv"));
+  EXPECT_NO_THROW(LoadCampaign(dir_, streamed));
   // The same samples with one value changed in its ninth digit are two logs
   // (the writer prints twelve).
   ImuLog almost = CampaignLog(11);

@@ -254,6 +254,23 @@ TEST(StreamMeasurementsTest, ErrorsAreTheSame) {
             error_of([&] {
               ExtractMeasurementsStreamed(StreamOf(clean, log.kind), log.kind, missing, c.plan, clean);
             }));
+  // segments.csv on another time base (absolute times against times from
+  // the log's start): the refusal LoadCampaign gives a log it reads, here
+  // once the stream's first pass knows the log's span.
+  Segments absolute = c.runs[0].segments;
+  absolute.path = "run01/segments.csv";
+  for (Segment& row : absolute.rows) {
+    row.t_start += 1.7e9;
+    row.t_end += 1.7e9;
+  }
+  const std::string other_base = error_of([&] {
+    CheckSegmentsWithinSpan(absolute, clean_log.t.front(), clean_log.t.back(), clean);
+  });
+  EXPECT_THAT(other_base, HasSubstr("run01/segments.csv:"));
+  EXPECT_THAT(other_base, HasSubstr("as every step does: the two files keep time on different bases"));
+  EXPECT_EQ(other_base, error_of([&] {
+              ExtractMeasurementsStreamed(StreamOf(clean, log.kind), log.kind, absolute, c.plan, clean);
+            }));
   // A dead channel (gyro z 0 throughout): the same refusal streamed.
   ImuLog dead = c.runs[0].log;
   for (auto& v : dead.v) v[2] = 0.0;

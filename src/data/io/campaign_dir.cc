@@ -50,23 +50,31 @@ namespace {
 // Two runs of a unit never log the same noise: a log equal, sample for
 // sample, to an earlier run's is that run's recording again (a run folder
 // copied and its log not replaced), which the run-to-run statistics would
-// count as a second run. Logs held in memory only (a streamed run is not).
+// count as a second run. Logs held in memory are compared by value; a
+// streamed run (too long to hold) by the bytes of its file, which catches
+// the copied folder but not the same samples written out again.
 void CheckDistinctLogs(const std::vector<RunData>& runs) {
+  const std::string why =
+      ": two runs of a unit never log the same noise, so this is one recording twice (a run folder copied and its "
+      "log not replaced?), which would count as two runs in the run-to-run spread; give each run its own log, or "
+      "list the run once in campaign.yaml";
   for (size_t j = 1; j < runs.size(); ++j) {
     const ImuLog& b = runs[j].log;
-    if (b.size() < 2) continue;
     for (size_t i = 0; i < j; ++i) {
       const ImuLog& a = runs[i].log;
-      if (a.size() != b.size() || !std::equal(a.v.begin(), a.v.end(), b.v.begin()) ||
+      const std::string earlier = runs[i].imu_path + " (run '" + runs[i].name + "')";
+      if (runs[i].streamed() || runs[j].streamed()) {
+        if (SameFileBytes(runs[i].imu_path, runs[j].imu_path)) {
+          throw InputError(runs[j].imu_path, 0, "the same bytes as " + earlier + why);
+        }
+        continue;
+      }
+      if (b.size() < 2 || a.size() != b.size() || !std::equal(a.v.begin(), a.v.end(), b.v.begin()) ||
           !std::equal(a.t.begin(), a.t.end(), b.t.begin())) {
         continue;
       }
       throw InputError(runs[j].imu_path, 0,
-                       "the same " + std::to_string(b.size()) + " samples as " + runs[i].imu_path +
-                           " (run '" + runs[i].name + "'), value for value: two runs of a unit never log the same "
-                           "noise, so this is one recording twice (a run folder copied and its log not "
-                           "replaced?), which would count as two runs in the run-to-run spread; give each run its "
-                           "own log, or list the run once in campaign.yaml");
+                       "the same " + std::to_string(b.size()) + " samples as " + earlier + ", value for value" + why);
     }
   }
 }
@@ -123,7 +131,10 @@ Campaign LoadCampaign(const std::string& dir, const LoadOptions& options,
     if (PathExists(segments_path)) {
       run.segments = ReadSegmentsCsv(segments_path);
       if (campaign.plan) CheckSegments(*run.segments, *campaign.plan, segments_path);
-      if (!stream) CheckSegmentsWithinLog(*run.segments, run.log, segments_path, run.imu_path);
+      // A streamed run's span is known once it streams (ExtractMeasurementsStreamed).
+      if (!stream && run.log.size() >= 2) {
+        CheckSegmentsWithinSpan(*run.segments, run.log.t.front(), run.log.t.back(), run.imu_path);
+      }
     }
     campaign.runs.push_back(std::move(run));
   }

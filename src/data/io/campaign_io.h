@@ -116,12 +116,6 @@ void StreamImuCsvCached(const std::string& path, OutputKind kind, const std::str
 Segments ReadSegmentsCsv(const std::string& path);
 void WriteSegmentsCsv(const Segments& segments, const std::string& path);
 void CheckSegments(const Segments& segments, const Plan& plan, const std::string& path);
-// A row of segments.csv at path that lies wholly outside the time span of
-// the log read from imu_path: the two files keep time on different bases
-// (times from the log's start against absolute ones, say), refused naming
-// the row.
-void CheckSegmentsWithinLog(const Segments& segments, const ImuLog& log, const std::string& path,
-                            const std::string& imu_path);
 
 // truth.json
 Truth ReadTruthJson(const std::string& path);

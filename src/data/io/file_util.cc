@@ -133,6 +133,44 @@ std::string PathFrom(const std::string& dir, const std::string& path) {
   return !path.empty() && path[0] == '/' ? path : JoinPath(dir, path);
 }
 
+bool SameFileBytes(const std::string& a, const std::string& b) {
+  struct stat sa, sb;
+  if (::stat(a.c_str(), &sa) != 0) throw InputError(a, 0, std::string("cannot read: ") + std::strerror(errno));
+  if (::stat(b.c_str(), &sb) != 0) throw InputError(b, 0, std::string("cannot read: ") + std::strerror(errno));
+  if (sa.st_size != sb.st_size) return false;
+  const auto open = [](const std::string& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw InputError(path, 0, std::string("cannot read: ") + std::strerror(errno));
+    return fd;
+  };
+  const int fa = open(a);
+  int fb = -1;
+  try {
+    fb = open(b);
+  } catch (...) {
+    ::close(fa);
+    throw;
+  }
+  constexpr size_t kPiece = 1 << 20;
+  std::string pa(kPiece, '\0'), pb(kPiece, '\0');
+  bool same = true;
+  for (off_t offset = 0; same && offset < sa.st_size;) {
+    const ssize_t na = ::pread(fa, pa.data(), kPiece, offset);
+    const ssize_t nb = ::pread(fb, pb.data(), kPiece, offset);
+    if (na <= 0 || nb != na) {
+      const int error = errno;
+      ::close(fa);
+      ::close(fb);
+      throw InputError(na <= 0 ? a : b, 0, std::string("cannot read: ") + (error ? std::strerror(error) : "short read"));
+    }
+    same = std::memcmp(pa.data(), pb.data(), static_cast<size_t>(na)) == 0;
+    offset += na;
+  }
+  ::close(fa);
+  ::close(fb);
+  return same;
+}
+
 FileContents::FileContents(const std::string& path) {
   if (EndsWith(path, ".gz")) {
     data_ = ReadGzip(path);

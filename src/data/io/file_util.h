@@ -20,6 +20,10 @@ std::string JoinPath(const std::string& dir, const std::string& name);
 // A path as written in a file of folder dir: absolute as it is, otherwise
 // relative to dir.
 std::string PathFrom(const std::string& dir, const std::string& path);
+// True when the two files hold the same bytes (read in pieces, stopping at
+// the first difference; files of different sizes are not read). Throws
+// InputError when either cannot be read.
+bool SameFileBytes(const std::string& a, const std::string& b);
 
 // The bytes of a whole file, read-only: memory-mapped, or gunzipped into
 // memory when the name ends in ".gz". Throws InputError when the file

@@ -17,10 +17,6 @@ namespace {
 
 constexpr const char* kHeader = "step,t_start,t_end";
 
-std::string TimeRange(const Segment& s) {
-  return FormatShortest(s.t_start) + " .. " + FormatShortest(s.t_end);
-}
-
 }  // namespace
 
 Segments ReadSegmentsCsv(const std::string& path) {
@@ -48,6 +44,7 @@ Segments ReadSegmentsCsv(const std::string& path) {
   }
 
   Segments segments;
+  segments.path = path;
   std::map<std::string, int> first_line;  // step -> line of its row
   while (lines.Next(&line)) {
     const int n = lines.line_number();
@@ -132,41 +129,15 @@ void CheckSegments(const Segments& segments, const Plan& plan, const std::string
     const Segment& cur = *by_step[i];
     if (cur.t_start < prev.t_start) {
       throw InputError(path, cur.line,
-                       "step '" + cur.step + "' (" + TimeRange(cur) + ") starts before step '" +
-                           prev.step + "' (" + TimeRange(prev) +
+                       "step '" + cur.step + "' (" + cur.TimeRange() + ") starts before step '" +
+                           prev.step + "' (" + prev.TimeRange() +
                            ") which comes before it in the plan");
     }
     if (cur.t_start < prev.t_end) {
       throw InputError(path, cur.line,
-                       "step '" + cur.step + "' (" + TimeRange(cur) + ") overlaps step '" +
-                           prev.step + "' (" + TimeRange(prev) + ")");
+                       "step '" + cur.step + "' (" + cur.TimeRange() + ") overlaps step '" +
+                           prev.step + "' (" + prev.TimeRange() + ")");
     }
-  }
-}
-
-void CheckSegmentsWithinLog(const Segments& segments, const ImuLog& log, const std::string& path,
-                            const std::string& imu_path) {
-  if (log.size() < 2) return;
-  const double first = log.t.front(), last = log.t.back();
-  const auto inside = [&](const Segment& s) { return s.t_end > first && s.t_start < last; };
-  const bool any_inside = std::any_of(segments.rows.begin(), segments.rows.end(), inside);
-  const std::string span = imu_path + " (" + FormatShortest(first) + " .. " + FormatShortest(last) + " s)";
-  for (const Segment& s : segments.rows) {
-    if (inside(s)) continue;
-    const std::string step = "step '" + s.step + "' (" + TimeRange(s) + " s) lies ";
-    if (!any_inside) {
-      throw InputError(path, s.line,
-                       step + "outside the time span of " + span +
-                           ", as every step does: the two files keep time on different bases (times from the "
-                           "log's start against absolute times?); segments.csv must use the times of imu.csv's "
-                           "column t");
-    }
-    throw InputError(path, s.line,
-                     step + (s.t_start >= last ? "after the end of " : "before the start of ") + span +
-                         ", where other steps lie within it: the log was " +
-                         (s.t_start >= last ? "cut short (the recording stopped early, or the file was truncated)"
-                                            : "started late") +
-                         ", or this row's times are wrong");
   }
 }
 
