@@ -180,6 +180,31 @@ TEST_F(StrictConfigTest, UnitYamlSharesTheCheck) {
   EXPECT_EQ(ErrorOf([&] { ReadUnitYaml(rate); }), rate + ":1: unknown key 'rate_Hz' (did you mean rate_hz?)");
 }
 
+// A key given twice: yaml-cpp keeps both, a lookup finds the first and an
+// iteration both, so unit.yaml used the first ARW and target.yaml the last
+// target, each without a word. Refused in every file the readers share.
+TEST_F(StrictConfigTest, DuplicateKeysAreRefusedAtTheSecond) {
+  std::string path = Insert("    arw_deg_sqrt_h: 0.5\n", 7);  // after vrw, line 8
+  path = Write("campaign.yaml", path);
+  EXPECT_EQ(ErrorOf([&] { ReadCampaignYaml(path); }),
+            path + ":8: duplicate key 'imu.noise.arw_deg_sqrt_h' (first at line 6): one of the two values would "
+                   "be dropped; keep one");
+  const std::string unit = Write("unit.yaml",
+                                 "noise:\n  arw_deg_sqrt_h: 0.005\n  vrw_mps_sqrt_h: 0.01\n  arw_deg_sqrt_h: 0.5\n");
+  EXPECT_THAT(ErrorOf([&] { ReadUnitYaml(unit); }), HasSubstr(unit + ":4: duplicate key 'noise.arw_deg_sqrt_h'"));
+  const std::string target = Write("target.yaml", "sigma:\n  gyro_bias_deg_h: 0.01\n  gyro_bias_deg_h: 1\n");
+  EXPECT_THAT(ErrorOf([&] { ReadTargetYaml(target); }), HasSubstr(target + ":3: duplicate key 'sigma.gyro_bias_deg_h'"));
+  const std::string plan = Write("plan.yaml",
+                                 "steps:\n  - id: S1P0\n    kind: static\n    up: [0, 1, 0]\n    north: [1, 0, 0]\n"
+                                 "    up: [0, -1, 0]\n");
+  EXPECT_THAT(ErrorOf([&] { ReadPlanYaml(plan); }), HasSubstr(plan + ":6: duplicate key 'steps[0].up'"));
+  // The same key in two different maps is two keys.
+  const std::string two = Write("two.yaml", "noise: {arw_deg_sqrt_h: 0.005, vrw_mps_sqrt_h: 0.01}\n"
+                                            "expected: {acc_bias_mps2: 1, acc_scale: 1, acc_misalign_rad: 1, "
+                                            "gyro_bias_radps: 1, gyro_scale: 1, gyro_misalign_rad: 1}\n");
+  EXPECT_NO_THROW(ReadUnitYaml(two));
+}
+
 TEST_F(StrictConfigTest, AccuraciesMustBePositive) {
   std::string path = Write("a.yaml", "site: {latitude_deg: 5}\nimu:\n  output: rate\n  turntable_accuracy_deg: 0\n"
                                      "runs: [r]\n");

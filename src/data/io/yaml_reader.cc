@@ -46,6 +46,30 @@ std::string NearestKey(const std::string& key, const std::vector<std::string>& k
   return best;
 }
 
+void YamlReader::RejectDuplicateKeys(const YAML::Node& node, const std::string& path) const {
+  if (node.IsSequence()) {
+    for (size_t i = 0; i < node.size(); ++i) RejectDuplicateKeys(node[i], path + "[" + std::to_string(i) + "]");
+    return;
+  }
+  if (!node.IsMap()) return;
+  std::vector<std::pair<std::string, int>> seen;  // key, line
+  for (const auto& kv : node) {
+    if (!kv.first.IsScalar()) {
+      RejectDuplicateKeys(kv.second, path);
+      continue;
+    }
+    const std::string& key = kv.first.Scalar();
+    const std::string name = path.empty() ? key : path + "." + key;
+    for (const auto& [k, line] : seen) {
+      if (k != key) continue;
+      Fail(kv.first, "duplicate key '" + name + "' (first at line " + std::to_string(line) +
+                         "): one of the two values would be dropped; keep one");
+    }
+    seen.emplace_back(key, LineOf(kv.first));
+    RejectDuplicateKeys(kv.second, name);
+  }
+}
+
 void YamlReader::RejectUnknownKeys(const YAML::Node& map, const std::vector<std::string>& known,
                                    const std::string& prefix, const std::string& where) const {
   CHECK(map.IsMap());

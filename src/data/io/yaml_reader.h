@@ -43,8 +43,14 @@ class YamlReader {
     }
     if (root.IsNull()) throw InputError(path_, 0, std::string("empty file; expected ") + expected);
     if (!root.IsMap()) Fail(root, std::string("expected a map of ") + expected);
+    RejectDuplicateKeys(root, "");  // "": the root's keys are named as they are
     return root;
   }
+
+  // A key given twice in one map, anywhere in the document: yaml-cpp keeps
+  // both and a lookup finds the first, an iteration both, so one of the two
+  // values would be dropped without a word (the readers do both).
+  void RejectDuplicateKeys(const YAML::Node& node, const std::string& path) const;
 
   // Prefix of every message from now on (e.g. "step 'S1R1': ").
   void set_context(const std::string& context) { context_ = context; }
