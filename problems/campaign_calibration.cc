@@ -637,13 +637,22 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
   text += buf;
   // A g not given is normal gravity, which the site's own g departs from by
   // its anomaly: the accelerometer scale factors carry that, unseen.
-  const std::string normal_gravity_note =
-      campaign.config.gravity_mps2
-          ? ""
-          : "g is WGS-84 normal gravity at the site (campaign.yaml gives no site.gravity_mps2): the site's own g "
-            "departs from it by its gravity anomaly, often tens of mGal, which the three accelerometer scale "
-            "factors carry in common (1 ppm per mGal) and their sigmas do not include; give the measured local g "
-            "for scale factors to the ppm";
+  // A g given without a latitude is checked only against every site's
+  // window (9.766 .. 9.837 m/s^2): 9.81 typed for 9.8158 passes, and the
+  // scale factors carry the 580 mGal as 580 ppm, unseen.
+  std::string normal_gravity_note;
+  if (!campaign.config.gravity_mps2) {
+    normal_gravity_note =
+        "g is WGS-84 normal gravity at the site (campaign.yaml gives no site.gravity_mps2): the site's own g "
+        "departs from it by its gravity anomaly, often tens of mGal, which the three accelerometer scale "
+        "factors carry in common (1 ppm per mGal) and their sigmas do not include; give the measured local g "
+        "for scale factors to the ppm";
+  } else if (!campaign.config.latitude_deg) {
+    normal_gravity_note =
+        "g is as given (site.gravity_mps2) with no latitude to check it against: an error in it is carried by the "
+        "three accelerometer scale factors in common (1 ppm per mGal) and not by their sigmas, so it must be the "
+        "measured local g (site.latitude_deg and height_m would let simucal check it)";
+  }
 
   // Every run on its own, in parallel; results are kept in run order and
   // the first failure (in run order) stops the calibration.

@@ -2,6 +2,7 @@
 // a readable table on stdout. The pipeline is CalibrateCampaign
 // (problems/campaign_calibration.h); here its options come from the flags.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <string>
 
@@ -134,7 +135,14 @@ CampaignCalibrationOptions CampaignCalibrationOptionsFromFlags(CalibrationMethod
   if (o.closed_form.iterations < 1 || o.closed_form.iterations > 20) {
     throw InputError("--iterations must be between 1 and 20");
   }
-  if (FLAGS_robust_loss < 0.0) throw InputError("--robust_loss must not be negative");
+  if (!(FLAGS_robust_loss >= 0.0) || !std::isfinite(FLAGS_robust_loss)) {
+    throw InputError("--robust_loss must be a finite number, not negative (0: no robust loss), not " +
+                     FormatShortest(FLAGS_robust_loss));
+  }
+  if (FLAGS_robust_loss > 0.0 && method != CalibrationMethod::kJoint) {
+    throw InputError("--robust_loss down-weights outliers of the joint method; the " +
+                     std::string(CalibrationMethodName(method)) + " method has no residuals to weigh");
+  }
   o.joint.robust_loss_scale = FLAGS_robust_loss;
   ModelFromFlags(method, &o.joint);
   o.segmentation = SegmentationOptionsFromFlags();

@@ -80,6 +80,13 @@ MeasurementOptions MeasurementOptionsFromFlags();
 // warnings (tools/common_flags.cc); profile and stream_min_bytes as
 // LoadOptions' (calibrate's --stream_min_mb).
 Campaign LoadCampaignFromFlags(StageProfile* profile = nullptr, int64_t stream_min_bytes = -1);
+// The site of --latitude_deg and --height_m (when given, or always with
+// latitude_always) and --gravity_mps2 (when not 0), checked as campaign.yaml's
+// site is, so that what a command writes is a campaign calibrate reads:
+// a latitude within -90 .. 90, a finite height, and a positive g some site
+// has (ImplausibleGravity; any latitude's window without one). The rest of
+// the config is its defaults.
+CampaignConfig SiteFromFlags(bool latitude_always);
 
 // The Python that draws figures: --python, else $SIMUCAL_PYTHON, else
 // /usr/bin/python3 (tools/report_cmd.cc).

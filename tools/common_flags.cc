@@ -6,7 +6,12 @@
 
 #include <gflags/gflags.h>
 
+#include <cmath>
+
+#include "src/base/error.h"
+#include "src/base/format.h"
 #include "src/data/io/campaign_io.h"
+#include "src/model/earth.h"
 #include "tools/commands.h"
 
 // Each command describes these for itself (tools/flags_help.cc); the texts
@@ -30,7 +35,41 @@ DEFINE_string(cache_dir, "",
               "the text while the log is unchanged (same size, mtime, inode): a refit of a large log skips "
               "the parsing; empty: no cache");
 
+DECLARE_double(latitude_deg);  // the site (defined with simulate's flags)
+DECLARE_double(height_m);
+DECLARE_double(gravity_mps2);
+
 namespace simucal::tools {
+
+CampaignConfig SiteFromFlags(bool latitude_always) {
+  const auto given = [](const char* flag) { return !gflags::GetCommandLineFlagInfoOrDie(flag).is_default; };
+  CampaignConfig c;
+  if (latitude_always || given("latitude_deg")) {
+    if (!(std::abs(FLAGS_latitude_deg) <= 90.0)) {
+      throw InputError("--latitude_deg " + FormatShortest(FLAGS_latitude_deg) + " is not a latitude (-90 .. 90)");
+    }
+    c.latitude_deg = FLAGS_latitude_deg;
+  }
+  // The height as the latitude: simulate's default site, else only given.
+  if (latitude_always || given("height_m")) {
+    if (!std::isfinite(FLAGS_height_m)) {
+      throw InputError("--height_m must be a number of metres, not " + FormatShortest(FLAGS_height_m));
+    }
+    c.height_m = FLAGS_height_m;
+  }
+  // 0, the default, is "not given"; anything else must be a g.
+  if (FLAGS_gravity_mps2 != 0.0) {
+    if (!(FLAGS_gravity_mps2 > 0.0) || !std::isfinite(FLAGS_gravity_mps2)) {
+      throw InputError("--gravity_mps2 must be a positive number of m/s^2 (or 0: not given), not " +
+                       FormatShortest(FLAGS_gravity_mps2));
+    }
+    const double latitude_rad = c.latitude_deg ? *c.latitude_deg * kDegToRad : std::nan("");
+    const std::string why = ImplausibleGravity(FLAGS_gravity_mps2, latitude_rad, c.height_m);
+    if (!why.empty()) throw InputError("--gravity_mps2 " + why);
+    c.gravity_mps2 = FLAGS_gravity_mps2;
+  }
+  return c;
+}
 
 Campaign LoadCampaignFromFlags(StageProfile* profile, int64_t stream_min_bytes) {
   LoadOptions options;

@@ -26,11 +26,7 @@ int RunImportBag() {
   if (FLAGS_bag.empty()) throw InputError("--bag is required (a ROS 1 .bag, a ROS 2 .db3 or its folder)");
   if (FLAGS_topic.empty()) throw InputError("--topic is required (the sensor_msgs/Imu topic, e.g. /imu/data)");
   if (FLAGS_out.empty()) throw InputError("--out is required (the campaign folder to write)");
-  const auto given = [](const char* flag) { return !gflags::GetCommandLineFlagInfoOrDie(flag).is_default; };
-  CampaignConfig config;
-  if (given("latitude_deg")) config.latitude_deg = FLAGS_latitude_deg;
-  if (FLAGS_gravity_mps2 > 0.0) config.gravity_mps2 = FLAGS_gravity_mps2;
-  if (given("height_m")) config.height_m = FLAGS_height_m;
+  CampaignConfig config = SiteFromFlags(/*latitude_always=*/false);
   if (FLAGS_plan.empty() && !config.latitude_deg && !config.gravity_mps2) {
     throw InputError("give the site: --gravity_mps2 (measured local g) or --latitude_deg (a handheld session, "
                      "no --plan); with --plan, --latitude_deg");

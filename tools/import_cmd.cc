@@ -24,8 +24,8 @@ namespace simucal::tools {
 int RunImportImuTk() {
   if (FLAGS_acc.empty() || FLAGS_gyro.empty()) throw InputError("--acc and --gyro are required");
   if (FLAGS_out.empty()) throw InputError("--out is required (the campaign folder to write)");
-  const bool latitude_given = !gflags::GetCommandLineFlagInfoOrDie("latitude_deg").is_default;
-  if (FLAGS_gravity_mps2 <= 0.0 && !latitude_given) {
+  CampaignConfig c = SiteFromFlags(/*latitude_always=*/false);
+  if (!c.gravity_mps2 && !c.latitude_deg) {
     throw InputError("give the site: --gravity_mps2 (measured local g; imu_tk's test data: 9.81744) or "
                      "--latitude_deg");
   }
@@ -34,9 +34,6 @@ int RunImportImuTk() {
     throw InputError(FLAGS_out, 0, "already holds a campaign (campaign.yaml); choose another --out");
   }
   const ImuLog log = ReadImuTk(FLAGS_acc, FLAGS_gyro);
-  CampaignConfig c;
-  if (latitude_given) c.latitude_deg = FLAGS_latitude_deg;
-  if (FLAGS_gravity_mps2 > 0.0) c.gravity_mps2 = FLAGS_gravity_mps2;
   c.output = OutputKind::kRate;
   c.gyro_unit = "counts";
   c.acc_unit = "counts";

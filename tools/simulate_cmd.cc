@@ -154,14 +154,10 @@ SimulatorOptions SimulatorOptionsFromFlags() {
   o.bias_instability_acc_mps2 = FLAGS_bias_instability_acc_ug * 1e-6 * kStandardGravityMps2;
   o.bias_instability_gyro_radps = FLAGS_bias_instability_gyro_deg_h * kDegToRad / 3600.0;
   o.bias_tau_s = FLAGS_bias_tau_s;
-  o.latitude_deg = FLAGS_latitude_deg;
-  o.height_m = FLAGS_height_m;
-  if (FLAGS_gravity_mps2 > 0.0) {
-    // The campaign written is one calibrate reads (campaign.yaml's check).
-    const std::string why = ImplausibleGravity(FLAGS_gravity_mps2, FLAGS_latitude_deg * kDegToRad, FLAGS_height_m);
-    if (!why.empty()) throw InputError("--gravity_mps2 " + why);
-    o.gravity_mps2 = FLAGS_gravity_mps2;
-  }
+  const CampaignConfig site = SiteFromFlags(/*latitude_always=*/true);
+  o.latitude_deg = *site.latitude_deg;
+  o.height_m = site.height_m;
+  if (site.gravity_mps2) o.gravity_mps2 = *site.gravity_mps2;
   if (!FLAGS_plan.empty()) o.plan = ReadPlanYaml(FLAGS_plan);
   o.extended_magnitudes.gsens_radps_per_mps2 = FLAGS_gsens_radps_per_mps2;
   o.extended_magnitudes.acc_k2_per_mps2 = FLAGS_acc_k2_per_mps2;

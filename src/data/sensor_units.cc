@@ -153,13 +153,28 @@ void CheckPlausibleUnits(const RunMeasurements& m, const Plan* plan, const Site&
   }
 }
 
-void CheckPlausibleLogUnits(const ImuLog& log, const Plan* plan, const Site& site, const std::string& imu_path) {
-  if (log.size() < 3) return;
+namespace {
+
+// What a whole log in SI shows of its units, from means over windows of
+// about 1 s (none across a gap): the median specific force (at rest or in
+// a slow turn, |f| = g either way), the motion the gyros integrate beyond
+// their rest level (per axis the median rate: bias and Earth rate, or a
+// raw offset), and the 99th percentile of the windows' turn rates (so a
+// glitch does not count). valid false: too few samples.
+struct LogMotion {
+  bool valid = false;
+  double specific_force_mps2 = 0.0;
+  double motion_rad = 0.0;
+  double fast_radps = 0.0;
+};
+
+LogMotion MeasureLogMotion(const ImuLog& log) {
+  LogMotion out;
+  if (log.size() < 3) return out;
   std::vector<double> dts;
   dts.reserve(log.size() - 1);
   for (size_t i = 1; i < log.size(); ++i) dts.push_back(log.t[i] - log.t[i - 1]);
   const double gap_s = 1.5 * Median(dts);
-  // Means over windows of about 1 s, none across a gap.
   struct Window {
     Vec3<double> dtheta = Vec3<double>::Zero(), dv = Vec3<double>::Zero();
     double dt_s = 0.0;
@@ -179,34 +194,41 @@ void CheckPlausibleLogUnits(const ImuLog& log, const Plan* plan, const Site& sit
     if (w.dt_s >= 1.0) windows.emplace_back();
   }
   if (windows.back().dt_s <= 0.0) windows.pop_back();
-  if (windows.empty()) return;
-
-  // The specific force: the median over the windows is at rest or in a
-  // slow turn, |f| = g either way.
+  if (windows.empty()) return out;
+  out.valid = true;
   std::vector<double> buf;
   for (const Window& w : windows) buf.push_back((w.dv / w.dt_s).norm());
-  const double f = Median(buf);
-  const double g = site.gravity_mps2;
-  if (!(f > 0.8 * g && f < 1.25 * g)) {
-    throw InputError(imu_path, 0,
-                     "the specific force over the log (median of 1 s means) is " + Fixed(f, 4) +
-                         " in SI, not g = " + Fixed(g, 4) + " m/s^2: " + AccUnitHint(f));
-  }
-
-  // The gyros: the motion beyond the rest level (per axis the median rate:
-  // bias and Earth rate, or a raw offset), the turns and moves.
+  out.specific_force_mps2 = Median(buf);
   Vec3<double> level;
   for (int axis = 0; axis < 3; ++axis) {
     buf.clear();
     for (const Window& w : windows) buf.push_back(w.dtheta[axis] / w.dt_s);
     level[axis] = Median(buf);
   }
-  double motion_rad = 0.0;
   buf.clear();
   for (const Window& w : windows) {
     const Vec3<double> turned = w.dtheta - level * w.dt_s;
-    motion_rad += turned.norm();
+    out.motion_rad += turned.norm();
     buf.push_back(turned.norm() / w.dt_s);
+  }
+  out.fast_radps = Quantile(&buf, 0.99);
+  return out;
+}
+
+// 35 rad/s (2000 deg/s) is the widest range of common gyros.
+constexpr double kWidestGyroRangeRadps = 35.0;
+
+}  // namespace
+
+void CheckPlausibleLogUnits(const ImuLog& log, const Plan* plan, const Site& site, const std::string& imu_path) {
+  const LogMotion m = MeasureLogMotion(log);
+  if (!m.valid) return;
+  const double f = m.specific_force_mps2;
+  const double g = site.gravity_mps2;
+  if (!(f > 0.8 * g && f < 1.25 * g)) {
+    throw InputError(imu_path, 0,
+                     "the specific force over the log (median of 1 s means) is " + Fixed(f, 4) +
+                         " in SI, not g = " + Fixed(g, 4) + " m/s^2: " + AccUnitHint(f));
   }
   // With a plan that turns, against its turns first (the hint is sharper).
   double programmed_rad = 0.0;
@@ -216,23 +238,38 @@ void CheckPlausibleLogUnits(const ImuLog& log, const Plan* plan, const Site& sit
   // In SI the log holds the programmed turns and the free moves between
   // set-ups, 1 to 5 times the turns; beyond 20 times, or below a twentieth,
   // the unit is wrong.
-  const double ratio = programmed_rad > 0.0 ? motion_rad / programmed_rad : 0.0;
+  const double ratio = programmed_rad > 0.0 ? m.motion_rad / programmed_rad : 0.0;
   if (programmed_rad > 0.0 && (ratio > 20.0 || ratio < 0.05)) {
     throw InputError(imu_path, 0,
-                     "the gyros integrate to " + Fixed(motion_rad / kDegToRad, 0) +
+                     "the gyros integrate to " + Fixed(m.motion_rad / kDegToRad, 0) +
                          " deg of motion over the log, " + Fixed(ratio, 3) + " times the " +
                          Fixed(programmed_rad / kDegToRad, 0) + " deg the plan turns: " +
                          GyroUnitHint(ratio, 5.0));
   }
-  // Fast motion: 35 rad/s (2000 deg/s) is the widest range of common
-  // gyros; the 99th percentile of the 1 s means, so a glitch does not count.
-  const double fast = Quantile(&buf, 0.99);
-  if (fast > 35.0) {
+  if (m.fast_radps > kWidestGyroRangeRadps) {
     throw InputError(imu_path, 0,
-                     "the gyros turn at " + Fixed(fast, 1) +
+                     "the gyros turn at " + Fixed(m.fast_radps, 1) +
                          " rad/s in SI (99th percentile of 1 s means), beyond the 35 rad/s (2000 deg/s) of any "
                          "gyro's range: check imu.gyro_unit (degrees? raw counts?) and imu.nominal");
   }
+}
+
+void CheckAppliedUnits(const ImuLog& si_log, const SensorUnits& units, const std::string& calibration_path) {
+  const LogMotion m = MeasureLogMotion(si_log);
+  if (!m.valid) return;
+  const double f = m.specific_force_mps2, g = kStandardGravityMps2;
+  const bool force_ok = f > 0.8 * g && f < 1.25 * g;
+  if (force_ok && m.fast_radps <= kWidestGyroRangeRadps) return;
+  const std::string read = "read in the units " + calibration_path + " was made against (gyro " + units.gyro_unit +
+                           ", acc " + units.acc_unit + (units.nominal ? " through its nominal conversion" : "") + ")";
+  const std::string what =
+      force_ok ? "turn at " + Fixed(m.fast_radps, 1) + " rad/s (99th percentile of 1 s means), beyond the 35 rad/s "
+                 "(2000 deg/s) of any gyro's range"
+               : "hold a specific force of " + Fixed(f, 4) + " m/s^2 (median of 1 s means), not about g";
+  throw InputError(calibration_path, 0,
+                   "the samples to correct, " + read + ", " + what +
+                       ": they are in other units than the calibration's campaign (samples already in SI: in_units "
+                       "si), or the calibration is another unit's; nothing was corrected");
 }
 
 namespace {
@@ -333,6 +370,7 @@ void ApplyCalibration(const Params& calibration, const SensorUnits& units, bool 
                       const Extended& extended, const std::string& calibration_path) {
   CHECK_GE(log->size(), 2u) << "a log to correct needs 2 samples or more";
   ConvertLogToSi(units, log);
+  CheckAppliedUnits(*log, units, calibration_path);
   CorrectLog(calibration, extended, log->kind, log, calibration_path);
   if (to_input_units) ConvertLogFromSi(units, log);
 }
@@ -352,6 +390,7 @@ void ApplyThermalCalibration(const ThermalParams& calibration, const SensorUnits
         "would miss their rate term: calibrate without --thermal_tdot to apply the polynomials alone");
   }
   ConvertLogToSi(units, log);
+  CheckAppliedUnits(*log, units, calibration_path);
   CorrectLogThermal(calibration, log->kind, log);
   if (to_input_units) ConvertLogFromSi(units, log);
 }

@@ -81,6 +81,14 @@ void CorrectLog(const Params& calibration, OutputKind kind, ImuLog* log);
 void CorrectLog(const Params& calibration, const Extended& extended, OutputKind kind, ImuLog* log,
                 const std::string& calibration_path);
 
+// Refuses (InputError naming calibration_path) samples that, converted to
+// SI from `units` (the calibration's), show no IMU at work: a median
+// specific force of 1 s means outside 0.8 .. 1.25 g, or turns beyond any
+// gyro's range (the wrong unit's samples, or SI samples read as counts).
+// Called by ApplyCalibration and ApplyThermalCalibration before they
+// correct.
+void CheckAppliedUnits(const ImuLog& si_log, const SensorUnits& units, const std::string& calibration_path);
+
 // A calibration applied to a log in `units` (raw counts, deg/s, g ... or
 // SI), as simucal apply does it: to SI (ConvertLogToSi), corrected
 // (CorrectLog, by the log's kind), and with to_input_units back to the

@@ -1,5 +1,6 @@
 #include "src/model/earth.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -19,6 +20,21 @@ double NormalGravity(double latitude_rad, double height_m) {
 }
 
 std::string ImplausibleGravity(double gravity_mps2, double latitude_rad, double height_m) {
+  if (std::isnan(latitude_rad)) {
+    const double lo = NormalGravity(0.0, std::max(height_m, kMaxUnstatedHeightM)) - kMaxGravityAnomalyMps2;
+    const double hi = NormalGravity(0.5 * kPi, std::min(height_m, 0.0)) + kMaxGravityAnomalyMps2;
+    if (gravity_mps2 >= lo && gravity_mps2 <= hi) return "";
+    char buf[768];
+    std::snprintf(buf, sizeof(buf),
+                  "%s m/s^2 is a g no site on the Earth's surface has: without a latitude it may lie anywhere in "
+                  "%.5f .. %.5f m/s^2 (WGS-84 normal gravity from the equator %.0f m up to the poles, +- %.0f mGal "
+                  "of gravity anomaly). A wrong g is not seen in the data: the three accelerometer scale factors "
+                  "would absorb it, 1 ppm per mGal. Give the measured local g in m/s^2 (not ft/s^2, not g), or "
+                  "site.latitude_deg",
+                  FormatShortest(gravity_mps2).c_str(), lo, hi, std::max(height_m, kMaxUnstatedHeightM),
+                  kMaxGravityAnomalyMps2 / 1e-5);
+    return buf;
+  }
   const double normal = NormalGravity(latitude_rad, height_m);
   const bool unstated = height_m == 0.0;
   const double lo = NormalGravity(latitude_rad, unstated ? kMaxUnstatedHeightM : height_m) - kMaxGravityAnomalyMps2;

@@ -33,7 +33,9 @@ inline constexpr double kMaxUnstatedHeightM = 3000.0;
 // Empty when gravity_mps2 is a g the site at latitude_rad, height_m can
 // have (kMaxGravityAnomalyMps2 about normal gravity; heights up to
 // kMaxUnstatedHeightM for height 0); else why not, with the numbers
-// ("9.81 m/s^2 is 579 mGal below ...").
+// ("9.81 m/s^2 is 579 mGal below ..."). latitude_rad NaN: a site of unknown
+// latitude (a handheld session without one), whose window spans every
+// latitude, the equator kMaxUnstatedHeightM up to the poles at sea level.
 std::string ImplausibleGravity(double gravity_mps2, double latitude_rad, double height_m);
 
 // Omega_n = Omega (cos B, sin B, 0) in N-U-E.

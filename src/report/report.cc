@@ -8,7 +8,10 @@
 #include <glog/logging.h>
 #include <nlohmann/json.hpp>
 
+#include <Eigen/SVD>
+
 #include "src/base/error.h"
+#include "src/data/grade.h"
 #include "src/data/io/file_util.h"
 #include "src/model/sensor_model.h"
 #include "src/model/units.h"
@@ -167,12 +170,59 @@ const RunReport& SelectRun(const Report& report, const std::string& path, const 
   return *run;
 }
 
+namespace {
+
+// A = diag(1 + k) M of each triad must have an inverse to correct with:
+// scale factors at -1 or axis angles near 90 deg make it singular and every
+// corrected sample infinite or NaN.
+void RequireInvertible(const RunReport& run, const std::string& path) {
+  const Params p = run.Values();
+  for (const auto& [triad, name] : {std::pair{&p.acc, "accelerometer"}, std::pair{&p.gyro, "gyro"}}) {
+    const Eigen::JacobiSVD<Mat3<double>> svd(SensorMatrix(*triad));
+    const Vec3<double> s = svd.singularValues();
+    // A is near I for any IMU; a gain below a thousandth of nominal along
+    // some direction is no sensor.
+    if (s.allFinite() && s[2] > 1e-3) continue;
+    throw InputError(path, 0,
+                     "run '" + run.name + "': its " + name + " parameters make A = diag(1 + k) M singular " +
+                         "(singular values " + FormatShortest(s[0]) + ", " + FormatShortest(s[1]) + ", " +
+                         FormatShortest(s[2]) + "): no correction x = A^-1 (y - b) exists");
+  }
+}
+
+// A run whose verdict is not failed passed the verdict's plausibility
+// check for its grade; a value beyond what no IMU of any grade has (the
+// loosest grade's limits, src/data/grade.h) was put there after: REPORT.json
+// edited by hand, or a value written in natural units (ppm, deg/h, arcsec)
+// where REPORT.json holds SI.
+void RequirePlausibleValues(const RunReport& run, const std::string& path) {
+  const Params p = run.Values();
+  for (int i = 0; i < kNumParams; ++i) {
+    const double value = ParamValue(p, i), limit = PlausibleLimit(UnitGrade::kConsumer, i);
+    if (std::abs(value) <= limit) continue;  // NaN fails too
+    const ParamInfo& info = ParamTable()[i];
+    const std::string unit = std::string(SiUnitOf(info)) == "1" ? "" : std::string(" ") + SiUnitOf(info);
+    throw InputError(path, 0,
+                     "run '" + run.name + "': " + info.name + " = " + FormatShortest(value) + unit +
+                         " is beyond what an IMU of any grade has (" + FormatShortest(limit) + unit +
+                         " at most), yet its verdict is " +
+                         (run.verdict ? VerdictName(run.verdict->verdict) : "not given") +
+                         ": the file was edited, or holds a value in other units (REPORT.json is SI: a fraction, "
+                         "not ppm; rad/s, not deg/h; rad, not arcsec)");
+  }
+}
+
+}  // namespace
+
 void RequireNotFailed(const Report& report, const RunReport* run, const std::string& path, bool allow,
                       const std::string& override) {
-  if (allow) return;
   const bool failed = run != nullptr ? run->verdict && run->verdict->verdict == Verdict::kFailed
                                      : report.verdict && *report.verdict == Verdict::kFailed;
-  if (!failed) return;
+  if (run != nullptr) {
+    if (!failed) RequirePlausibleValues(*run, path);  // the more specific message first
+    RequireInvertible(*run, path);
+  }
+  if (allow || !failed) return;
   std::string why;
   if (run != nullptr && !run->verdict->reasons.empty()) why = " (" + run->verdict->reasons.front() + ")";
   throw InputError(path, 0,

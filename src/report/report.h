@@ -214,7 +214,11 @@ const RunReport& SelectRun(const Report& report, const std::string& path, const 
 // Refuses (InputError naming path) a calibration whose verdict is failed,
 // the run's or (run null: a thermal calibration) the report's: its numbers
 // are not to be trusted, so nothing applies or exports them unless
-// `allow` (override: how the caller says so, "--allow_failed").
+// `allow` (override: how the caller says so, "--allow_failed"). A run is
+// also refused, allowed or not, when its A = diag(1 + k) M is singular (no
+// correction exists), and, when its verdict is not failed, when a value is
+// beyond what an IMU of any grade has (the file was edited, or holds ppm or
+// deg/h where it holds SI).
 void RequireNotFailed(const Report& report, const RunReport* run, const std::string& path, bool allow,
                       const std::string& override);
 

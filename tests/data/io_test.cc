@@ -376,6 +376,10 @@ INSTANTIATE_TEST_SUITE_P(
                 "site:\n  latitude_deg: 56.84\n  height_m: 270\n  gravity_mps2: 9.81\nimu:\n  output: rate\n"
                 "runs: [r]\n",
                 4, "site.gravity_mps2: 9.81 m/s^2 is 579 mGal below the WGS-84 normal gravity at latitude 56.8400 deg"},
+        // Without a latitude (a handheld session) the window of every site:
+        // 9.7 is below the equator's g 3000 m up less 500 mGal.
+        BadYaml{"GravityNoSiteAnywhereHas", "site:\n  gravity_mps2: 9.7\nimu:\n  output: rate\nruns: [r]\n", 2,
+                "site.gravity_mps2: 9.7 m/s^2 is a g no site on the Earth's surface has"},
         BadYaml{"NotANumber",
                 "site:\n  latitude_deg: 56\n  height_m: abc\nimu:\n  output: rate\nruns: [r]\n", 3,
                 "site.height_m: 'abc' is not a number"},

@@ -200,9 +200,26 @@ TEST_F(StrictConfigTest, DuplicateKeysAreRefusedAtTheSecond) {
   EXPECT_THAT(ErrorOf([&] { ReadPlanYaml(plan); }), HasSubstr(plan + ":6: duplicate key 'steps[0].up'"));
   // The same key in two different maps is two keys.
   const std::string two = Write("two.yaml", "noise: {arw_deg_sqrt_h: 0.005, vrw_mps_sqrt_h: 0.01}\n"
-                                            "expected: {acc_bias_mps2: 1, acc_scale: 1, acc_misalign_rad: 1, "
-                                            "gyro_bias_radps: 1, gyro_scale: 1, gyro_misalign_rad: 1}\n");
+                                            "expected: {acc_bias_mps2: 1e-3, acc_scale: 3e-4, acc_misalign_rad: 1e-4, "
+                                            "gyro_bias_radps: 1e-6, gyro_scale: 1e-4, gyro_misalign_rad: 1e-4}\n");
   EXPECT_NO_THROW(ReadUnitYaml(two));
+}
+
+// An expected magnitude in other units than SI (300 for a scale factor of
+// 300 ppm): beyond any IMU, it made every joint sigma look observable.
+TEST_F(StrictConfigTest, ExpectedMagnitudesBeyondAnyImuAreRefused) {
+  std::string text = kBase;
+  text.replace(text.find("acc_scale: 3.0e-4"), 17, "acc_scale: 300");
+  const std::string path = Write("campaign.yaml", text);
+  EXPECT_EQ(ErrorOf([&] { ReadCampaignYaml(path); }),
+            path + ":12: imu.expected.acc_scale: 300 is beyond what an IMU of any grade has (0.2 at most, after the "
+                   "nominal conversion): the magnitudes are SI (a fraction, not ppm; rad/s, not deg/h; rad, not "
+                   "arcsec)");
+  const std::string unit = Write("unit.yaml",
+                                 "noise: {arw_deg_sqrt_h: 0.005, vrw_mps_sqrt_h: 0.01}\n"
+                                 "expected: {acc_bias_mps2: 1.0e-3, acc_scale: 3.0e-4, acc_misalign_rad: 1.5e-4, "
+                                 "gyro_bias_radps: 1.0, gyro_scale: 1.0e-4, gyro_misalign_rad: 7.0e-5}\n");
+  EXPECT_THAT(ErrorOf([&] { ReadUnitYaml(unit); }), HasSubstr(unit + ":2: expected.gyro_bias_radps: 1 is beyond"));
 }
 
 TEST_F(StrictConfigTest, AccuraciesMustBePositive) {

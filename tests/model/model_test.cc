@@ -70,6 +70,20 @@ TEST(EarthTest, ImplausibleGravityAllowsAnomaliesAndRefusesTypedConstants) {
   EXPECT_EQ(ImplausibleGravity(NormalGravity(mexico, 3000.0) - 499e-5, mexico, 0.0), "");
   EXPECT_NE(ImplausibleGravity(NormalGravity(mexico, 3000.0) - 501e-5, mexico, 0.0), "");
   EXPECT_NE(ImplausibleGravity(NormalGravity(mexico, 0.0) + 501e-5, mexico, 0.0), "");
+  // No latitude (NaN): the window of every site, from the equator 3000 m up
+  // less 500 mGal to the poles at sea level plus 500 mGal.
+  const double unknown = std::nan("");
+  const double lowest = NormalGravity(0.0, kMaxUnstatedHeightM) - kMaxGravityAnomalyMps2;  // 9.76607
+  const double highest = NormalGravity(0.5 * kPi, 0.0) + kMaxGravityAnomalyMps2;         // 9.83685
+  EXPECT_EQ(ImplausibleGravity(lowest + 1e-5, unknown, 0.0), "");
+  EXPECT_EQ(ImplausibleGravity(highest - 1e-5, unknown, 0.0), "");
+  EXPECT_NE(ImplausibleGravity(lowest - 1e-5, unknown, 0.0), "");
+  EXPECT_NE(ImplausibleGravity(highest + 1e-5, unknown, 0.0), "");
+  // 9.81 passes (some site has it); 9.7, 1 (g) and 32.17 (ft/s^2) do not.
+  EXPECT_EQ(ImplausibleGravity(9.81, unknown, 0.0), "");
+  EXPECT_EQ(ImplausibleGravity(9.7, unknown, 0.0).rfind("9.7 m/s^2 is a g no site on the Earth's surface has", 0), 0u);
+  EXPECT_NE(ImplausibleGravity(1.0, unknown, 0.0), "");
+  EXPECT_NE(ImplausibleGravity(32.17, unknown, 0.0), "");
 }
 
 TEST(EarthTest, EarthRateIsNorthAndUp) {

@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "src/data/io/campaign_io.h"
 #include "src/data/measurements.h"
 #include "src/report/report.h"
@@ -291,6 +293,28 @@ TEST(CliTest, NormalGravityIsNotedInEveryRun) {
   EXPECT_THAT(r.out, HasSubstr("note: g is WGS-84 normal gravity at the site (campaign.yaml gives no "
                                "site.gravity_mps2)"));
   EXPECT_EQ(notes_of(dir / "normal.json"), 2);  // one per run
+
+  // A handheld session with its g given and no latitude: the g is checked
+  // only against every site's window, so the notes say it is unchecked.
+  const fs::path hand = TempDir("unchecked_g");
+  ASSERT_EQ(RunSimucal("simulate --out " + hand.string() +
+                       " --seed 77 --static_s 8 --turn_s 4 --move_s 2 --rate_hz 20 --preset mems --output rate")
+                .code,
+            0);
+  fs::remove(hand / "plan.yaml");
+  fs::remove(hand / "run01" / "segments.csv");
+  std::ifstream hand_in(hand / "campaign.yaml");
+  yaml.clear();
+  while (std::getline(hand_in, line)) {
+    if (line.find("latitude_deg") == std::string::npos && line.find("height_m") == std::string::npos) {
+      yaml += line + "\n";
+    }
+  }
+  hand_in.close();
+  std::ofstream(hand / "campaign.yaml") << yaml;
+  r = RunSimucal("calibrate --campaign " + hand.string() + " --out " + (hand / "R.json").string());
+  EXPECT_NE(r.code, 2) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("note: g is as given (site.gravity_mps2) with no latitude to check it against"));
 }
 
 TEST(CliTest, BadArgumentsGiveAOneLineReasonAndNoOutput) {
@@ -311,10 +335,26 @@ TEST(CliTest, BadArgumentsGiveAOneLineReasonAndNoOutput) {
   r = RunSimucal("simulate --out " + dir.string() + " --gravity_mps2 9.81");
   EXPECT_NE(r.code, 0);
   EXPECT_THAT(r.out, HasSubstr("--gravity_mps2 9.81 m/s^2 is 579 mGal below the WGS-84 normal gravity"));
+  r = RunSimucal("simulate --out " + dir.string() + " --latitude_deg 156.84");
+  EXPECT_NE(r.code, 0);
+  EXPECT_THAT(r.out, HasSubstr("--latitude_deg 156.84 is not a latitude (-90 .. 90)"));
   r = RunSimucal("frobnicate");
   EXPECT_NE(r.code, 0);
   EXPECT_THAT(r.out, HasSubstr("unknown command 'frobnicate'"));
   EXPECT_FALSE(fs::exists(dir));
+  // --robust_loss: nan and inf acted as 0, and the closed-form methods
+  // ignored it, each without a word. Refused before any file is read.
+  const fs::path report = dir.string() + ".json";
+  for (const std::string& bad : {"nan", "inf", "-1"}) {
+    r = RunSimucal("calibrate --campaign " + dir.string() + " --robust_loss " + bad + " --out " + report.string());
+    EXPECT_EQ(r.code, 2) << bad;
+    EXPECT_THAT(r.out, HasSubstr("--robust_loss must be a finite number, not negative")) << bad;
+  }
+  r = RunSimucal("calibrate --campaign " + dir.string() + " --method sequential --robust_loss 3 --out " +
+                 report.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.out, HasSubstr("the sequential method has no residuals to weigh"));
+  EXPECT_FALSE(fs::exists(report));
 }
 
 // A small simulated campaign shared by the calibrate tests.
@@ -755,6 +795,49 @@ TEST(CliTest, ApplyRoundTripCorrectedStaticsMeasureGravityAndEarthRate) {
   std::ifstream a(allowed), b(corrected);
   EXPECT_EQ(std::string((std::istreambuf_iterator<char>(a)), std::istreambuf_iterator<char>()),
             std::string((std::istreambuf_iterator<char>(b)), std::istreambuf_iterator<char>()));
+
+  // A report edited by hand: acc_scale_x written in ppm (1022.2) under an
+  // ok verdict is beyond any IMU (0.2 at most) and refused by apply and
+  // export; -1 in a failed run makes A singular, refused even with
+  // --allow_failed.
+  const auto edited = [&](double acc_scale_x, const std::string& name, const fs::path& from = {}) {
+    nlohmann::json j = nlohmann::json::parse(std::ifstream(from.empty() ? report : from));
+    j["runs"][0]["parameters"]["acc_scale_x"]["value"] = acc_scale_x;
+    const fs::path path = dir / name;
+    std::ofstream(path) << j.dump(2);
+    return path.string();
+  };
+  const std::string ppm = edited(1022.2, "ppm.json");
+  f = RunSimucal("apply --calibration " + ppm + in_log + " --out " + refused.string());
+  EXPECT_EQ(f.code, 2) << f.out;
+  EXPECT_THAT(f.out, HasSubstr(ppm + ": run 'run01': acc_scale_x = 1022.2 is beyond what an IMU of any grade has "
+                               "(0.2 at most), yet its verdict is ok: the file was edited, or holds a value in "
+                               "other units"));
+  EXPECT_FALSE(fs::exists(refused));
+  f = RunSimucal("export --calibration " + ppm + " --format kalibr --out " + refused.string());
+  EXPECT_EQ(f.code, 2) << f.out;
+  EXPECT_THAT(f.out, HasSubstr("acc_scale_x = 1022.2"));
+  EXPECT_FALSE(fs::exists(refused));
+  const std::string singular = edited(-1.0, "singular.json", failed);
+  f = RunSimucal("export --allow_failed --calibration " + singular + " --format matrix --out " + refused.string());
+  EXPECT_EQ(f.code, 2) << f.out;
+  EXPECT_THAT(f.out, HasSubstr("its accelerometer parameters make A = diag(1 + k) M singular"));
+  EXPECT_FALSE(fs::exists(refused));
+
+  // Samples in other units than the calibration's (accelerometers in g
+  // where the campaign logged m/s^2): |f| about 1 m/s^2 at rest, refused
+  // before anything is corrected.
+  ImuLog in_g = ReadImuCsv((dir / "run01" / "imu.csv").string(), OutputKind::kIncrement);
+  for (auto& v : in_g.v) {
+    for (int j = 3; j < 6; ++j) v[j] /= kStandardGravityMps2;
+  }
+  const fs::path g_log = dir / "in_g.csv";
+  WriteImuCsv(in_g, g_log.string());
+  f = RunSimucal("apply --calibration " + report.string() + " --in " + g_log.string() + " --out " + refused.string());
+  EXPECT_EQ(f.code, 2) << f.out;
+  EXPECT_THAT(f.out, HasSubstr("the samples to correct, read in the units " + report.string() +
+                               " was made against (gyro rad/s, acc m/s^2), hold a specific force of 1.0"));
+  EXPECT_FALSE(fs::exists(refused));
 }
 
 // plan require --temperatures_c LOW,HIGH --thermal_degree D (issue 17): the

@@ -141,6 +141,14 @@ TEST_F(ImportBagTest, AHandheldSessionNeedsGravityOrLatitude) {
   const std::string bag = (dir / "h.db3").string();
   ASSERT_EQ(WriteBag("--format ros2 --csv " + SmallCsv() + " --out " + bag).code, 0);
   EXPECT_THAT(ImportFails("--bag " + bag + " --topic /imu", dir / "none"), HasSubstr("give the site: --gravity_mps2"));
+  // A site flag that is no site, refused before the bag is read (not
+  // dropped, as nan was, nor left to calibrate to find).
+  EXPECT_THAT(ImportFails("--bag " + bag + " --topic /imu --gravity_mps2 nan", dir / "none"),
+              HasSubstr("--gravity_mps2 must be a positive number of m/s^2 (or 0: not given), not nan"));
+  EXPECT_THAT(ImportFails("--bag " + bag + " --topic /imu --gravity_mps2 9.7", dir / "none"),
+              HasSubstr("--gravity_mps2 9.7 m/s^2 is a g no site on the Earth's surface has"));
+  EXPECT_THAT(ImportFails("--bag " + bag + " --topic /imu --latitude_deg nan", dir / "none"),
+              HasSubstr("--latitude_deg nan is not a latitude (-90 .. 90)"));
   EXPECT_THAT(ImportFails("--bag " + bag + " --topic /imu --plan " + Sim("plan.yaml") + " --gravity_mps2 9.81",
                           dir / "none"),
               HasSubstr("--plan (a turntable campaign) needs the site's --latitude_deg"));
@@ -202,6 +210,24 @@ TEST_F(ImportBagTest, ReorderedOrDuplicateStampsNameTheMessage) {
               HasSubstr("message 61 of 100 (header stamp 1700000005.900000000 s, received 1700000006.0"));
   EXPECT_THAT(ImportFails("--bag " + ros2 + site, dir / "c"),
               HasSubstr("has the same header stamp as message 60: a duplicate"));
+}
+
+// Two IMUs on one topic (every second message from frame imu_1): one
+// calibration of their interleaved samples would be neither's, with a
+// verdict ok (a break-it probe: 192 sigma off both units). Refused at the
+// first message of the other frame.
+TEST_F(ImportBagTest, TwoFramesOnOneTopicAreTwoSensors) {
+  const fs::path dir = TempDir("frames");
+  const std::string ros1 = (dir / "f.bag").string(), ros2 = (dir / "f.db3").string();
+  ASSERT_EQ(WriteBag("--format ros1 --other_frame 2 --csv " + SmallCsv() + " --out " + ros1).code, 0);
+  ASSERT_EQ(WriteBag("--format ros2 --other_frame 2 --csv " + SmallCsv() + " --out " + ros2).code, 0);
+  const std::string site = " --topic /imu --gravity_mps2 9.81";
+  for (const std::string& bag : {ros1, ros2}) {
+    const std::string error = ImportFails("--bag " + bag + site, dir / "c");
+    EXPECT_THAT(error, HasSubstr(bag + ": topic '/imu', message 2: header.frame_id 'imu_1' where the messages before "
+                                       "it have 'imu_0': two sensors publish on this topic"));
+    EXPECT_FALSE(fs::exists(dir / "c"));
+  }
 }
 
 TEST_F(ImportBagTest, McapAndOtherFilesAreRefusedClearly) {

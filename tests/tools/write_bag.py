@@ -10,11 +10,13 @@ independent of simucal's decoder).
 Header stamps are the CSV's t read as exact decimals (integer nanoseconds)
 plus --offset_s; receive times lag them by 2 ms plus a small deterministic
 jitter. --reorder K / --duplicate K spoil the stamps of messages K and K+1
-(1-based), receive times untouched.
+(1-based), receive times untouched. --other_frame K: every K-th message
+(1-based) has header.frame_id 'imu_1' instead of 'imu_0', as when two IMUs
+publish on one topic.
 
 usage: write_bag.py --csv imu.csv --out FILE|DIR --format ros1|ros2
        [--topic /imu] [--offset_s 1700000000] [--cdr le|be|xcdr2] [--compression lz4]
-       [--metadata] [--reorder K] [--duplicate K]
+       [--metadata] [--reorder K] [--duplicate K] [--other_frame K]
 """
 import argparse
 import os
@@ -64,6 +66,11 @@ def messages(args):
     return out
 
 
+def frame(args, i):
+    """header.frame_id of message i (0-based)."""
+    return "imu_1" if args.other_frame and (i + 1) % args.other_frame == 0 else "imu_0"
+
+
 def write_ros1(args, msgs):
     import genpy
     import rosbag
@@ -78,7 +85,7 @@ def write_ros1(args, msgs):
             m = Imu()
             m.header.seq = i
             m.header.stamp = time(stamp)
-            m.header.frame_id = "imu_0"
+            m.header.frame_id = frame(args, i)
             m.orientation_covariance[0] = -1.0  # no orientation
             (m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z,
              m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z) = v
@@ -116,13 +123,13 @@ class Cdr:
         return self.head + bytes(self.b)
 
 
-def imu_cdr(kind, stamp, v):
+def imu_cdr(kind, stamp, v, frame_id="imu_0"):
     """frame_id 'imu_0' (6 bytes with its NUL) ends at 18 from the header's
     end: the first float64 starts at 24 in XCDR1, at 20 in XCDR2."""
     c = Cdr(kind)
     c.u32(stamp // NS, "i")
     c.u32(stamp % NS)
-    c.string("imu_0")
+    c.string(frame_id)
     for x in [0.0, 0.0, 0.0, 1.0] + [-1.0] + [0.0] * 8:  # orientation (none) and its covariance
         c.f64(x)
     for x in v[0:3] + [0.0] * 9 + v[3:6] + [0.0] * 9:
@@ -150,7 +157,7 @@ def write_ros2(args, msgs):
     db.execute("INSERT INTO topics VALUES (2, ?, 'sensor_msgs/msg/Imu', 'cdr', '')", (args.topic,))
     rows = []
     for i, (stamp, receive, v) in enumerate(msgs):
-        rows.append((2, receive, imu_cdr(args.cdr, stamp, v)))
+        rows.append((2, receive, imu_cdr(args.cdr, stamp, v, frame(args, i))))
         if i % 500 == 0:
             rows.append((1, receive, bytes([0, 1, 0, 0, 10, 0, 0, 0]) + b"recording\0"))
     db.executemany("INSERT INTO messages(topic_id, timestamp, data) VALUES (?, ?, ?)", rows)
@@ -175,6 +182,7 @@ def main():
     p.add_argument("--metadata", action="store_true", help="ROS 2: a bag folder with metadata.yaml")
     p.add_argument("--reorder", type=int, default=0)
     p.add_argument("--duplicate", type=int, default=0)
+    p.add_argument("--other_frame", type=int, default=0)
     args = p.parse_args()
     msgs = messages(args)
     (write_ros1 if args.format == "ros1" else write_ros2)(args, msgs)

@@ -56,8 +56,10 @@ void ReadSite(const YamlReader& r, const YAML::Node& root, CampaignConfig* c) {
   if (c->gravity_mps2 && !(*c->gravity_mps2 > 0.0)) {
     r.Fail(r.Get(site, "gravity_mps2"), "site.gravity_mps2: must be positive");
   }
-  if (c->latitude_deg && c->gravity_mps2) {
-    const std::string why = ImplausibleGravity(*c->gravity_mps2, *c->latitude_deg * kDegToRad, c->height_m);
+  if (c->gravity_mps2) {
+    // Without a latitude (a handheld session): the window of every site.
+    const double latitude_rad = c->latitude_deg ? *c->latitude_deg * kDegToRad : std::nan("");
+    const std::string why = ImplausibleGravity(*c->gravity_mps2, latitude_rad, c->height_m);
     if (!why.empty()) r.Fail(r.Get(site, "gravity_mps2"), "site.gravity_mps2: " + why);
   }
   if (!c->latitude_deg && !c->gravity_mps2) {
@@ -256,6 +258,21 @@ ExpectedMagnitudes ReadExpectedMagnitudes(const YamlReader& r, const YAML::Node&
   for (const auto& [key, value] : entries) {
     const std::string name = prefix + key;
     *value = r.NonNegative(r.Require(n, key, name), name);
+  }
+  // A typical magnitude beyond what an IMU of any grade has (the verdict's
+  // limits, src/data/grade.h) is a number in other units: 300 for a scale
+  // factor of 300 ppm made every joint sigma look observable.
+  for (int i = 0; i < kNumParams; ++i) {
+    const ParamInfo& info = ParamTable()[i];
+    const double limit = PlausibleLimit(UnitGrade::kConsumer, i);
+    if (e.ForParam(i) <= limit) continue;
+    const int group = (info.sensor == Sensor::kGyro ? 3 : 0) +
+                      (info.field == Field::kBias ? 0 : info.field == Field::kScale ? 1 : 2);
+    const char* key = entries[group].first;
+    r.Fail(r.Get(n, key), prefix + key + ": " + FormatShortest(e.ForParam(i)) +
+                              " is beyond what an IMU of any grade has (" + FormatShortest(limit) +
+                              " at most, after the nominal conversion): the magnitudes are SI (a fraction, not ppm; "
+                              "rad/s, not deg/h; rad, not arcsec)");
   }
   return e;
 }

@@ -37,6 +37,19 @@ struct BagImu {
   std::vector<BagImuMessage> messages;  // in the order the recorder received them
 };
 
+// Why message `index` (1-based) of `topic`, with header.frame_id `frame`,
+// cannot join the messages before it whose frame was `first`, or empty: one
+// topic carrying two frames is two sensors interleaved (two IMUs published
+// on one topic), and a calibration of their mixed samples is neither's.
+inline std::string FrameChange(const std::string& first, const std::string& frame, size_t index,
+                               const std::string& topic) {
+  if (frame == first) return "";
+  return "topic '" + topic + "', message " + std::to_string(index) + ": header.frame_id '" + frame +
+         "' where the messages before it have '" + first +
+         "': two sensors publish on this topic, and one calibration of their samples interleaved would be neither's; "
+         "record each IMU on its own topic (or import one frame's messages only)";
+}
+
 // A .bag, a .db3 (with the other files of a split bag when a metadata.yaml
 // beside it lists them), or a ROS 2 bag folder (metadata.yaml, or one .db3).
 // The format is told by the file's first bytes, not its name.

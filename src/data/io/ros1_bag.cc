@@ -75,6 +75,8 @@ BagImu ReadRos1ImuBag(const std::string& path, const std::string& topic) {
       const sensor_msgs::Imu::ConstPtr imu = m.instantiate<sensor_msgs::Imu>();
       CHECK(imu != nullptr) << "type and MD5 were checked";
       if (index == 1) out.frame_id = imu->header.frame_id;
+      const std::string change = FrameChange(out.frame_id, imu->header.frame_id, index, topic);
+      if (!change.empty()) throw InputError(path, 0, change);
       BagImuMessage msg;
       msg.stamp_ns = static_cast<int64_t>(imu->header.stamp.toNSec());
       msg.receive_ns = static_cast<int64_t>(m.getTime().toNSec());
@@ -84,6 +86,8 @@ BagImu ReadRos1ImuBag(const std::string& path, const std::string& topic) {
       msg.acc_covariance0 = imu->linear_acceleration_covariance[0];
       out.messages.push_back(msg);
     }
+  } catch (const InputError&) {
+    throw;  // ours, already naming the bag and the message
   } catch (const std::exception& e) {
     throw InputError(path, 0, "topic '" + topic + "': cannot read message " + std::to_string(index) + ": " +
                                   e.what());

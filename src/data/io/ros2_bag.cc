@@ -121,6 +121,8 @@ BagImu ReadRos2ImuBag(const std::string& path, const std::vector<std::string>& f
         throw InputError(file, 0, "topic '" + topic + "', message " + std::to_string(index) + ": " + problem);
       }
       if (index == 1) out.frame_id = frame_id;
+      const std::string change = FrameChange(out.frame_id, frame_id, index, topic);
+      if (!change.empty()) throw InputError(file, 0, change);
       out.messages.push_back(msg);
     }
     if (rc != SQLITE_DONE) {
