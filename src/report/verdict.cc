@@ -1,5 +1,6 @@
 #include "src/report/verdict.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -145,6 +146,76 @@ VerdictResult DecideVerdict(const VerdictEvidence& e) {
   r.reasons = failures;
   r.reasons.insert(r.reasons.end(), fit.begin(), fit.end());
   for (const std::string& n : e.not_observed) r.reasons.push_back("not observed: " + n);
+  return r;
+}
+
+SharingEvidence SharingTest(double pooled_chi_square, int pooled_degrees_of_freedom, double runs_chi_square,
+                            int runs_degrees_of_freedom) {
+  SharingEvidence s;
+  s.delta_degrees_of_freedom = pooled_degrees_of_freedom - runs_degrees_of_freedom;
+  if (s.delta_degrees_of_freedom <= 0) {
+    s.why_not = "the pooled refit has no more degrees of freedom than the runs' own fits";
+    return s;
+  }
+  s.tested = true;
+  // The pooled problem holds each run's problem with fewer parameters: its
+  // chi-square is never below the runs' sum but for the solver's tolerance.
+  s.delta_chi_square = std::max(0.0, pooled_chi_square - runs_chi_square);
+  // Only a misfit of the runs' own fits scales the increase, as only a
+  // misfit scales a run's sigmas.
+  if (runs_degrees_of_freedom > 0 && ChiSquareUpperTail(runs_chi_square, runs_degrees_of_freedom) < kMisfitPValue) {
+    s.misfit_scale = runs_chi_square / runs_degrees_of_freedom;
+  }
+  s.p_value = ChiSquareUpperTail(s.delta_chi_square / s.misfit_scale, s.delta_degrees_of_freedom);
+  return s;
+}
+
+VerdictResult DecidePooledVerdict(const std::vector<VerdictEvidence>& runs, const SharingEvidence& sharing) {
+  VerdictResult r;
+  bool first = true;
+  for (const VerdictEvidence& e : runs) {
+    VerdictResult v = DecideVerdict(e);
+    if (first || static_cast<int>(v.verdict) > static_cast<int>(r.verdict)) r = std::move(v);
+    first = false;
+  }
+  if (!sharing.tested) {
+    r.reasons.insert(r.reasons.begin(), "whether the runs share their scale factors and angles is not tested: " +
+                                            sharing.why_not);
+    return r;
+  }
+  const double per_dof = sharing.delta_chi_square / sharing.misfit_scale / sharing.delta_degrees_of_freedom;
+  const double rms = std::sqrt(per_dof);
+  const bool shared = sharing.p_value >= kMisfitPValue;
+  const std::string increase =
+      Format("pooling them raised the chi-square by %.1f for %d degrees of freedom (", sharing.delta_chi_square,
+             sharing.delta_degrees_of_freedom) +
+      (sharing.misfit_scale > 1.0 ? Format("%.1f over the runs' own misfit scale %.2f, ",
+                                           sharing.delta_chi_square / sharing.misfit_scale, sharing.misfit_scale)
+                                  : std::string()) +
+      PValue(sharing.p_value) + (shared ? std::string(")") : Format(", below %g)", kMisfitPValue));
+  if (shared) {
+    r.reasons.insert(r.reasons.begin(), "the runs share their scale factors and angles: " + increase +
+                                            ", consistent with the runs' own fits");
+    return r;
+  }
+  // As for a run: beyond kMisfitPValue a misfit whose sigmas are scaled
+  // (here by the RMS ratio of the increase, the Birge ratio of the shared
+  // parameters), failed beyond kGrossRmsWhitened.
+  const bool gross = rms > kGrossRmsWhitened;
+  r.verdict = Worst(r.verdict, gross ? Verdict::kFailed : Verdict::kMisfit);
+  r.sigma_scale = std::max(r.sigma_scale, rms);
+  r.reasons.insert(
+      r.reasons.begin(),
+      "the runs do not share their scale factors and angles: " + increase +
+          (gross ? Format("; the difference is %.4g times the runs' own residuals (RMS), beyond %g", rms,
+                          kGrossRmsWhitened)
+                 : std::string()) +
+          ": different units, or the unit changed between the runs (a shock, temperature, ageing); " +
+          (gross ? std::string("the pooled values are not to be trusted")
+                 : Format("the pooled values are at best an average of the runs (sigmas scaled by %.2f, "
+                          "fit.sigma_scale)",
+                          r.sigma_scale)) +
+          ", use the per-run values (runs[], and the run-to-run table)");
   return r;
 }
 

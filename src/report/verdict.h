@@ -91,6 +91,36 @@ struct VerdictResult {
 
 VerdictResult DecideVerdict(const VerdictEvidence& evidence);
 
+// The pooled refit of several runs (calibrate --pooled: scale factors and
+// angles shared by all runs, biases per run) against the runs' own fits,
+// the same problem with those parameters per run: pooling adds
+// delta_chi_square for delta_degrees_of_freedom (15 a run beyond the
+// first). Divided by misfit_scale, the runs' own chi-square per degree of
+// freedom when theirs is a misfit (1 otherwise; --model auto's
+// likelihood-ratio test divides its drop alike), so that a misfit of every
+// run's own fit does not read as a difference between the runs.
+struct SharingEvidence {
+  bool tested = false;  // false: the runs' fits are not the pooled problem per run (why_not says why)
+  std::string why_not;
+  double delta_chi_square = 0.0;
+  int delta_degrees_of_freedom = 0;
+  double misfit_scale = 1.0;
+  double p_value = 1.0;  // upper tail of delta_chi_square / misfit_scale
+};
+
+// The sharing test of the pooled chi-square against the runs' own.
+SharingEvidence SharingTest(double pooled_chi_square, int pooled_degrees_of_freedom, double runs_chi_square,
+                            int runs_degrees_of_freedom);
+
+// The pooled refit's verdict: DecideVerdict of each run's pooled estimate
+// with the pooled solve (the worst, the first run of it), then the sharing
+// test: p below kMisfitPValue says the runs do not share their scale
+// factors and angles (different units, or the unit changed between them),
+// a misfit, failed when the increase is beyond kGrossRmsWhitened times the
+// runs' own residuals (RMS); the sigmas are then scaled by that RMS ratio
+// when it is the larger scale.
+VerdictResult DecidePooledVerdict(const std::vector<VerdictEvidence>& runs, const SharingEvidence& sharing);
+
 // "verdict: misfit (sigmas scaled by 5.29)" and a line per reason, for
 // the console.
 std::string FormatVerdict(const VerdictResult& result);

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "src/base/statistics.h"
 #include "src/model/earth.h"
@@ -240,6 +241,66 @@ TEST(VerdictTest, TheGSensitivityLimitFollowsTheGrade) {
   EXPECT_EQ(r.verdict, Verdict::kFailed);
   EXPECT_THAT(r.reasons.front(), HasSubstr("gyro_gsens_yx = -560 dph/g (limit 90)"));
   EXPECT_NEAR(PlausibleExtLimit(UnitGrade::kMems, ExtGroup::kGyroGSens) / kDegPerHourPerG, 1080.0, 1e-9);
+}
+
+// The pooled refit (calibrate --pooled) against the runs' own fits: the
+// increase of the chi-square tested as a run's chi-square is, p below 1e-3
+// a misfit, beyond 10 times the runs' own residuals (RMS) failed; the
+// runs' own misfit divides the increase. Two runs, 105 dof each, 15 shared
+// parameters: the pooled problem has 225 dof.
+TEST(VerdictTest, PooledRunsThatDoNotShareScaleFactorsAreMisfitOrFailed) {
+  const std::vector<VerdictEvidence> runs = {Good(), Good()};
+  for (VerdictEvidence e : runs) ASSERT_EQ(DecideVerdict(e).verdict, Verdict::kOk);
+  const auto pooled = [&](double runs_chi2, double increase) {
+    std::vector<VerdictEvidence> pooled_runs = runs;
+    for (VerdictEvidence& e : pooled_runs) {
+      e.solve->chi_square = runs_chi2 + increase;
+      e.solve->degrees_of_freedom = 225;
+    }
+    const SharingEvidence s = SharingTest(runs_chi2 + increase, 225, runs_chi2, 210);
+    EXPECT_TRUE(s.tested);
+    EXPECT_EQ(s.delta_degrees_of_freedom, 15);
+    return DecidePooledVerdict(pooled_runs, s);
+  };
+  // Consistent: an increase of its 15 dof.
+  VerdictResult r = pooled(210.0, 15.0);
+  EXPECT_EQ(r.verdict, Verdict::kOk);
+  EXPECT_EQ(r.sigma_scale, 1.0);
+  EXPECT_THAT(r.reasons[0], HasSubstr("the runs share their scale factors and angles: pooling them raised the "
+                                      "chi-square by 15.0 for 15 degrees of freedom (p = 0.45)"));
+  // 60 for 15 (p = 2.5e-7): a misfit although the pooled chi-square, 270
+  // for 225 (p = 0.02), alone would pass; sigmas scaled by sqrt(60 / 15).
+  r = pooled(210.0, 60.0);
+  EXPECT_EQ(r.verdict, Verdict::kMisfit);
+  EXPECT_NEAR(r.sigma_scale, 2.0, 1e-12);
+  EXPECT_THAT(r.reasons[0], HasSubstr("the runs do not share their scale factors and angles"));
+  EXPECT_THAT(r.reasons[0], HasSubstr("different units, or the unit changed between the runs"));
+  EXPECT_THAT(r.reasons[0], HasSubstr("use the per-run values"));
+  EXPECT_THAT(FormatVerdict(r), HasSubstr("verdict: misfit (sigmas scaled by 2.00)\n  - the runs do not share"));
+  // The same increase over runs whose own fits misfit by 4 in chi-square
+  // per dof (840 for 210, itself a misfit): 15 over that scale, consistent.
+  r = pooled(840.0, 60.0);
+  EXPECT_THAT(r.reasons[0], HasSubstr("(15.0 over the runs' own misfit scale 4.00, p = 0.45)"));
+  EXPECT_THAT(r.reasons[0], HasSubstr("the runs share"));
+  // Two units (the break-it probe): 49685 for 15, 57.6 times: failed.
+  r = pooled(240.0, 49685.0);
+  EXPECT_EQ(r.verdict, Verdict::kFailed);
+  EXPECT_THAT(r.reasons[0], HasSubstr("beyond 10"));
+  EXPECT_THAT(r.reasons[0], HasSubstr("the pooled values are not to be trusted, use the per-run values"));
+  // Just beyond 10 times (RMS) fails, just below is a misfit.
+  EXPECT_EQ(pooled(210.0, 15.0 * 100.0 * 1.001).verdict, Verdict::kFailed);
+  EXPECT_EQ(pooled(210.0, 15.0 * 100.0 * 0.999).verdict, Verdict::kMisfit);
+}
+
+// The pooled verdict is the worst of its runs' estimates judged as a run's
+// is: an implausible bias of the second run fails it.
+TEST(VerdictTest, PooledVerdictJudgesEveryRunsPooledEstimate) {
+  std::vector<VerdictEvidence> runs = {Good(), Good()};
+  runs[1].estimate.acc.bias.x() = 1.0;  // 1 m/s^2: beyond any nav unit
+  const VerdictResult r = DecidePooledVerdict(runs, SharingTest(230.0, 225, 210.0, 210));
+  EXPECT_EQ(r.verdict, Verdict::kFailed);
+  EXPECT_THAT(All(r), HasSubstr("implausible for a nav unit"));
+  EXPECT_THAT(r.reasons[0], HasSubstr("the runs share"));
 }
 
 }  // namespace
