@@ -65,21 +65,27 @@ std::string NoiseSource(const NoiseLevels& noise) {
                                    : "measured from the statics";
 }
 
-// The fit statistics of a joint solve for REPORT.json.
-FitStats FitOf(const JointRun& jr) {
+// The fit statistics of a joint solve for REPORT.json, but for the noise
+// (a pooled solve whitens each run with its own).
+FitStats FitOf(const JointResult& r) {
   FitStats fit;
-  fit.chi_square = 2.0 * jr.result.final_cost;
-  fit.degrees_of_freedom = jr.result.degrees_of_freedom;
-  fit.residuals = jr.result.residuals;
-  fit.noise = NoiseSource(jr.noise);
-  fit.arw_rad_sqrt_s = jr.noise.arw_rad_sqrt_s;
-  fit.vrw_mps_sqrt_s = jr.noise.vrw_mps_sqrt_s;
-  fit.sigma_model = jr.result.sigma_model;
-  const JointSolverSummary& solver = jr.result.solver;
+  fit.chi_square = 2.0 * r.final_cost;
+  fit.degrees_of_freedom = r.degrees_of_freedom;
+  fit.residuals = r.residuals;
+  fit.sigma_model = r.sigma_model;
+  const JointSolverSummary& solver = r.solver;
   fit.termination = ceres::TerminationTypeToString(solver.termination);
   fit.iterations = solver.iterations;
   fit.final_gradient = solver.gradient_max_norm;
   fit.solver_report = solver.brief_report;
+  return fit;
+}
+
+FitStats FitOf(const JointRun& jr) {
+  FitStats fit = FitOf(jr.result);
+  fit.noise = NoiseSource(jr.noise);
+  fit.arw_rad_sqrt_s = jr.noise.arw_rad_sqrt_s;
+  fit.vrw_mps_sqrt_s = jr.noise.vrw_mps_sqrt_s;
   return fit;
 }
 
@@ -97,17 +103,15 @@ SolveEvidence SolveEvidenceOf(const JointResult& r) {
   return s;
 }
 
-// The evidence every method shares: the estimate, the unit's grade
-// (imu.grade, else inferred from the white noise the run whitens with, or
-// would: the closed-form methods do not whiten), the diagnosis of gross
-// errors and what the campaign does not observe.
-VerdictEvidence EvidenceOf(const RunReport& rr, const CampaignConfig& config, const NoiseLevels& noise,
-                           const DiagnosisInput& diagnosis) {
+// The evidence of an estimate: the estimate, the unit's grade (imu.grade,
+// else inferred from the white noise arw_rad_sqrt_s the run whitens with,
+// or would: the closed-form methods do not whiten) and what the campaign
+// does not observe.
+VerdictEvidence EstimateEvidenceOf(const RunReport& rr, const CampaignConfig& config, double arw_rad_sqrt_s) {
   VerdictEvidence e;
   e.estimate = rr.Values();
   e.extended_estimate = rr.ExtendedValues();
-  e.grade = GradeOf(config, noise.arw_rad_sqrt_s, &e.grade_source);
-  e.diagnosis = DiagnoseRun(diagnosis);
+  e.grade = GradeOf(config, arw_rad_sqrt_s, &e.grade_source);
   for (int i = 0; i < kNumParams; ++i) {
     const ParamEstimate& p = rr.parameters[i];
     if (!p.observable || p.weakly_observed) {
@@ -128,15 +132,29 @@ VerdictEvidence EvidenceOf(const RunReport& rr, const CampaignConfig& config, co
   return e;
 }
 
+// The evidence every method shares: the estimate's, and the diagnosis of
+// gross errors.
+VerdictEvidence EvidenceOf(const RunReport& rr, const CampaignConfig& config, const NoiseLevels& noise,
+                           const DiagnosisInput& diagnosis) {
+  VerdictEvidence e = EstimateEvidenceOf(rr, config, noise.arw_rad_sqrt_s);
+  e.diagnosis = DiagnoseRun(diagnosis);
+  return e;
+}
+
+// The sigmas of a report entry multiplied by a verdict's sigma_scale.
+void ScaleSigmas(double sigma_scale, RunReport* rr) {
+  for (ParamEstimate& p : rr->parameters) {
+    if (p.sigma) *p.sigma *= sigma_scale;
+  }
+  for (ParamEstimate& p : rr->extended_parameters) {
+    if (p.sigma) *p.sigma *= sigma_scale;
+  }
+}
+
 // The verdict into the report entry: sigmas scaled by sigma_scale.
 void SetVerdict(const VerdictResult& verdict, RunReport* rr) {
   rr->verdict = verdict;
-  for (ParamEstimate& p : rr->parameters) {
-    if (p.sigma) *p.sigma *= verdict.sigma_scale;
-  }
-  for (ParamEstimate& p : rr->extended_parameters) {
-    if (p.sigma) *p.sigma *= verdict.sigma_scale;
-  }
+  ScaleSigmas(verdict.sigma_scale, rr);
 }
 
 DiagnosisInput DiagnosisOf(const Campaign& campaign, const RunData& run, const RunMeasurements& m) {
@@ -225,19 +243,18 @@ std::string FormatFit(const JointRun& jr, bool robust) {
   return out;
 }
 
-// The pooled refit against the runs: its chi-square with the verdict (the
-// runs share their scale factors and angles, or they do not), then each
-// shared parameter with its sigma beside the best single run's.
-std::string FormatPooled(const JointResult& pooled, const std::vector<RunReport>& runs) {
-  std::string text = "\npooled refit: scale factors and angles shared by all runs, biases per run\n";
+// The pooled refit against the runs: its verdict (the runs share their
+// scale factors and angles, or they do not: DecidePooledVerdict), its
+// chi-square, then each shared parameter with its sigma beside the best
+// single run's.
+std::string FormatPooled(const Report& report) {
+  const RunReport& pooled = report.pooled[0];
+  std::string text = "\npooled refit: scale factors and angles shared by all runs, biases per run\n" +
+                     FormatVerdict(*report.pooled_verdict);
   char buf[512];
-  const double chi2 = 2.0 * pooled.final_cost;
-  const double p_value = ChiSquareUpperTail(chi2, pooled.degrees_of_freedom);
-  std::snprintf(buf, sizeof(buf), "fit: chi-square %.1f for %d degrees of freedom (p = %.2g)%s\n", chi2,
-                pooled.degrees_of_freedom, p_value,
-                p_value < 1e-3 ? ": the runs are NOT consistent with shared scale factors and angles; their "
-                                 "run-to-run change is real (see the run-to-run table), use the per-run values"
-                               : "");
+  const FitStats& fit = *report.pooled_fit;
+  std::snprintf(buf, sizeof(buf), "fit: chi-square %.1f for %d degrees of freedom (p = %.2g)\n", fit.chi_square,
+                fit.degrees_of_freedom, ChiSquareUpperTail(fit.chi_square, fit.degrees_of_freedom));
   text += buf;
   std::snprintf(buf, sizeof(buf), "%-18s %-7s %12s %12s %18s\n", "parameter", "unit", "pooled", "+- sigma",
                 "best single sigma");
@@ -247,12 +264,48 @@ std::string FormatPooled(const JointResult& pooled, const std::vector<RunReport>
     if (info.field == Field::kBias) continue;
     const NaturalUnit u = NaturalUnitOf(info);
     double best = 1e300;
-    for (const RunReport& rr : runs) best = std::min(best, rr.parameters[i].sigma.value_or(1e300));
+    for (const RunReport& rr : report.runs) best = std::min(best, rr.parameters[i].sigma.value_or(1e300));
     std::snprintf(buf, sizeof(buf), "%-18s %-7s %12.4f %12.4f %18.4f\n", info.name, u.name,
-                  ParamValue(pooled.params, i) * u.per_si, pooled.sigma[i] * u.per_si, best * u.per_si);
+                  pooled.parameters[i].value * u.per_si, pooled.parameters[i].sigma.value_or(std::nan("")) * u.per_si,
+                  best * u.per_si);
     text += buf;
   }
   return text;
+}
+
+// The pooled refit's verdict: each run's pooled estimate judged as a run's
+// is (DecideVerdict, with the pooled solve and each run's own grade; the
+// runs' diagnosis findings carried over, their input is the pooled
+// problem's), then the sharing test against the runs' own fits.
+VerdictResult PooledVerdict(const Report& report, const JointResult& pooled, const CampaignConfig& config,
+                            std::optional<SharingEvidence>* sharing_out) {
+  std::vector<VerdictEvidence> evidence;
+  double runs_chi_square = 0.0;
+  int runs_dof = 0;
+  bool nested = true;  // the runs' fits are the pooled problem per run
+  const std::string kDiagnosis = "diagnosis: ";
+  for (size_t r = 0; r < report.pooled.size(); ++r) {
+    const RunReport& own = report.runs[r];
+    VerdictEvidence e = EstimateEvidenceOf(report.pooled[r], config, own.fit->arw_rad_sqrt_s);
+    e.solve = SolveEvidenceOf(pooled);
+    for (const std::string& reason : own.verdict->reasons) {
+      if (reason.compare(0, kDiagnosis.size(), kDiagnosis) != 0) continue;
+      e.diagnosis.push_back("run " + own.name + ": " + reason.substr(kDiagnosis.size()));
+    }
+    evidence.push_back(e);
+    runs_chi_square += own.fit->chi_square;
+    runs_dof += own.fit->degrees_of_freedom;
+    nested = nested && own.extended_modelled == 0;
+  }
+  SharingEvidence sharing;
+  if (nested) {
+    sharing = SharingTest(2.0 * pooled.final_cost, pooled.degrees_of_freedom, runs_chi_square, runs_dof);
+  } else {
+    sharing.why_not = "the runs' own fits model extended terms (--model) that the pooled refit, of the 21 "
+                      "parameters, does not, so their chi-squares do not compare";
+  }
+  *sharing_out = sharing;
+  return DecidePooledVerdict(evidence, sharing);
 }
 
 // The measurement options of a run: the gap limits and, with
@@ -700,6 +753,7 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
     report.run_to_run = RunToRunStats(report.runs);
     text += "\n" + FormatRunToRun(*report.run_to_run, static_cast<int>(report.runs.size()));
   }
+  std::string pooled_line;  // the pooled refit's verdict, on the first line after the campaign's
   if (options.pooled) {
     if (!joint || report.runs.size() < 2) throw InputError("--pooled needs --method joint and two runs or more");
     progress("pooled refit of " + std::to_string(report.runs.size()) + " runs ...");
@@ -709,7 +763,13 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
     const std::vector<JointResult> pooled =
         CalibratePooled(ptrs, &*campaign.plan, campaign.config, campaign.site, options.joint);
     for (size_t r = 0; r < pooled.size(); ++r) report.pooled.push_back(MakeJointRunReport(selected[r]->name, pooled[r]));
-    text += FormatPooled(pooled[0], report.runs);
+    report.pooled_fit = FitOf(pooled[0]);
+    report.pooled_fit->noise = "each run's own (runs[].fit.noise)";
+    report.pooled_verdict = PooledVerdict(report, pooled[0], campaign.config, &report.pooled_sharing);
+    for (RunReport& rr : report.pooled) ScaleSigmas(report.pooled_verdict->sigma_scale, &rr);
+    text += FormatPooled(report);
+    pooled_line = "; pooled refit: " + std::string(VerdictName(report.pooled_verdict->verdict)) +
+                  " (not in the campaign's verdict)";
   }
   if (thermal) {
     progress("thermal fit over " + std::to_string(report.runs.size()) + " runs ...");
@@ -758,7 +818,8 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
     const ThermalParams* truth = campaign.truth && campaign.truth->thermal ? &*campaign.truth->thermal : nullptr;
     text += FormatThermal(*report.thermal, truth);
   }
-  text.insert(verdict_line_at, std::string("verdict: ") + VerdictName(*report.verdict) + " (" + verdicts + ")\n");
+  text.insert(verdict_line_at,
+              std::string("verdict: ") + VerdictName(*report.verdict) + " (" + verdicts + ")" + pooled_line + "\n");
   return result;
 }
 

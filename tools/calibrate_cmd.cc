@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <string>
 
 #include <gflags/gflags.h>
@@ -34,8 +35,8 @@ DEFINE_bool(profile, false,
             "print to stderr where the CPU time went, by stage (start-up, parsing, segmentation, measurements, "
             "closed forms, preintegration, solve, covariance, report)");
 DEFINE_bool(strict, false,
-            "exit 5 when a run's verdict is misfit (residuals beyond the white noise); without it only a failed "
-            "verdict exits non-zero (4)");
+            "exit 5 when a run's verdict, or the pooled refit's, is misfit (residuals beyond the white noise); "
+            "without it only a failed verdict exits non-zero (4)");
 DEFINE_double(robust_loss, 0.0,
               "joint: Huber loss scale in sigmas on every residual, for outliers (0: plain least squares)");
 
@@ -187,18 +188,28 @@ void PrintProfile(const StageProfile& profile, double process_cpu_s, double wall
 }  // namespace
 
 int VerdictExitStatus(const Report& report, const char* command) {
-  if (!report.verdict || *report.verdict == Verdict::kOk) return 0;
-  if (*report.verdict == Verdict::kMisfit && !FLAGS_strict) return 0;
-  // The first reason of every run that made the verdict, one line (a batch
-  // log's last line).
+  // The pooled refit's verdict counts as a run's does (failed: 4; misfit
+  // with --strict: 5), though REPORT.json's top-level verdict stays the
+  // runs' worst (contract.md).
+  const std::optional<Verdict> pooled =
+      report.pooled_verdict ? std::optional<Verdict>(report.pooled_verdict->verdict) : std::nullopt;
+  if (!report.verdict && !pooled) return 0;
+  const Verdict verdict = Worst(report.verdict.value_or(Verdict::kOk), pooled.value_or(Verdict::kOk));
+  if (verdict == Verdict::kOk) return 0;
+  if (verdict == Verdict::kMisfit && !FLAGS_strict) return 0;
+  // The first reason of every run (and of the pooled refit) that made the
+  // verdict, one line (a batch log's last line).
   std::string why;
+  const auto add = [&](const std::string& name, const VerdictResult& v) {
+    if (v.verdict != verdict) return;
+    why += (why.empty() ? "" : "; ") + name + ": " + (v.reasons.empty() ? std::string("?") : v.reasons.front());
+  };
   for (const RunReport& run : report.runs) {
-    if (!run.verdict || run.verdict->verdict != *report.verdict) continue;
-    why += (why.empty() ? "" : "; ") + run.name + ": " +
-           (run.verdict->reasons.empty() ? std::string("?") : run.verdict->reasons.front());
+    if (run.verdict) add(run.name, *run.verdict);
   }
-  const bool failed = *report.verdict == Verdict::kFailed;
-  std::fprintf(stderr, "simucal %s: verdict %s%s: %s\n", command, VerdictName(*report.verdict),
+  if (report.pooled_verdict) add("pooled refit", *report.pooled_verdict);
+  const bool failed = verdict == Verdict::kFailed;
+  std::fprintf(stderr, "simucal %s: verdict %s%s: %s\n", command, VerdictName(verdict),
                failed ? "" : " (--strict)", why.c_str());
   return failed ? 4 : 5;
 }
@@ -222,8 +233,11 @@ int RunCalibrate() {
       WriteFileAtomic(FLAGS_convergence_csv, c.convergence_csv);
     }
     if (!FLAGS_quiet) std::fputs(c.text.c_str(), stdout);
-    std::printf("\nwrote %s (verdict %s)\n", FLAGS_out.c_str(),
-                c.report.verdict ? VerdictName(*c.report.verdict) : "-");
+    std::printf("\nwrote %s (verdict %s%s)\n", FLAGS_out.c_str(),
+                c.report.verdict ? VerdictName(*c.report.verdict) : "-",
+                c.report.pooled_verdict
+                    ? (std::string("; pooled refit ") + VerdictName(c.report.pooled_verdict->verdict)).c_str()
+                    : "");
     std::fflush(stdout);
   }
   if (FLAGS_profile) {

@@ -59,8 +59,9 @@ CampaignCalibrationOptions CampaignCalibrationOptionsFromFlags(CalibrationMethod
 // progress on stderr; with a profile, the CPU time of every stage added to it.
 CampaignCalibration CalibrateCampaignFromFlags(CalibrationMethod method, StageProfile* profile = nullptr);
 // The exit status of a calibration written (calibrate, report) by its
-// verdict: 0 ok (and misfit without --strict), 4 failed, 5 misfit with
-// --strict (tools/simucal_main.cc lists them all); the reason on stderr.
+// verdict and the pooled refit's (--pooled): 0 ok (and misfit without
+// --strict), 4 failed, 5 misfit with --strict (tools/simucal_main.cc lists
+// them all); the reason on stderr.
 int VerdictExitStatus(const Report& report, const char* command);
 int RunSegment();
 int RunImportImuTk();

@@ -4,8 +4,8 @@
 // InputError: file, line, problem; an unknown command or argument); 3 a
 // numerical failure on accepted input (a NumericalError, e.g. a joint
 // solve whose solution Ceres cannot use). calibrate and report return, by
-// the campaign's verdict (src/report/verdict.h, README "When a fit
-// fails"): 0 ok, and misfit without --strict; 4 failed (REPORT.json is
+// the campaign's verdict and the pooled refit's (src/report/verdict.h,
+// README "When a fit fails"): 0 ok, and misfit without --strict; 4 failed (REPORT.json is
 // still written and says why); 5 misfit with --strict.
 #include <cstdio>
 #include <cstring>

@@ -344,6 +344,33 @@ static OrderedJson ThermalJson(const ThermalReport& th) {
   return j;
 }
 
+// A fit and its verdict (runs[].fit, pooled.fit); a closed-form method
+// has the verdict only.
+static OrderedJson FitJson(const std::optional<FitStats>& fit, const std::optional<VerdictResult>& verdict) {
+  OrderedJson j = OrderedJson::object();
+  if (fit) {
+    j = {{"chi_square", fit->chi_square},
+         {"degrees_of_freedom", fit->degrees_of_freedom},
+         {"residuals", fit->residuals},
+         {"noise", fit->noise}};
+    if (fit->arw_rad_sqrt_s > 0.0) j["arw_rad_sqrt_s"] = fit->arw_rad_sqrt_s;
+    if (fit->vrw_mps_sqrt_s > 0.0) j["vrw_mps_sqrt_s"] = fit->vrw_mps_sqrt_s;
+    if (!fit->sigma_model.empty()) j["sigma_model"] = fit->sigma_model;
+    if (!fit->termination.empty()) {
+      j["termination"] = fit->termination;
+      j["iterations"] = fit->iterations;
+      j["final_gradient"] = fit->final_gradient;
+      j["solver_report"] = fit->solver_report;
+    }
+  }
+  if (verdict) {
+    j["verdict"] = VerdictName(verdict->verdict);
+    j["reasons"] = verdict->reasons;
+    j["sigma_scale"] = verdict->sigma_scale;
+  }
+  return j;
+}
+
 static OrderedJson RunJson(const RunReport& run) {
     OrderedJson r;
     r["name"] = run.name;
@@ -354,27 +381,7 @@ static OrderedJson RunJson(const RunReport& run) {
       if (run.extended_modelled & ExtGroupBit(info.group)) params[info.name] = EstimateJson(run.extended_parameters[i]);
     }
     r["parameters"] = params;
-    if (run.fit) {
-      r["fit"] = {{"chi_square", run.fit->chi_square},
-                  {"degrees_of_freedom", run.fit->degrees_of_freedom},
-                  {"residuals", run.fit->residuals},
-                  {"noise", run.fit->noise}};
-      if (run.fit->arw_rad_sqrt_s > 0.0) r["fit"]["arw_rad_sqrt_s"] = run.fit->arw_rad_sqrt_s;
-      if (run.fit->vrw_mps_sqrt_s > 0.0) r["fit"]["vrw_mps_sqrt_s"] = run.fit->vrw_mps_sqrt_s;
-      if (!run.fit->sigma_model.empty()) r["fit"]["sigma_model"] = run.fit->sigma_model;
-      if (!run.fit->termination.empty()) {
-        r["fit"]["termination"] = run.fit->termination;
-        r["fit"]["iterations"] = run.fit->iterations;
-        r["fit"]["final_gradient"] = run.fit->final_gradient;
-        r["fit"]["solver_report"] = run.fit->solver_report;
-      }
-    }
-    if (run.verdict) {
-      if (!r.contains("fit")) r["fit"] = OrderedJson::object();  // a closed-form method: the verdict only
-      r["fit"]["verdict"] = VerdictName(run.verdict->verdict);
-      r["fit"]["reasons"] = run.verdict->reasons;
-      r["fit"]["sigma_scale"] = run.verdict->sigma_scale;
-    }
+    if (run.fit || run.verdict) r["fit"] = FitJson(run.fit, run.verdict);
     if (!run.notes.empty()) r["notes"] = run.notes;
     if (!run.model_tests.empty()) {
       OrderedJson tests = OrderedJson::array();
@@ -445,6 +452,16 @@ std::string ReportJsonText(const Report& report) {
   if (!report.pooled.empty()) {
     OrderedJson pooled;
     pooled["shared"] = "scale factors and axis angles (one set for all runs); biases per run";
+    if (report.pooled_fit || report.pooled_verdict) {
+      pooled["fit"] = FitJson(report.pooled_fit, report.pooled_verdict);
+      if (report.pooled_sharing && report.pooled_sharing->tested) {
+        const SharingEvidence& t = *report.pooled_sharing;
+        pooled["fit"]["sharing"] = {{"delta_chi_square", t.delta_chi_square},
+                                    {"delta_degrees_of_freedom", t.delta_degrees_of_freedom},
+                                    {"misfit_scale", t.misfit_scale},
+                                    {"p_value", t.p_value}};
+      }
+    }
     pooled["runs"] = OrderedJson::array();
     for (const RunReport& run : report.pooled) pooled["runs"].push_back(RunJson(run));
     root["pooled"] = pooled;

@@ -202,6 +202,15 @@ struct Report {
   // Extension: the pooled refit (scale factors and angles shared by all
   // runs, biases per run), one entry per run.
   std::vector<RunReport> pooled;
+  // Extension: the pooled refit's fit, of the whole problem (REPORT.json
+  // pooled.fit), its sharing test against the runs' own fits
+  // (pooled.fit.sharing) and its verdict (pooled.fit.verdict, reasons,
+  // sigma_scale; the sigmas of `pooled` are already multiplied by
+  // sigma_scale). Not part of the top-level verdict, the worst of the
+  // runs'; calibrate's exit status counts it as a run's.
+  std::optional<FitStats> pooled_fit;
+  std::optional<SharingEvidence> pooled_sharing;
+  std::optional<VerdictResult> pooled_verdict;
   // Extension (issue 17): with calibrate --thermal_degree.
   std::optional<ThermalReport> thermal;
 

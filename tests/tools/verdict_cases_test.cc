@@ -8,6 +8,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -247,6 +248,102 @@ TEST(VerdictCasesTest, TheCleanCampaignIsOk) {
   EXPECT_EQ(s.report["runs"][0]["fit"]["verdict"], "ok");
   EXPECT_THAT(s.reasons, HasSubstr("closed-form method: no chi-square"));
   EXPECT_FALSE(s.report["runs"][0]["fit"].contains("chi_square"));
+}
+
+// The pooled refit (--pooled) of runs that do not share their scale factors
+// and angles: here two different units (a run of seed 5's unit, one of
+// seed 21's), the break-it probe's campaign. The top-level verdict stays
+// the runs' worst (contract.md), each run being fine alone; the pooled one
+// is failed with the reason, exits 4 with or without --strict, and the
+// console prints it as a run's verdict.
+TEST(VerdictCasesTest, PooledRunsOfTwoUnitsFailSayingTheRunsDoNotShare) {
+  const fs::path a = Simulated("pooled_unit_a", "--seed 5");
+  const fs::path b = Simulated("pooled_unit_b", "--seed 21");
+  const fs::path m = testing_cli::TempPath("simucal_verdict_cases", "pooled_two_units");
+  fs::create_directories(m);
+  fs::copy_file(a / "plan.yaml", m / "plan.yaml");
+  fs::copy(a / "run01", m / "run01", fs::copy_options::recursive);
+  fs::copy(b / "run01", m / "run02", fs::copy_options::recursive);
+  fs::copy_file(a / "campaign.yaml", m / "campaign.yaml");
+  ReplaceInFile(m / "campaign.yaml", "runs: [run01]", "runs: [run01, run02]");
+  for (const char* flags : {"--pooled --strict", "--pooled"}) {
+    const Calibrated r = Calibrate(m, flags);
+    EXPECT_EQ(r.result.code, 4) << flags << "\n" << r.result.out;
+    EXPECT_EQ(r.report["verdict"], "ok") << "the runs' worst";
+    for (const auto& run : r.report["runs"]) EXPECT_EQ(run["fit"]["verdict"], "ok");
+    const nlohmann::json& fit = r.report["pooled"]["fit"];
+    EXPECT_EQ(fit["verdict"], "failed");
+    EXPECT_EQ(fit["degrees_of_freedom"], 2 * r.report["runs"][0]["fit"]["degrees_of_freedom"].get<int>() + 15);
+    EXPECT_GT(fit["chi_square"].get<double>(), 1e4);
+    EXPECT_EQ(fit["sharing"]["delta_degrees_of_freedom"], 15);
+    EXPECT_LT(fit["sharing"]["p_value"].get<double>(), 1e-3);
+    const std::string reason = fit["reasons"][0];
+    EXPECT_THAT(reason, HasSubstr("the runs do not share their scale factors and angles"));
+    EXPECT_THAT(reason, HasSubstr("different units, or the unit changed between the runs"));
+    EXPECT_THAT(reason, HasSubstr("use the per-run values"));
+    EXPECT_THAT(r.result.out, HasSubstr("\nverdict: ok (run01 ok, run02 ok); pooled refit: failed"));
+    EXPECT_THAT(r.result.out, HasSubstr("biases per run\nverdict: failed (sigmas scaled by "));
+    EXPECT_THAT(r.result.out, HasSubstr("\n  - the runs do not share their scale factors and angles"));
+    EXPECT_THAT(r.result.out, HasSubstr("simucal calibrate: verdict failed: pooled refit: the runs do not share"));
+  }
+  // Without --pooled nothing of it: exit 0, no pooled block.
+  const Calibrated plain = Calibrate(m, "--strict");
+  EXPECT_EQ(plain.result.code, 0) << plain.result.out;
+  EXPECT_FALSE(plain.report.contains("pooled"));
+}
+
+// Three runs of one unit whose scale factors and angles do not change
+// between runs (--spread_other 0): the pooled verdict is ok, --strict exits
+// 0, and every pooled estimate, shared or per-run bias, lies within 4 of
+// its sigmas of truth.json (63 normal draws: all within 4 sigma with
+// probability 0.996).
+TEST(VerdictCasesTest, PooledRunsOfOneUnitAreOkAndWithinTheirSigmasOfTheTruth) {
+  const fs::path dir = testing_cli::TempPath("simucal_verdict_cases", "pooled_one_unit");
+  const Result sim = RunSimucal("simulate --out " + dir.string() + kShort + " --runs 3 --seed 7 --spread_other 0");
+  ASSERT_EQ(sim.code, 0) << sim.out;
+  const Calibrated r = Calibrate(dir, "--pooled --strict");
+  EXPECT_EQ(r.result.code, 0) << r.result.out;
+  const nlohmann::json& pooled = r.report["pooled"];
+  EXPECT_EQ(pooled["fit"]["verdict"], "ok") << r.result.out;
+  EXPECT_EQ(pooled["fit"]["sigma_scale"], 1.0);
+  EXPECT_THAT(pooled["fit"]["reasons"][0].get<std::string>(), StartsWith("the runs share their scale factors"));
+  EXPECT_EQ(pooled["fit"]["degrees_of_freedom"],
+            3 * r.report["runs"][0]["fit"]["degrees_of_freedom"].get<int>() + 2 * 15);
+  EXPECT_THAT(r.result.out, HasSubstr("; pooled refit: ok (not in the campaign's verdict"));
+  std::ifstream in(dir / "truth.json");
+  const nlohmann::json truth = nlohmann::json::parse(in);
+  ASSERT_EQ(pooled["runs"].size(), 3u);
+  for (const auto& run : pooled["runs"]) {
+    const nlohmann::json& t = truth["runs"][run["name"].get<std::string>()];
+    for (int i = 0; i < kNumParams; ++i) {
+      const char* name = ParamTable()[i].name;
+      const nlohmann::json& p = run["parameters"][name];
+      ASSERT_TRUE(p["sigma"].is_number()) << name;
+      EXPECT_LT(std::abs(p["value"].get<double>() - t[name].get<double>()), 4.0 * p["sigma"].get<double>())
+          << run["name"] << " " << name;
+    }
+  }
+}
+
+// One unit whose scale factors and angles changed a little between two
+// runs (--spread_other 0.02: 2 % of their magnitudes, a few of their
+// sigmas): the pooled chi-square rises by 50.5 for 15 dof (p = 1e-5), a
+// misfit, with its sigmas scaled; --strict exits 5 as for a run's misfit,
+// without it 0. (At 0.01 the change is not resolved at 1e-3: p = 0.004.)
+TEST(VerdictCasesTest, PooledRunsOfAUnitThatChangedAreAMisfitThatStrictRefuses) {
+  const fs::path dir = testing_cli::TempPath("simucal_verdict_cases", "pooled_changed");
+  const Result sim = RunSimucal("simulate --out " + dir.string() + kShort + " --runs 2 --seed 11 --spread_other 0.02");
+  ASSERT_EQ(sim.code, 0) << sim.out;
+  const Calibrated strict = Calibrate(dir, "--pooled --strict");
+  EXPECT_EQ(strict.result.code, 5) << strict.result.out;
+  EXPECT_EQ(strict.report["verdict"], "ok");
+  const nlohmann::json& fit = strict.report["pooled"]["fit"];
+  EXPECT_EQ(fit["verdict"], "misfit");
+  EXPECT_GT(fit["sigma_scale"].get<double>(), 1.0);
+  EXPECT_THAT(fit["reasons"][0].get<std::string>(), HasSubstr("the runs do not share their scale factors and angles"));
+  EXPECT_THAT(strict.result.out,
+              HasSubstr("simucal calibrate: verdict misfit (--strict): pooled refit: the runs do not share"));
+  EXPECT_EQ(Calibrate(dir, "--pooled").result.code, 0);
 }
 
 }  // namespace
