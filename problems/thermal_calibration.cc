@@ -123,19 +123,25 @@ int DistinctTemperatures(std::vector<double> temps_c, double resolution_c) {
 }
 
 int CheckThermalSupport(const Campaign& campaign, const std::vector<const RunData*>& runs,
-                        const ThermalOptions& options, const std::vector<const RunMeasurements*>& measured) {
+                        const ThermalOptions& options, const std::vector<const RunMeasurements*>& measured,
+                        ThermalSupport* support) {
   CHECK(options.auto_degree || (options.degree >= 1 && options.degree <= kMaxThermalDegree));
   CHECK(measured.empty() || measured.size() == runs.size());
   std::vector<std::pair<double, std::string>> temps;
+  // Each triad's temperature per run, in run order ([0] gyro, [1] acc).
+  std::array<std::vector<std::pair<double, std::string>>, 2> triad_temps;
   std::vector<std::optional<LogTemperature>> thermometers;
   double noise_c = 0.0;
+  bool two_thermometers = false;
   for (size_t r = 0; r < runs.size(); ++r) {
     const RunData* run = runs[r];
     thermometers.push_back(RunThermometers(*run, measured.empty() ? nullptr : measured[r]));
     const std::optional<LogTemperature>& th = thermometers.back();
     if (th && th->samples >= 2) {
       temps.push_back({th->mean_c, run->name});
+      for (int k = 0; k < 2; ++k) triad_temps[k].push_back({th->triad_mean_c[k], run->name});
       noise_c = std::max(noise_c, th->noise_c);
+      two_thermometers = two_thermometers || th->two_thermometers;
       continue;
     }
     const auto yaml = campaign.config.run_temperature_c.find(run->name);
@@ -147,24 +153,31 @@ int CheckThermalSupport(const Campaign& campaign, const std::vector<const RunDat
                            ", temperature_c: 25.0})");
     }
     temps.push_back({yaml->second, run->name});
+    for (int k = 0; k < 2; ++k) triad_temps[k].push_back(temps.back());
   }
   std::sort(temps.begin(), temps.end());
   const double resolution_c = ThermalResolutionC(noise_c);
   // A run whose temperature drifts (the means of its tenths spread beyond
   // the resolution) contributes those means too: the joint route takes
-  // each static at its own temperature.
-  std::vector<double> counted;
-  for (const auto& t : temps) counted.push_back(t.first);
-  for (const std::optional<LogTemperature>& th : thermometers) {
-    if (!th || th->tenths_c.empty()) continue;
-    const std::vector<double>& tenths = th->tenths_c;
-    const auto [lo, hi] = std::minmax_element(tenths.begin(), tenths.end());
-    if (*hi - *lo > resolution_c) counted.insert(counted.end(), tenths.begin(), tenths.end());
-  }
-  const int distinct = DistinctTemperatures(std::move(counted), resolution_c);
-  std::string listed;
-  for (const auto& [t, name] : temps) listed += (listed.empty() ? "" : ", ") + name + " " + Num("%.2f", t);
-  listed += " degC";
+  // each static at its own temperature. triad -1: both triads' mean.
+  auto count = [&](int triad) {
+    std::vector<double> counted;
+    for (const auto& t : triad < 0 ? temps : triad_temps[triad]) counted.push_back(t.first);
+    for (const std::optional<LogTemperature>& th : thermometers) {
+      if (!th || th->tenths_c.empty()) continue;
+      const std::vector<double>& tenths = triad < 0 ? th->tenths_c : th->triad_tenths_c[triad];
+      const auto [lo, hi] = std::minmax_element(tenths.begin(), tenths.end());
+      if (*hi - *lo > resolution_c) counted.insert(counted.end(), tenths.begin(), tenths.end());
+    }
+    return DistinctTemperatures(std::move(counted), resolution_c);
+  };
+  const int distinct = count(-1);
+  auto list = [](const std::vector<std::pair<double, std::string>>& ts) {
+    std::string listed;
+    for (const auto& [t, name] : ts) listed += (listed.empty() ? "" : ", ") + name + " " + Num("%.2f", t);
+    return listed + " degC";
+  };
+  const std::string listed = list(temps);
   const std::string resolution_text =
       "runs within " + Num("%.3g", resolution_c) + " degC count as one temperature: " +
       Num("%g", kThermalResolutionNoise) + " times the thermometer noise, " + Num("%.3g", noise_c) +
@@ -176,13 +189,53 @@ int CheckThermalSupport(const Campaign& campaign, const std::vector<const RunDat
                          "): no thermal coefficient can be estimated; the campaign supports degree 0 only "
                          "(calibrate without --thermal_degree, or add runs at other temperatures)");
   }
-  const int supported = std::min(kMaxThermalDegree, distinct - 1);
+  int supported = std::min(kMaxThermalDegree, distinct - 1);
   if (!options.auto_degree && options.degree > supported) {
     throw InputError(campaign.dir, 0,
                      Request(options) + ": a polynomial of degree " + std::to_string(options.degree) + " needs " +
                          std::to_string(options.degree + 1) + " distinct temperatures, the runs have " +
                          std::to_string(distinct) + " (" + listed + "; " + resolution_text +
                          "): the campaign supports degree " + std::to_string(supported) + " at most");
+  }
+  std::array<int, 2> triad_distinct = {distinct, distinct};
+  // Two thermometers: each triad's parameters are taken at its own
+  // (RunTemperatureOf), so each must vary on its own. A thermometer stuck
+  // or unconnected in one triad still moves both triads' mean with the
+  // other's, passing the checks above, and its triad's coefficients came
+  // out not determined with a verdict ok (and the values at T0 of its
+  // constant reading exported as the table at every temperature).
+  if (two_thermometers) {
+    static constexpr const char* kColumn[2] = {"temp_gyro_c", "temp_acc_c"};
+    static constexpr const char* kTriad[2] = {"gyro", "accelerometer"};
+    for (int k = 0; k < 2; ++k) {
+      triad_distinct[k] = count(k);
+      if (triad_distinct[k] < 2) {
+        throw InputError(campaign.dir, 0,
+                         Request(options) + ": " + kColumn[k] + " is constant over the runs (" +
+                             list(triad_temps[k]) + "; " + resolution_text + ") while " + kColumn[1 - k] +
+                             " varies (" + list(triad_temps[1 - k]) + "): a thermometer stuck or unconnected; the " +
+                             kTriad[k] + " parameters' thermal coefficients cannot be estimated from it. Check that "
+                             "thermometer and its column, or, when both triads are at one temperature, give the "
+                             "logs the working thermometer alone as temp_c");
+      }
+      std::vector<std::pair<double, std::string>> sorted = triad_temps[k];
+      std::sort(sorted.begin(), sorted.end());
+      const int triad_supported = std::min(kMaxThermalDegree, triad_distinct[k] - 1);
+      if (!options.auto_degree && options.degree > triad_supported) {
+        throw InputError(campaign.dir, 0,
+                         Request(options) + ": a polynomial of degree " + std::to_string(options.degree) + " needs " +
+                             std::to_string(options.degree + 1) + " distinct temperatures, " + kColumn[k] +
+                             " has " + std::to_string(triad_distinct[k]) + " over the runs (" + list(sorted) + "; " +
+                             resolution_text + "): the campaign supports degree " + std::to_string(triad_supported) +
+                             " at most");
+      }
+      supported = std::min(supported, triad_supported);
+    }
+  }
+  if (support != nullptr) {
+    support->resolution_c = resolution_c;
+    support->distinct_gyro = triad_distinct[0];
+    support->distinct_acc = triad_distinct[1];
   }
   return supported;
 }

@@ -79,18 +79,30 @@ int DistinctTemperatures(std::vector<double> temps_c, double resolution_c);
 // against the degree below has an upper-tail probability below this.
 constexpr double kThermalDegreeTestP = 1e-3;
 
+// What CheckThermalSupport counted: the resolution and each triad's
+// distinct temperatures (their thermometers', temp_gyro_c and temp_acc_c;
+// one thermometer: both the same count).
+struct ThermalSupport {
+  double resolution_c = 0.0;
+  int distinct_gyro = 0, distinct_acc = 0;
+};
+
 // The refusals, before any run is calibrated (a campaign with a streamed
 // run: after its measurements, whose passes sum the thermometers): a run
 // without a temperature (no column, no campaign.yaml temperature_c), a
 // campaign at a constant temperature, a degree its distinct temperatures
 // cannot support, each an InputError naming the run's log or the campaign and the degree the
-// campaign supports. Returns the highest degree the temperatures support
-// (at most kMaxThermalDegree). The thermometers (LogTemperature, the
+// campaign supports; with two thermometers the same per triad (a
+// thermometer constant over the runs while the other varies is refused by
+// its column's name: stuck or unconnected). Returns the highest degree the
+// temperatures support (at most kMaxThermalDegree; support, when given,
+// receives what was counted). The thermometers (LogTemperature, the
 // thermometer noise from the differences of consecutive samples) are each
 // log's or, for a streamed run, those of its measurements (measured, one
 // per run: RunMeasurements::temperature; empty when no run is streamed).
 int CheckThermalSupport(const Campaign& campaign, const std::vector<const RunData*>& runs,
-                        const ThermalOptions& options, const std::vector<const RunMeasurements*>& measured = {});
+                        const ThermalOptions& options, const std::vector<const RunMeasurements*>& measured = {},
+                        ThermalSupport* support = nullptr);
 
 // The temperature a run's parameters are taken at: its statics' mean
 // (measurements), else campaign.yaml's temperature_c.

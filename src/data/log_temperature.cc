@@ -61,6 +61,8 @@ void LogTemperatureReducer::Add(int pass, double temp_gyro_c, const double* temp
     out_.two_thermometers = temp_acc_c != nullptr;
     if (i > 0) {
       sum_ += 0.5 * (temp_gyro_c + acc_c);
+      triad_sum_[0] += temp_gyro_c;
+      triad_sum_[1] += acc_c;
       if (diff_gyro_.size() < kThermometerNoiseDiffs) {
         diff_gyro_.push_back(std::abs(temp_gyro_c - prev_gyro_c_));
         if (temp_acc_c != nullptr) diff_acc_.push_back(std::abs(*temp_acc_c - prev_acc_c_));
@@ -75,26 +77,38 @@ void LogTemperatureReducer::Add(int pass, double temp_gyro_c, const double* temp
   if (i >= window_end_) {
     const size_t begin = 1 + n * window_ / 10;
     out_.tenths_c.push_back(sum_ / static_cast<double>(window_end_ - begin));
+    for (int k = 0; k < 2; ++k) {
+      out_.triad_tenths_c[k].push_back(triad_sum_[k] / static_cast<double>(window_end_ - begin));
+    }
     sum_ = 0.0;
+    triad_sum_ = {0.0, 0.0};
     ++window_;
     window_end_ = 1 + n * (window_ + 1) / 10;
   }
   sum_ += 0.5 * (temp_gyro_c + acc_c);
+  triad_sum_[0] += temp_gyro_c;
+  triad_sum_[1] += acc_c;
 }
 
 void LogTemperatureReducer::EndPass(int pass) {
   if (pass == 0) {
     out_.samples = i_;
-    if (i_ >= 2) out_.mean_c = sum_ / static_cast<double>(i_ - 1);
+    if (i_ >= 2) {
+      out_.mean_c = sum_ / static_cast<double>(i_ - 1);
+      for (int k = 0; k < 2; ++k) out_.triad_mean_c[k] = triad_sum_[k] / static_cast<double>(i_ - 1);
+    }
     out_.noise_c = std::max(MedianAbsDiffNoise(std::move(diff_gyro_)), MedianAbsDiffNoise(std::move(diff_acc_)));
     diff_gyro_ = diff_acc_ = std::vector<double>();
     sum_ = 0.0;
+    triad_sum_ = {0.0, 0.0};
     window_ = 0;
     window_end_ = 1 + (i_ > 0 ? i_ - 1 : 0) / 10;
   } else if (out_.samples >= 20) {
     CHECK_EQ(i_, out_.samples) << "pass 1 saw other samples than pass 0";
     const size_t n = out_.samples - 1;
-    out_.tenths_c.push_back(sum_ / static_cast<double>(1 + n - (1 + n * window_ / 10)));
+    const double count = static_cast<double>(1 + n - (1 + n * window_ / 10));
+    out_.tenths_c.push_back(sum_ / count);
+    for (int k = 0; k < 2; ++k) out_.triad_tenths_c[k].push_back(triad_sum_[k] / count);
   }
   i_ = 0;
 }

@@ -59,6 +59,11 @@ struct LogTemperature {
   // The means (both triads) of the ten equal tenths of samples 1 .. n-1;
   // empty below 20 samples.
   std::vector<double> tenths_c;
+  // The same per triad, [0] the gyros' thermometer (or the one), [1] the
+  // accelerometers' (with one thermometer: the same as [0]): a thermometer
+  // stuck in one triad moves mean_c with the other's and shows only here.
+  std::array<double, 2> triad_mean_c = {0.0, 0.0};
+  std::array<std::vector<double>, 2> triad_tenths_c;
   // Streamed runs only (RunMeasurements::temperature): the slope of each
   // static and each turn over (t_start, t_end], in RunMeasurements order.
   std::vector<TemperatureSlope> static_slope, turn_slope;
@@ -78,6 +83,7 @@ class LogTemperatureReducer {
   LogTemperature out_;
   size_t i_ = 0;  // samples seen in this pass
   double sum_ = 0.0;
+  std::array<double, 2> triad_sum_ = {0.0, 0.0};
   double prev_gyro_c_ = 0.0, prev_acc_c_ = 0.0;
   std::vector<double> diff_gyro_, diff_acc_;
   size_t window_ = 0, window_end_ = 0;  // pass 1: the tenth being summed, its end

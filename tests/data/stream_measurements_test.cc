@@ -162,6 +162,13 @@ TEST(StreamMeasurementsTest, ThermometerSummaryIsTheWholeLogsBitForBit) {
     EXPECT_EQ(streamed.noise_c, whole.noise_c);
     EXPECT_EQ(streamed.tenths_c, whole.tenths_c);
     ASSERT_EQ(streamed.tenths_c.size(), 10u);
+    // Each triad's own (a thermometer stuck in one triad shows there).
+    EXPECT_EQ(streamed.triad_mean_c, whole.triad_mean_c);
+    EXPECT_EQ(streamed.triad_tenths_c, whole.triad_tenths_c);
+    EXPECT_NEAR(whole.triad_mean_c[1] - whole.triad_mean_c[0], two ? 1.5 : 0.0, 0.01);
+    EXPECT_NEAR(0.5 * (whole.triad_mean_c[0] + whole.triad_mean_c[1]), whole.mean_c, 1e-9);
+    ASSERT_EQ(whole.triad_tenths_c[1].size(), 10u);
+    EXPECT_NEAR(whole.triad_tenths_c[1][3] - whole.triad_tenths_c[0][3], two ? 1.5 : 0.0, 0.01);
     // The simulated thermometer's white noise, 0.05 degC a sample, from
     // some 40 k differences (the median's relative sigma about 1 %; the
     // ramp adds 0.0017 degC a sample, the printed 4 decimals 3e-5 degC):

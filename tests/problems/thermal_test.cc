@@ -314,6 +314,47 @@ TEST(ThermalRefusalTest, ConstantTemperatureColumn) {
   EXPECT_THAT(ErrorOf([&] { CalibrateCampaign(c, Thermal(0, true)); }), HasSubstr("--thermal_degree auto: the temperature is constant"));
 }
 
+// Two thermometers, one stuck (25.0 in every sample of every run) while the
+// other follows the soaks: both triads' mean still moves, but the stuck
+// triad's coefficients cannot be estimated; refused by the column's name
+// (before: verdict ok, its coefficients not determined, and its values at
+// T0 exported at every temperature).
+TEST(ThermalRefusalTest, ThermometerConstantInOneTriad) {
+  const SimulatedCampaign sim = Simulate(Soaks({-40.0, 10.0, 60.0}, "mems", 8));
+  for (int stuck = 0; stuck < 2; ++stuck) {
+    Campaign c = InMemory(sim);
+    for (RunData& r : c.runs) {
+      r.log.temp_acc_c = r.log.temp_gyro_c;
+      (stuck == 0 ? r.log.temp_gyro_c : r.log.temp_acc_c).assign(r.log.size(), 25.0);
+    }
+    const std::string column = stuck == 0 ? "temp_gyro_c" : "temp_acc_c";
+    const std::string other = stuck == 0 ? "temp_acc_c" : "temp_gyro_c";
+    for (const CampaignCalibrationOptions& o : {Thermal(1), Thermal(0, true)}) {
+      const std::string msg = ErrorOf([&] { CalibrateCampaign(c, o); });
+      std::printf("%s\n", msg.c_str());
+      EXPECT_THAT(msg, HasSubstr(": " + column + " is constant over the runs (run01 25.00, run02 25.00, run03 25.00 "
+                                 "degC; runs within "));
+      EXPECT_THAT(msg, HasSubstr(") while " + other + " varies (run01 -40."));
+      EXPECT_THAT(msg, HasSubstr("a thermometer stuck or unconnected"));
+    }
+  }
+  // Both varying, the accelerometers' at two temperatures only (a thermometer
+  // that reads one of two values): its triad supports degree 1.
+  Campaign c = InMemory(sim);
+  for (size_t r = 0; r < c.runs.size(); ++r) c.runs[r].log.temp_acc_c.assign(c.runs[r].log.size(), r == 0 ? 0.0 : 30.0);
+  const std::vector<const RunData*> runs = {&c.runs[0], &c.runs[1], &c.runs[2]};
+  ThermalSupport support;
+  EXPECT_EQ(CheckThermalSupport(c, runs, Thermal(1).thermal, {}, &support), 1);
+  EXPECT_EQ(support.distinct_gyro, 3);
+  EXPECT_EQ(support.distinct_acc, 2);
+  EXPECT_THAT(ErrorOf([&] { CheckThermalSupport(c, runs, Thermal(2).thermal); }),
+              HasSubstr("sim: --thermal_degree 2: a polynomial of degree 2 needs 3 distinct temperatures, temp_acc_c "
+                        "has 2 over the runs (run01 0.00, run02 30.00, run03 30.00 degC; "));
+  // Both following the soaks: accepted, as with one thermometer.
+  for (RunData& r : c.runs) r.log.temp_acc_c = r.log.temp_gyro_c;
+  EXPECT_EQ(CheckThermalSupport(c, runs, Thermal(2).thermal), 2);
+}
+
 TEST(ThermalRefusalTest, MissingTemperatureAndCampaignYamlTemperatures) {
   SimulatorOptions o = ShortRate(6);
   o.runs = 2;
