@@ -142,6 +142,16 @@ ImuLog LogFromArray(const Array& samples, OutputKind kind, bool thermal = false)
     for (int k = 0; k < cols; ++k) {
       if (!std::isfinite(p[k])) throw InputError("samples: row " + std::to_string(i) + ": a value is not finite");
     }
+    // The thermometer columns get imu.csv's checks, in its words: a
+    // temperature in kelvin (300) would otherwise be used as degC.
+    for (int k = 7; k < cols; ++k) {
+      std::string implausible = BelowAbsoluteZero(p[k]);
+      if (implausible.empty()) implausible = TooHotForAnImu(p[k]);
+      if (!implausible.empty()) {
+        const char* name = cols == 8 ? "temp_c" : (k == 7 ? "temp_gyro_c" : "temp_acc_c");
+        throw InputError("samples: row " + std::to_string(i) + ": column '" + name + "': " + implausible);
+      }
+    }
     if (cols > 7) log.temp_gyro_c[i] = p[7];
     if (cols > 8) log.temp_acc_c[i] = p[8];
     if (i > 0 && !(p[0] > log.t[i - 1])) {

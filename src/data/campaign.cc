@@ -23,6 +23,12 @@ std::string TooHotForAnImu(double temp_c) {
          "from kelvin)";
 }
 
+std::string BelowAbsoluteZero(double temp_c) {
+  constexpr double kAbsoluteZeroC = -273.15;
+  if (temp_c >= kAbsoluteZeroC) return "";
+  return FormatShortest(temp_c) + " degC is below absolute zero (-273.15 degC): temperatures are in degC";
+}
+
 const ImuCsvColumnNames& ImuCsvColumns(OutputKind kind) {
   static constexpr ImuCsvColumnNames kRate = {"t", "gx", "gy", "gz", "ax", "ay", "az"};
   static constexpr ImuCsvColumnNames kIncrement = {"t", "dthx", "dthy", "dthz", "dvx", "dvy", "dvz"};

@@ -154,6 +154,10 @@ inline constexpr double kMaxImuTemperatureC = 200.0;
 // Empty for a temperature up to kMaxImuTemperatureC; else why it is refused
 // ("298.15 degC is beyond any IMU's operating temperature ...").
 std::string TooHotForAnImu(double temp_c);
+// Empty for a temperature at or above absolute zero (-273.15 degC); else
+// why it is refused. A thermometer column's two checks, imu.csv's and the
+// Python module's apply (one text for both).
+std::string BelowAbsoluteZero(double temp_c);
 
 struct ImuLog {
   OutputKind kind = OutputKind::kRate;

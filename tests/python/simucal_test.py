@@ -266,6 +266,33 @@ class ThermalCampaign(unittest.TestCase):
             self.assertEqual(csv_lines(corrected), [",".join(line.split(",")[:7]) for line in expected])
             with self.assertRaisesRegex(simucal.InputError, "an N x 8 array is needed"):
                 simucal.apply(path, raw[:, :7], thermal=True)
+            # A temperature in kelvin is refused as the CLI refuses it in imu.csv, in the same words
+            # (before: used as 300 degC).
+            kelvin = raw.copy()
+            kelvin[3, 7] = 300.0
+            with open(imu, encoding="utf-8") as f:
+                lines = f.read().splitlines()
+            first = next(i for i, line in enumerate(lines) if line and line[0].isdigit())
+            fields = lines[first + 3].split(",")
+            fields[7] = "300"
+            lines[first + 3] = ",".join(fields)
+            hot = os.path.join(tmp, "kelvin.csv")
+            with open(hot, "w", encoding="utf-8") as f:
+                f.write("\n".join(lines) + "\n")
+            r = subprocess.run([BINARY, "apply", "--calibration", path, "--thermal", "--in", hot, "--out",
+                                os.path.join(tmp, "k_out.csv")], capture_output=True, text=True)
+            self.assertEqual(r.returncode, 2, r.stderr)
+            self.assertIn(f"{hot}:{first + 4}: column 'temp_c': 300 degC is beyond any IMU's operating temperature",
+                          r.stderr)
+            cli_text = r.stderr.strip().split(f"{hot}:{first + 4}: ", 1)[1]
+            with self.assertRaises(simucal.InputError) as raised:
+                simucal.apply(path, kelvin, thermal=True)
+            self.assertEqual(str(raised.exception), "samples: row 3: " + cli_text)
+            two = np.hstack([raw, raw[:, 7:8]])
+            two[5, 8] = -300.0
+            with self.assertRaisesRegex(simucal.InputError, "^samples: row 5: column 'temp_acc_c': -300 degC is below "
+                                                            "absolute zero"):
+                simucal.apply(path, two, thermal=True)
 
     def test_ramp_campaign_matches_cli(self):
         """simulate's temperature profile arguments write what the flags write; the joint route's report too."""

@@ -34,7 +34,6 @@ namespace simucal {
 namespace {
 
 constexpr int kNumColumns = 7;  // t and six values
-constexpr double kAbsoluteZeroC = -273.15;
 using ColumnNames = ImuCsvColumnNames;
 static_assert(std::tuple_size<ColumnNames>::value == kNumColumns);
 
@@ -184,13 +183,10 @@ class ImuCsvParser {
       if (status != NumberStatus::kOk) {
         throw InputError(path_, n, "column '" + ColumnName(k) + "': " + DescribeNumberError(fields_[c], status));
       }
-      if (k >= kNumColumns && !(row[k] >= kAbsoluteZeroC)) {
-        throw InputError(path_, n, "column '" + ColumnName(k) + "': " + FormatShortest(row[k]) +
-                                       " degC is below absolute zero (-273.15 degC): temperatures are in degC");
-      }
       if (k >= kNumColumns) {
-        const std::string hot = TooHotForAnImu(row[k]);
-        if (!hot.empty()) throw InputError(path_, n, "column '" + ColumnName(k) + "': " + hot);
+        std::string implausible = BelowAbsoluteZero(row[k]);
+        if (implausible.empty()) implausible = TooHotForAnImu(row[k]);
+        if (!implausible.empty()) throw InputError(path_, n, "column '" + ColumnName(k) + "': " + implausible);
       }
     }
     if (temp != nullptr) {
