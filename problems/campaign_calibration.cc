@@ -669,7 +669,9 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
   // (RunMeasurements::temperature): with one, the support checks (the same
   // checks and messages) wait for the runs' measurements.
   const bool streamed = std::any_of(selected.begin(), selected.end(), [](const RunData* r) { return r->streamed(); });
-  int thermal_max_degree = thermal && !streamed ? CheckThermalSupport(campaign, selected, options.thermal) : 0;
+  ThermalSupport thermal_support;
+  int thermal_max_degree =
+      thermal && !streamed ? CheckThermalSupport(campaign, selected, options.thermal, {}, &thermal_support) : 0;
 
   CampaignCalibration result;
   Report& report = result.report;
@@ -726,7 +728,7 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
   if (thermal && streamed) {
     std::vector<const RunMeasurements*> measured;
     for (const RunOutcome& o : outcomes) measured.push_back(&o.measurements);
-    thermal_max_degree = CheckThermalSupport(campaign, selected, options.thermal, measured);
+    thermal_max_degree = CheckThermalSupport(campaign, selected, options.thermal, measured, &thermal_support);
   }
   result.convergence_csv = "run,method,iteration,parameter,distance_sigma\n";
   // The campaign's verdict, the worst of its runs', first.
@@ -815,6 +817,7 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
       }
       report.thermal = CalibrateThermal(report.runs, temps, options.thermal, thermal_max_degree);
     }
+    NoteUntestedDegree(thermal_support, &*report.thermal);
     const ThermalParams* truth = campaign.truth && campaign.truth->thermal ? &*campaign.truth->thermal : nullptr;
     text += FormatThermal(*report.thermal, truth);
   }

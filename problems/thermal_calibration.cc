@@ -560,6 +560,50 @@ void CheckThermalRate(const Campaign& campaign, const std::vector<ThermalJointRu
   }
 }
 
+void NoteUntestedDegree(const ThermalSupport& support, ThermalReport* th) {
+  std::array<int, 2> distinct = {support.distinct_gyro, support.distinct_acc};  // [0] gyro, [1] acc
+  if (th->route != "joint") {
+    for (int k = 0; k < 2; ++k) {
+      std::vector<double> temps;
+      for (const ThermalRunTemperature& t : th->runs) temps.push_back(k == 0 ? t.gyro_c : t.acc_c);
+      distinct[k] = DistinctTemperatures(std::move(temps), support.resolution_c);
+    }
+  }
+  struct Untested {
+    std::string group;
+    int degree, temperatures;
+  };
+  std::vector<Untested> untested;
+  for (ThermalGroup g : kThermalGroups) {
+    const int d = th->GroupDegree(g);
+    const bool acc = g == ThermalGroup::kAccBias || g == ThermalGroup::kAccScale || g == ThermalGroup::kAccMisalign;
+    const int n = distinct[acc ? 1 : 0];
+    if (d >= 1 && n <= d + 1) untested.push_back({ThermalGroupName(g), d, n});
+  }
+  if (untested.empty()) return;
+  auto through = [](const Untested& u) {
+    return "degree " + std::to_string(u.degree) + " through " + std::to_string(u.temperatures) + " temperatures";
+  };
+  const bool one = untested.size() == static_cast<size_t>(kNumThermalGroups) &&
+                   std::all_of(untested.begin(), untested.end(), [&](const Untested& u) {
+                     return u.degree == untested[0].degree && u.temperatures == untested[0].temperatures;
+                   });
+  std::string what;
+  if (one) {
+    what = through(untested[0]);
+  } else {
+    for (const Untested& u : untested) what += (what.empty() ? "" : ", ") + u.group + " " + through(u);
+  }
+  const std::string chi_square =
+      th->degrees_of_freedom == 0 ? " (the fit's chi-square, 0 for 0 degrees of freedom, tests nothing)" : "";
+  th->notes.push_back("the degree is untested (" + what +
+                      "): N temperatures determine a polynomial of degree N - 1 exactly, so nothing here tests that "
+                      "the unit's parameters are polynomials of that degree, and the sigmas assume they are" +
+                      chi_square +
+                      "; between and beyond the soaks the parameters are off by however much the unit departs from "
+                      "the polynomials. One more soak temperature would test it");
+}
+
 bool TemperatureDriftsInsideRuns(const std::vector<ThermalRunTemperature>& temps) {
   return std::any_of(temps.begin(), temps.end(),
                      [](const ThermalRunTemperature& t) { return t.statics_span_c > kThermalDriftC; });

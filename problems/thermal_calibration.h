@@ -147,6 +147,16 @@ ThermalReport CalibrateThermalJoint(const std::vector<ThermalJointRun>& runs, co
                                     const std::vector<ThermalRunTemperature>& temps, const ThermalOptions& options,
                                     int max_degree, const JointOptions& joint_options);
 
+// The note of a degree the temperatures leave untested (in thermal's
+// notes): a group at degree d >= 1 whose triad has d + 1 distinct
+// temperatures only is determined by them exactly, so nothing checks that
+// the unit's parameters are polynomials of that degree while the sigmas
+// assume they are. Counted on the runs' route from the runs' temperatures
+// (at support's resolution), on the joint route as support counted them (a
+// drifting run's tenths too). Not a verdict reason: the verdict says
+// whether the data contradict the model, and these data cannot.
+void NoteUntestedDegree(const ThermalSupport& support, ThermalReport* thermal);
+
 // Whether some run's temperature drifts inside it: its statics span more
 // than kThermalDriftC.
 bool TemperatureDriftsInsideRuns(const std::vector<ThermalRunTemperature>& temps);

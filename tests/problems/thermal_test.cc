@@ -269,6 +269,50 @@ TEST(ThermalCampaignTest, AutoDegreeFindsTheTrueDegreeAndReportsIt) {
   }
 }
 
+// As many temperatures as the polynomial has coefficients (2 soaks at
+// degree 1, auto; 3 at degree 2) determine it exactly: the fit has nothing
+// left to test the degree with, and the sigmas assume it. The console and
+// REPORT.json's thermal notes say so, with what would test it; the verdict
+// stays the runs' (ok): the data do not contradict the model, they cannot.
+// One temperature more and the note goes; a degree per group names the
+// groups left untested.
+TEST(ThermalCampaignTest, NotesADegreeItsTemperaturesCannotTest) {
+  struct Case {
+    std::vector<double> temps;
+    CampaignCalibrationOptions options;
+    std::string untested;  // empty: no note
+  };
+  CampaignCalibrationOptions groups;
+  ParseThermalDegree("acc_bias=3,other=1", "--thermal_degree", &groups.thermal);
+  const std::vector<Case> cases = {
+      {{-20.0, 40.0}, Thermal(0, true), "degree 1 through 2 temperatures"},
+      {{-40.0, 10.0, 60.0}, Thermal(2), "degree 2 through 3 temperatures"},
+      {{-40.0, 10.0, 60.0}, Thermal(1), ""},
+      {{-40.0, -10.0, 30.0, 60.0}, groups, "acc_bias degree 3 through 4 temperatures"},
+  };
+  for (const Case& k : cases) {
+    SCOPED_TRACE(k.options.thermal.text + " " + std::to_string(k.temps.size()) + " soaks");
+    const CampaignCalibration c = CalibrateCampaign(InMemory(Simulate(Soaks(k.temps, "mems", 31))), k.options);
+    ASSERT_TRUE(c.report.thermal);
+    EXPECT_EQ(*c.report.verdict, Verdict::kOk);
+    const nlohmann::json j = nlohmann::json::parse(ReportJsonText(c.report));
+    const std::string notes = j["thermal"].contains("notes") ? j["thermal"]["notes"].dump() : "";
+    if (k.untested.empty()) {
+      EXPECT_THAT(notes, ::testing::Not(HasSubstr("untested")));
+      EXPECT_THAT(c.text, ::testing::Not(HasSubstr("untested")));
+      continue;
+    }
+    const std::string note = "the degree is untested (" + k.untested + "): N temperatures determine a polynomial";
+    EXPECT_THAT(notes, HasSubstr(note));
+    EXPECT_THAT(notes, HasSubstr("One more soak temperature would test it"));
+    EXPECT_THAT(c.text, HasSubstr("note: " + note));
+    // The runs' route with every group untested: the chi-square has no
+    // degrees of freedom, and the note says what that means.
+    EXPECT_EQ(c.report.thermal->degrees_of_freedom == 0,
+              notes.find("0 for 0 degrees of freedom, tests nothing") != std::string::npos);
+  }
+}
+
 // The refusals come before any run is calibrated, each naming what is
 // missing and the degree the campaign supports.
 TEST(ThermalRefusalTest, CubicFromTwoTemperatures) {
