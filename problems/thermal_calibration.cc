@@ -249,6 +249,8 @@ ThermalRunTemperature RunTemperatureOf(const Campaign& campaign, const RunData& 
     const double mid = 0.5 * (*s.temp_gyro_c + *s.temp_acc_c);
     lo = duration == 0.0 ? mid : std::min(lo, mid);
     hi = duration == 0.0 ? mid : std::max(hi, mid);
+    out.lowest_c = std::fmin(out.lowest_c, std::fmin(*s.temp_gyro_c, *s.temp_acc_c));
+    out.highest_c = std::fmax(out.highest_c, std::fmax(*s.temp_gyro_c, *s.temp_acc_c));
     gyro += *s.temp_gyro_c * s.duration_s;
     acc += *s.temp_acc_c * s.duration_s;
     duration += s.duration_s;

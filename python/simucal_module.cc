@@ -326,7 +326,7 @@ PYBIND11_MODULE(_core, m) {
       "apply",
       [](const std::string& report_text, const std::string& origin, const Array& samples, const std::string& run,
          const std::string& kind, bool in_si, const std::string& campaign_dir, bool to_input_units, bool thermal,
-         bool allow_failed) {
+         bool allow_failed, bool allow_extrapolation) {
         if (kind.empty() && in_si) {
           throw InputError("kind (rate or increment) is needed with in_units='si': the report's units say it "
                            "only for the samples it was calibrated with");
@@ -344,6 +344,8 @@ PYBIND11_MODULE(_core, m) {
             throw InputError(origin, 0, "thermal: run '" + r.name + "' also holds extended terms, which the "
                              "thermal calibration does not model; apply without thermal");
           }
+          RequireWithinThermalRange(*report.thermal, log, "", origin, allow_extrapolation,
+                                    "allow_extrapolation=True");
           ApplyThermalCalibration(report.thermal->Values(), units, to_input_units, &log, origin);
         } else {
           const RunReport& r = SelectRun(report, origin, run);
@@ -354,7 +356,7 @@ PYBIND11_MODULE(_core, m) {
       },
       py::arg("report_text"), py::arg("origin"), py::arg("samples"), py::arg("run"), py::arg("kind"),
       py::arg("in_si"), py::arg("campaign_dir"), py::arg("to_input_units"), py::arg("thermal"),
-      py::arg("allow_failed"));
+      py::arg("allow_failed"), py::arg("allow_extrapolation") = false);
 
   const SimulatorOptions d;
   m.def(

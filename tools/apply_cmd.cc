@@ -30,6 +30,7 @@ DEFINE_bool(thermal, false,
             "sample's temperature (imu.csv temp_c, or temp_gyro_c and temp_acc_c) instead of one run's parameters");
 DECLARE_string(calibration);
 DECLARE_bool(allow_failed);
+DECLARE_bool(allow_extrapolation);
 DECLARE_string(campaign);
 DECLARE_string(out);
 DECLARE_string(run);
@@ -71,6 +72,10 @@ int RunApply() {
                        "--thermal: run '" + r.name + "' also holds extended terms, which the thermal calibration "
                        "does not model; apply without --thermal");
     }
+    // Beyond the soaks the polynomials are extrapolated (a cubic's error
+    // grows as dT^3 there): refused unless asked, like a failed verdict.
+    RequireWithinThermalRange(*report.thermal, log, FLAGS_in, FLAGS_calibration, FLAGS_allow_extrapolation,
+                              "--allow_extrapolation");
     ApplyThermalCalibration(report.thermal->Values(), units, to_input, &log, FLAGS_calibration);
     WriteImuCsv(log, FLAGS_out);
     std::printf("wrote %s: %zu %s samples corrected with the thermal calibration of %s at each sample's "

@@ -26,6 +26,10 @@ DEFINE_string(calibration, "", "REPORT.json whose run's parameters to use");
 DEFINE_bool(allow_failed, false,
             "use a calibration whose verdict is failed (its parameters are not to be trusted), to look at what "
             "they do; without it such a calibration is refused");
+DEFINE_bool(allow_extrapolation, false,
+            "use a thermal calibration beyond the temperatures it was made over (REPORT.json thermal.range_c, "
+            "with the larger of 5 degC and 10 % of the range either side), where its polynomials are untested; "
+            "without it such a temperature is refused");
 DEFINE_string(gyro_unit, "rad/s",
               "unit of the gyro columns: rad/s | deg/s | deg/h | counts (increments: the unit times seconds)");
 DEFINE_string(acc_unit, "m/s^2", "unit of the accelerometer columns: m/s^2 | g | counts");

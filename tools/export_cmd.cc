@@ -28,6 +28,7 @@ DEFINE_bool(report_noise_density, false,
             "kalibr with --noise_json: keep the report's whitening noise as the noise densities");
 DECLARE_string(calibration);
 DECLARE_bool(allow_failed);
+DECLARE_bool(allow_extrapolation);
 DECLARE_string(out);
 DECLARE_string(noise_json);
 DECLARE_string(run);
@@ -57,6 +58,11 @@ int RunExport() {
         double t = 0.0;
         const NumberStatus status = ParseNumber(f, &t);
         if (status != NumberStatus::kOk) throw InputError("--temperatures_c: " + DescribeNumberError(f, status));
+        const std::string outside = OutsideThermalRange(*report.thermal, t, FLAGS_calibration);
+        if (!outside.empty() && !FLAGS_allow_extrapolation) {
+          throw InputError("--temperatures_c: " + outside +
+                           "; give temperatures within it, or --allow_extrapolation to write them anyway");
+        }
         temps.push_back(t);
       }
     }

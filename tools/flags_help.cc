@@ -140,7 +140,8 @@ const std::vector<Command>& Commands() {
         {"out", "the corrected imu.csv to write (required; not --in)"},
         {"out_units"},
         {"thermal"},
-        {"allow_failed"}},
+        {"allow_failed"},
+        {"allow_extrapolation"}},
        &RunApply},
       {"report",
        "calibrate a campaign (joint) and write a self-contained report.html with figures into --out (a folder)",
@@ -182,6 +183,7 @@ const std::vector<Command>& Commands() {
         {"acc_random_walk"},
         {"gyro_random_walk"},
         {"allow_failed"},
+        {"allow_extrapolation", "thermal_table: --temperatures_c beyond the calibrated range (thermal.range_c) too"},
         {"noise_json",
          "kalibr: a NOISE.json of simucal noise whose white noise N and random walk K (each triad's largest axis; "
          "an unresolved K its 2-sigma upper bound, said in a comment) fill Kalibr's four noise keys; "

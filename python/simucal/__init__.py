@@ -114,7 +114,7 @@ def _report_text(report):
 
 
 def apply(report, samples, *, run="", kind=None, in_units=None, out_units="si", campaign="", thermal=False,
-          allow_failed=False):
+          allow_failed=False, allow_extrapolation=False):
     """Corrects samples with a calibration, as `simucal apply` does.
 
     report: a report dict (calibrate, read_report) or a REPORT.json path.
@@ -131,6 +131,10 @@ def apply(report, samples, *, run="", kind=None, in_units=None, out_units="si", 
     N x 8 (temp_c last) or N x 9 (temp_gyro_c, temp_acc_c).
     allow_failed: use a run (or thermal calibration) whose verdict is
     failed; without it such a calibration raises InputError.
+    allow_extrapolation: with thermal, correct samples whose temperature is
+    beyond the calibrated range (REPORT.json thermal.range_c, with the
+    larger of 5 degC and 10 % of the range either side); without it such a
+    sample raises InputError naming its row.
     Returns a new N x 7 numpy array (t unchanged).
     """
     if out_units not in ("si", "input"):
@@ -146,7 +150,7 @@ def apply(report, samples, *, run="", kind=None, in_units=None, out_units="si", 
     in_si = in_units == "si"
     return _core.apply(text, origin, np.asarray(samples, dtype=np.float64), run, kind or "", in_si,
                        "" if in_si else os.fspath(campaign), out_units == "input", bool(thermal),
-                       bool(allow_failed))
+                       bool(allow_failed), bool(allow_extrapolation))
 
 
 def simulate(out, **options):

@@ -232,6 +232,50 @@ void RequireNotFailed(const Report& report, const RunReport* run, const std::str
                        "and calibrate again (" + override + " uses them anyway, to look at what they do)");
 }
 
+double ThermalMarginC(const std::array<double, 2>& range_c) {
+  return std::max(kThermalMarginC, kThermalMarginFraction * (range_c[1] - range_c[0]));
+}
+
+std::string OutsideThermalRange(const ThermalReport& thermal, double temp_c, const std::string& calibration_path) {
+  const std::optional<std::array<double, 2>> range = thermal.CalibratedRangeC();
+  if (!range) return "";
+  const double margin = ThermalMarginC(*range);
+  if (temp_c >= (*range)[0] - margin && temp_c <= (*range)[1] + margin) return "";
+  return FormatShortest(temp_c) + " degC is outside the temperatures the thermal calibration of " +
+         calibration_path + " was made over, " + Num("%.2f", (*range)[0]) + " .. " + Num("%.2f", (*range)[1]) +
+         " degC (with " + Num("%.3g", margin) + " degC either side: the larger of " + Num("%g", kThermalMarginC) +
+         " degC and " + Num("%g", 100.0 * kThermalMarginFraction) +
+         " % of the range): its polynomials would be extrapolated there, where no soak tested them";
+}
+
+void RequireWithinThermalRange(const ThermalReport& thermal, const ImuLog& log, const std::string& log_path,
+                               const std::string& calibration_path, bool allow, const std::string& override) {
+  if (allow || !log.HasTemperature()) return;
+  size_t outside = 0, first = 0;
+  std::string why, column;
+  const bool two = !log.temp_acc_c.empty();
+  for (size_t i = 0; i < log.size(); ++i) {
+    for (int k = 0; k < (two ? 2 : 1); ++k) {
+      const double temp_c = k == 0 ? log.temp_gyro_c[i] : log.temp_acc_c[i];
+      const std::string text = OutsideThermalRange(thermal, temp_c, calibration_path);
+      if (text.empty()) continue;
+      if (outside == 0) {
+        why = text;
+        first = i;
+        column = !two ? "temp_c" : (k == 0 ? "temp_gyro_c" : "temp_acc_c");
+      }
+      ++outside;
+      break;
+    }
+  }
+  if (outside == 0) return;
+  const std::string what = "column '" + column + "': " + why + " (" + std::to_string(outside) + " of the " +
+                           std::to_string(log.size()) + " samples are outside); calibrate with a soak there, or " +
+                           override + " to correct with them anyway";
+  if (log_path.empty()) throw InputError("samples: row " + std::to_string(first) + ": " + what);
+  throw InputError(log_path, log.line.empty() ? 0 : log.line[first], what);
+}
+
 static OrderedJson EstimateJson(const ParamEstimate& e) {
   OrderedJson p = {{"value", e.value}};
   if (e.has_sigma) p["sigma"] = e.sigma ? OrderedJson(*e.sigma) : OrderedJson(nullptr);
@@ -271,6 +315,18 @@ ThermalParams ThermalReport::Values() const {
   }
   for (size_t a = 0; a < gyro_bias_tdot.size(); ++a) th.gyro_bias_tdot[a] = gyro_bias_tdot[a].value;
   return th;
+}
+
+std::optional<std::array<double, 2>> ThermalReport::CalibratedRangeC() const {
+  if (range_c) return range_c;
+  if (runs.empty()) return std::nullopt;
+  // fmin and fmax pass over a NaN (a statics' extreme not known).
+  std::array<double, 2> r = {runs[0].gyro_c, runs[0].gyro_c};
+  for (const ThermalRunTemperature& t : runs) {
+    r[0] = std::fmin(r[0], std::fmin(std::fmin(t.gyro_c, t.acc_c), t.lowest_c));
+    r[1] = std::fmax(r[1], std::fmax(std::fmax(t.gyro_c, t.acc_c), t.highest_c));
+  }
+  return r;
 }
 
 std::optional<double> ThermalReport::SigmaAt(int param, double temp_c) const {
@@ -325,6 +381,7 @@ static OrderedJson ThermalJson(const ThermalReport& th) {
     runs[r.run] = {{"temperature_gyro_c", r.gyro_c}, {"temperature_acc_c", r.acc_c}, {"source", r.source}};
   }
   j["runs"] = runs;
+  if (const auto range = th.CalibratedRangeC()) j["range_c"] = {(*range)[0], (*range)[1]};
   j["fit"] = {{"chi_square", th.chi_square}, {"degrees_of_freedom", th.degrees_of_freedom}, {"p_value", th.p_value}};
   if (!th.degree_tests.empty()) {
     OrderedJson tests = OrderedJson::array();
@@ -553,6 +610,14 @@ static ThermalReport ReadThermal(const nlohmann::json& j, const std::string& pat
       if (r.contains("source") && r["source"].is_string()) t.source = r["source"].get<std::string>();
       th.runs.push_back(t);
     }
+  }
+  if (j.contains("range_c")) {
+    const auto& r = j["range_c"];
+    if (!r.is_array() || r.size() != 2 || !r[0].is_number() || !r[1].is_number() ||
+        !(r[0].get<double>() <= r[1].get<double>())) {
+      throw InputError(path, 0, "thermal: range_c must be [lowest, highest], two numbers in degC");
+    }
+    th.range_c = std::array<double, 2>{r[0].get<double>(), r[1].get<double>()};
   }
   if (j.contains("fit") && j["fit"].is_object()) {
     th.chi_square = j["fit"].value("chi_square", 0.0);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -134,6 +135,9 @@ struct ThermalRunTemperature {
   double gyro_c = 0.0, acc_c = 0.0;  // the temperature each triad's parameters are taken at
   std::string source;                // where it came from
   double statics_span_c = 0.0;       // the range of its statics' temperatures (drift inside the run)
+  // The lowest and highest temperature of its statics, either triad (NaN:
+  // not known, a report read back or a fit of given temperatures).
+  double lowest_c = std::nan(""), highest_c = std::nan("");
 };
 // The likelihood-ratio test of a degree against the one below it.
 struct ThermalDegreeTest {
@@ -177,7 +181,14 @@ struct ThermalReport {
   int iterations = 0;
   bool relinearization_cap_hit = false;
 
+  // The temperatures the fit was made over, [lowest, highest], read back
+  // from REPORT.json "range_c" (absent: CalibratedRangeC takes the runs').
+  std::optional<std::array<double, 2>> range_c;
+
   int Index(int param, int k) const { return param * (degree + 1) + k; }
+  // range_c, else the lowest and highest of the runs' temperatures (both
+  // triads, and their statics' where known); absent without runs.
+  std::optional<std::array<double, 2>> CalibratedRangeC() const;
   // The degree of group g: its own (group_degree), else `degree`.
   int GroupDegree(ThermalGroup g) const { return group_degree.empty() ? degree : group_degree[static_cast<int>(g)]; }
   ThermalParams Values() const;
@@ -230,6 +241,28 @@ const RunReport& SelectRun(const Report& report, const std::string& path, const 
 // deg/h where it holds SI).
 void RequireNotFailed(const Report& report, const RunReport* run, const std::string& path, bool allow,
                       const std::string& override);
+
+// How far beyond the calibrated temperatures (ThermalReport::
+// CalibratedRangeC) a thermal calibration is still used without asking:
+// the larger of 5 degC and a tenth of the range. The range's ends are
+// means (each soak's statics' mean temperature), and the samples of the
+// calibration's own soaks scatter about them by the thermometer's noise and
+// the chamber's settling: a margin keeps those, and a neighbouring
+// temperature a polynomial barely moves over, from being refused.
+constexpr double kThermalMarginC = 5.0;
+constexpr double kThermalMarginFraction = 0.1;
+double ThermalMarginC(const std::array<double, 2>& range_c);
+// Empty when temp_c is within the calibrated range and its margin (or the
+// report records no range); else "120 degC is outside the temperatures the
+// thermal calibration of PATH was made over, -40 .. 60 degC ...".
+std::string OutsideThermalRange(const ThermalReport& thermal, double temp_c, const std::string& calibration_path);
+// Refuses (InputError) a log with a sample whose thermometer (either) is
+// outside the calibrated range, naming its column, the first such sample
+// (log_path's line; log_path empty: "samples: row N", the Python module's
+// array) and how many are, unless `allow` (override: how the caller says
+// so, "--allow_extrapolation").
+void RequireWithinThermalRange(const ThermalReport& thermal, const ImuLog& log, const std::string& log_path,
+                               const std::string& calibration_path, bool allow, const std::string& override);
 
 // The natural unit of every parameter, for tables and figure axes:
 // "parameter,sensor,field,unit,per_si,si_unit", a row per parameter.

@@ -288,6 +288,17 @@ class ThermalCampaign(unittest.TestCase):
             with self.assertRaises(simucal.InputError) as raised:
                 simucal.apply(path, kelvin, thermal=True)
             self.assertEqual(str(raised.exception), "samples: row 3: " + cli_text)
+            # Beyond the calibrated range (soaks -20 .. 40 degC, 6 degC either side): refused unless
+            # allow_extrapolation=True, as apply --thermal --allow_extrapolation.
+            self.assertEqual(len(report["thermal"]["range_c"]), 2)
+            self.assertAlmostEqual(report["thermal"]["range_c"][0], -20, delta=0.1)
+            far = raw.copy()
+            far[2, 7] = 120.0
+            with self.assertRaisesRegex(simucal.InputError, "^samples: row 2: column 'temp_c': 120 degC is outside the "
+                                                            "temperatures the thermal calibration of .* was made over, "
+                                                            "-20.*allow_extrapolation=True to correct"):
+                simucal.apply(path, far, thermal=True)
+            self.assertEqual(simucal.apply(path, far, thermal=True, allow_extrapolation=True).shape, (len(raw), 7))
             two = np.hstack([raw, raw[:, 7:8]])
             two[5, 8] = -300.0
             with self.assertRaisesRegex(simucal.InputError, "^samples: row 5: column 'temp_acc_c': -300 degC is below "

@@ -736,6 +736,87 @@ TEST(CliTest, BatchOverCampaignsAndTheSlurmArrayStep) {
   EXPECT_THAT(no_task.out, HasSubstr("usage: sbatch --array=1-N"));
 }
 
+// A thermal calibration is used only over the temperatures it was made
+// over (REPORT.json thermal.range_c, soaks at -40, 10, 60 degC) and 10 degC
+// either side (the larger of 5 degC and 10 % of the range): beyond, apply
+// --thermal and export thermal_table refuse (exit 2, no file) naming the
+// temperature, the range and the first sample's line, unless
+// --allow_extrapolation. Before, 120 degC on this calibration was corrected
+// with the cubic's extrapolation without a word.
+TEST(CliTest, ThermalCalibrationRefusesExtrapolationUnlessAllowed) {
+  const fs::path dir = TempDir("thermal_range");
+  ASSERT_EQ(RunSimucal("simulate --out " + dir.string() + " --preset mems --rate_hz 20 --static_s 10 --turn_s 5 "
+                       "--move_s 2 --spread_bias 0 --spread_other 0 --temperatures_c -40,10,60 --output rate")
+                .code,
+            0);
+  const fs::path report = dir / "report.json", corrected = dir / "corrected.csv", table = dir / "table.csv";
+  const Result cal = RunSimucal("calibrate --campaign " + dir.string() + " --thermal_degree 1 --quiet --out " +
+                                report.string());
+  ASSERT_EQ(cal.code, 0) << cal.out;
+  const Report back = ReadReportJson(report.string());
+  ASSERT_TRUE(back.thermal && back.thermal->range_c);
+  EXPECT_NEAR((*back.thermal->range_c)[0], -40.0, 0.1);
+  EXPECT_NEAR((*back.thermal->range_c)[1], 60.0, 0.1);
+  // run02's log (10 degC) with one sample's thermometer set to t_c, at data line 4.
+  std::ifstream in(dir / "run02" / "imu.csv");
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  size_t first = 0;
+  while (first < lines.size() && !(lines[first][0] >= '0' && lines[first][0] <= '9')) ++first;
+  ASSERT_LT(first + 3, lines.size());
+  auto with_temperature = [&](const std::string& t_c) {
+    std::vector<std::string> copy = lines;
+    std::string& line = copy[first + 3];
+    line = line.substr(0, line.rfind(',') + 1) + t_c;
+    const fs::path path = dir / ("at_" + t_c + ".csv");
+    std::ofstream out(path);
+    for (const std::string& l : copy) out << l << "\n";
+    return path;
+  };
+  const std::string apply =
+      "apply --calibration " + report.string() + " --thermal --out " + corrected.string() + " --in ";
+  const fs::path hot = with_temperature("120");
+  const Result refused = RunSimucal(apply + hot.string());
+  EXPECT_EQ(refused.code, 2) << refused.out;
+  EXPECT_THAT(refused.out, HasSubstr(hot.string() + ":" + std::to_string(first + 4) + ": column 'temp_c': 120 degC "
+                                     "is outside the temperatures the thermal calibration of " + report.string() +
+                                     " was made over, -40."));
+  EXPECT_THAT(refused.out, HasSubstr(" degC (with 10 degC either side: the larger of 5 degC and 10 % of the range): "
+                                     "its polynomials would be extrapolated there, where no soak tested them (1 of "
+                                     "the "));
+  EXPECT_THAT(refused.out, HasSubstr("or --allow_extrapolation to correct with them anyway"));
+  EXPECT_FALSE(fs::exists(corrected));
+  // Within the margin (69.5 degC, the range's end about 60.0): corrected.
+  EXPECT_EQ(RunSimucal(apply + with_temperature("69.5").string()).code, 0);
+  EXPECT_THAT(RunSimucal(apply + with_temperature("71").string()).out, HasSubstr("71 degC is outside"));
+  fs::remove(corrected);
+  const Result allowed = RunSimucal(apply + hot.string() + " --allow_extrapolation");
+  EXPECT_EQ(allowed.code, 0) << allowed.out;
+  EXPECT_TRUE(fs::exists(corrected));
+  // An older report without range_c: the runs' temperatures give it.
+  std::ifstream rin(report);
+  std::string text((std::istreambuf_iterator<char>(rin)), std::istreambuf_iterator<char>());
+  const size_t at = text.find("\"range_c\"");
+  ASSERT_NE(at, std::string::npos);
+  text.erase(at, text.find('\n', text.find(']', at)) - at + 1);  // "range_c": [\n lo,\n hi\n ],\n
+  const fs::path older = dir / "older.json";
+  std::ofstream(older) << text;
+  EXPECT_THAT(RunSimucal("apply --calibration " + older.string() + " --thermal --out " + corrected.string() +
+                         " --in " + hot.string()).out,
+              HasSubstr("column 'temp_c': 120 degC is outside the temperatures the thermal calibration of " +
+                        older.string() + " was made over, -40."));
+
+  const std::string exp = "export --calibration " + report.string() + " --format thermal_table --out " +
+                          table.string() + " --temperatures_c 10,120";
+  const Result no_table = RunSimucal(exp);
+  EXPECT_EQ(no_table.code, 2) << no_table.out;
+  EXPECT_THAT(no_table.out, HasSubstr("--temperatures_c: 120 degC is outside the temperatures the thermal "
+                                      "calibration of " + report.string()));
+  EXPECT_FALSE(fs::exists(table));
+  EXPECT_EQ(RunSimucal(exp + " --allow_extrapolation").code, 0);
+  EXPECT_TRUE(fs::exists(table));
+}
+
 TEST(CliTest, ApplyRoundTripCorrectedStaticsMeasureGravityAndEarthRate) {
   const fs::path dir = TempDir("apply");
   ASSERT_EQ(RunSimucal("simulate --out " + dir.string() + " --seed 17 --static_s 20 --turn_s 10 --rate_hz 50").code, 0);
