@@ -7,6 +7,7 @@
 
 #include "src/base/error.h"
 #include "src/data/io/file_util.h"
+#include "src/model/earth.h"
 
 namespace simucal {
 
@@ -73,6 +74,8 @@ void StaticLogNoise::Use(double t0, double t1, int line, const std::array<double
   ChannelValues y;
   std::copy(v.begin(), v.end(), y.begin());
   allan_.Add(y);
+  for (int j = 0; j < 3; ++j) dv_sum_[j] += kind_ == OutputKind::kIncrement ? v[3 + j] : v[3 + j] * dt;
+  dt_sum_ += dt;
   if (check_) {
     ChannelValues rate = y;
     if (kind_ == OutputKind::kIncrement) {
@@ -113,6 +116,17 @@ NoiseResult StaticLogNoise::Finish() {
     throw InputError(path_, 0,
                      "too short: " + std::to_string(used_) + " sample intervals" + range +
                          "; the Allan deviation needs at least 18 (its longest averaging time is a ninth of the log)");
+  }
+  // At rest the accelerometers measure g: a mean specific force far from it
+  // is a log in other units than those given (g read as m/s^2 made every
+  // accelerometer noise figure 9.8 times too small, with exit 0).
+  const double f = std::sqrt(dv_sum_[0] * dv_sum_[0] + dv_sum_[1] * dv_sum_[1] + dv_sum_[2] * dv_sum_[2]) / dt_sum_;
+  if (!(f > 0.8 * kStandardGravityMps2 && f < 1.25 * kStandardGravityMps2)) {
+    throw InputError(path_, 0,
+                     "the mean specific force over the log" + range + " is " + General(f) +
+                         " m/s^2 in SI, not about g (9.80665): a static log measures 1 g, so the accelerometers "
+                         "are in other units than given (g or counts read as m/s^2, or m/s^2 read as g): check "
+                         "--acc_unit, or campaign.yaml imu.acc_unit and imu.nominal");
   }
   r.tau0_s = (t_last_ - t_first_) / static_cast<double>(used_);
   if (check_) {

@@ -101,6 +101,10 @@ class StaticLogNoise {
   std::unique_ptr<StaticCheck> check_;
   double t_first_ = 0.0, t_last_ = 0.0;
   int64_t used_ = 0;
+  // The velocity increment summed over the intervals used and their time:
+  // the mean specific force, which a log at rest holds at 1 g.
+  std::array<double, 3> dv_sum_{};
+  double dt_sum_ = 0.0;
 };
 
 // The same for a log in memory (SI).

@@ -254,6 +254,7 @@ TEST(AllanTest, GaussMarkovPeak) {
       v[c] = state[c];
       state[c] = phi * state[c] + q * s * rng.Normal();
     }
+    v[5] += kStandardGravityMps2;  // at rest (the mean specific force is checked); a constant leaves the deviation
     log.v.push_back(v);
   }
   NoiseOptions options;
@@ -443,6 +444,20 @@ TEST(AllanTest, FitRecoversSimulatedTerms) {
 
 ImuLog WhiteLog(double duration_s, uint64_t seed) {
   return Simulate(OneTerm(kWhite, 1e-4, 100.0, duration_s, seed));
+}
+
+// A static log whose accelerometers are in g, read as m/s^2: its noise
+// figures would be 9.8 times too small with exit 0. At rest the mean
+// specific force is 1 g, so it is refused, naming the unit to check.
+TEST(AllanTest, ALogNotAtOneGIsInOtherUnits) {
+  ImuLog log = WhiteLog(100.0, 45);
+  EXPECT_NO_THROW(AnalyzeNoise(log, NoiseOptions{}, "si.csv"));
+  for (auto& v : log.v) {
+    for (int j = 3; j < 6; ++j) v[j] /= kStandardGravityMps2;
+  }
+  const std::string msg = ErrorOf([&] { AnalyzeNoise(log, NoiseOptions{}, "in_g.csv"); });
+  EXPECT_THAT(msg, HasSubstr("in_g.csv: the mean specific force over the log is 1 m/s^2 in SI, not about g"));
+  EXPECT_THAT(msg, HasSubstr("check --acc_unit"));
 }
 
 TEST(AllanTest, MotionIsRefusedWithItsTime) {
