@@ -134,41 +134,26 @@ std::string PathFrom(const std::string& dir, const std::string& path) {
 }
 
 bool SameFileBytes(const std::string& a, const std::string& b) {
-  struct stat sa, sb;
-  if (::stat(a.c_str(), &sa) != 0) throw InputError(a, 0, std::string("cannot read: ") + std::strerror(errno));
-  if (::stat(b.c_str(), &sb) != 0) throw InputError(b, 0, std::string("cannot read: ") + std::strerror(errno));
-  if (sa.st_size != sb.st_size) return false;
-  const auto open = [](const std::string& path) {
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) throw InputError(path, 0, std::string("cannot read: ") + std::strerror(errno));
-    return fd;
+  struct Opened {  // closes its descriptor however the comparison ends
+    explicit Opened(const std::string& path) : fd(OpenRegular(path, &st)) {}
+    ~Opened() { ::close(fd); }
+    struct stat st;
+    int fd;
   };
-  const int fa = open(a);
-  int fb = -1;
-  try {
-    fb = open(b);
-  } catch (...) {
-    ::close(fa);
-    throw;
-  }
+  const Opened fa(a), fb(b);
+  if (fa.st.st_size != fb.st.st_size) return false;
   constexpr size_t kPiece = 1 << 20;
   std::string pa(kPiece, '\0'), pb(kPiece, '\0');
-  bool same = true;
-  for (off_t offset = 0; same && offset < sa.st_size;) {
-    const ssize_t na = ::pread(fa, pa.data(), kPiece, offset);
-    const ssize_t nb = ::pread(fb, pb.data(), kPiece, offset);
+  for (off_t offset = 0; offset < fa.st.st_size;) {
+    const ssize_t na = ::pread(fa.fd, pa.data(), kPiece, offset);
+    const ssize_t nb = ::pread(fb.fd, pb.data(), kPiece, offset);
     if (na <= 0 || nb != na) {
-      const int error = errno;
-      ::close(fa);
-      ::close(fb);
-      throw InputError(na <= 0 ? a : b, 0, std::string("cannot read: ") + (error ? std::strerror(error) : "short read"));
+      throw InputError(na <= 0 ? a : b, 0, "cannot read: " + (errno ? ErrnoText() : std::string("short read")));
     }
-    same = std::memcmp(pa.data(), pb.data(), static_cast<size_t>(na)) == 0;
+    if (std::memcmp(pa.data(), pb.data(), static_cast<size_t>(na)) != 0) return false;
     offset += na;
   }
-  ::close(fa);
-  ::close(fb);
-  return same;
+  return true;
 }
 
 FileContents::FileContents(const std::string& path) {
