@@ -236,13 +236,27 @@ double ThermalMarginC(const std::array<double, 2>& range_c) {
   return std::max(kThermalMarginC, kThermalMarginFraction * (range_c[1] - range_c[0]));
 }
 
-std::string OutsideThermalRange(const ThermalReport& thermal, double temp_c, const std::string& calibration_path) {
+namespace {
+
+// The temperatures a thermal calibration is used at without asking: its
+// calibrated range widened by ThermalMarginC either side (absent: no range
+// recorded, every temperature).
+std::optional<std::array<double, 2>> UsableThermalRangeC(const ThermalReport& thermal) {
   const std::optional<std::array<double, 2>> range = thermal.CalibratedRangeC();
-  if (!range) return "";
+  if (!range) return std::nullopt;
   const double margin = ThermalMarginC(*range);
-  if (temp_c >= (*range)[0] - margin && temp_c <= (*range)[1] + margin) return "";
+  return std::array<double, 2>{(*range)[0] - margin, (*range)[1] + margin};
+}
+
+}  // namespace
+
+std::string OutsideThermalRange(const ThermalReport& thermal, double temp_c, const std::string& calibration_path) {
+  const std::optional<std::array<double, 2>> usable = UsableThermalRangeC(thermal);
+  if (!usable || (temp_c >= (*usable)[0] && temp_c <= (*usable)[1])) return "";
+  const std::array<double, 2> range = *thermal.CalibratedRangeC();
+  const double margin = ThermalMarginC(range);
   return FormatShortest(temp_c) + " degC is outside the temperatures the thermal calibration of " +
-         calibration_path + " was made over, " + Num("%.2f", (*range)[0]) + " .. " + Num("%.2f", (*range)[1]) +
+         calibration_path + " was made over, " + Num("%.2f", range[0]) + " .. " + Num("%.2f", range[1]) +
          " degC (with " + Num("%.3g", margin) + " degC either side: the larger of " + Num("%g", kThermalMarginC) +
          " degC and " + Num("%g", 100.0 * kThermalMarginFraction) +
          " % of the range): its polynomials would be extrapolated there, where no soak tested them";
@@ -251,17 +265,21 @@ std::string OutsideThermalRange(const ThermalReport& thermal, double temp_c, con
 void RequireWithinThermalRange(const ThermalReport& thermal, const ImuLog& log, const std::string& log_path,
                                const std::string& calibration_path, bool allow, const std::string& override) {
   if (allow || !log.HasTemperature()) return;
+  // The range once, the samples against its numbers; the text for the first outside only.
+  const std::optional<std::array<double, 2>> usable = UsableThermalRangeC(thermal);
+  if (!usable) return;
+  const auto outside_range = [&](double temp_c) { return !(temp_c >= (*usable)[0] && temp_c <= (*usable)[1]); };
   size_t outside = 0, first = 0;
-  std::string why, column;
+  double first_c = 0.0;
+  std::string column;
   const bool two = !log.temp_acc_c.empty();
   for (size_t i = 0; i < log.size(); ++i) {
     for (int k = 0; k < (two ? 2 : 1); ++k) {
       const double temp_c = k == 0 ? log.temp_gyro_c[i] : log.temp_acc_c[i];
-      const std::string text = OutsideThermalRange(thermal, temp_c, calibration_path);
-      if (text.empty()) continue;
+      if (!outside_range(temp_c)) continue;
       if (outside == 0) {
-        why = text;
         first = i;
+        first_c = temp_c;
         column = !two ? "temp_c" : (k == 0 ? "temp_gyro_c" : "temp_acc_c");
       }
       ++outside;
@@ -269,9 +287,10 @@ void RequireWithinThermalRange(const ThermalReport& thermal, const ImuLog& log, 
     }
   }
   if (outside == 0) return;
-  const std::string what = "column '" + column + "': " + why + " (" + std::to_string(outside) + " of the " +
-                           std::to_string(log.size()) + " samples are outside); calibrate with a soak there, or " +
-                           override + " to correct with them anyway";
+  const std::string what = "column '" + column + "': " + OutsideThermalRange(thermal, first_c, calibration_path) +
+                           " (" + std::to_string(outside) + " of the " + std::to_string(log.size()) +
+                           " samples are outside); calibrate with a soak there, or " + override +
+                           " to correct with them anyway";
   if (log_path.empty()) throw InputError("samples: row " + std::to_string(first) + ": " + what);
   throw InputError(log_path, log.line.empty() ? 0 : log.line[first], what);
 }
