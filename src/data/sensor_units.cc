@@ -128,8 +128,7 @@ void CheckPlausibleUnits(const RunMeasurements& m, const Plan* plan, const Site&
                          const std::string& imu_path) {
   const double g = site.gravity_mps2;
   for (const StaticMeasurement& s : m.statics) {
-    const double ratio = s.acc_mps2.norm() / g;
-    if (ratio > 0.8 && ratio < 1.25) continue;
+    if (ReadsAsGravity(s.acc_mps2.norm(), g)) continue;
     const std::string hint = AccUnitHint(s.acc_mps2.norm());
     throw InputError(imu_path, 0,
                      "static '" + s.id + "' (t " + Fixed(s.t_start, 3) + " to " + Fixed(s.t_end, 3) +
@@ -225,7 +224,7 @@ void CheckPlausibleLogUnits(const ImuLog& log, const Plan* plan, const Site& sit
   if (!m.valid) return;
   const double f = m.specific_force_mps2;
   const double g = site.gravity_mps2;
-  if (!(f > 0.8 * g && f < 1.25 * g)) {
+  if (!ReadsAsGravity(f, g)) {
     throw InputError(imu_path, 0,
                      "the specific force over the log (median of 1 s means) is " + Fixed(f, 4) +
                          " in SI, not g = " + Fixed(g, 4) + " m/s^2: " + AccUnitHint(f));
@@ -257,8 +256,8 @@ void CheckPlausibleLogUnits(const ImuLog& log, const Plan* plan, const Site& sit
 void CheckAppliedUnits(const ImuLog& si_log, const SensorUnits& units, const std::string& calibration_path) {
   const LogMotion m = MeasureLogMotion(si_log);
   if (!m.valid) return;
-  const double f = m.specific_force_mps2, g = kStandardGravityMps2;
-  const bool force_ok = f > 0.8 * g && f < 1.25 * g;
+  const double f = m.specific_force_mps2;
+  const bool force_ok = ReadsAsGravity(f, kStandardGravityMps2);
   if (force_ok && m.fast_radps <= kWidestGyroRangeRadps) return;
   const std::string read = "read in the units " + calibration_path + " was made against (gyro " + units.gyro_unit +
                            ", acc " + units.acc_unit + (units.nominal ? " through its nominal conversion" : "") + ")";

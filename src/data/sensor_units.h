@@ -108,6 +108,13 @@ void CorrectLogThermal(const ThermalParams& calibration, OutputKind kind, ImuLog
 void ApplyThermalCalibration(const ThermalParams& calibration, const SensorUnits& units, bool to_input_units,
                              ImuLog* log, const std::string& calibration_path);
 
+// Whether a specific force of f_mps2 (a static's mean, a log's median of
+// 1 s means) reads as g_mps2, the one bound every units check holds it to:
+// within 0.8 .. 1.25 g. A unit wrong by a factor (g for m/s^2 is 9.8,
+// counts far more) falls outside; noise, a slow turn's centripetal part or
+// a site's g do not come near the bound.
+inline bool ReadsAsGravity(double f_mps2, double g_mps2) { return f_mps2 > 0.8 * g_mps2 && f_mps2 < 1.25 * g_mps2; }
+
 // Throws InputError with a hint when the statics' specific force is not
 // near g (g units? counts?) or a turn integrates to about 180/pi times its
 // programmed angle (degrees?). plan may be null (handheld session).

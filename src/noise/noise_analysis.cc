@@ -7,6 +7,7 @@
 
 #include "src/base/error.h"
 #include "src/data/io/file_util.h"
+#include "src/data/sensor_units.h"
 #include "src/model/earth.h"
 
 namespace simucal {
@@ -121,7 +122,7 @@ NoiseResult StaticLogNoise::Finish() {
   // is a log in other units than those given (g read as m/s^2 made every
   // accelerometer noise figure 9.8 times too small, with exit 0).
   const double f = std::sqrt(dv_sum_[0] * dv_sum_[0] + dv_sum_[1] * dv_sum_[1] + dv_sum_[2] * dv_sum_[2]) / dt_sum_;
-  if (!(f > 0.8 * kStandardGravityMps2 && f < 1.25 * kStandardGravityMps2)) {
+  if (!ReadsAsGravity(f, kStandardGravityMps2)) {
     throw InputError(path_, 0,
                      "the mean specific force over the log" + range + " is " + General(f) +
                          " m/s^2 in SI, not about g (9.80665): a static log measures 1 g, so the accelerometers "
