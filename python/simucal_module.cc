@@ -145,8 +145,7 @@ ImuLog LogFromArray(const Array& samples, OutputKind kind, bool thermal = false)
     // The thermometer columns get imu.csv's checks, in its words: a
     // temperature in kelvin (300) would otherwise be used as degC.
     for (int k = 7; k < cols; ++k) {
-      std::string implausible = BelowAbsoluteZero(p[k]);
-      if (implausible.empty()) implausible = TooHotForAnImu(p[k]);
+      const std::string implausible = ImplausibleTemperature(p[k]);
       if (!implausible.empty()) {
         const char* name = cols == 8 ? "temp_c" : (k == 7 ? "temp_gyro_c" : "temp_acc_c");
         throw InputError("samples: row " + std::to_string(i) + ": column '" + name + "': " + implausible);

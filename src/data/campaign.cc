@@ -29,6 +29,11 @@ std::string BelowAbsoluteZero(double temp_c) {
   return FormatShortest(temp_c) + " degC is below absolute zero (-273.15 degC): temperatures are in degC";
 }
 
+std::string ImplausibleTemperature(double temp_c) {
+  const std::string cold = BelowAbsoluteZero(temp_c);
+  return cold.empty() ? TooHotForAnImu(temp_c) : cold;
+}
+
 const ImuCsvColumnNames& ImuCsvColumns(OutputKind kind) {
   static constexpr ImuCsvColumnNames kRate = {"t", "gx", "gy", "gz", "ax", "ay", "az"};
   static constexpr ImuCsvColumnNames kIncrement = {"t", "dthx", "dthy", "dthz", "dvx", "dvy", "dvz"};

@@ -158,6 +158,9 @@ std::string TooHotForAnImu(double temp_c);
 // why it is refused. A thermometer column's two checks, imu.csv's and the
 // Python module's apply (one text for both).
 std::string BelowAbsoluteZero(double temp_c);
+// Both, in that order: why a thermometer's reading is no IMU's temperature
+// in degC, or empty (imu.csv's thermometer columns, the Python module's).
+std::string ImplausibleTemperature(double temp_c);
 
 struct ImuLog {
   OutputKind kind = OutputKind::kRate;

@@ -184,8 +184,7 @@ class ImuCsvParser {
         throw InputError(path_, n, "column '" + ColumnName(k) + "': " + DescribeNumberError(fields_[c], status));
       }
       if (k >= kNumColumns) {
-        std::string implausible = BelowAbsoluteZero(row[k]);
-        if (implausible.empty()) implausible = TooHotForAnImu(row[k]);
+        const std::string implausible = ImplausibleTemperature(row[k]);
         if (!implausible.empty()) throw InputError(path_, n, "column '" + ColumnName(k) + "': " + implausible);
       }
     }
