@@ -157,6 +157,36 @@ void SetVerdict(const VerdictResult& verdict, RunReport* rr) {
   ScaleSigmas(verdict.sigma_scale, rr);
 }
 
+// A closed-form method gives a value for every parameter its stages reach,
+// observed or not: where the plan lacks the information (turns of 360 or
+// 720 deg only, turns about one axis only), its stages take it from the
+// programmed attitudes, which the table holds only to its accuracy, and
+// the value is as wrong as the table (gyro angles 60 arcsec off at 1.5 deg,
+// with nothing to show it). No estimator can resolve what the data cannot
+// observe (the Cramer-Rao bound holds for every one), so what the joint
+// problem on the same measurements cannot observe, or observes mostly
+// through the attitude priors, is marked in the closed-form report too.
+void MarkWhatTheDataCannotObserve(const RunMeasurements& m, const Plan* plan, const Campaign& campaign,
+                                  const CampaignCalibrationOptions& options, ClosedFormMethod method,
+                                  const ClosedFormResult& closed_form, RunReport* rr) {
+  // The scalar method's first iteration is the joint solve's own start
+  // with the default stages (as in the cross-check).
+  const bool start_given =
+      method == ClosedFormMethod::kScalar && SameIterationOptions(options.closed_form, ClosedFormOptions{});
+  const JointRun jr = CalibrateJoint(m, plan, campaign.config, campaign.site, options.joint,
+                                     start_given ? &closed_form.iterations[0] : nullptr);
+  const JointResult& j = jr.result;
+  for (int i = 0; i < kNumParams; ++i) {
+    if (j.observable[i] && !j.weakly_observed[i]) continue;
+    ParamEstimate& e = rr->parameters[i];
+    e.observable = j.observable[i];
+    e.weakly_observed = j.weakly_observed[i];
+    e.reason = j.reason[i] + (j.observable[i] ? "; the closed form takes it mostly from the programmed attitudes"
+                                              : "; the closed form's value rests on the programmed attitudes") +
+               " (the joint problem on the same measurements)";
+  }
+}
+
 DiagnosisInput DiagnosisOf(const Campaign& campaign, const RunData& run, const RunMeasurements& m) {
   DiagnosisInput d;
   d.measurements = &m;
@@ -478,6 +508,8 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
     rr.iterations = r.iterations;
     rr.sample_rate_hz = SampleRateHz(run, m);
     rr.notes = notes;
+    MarkWhatTheDataCannotObserve(m, &plan, campaign, options, method, r, &rr);
+    lap("closed form: observability");
     SetVerdict(DecideVerdict(EvidenceOf(rr, campaign.config, ResolveNoise(campaign.config.noise, m),
                                         DiagnosisOf(campaign, run, m))),
                &rr);

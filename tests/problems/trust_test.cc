@@ -3,6 +3,7 @@
 // plans the closed-form methods refuse, observability judged on the
 // measurements, sigmas that hold under bias instability, noise measured
 // from block means.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -15,18 +16,21 @@
 #include "cost_functions/rotation.h"
 #include "cost_functions/turn_angle_prior_cost.h"
 #include "problems/jacobian_covariance.h"
+#include "problems/campaign_calibration.h"
 #include "problems/joint_calibration.h"
 #include "src/data/grade.h"
 #include "src/data/segmentation.h"
 #include "src/model/frames.h"
 #include "src/model/units.h"
 #include "src/sim/random.h"
+#include "tests/in_memory_campaign.h"
 #include "tests/test_campaigns.h"
 #include "tests/xsens_log.h"
 
 namespace simucal {
 namespace {
 
+using ::testing::Contains;
 using ::testing::HasSubstr;
 
 // Short campaigns at 20 Hz keep every test here well under a second a solve.
@@ -303,6 +307,80 @@ TEST(ObservabilityTest, AnglesOnlyThePriorsGiveAreNotObservable) {
   for (int i = 0; i < kNumParams; ++i) {
     EXPECT_TRUE(p.result.observable[i]) << ParamTable()[i].name << ": " << p.result.reason[i];
     EXPECT_FALSE(p.result.weakly_observed[i]) << ParamTable()[i].name << ": " << p.result.reason[i];
+  }
+}
+
+// The paper's plan with every turn a full one (360 deg, the static after
+// a turn the one before it): a turn then brings back the attitude it
+// started from, and the gyro axis angles, which the series measure by the
+// change of attitude across the turn, are left to the attitude priors. The
+// closed-form methods still give a value for each, from the programmed
+// attitudes, wrong by what the table's 1.5 deg make of them (tens of
+// arcsec) and once reported as any other: now the closed-form report marks
+// what the joint problem on the same measurements does not observe, and on
+// the paper's plan marks nothing.
+Plan FullTurns(const Plan& paper) {
+  Plan p = paper;
+  const Step* before = nullptr;
+  bool after_turn = false;
+  for (Step& s : p.steps) {
+    if (!s.is_static()) {
+      s.angle_rad = 2.0 * kPi;
+      after_turn = true;
+      continue;
+    }
+    if (after_turn && before) {
+      s.up_b = before->up_b;
+      s.north_b = before->north_b;
+    }
+    after_turn = false;
+    before = &s;
+  }
+  return p;
+}
+
+TEST(ObservabilityTest, ClosedFormReportsMarkWhatTheDataCannotObserve) {
+  SimulatorOptions o = Quick(64);
+  o.plan = FullTurns(o.plan);
+  ValidatePlan(o.plan, "full turns");
+  const Case c = Make(o);
+  const JointRun joint = Solve(c, c.campaign.config);
+  for (CalibrationMethod method : {CalibrationMethod::kSequential, CalibrationMethod::kScalar}) {
+    CampaignCalibrationOptions options;
+    options.method = method;
+    const CampaignCalibration calibration = CalibrateCampaign(InMemory(c.campaign), options);
+    const RunReport& r = calibration.report.runs[0];
+    int marked = 0;
+    double worst_marked_arcsec = 0.0;
+    for (int i = 0; i < kNumParams; ++i) {
+      const ParamEstimate& e = r.parameters[i];
+      const std::string name = ParamTable()[i].name;
+      // Marked exactly where the joint problem is (the same measurements).
+      EXPECT_EQ(e.observable, joint.result.observable[i]) << name;
+      EXPECT_EQ(e.weakly_observed, joint.result.weakly_observed[i]) << name;
+      EXPECT_FALSE(e.has_sigma) << name << ": a closed-form method gives no sigma";
+      if (e.observable && !e.weakly_observed) continue;
+      ++marked;
+      EXPECT_THAT(e.reason, HasSubstr("programmed attitudes")) << name;
+      EXPECT_THAT(r.verdict->reasons, Contains(HasSubstr("not observed: " + name))) << name;
+      if (name.rfind("gyro_misalign", 0) == 0) {
+        worst_marked_arcsec =
+            std::max(worst_marked_arcsec, std::abs(ParamValue(r.Values(), i) - ParamValue(c.truth(), i)) * 3600.0 / kDegToRad);
+      }
+    }
+    // Full turns leave the six gyro angles to the table (method.md 5.4: the
+    // series measure them); each is one draw of a 1.5 deg table's effect,
+    // tens of arcsec against about 1 arcsec for the paper's plan.
+    EXPECT_GE(marked, 6) << CalibrationMethodName(method);
+    EXPECT_GT(worst_marked_arcsec, 10.0) << CalibrationMethodName(method);
+  }
+  CampaignCalibrationOptions sequential;
+  sequential.method = CalibrationMethod::kSequential;
+  const CampaignCalibration on_paper = CalibrateCampaign(InMemory(Make(Quick(65)).campaign), sequential);
+  const RunReport& paper = on_paper.report.runs[0];
+  for (int i = 0; i < kNumParams; ++i) {
+    EXPECT_TRUE(paper.parameters[i].observable && !paper.parameters[i].weakly_observed)
+        << ParamTable()[i].name << ": " << paper.parameters[i].reason;
   }
 }
 
