@@ -104,11 +104,41 @@ struct Prepared {
   std::vector<Start> starts;
 };
 
+// Says so when scattered sample times (TurnMeasurement::timing_sigma_rad)
+// widen a turn's angle noise beyond 0.5 % of its white noise; the sigmas
+// hold the term either way.
+void NoteTiming(const RunMeasurements& m, const NoiseLevels& noise, std::vector<std::string>* notes) {
+  double worst = 0.0, scatter2 = 0.0;
+  size_t intervals = 0;
+  const TurnMeasurement* at = nullptr;
+  for (const TurnMeasurement& t : m.turns) {
+    const double white = noise.arw_rad_sqrt_s * std::sqrt(t.duration_s);
+    if (t.timing_sigma_rad > 0.1 * white && t.timing_sigma_rad / white > worst) {
+      worst = t.timing_sigma_rad / white;
+      at = &t;
+    }
+    for (double dt : t.dt_s) scatter2 += (dt - m.median_dt_s) * (dt - m.median_dt_s);
+    intervals += t.dt_s.size();
+  }
+  if (at == nullptr) return;
+  char buf[480];
+  std::snprintf(buf, sizeof(buf),
+                "the sample intervals scatter by %.3g ms RMS about their median %.4g ms (receive-time stamps, or a "
+                "coarse clock): rates times those intervals put an error in the turn angles that the white noise "
+                "does not hold, up to %.3g arcsec (turn '%s', against %.3g arcsec of white noise); it is in the "
+                "turns' noise and the sigmas",
+                std::sqrt(scatter2 / static_cast<double>(intervals)) * 1e3, m.median_dt_s * 1e3,
+                at->timing_sigma_rad / kDegToRad * 3600.0, at->id.c_str(),
+                noise.arw_rad_sqrt_s * std::sqrt(at->duration_s) / kDegToRad * 3600.0);
+  notes->push_back(buf);
+}
+
 Prepared PrepareJoint(const RunMeasurements& m, const Plan* plan, const CampaignConfig& config, const Site& site,
                       JointRun* run, const Params* scalar_start = nullptr) {
   Prepared out;
   run->noise = ResolveNoise(config.noise, m);
   if (!config.noise_source.empty()) run->noise.source = config.noise_source;
+  NoteTiming(m, run->noise, &run->notes);
   const bool gyro_north = GyrosResolveEarthRate(m, run->noise, site);
   if (plan != nullptr) {
     for (ClosedFormMethod method : {ClosedFormMethod::kScalar, ClosedFormMethod::kSequential}) {
@@ -229,6 +259,7 @@ JointRun CalibrateHandheld(const RunMeasurements& m, const CampaignConfig& confi
   run.start_method = "closed form (accelerometers from |f| = g, gyros from the motions)";
   run.noise = ResolveNoise(config.noise, m);
   if (!config.noise_source.empty()) run.noise.source = config.noise_source;
+  NoteTiming(m, run.noise, &run.notes);
   std::vector<double> durations;
   for (const StaticMeasurement& s : m.statics) durations.push_back(s.duration_s);
   const double median_static_s = Median(durations);

@@ -464,7 +464,7 @@ BuiltProblem BuildProblem(const PooledInput& pin, const JointOptions& opt, Block
                                         b.quat[tm.static_before], b.quat[tm.static_after]),
                Measurement::kMotionLink, r, tm.id, t, 6);
       } else {
-        const double sigma = TurnSigmaRad(in.noise, b.turns[t].duration_s, opt);
+        const double sigma = TurnSigmaRad(in.noise, b.turns[t].duration_s, opt, tm.timing_sigma_rad);
         record(problem.AddResidualBlock(TurnCost::Create(b.turns[t], omega_n, sigma), make_loss(), b.gyro_bias,
                                         b.gyro_scale_misalign, b.quat[tm.static_before], b.quat[tm.static_after]),
                Measurement::kTurn, r, tm.id, t);

@@ -23,8 +23,12 @@ inline Vec3<double> StaticAccSigma(const NoiseLevels& noise, double duration_s, 
 inline Vec3<double> StaticGyroSigma(const NoiseLevels& noise, double duration_s, const JointOptions& opt) {
   return (noise.ArwAxes() / std::sqrt(duration_s)).cwiseMax(opt.floor_gyro_radps);
 }
-inline double TurnSigmaRad(const NoiseLevels& noise, double duration_s, const JointOptions& opt) {
-  return std::max(noise.arw_rad_sqrt_s * std::sqrt(duration_s), opt.floor_turn_rad);
+// timing_sigma_rad: TurnMeasurement::timing_sigma_rad, independent of the
+// white noise (0: none, and the white noise's expression as before).
+inline double TurnSigmaRad(const NoiseLevels& noise, double duration_s, const JointOptions& opt,
+                           double timing_sigma_rad = 0.0) {
+  const double white = noise.arw_rad_sqrt_s * std::sqrt(duration_s);
+  return std::max(timing_sigma_rad > 0.0 ? std::hypot(white, timing_sigma_rad) : white, opt.floor_turn_rad);
 }
 // The table prior of a set-up attitude, and of a programmed turn angle.
 inline double PriorSigmaRad(double accuracy_deg, const JointOptions& opt) {

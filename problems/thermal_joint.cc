@@ -159,7 +159,7 @@ Built Build(const std::vector<ThermalJointRun>& runs, const ThermalJointSpec& sp
     }
     for (size_t t = 0; t < m.turns.size(); ++t) {
       const TurnMeasurement& tm = m.turns[t];
-      const double sigma = TurnSigmaRad(in.noise, l.turns[r][t].duration_s, opt);
+      const double sigma = TurnSigmaRad(in.noise, l.turns[r][t].duration_s, opt, tm.timing_sigma_rad);
       problem.AddResidualBlock(
           ThermalTurnCost::Create(TurnCost(l.turns[r][t], omega_n, sigma), run.turn_gyro_c[t] - spec.reference_c,
                                   run.turn_rate_c_per_s[t]),

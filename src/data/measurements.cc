@@ -559,6 +559,27 @@ StaticMeasurement MeasureStatic(const ImuLog& log, double t_start, double t_end,
   return reducer.Finish(notes);
 }
 
+double TimingSigmaRad(const TurnMeasurement& turn, double median_dt_s) {
+  const size_t n = turn.dt_s.size();
+  if (n < 2) return 0.0;
+  double scatter2 = 0.0;
+  for (double dt : turn.dt_s) scatter2 += (dt - median_dt_s) * (dt - median_dt_s);
+  // Below 1 ns RMS the scatter is the rounding of the stamps' doubles (1e-13
+  // s at t = 1000 s), not a clock: regular stamps.
+  constexpr double kRegularRmsS = 1e-9;
+  const double stamp_var = scatter2 / static_cast<double>(n) / 2.0;
+  if (stamp_var < kRegularRmsS * kRegularRmsS / 2.0) return 0.0;
+  double steps2 = 0.0;
+  Vec3<double> before = Vec3<double>::Zero();
+  for (size_t i = 0; i < n; ++i) {
+    const Vec3<double> rate = turn.dtheta[i] / turn.dt_s[i];
+    steps2 += (rate - before).squaredNorm();
+    before = rate;
+  }
+  steps2 += before.squaredNorm();
+  return std::sqrt(stamp_var * steps2);
+}
+
 RunMeasurements ExtractMeasurements(const ImuLog& log, const Segments& segments, const Plan& plan,
                                     const std::string& imu_path, const MeasurementOptions& options) {
   RunMeasurements out;
@@ -592,6 +613,7 @@ RunMeasurements ExtractMeasurements(const ImuLog& log, const Segments& segments,
       throw InputError(imu_path, 0, "rotation '" + st.id + "' holds fewer than two usable samples");
     }
     TurnMeasurement t = CollectTurn(log, b, e, st.id, out.median_dt_s, options, imu_path, &out.notes);
+    if (log.kind == OutputKind::kRate) t.timing_sigma_rad = TimingSigmaRad(t, out.median_dt_s);
     t.step = static_cast<int>(s);
     t.static_before = static_cast<int>(out.statics.size()) - 1;  // plan order: static, turn, static
     t.static_after = t.static_before + 1;
@@ -628,6 +650,7 @@ RunMeasurements ExtractHandheld(const ImuLog& log, const Segments& segments, con
     for (size_t i = b; i < e; ++i) gap = gap || log.t[i] - log.t[i - 1] > limit;
     if (gap || e <= b) continue;
     TurnMeasurement t = CollectMotion(log, b, e, out.statics[k].id + "-" + out.statics[k + 1].id);
+    if (log.kind == OutputKind::kRate) t.timing_sigma_rad = TimingSigmaRad(t, out.median_dt_s);
     t.static_before = static_cast<int>(k);
     t.static_after = static_cast<int>(k + 1);
     out.turns.push_back(std::move(t));
@@ -864,6 +887,7 @@ RunMeasurements ExtractMeasurementsStreamed(const SampleStream& stream, OutputKi
     }
     if (out.temperature) out.temperature->turn_slope.push_back(st.turn_slope);
     TurnMeasurement t = std::move(*st.measured_turn);
+    if (kind == OutputKind::kRate) t.timing_sigma_rad = TimingSigmaRad(t, out.median_dt_s);
     out.notes.insert(out.notes.end(), st.turn_notes.begin(), st.turn_notes.end());
     t.step = static_cast<int>(s);
     t.static_before = static_cast<int>(out.statics.size()) - 1;  // plan order: static, turn, static

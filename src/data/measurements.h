@@ -74,7 +74,23 @@ struct TurnMeasurement {
   // Mean temperature of each triad over the turn's samples (weighted by
   // dt), degC; absent when the log has no thermometer column.
   std::optional<double> temp_gyro_c, temp_acc_c;
+  // Rate samples: the 1-sigma of the turn angle's error (rad, about any
+  // axis) from the scatter of the sample times (TimingSigmaRad); 0 for
+  // increment samples, whose sum holds the angle whatever their stamps.
+  double timing_sigma_rad = 0.0;
 };
+
+// A rate sample's increment is its rate times its interval, so a stamp e_i
+// off the regular sampling moves the turn angle by sum_i w_i (e_i - e_i-1)
+// = -sum_i e_i (w_i+1 - w_i) (w_0 = w_n+1 = 0): for stamps scattered
+// independently by s_e (receive-time stamps, quantised clocks), an error
+// of s_e * sqrt(sum_i |w_i+1 - w_i|^2), which the white noise does not
+// hold (+-2.2 ms at 50 Hz moved gyro scale factors 8 sigma, verdict ok).
+// s_e from the turn's own intervals: dt_i - median = e_i - e_i-1, whose
+// variance is 2 s_e^2. Samples taken at irregular instants but stamped
+// right make it an overestimate (conservative). 0 with regular stamps
+// (below 1 ns RMS).
+double TimingSigmaRad(const TurnMeasurement& turn, double median_dt_s);
 
 struct RunMeasurements {
   std::vector<StaticMeasurement> statics;  // in plan order

@@ -384,6 +384,65 @@ TEST(ObservabilityTest, ClosedFormReportsMarkWhatTheDataCannotObserve) {
   }
 }
 
+// Stamps scattered about the regular sampling (receive-time stamps of a
+// bag): a rate sample's increment is its rate times its interval, so the
+// turn angles take an error the white noise does not hold, and +-2.2 ms at
+// 50 Hz moved the gyro scale factors 8 sigma with verdict ok. Each turn's
+// timing_sigma_rad is that error's 1-sigma (src/data/measurements.h); the
+// joint problem adds it to the turn's white noise.
+TEST(TimingTest, ScatteredStampsWidenTheTurnsAndTheScaleFactorsHoldToTheirSigmas) {
+  constexpr double kHalfWidthS = 2.2e-3;  // uniform: 1.27 ms RMS, 6 % of the 20 ms interval
+  double ratio2 = 0.0, worst_z = 0.0, worst_z_without = 0.0;
+  int turns = 0;
+  for (uint64_t seed : {71, 72, 73}) {
+    SimulatorOptions o = Quick(seed);
+    o.rate_hz = 50.0;
+    o.turn_s = 20.0;
+    o.output = OutputKind::kRate;
+    const Case c = Make(o);
+    const SimulatedRun& run = c.campaign.runs[0];
+    ImuLog jittered = run.log;
+    NormalStream rng(seed);
+    for (double& t : jittered.t) t += kHalfWidthS * (2.0 * rng.Uniform() - 1.0);
+    RunMeasurements m = ExtractMeasurements(jittered, run.segments, c.campaign.plan, "sim");
+    ASSERT_EQ(m.turns.size(), c.measurements.turns.size());
+    for (size_t t = 0; t < m.turns.size(); ++t) {
+      EXPECT_EQ(c.measurements.turns[t].timing_sigma_rad, 0.0) << "regular stamps";
+      Vec3<double> sum = Vec3<double>::Zero();
+      for (const Vec3<double>& d : m.turns[t].dtheta) sum += d;
+      for (const Vec3<double>& d : c.measurements.turns[t].dtheta) sum -= d;
+      ASSERT_GT(m.turns[t].timing_sigma_rad, 0.0);
+      ratio2 += sum.squaredNorm() / (m.turns[t].timing_sigma_rad * m.turns[t].timing_sigma_rad);
+      ++turns;
+    }
+    auto worst_scale_z = [&](const RunMeasurements& data) {
+      const JointRun r = CalibrateJoint(data, &c.campaign.plan, c.campaign.config, c.campaign.site, JointOptions{});
+      double worst = 0.0;
+      for (const char* name : {"gyro_scale_x", "gyro_scale_y", "gyro_scale_z"}) {
+        const int k = ParamIndex(name);
+        worst = std::max(worst, std::abs(Error(r, c, k)) / r.result.sigma[k]);
+      }
+      return worst;
+    };
+    worst_z = std::max(worst_z, worst_scale_z(m));
+    for (TurnMeasurement& t : m.turns) t.timing_sigma_rad = 0.0;  // the white noise alone, as before
+    worst_z_without = std::max(worst_z_without, worst_scale_z(m));
+  }
+  // The angle error's RMS against its predicted sigma, over 27 turns: 1
+  // within the sampling error of an RMS of 27 draws (1/sqrt(54) = 0.14),
+  // about 3 of it either side.
+  const double rms_ratio = std::sqrt(ratio2 / turns);
+  EXPECT_GT(rms_ratio, 0.6);
+  EXPECT_LT(rms_ratio, 1.4);
+  // Nine gyro scale factors: within 3.5 sigma with the timing term
+  // (p = 0.004 for one of nine beyond it), and beyond 4 without it (p =
+  // 6e-4 for nine honest ones).
+  EXPECT_LT(worst_z, 3.5);
+  EXPECT_GT(worst_z_without, 4.0);
+  std::printf("timing: RMS angle error / sigma %.3f over %d turns; worst gyro scale |z| %.2f (%.2f without)\n",
+              rms_ratio, turns, worst_z, worst_z_without);
+}
+
 // A perfect table stated to 0.36 arcsec (1e-4 deg): the accelerometer
 // angles, measured by the pairs to about 1 arcsec, then take most of their
 // information from the priors: weakly observed, with the reason.
