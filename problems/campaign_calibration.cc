@@ -100,6 +100,8 @@ SolveEvidence SolveEvidenceOf(const JointResult& r) {
   s.relinearization_cap_hit = r.solver.relinearization_cap_hit;
   s.chi_square = 2.0 * r.final_cost;
   s.degrees_of_freedom = r.degrees_of_freedom;
+  s.chi_square_mean = r.chi_square_mean;
+  s.chi_square_variance = r.chi_square_variance;
   return s;
 }
 

@@ -680,6 +680,10 @@ struct Covariances {
   // white.covariance plus the bias instability's part (the sandwich);
   // absent without imu.bias_instability.
   std::optional<Eigen::MatrixXd> with_instability;
+  // The chi-square's excess over the degrees of freedom that the
+  // instability makes, tr(C K), and tr(C K C K), K = B^T M B (see
+  // InstabilityCovariance); 0 without it.
+  double chi_square_excess = 0.0, chi_square_excess_square = 0.0;
 };
 
 // The bias instability's part of the covariance. The problem is whitened
@@ -693,8 +697,14 @@ struct Covariances {
 // covariance, J the whitened Jacobian), so the covariance is
 //   P + P J^T B C B^T J P,   C = cov(d) (BiasSummaryCovariance),
 // one matrix product and no re-solves. Runs are independent processes.
-Eigen::MatrixXd InstabilityCovariance(const Eigen::MatrixXd& j, const Eigen::MatrixXd& p, const BuiltProblem& built,
-                                      const PooledInput& pin, const Columns& columns) {
+// The same errors raise the chi-square: the fit's residuals are M e, M = I
+// - J P J^T (the projector off the fitted directions), e of covariance
+// I + B C B^T, so the chi-square has mean tr(M) + tr(C K) and variance
+// 2 (tr(M) + 2 tr(C K) + tr(C K C K)), K = B^T M B = B^T B - (J^T B)^T P
+// (J^T B), n x n and no residual-sized matrix (the misfit test's moments,
+// JointResult::chi_square_mean).
+void InstabilityCovariance(const Eigen::MatrixXd& j, const Eigen::MatrixXd& p, const BuiltProblem& built,
+                           const PooledInput& pin, const Columns& columns, Covariances* out) {
   struct Entry {
     size_t run;
     BiasSummary summary;
@@ -748,7 +758,18 @@ Eigen::MatrixXd InstabilityCovariance(const Eigen::MatrixXd& j, const Eigen::Mat
     }
   }
   const Eigen::MatrixXd g = p * jtb;
-  return p + g * c * g.transpose();
+  out->with_instability = p + g * c * g.transpose();
+  // B^T B: columns of one residual block (its three axes) overlap, others not.
+  Eigen::MatrixXd k = -jtb.transpose() * g;
+  for (int a = 0; a < n; ++a) {
+    for (int b = 0; b < n; ++b) {
+      if (entries[a].row0 != entries[b].row0 || entries[a].run != entries[b].run) continue;
+      k(a, b) += j.col(entries[a].column).segment<3>(entries[a].row0).dot(j.col(entries[b].column).segment<3>(entries[b].row0));
+    }
+  }
+  const Eigen::MatrixXd ck = c * k;
+  out->chi_square_excess = ck.trace();
+  out->chi_square_excess_square = ck.cwiseProduct(ck.transpose()).sum();
 }
 
 Covariances CovariancesOf(const BuiltProblem& built, const PooledInput& pin, const Columns& columns,
@@ -772,7 +793,7 @@ Covariances CovariancesOf(const BuiltProblem& built, const PooledInput& pin, con
   }
   bool instability = false;
   for (const JointInput& in : pin.runs) instability = instability || in.bias_instability.has_value();
-  if (instability) out.with_instability = InstabilityCovariance(j, out.white.covariance, built, pin, columns);
+  if (instability) InstabilityCovariance(j, out.white.covariance, built, pin, columns, &out);
   return out;
 }
 
@@ -1037,6 +1058,11 @@ std::vector<JointResult> SolveJointPooled(const PooledInput& pin, const JointOpt
     res.final_cost = solution.final_cost;
     res.residuals = solution.built.residuals;
     res.degrees_of_freedom = solution.built.residuals - columns.total;
+    if (cov && cov->with_instability) {
+      res.chi_square_mean = res.degrees_of_freedom + cov->chi_square_excess;
+      res.chi_square_variance =
+          2.0 * (res.degrees_of_freedom + 2.0 * cov->chi_square_excess + cov->chi_square_excess_square);
+    }
     res.solver = solution.solver;
     res.by_type = fit.by_type;
     res.outliers = fit.outliers;

@@ -232,6 +232,12 @@ struct JointResult {
   double final_cost = 0.0;                  // Ceres cost at the solution: half the chi-square
   int residuals = 0;
   int degrees_of_freedom = 0;
+  // With imu.bias_instability: the chi-square's mean and variance under the
+  // stated noise, white plus the Gauss-Markov errors of the summaries (the
+  // fit whitens for white noise only, so its chi-square then exceeds the
+  // degrees of freedom by tr(M B C B^T), M the residual projector); 0
+  // without (white noise: mean dof, variance 2 dof).
+  double chi_square_mean = 0.0, chi_square_variance = 0.0;
   JointSolverSummary solver;
   // Residual statistics by measurement type: chi-square (twice the cost)
   // and number of residuals: static accelerometer means, static gyro means,

@@ -26,7 +26,7 @@ double Rms(const std::vector<double>& v) {
   return std::sqrt(s / static_cast<double>(v.size()));
 }
 
-double ChiSquareUpperTail(double x, int k) {
+double ChiSquareUpperTail(double x, double k) {
   // Q(k/2, x/2): the regularised upper incomplete gamma function, by its
   // series below a + 1 and its continued fraction above (Numerical Recipes).
   if (x <= 0.0) return 1.0;

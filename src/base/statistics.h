@@ -18,7 +18,9 @@ double Quantile(std::vector<double>* v, double p);
 // Root mean square of v (0 for an empty v).
 double Rms(const std::vector<double>& v);
 
-// Upper-tail probability of a chi-square with k degrees of freedom.
-double ChiSquareUpperTail(double x, int k);
+// Upper-tail probability of a chi-square with k degrees of freedom (k > 0,
+// not necessarily whole: the scaled chi-square that matches the first two
+// moments of a weighted sum of squares, Satterthwaite).
+double ChiSquareUpperTail(double x, double k);
 
 }  // namespace simucal

@@ -23,6 +23,26 @@ std::string Format(const char* fmt, ...) {
   return buf;
 }
 
+}  // namespace
+
+// With a stated bias instability the chi-square of the white-noise fit is
+// a weighted sum of squares (JointResult::chi_square_mean).
+ChiSquareTest TestChiSquare(const SolveEvidence& s) {
+  ChiSquareTest t;
+  t.instability = s.chi_square_mean > 0.0 && s.chi_square_variance > 0.0;
+  t.mean = t.instability ? s.chi_square_mean : s.degrees_of_freedom;
+  t.rms = std::sqrt(s.chi_square / t.mean);
+  if (t.instability) {
+    const double scale = s.chi_square_variance / (2.0 * t.mean);
+    t.p = ChiSquareUpperTail(s.chi_square / scale, 2.0 * t.mean * t.mean / s.chi_square_variance);
+  } else {
+    t.p = ChiSquareUpperTail(s.chi_square, s.degrees_of_freedom);
+  }
+  return t;
+}
+
+namespace {
+
 // "p = 0.52", or "p < 1e-16" where the tail underflows.
 std::string PValue(double p) { return p < 1e-16 ? std::string("p < 1e-16") : Format("p = %.2g", p); }
 
@@ -63,9 +83,12 @@ VerdictResult DecideVerdict(const VerdictEvidence& e) {
                                 s.relinearizations));
     }
     if (s.degrees_of_freedom > 0) {
-      const double per_dof = s.chi_square / s.degrees_of_freedom;
-      const double rms = std::sqrt(per_dof);
-      const double p = ChiSquareUpperTail(s.chi_square, s.degrees_of_freedom);
+      const ChiSquareTest test = TestChiSquare(s);
+      const bool instability = test.instability;
+      const double mean = test.mean, rms = test.rms, p = test.p;
+      const std::string expected =
+          instability ? Format(", %.1f expected with the stated bias instability", mean) : std::string();
+      const char* noise = instability ? "the stated noise" : "the white noise";
       if (rms > kGrossRmsWhitened) {
         failures.push_back(Format("gross mismatch: the residuals are %.4g times the white noise (RMS), beyond %g: "
                                   "a wrong model or wrong input, not drift of a working unit",
@@ -74,23 +97,25 @@ VerdictResult DecideVerdict(const VerdictEvidence& e) {
       if (p < kMisfitPValue) {
         misfit = true;
         r.sigma_scale = rms;
-        fit.push_back(Format("misfit: chi-square %.1f for %d degrees of freedom (%s, below %g): the "
-                             "residuals are %.2f times the white noise (RMS); errors the model lacks (bias drift, "
+        fit.push_back(Format("misfit: chi-square %.1f for %d degrees of freedom%s (%s, below %g): the "
+                             "residuals are %.2f times %s (RMS); errors the model lacks (bias drift, "
                              "temperature, timing) dominate; the sigmas are scaled by %.2f (fit.sigma_scale)",
-                             s.chi_square, s.degrees_of_freedom, PValue(p).c_str(), kMisfitPValue, rms, rms));
+                             s.chi_square, s.degrees_of_freedom, expected.c_str(), PValue(p).c_str(), kMisfitPValue,
+                             rms, noise, rms));
       } else if (1.0 - p < kMisfitPValue) {
         // The lower tail: residuals this far inside the noise mean a noise
         // in use larger than the data's; the sigmas it gives are too large
         // (conservative), and they are left so.
-        fit.push_back(Format("chi-square %.1f for %d degrees of freedom (a value this small has p = %.2g, below "
-                             "%g): the residuals are %.2f times the white noise in use (RMS), so that noise is "
+        fit.push_back(Format("chi-square %.1f for %d degrees of freedom%s (a value this small has p = %.2g, below "
+                             "%g): the residuals are %.2f times %s in use (RMS), so that noise is "
                              "larger than the data's, in some measurements at least (the fit's table shows "
                              "which): the sigmas they inform are conservative (too large), and are not scaled down",
-                             s.chi_square, s.degrees_of_freedom, 1.0 - p, kMisfitPValue, rms));
+                             s.chi_square, s.degrees_of_freedom, expected.c_str(), 1.0 - p, kMisfitPValue, rms,
+                             noise));
       } else {
-        fit.push_back(Format("chi-square %.1f for %d degrees of freedom (%s): the residuals are consistent "
-                             "with the white noise",
-                             s.chi_square, s.degrees_of_freedom, PValue(p).c_str()));
+        fit.push_back(Format("chi-square %.1f for %d degrees of freedom%s (%s): the residuals are consistent "
+                             "with %s",
+                             s.chi_square, s.degrees_of_freedom, expected.c_str(), PValue(p).c_str(), noise));
       }
     } else {
       fit.push_back("no degrees of freedom left: the fit cannot be checked against the noise");

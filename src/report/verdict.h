@@ -57,7 +57,21 @@ struct SolveEvidence {
   bool relinearization_cap_hit = false;  // stopped at the cap with a turn still beyond the threshold
   double chi_square = 0.0;               // of the whitened residuals
   int degrees_of_freedom = 0;
+  // The chi-square's mean and variance under the stated bias instability
+  // (JointResult::chi_square_mean); 0: white noise alone (dof, 2 dof).
+  double chi_square_mean = 0.0, chi_square_variance = 0.0;
 };
+
+// The misfit test of a fit's chi-square: its mean under the noise in use
+// (the degrees of freedom, or chi_square_mean with a stated bias
+// instability), the residuals' RMS against it, and the upper-tail p (with
+// an instability, of the scaled chi-square a chi2(nu) of the same two
+// moments: a = variance / (2 mean), nu = 2 mean^2 / variance).
+struct ChiSquareTest {
+  bool instability = false;
+  double mean = 0.0, rms = 0.0, p = 1.0;
+};
+ChiSquareTest TestChiSquare(const SolveEvidence& s);  // s.degrees_of_freedom > 0
 
 struct VerdictEvidence {
   std::optional<SolveEvidence> solve;  // none: a closed-form method

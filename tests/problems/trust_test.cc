@@ -22,6 +22,7 @@
 #include "src/data/segmentation.h"
 #include "src/model/frames.h"
 #include "src/model/units.h"
+#include "src/report/verdict.h"
 #include "src/sim/random.h"
 #include "tests/in_memory_campaign.h"
 #include "tests/test_campaigns.h"
@@ -520,6 +521,11 @@ TEST(SandwichTest, SigmasHoldUnderBiasInstabilityAndWhiteOnesDoNot) {
   o.bias_tau_s = 100.0;
   double nees = 0.0, nees_white = 0.0;
   std::array<double, kNumParams> e2{}, s2{};
+  // The misfit test (src/report/verdict.h): the chi-square of the fit, its
+  // predicted mean and variance under the stated instability, and how often
+  // each test calls a misfit (p < 0.001).
+  double chi2 = 0.0, chi2_mean = 0.0, chi2_variance = 0.0;
+  int misfits = 0, misfits_white = 0, dof = 0;
   for (int t = 0; t < n; ++t) {
     o.seed = 700 + t;
     const Case c = Make(o);
@@ -532,6 +538,19 @@ TEST(SandwichTest, SigmasHoldUnderBiasInstabilityAndWhiteOnesDoNot) {
     EXPECT_EQ(w.result.sigma_model, kSigmaModelWhite);
     nees += Nees(r, c) / n;
     nees_white += Nees(w, c) / n;
+    SolveEvidence s;
+    s.chi_square = 2.0 * r.result.final_cost;
+    s.degrees_of_freedom = dof = r.result.degrees_of_freedom;
+    s.chi_square_mean = r.result.chi_square_mean;
+    s.chi_square_variance = r.result.chi_square_variance;
+    ASSERT_GT(s.chi_square_mean, s.degrees_of_freedom);
+    EXPECT_EQ(w.result.chi_square_mean, 0.0) << "white noise: the degrees of freedom";
+    chi2 += s.chi_square / n;
+    chi2_mean += s.chi_square_mean / n;
+    chi2_variance += s.chi_square_variance / n;
+    misfits += TestChiSquare(s).p < 1e-3;
+    s.chi_square_mean = s.chi_square_variance = 0.0;
+    misfits_white += TestChiSquare(s).p < 1e-3;
     for (int i = 0; i < kNumParams; ++i) {
       e2[i] += Error(r, c, i) * Error(r, c, i) / n;
       s2[i] += r.result.sigma[i] * r.result.sigma[i] / n;
@@ -541,6 +560,17 @@ TEST(SandwichTest, SigmasHoldUnderBiasInstabilityAndWhiteOnesDoNot) {
   std::printf("mean NEES %.2f with the instability, %.2f white only (band 21 +- %.2f)\n", nees, nees_white, band);
   EXPECT_NEAR(nees, kNumParams, band);
   EXPECT_GT(nees_white, kNumParams + 2.0 * band);
+  // The chi-square's mean over the trials is its predicted mean within 3
+  // standard errors (the campaigns differ only in seed, so the moments
+  // barely vary), and a unit that drifts as stated is a misfit about as
+  // often as the test's 0.001 (30 trials: none expected, 2 allowed), where
+  // the white-noise test calls most of them one.
+  std::printf("chi-square %.1f on average, %.1f +- %.1f predicted (dof %d); misfits %d of %d (%d white only)\n",
+              chi2, chi2_mean, std::sqrt(chi2_variance), dof, misfits, n,
+              misfits_white);
+  EXPECT_NEAR(chi2, chi2_mean, 3.0 * std::sqrt(chi2_variance / n));
+  EXPECT_LE(misfits, 2);
+  EXPECT_GT(misfits_white, n / 2);
   for (int i = 0; i < kNumParams; ++i) {
     EXPECT_NEAR(std::sqrt(e2[i] / s2[i]), 1.0, 3.5 / std::sqrt(2.0 * n)) << ParamTable()[i].name;
   }
