@@ -157,17 +157,40 @@ std::vector<MethodRequirement> RequireBench(const Plan& plan, const UnitSpec& un
       if (table_ok(g).ratio <= 1.0) best = static_cast<int>(g);
       else break;
     }
+    // Where the table and g alone take more than half of a target's
+    // variance (g known to 1 mGal is 1 ppm of scale: a 1.2 ppm target), the
+    // statics may still make up the rest: the whole prediction at the
+    // longest statics decides, and the roughness is the largest at which
+    // it meets the targets (the statics then take what is left).
+    bool half_rule = true;
+    auto whole_ok = [&](size_t g) {
+      BenchSettings b = base;
+      b.roughness_deg = grid[g];
+      return CheckTargets(joint ? PredictJoint(b, unit, eo)
+                                : CombineClosedForm(*grid_model, grid_rough[g], req.iteration, b, unit),
+                          target);
+    };
     if (best < 0) {
-      const TargetCheck c = table_ok(0);
-      req.why_not = std::isfinite(c.ratio) ? Named(c) + " even at " + std::to_string(grid[0]) + " deg"
+      half_rule = false;
+      for (size_t g = 0; g < grid.size(); ++g) {
+        if (whole_ok(g).ratio <= 1.0) best = static_cast<int>(g);
+        else break;
+      }
+    }
+    if (best < 0) {
+      const TargetCheck c = whole_ok(0);
+      req.why_not = std::isfinite(c.ratio) ? Named(c) + " even at " + std::to_string(grid[0]) + " deg with " +
+                                                 std::to_string(static_cast<int>(options.max_static_s)) +
+                                                 " s statics"
                                            : Named(c);
       out.push_back(req);
       continue;
     }
     req.roughness_deg = grid[best];
     req.roughness_binding = best + 1 < static_cast<int>(grid.size())
-                                ? Named(table_ok(best + 1))
+                                ? Named(half_rule ? table_ok(best + 1) : whole_ok(best + 1))
                                 : "not binding up to " + std::to_string(grid.back()).substr(0, 4) + " deg";
+    if (!half_rule) req.roughness_binding += " (table and g take more than half of a target: the statics the rest)";
     if (joint && best + 1 == static_cast<int>(grid.size())) {
       req.roughness_binding += " (the joint method estimates the attitudes)";
     }

@@ -387,6 +387,9 @@ TEST(PlanEvaluate, ClosedFormTablePartOfOneMethodIsThatOfBoth) {
 // forward computation, not the search's parts) meets the targets at the
 // answered statics and misses them at 5 % shorter, and the ratios are
 // those the answer prints.
+void ExpectTheShortestThatMeets(const MethodRequirement& r, const UnitSpec& unit, const TargetSpec& target,
+                                const RequireOptions& o);
+
 TEST(PlanRequire, AnswerIsTheShortestThatMeetsTheTargetsWhenEvaluated) {
   const UnitSpec unit = NavUnit();
   TargetSpec target;
@@ -403,7 +406,35 @@ TEST(PlanRequire, AnswerIsTheShortestThatMeetsTheTargetsWhenEvaluated) {
   o.evaluate.model_rate_hz = 10.0;
   const std::vector<MethodRequirement> reqs = RequireBench(DefaultPlan(), unit, target, 20.0, o);
   ASSERT_EQ(reqs.size(), 2u);
-  for (const MethodRequirement& r : reqs) {
+  for (const MethodRequirement& r : reqs) ExpectTheShortestThatMeets(r, unit, target, o);
+}
+
+// g known to 1 mGal is 1 ppm of every accelerometer scale factor: a 1.2 ppm
+// target leaves the statics less than half of its variance, which the
+// roughness step once read as "cannot meet" though long statics meet it
+// (plan evaluate at 600 s: 1.19 ppm); below 1 ppm nothing meets it.
+TEST(PlanRequire, ATargetMostlyTakenByGIsMetByLongStatics) {
+  UnitSpec unit = NavUnit();
+  unit.gravity_sigma_mps2 = 1e-5;  // 1 mGal
+  TargetSpec target;
+  target.methods = {"joint"};
+  target.sigma[Index("acc_scale_x")] = 1.2e-6;
+  RequireOptions o;
+  o.evaluate = Fast();
+  o.evaluate.model_rate_hz = 10.0;
+  o.roughness_grid_deg = {0.5, 1.0, 2.0};
+  const std::vector<MethodRequirement> reqs = RequireBench(DefaultPlan(), unit, target, 20.0, o);
+  ASSERT_EQ(reqs.size(), 1u);
+  ExpectTheShortestThatMeets(reqs[0], unit, target, o);
+  target.sigma[Index("acc_scale_x")] = 0.95e-6;
+  const MethodRequirement none = RequireBench(DefaultPlan(), unit, target, 20.0, o)[0];
+  EXPECT_FALSE(none.feasible);
+  EXPECT_THAT(none.why_not, HasSubstr("knowledge of local g"));
+}
+
+void ExpectTheShortestThatMeets(const MethodRequirement& r, const UnitSpec& unit, const TargetSpec& target,
+                                const RequireOptions& o) {
+  {
     ASSERT_TRUE(r.feasible) << r.method << ": " << r.why_not;
     EXPECT_EQ(r.turn_s, 20.0);
     // make -> evaluate: the answer's own plan at the answer's bench.
