@@ -84,6 +84,9 @@ TargetCheck CheckTargets(const MethodPrediction& prediction, const TargetSpec& t
     int main = 0;
     for (int k = 1; k < 4; ++k) main = parts[k] > parts[main] ? k : main;
     worst.binding = names[main];
+    // What no length of statics mends: the plan does not observe it (a
+    // gyro scale factor without turns has only Earth rate).
+    if (!p.observable && !p.reason.empty()) worst.binding += ", the plan does not observe it: " + p.reason;
   }
   return worst;
 }

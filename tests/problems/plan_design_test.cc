@@ -432,6 +432,28 @@ TEST(PlanRequire, ATargetMostlyTakenByGIsMetByLongStatics) {
   EXPECT_THAT(none.why_not, HasSubstr("knowledge of local g"));
 }
 
+// A plan of statics only observes a gyro scale factor through Earth rate
+// alone: no statics meet a 10 ppm target, and the answer says the plan
+// lacks turns rather than blaming the noise.
+TEST(PlanRequire, AGyroScaleTargetWithoutTurnsNamesTheMissingTurns) {
+  Plan statics;
+  for (const Step& s : DefaultPlan().steps) {
+    if (s.is_static() && s.id[0] == 'A') statics.steps.push_back(s);
+  }
+  ASSERT_EQ(statics.steps.size(), 9u);
+  TargetSpec target;
+  target.methods = {"joint"};
+  target.sigma[Index("gyro_scale_x")] = 10e-6;
+  RequireOptions o;
+  o.evaluate = Fast();
+  o.evaluate.model_rate_hz = 10.0;
+  o.roughness_grid_deg = {0.5, 1.0};
+  const MethodRequirement r = RequireBench(statics, NavUnit(), target, 20.0, o)[0];
+  EXPECT_FALSE(r.feasible);
+  EXPECT_THAT(r.why_not, HasSubstr("the plan does not observe it"));
+  EXPECT_THAT(r.why_not, HasSubstr("needs turns"));
+}
+
 void ExpectTheShortestThatMeets(const MethodRequirement& r, const UnitSpec& unit, const TargetSpec& target,
                                 const RequireOptions& o) {
   {
