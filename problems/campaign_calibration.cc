@@ -392,7 +392,7 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
     out.profile.Add(stage, CpuSecondsSince(clock));
     clock = ThreadCpuClock::now();
   };
-  if (!run.segments) CheckPlausibleLogUnits(run.log, nullptr, campaign.site, run.imu_path);
+  if (!run.segments) CheckPlausibleLogUnits(run.log, nullptr, campaign.site, run.imu_path, campaign.config.Units());
   SegmentationSummary found;  // its notes: what the segmentation decided (knocks)
   const Segments segments =
       run.segments ? *run.segments : FindSegments(run.log, nullptr, options.segmentation, run.imu_path, &found);
@@ -456,7 +456,7 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   if (run.segments) {
     segments = *run.segments;
   } else {
-    CheckPlausibleLogUnits(run.log, &plan, campaign.site, run.imu_path);
+    CheckPlausibleLogUnits(run.log, &plan, campaign.site, run.imu_path, campaign.config.Units());
     std::string mapped_note;
     segments = FindPlanSegments(campaign, run, options.segmentation, &found, &mapped_note);
     out.text += "\n" + run.name + ": no segments.csv, segments found in the samples (simucal segment writes them)" +

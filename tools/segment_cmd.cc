@@ -120,7 +120,7 @@ int RunSegment() {
     if (name == "segments.csv" && PathExists(r.out_path)) {
       throw InputError(r.out_path, 0, "exists: simucal segment does not overwrite a segments.csv (choose another --out)");
     }
-    CheckPlausibleLogUnits(run->log, plan, campaign.site, run->imu_path);  // the thresholds are in SI
+    CheckPlausibleLogUnits(run->log, plan, campaign.site, run->imu_path, campaign.config.Units());  // the thresholds are in SI
     r.found = FindSegmentsOrDisagreement(run->log, plan, options, run->imu_path, &r.summary);
     if (r.found.disagreement.empty() && options.knock == SegmentationOptions::Knock::kDownweight) {
       // Each knock left out of a mean, said on its static's row.

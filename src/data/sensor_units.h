@@ -127,7 +127,12 @@ void CheckPlausibleUnits(const RunMeasurements& m, const Plan* plan, const Site&
 // fastest motion within any gyro's range, and, with a plan that turns, the
 // motion they integrate within 1/20 to 20 times the programmed turns (the
 // free moves between set-ups add up to a few times them). InputError with
-// the hint otherwise. plan may be null (handheld session).
-void CheckPlausibleLogUnits(const ImuLog& log, const Plan* plan, const Site& site, const std::string& imu_path);
+// the hint otherwise. plan may be null (handheld session). units: those
+// the log was converted to SI from (campaign.yaml's), for the check that
+// the gyro columns do not hold accelerometer data (swapped, or one file
+// given twice): read back to raw and through the accelerometers'
+// conversion they would give g, at a rest level no gyro has.
+void CheckPlausibleLogUnits(const ImuLog& log, const Plan* plan, const Site& site, const std::string& imu_path,
+                            const SensorUnits& units = {});
 
 }  // namespace simucal

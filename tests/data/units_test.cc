@@ -145,6 +145,55 @@ TEST(UnitsTest, AWrongUnitIsCaughtOnTheLogBeforeSegmentation) {
   }
 }
 
+// The accelerometer and gyro data swapped, or one sensor's data given for
+// both (import-imutk's --acc and --gyro): once "the accelerometers look
+// like g units" or "no static found". The gyro columns read back to raw and
+// through the accelerometers' conversion give g at a rest level no gyro
+// has; identical columns are named as such. In SI and in counts.
+TEST(UnitsTest, SwappedOrRepeatedSensorDataIsNamed) {
+  SensorUnits counts;
+  counts.gyro_unit = counts.acc_unit = "counts";
+  NominalConversion n;
+  n.gyro_offset = n.acc_offset = {100, 200, 300};
+  n.gyro_scale = {4770, 4770, 4770};
+  n.acc_scale = {414, 414, 414};
+  counts.nominal = n;
+  for (OutputKind kind : {OutputKind::kRate, OutputKind::kIncrement}) {
+    const SimulatedCampaign c = Small(kind);
+    for (SensorUnits units : {SensorUnits{}, counts}) {
+      units.output = kind;
+      // The log as its files hold it (raw), rearranged, then read as the
+      // loader reads it (to SI through units).
+      auto read = [&](int gyro_from, int acc_from) {
+        ImuLog log = c.runs[0].log;
+        ConvertLogFromSi(units, &log);
+        for (std::array<double, 6>& v : log.v) {
+          const std::array<double, 6> raw = v;
+          for (int j = 0; j < 3; ++j) {
+            v[j] = raw[gyro_from + j];
+            v[3 + j] = raw[acc_from + j];
+          }
+        }
+        ConvertLogToSi(units, &log);
+        return log;
+      };
+      auto error = [&](const ImuLog& log) {
+        try {
+          CheckPlausibleLogUnits(log, &c.plan, c.site, "imu.csv", units);
+        } catch (const InputError& e) {
+          return std::string(e.what());
+        }
+        return std::string();
+      };
+      const std::string where = units.gyro_unit + (kind == OutputKind::kRate ? " rate" : " increment");
+      EXPECT_EQ(error(read(0, 3)), "") << where;
+      EXPECT_THAT(error(read(3, 0)), HasSubstr("the accelerometer and gyro data look swapped")) << where;
+      EXPECT_THAT(error(read(3, 3)), HasSubstr("hold the same numbers")) << where;
+      EXPECT_THAT(error(read(0, 0)), HasSubstr("hold the same numbers")) << where;
+    }
+  }
+}
+
 TEST(UnitsTest, CampaignInCountsLoadsAsSi) {
   const SimulatedCampaign c = Small(OutputKind::kIncrement);
   const fs::path dir = fs::temp_directory_path() / ("simucal_units_" + std::to_string(getpid()));
