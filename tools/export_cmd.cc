@@ -61,7 +61,7 @@ int RunExport() {
         const std::string outside = OutsideThermalRange(*report.thermal, t, FLAGS_calibration);
         if (!outside.empty() && !FLAGS_allow_extrapolation) {
           throw InputError("--temperatures_c: " + outside +
-                           "; give temperatures within it, or --allow_extrapolation to write them anyway");
+                           "; give temperatures the soaks tested, or --allow_extrapolation to write them anyway");
         }
         temps.push_back(t);
       }
@@ -70,8 +70,8 @@ int RunExport() {
       for (const ThermalRunTemperature& r : report.thermal->runs) temps.push_back(0.5 * (r.gyro_c + r.acc_c));
     }
     WriteFileAtomic(FLAGS_out, ThermalCompensationCsv(*report.thermal, temps, FLAGS_calibration));
-    std::printf("wrote %s: the parameters of %s at %zu temperatures\n", FLAGS_out.c_str(), FLAGS_calibration.c_str(),
-                temps.size());
+    std::printf("wrote %s: the parameters of %s at %zu temperature%s\n", FLAGS_out.c_str(), FLAGS_calibration.c_str(),
+                temps.size(), temps.size() == 1 ? "" : "s");
     return 0;
   }
   const RunReport& run = SelectRun(report, FLAGS_calibration, FLAGS_run);

@@ -11,6 +11,7 @@
 #include <Eigen/SVD>
 
 #include "src/base/error.h"
+#include "src/base/statistics.h"
 #include "src/data/grade.h"
 #include "src/data/io/file_util.h"
 #include "src/model/sensor_model.h"
@@ -250,9 +251,64 @@ std::optional<std::array<double, 2>> UsableThermalRangeC(const ThermalReport& th
 
 }  // namespace
 
+std::vector<std::array<double, 2>> UntestedThermalGapsC(const ThermalReport& thermal) {
+  const std::optional<std::array<double, 2>> range = thermal.CalibratedRangeC();
+  if (!range) return {};
+  std::vector<std::array<double, 2>> runs;
+  for (const ThermalRunTemperature& t : thermal.runs) {
+    // fmin and fmax pass over a NaN (a statics' extreme not known).
+    runs.push_back({std::fmin(std::fmin(t.gyro_c, t.acc_c), t.lowest_c),
+                    std::fmax(std::fmax(t.gyro_c, t.acc_c), t.highest_c)});
+  }
+  std::sort(runs.begin(), runs.end());
+  std::vector<std::array<double, 2>> merged;
+  for (const std::array<double, 2>& r : runs) {
+    if (!merged.empty() && r[0] <= merged.back()[1] + 0.5) {
+      merged.back()[1] = std::max(merged.back()[1], r[1]);
+    } else {
+      merged.push_back(r);
+    }
+  }
+  if (merged.size() < 3) return {};
+  std::vector<double> gaps;
+  for (size_t k = 0; k + 1 < merged.size(); ++k) gaps.push_back(merged[k + 1][0] - merged[k][1]);
+  const double median = Median(gaps);
+  const double margin = ThermalMarginC(*range);
+  std::vector<std::array<double, 2>> out;
+  for (size_t k = 0; k < gaps.size(); ++k) {
+    if (gaps[k] > kThermalGapFactor * median && gaps[k] > 2.0 * margin) {
+      out.push_back({merged[k][1] + margin, merged[k + 1][0] - margin});
+    }
+  }
+  return out;
+}
+
+namespace {
+
+// The untested gap holding temp_c, if any.
+const std::array<double, 2>* GapHolding(const std::vector<std::array<double, 2>>& gaps, double temp_c) {
+  for (const std::array<double, 2>& g : gaps) {
+    if (temp_c > g[0] && temp_c < g[1]) return &g;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
 std::string OutsideThermalRange(const ThermalReport& thermal, double temp_c, const std::string& calibration_path) {
   const std::optional<std::array<double, 2>> usable = UsableThermalRangeC(thermal);
-  if (!usable || (temp_c >= (*usable)[0] && temp_c <= (*usable)[1])) return "";
+  if (!usable) return "";
+  if (temp_c >= (*usable)[0] && temp_c <= (*usable)[1]) {
+    const std::vector<std::array<double, 2>> gaps = UntestedThermalGapsC(thermal);
+    const std::array<double, 2>* gap = GapHolding(gaps, temp_c);
+    if (gap == nullptr) return "";
+    const double margin = ThermalMarginC(*thermal.CalibratedRangeC());
+    return FormatShortest(temp_c) + " degC lies between two soaks of the thermal calibration of " +
+           calibration_path + " far apart for its others, " + Num("%.2f", (*gap)[0] - margin) + " and " +
+           Num("%.2f", (*gap)[1] + margin) + " degC (untested " + Num("%.2f", (*gap)[0]) + " .. " +
+           Num("%.2f", (*gap)[1]) + " degC, " + Num("%.3g", margin) +
+           " degC in from each): its polynomials are the fit's continuation there, which no soak tested";
+  }
   const std::array<double, 2> range = *thermal.CalibratedRangeC();
   const double margin = ThermalMarginC(range);
   return FormatShortest(temp_c) + " degC is outside the temperatures the thermal calibration of " +
@@ -268,7 +324,10 @@ void RequireWithinThermalRange(const ThermalReport& thermal, const ImuLog& log, 
   // The range once, the samples against its numbers; the text for the first outside only.
   const std::optional<std::array<double, 2>> usable = UsableThermalRangeC(thermal);
   if (!usable) return;
-  const auto outside_range = [&](double temp_c) { return !(temp_c >= (*usable)[0] && temp_c <= (*usable)[1]); };
+  const std::vector<std::array<double, 2>> gaps = UntestedThermalGapsC(thermal);
+  const auto outside_range = [&](double temp_c) {
+    return !(temp_c >= (*usable)[0] && temp_c <= (*usable)[1]) || GapHolding(gaps, temp_c) != nullptr;
+  };
   size_t outside = 0, first = 0;
   double first_c = 0.0;
   std::string column;
@@ -289,7 +348,8 @@ void RequireWithinThermalRange(const ThermalReport& thermal, const ImuLog& log, 
   if (outside == 0) return;
   const std::string what = "column '" + column + "': " + OutsideThermalRange(thermal, first_c, calibration_path) +
                            " (" + std::to_string(outside) + " of the " + std::to_string(log.size()) +
-                           " samples are outside); calibrate with a soak there, or " + override +
+                           " samples are outside" + (gaps.empty() ? "" : " or in an untested gap") +
+                           "); calibrate with a soak there, or " + override +
                            " to correct with them anyway";
   if (log_path.empty()) throw InputError("samples: row " + std::to_string(first) + ": " + what);
   throw InputError(log_path, log.line.empty() ? 0 : log.line[first], what);

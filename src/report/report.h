@@ -252,9 +252,22 @@ void RequireNotFailed(const Report& report, const RunReport* run, const std::str
 constexpr double kThermalMarginC = 5.0;
 constexpr double kThermalMarginFraction = 0.1;
 double ThermalMarginC(const std::array<double, 2>& range_c);
+// Inside the range, the gaps between soaks that no soak tested: the runs'
+// temperatures (each run its lowest to highest, either triad) merged, and
+// a gap between neighbours wider than kThermalGapFactor times their median
+// gap (three neighbours or more) and than twice the margin; each returned
+// as its interior, the margin in from either soak. Soaks at 20, 22, 25, 29
+// and 85 degC leave 35.5 .. 78.5; evenly spaced soaks leave none. The
+// polynomial there is the fit's continuation between two far soaks, which
+// nothing tested: the soaks on one side fix a degree their spread cannot
+// tell from a higher one (one campaign so chose degree 2 for a cubic unit,
+// 25 sigma off at 50 degC).
+constexpr double kThermalGapFactor = 3.0;
+std::vector<std::array<double, 2>> UntestedThermalGapsC(const ThermalReport& thermal);
 // Empty when temp_c is within the calibrated range and its margin (or the
-// report records no range); else "120 degC is outside the temperatures the
-// thermal calibration of PATH was made over, -40 .. 60 degC ...".
+// report records no range) and in no untested gap; else "120 degC is
+// outside the temperatures the thermal calibration of PATH was made over,
+// -40 .. 60 degC ..." or "50 degC lies between soaks ... 35.5 .. 78.5".
 std::string OutsideThermalRange(const ThermalReport& thermal, double temp_c, const std::string& calibration_path);
 // Refuses (InputError) a log with a sample whose thermometer (either) is
 // outside the calibrated range, naming its column, the first such sample

@@ -24,6 +24,7 @@
 namespace simucal {
 namespace {
 
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 using testing_errors::ErrorOf;
 
@@ -315,6 +316,44 @@ TEST(ThermalCampaignTest, NotesADegreeItsTemperaturesCannotTest) {
 
 // The refusals come before any run is calibrated, each naming what is
 // missing and the degree the campaign supports.
+// Soaks at 20, 22, 25, 29 and 85 degC: their spacing is 3.5 degC but for
+// the last 56, where the polynomials are only the fit's continuation (a
+// cubic unit was once fitted degree 2 there, 25 sigma off at 50 degC).
+// Inside that gap, the margin in from either soak, a temperature is refused
+// as one beyond the range is; evenly spaced soaks leave no gap.
+TEST(ThermalRangeTest, TemperaturesBetweenFarSoaksAreUntested) {
+  auto report = [](const std::vector<double>& soaks_c) {
+    ThermalReport th;
+    for (double t : soaks_c) th.runs.push_back({"run", t, t, "temp_c", 0.0});
+    return th;
+  };
+  const ThermalReport far = report({20, 22, 25, 29, 85});
+  const std::vector<std::array<double, 2>> gaps = UntestedThermalGapsC(far);
+  ASSERT_EQ(gaps.size(), 1u);
+  const double margin = ThermalMarginC({20, 85});  // 6.5: a tenth of the range
+  EXPECT_DOUBLE_EQ(gaps[0][0], 29 + margin);
+  EXPECT_DOUBLE_EQ(gaps[0][1], 85 - margin);
+  EXPECT_THAT(OutsideThermalRange(far, 50, "R.json"), HasSubstr("50 degC lies between two soaks"));
+  EXPECT_EQ(OutsideThermalRange(far, 24, "R.json"), "");
+  EXPECT_EQ(OutsideThermalRange(far, 29 + 0.9 * margin, "R.json"), "") << "within the margin of a soak";
+  EXPECT_THAT(OutsideThermalRange(far, 100, "R.json"), HasSubstr("is outside the temperatures"));
+  for (const std::vector<double>& even : std::vector<std::vector<double>>{{-40, -15, 10, 35, 60}, {20, 85}}) {
+    const ThermalReport th = report(even);
+    EXPECT_TRUE(UntestedThermalGapsC(th).empty());
+    EXPECT_EQ(OutsideThermalRange(th, 0.5 * (even[0] + even[1]), "R.json"), "");
+  }
+  ImuLog log;
+  for (int i = 0; i < 10; ++i) {
+    log.t.push_back(0.01 * i);
+    log.v.push_back({0, 0, 0, 0, 0, 9.8});
+    log.temp_gyro_c.push_back(i < 5 ? 24.0 : 50.0);
+  }
+  EXPECT_THAT(ErrorOf([&] { RequireWithinThermalRange(far, log, "imu.csv", "R.json", false, "--allow_extrapolation"); }),
+              AllOf(HasSubstr("50 degC lies between two soaks"), HasSubstr("5 of the 10 samples are outside or in an "
+                                                                           "untested gap")));
+  EXPECT_NO_THROW(RequireWithinThermalRange(far, log, "imu.csv", "R.json", true, "--allow_extrapolation"));
+}
+
 TEST(ThermalRefusalTest, CubicFromTwoTemperatures) {
   const Campaign c = InMemory(Simulate(Soaks({20.0, 40.0}, "nav", 3)));
   const std::string msg = ErrorOf([&] { CalibrateCampaign(c, Thermal(3)); });
