@@ -145,6 +145,15 @@ TEST(UnitsTest, AWrongUnitIsCaughtOnTheLogBeforeSegmentation) {
   }
 }
 
+// Raw counts as the Xsens log's nominal conversion has them, with offsets.
+NominalConversion XsensLikeNominal() {
+  NominalConversion n;
+  n.gyro_offset = n.acc_offset = {100, 200, 300};
+  n.gyro_scale = {4770, 4770, 4770};
+  n.acc_scale = {414, 414, 414};
+  return n;
+}
+
 // The accelerometer and gyro data swapped, or one sensor's data given for
 // both (import-imutk's --acc and --gyro): once "the accelerometers look
 // like g units" or "no static found". The gyro columns read back to raw and
@@ -153,10 +162,7 @@ TEST(UnitsTest, AWrongUnitIsCaughtOnTheLogBeforeSegmentation) {
 TEST(UnitsTest, SwappedOrRepeatedSensorDataIsNamed) {
   SensorUnits counts;
   counts.gyro_unit = counts.acc_unit = "counts";
-  NominalConversion n;
-  n.gyro_offset = n.acc_offset = {100, 200, 300};
-  n.gyro_scale = {4770, 4770, 4770};
-  n.acc_scale = {414, 414, 414};
+  const NominalConversion n = XsensLikeNominal();
   counts.nominal = n;
   for (OutputKind kind : {OutputKind::kRate, OutputKind::kIncrement}) {
     const SimulatedCampaign c = Small(kind);
@@ -201,10 +207,7 @@ TEST(UnitsTest, CampaignInCountsLoadsAsSi) {
   WriteSimulatedCampaign(c, dir.string(), false);
   CampaignConfig counts = c.config;
   counts.gyro_unit = counts.acc_unit = "counts";
-  NominalConversion n;
-  n.gyro_offset = n.acc_offset = {100, 200, 300};
-  n.gyro_scale = {4770, 4770, 4770};
-  n.acc_scale = {414, 414, 414};
+  const NominalConversion n = XsensLikeNominal();
   counts.nominal = n;
   fs::remove(dir / "campaign.yaml");
   WriteCampaignYaml(counts, (dir / "campaign.yaml").string());

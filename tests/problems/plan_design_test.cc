@@ -409,6 +409,15 @@ TEST(PlanRequire, AnswerIsTheShortestThatMeetsTheTargetsWhenEvaluated) {
   for (const MethodRequirement& r : reqs) ExpectTheShortestThatMeets(r, unit, target, o);
 }
 
+// A search over a short roughness grid at the fast evaluation's draws.
+RequireOptions QuickRequire(const std::vector<double>& roughness_grid_deg) {
+  RequireOptions o;
+  o.evaluate = Fast();
+  o.evaluate.model_rate_hz = 10.0;
+  o.roughness_grid_deg = roughness_grid_deg;
+  return o;
+}
+
 // g known to 1 mGal is 1 ppm of every accelerometer scale factor: a 1.2 ppm
 // target leaves the statics less than half of its variance, which the
 // roughness step once read as "cannot meet" though long statics meet it
@@ -419,10 +428,7 @@ TEST(PlanRequire, ATargetMostlyTakenByGIsMetByLongStatics) {
   TargetSpec target;
   target.methods = {"joint"};
   target.sigma[Index("acc_scale_x")] = 1.2e-6;
-  RequireOptions o;
-  o.evaluate = Fast();
-  o.evaluate.model_rate_hz = 10.0;
-  o.roughness_grid_deg = {0.5, 1.0, 2.0};
+  const RequireOptions o = QuickRequire({0.5, 1.0, 2.0});
   const std::vector<MethodRequirement> reqs = RequireBench(DefaultPlan(), unit, target, 20.0, o);
   ASSERT_EQ(reqs.size(), 1u);
   ExpectTheShortestThatMeets(reqs[0], unit, target, o);
@@ -444,10 +450,7 @@ TEST(PlanRequire, AGyroScaleTargetWithoutTurnsNamesTheMissingTurns) {
   TargetSpec target;
   target.methods = {"joint"};
   target.sigma[Index("gyro_scale_x")] = 10e-6;
-  RequireOptions o;
-  o.evaluate = Fast();
-  o.evaluate.model_rate_hz = 10.0;
-  o.roughness_grid_deg = {0.5, 1.0};
+  const RequireOptions o = QuickRequire({0.5, 1.0});
   const MethodRequirement r = RequireBench(statics, NavUnit(), target, 20.0, o)[0];
   EXPECT_FALSE(r.feasible);
   EXPECT_THAT(r.why_not, HasSubstr("the plan does not observe it"));
