@@ -175,8 +175,16 @@ void MarkWhatTheDataCannotObserve(const RunMeasurements& m, const Plan* plan, co
   // with the default stages (as in the cross-check).
   const bool start_given =
       method == ClosedFormMethod::kScalar && SameIterationOptions(options.closed_form, ClosedFormOptions{});
-  const JointRun jr = CalibrateJoint(m, plan, campaign.config, campaign.site, options.joint,
-                                     start_given ? &closed_form.iterations[0] : nullptr);
+  JointRun jr;
+  try {
+    jr = CalibrateJoint(m, plan, campaign.config, campaign.site, options.joint,
+                        start_given ? &closed_form.iterations[0] : nullptr);
+  } catch (const InputError& e) {
+    // The closed form stands on its own; what it cannot resolve is then not known.
+    rr->notes.push_back(std::string("observability not checked (the joint problem on these measurements: ") +
+                        e.what() + ")");
+    return;
+  }
   const JointResult& j = jr.result;
   for (int i = 0; i < kNumParams; ++i) {
     if (j.observable[i] && !j.weakly_observed[i]) continue;
@@ -511,6 +519,7 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
     rr.sample_rate_hz = SampleRateHz(run, m);
     rr.notes = notes;
     MarkWhatTheDataCannotObserve(m, &plan, campaign, options, method, r, &rr);
+    for (size_t k = notes.size(); k < rr.notes.size(); ++k) notes_text += "note: " + rr.notes[k] + "\n";
     lap("closed form: observability");
     SetVerdict(DecideVerdict(EvidenceOf(rr, campaign.config, ResolveNoise(campaign.config.noise, m),
                                         DiagnosisOf(campaign, run, m))),
