@@ -230,9 +230,9 @@ Segments FindPlanSegments(const Campaign& campaign, const RunData& run, const Se
   } catch (const InputError&) {
     throw mismatch;
   }
-  CheckPlausibleUnits(found, nullptr, campaign.site, run.imu_path);
+  CheckPlausibleUnits(found, nullptr, campaign.site, run.imu_path, campaign.config.Units());
   if (!MapOntoPlan(plan, &found)) throw mismatch;
-  CheckPlausibleUnits(found, &plan, campaign.site, run.imu_path);
+  CheckPlausibleUnits(found, &plan, campaign.site, run.imu_path, campaign.config.Units());
   const AxisDiagnosis axes = DiagnoseAxes(DiagnosisOf(campaign, run, found));
   if (!axes.acc && !axes.gyro) throw mismatch;
   const ImuLog mapped = WithAxesMapped(run.log, axes);
@@ -413,7 +413,7 @@ RunOutcome CalibrateHandheldRun(const Campaign& campaign, const RunData& run,
     CheckGivenSegments(run.log, *run.segments, nullptr, options.segmentation,
                        JoinPath(JoinPath(campaign.dir, run.name), "segments.csv"));
   }
-  CheckPlausibleUnits(m, nullptr, campaign.site, run.imu_path);
+  CheckPlausibleUnits(m, nullptr, campaign.site, run.imu_path, campaign.config.Units());
   lap("measurements");
   progress(run.name + ": handheld session, " + std::to_string(m.statics.size()) + " statics, " +
            std::to_string(m.turns.size()) + " motions between them, joint method ...");
@@ -500,7 +500,7 @@ RunOutcome CalibrateTurntableRun(const Campaign& campaign, const RunData& run,
   notes.insert(notes.end(), m.notes.begin(), m.notes.end());
   std::string notes_text;
   for (const std::string& note : notes) notes_text += "note: " + note + "\n";
-  CheckPlausibleUnits(m, &plan, campaign.site, run.imu_path);
+  CheckPlausibleUnits(m, &plan, campaign.site, run.imu_path, campaign.config.Units());
   lap("measurements");
   progress(run.name + ": " + std::to_string(m.statics.size()) + " statics, " + std::to_string(m.turns.size()) +
            " turns, " + CalibrationMethodName(options.method) + " method ...");

@@ -57,6 +57,78 @@ std::string GyroUnitHint(double ratio, double allowance = 1.0) {
   return "check imu.gyro_unit and imu.nominal";
 }
 
+// No gyro rests at 0.2 rad/s (11 deg/s): a consumer MEMS gyro's bias
+// before calibration is a few deg/s at most.
+constexpr double kNoGyroRestsAtRadps = 0.2;
+
+// The median specific force the gyro columns would give as accelerometers:
+// each mean rate back to the raw columns (units), then read through the
+// accelerometers' conversion.
+// Whether the gyro and accelerometer columns hold the same raw numbers
+// (read back through units) in every mean, to rounding.
+bool SameRawColumns(const std::vector<Vec3<double>>& gyro_radps, const std::vector<Vec3<double>>& acc_mps2,
+                    const SensorUnits& units) {
+  const SiConversion si(units, OutputKind::kRate);
+  double largest = 0.0, differ = 0.0;
+  for (size_t k = 0; k < gyro_radps.size(); ++k) {
+    std::array<double, 6> v = {gyro_radps[k][0], gyro_radps[k][1], gyro_radps[k][2],
+                               acc_mps2[k][0],   acc_mps2[k][1],   acc_mps2[k][2]};
+    si.Unapply(1.0, &v);
+    for (int j = 0; j < 3; ++j) {
+      largest = std::max({largest, std::abs(v[j]), std::abs(v[3 + j])});
+      differ = std::max(differ, std::abs(v[j] - v[3 + j]));
+    }
+  }
+  return largest > 0.0 && differ <= 1e-9 * largest;
+}
+
+double GyroColumnsAsAccelerometers(const std::vector<Vec3<double>>& gyro_radps, const SensorUnits& units) {
+  const SiConversion si(units, OutputKind::kRate);  // means are rates
+  std::vector<double> buf;
+  for (const Vec3<double>& w : gyro_radps) {
+    std::array<double, 6> v = {w[0], w[1], w[2], 0.0, 0.0, 0.0};
+    si.Unapply(1.0, &v);
+    std::array<double, 6> as_acc = {0.0, 0.0, 0.0, v[0], v[1], v[2]};
+    si.Apply(1.0, &as_acc);
+    buf.push_back(Vec3<double>(as_acc[3], as_acc[4], as_acc[5]).norm());
+  }
+  return Median(buf);
+}
+
+// Refuses gyro columns that hold accelerometer data (swapped, or one
+// sensor's data given twice), from means over stretches that rest most of
+// the time (1 s windows of the log, or the statics): `over` says which.
+void CheckSensorsNotSwapped(const std::vector<Vec3<double>>& gyro_radps, const std::vector<Vec3<double>>& acc_mps2,
+                            const SensorUnits& units, double g, const std::string& over,
+                            const std::string& imu_path) {
+  if (gyro_radps.empty()) return;
+  if (SameRawColumns(gyro_radps, acc_mps2, units)) {
+    throw InputError(imu_path, 0,
+                     "the gyro and accelerometer columns hold the same numbers (" + over +
+                         ", read back through imu.gyro_unit, imu.acc_unit and imu.nominal): one sensor's data given "
+                         "for both (the same file for import-imutk's --acc and --gyro, or columns copied)");
+  }
+  std::vector<double> buf;
+  for (const Vec3<double>& w : gyro_radps) buf.push_back(w.norm());
+  const double rest_radps = Median(buf);
+  buf.clear();
+  for (const Vec3<double>& a : acc_mps2) buf.push_back(a.norm());
+  const double f = Median(buf);
+  const double gyro_as_acc = GyroColumnsAsAccelerometers(gyro_radps, units);
+  if (rest_radps <= kNoGyroRestsAtRadps || !ReadsAsGravity(gyro_as_acc, g)) return;
+  const std::string gyros = "the gyro columns rest at " + Fixed(rest_radps, 3) +
+                            " rad/s in SI, a level no gyro has, and read as accelerometers (back to raw, through "
+                            "imu.acc_unit and imu.nominal) give " + Fixed(gyro_as_acc, 4) + " m/s^2 (median of " +
+                            over + "), about g = " + Fixed(g, 4) + ": ";
+  throw InputError(imu_path, 0,
+                   ReadsAsGravity(f, g)
+                       ? gyros + "they hold accelerometer data, as the accelerometer columns do (another "
+                                 "accelerometer's file given for import-imutk's --gyro, or columns copied)"
+                       : gyros + "the accelerometer columns (" + Fixed(f, 4) +
+                             " m/s^2) do not: the accelerometer and gyro data look swapped (import-imutk's "
+                             "--acc and --gyro files, or imu.csv's columns)");
+}
+
 }  // namespace
 
 const std::vector<UnitName>& GyroUnitNames() {
@@ -125,8 +197,14 @@ AffineConversion AffineOf(const SensorUnits& units) {
 }
 
 void CheckPlausibleUnits(const RunMeasurements& m, const Plan* plan, const Site& site,
-                         const std::string& imu_path) {
+                         const std::string& imu_path, const SensorUnits& units) {
   const double g = site.gravity_mps2;
+  std::vector<Vec3<double>> gyro_means, acc_means;
+  for (const StaticMeasurement& s : m.statics) {
+    gyro_means.push_back(s.gyro_radps);
+    acc_means.push_back(s.acc_mps2);
+  }
+  CheckSensorsNotSwapped(gyro_means, acc_means, units, g, "the statics' means", imu_path);
   for (const StaticMeasurement& s : m.statics) {
     if (ReadsAsGravity(s.acc_mps2.norm(), g)) continue;
     const std::string hint = AccUnitHint(s.acc_mps2.norm());
@@ -165,7 +243,6 @@ struct LogMotion {
   double specific_force_mps2 = 0.0;
   double motion_rad = 0.0;
   double fast_radps = 0.0;
-  double rest_radps = 0.0;                // the median rate norm (at rest most of the time)
   std::vector<Vec3<double>> gyro_radps;  // each window's mean rate
   std::vector<Vec3<double>> acc_mps2;    // each window's mean specific force
 };
@@ -207,13 +284,10 @@ LogMotion MeasureLogMotion(const ImuLog& log) {
     for (const Window& w : windows) buf.push_back(w.dtheta[axis] / w.dt_s);
     level[axis] = Median(buf);
   }
-  buf.clear();
   for (const Window& w : windows) {
     out.gyro_radps.push_back(w.dtheta / w.dt_s);
     out.acc_mps2.push_back(w.dv / w.dt_s);
-    buf.push_back(out.gyro_radps.back().norm());
   }
-  out.rest_radps = Median(buf);
   buf.clear();
   for (const Window& w : windows) {
     const Vec3<double> turned = w.dtheta - level * w.dt_s;
@@ -226,43 +300,6 @@ LogMotion MeasureLogMotion(const ImuLog& log) {
 
 // 35 rad/s (2000 deg/s) is the widest range of common gyros.
 constexpr double kWidestGyroRangeRadps = 35.0;
-// No gyro rests at 0.2 rad/s (11 deg/s): a consumer MEMS gyro's bias
-// before calibration is a few deg/s at most.
-constexpr double kNoGyroRestsAtRadps = 0.2;
-
-// The median specific force the gyro columns would give as accelerometers:
-// each window's mean rate back to the raw columns (units), then read
-// through the accelerometers' conversion.
-// Whether the gyro and accelerometer columns hold the same raw numbers
-// (read back through units) in every window, to rounding.
-bool SameRawColumns(const LogMotion& m, const SensorUnits& units) {
-  const SiConversion si(units, OutputKind::kRate);
-  double largest = 0.0, differ = 0.0;
-  for (size_t k = 0; k < m.gyro_radps.size(); ++k) {
-    std::array<double, 6> v = {m.gyro_radps[k][0], m.gyro_radps[k][1], m.gyro_radps[k][2],
-                               m.acc_mps2[k][0],   m.acc_mps2[k][1],   m.acc_mps2[k][2]};
-    si.Unapply(1.0, &v);
-    for (int j = 0; j < 3; ++j) {
-      largest = std::max({largest, std::abs(v[j]), std::abs(v[3 + j])});
-      differ = std::max(differ, std::abs(v[j] - v[3 + j]));
-    }
-  }
-  return largest > 0.0 && differ <= 1e-9 * largest;
-}
-
-double GyroColumnsAsAccelerometers(const LogMotion& m, const SensorUnits& units) {
-  const SiConversion si(units, OutputKind::kRate);  // window means are rates
-  std::vector<double> buf;
-  for (const Vec3<double>& w : m.gyro_radps) {
-    std::array<double, 6> v = {w[0], w[1], w[2], 0.0, 0.0, 0.0};
-    si.Unapply(1.0, &v);
-    std::array<double, 6> as_acc = {0.0, 0.0, 0.0, v[0], v[1], v[2]};
-    si.Apply(1.0, &as_acc);
-    buf.push_back(Vec3<double>(as_acc[3], as_acc[4], as_acc[5]).norm());
-  }
-  return Median(buf);
-}
-
 }  // namespace
 
 void CheckPlausibleLogUnits(const ImuLog& log, const Plan* plan, const Site& site, const std::string& imu_path,
@@ -271,26 +308,7 @@ void CheckPlausibleLogUnits(const ImuLog& log, const Plan* plan, const Site& sit
   if (!m.valid) return;
   const double f = m.specific_force_mps2;
   const double g = site.gravity_mps2;
-  if (SameRawColumns(m, units)) {
-    throw InputError(imu_path, 0,
-                     "the gyro and accelerometer columns hold the same numbers (1 s means, read back through "
-                     "imu.gyro_unit, imu.acc_unit and imu.nominal): one sensor's data given for both (the same "
-                     "file for import-imutk's --acc and --gyro, or columns copied)");
-  }
-  const double gyro_as_acc = GyroColumnsAsAccelerometers(m, units);
-  if (m.rest_radps > kNoGyroRestsAtRadps && ReadsAsGravity(gyro_as_acc, g)) {
-    const std::string gyros = "the gyro columns rest at " + Fixed(m.rest_radps, 3) +
-                              " rad/s in SI, a level no gyro has, and read as accelerometers (back to raw, "
-                              "through imu.acc_unit and imu.nominal) give " + Fixed(gyro_as_acc, 4) +
-                              " m/s^2 (median of 1 s means), about g = " + Fixed(g, 4) + ": ";
-    throw InputError(imu_path, 0,
-                     ReadsAsGravity(f, g)
-                         ? gyros + "they hold accelerometer data, as the accelerometer columns do (another "
-                                   "accelerometer's file given for import-imutk's --gyro, or columns copied)"
-                         : gyros + "the accelerometer columns (" + Fixed(f, 4) +
-                               " m/s^2) do not: the accelerometer and gyro data look swapped (import-imutk's "
-                               "--acc and --gyro files, or imu.csv's columns)");
-  }
+  CheckSensorsNotSwapped(m.gyro_radps, m.acc_mps2, units, g, "1 s means", imu_path);
   if (!ReadsAsGravity(f, g)) {
     throw InputError(imu_path, 0,
                      "the specific force over the log (median of 1 s means) is " + Fixed(f, 4) +

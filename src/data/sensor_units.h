@@ -118,8 +118,9 @@ inline bool ReadsAsGravity(double f_mps2, double g_mps2) { return f_mps2 > 0.8 *
 // Throws InputError with a hint when the statics' specific force is not
 // near g (g units? counts?) or a turn integrates to about 180/pi times its
 // programmed angle (degrees?). plan may be null (handheld session).
+// units: as for CheckPlausibleLogUnits (swapped or repeated sensor data).
 void CheckPlausibleUnits(const RunMeasurements& m, const Plan* plan, const Site& site,
-                         const std::string& imu_path);
+                         const std::string& imu_path, const SensorUnits& units = {});
 
 // The same on the whole log, before any segmentation (whose thresholds are
 // in SI, so a log in other units finds no statics or none that match the

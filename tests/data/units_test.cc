@@ -196,6 +196,21 @@ TEST(UnitsTest, SwappedOrRepeatedSensorDataIsNamed) {
       EXPECT_THAT(error(read(3, 0)), HasSubstr("the accelerometer and gyro data look swapped")) << where;
       EXPECT_THAT(error(read(3, 3)), HasSubstr("hold the same numbers")) << where;
       EXPECT_THAT(error(read(0, 0)), HasSubstr("hold the same numbers")) << where;
+      // With segments.csv the statics' means tell the same (the whole-log
+      // check runs only where the statics are to be found).
+      auto statics_error = [&](const ImuLog& log) {
+        try {
+          const RunMeasurements m = ExtractMeasurements(log, c.runs[0].segments, c.plan, "imu.csv");
+          CheckPlausibleUnits(m, &c.plan, c.site, "imu.csv", units);
+        } catch (const InputError& e) {
+          return std::string(e.what());
+        }
+        return std::string();
+      };
+      EXPECT_EQ(statics_error(read(0, 3)), "") << where;
+      EXPECT_THAT(statics_error(read(3, 0)),
+                  AllOf(HasSubstr("look swapped"), HasSubstr("the statics' means"))) << where;
+      EXPECT_THAT(statics_error(read(3, 3)), HasSubstr("hold the same numbers")) << where;
     }
   }
 }
