@@ -132,6 +132,7 @@ NoiseResult StaticLogNoise::Finish() {
   r.tau0_s = (t_last_ - t_first_) / static_cast<double>(used_);
   if (check_) {
     r.static_windows = check_->Finish();
+    r.static_note = check_->TiltNote();
     r.window_s = std::max<double>(2.0, std::round(options_.static_check.window_s / nominal_dt_)) * nominal_dt_;
   }
   const double longest = static_cast<double>(used_) * r.tau0_s * options_.allan.max_tau_fraction;

@@ -59,6 +59,7 @@ struct NoiseResult {
   int64_t intervals = 0;
   double tau0_s = 0.0;
   int static_windows = 0;  // windows the motion check saw (0: not checked)
+  std::string static_note;  // what the motion check saw but does not refuse (StaticCheck::TiltNote)
   double window_s = 0.0;
   NoiseOptions options;
   std::array<ChannelNoise, kNoiseChannels> channels;

@@ -130,6 +130,7 @@ std::string NoiseJson(const NoiseResult& r) {
                     {"t_last_s", r.t_last},
                     {"intervals", r.intervals},
                     {"sample_interval_s", r.tau0_s}};
+  if (!r.static_note.empty()) root["source"]["static_check_note"] = r.static_note;
   root["method"] = {
       {"estimator", "overlapping Allan deviation of the rates (an increment over the sample interval), SI"},
       {"taus_per_decade", r.options.allan.taus_per_decade},
@@ -222,6 +223,7 @@ std::string FormatNoiseTable(const NoiseResult& r) {
                 r.static_windows > 0 ? (std::to_string(r.static_windows) + " windows of " + G(r.window_s) + " s, no motion").c_str()
                                      : "off or too short");
   out += line;
+  if (!r.static_note.empty()) out += "note: " + r.static_note + "\n\n";
   for (int sensor = 0; sensor < 2; ++sensor) {
     const bool gyro = sensor == 0;
     std::snprintf(line, sizeof(line), "%-6s", gyro ? "gyro" : "acc");

@@ -6,6 +6,7 @@
 #include "src/base/error.h"
 #include "src/base/statistics.h"
 #include "src/data/io/file_util.h"
+#include "src/model/earth.h"
 
 namespace simucal {
 
@@ -58,6 +59,34 @@ void StaticCheck::Close() {
   }
   for (int c = 0; c < kNoiseChannels; ++c) current_.mean[c] = shift_[c] + s1_[c] / n;
   filled_ = 0;
+  if (block_windows_ == 0) block_t0_ = current_.t0;
+  for (int j = 0; j < 3; ++j) block_acc_[j] += current_.mean[3 + j];
+  if (++block_windows_ == options_.reference_windows) {
+    const double norm = std::sqrt(block_acc_[0] * block_acc_[0] + block_acc_[1] * block_acc_[1] +
+                                  block_acc_[2] * block_acc_[2]);
+    if (norm > 0.0) {
+      double u[3];
+      for (int j = 0; j < 3; ++j) u[j] = block_acc_[j] / norm;
+      if (!have_direction_) {
+        have_direction_ = true;
+        std::copy(u, u + 3, direction_);
+      } else {
+        // The angle from the cross product's norm (accurate for small angles).
+        const double cx = u[1] * direction_[2] - u[2] * direction_[1];
+        const double cy = u[2] * direction_[0] - u[0] * direction_[2];
+        const double cz = u[0] * direction_[1] - u[1] * direction_[0];
+        const double dot = u[0] * direction_[0] + u[1] * direction_[1] + u[2] * direction_[2];
+        const double angle = std::atan2(std::sqrt(cx * cx + cy * cy + cz * cz), dot);
+        if (angle > tilt_rad_) {
+          tilt_rad_ = angle;
+          tilt_t0_ = block_t0_;
+          tilt_t1_ = current_.t1;
+        }
+      }
+    }
+    block_windows_ = 0;
+    std::fill(block_acc_, block_acc_ + 3, 0.0);
+  }
   if (!have_reference_) {
     first_.push_back(current_);
     if (static_cast<int>(first_.size()) == options_.reference_windows) SetReference();
@@ -120,6 +149,23 @@ void StaticCheck::Check(const Window& w, const Window* before) {
 int StaticCheck::Finish() {
   if (!have_reference_ && first_.size() >= 3) SetReference();
   return checked_;
+}
+
+std::string StaticCheck::TiltNote() const {
+  if (!have_reference_ || tilt_rad_ == 0.0) return "";
+  // A block mean's angle noise: the windows' mean change (quiet_change_,
+  // sqrt(2) times one window's noise) over g, averaged over the block.
+  const double block_noise_rad = quiet_change_[1] / std::sqrt(2.0) / kStandardGravityMps2 /
+                                 std::sqrt(static_cast<double>(options_.reference_windows));
+  constexpr double kDeg = 3.14159265358979323846 / 180.0;
+  constexpr double kTiltNoteRad = 0.1 * kDeg;
+  if (tilt_rad_ <= std::max(kTiltNoteRad, 5.0 * block_noise_rad)) return "";
+  return "the specific force turned by " + Number(tilt_rad_ / kDeg) + " deg from its direction over the first " +
+         std::to_string(options_.reference_windows) + " windows (by t = " + Time(tilt_t0_) + " .. " +
+         Time(tilt_t1_) + " s, " + Number(tilt_rad_ * 1e3) +
+         " mg across g), too slowly for any window to show it: the mount tilted, or the accelerometer biases "
+         "drifted across g by that much; the accelerometers' long averaging times hold it as a ramp that may not "
+         "be the sensor's (give a stretch that held still with --from_s/--to_s, or level the mount)";
 }
 
 }  // namespace simucal

@@ -41,6 +41,14 @@ class StaticCheck {
   // the windows checked (0: the log is too short for 3 windows, unchecked).
   // A last window shorter than the others is not checked.
   int Finish();
+  // A slow turn of the specific force that no window-to-window change shows
+  // (each step within the noise): the direction of the accelerometers' mean
+  // over blocks of reference_windows windows against the first block's.
+  // Beyond 0.1 deg, and five times the blocks' own angle noise, a note
+  // (else empty): a tilt of the mount moves the accelerometers' means, and
+  // the Allan deviation shows it as a ramp that is not the sensor's (a bias
+  // drifting across g looks the same, so a note, not a refusal).
+  std::string TiltNote() const;
 
  private:
   struct Window {
@@ -68,6 +76,14 @@ class StaticCheck {
   double quiet_scatter_[2] = {0.0, 0.0}, quiet_change_[2] = {0.0, 0.0};
   double floor_[2] = {0.0, 0.0};
   double still_since_ = 0.0;  // start of the first window
+  // The tilt: the accelerometers' mean over the block being summed, the
+  // first block's direction, and the largest angle from it (and where).
+  double block_acc_[3] = {0.0, 0.0, 0.0};
+  int block_windows_ = 0;
+  double block_t0_ = 0.0;
+  bool have_direction_ = false;
+  double direction_[3] = {0.0, 0.0, 0.0};
+  double tilt_rad_ = 0.0, tilt_t0_ = 0.0, tilt_t1_ = 0.0;
 };
 
 }  // namespace simucal

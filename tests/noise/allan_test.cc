@@ -20,6 +20,7 @@
 #include "src/model/earth.h"
 #include "src/noise/allan.h"
 #include "src/noise/noise_analysis.h"
+#include "src/noise/noise_json.h"
 #include "src/noise/noise_model.h"
 #include "src/report/run_stats.h"
 #include "src/sim/random.h"
@@ -483,6 +484,32 @@ TEST(AllanTest, MotionIsRefusedWithItsTime) {
   }
   EXPECT_THAT(ErrorOf([&] { AnalyzeNoise(step, NoiseOptions{}, "step.csv"); }),
               HasSubstr("not static at t = 100.000 .. 101.000 s: the mean specific force changes"));
+}
+
+// A slow tilt of the mount, 2 deg over 600 s about x: no window differs
+// from the one before beyond the noise, so the motion check passes it,
+// yet the accelerometers' means move by 35 mg and their Allan deviation
+// shows a ramp that is not the sensor's. The note names the angle: between
+// the first and the last full block of 32 windows, (576 - 32) / 600 of the
+// 2 deg, 1.81 deg. The same log held level has no note.
+TEST(AllanTest, ASlowTiltIsNoted) {
+  const ImuLog level = WhiteLog(600.0, 46);
+  EXPECT_EQ(AnalyzeNoise(level, NoiseOptions{}, "level.csv").static_note, "");
+  ImuLog tilted = level;
+  for (size_t i = 0; i < tilted.size(); ++i) {
+    const double angle = 2.0 * kPi / 180.0 * tilted.t[i] / 600.0;
+    std::array<double, 6>& v = tilted.v[i];
+    const double y = v[4], z = v[5];
+    v[4] = y * std::cos(angle) - z * std::sin(angle);
+    v[5] = y * std::sin(angle) + z * std::cos(angle);
+  }
+  const NoiseResult r = AnalyzeNoise(tilted, NoiseOptions{}, "tilted.csv");
+  ASSERT_THAT(r.static_note, HasSubstr("the specific force turned by "));
+  const double deg = std::stod(r.static_note.substr(std::string("the specific force turned by ").size()));
+  EXPECT_NEAR(deg, 2.0 * (576.0 - 32.0) / 600.0, 0.02);
+  EXPECT_THAT(r.static_note, HasSubstr("the mount tilted"));
+  EXPECT_THAT(FormatNoiseTable(r), HasSubstr("note: the specific force turned by"));
+  EXPECT_THAT(NoiseJson(r), HasSubstr("static_check_note"));
 }
 
 TEST(AllanTest, GapIsRefusedWithItsTime) {
