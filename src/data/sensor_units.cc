@@ -61,9 +61,6 @@ std::string GyroUnitHint(double ratio, double allowance = 1.0) {
 // before calibration is a few deg/s at most.
 constexpr double kNoGyroRestsAtRadps = 0.2;
 
-// The median specific force the gyro columns would give as accelerometers:
-// each mean rate back to the raw columns (units), then read through the
-// accelerometers' conversion.
 // Whether the gyro and accelerometer columns hold the same raw numbers
 // (read back through units) in every mean, to rounding.
 bool SameRawColumns(const std::vector<Vec3<double>>& gyro_radps, const std::vector<Vec3<double>>& acc_mps2,
@@ -82,6 +79,9 @@ bool SameRawColumns(const std::vector<Vec3<double>>& gyro_radps, const std::vect
   return largest > 0.0 && differ <= 1e-9 * largest;
 }
 
+// The median specific force the gyro columns would give as accelerometers:
+// each mean rate back to the raw columns (units), then read through the
+// accelerometers' conversion.
 double GyroColumnsAsAccelerometers(const std::vector<Vec3<double>>& gyro_radps, const SensorUnits& units) {
   const SiConversion si(units, OutputKind::kRate);  // means are rates
   std::vector<double> buf;
@@ -275,18 +275,18 @@ LogMotion MeasureLogMotion(const ImuLog& log) {
   if (windows.back().dt_s <= 0.0) windows.pop_back();
   if (windows.empty()) return out;
   out.valid = true;
+  for (const Window& w : windows) {
+    out.gyro_radps.push_back(w.dtheta / w.dt_s);
+    out.acc_mps2.push_back(w.dv / w.dt_s);
+  }
   std::vector<double> buf;
-  for (const Window& w : windows) buf.push_back((w.dv / w.dt_s).norm());
+  for (const Vec3<double>& f : out.acc_mps2) buf.push_back(f.norm());
   out.specific_force_mps2 = Median(buf);
   Vec3<double> level;
   for (int axis = 0; axis < 3; ++axis) {
     buf.clear();
-    for (const Window& w : windows) buf.push_back(w.dtheta[axis] / w.dt_s);
+    for (const Vec3<double>& w : out.gyro_radps) buf.push_back(w[axis]);
     level[axis] = Median(buf);
-  }
-  for (const Window& w : windows) {
-    out.gyro_radps.push_back(w.dtheta / w.dt_s);
-    out.acc_mps2.push_back(w.dv / w.dt_s);
   }
   buf.clear();
   for (const Window& w : windows) {
