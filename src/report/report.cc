@@ -255,11 +255,7 @@ std::vector<std::array<double, 2>> UntestedThermalGapsC(const ThermalReport& the
   const std::optional<std::array<double, 2>> range = thermal.CalibratedRangeC();
   if (!range) return {};
   std::vector<std::array<double, 2>> runs;
-  for (const ThermalRunTemperature& t : thermal.runs) {
-    // fmin and fmax pass over a NaN (a statics' extreme not known).
-    runs.push_back({std::fmin(std::fmin(t.gyro_c, t.acc_c), t.lowest_c),
-                    std::fmax(std::fmax(t.gyro_c, t.acc_c), t.highest_c)});
-  }
+  for (const ThermalRunTemperature& t : thermal.runs) runs.push_back(t.SpanC());
   std::sort(runs.begin(), runs.end());
   std::vector<std::array<double, 2>> merged;
   for (const std::array<double, 2>& r : runs) {
@@ -399,13 +395,18 @@ ThermalParams ThermalReport::Values() const {
 std::optional<std::array<double, 2>> ThermalReport::CalibratedRangeC() const {
   if (range_c) return range_c;
   if (runs.empty()) return std::nullopt;
-  // fmin and fmax pass over a NaN (a statics' extreme not known).
-  std::array<double, 2> r = {runs[0].gyro_c, runs[0].gyro_c};
+  std::array<double, 2> r = runs[0].SpanC();
   for (const ThermalRunTemperature& t : runs) {
-    r[0] = std::fmin(r[0], std::fmin(std::fmin(t.gyro_c, t.acc_c), t.lowest_c));
-    r[1] = std::fmax(r[1], std::fmax(std::fmax(t.gyro_c, t.acc_c), t.highest_c));
+    const std::array<double, 2> span = t.SpanC();
+    r[0] = std::min(r[0], span[0]);
+    r[1] = std::max(r[1], span[1]);
   }
   return r;
+}
+
+std::array<double, 2> ThermalRunTemperature::SpanC() const {
+  // fmin and fmax pass over a NaN (a statics' extreme not known).
+  return {std::fmin(std::fmin(gyro_c, acc_c), lowest_c), std::fmax(std::fmax(gyro_c, acc_c), highest_c)};
 }
 
 std::optional<double> ThermalReport::SigmaAt(int param, double temp_c) const {

@@ -138,6 +138,9 @@ struct ThermalRunTemperature {
   // The lowest and highest temperature of its statics, either triad (NaN:
   // not known, a report read back or a fit of given temperatures).
   double lowest_c = std::nan(""), highest_c = std::nan("");
+  // The temperatures it was calibrated over, [lowest, highest]: both
+  // triads', and its statics' extremes where known.
+  std::array<double, 2> SpanC() const;
 };
 // The likelihood-ratio test of a degree against the one below it.
 struct ThermalDegreeTest {
