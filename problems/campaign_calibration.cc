@@ -861,15 +861,7 @@ CampaignCalibration CalibrateCampaign(const Campaign& campaign, const CampaignCa
       report.thermal = CalibrateThermal(report.runs, temps, options.thermal, thermal_max_degree);
     }
     NoteUntestedDegree(thermal_support, &*report.thermal);
-    for (const std::array<double, 2>& gap : UntestedThermalGapsC(*report.thermal)) {
-      char range[64];
-      std::snprintf(range, sizeof(range), "%.2f .. %.2f", gap[0], gap[1]);
-      report.thermal->notes.push_back(
-          "the soaks leave " + std::string(range) +
-          " degC untested (two soaks far apart for the others' spacing): the polynomials there are the fit's "
-          "continuation between them, so apply, export and the Python module refuse temperatures inside it "
-          "(--allow_extrapolation to use them anyway); a soak in the gap would test it");
-    }
+    NoteUntestedGaps(&*report.thermal);
     const ThermalParams* truth = campaign.truth && campaign.truth->thermal ? &*campaign.truth->thermal : nullptr;
     text += FormatThermal(*report.thermal, truth);
   }

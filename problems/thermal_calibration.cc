@@ -606,6 +606,16 @@ void NoteUntestedDegree(const ThermalSupport& support, ThermalReport* th) {
                       "the polynomials. One more soak temperature would test it");
 }
 
+void NoteUntestedGaps(ThermalReport* th) {
+  for (const std::array<double, 2>& gap : UntestedThermalGapsC(*th)) {
+    th->notes.push_back("the soaks leave " + Num("%.2f", gap[0]) + " .. " + Num("%.2f", gap[1]) +
+                        " degC untested (two soaks far apart for the others' spacing): the polynomials there are "
+                        "the fit's continuation between them, so apply, export and the Python module refuse "
+                        "temperatures inside it (--allow_extrapolation to use them anyway); a soak in the gap "
+                        "would test it");
+  }
+}
+
 bool TemperatureDriftsInsideRuns(const std::vector<ThermalRunTemperature>& temps) {
   return std::any_of(temps.begin(), temps.end(),
                      [](const ThermalRunTemperature& t) { return t.statics_span_c > kThermalDriftC; });

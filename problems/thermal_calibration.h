@@ -157,6 +157,11 @@ ThermalReport CalibrateThermalJoint(const std::vector<ThermalJointRun>& runs, co
 // whether the data contradict the model, and these data cannot.
 void NoteUntestedDegree(const ThermalSupport& support, ThermalReport* thermal);
 
+// The note of each gap between soaks that no soak tested
+// (UntestedThermalGapsC), where apply, export and the Python module refuse
+// temperatures unless told to extrapolate.
+void NoteUntestedGaps(ThermalReport* thermal);
+
 // Whether some run's temperature drifts inside it: its statics span more
 // than kThermalDriftC.
 bool TemperatureDriftsInsideRuns(const std::vector<ThermalRunTemperature>& temps);
