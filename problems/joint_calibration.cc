@@ -108,8 +108,7 @@ struct Prepared {
 // widen a turn's angle noise beyond 0.5 % of its white noise; the sigmas
 // hold the term either way.
 void NoteTiming(const RunMeasurements& m, const NoiseLevels& noise, std::vector<std::string>* notes) {
-  double worst = 0.0, scatter2 = 0.0;
-  size_t intervals = 0;
+  double worst = 0.0;
   const TurnMeasurement* at = nullptr;
   for (const TurnMeasurement& t : m.turns) {
     const double white = noise.arw_rad_sqrt_s * std::sqrt(t.duration_s);
@@ -117,10 +116,15 @@ void NoteTiming(const RunMeasurements& m, const NoiseLevels& noise, std::vector<
       worst = t.timing_sigma_rad / white;
       at = &t;
     }
+  }
+  if (at == nullptr) return;
+  // The intervals' scatter for the note only: every calibration passes here.
+  double scatter2 = 0.0;
+  size_t intervals = 0;
+  for (const TurnMeasurement& t : m.turns) {
     for (double dt : t.dt_s) scatter2 += (dt - m.median_dt_s) * (dt - m.median_dt_s);
     intervals += t.dt_s.size();
   }
-  if (at == nullptr) return;
   char buf[480];
   std::snprintf(buf, sizeof(buf),
                 "the sample intervals scatter by %.3g ms RMS about their median %.4g ms (receive-time stamps, or a "
