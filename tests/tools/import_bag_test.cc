@@ -64,6 +64,11 @@ class ImportBagTest : public ::testing::Test {
   }
   static std::string Sim(const std::string& name) { return (*sim_ / name).string(); }
   static std::string SmallCsv() { return small_csv_->string(); }
+  // A bag of format ros1 or ros2 from SmallCsv(), write_bag.py's options
+  // (the error to put in) before it.
+  static Result WriteSmallBag(const std::string& format, const std::string& options, const std::string& out) {
+    return WriteBag("--format " + format + " " + options + " --csv " + SmallCsv() + " --out " + out);
+  }
 
   // Imports expecting failure: exit 2, the message, and nothing written.
   static std::string ImportFails(const std::string& args, const fs::path& out) {
@@ -180,8 +185,8 @@ TEST_F(ImportBagTest, AHandheldSessionNeedsGravityOrLatitude) {
 TEST_F(ImportBagTest, AMissingTopicOrAnotherTypeListsTheTopicsThereAre) {
   const fs::path dir = TempDir("topics");
   const std::string ros1 = (dir / "t.bag").string(), ros2 = (dir / "t.db3").string();
-  ASSERT_EQ(WriteBag("--format ros1 --topic /imu/data --csv " + SmallCsv() + " --out " + ros1).code, 0);
-  ASSERT_EQ(WriteBag("--format ros2 --topic /imu/data --csv " + SmallCsv() + " --out " + ros2).code, 0);
+  ASSERT_EQ(WriteSmallBag("ros1", "--topic /imu/data", ros1).code, 0);
+  ASSERT_EQ(WriteSmallBag("ros2", "--topic /imu/data", ros2).code, 0);
   const std::string site = " --gravity_mps2 9.81";
   EXPECT_THAT(ImportFails("--bag " + ros1 + " --topic /imu" + site, dir / "c"),
               HasSubstr(ros1 + ": no topic '/imu'; topics in the bag: /imu/data (sensor_msgs/Imu, 100 messages), "
@@ -199,8 +204,8 @@ TEST_F(ImportBagTest, ReorderedOrDuplicateStampsNameTheMessage) {
   const fs::path dir = TempDir("stamps");
   const std::string ros1 = (dir / "r.bag").string(), ros2 = (dir / "d.db3").string();
   // Messages 40 and 41 swap stamps; message 61 repeats message 60's.
-  ASSERT_EQ(WriteBag("--format ros1 --reorder 40 --csv " + SmallCsv() + " --out " + ros1).code, 0);
-  ASSERT_EQ(WriteBag("--format ros2 --duplicate 60 --csv " + SmallCsv() + " --out " + ros2).code, 0);
+  ASSERT_EQ(WriteSmallBag("ros1", "--reorder 40", ros1).code, 0);
+  ASSERT_EQ(WriteSmallBag("ros2", "--duplicate 60", ros2).code, 0);
   const std::string site = " --topic /imu --gravity_mps2 9.81";
   const std::string reordered = ImportFails("--bag " + ros1 + site, dir / "c");
   EXPECT_THAT(reordered, HasSubstr(ros1 + ": topic '/imu': message 41 of 100 (header stamp 1700000003.900000000 s"));
@@ -219,8 +224,8 @@ TEST_F(ImportBagTest, ReorderedOrDuplicateStampsNameTheMessage) {
 TEST_F(ImportBagTest, TwoFramesOnOneTopicAreTwoSensors) {
   const fs::path dir = TempDir("frames");
   const std::string ros1 = (dir / "f.bag").string(), ros2 = (dir / "f.db3").string();
-  ASSERT_EQ(WriteBag("--format ros1 --other_frame 2 --csv " + SmallCsv() + " --out " + ros1).code, 0);
-  ASSERT_EQ(WriteBag("--format ros2 --other_frame 2 --csv " + SmallCsv() + " --out " + ros2).code, 0);
+  ASSERT_EQ(WriteSmallBag("ros1", "--other_frame 2", ros1).code, 0);
+  ASSERT_EQ(WriteSmallBag("ros2", "--other_frame 2", ros2).code, 0);
   const std::string site = " --topic /imu --gravity_mps2 9.81";
   for (const std::string& bag : {ros1, ros2}) {
     const std::string error = ImportFails("--bag " + bag + site, dir / "c");

@@ -37,6 +37,7 @@ using testing_cli::RunSimucal;
 // length, a nav unit's statics of 10 s at 20 Hz resolve Earth rate.
 const char kShort[] = " --runs 1 --rate_hz 20 --static_s 10 --turn_s 5 --move_s 2 --output rate";
 
+// flags come after kShort's, so a flag there (--runs 3) overrides its own.
 fs::path Simulated(const std::string& name, const std::string& flags = "") {
   const fs::path dir = testing_cli::TempPath("simucal_verdict_cases", name);
   const Result r = RunSimucal("simulate --out " + dir.string() + kShort + " " + flags);
@@ -298,9 +299,8 @@ TEST(VerdictCasesTest, PooledRunsOfTwoUnitsFailSayingTheRunsDoNotShare) {
 // its sigmas of truth.json (63 normal draws: all within 4 sigma with
 // probability 0.996).
 TEST(VerdictCasesTest, PooledRunsOfOneUnitAreOkAndWithinTheirSigmasOfTheTruth) {
-  const fs::path dir = testing_cli::TempPath("simucal_verdict_cases", "pooled_one_unit");
-  const Result sim = RunSimucal("simulate --out " + dir.string() + kShort + " --runs 3 --seed 7 --spread_other 0");
-  ASSERT_EQ(sim.code, 0) << sim.out;
+  const fs::path dir = Simulated("pooled_one_unit", "--runs 3 --seed 7 --spread_other 0");
+  ASSERT_TRUE(fs::exists(dir / "run03"));
   const Calibrated r = Calibrate(dir, "--pooled --strict");
   EXPECT_EQ(r.result.code, 0) << r.result.out;
   const nlohmann::json& pooled = r.report["pooled"];
@@ -331,9 +331,8 @@ TEST(VerdictCasesTest, PooledRunsOfOneUnitAreOkAndWithinTheirSigmasOfTheTruth) {
 // misfit, with its sigmas scaled; --strict exits 5 as for a run's misfit,
 // without it 0. (At 0.01 the change is not resolved at 1e-3: p = 0.004.)
 TEST(VerdictCasesTest, PooledRunsOfAUnitThatChangedAreAMisfitThatStrictRefuses) {
-  const fs::path dir = testing_cli::TempPath("simucal_verdict_cases", "pooled_changed");
-  const Result sim = RunSimucal("simulate --out " + dir.string() + kShort + " --runs 2 --seed 11 --spread_other 0.02");
-  ASSERT_EQ(sim.code, 0) << sim.out;
+  const fs::path dir = Simulated("pooled_changed", "--runs 2 --seed 11 --spread_other 0.02");
+  ASSERT_TRUE(fs::exists(dir / "run02"));
   const Calibrated strict = Calibrate(dir, "--pooled --strict");
   EXPECT_EQ(strict.result.code, 5) << strict.result.out;
   EXPECT_EQ(strict.report["verdict"], "ok");
